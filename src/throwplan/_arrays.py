@@ -1,0 +1,31 @@
+"""Input checking shared by the batched public functions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from throwplan.errors import InputError
+
+
+def as_batch(values: object, item_shape: tuple[int, ...], name: str) -> tuple[np.ndarray, bool]:
+    """Return a finite float64 C-contiguous array (N, *item_shape) and whether input was single.
+
+    Raises:
+        InputError: naming ``name`` when the shape is wrong or a value is NaN/inf.
+    """
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numeric, got {values!r}") from None
+    single = array.shape == item_shape
+    if single:
+        array = array[None]
+    if array.ndim != len(item_shape) + 1 or array.shape[1:] != item_shape:
+        raise InputError(
+            f"{name} must have shape {item_shape} or (N, {', '.join(map(str, item_shape))}), "
+            f"got {array.shape}"
+        )
+    if not np.all(np.isfinite(array)):
+        bad = np.argwhere(~np.isfinite(array))[0]
+        raise InputError(f"{name} must be finite, got {array[tuple(bad)]} at index {tuple(bad.tolist())}")
+    return np.ascontiguousarray(array), single

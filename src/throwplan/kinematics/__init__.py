@@ -1,0 +1,14 @@
+"""Kinematics of MDH chains: forward kinematics, the ball Jacobian, analytic IK."""
+
+from throwplan.kinematics.ik import AnalyticIK, IKSolutions
+from throwplan.kinematics.jacobian import ball_jacobian, ball_pose_and_jacobian
+from throwplan.kinematics.mdh import ball_pose, link_frames
+
+__all__ = [
+    "AnalyticIK",
+    "IKSolutions",
+    "ball_jacobian",
+    "ball_pose",
+    "ball_pose_and_jacobian",
+    "link_frames",
+]

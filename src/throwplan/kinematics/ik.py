@@ -1,0 +1,351 @@
+"""Analytic inverse kinematics for 6R arms with a spherical wrist (Pieper), batched.
+
+The wrist axes 4, 5, 6 must meet in one point (MDH: a_4 = d_5 = a_5 = 0), so the wrist
+centre, the origin of frame 4, depends on q1..q3 only. With the shoulder condition
+a_1 = 0 (the squared distance of the wrist centre from frame 1 depends on theta_3 only)
+or sin(alpha_1) = 0 (its height depends on theta_3 only), the position sub-problem has
+two elbow branches, each with two shoulder branches, and joint 1 follows uniquely; the
+orientation sub-problem adds two wrist branches: 8 branches in all (Craig, Sec. 4.7).
+
+Each branch is then placed into the joint range: every 2*pi-shifted equivalent of every
+joint angle that lies inside its limits is returned, so a joint with a range wider than
+2*pi (or a range like [-240, 60] deg that does not contain (-pi, pi]) is handled.
+
+Nothing here returns NaN: unreachable branches carry zeros and a flag.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from throwplan._arrays import as_batch
+from throwplan.errors import UnsupportedKinematicsError
+from throwplan.robot import Robot
+
+OUT_OF_LIMITS = np.uint8(1)
+"""Flag: the branch exists but a joint angle (this 2*pi shift of it) is outside its limits."""
+UNREACHABLE = np.uint8(2)
+"""Flag: the pose is outside the workspace for this branch; q is zeros."""
+SHOULDER_SINGULAR = np.uint8(4)
+"""Flag: the wrist centre is on joint 1's axis; q1 is arbitrary (one is returned)."""
+ELBOW_SINGULAR = np.uint8(8)
+"""Flag: the two elbow branches coincide (arm stretched or folded)."""
+WRIST_SINGULAR = np.uint8(16)
+"""Flag: axes 4 and 6 are aligned; only q4 + q6 is determined (one split is returned)."""
+
+_INVALID = OUT_OF_LIMITS | UNREACHABLE
+_TWO_PI = 2.0 * math.pi
+_REACH_TOL = 1e-12  # admissible round-off on a cosine or sine argument
+_LIMIT_TOL_RAD = 1e-12
+# Distances (m) and sines below which a branch is flagged singular. Near a singularity
+# the angles that the pose barely determines lose digits, so the flagged candidates
+# reproduce the pose only to about 1e-16 / distance; unflagged ones to 1e-9 or better.
+_SINGULAR_TOL = 1e-6
+
+_CASE_A1_ZERO = 0
+_CASE_PARALLEL_12 = 1
+
+
+@dataclass(frozen=True)
+class IKSolutions:
+    """All IK branches of a batch of poses.
+
+    Attributes:
+        q_rad: Joint positions of every candidate, array (N, S, 6); zeros where unreachable.
+        flags: Bit flags per candidate (OUT_OF_LIMITS, UNREACHABLE, *_SINGULAR), (N, S) uint8.
+    """
+
+    q_rad: np.ndarray
+    flags: np.ndarray
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Candidates that reproduce the pose and lie within the joint limits, bool (N, S)."""
+        return (self.flags & _INVALID) == 0
+
+    @property
+    def singular(self) -> np.ndarray:
+        """Valid candidates at a shoulder, elbow or wrist singularity, bool (N, S)."""
+        sing = SHOULDER_SINGULAR | ELBOW_SINGULAR | WRIST_SINGULAR
+        return self.valid & ((self.flags & sing) != 0)
+
+    @property
+    def reachable(self) -> np.ndarray:
+        """Poses with at least one branch inside the workspace (limits ignored), bool (N,)."""
+        return np.any((self.flags & UNREACHABLE) == 0, axis=1)
+
+    @property
+    def n_valid(self) -> np.ndarray:
+        """Number of valid candidates per pose, int (N,)."""
+        return self.valid.sum(axis=1)
+
+
+@nb.njit(cache=True, inline="always")
+def _mul_rx_rz(r, ca, sa, ct, st, out):
+    """out = r @ Rx(alpha) @ Rz(theta) for 3x3 rotations, from the cosines and sines."""
+    l10, l11, l12 = st * ca, ct * ca, -sa
+    l20, l21, l22 = st * sa, ct * sa, ca
+    for i in range(3):
+        a0, a1, a2 = r[i, 0], r[i, 1], r[i, 2]
+        out[i, 0] = a0 * ct + a1 * l10 + a2 * l20
+        out[i, 1] = -a0 * st + a1 * l11 + a2 * l21
+        out[i, 2] = a1 * l12 + a2 * l22
+
+
+@nb.njit(cache=True)
+def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case, q_out,
+               flags_out):
+    # Angles come from atan2 of (sine, cosine) pairs built algebraically: one transcendental
+    # call per angle instead of acos/asin followed by cos and sin.
+    n_poses = t_ball.shape[0]
+    n_shift = q_out.shape[1] // 8
+    ca0, sa0 = np.cos(alpha[0]), np.sin(alpha[0])
+    ca1, sa1 = np.cos(alpha[1]), np.sin(alpha[1])
+    ca2, sa2 = np.cos(alpha[2]), np.sin(alpha[2])
+    ca3, sa3 = np.cos(alpha[3]), np.sin(alpha[3])
+    ca4, sa4 = np.cos(alpha[4]), np.sin(alpha[4])
+    ca5, sa5 = np.cos(alpha[5]), np.sin(alpha[5])
+    a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
+    d1, d2, d3, d4, d6 = d[0], d[1], d[2], d[3], d[5]
+    u1 = a3
+    u2 = -sa3 * d4
+    w3 = ca3 * d4 + d3
+    if case == 0:
+        coef_a = 2.0 * (a2 * u1 + d2 * sa2 * u2)
+        coef_b = 2.0 * (d2 * sa2 * u1 - a2 * u2)
+        coef_c = a2 * a2 + u1 * u1 + u2 * u2 + w3 * w3 + d2 * d2 + 2.0 * d2 * ca2 * w3
+    else:
+        coef_a = sa2 * u2
+        coef_b = sa2 * u1
+        coef_c = ca2 * w3
+    rho = np.hypot(coef_a, coef_b)
+    cphi3, sphi3 = coef_a / rho, coef_b / rho
+
+    identity = np.eye(3)
+    r_a = np.empty((3, 3))
+    r_b = np.empty((3, 3))
+    r_c = np.empty((3, 3))
+    m = np.empty((3, 3))
+    t = np.empty((3, 4))
+    theta = np.empty(6)
+    qb = np.empty(6)
+    for n in range(n_poses):
+        # Flange pose = ball pose @ inv(T_ball).
+        tb = t_ball[n]
+        for i in range(3):
+            for j in range(4):
+                t[i, j] = (tb[i, 0] * t_ball_inv[0, j] + tb[i, 1] * t_ball_inv[1, j]
+                           + tb[i, 2] * t_ball_inv[2, j] + tb[i, 3] * t_ball_inv[3, j])
+        for k in range(q_out.shape[1]):
+            flags_out[n, k] = UNREACHABLE
+            for j in range(6):
+                q_out[n, k, j] = 0.0
+        wx = t[0, 3] - d6 * t[0, 2]
+        wy = t[1, 3] - d6 * t[1, 2]
+        wz = t[2, 3] - d6 * t[2, 2]
+        # Wrist centre in the frame before joint 1 (undo Rx(alpha0) Tx(a0)).
+        x = wx - a0
+        y = ca0 * wy + sa0 * wz
+        z = -sa0 * wy + ca0 * wz - d1
+        rr = x * x + y * y + z * z
+        rxy = np.hypot(x, y)
+        shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
+        if case == 0:
+            c3arg = (rr - coef_c) / rho
+        else:
+            c3arg = (ca1 * z - d2 - coef_c) / rho
+        if abs(c3arg) > 1.0 + _REACH_TOL:
+            continue
+        elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
+        c3arg = min(1.0, max(-1.0, c3arg))
+        s3arg = np.sqrt(1.0 - c3arg * c3arg)
+        for i3 in range(2):
+            # theta3 = phi3 +/- acos(c3arg)
+            sb = s3arg if i3 == 0 else -s3arg
+            c3 = cphi3 * c3arg - sphi3 * sb
+            s3 = sphi3 * c3arg + cphi3 * sb
+            th3 = np.arctan2(s3, c3)
+            v1 = a2 + c3 * u1 - s3 * u2
+            v2 = s3 * u1 + c3 * u2
+            f1 = v1
+            f2 = ca2 * v2 - sa2 * w3
+            f3 = sa2 * v2 + ca2 * w3
+            rf = np.hypot(f1, f2)
+            if rf < 1e-12:
+                continue
+            cphi2, sphi2 = f1 / rf, f2 / rf
+            if case == 0:
+                arg2 = (z - ca1 * (f3 + d2)) / (sa1 * rf)
+            else:
+                norm_f = f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2)
+                arg2 = (rr - a1 * a1 - norm_f) / (2.0 * a1 * rf)
+            if abs(arg2) > 1.0 + _REACH_TOL:
+                continue
+            arg2 = min(1.0, max(-1.0, arg2))
+            other2 = np.sqrt(1.0 - arg2 * arg2)
+            for i2 in range(2):
+                # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
+                if case == 0:
+                    sbeta = arg2
+                    cbeta = other2 if i2 == 0 else -other2
+                else:
+                    cbeta = arg2
+                    sbeta = other2 if i2 == 0 else -other2
+                c2 = cbeta * cphi2 + sbeta * sphi2
+                s2 = sbeta * cphi2 - cbeta * sphi2
+                th2 = np.arctan2(s2, c2)
+                g1 = a1 + c2 * f1 - s2 * f2
+                g2 = ca1 * (s2 * f1 + c2 * f2) - sa1 * (f3 + d2)
+                # theta1 = atan2(y, x) - atan2(g2, g1)
+                if rxy < 1e-300:
+                    c1, s1 = 1.0, 0.0
+                else:
+                    c1 = x * g1 + y * g2
+                    s1 = y * g1 - x * g2
+                    norm1 = np.hypot(c1, s1)
+                    c1, s1 = c1 / norm1, s1 / norm1
+                th1 = np.arctan2(s1, c1)
+                theta[0], theta[1], theta[2] = th1, th2, th3
+                # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
+                _mul_rx_rz(identity, ca0, sa0, c1, s1, r_a)
+                _mul_rx_rz(r_a, ca1, sa1, c2, s2, r_b)
+                _mul_rx_rz(r_b, ca2, sa2, c3, s3, r_a)
+                _mul_rx_rz(r_a, ca3, sa3, 1.0, 0.0, r_b)
+                for i in range(3):
+                    for j in range(3):
+                        m[i, j] = r_b[0, i] * t[0, j] + r_b[1, i] * t[1, j] + r_b[2, i] * t[2, j]
+                c5 = (ca4 * ca5 - m[2, 2]) / (sa4 * sa5)
+                if abs(c5) > 1.0 + _REACH_TOL:
+                    continue
+                c5 = min(1.0, max(-1.0, c5))
+                qw = -ca4 * sa5 * c5 - sa4 * ca5
+                # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which
+                # loses half the digits next to q5 = 0).
+                s5_abs = np.sqrt(max(0.0, m[0, 2] ** 2 + m[1, 2] ** 2 - qw * qw)) / abs(sa5)
+                for i5 in range(2):
+                    base = ((i3 * 2 + i2) * 2 + i5) * n_shift
+                    s5 = s5_abs if i5 == 0 else -s5_abs
+                    norm5 = np.hypot(s5, c5)
+                    th5 = np.arctan2(s5, c5)
+                    pw = sa5 * s5
+                    # Rz(th4) [pw, qw] = [M02, M12]
+                    den = pw * pw + qw * qw
+                    if den < _SINGULAR_TOL * _SINGULAR_TOL:
+                        wrist_flag = WRIST_SINGULAR
+                    else:
+                        wrist_flag = np.uint8(0)
+                    if den < 1e-300:
+                        c4, s4 = 1.0, 0.0
+                    else:
+                        c4 = pw * m[0, 2] + qw * m[1, 2]
+                        s4 = pw * m[1, 2] - qw * m[0, 2]
+                        norm4 = np.hypot(c4, s4)
+                        if norm4 < 1e-300:
+                            c4, s4 = 1.0, 0.0
+                        else:
+                            c4, s4 = c4 / norm4, s4 / norm4
+                    th4 = np.arctan2(s4, c4)
+                    # q6 from the residual rotation keeps FK exact even where q4 is arbitrary.
+                    _mul_rx_rz(identity, 1.0, 0.0, c4, s4, r_a)
+                    _mul_rx_rz(r_a, ca4, sa4, c5 / norm5, s5 / norm5, r_c)
+                    _mul_rx_rz(r_c, ca5, sa5, 1.0, 0.0, r_a)
+                    n00 = r_a[0, 0] * m[0, 0] + r_a[1, 0] * m[1, 0] + r_a[2, 0] * m[2, 0]
+                    n10 = r_a[0, 1] * m[0, 0] + r_a[1, 1] * m[1, 0] + r_a[2, 1] * m[2, 0]
+                    th6 = np.arctan2(n10, n00)
+                    theta[3], theta[4], theta[5] = th4, th5, th6
+                    singular = shoulder_flag | elbow_flag | wrist_flag
+                    for j in range(6):
+                        lo = lower[j] - _LIMIT_TOL_RAD
+                        span = theta[j] - offset[j] - lo
+                        qb[j] = lo + span - _TWO_PI * np.floor(span / _TWO_PI)
+                    if n_shift == 1:
+                        flag = singular
+                        for j in range(6):
+                            if qb[j] > upper[j] + _LIMIT_TOL_RAD:
+                                flag |= OUT_OF_LIMITS
+                            q_out[n, base, j] = qb[j]
+                        flags_out[n, base] = flag
+                        continue
+                    for k in range(n_shift):
+                        rem = k
+                        flag = singular
+                        for j in range(6):
+                            shift = rem % nrep[j]
+                            rem //= nrep[j]
+                            value = qb[j] + _TWO_PI * shift
+                            if value > upper[j] + _LIMIT_TOL_RAD:
+                                flag |= OUT_OF_LIMITS
+                                value = qb[j]
+                            q_out[n, base + k, j] = value
+                        flags_out[n, base + k] = flag
+
+
+class AnalyticIK:
+    """Pieper inverse kinematics of one robot; construct once, solve many batches.
+
+    Args:
+        robot: A 6R arm whose wrist axes meet (a_4 = d_5 = a_5 = 0, sin(alpha_4),
+            sin(alpha_5) nonzero) and with a_1 = 0 or sin(alpha_1) = 0.
+
+    Raises:
+        UnsupportedKinematicsError: naming the MDH parameter that breaks the conditions.
+    """
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
+        tol = 1e-12
+        for label, value in (("a_4 (row 5 a_m)", a[4]), ("d_5 (row 5 d_m)", d[4]),
+                             ("a_5 (row 6 a_m)", a[5])):
+            if abs(value) > tol:
+                raise UnsupportedKinematicsError(
+                    f"robot '{robot.name}': {label} = {value} m; the analytic IK needs a "
+                    "spherical wrist (a_4 = d_5 = a_5 = 0)"
+                )
+        for label, value in (("alpha_4 (row 5)", alpha[4]), ("alpha_5 (row 6)", alpha[5])):
+            if abs(math.sin(value)) < 1e-9:
+                raise UnsupportedKinematicsError(
+                    f"robot '{robot.name}': {label} = {math.degrees(value)} deg makes wrist axes "
+                    "parallel; the analytic IK needs sin(alpha_4), sin(alpha_5) != 0"
+                )
+        if abs(a[1]) <= tol and abs(math.sin(alpha[1])) > 1e-9:
+            self._case = _CASE_A1_ZERO
+            u1, u2 = a[3], -math.sin(alpha[3]) * d[3]
+            rho = math.hypot(a[2] * u1 + d[1] * math.sin(alpha[2]) * u2,
+                             d[1] * math.sin(alpha[2]) * u1 - a[2] * u2)
+        elif abs(math.sin(alpha[1])) <= 1e-9 and abs(a[1]) > tol:
+            self._case = _CASE_PARALLEL_12
+            rho = abs(math.sin(alpha[2])) * math.hypot(a[3], math.sin(alpha[3]) * d[3])
+        else:
+            raise UnsupportedKinematicsError(
+                f"robot '{robot.name}': a_1 = {a[1]} m and alpha_1 = {math.degrees(alpha[1])} deg; "
+                "the analytic IK needs a_1 = 0 or alpha_1 in {0, 180} deg (not both)"
+            )
+        if rho < 1e-9:
+            raise UnsupportedKinematicsError(
+                f"robot '{robot.name}': the elbow (joint 3) does not change the wrist-centre "
+                "distance, so the position sub-problem is degenerate (rank-deficient arm)"
+            )
+        width = robot.position_upper_rad - robot.position_lower_rad
+        self._nrep = np.maximum(1, np.ceil(width / _TWO_PI - 1e-12)).astype(np.int64)
+        self.n_candidates = 8 * int(np.prod(self._nrep))
+        self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
+
+    def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
+        """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
+
+        Returns:
+            IKSolutions with N rows (N = 1 for a single pose).
+        """
+        t, _ = as_batch(transform_ball_to_world, (4, 4), "transform_ball_to_world")
+        r = self.robot
+        q = np.empty((t.shape[0], self.n_candidates, 6))
+        flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
+        _ik_kernel(t, self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m,
+                   r.mdh_theta_offset_rad, r.position_lower_rad, r.position_upper_rad,
+                   self._nrep, self._case, q, flags)
+        return IKSolutions(q_rad=q, flags=flags)

@@ -1,0 +1,205 @@
+"""The robot description file format: a validated schema for a serial 6R arm.
+
+The schema mirrors what the paper's algorithm needs (Section IV, "predefined robot
+specific constraints") and keeps the units in the field names. Angles are in degrees
+where the paper's tables use degrees (MDH angles, joint limits, Table II rates); the
+acceleration command bound of eq. (11) stays in rad/s^2 as printed. Everything is
+converted to SI radians once, in :class:`throwplan.robot.Robot`.
+
+A description is plain data (pydantic models); validation raises
+:class:`throwplan.errors.RobotDescriptionError` naming the field, the bad value and the
+allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+SCHEMA_VERSION = 1
+NUM_JOINTS = 6
+
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+NonNegativeFloat = Annotated[float, Field(ge=0.0)]
+Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class MDHRow(_Strict):
+    """One modified Denavit-Hartenberg row after Craig: T = Rx(alpha) Tx(a) Rz(theta) Tz(d).
+
+    theta = q + theta_offset, where q is the joint coordinate the limits apply to.
+    """
+
+    alpha_deg: float = Field(description="alpha_{i-1}, twist about x_{i-1}, degrees")
+    a_m: float = Field(description="a_{i-1}, offset along x_{i-1}, metres")
+    d_m: float = Field(description="d_i, offset along z_i, metres")
+    theta_offset_deg: float = Field(default=0.0, description="theta_i - q_i, degrees")
+
+
+class Motor(_Strict):
+    """Actuator data of eq. (9) and Tables II-III."""
+
+    model: str = Field(default="", description="free-text module type, e.g. PR-090")
+    current_limit_a: PositiveFloat = Field(description="C_max of eq. (7), amperes")
+    k_b_a_s_per_rad: NonNegativeFloat = Field(description="K_B of eq. (9), A*s/rad")
+    k_m_a_per_nm: NonNegativeFloat = Field(description="K_M of eq. (9), A/(N*m)")
+    torque_limit_nm: PositiveFloat | None = Field(default=None, description="rated output torque")
+
+
+class LinkInertia(_Strict):
+    """Rigid-body parameters of the link moved by this joint, in that joint's MDH frame."""
+
+    mass_kg: NonNegativeFloat
+    com_m: Vector3 = Field(description="centre of mass in the link frame, metres")
+    inertia_kg_m2: Annotated[list[float], Field(min_length=6, max_length=6)] = Field(
+        description="[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about the centre of mass, link-frame axes"
+    )
+
+    @model_validator(mode="after")
+    def _physically_consistent(self) -> LinkInertia:
+        inertia = inertia_matrix(self.inertia_kg_m2)
+        eig = np.linalg.eigvalsh(inertia)
+        if self.mass_kg == 0.0:
+            if np.any(np.abs(eig) > 0.0):
+                raise ValueError(f"a massless link must have zero inertia, got {self.inertia_kg_m2}")
+            return self
+        if eig[0] <= 0.0:
+            raise ValueError(
+                f"inertia_kg_m2 {self.inertia_kg_m2} must be positive definite "
+                f"(principal moments {eig.tolist()})"
+            )
+        # Principal moments of a real body satisfy the triangle inequality.
+        if eig[0] + eig[1] < eig[2] * (1.0 - 1e-9):
+            raise ValueError(
+                f"inertia_kg_m2 {self.inertia_kg_m2} violates the triangle inequality "
+                f"I1 + I2 >= I3 (principal moments {eig.tolist()})"
+            )
+        return self
+
+
+class Joint(_Strict):
+    """A revolute joint: its MDH row, kinematic limits, motor and the link it moves."""
+
+    name: str
+    mdh: MDHRow
+    position_limits_deg: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(
+        description="[Pc_min, Pc_max] of eqs. (2)-(3), degrees"
+    )
+    velocity_limit_deg_s: PositiveFloat = Field(description="Vc of eq. (4), deg/s")
+    acceleration_limit_deg_s2: PositiveFloat = Field(description="Ac of eq. (5), deg/s^2")
+    jerk_limit_deg_s3: PositiveFloat = Field(description="Jc of eq. (6), deg/s^3")
+    acceleration_command_limit_rad_s2: PositiveFloat = Field(
+        description="|v| bound of the tracking controller, eq. (11), rad/s^2"
+    )
+    motor: Motor
+    link: LinkInertia
+
+    @field_validator("position_limits_deg")
+    @classmethod
+    def _ordered(cls, value: list[float]) -> list[float]:
+        lower, upper = value
+        if not lower < upper:
+            raise ValueError(f"min {lower} must be smaller than max {upper}")
+        if upper - lower > 720.0:
+            raise ValueError(f"range {upper - lower} deg exceeds the supported 720 deg")
+        return value
+
+
+class PowerSupply(_Strict):
+    """A power supply of eq. (8): its current limit Cc_k and the motors it feeds."""
+
+    name: str
+    current_limit_a: PositiveFloat = Field(description="Cc_k of eq. (8), amperes")
+    motors: Annotated[list[int], Field(min_length=1)] = Field(
+        description="1-based joint numbers of the motors this supply feeds"
+    )
+
+
+class Pose(_Strict):
+    """A rigid transform as translation and roll-pitch-yaw, R = Rz(yaw) Ry(pitch) Rx(roll)."""
+
+    translation_m: Vector3
+    rpy_deg: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+    def matrix(self) -> np.ndarray:
+        """Homogeneous 4x4 matrix of this pose."""
+        roll, pitch, yaw = (math.radians(v) for v in self.rpy_deg)
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        rot = np.array(
+            [
+                [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                [-sp, cp * sr, cp * cr],
+            ]
+        )
+        out = np.eye(4)
+        out[:3, :3] = rot
+        out[:3, 3] = self.translation_m
+        return out
+
+
+class CollisionBox(_Strict):
+    """An oriented bounding box fixed to a link (0 = base), for the collision issue."""
+
+    link: Annotated[int, Field(ge=0, le=NUM_JOINTS)]
+    pose: Pose
+    half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
+
+
+class RobotDescription(_Strict):
+    """The whole robot description file."""
+
+    schema_version: int = Field(default=SCHEMA_VERSION)
+    name: str
+    summary: str = ""
+    joints: Annotated[list[Joint], Field(min_length=NUM_JOINTS, max_length=NUM_JOINTS)]
+    power_supplies: Annotated[list[PowerSupply], Field(min_length=1)]
+    transform_ball_to_flange: Pose = Field(
+        description="T_ball: the ball (release) frame expressed in the flange (frame 6)"
+    )
+    release_centre_m: Vector3 = Field(
+        description="origin of the spherical release coordinates (theta, phi, r), base frame"
+    )
+    collision_boxes: list[CollisionBox] = Field(default_factory=list)
+
+    @field_validator("schema_version")
+    @classmethod
+    def _known_version(cls, value: int) -> int:
+        if value != SCHEMA_VERSION:
+            raise ValueError(f"unsupported schema_version {value}; this throwplan reads {SCHEMA_VERSION}")
+        return value
+
+    @model_validator(mode="after")
+    def _supplies_cover_motors(self) -> RobotDescription:
+        seen: dict[int, str] = {}
+        for supply in self.power_supplies:
+            for motor in supply.motors:
+                if not 1 <= motor <= NUM_JOINTS:
+                    raise ValueError(
+                        f"power supply '{supply.name}' lists motor {motor}; motors are 1..{NUM_JOINTS}"
+                    )
+                if motor in seen:
+                    raise ValueError(
+                        f"motor {motor} is fed by both '{seen[motor]}' and '{supply.name}'; "
+                        "each motor must be on exactly one supply"
+                    )
+                seen[motor] = supply.name
+        missing = sorted(set(range(1, NUM_JOINTS + 1)) - set(seen))
+        if missing:
+            raise ValueError(f"motors {missing} are fed by no power supply; each motor needs one")
+        return self
+
+
+def inertia_matrix(components: list[float]) -> np.ndarray:
+    """Symmetric 3x3 inertia from [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]."""
+    ixx, iyy, izz, ixy, ixz, iyz = components
+    return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=float)

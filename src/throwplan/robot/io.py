@@ -1,0 +1,85 @@
+"""Reading robot descriptions: built-in names and YAML files."""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from throwplan.errors import InputError, RobotDescriptionError
+from throwplan.robot.description import RobotDescription
+from throwplan.robot.robot import Robot
+
+DEFAULT_ROBOT = "powercube6"
+
+
+def builtin_robot_names() -> list[str]:
+    """Names of the robot descriptions shipped with the package."""
+    data = resources.files("throwplan.robot") / "data"
+    return sorted(p.name[: -len(".yaml")] for p in data.iterdir() if p.name.endswith(".yaml"))
+
+
+def _format_validation_error(error: ValidationError, source: str) -> str:
+    parts = []
+    for item in error.errors():
+        location = ".".join(str(p) for p in item["loc"]) or "<root>"
+        value = item.get("input")
+        shown = repr(value) if not isinstance(value, dict) else "{...}"
+        if len(shown) > 80:
+            shown = shown[:77] + "..."
+        message = item["msg"].removeprefix("Value error, ")
+        parts.append(f"  field '{location}': got {shown}: {message}")
+    return f"invalid robot description {source}:\n" + "\n".join(parts)
+
+
+def robot_from_mapping(data: Any, source: str = "<mapping>") -> Robot:
+    """Validate a parsed YAML mapping and compile it.
+
+    Raises:
+        RobotDescriptionError: naming every bad field, its value and what is allowed.
+    """
+    if not isinstance(data, dict):
+        raise RobotDescriptionError(
+            f"invalid robot description {source}: the top level must be a mapping, "
+            f"got {type(data).__name__}"
+        )
+    try:
+        description = RobotDescription.model_validate(data)
+    except ValidationError as error:
+        raise RobotDescriptionError(_format_validation_error(error, source)) from None
+    return Robot.from_description(description)
+
+
+def robot_from_yaml(text: str, source: str = "<string>") -> Robot:
+    """Parse and validate a robot description given as YAML text."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise RobotDescriptionError(f"robot description {source} is not valid YAML: {error}") from None
+    return robot_from_mapping(data, source)
+
+
+def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
+    """Load a built-in robot by name, or a robot description YAML file by path.
+
+    Args:
+        name_or_path: A built-in name (see :func:`builtin_robot_names`) or a file path.
+
+    Raises:
+        InputError: when the name is unknown and no such file exists.
+        RobotDescriptionError: when the file does not validate.
+    """
+    text_name = str(name_or_path)
+    if text_name in builtin_robot_names():
+        resource = resources.files("throwplan.robot") / "data" / f"{text_name}.yaml"
+        return robot_from_yaml(resource.read_text(encoding="utf-8"), source=f"'{text_name}'")
+    path = Path(name_or_path)
+    if not path.is_file():
+        raise InputError(
+            f"robot '{text_name}' is neither a built-in robot {builtin_robot_names()} "
+            "nor an existing YAML file"
+        )
+    return robot_from_yaml(path.read_text(encoding="utf-8"), source=f"'{path}'")
