@@ -154,3 +154,16 @@ def test_property_fk_of_ik_is_identity(robot, unit):
     error = _pose_error(robot, solutions, pose[None])
     assert error[solutions.valid & ~solutions.singular].max(initial=0.0) < POSE_TOL
     assert error[solutions.singular].max(initial=0.0) < SINGULAR_POSE_TOL
+
+
+def test_reach_margin_sign_matches_reachability_and_is_continuous(robot):
+    ik = AnalyticIK(robot)
+    radii = np.linspace(0.2, 1.4, 241)
+    poses = np.tile(np.eye(4), (len(radii), 1, 1))
+    poses[:, 0, 3] = radii
+    poses[:, 2, 3] = 0.27
+    solutions = ik.solve(poses)
+    margin = solutions.reach_margin
+    assert np.array_equal(margin >= -1e-12, solutions.reachable)
+    assert solutions.reachable.any() and not solutions.reachable.all()
+    assert np.max(np.abs(np.diff(margin))) < 0.05

@@ -57,10 +57,14 @@ class IKSolutions:
     Attributes:
         q_rad: Joint positions of every candidate, array (N, S, 6); zeros where unreachable.
         flags: Bit flags per candidate (OUT_OF_LIMITS, UNREACHABLE, *_SINGULAR), (N, S) uint8.
+        reach_margin: How far inside the workspace each pose is, array (N,): the smallest
+            of 1 - |cos| / 1 - |sin| over the sub-problems' arguments on the best branch.
+            >= 0 exactly when reachable, negative (and continuous) outside.
     """
 
     q_rad: np.ndarray
     flags: np.ndarray
+    reach_margin: np.ndarray
 
     @property
     def valid(self) -> np.ndarray:
@@ -98,7 +102,7 @@ def _mul_rx_rz(r, ca, sa, ct, st, out):
 
 @nb.njit(cache=True)
 def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case, q_out,
-               flags_out):
+               flags_out, reach_out):
     # Angles come from atan2 of (sine, cosine) pairs built algebraically: one transcendental
     # call per angle instead of acos/asin followed by cos and sin.
     n_poses = t_ball.shape[0]
@@ -158,8 +162,10 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
             c3arg = (rr - coef_c) / rho
         else:
             c3arg = (ca1 * z - d2 - coef_c) / rho
+        reach_out[n] = 1.0 - abs(c3arg)
         if abs(c3arg) > 1.0 + _REACH_TOL:
             continue
+        best_reach = -np.inf
         elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
         c3arg = min(1.0, max(-1.0, c3arg))
         s3arg = np.sqrt(1.0 - c3arg * c3arg)
@@ -183,7 +189,10 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
             else:
                 norm_f = f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2)
                 arg2 = (rr - a1 * a1 - norm_f) / (2.0 * a1 * rf)
+            branch_reach = min(1.0 - abs(c3arg), 1.0 - abs(arg2))
             if abs(arg2) > 1.0 + _REACH_TOL:
+                best_reach = max(best_reach, branch_reach)
+                reach_out[n] = best_reach
                 continue
             arg2 = min(1.0, max(-1.0, arg2))
             other2 = np.sqrt(1.0 - arg2 * arg2)
@@ -219,6 +228,8 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
                     for j in range(3):
                         m[i, j] = r_b[0, i] * t[0, j] + r_b[1, i] * t[1, j] + r_b[2, i] * t[2, j]
                 c5 = (ca4 * ca5 - m[2, 2]) / (sa4 * sa5)
+                best_reach = max(best_reach, min(branch_reach, 1.0 - abs(c5)))
+                reach_out[n] = best_reach
                 if abs(c5) > 1.0 + _REACH_TOL:
                     continue
                 c5 = min(1.0, max(-1.0, c5))
@@ -345,7 +356,8 @@ class AnalyticIK:
         r = self.robot
         q = np.empty((t.shape[0], self.n_candidates, 6))
         flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
+        reach = np.empty(t.shape[0])
         _ik_kernel(t, self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m,
                    r.mdh_theta_offset_rad, r.position_lower_rad, r.position_upper_rad,
-                   self._nrep, self._case, q, flags)
-        return IKSolutions(q_rad=q, flags=flags)
+                   self._nrep, self._case, q, flags, reach)
+        return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)

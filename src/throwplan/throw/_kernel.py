@@ -1,0 +1,246 @@
+"""Compiled inner loop of the throw model: release state, IK-branch choice, margins.
+
+Called by :meth:`throwplan.throw.model.ThrowProblem.evaluate` after the batched IK; see
+there for the meaning of every output. Column layout of ``margins`` (G = 38 + n_supply):
+position upper 0:6, position lower 6:12, velocity 12:18, acceleration 18:24, jerk 24:30,
+motor current 30:36, supply current 36:36+n_s, conditioning, reach.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from throwplan.dynamics.rnea import rnea_one
+from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE
+from throwplan.kinematics.jacobian import _jacobian_from_frames
+from throwplan.kinematics.mdh import _chain_frames
+from throwplan.throw.spline import spline_state
+
+STATUS_OK = 0
+STATUS_UNREACHABLE = 1
+STATUS_NO_IK_WITHIN_LIMITS = 2
+STATUS_SINGULAR = 3
+
+NOT_EVALUATED = -1.0
+"""Margin given to constraints that cannot be evaluated (the paper's 'high predefined value')."""
+
+_PIVOT_TOL = 1e-13
+
+
+@nb.njit(cache=True, inline="always")
+def _lu_solve_with_condition(jac, rhs, x):
+    """Solve jac x = rhs (6x6) by LU with partial pivoting; return the 1-norm condition.
+
+    Returns inf (and x = 0) when a pivot vanishes.
+    """
+    lu = jac.copy()
+    perm = np.arange(6)
+    norm1 = 0.0
+    for j in range(6):
+        col = 0.0
+        for i in range(6):
+            col += abs(jac[i, j])
+        norm1 = max(norm1, col)
+    for k in range(6):
+        p = k
+        for i in range(k + 1, 6):
+            if abs(lu[i, k]) > abs(lu[p, k]):
+                p = i
+        if abs(lu[p, k]) < _PIVOT_TOL * norm1:
+            x[:] = 0.0
+            return np.inf
+        if p != k:
+            for j in range(6):
+                lu[k, j], lu[p, j] = lu[p, j], lu[k, j]
+            perm[k], perm[p] = perm[p], perm[k]
+        for i in range(k + 1, 6):
+            lu[i, k] /= lu[k, k]
+            for j in range(k + 1, 6):
+                lu[i, j] -= lu[i, k] * lu[k, j]
+    # Columns 0..5 of the inverse give ||J^-1||_1; column 6 is the requested solution.
+    inv_norm1 = 0.0
+    y = np.empty(6)
+    for c in range(7):
+        for i in range(6):
+            b = rhs[perm[i]] if c == 6 else (1.0 if perm[i] == c else 0.0)
+            for j in range(i):
+                b -= lu[i, j] * y[j]
+            y[i] = b
+        for i in range(5, -1, -1):
+            b = y[i]
+            for j in range(i + 1, 6):
+                b -= lu[i, j] * y[j]
+            y[i] = b / lu[i, i]
+        if c == 6:
+            x[:] = y
+        else:
+            col = 0.0
+            for i in range(6):
+                col += abs(y[i])
+            inv_norm1 = max(inv_norm1, col)
+    return norm1 * inv_norm1
+
+
+@nb.njit(cache=True, inline="always")
+def _kinematic_margins(q_r, qd_r, h_a, h_b, lower, upper, vel, acc, jerk, out):
+    """Margins of (2)-(6) into out[0:30]; returns the summed violation."""
+    violation = 0.0
+    for j in range(6):
+        span = upper[j] - lower[j]
+        q0 = q_r[j] - 2.0 * qd_r[j] * h_a / 3.0
+        q1 = q_r[j] + 2.0 * qd_r[j] * h_b / 3.0
+        speed = abs(qd_r[j])
+        out[j] = (upper[j] - max(q0, q1)) / span
+        out[6 + j] = (min(q0, q1) - lower[j]) / span
+        out[12 + j] = 1.0 - speed / vel[j]
+        out[18 + j] = 1.0 - 2.0 * speed / min(h_a, h_b) / acc[j]
+        out[24 + j] = 1.0 - 2.0 * speed / (min(h_a, h_b) ** 2) / jerk[j]
+    for i in range(30):
+        if out[i] < 0.0:
+            violation -= out[i]
+    return violation
+
+
+@nb.njit(cache=True, inline="always")
+def _refined_peak(values, count):
+    """Largest of count uniform samples, refined by a parabola through the top three."""
+    k = 0
+    for i in range(1, count):
+        if values[i] > values[k]:
+            k = i
+    peak = values[k]
+    if 0 < k < count - 1:
+        curvature = values[k - 1] - 2.0 * values[k] + values[k + 1]
+        if curvature < 0.0:
+            slope = values[k + 1] - values[k - 1]
+            peak = values[k] - slope * slope / (8.0 * curvature)
+    return peak
+
+
+@nb.njit(cache=True)
+def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ball, lower, upper,
+                    vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com, inertia,
+                    gravity, kappa_max, n_samples, exact, status, chosen, q_r_out, qd_r_out,
+                    kappa_out, margins, quick_current, peak_current, peak_supply):
+    n_poses, n_cand = flags.shape
+    n_sup = feeds.shape[0]
+    g_cond = 36 + n_sup
+    g_reach = g_cond + 1
+    frames = np.empty((6, 4, 4))
+    jac = np.empty((6, 6))
+    rhs = np.empty(6)
+    qd_c = np.empty(6)
+    best_qd = np.empty(6)
+    tau = np.empty(6)
+    zeros6 = np.zeros(6)
+    kin = np.empty(30)
+    samples = np.empty((n_sup + 6, n_samples))
+    for n in range(n_poses):
+        h_s = h[n, 6]
+        h_b = h[n, 7] * h_s
+        h_a = h_s - h_b
+        omega = h[n, 4]
+        for i in range(3):
+            rhs[i] = v0[n, i]
+            rhs[3 + i] = omega * z_rf[n, i]
+        margins[n, :] = NOT_EVALUATED
+        margins[n, g_reach] = reach[n]
+        quick_current[n, :] = 0.0
+        peak_current[n, :] = 0.0
+        peak_supply[n, :] = 0.0
+        q_r_out[n, :] = 0.0
+        qd_r_out[n, :] = 0.0
+        kappa_out[n] = np.inf
+        chosen[n] = -1
+        status[n] = STATUS_UNREACHABLE
+        best_score = np.inf
+        best_kappa = np.inf
+        for s in range(n_cand):
+            if flags[n, s] & UNREACHABLE:
+                continue
+            q = q_cand[n, s]
+            _chain_frames(q, alpha, a, d, offset, frames)
+            _jacobian_from_frames(frames, t_ball, jac)
+            kappa = _lu_solve_with_condition(jac, rhs, qd_c)
+            if not kappa <= kappa_max:
+                score = 3e6 + min(kappa / kappa_max, 1e6)
+            else:
+                violation = _kinematic_margins(q, qd_c, h_a, h_b, lower, upper, vel, acc, jerk, kin)
+                rnea_one(q, qd_c, zeros6, alpha, a, d, offset, mass, com, inertia, gravity, tau)
+                ratio = 0.0
+                for j in range(6):
+                    ratio = max(ratio, (k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j])) / c_max[j])
+                for k in range(n_sup):
+                    total = 0.0
+                    for j in range(6):
+                        if feeds[k, j]:
+                            total += k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j])
+                    ratio = max(ratio, total / c_supply[k])
+                if flags[n, s] & OUT_OF_LIMITS:
+                    score = 2e6 + 1e3 * violation + ratio
+                elif violation > 0.0:
+                    score = 1e6 + 1e3 * violation + ratio
+                else:
+                    score = ratio
+            if score < best_score:
+                best_score = score
+                best_kappa = kappa
+                chosen[n] = s
+                best_qd[:] = qd_c
+        if chosen[n] < 0:
+            continue
+        s = chosen[n]
+        q = q_cand[n, s]
+        q_r_out[n, :] = q
+        kappa_out[n] = best_kappa
+        margins[n, g_cond] = 1.0 - best_kappa / kappa_max if best_kappa < np.inf else -1e6
+        if not best_kappa <= kappa_max:
+            status[n] = STATUS_SINGULAR
+            continue
+        status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
+        qd_r_out[n, :] = best_qd
+        _kinematic_margins(q, best_qd, h_a, h_b, lower, upper, vel, acc, jerk, kin)
+        margins[n, 0:30] = kin
+        # The paper's quick check: the state at h_a, where qdd = 0 exactly.
+        rnea_one(q, best_qd, zeros6, alpha, a, d, offset, mass, com, inertia, gravity, tau)
+        for j in range(6):
+            quick_current[n, j] = k_b[j] * abs(best_qd[j]) + k_m[j] * abs(tau[j])
+        for k in range(n_sup):
+            total = 0.0
+            for j in range(6):
+                if feeds[k, j]:
+                    total += quick_current[n, j]
+            quick_current[n, 6 + k] = total
+        if not exact:
+            peak_current[n, :] = quick_current[n, 0:6]
+            peak_supply[n, :] = quick_current[n, 6:]
+        else:
+            qs = np.empty(6)
+            qds = np.empty(6)
+            qdds = np.empty(6)
+            for segment in range(2):
+                for i in range(n_samples):
+                    frac = i / (n_samples - 1)
+                    # Segment a covers [0, h_a], b covers [h_a, H_s]; they agree at h_a.
+                    t = h_a * frac if segment == 0 else h_a + h_b * frac
+                    for j in range(6):
+                        qs[j], qds[j], qdds[j], _ = spline_state(t, q[j], best_qd[j], h_a, h_b)
+                    rnea_one(qs, qds, qdds, alpha, a, d, offset, mass, com, inertia, gravity, tau)
+                    for j in range(6):
+                        samples[j, i] = k_b[j] * abs(qds[j]) + k_m[j] * abs(tau[j])
+                    for k in range(n_sup):
+                        total = 0.0
+                        for j in range(6):
+                            if feeds[k, j]:
+                                total += samples[j, i]
+                        samples[6 + k, i] = total
+                for j in range(6):
+                    peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
+                for k in range(n_sup):
+                    peak_supply[n, k] = max(peak_supply[n, k],
+                                            _refined_peak(samples[6 + k], n_samples))
+        for j in range(6):
+            margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
+        for k in range(n_sup):
+            margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]

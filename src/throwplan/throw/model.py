@@ -1,0 +1,288 @@
+"""The throw model: J(h) and U(h) of Section IV for a batch of release vectors.
+
+Build the problem once (:class:`ThrowProblem`: robot, target, weights, options), then
+evaluate batches of h (N, 8). For each h:
+
+1. p0 from the spherical coordinates, v0 = (p_tr - p0) / F_l - g F_l / 2, and the release
+   frame (:mod:`throwplan.throw.release`);
+2. every IK branch of the ball pose RF at p0 within the joint limits;
+3. for each branch qd_r = J(q_r)^-1 [v0; omega z_RF], rejecting branches whose Jacobian
+   1-norm condition number exceeds ``condition_number_max`` (the hand is commanded in m/s
+   and rad/s, so the number is in those units);
+4. the branch chosen as the paper's step 3 does, lowest peak current (the quick check at
+   h_a, for speed), among branches that also satisfy (2)-(6) when any does;
+5. the two-segment spline and the normalised margins of (2)-(8) (>= 0 satisfied);
+6. the objective k_T H_s + k_B d_r + k_J sum_j int jerk_j^2, in closed form.
+
+Motor and supply currents I_j = K_B |qd_j| + K_M |tau_j| (eq. (9)) are checked two ways:
+the paper's quick check (tau at h_a with qdd = 0, the exact state there) and the maximum
+over the whole motion, sampled on ``current_samples_per_segment`` uniform instants per
+segment and refined by a parabola through the top three samples (16 per segment by
+default: within 0.5 % of a 3001-point grid on every candidate that respects the velocity
+and acceleration limits, the only ones whose feasibility the currents can decide; see
+tests/throw/test_model.py). Feasibility uses the whole-motion maximum unless
+``current_check="quick"`` is asked for.
+
+Failed evaluations never return NaN or inf: an unreachable release pose gets the
+continuous reach margin (negative), -1 ("not evaluated") for every other margin and an
+objective raised by ``failure_penalty``; a pose reachable only outside the joint limits
+is evaluated on its least-violating branch, so its margins keep pointing back.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from throwplan._arrays import as_batch
+from throwplan.dynamics.rnea import GRAVITY_M_S2, dynamics_arrays
+from throwplan.errors import InputError
+from throwplan.kinematics.ik import AnalyticIK
+from throwplan.robot import Robot
+from throwplan.throw import _kernel
+from throwplan.throw.release import (
+    ReleaseBounds,
+    check_h,
+    release_frame,
+    release_point,
+    release_velocity,
+)
+from throwplan.throw.spline import TwoSegmentSpline
+
+PER_JOINT_GROUPS = ("position_upper", "position_lower", "velocity", "acceleration", "jerk",
+                    "motor_current")
+"""Margin groups with one column per joint, in the order of U(h)."""
+
+STATUS_NAMES = {
+    _kernel.STATUS_OK: "ok",
+    _kernel.STATUS_UNREACHABLE: "unreachable",
+    _kernel.STATUS_NO_IK_WITHIN_LIMITS: "no_ik_within_limits",
+    _kernel.STATUS_SINGULAR: "singular",
+}
+
+
+@dataclass(frozen=True)
+class ObjectiveWeights:
+    """k_T, k_B, k_J of objective (1); defaults are the paper's."""
+
+    k_time: float = 15.0
+    k_deceleration: float = 20.0
+    k_jerk: float = 0.01
+
+    def __post_init__(self) -> None:
+        for name in ("k_time", "k_deceleration", "k_jerk"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise InputError(f"weight {name} = {value!r}; it must be a finite number >= 0")
+
+
+@dataclass(frozen=True)
+class ThrowModelOptions:
+    """Numerical options of the throw model.
+
+    Attributes:
+        condition_number_max: Largest admissible 1-norm condition number of J(q_r).
+        current_check: "exact" (whole-motion maximum decides) or "quick" (h_a only).
+        current_samples_per_segment: Uniform samples per spline segment for the maximum.
+        failure_penalty: Added to J(h) when the release pose is unreachable or singular.
+    """
+
+    condition_number_max: float = 1e3
+    current_check: Literal["exact", "quick"] = "exact"
+    current_samples_per_segment: int = 16
+    failure_penalty: float = 1e3
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.condition_number_max) and self.condition_number_max > 1.0):
+            raise InputError(
+                f"condition_number_max = {self.condition_number_max}; it must be finite and > 1"
+            )
+        if self.current_check not in ("exact", "quick"):
+            raise InputError(f"current_check = {self.current_check!r}; allowed: 'exact', 'quick'")
+        if not (isinstance(self.current_samples_per_segment, int)
+                and self.current_samples_per_segment >= 3):
+            raise InputError(
+                f"current_samples_per_segment = {self.current_samples_per_segment!r}; "
+                "it must be an integer >= 3"
+            )
+        if not (math.isfinite(self.failure_penalty) and self.failure_penalty >= 0.0):
+            raise InputError(f"failure_penalty = {self.failure_penalty}; it must be finite, >= 0")
+
+
+@dataclass(frozen=True)
+class ThrowEvaluation:
+    """J(h), U(h) and the release state of a batch of N release vectors.
+
+    Attributes:
+        h: The evaluated release vectors, array (N, 8).
+        status: Per-candidate status code (see ``STATUS_NAMES``), int8 (N,).
+        objective: J(h), array (N,).
+        objective_time: k_T H_s, (N,).
+        objective_deceleration: k_B d_r, (N,).
+        objective_jerk: k_J sum_j int jerk^2, (N,).
+        margins: Normalised signed margins by group (>= 0 satisfied): per-joint groups
+            (N, 6), ``supply_current`` (N, n_supplies), ``conditioning`` and ``reach`` (N,).
+        quick_margins: ``motor_current`` (N, 6) and ``supply_current`` (N, n) from the
+            paper's check at h_a.
+        q_release_rad: q_r, (N, 6) (zeros when unreachable).
+        qd_release_rad_s: qd_r, (N, 6) (zeros when unreachable or singular).
+        ball_position_m: p0, (N, 3).
+        ball_velocity_m_s: v0, (N, 3).
+        release_rotation: Columns x, y, z of RF in the world, (N, 3, 3).
+        condition_number: 1-norm condition number of J(q_r), (N,) (inf when unreachable).
+        branch: Index of the chosen IK candidate, (N,) (-1 when unreachable).
+        n_valid_ik: IK candidates within limits, (N,).
+        peak_motor_current_a: Peak current per motor (whole motion or quick), (N, 6).
+        peak_supply_current_a: Peak current per supply, (N, n).
+        quick_motor_current_a: Motor currents at h_a (the paper's check), (N, 6).
+        quick_supply_current_a: Supply currents at h_a, (N, n).
+    """
+
+    h: np.ndarray
+    status: np.ndarray
+    objective: np.ndarray
+    objective_time: np.ndarray
+    objective_deceleration: np.ndarray
+    objective_jerk: np.ndarray
+    margins: dict[str, np.ndarray]
+    quick_margins: dict[str, np.ndarray]
+    q_release_rad: np.ndarray
+    qd_release_rad_s: np.ndarray
+    ball_position_m: np.ndarray
+    ball_velocity_m_s: np.ndarray
+    release_rotation: np.ndarray
+    condition_number: np.ndarray
+    branch: np.ndarray
+    n_valid_ik: np.ndarray
+    peak_motor_current_a: np.ndarray
+    peak_supply_current_a: np.ndarray
+    quick_motor_current_a: np.ndarray
+    quick_supply_current_a: np.ndarray
+    constraint_matrix: np.ndarray = field(repr=False)
+
+    @property
+    def constraints(self) -> np.ndarray:
+        """U(h): every margin as one row per candidate, array (N, 38 + n_supplies)."""
+        return self.constraint_matrix
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """Status ok and every margin >= 0, bool (N,)."""
+        return (self.status == _kernel.STATUS_OK) & np.all(self.constraint_matrix >= 0.0, axis=1)
+
+    @property
+    def status_names(self) -> list[str]:
+        return [STATUS_NAMES[int(s)] for s in self.status]
+
+    def spline(self) -> TwoSegmentSpline:
+        """The joint splines of the chosen branches."""
+        h_s = self.h[:, 6]
+        h_b = self.h[:, 7] * h_s
+        return TwoSegmentSpline(self.q_release_rad, self.qd_release_rad_s, h_s - h_b, h_b)
+
+    def worst_margins(self, k: int = 0) -> dict[str, float]:
+        """Smallest margin of each group for candidate k."""
+        return {name: float(np.min(values[k])) for name, values in self.margins.items()}
+
+
+class ThrowProblem:
+    """A throw task: robot, target and weights; evaluates J and U on batches of h.
+
+    Args:
+        robot: The arm.
+        target_m: Target point p_tr in the base frame, (3,).
+        weights: Objective weights (paper's defaults).
+        bounds: Box bounds on h (paper's defaults); used by the planner, not enforced here.
+        options: Numerical options.
+        gravity_m_s2: Gravity in the base frame.
+    """
+
+    def __init__(self, robot: Robot, target_m, weights: ObjectiveWeights | None = None,
+                 bounds: ReleaseBounds | None = None, options: ThrowModelOptions | None = None,
+                 gravity_m_s2=GRAVITY_M_S2):
+        target, _ = as_batch(target_m, (3,), "target_m")
+        if target.shape[0] != 1:
+            raise InputError(f"target_m must be one point (3,), got shape {np.shape(target_m)}")
+        gravity, _ = as_batch(gravity_m_s2, (3,), "gravity_m_s2")
+        self.robot = robot
+        self.target_m = target[0]
+        self.gravity_m_s2 = gravity[0]
+        self.weights = weights or ObjectiveWeights()
+        self.bounds = bounds or ReleaseBounds()
+        self.options = options or ThrowModelOptions()
+        self.ik = AnalyticIK(robot)
+        self.n_supplies = robot.supply_current_limit_a.shape[0]
+        self.constraint_names = tuple(
+            [f"{g}[{j + 1}]" for g in PER_JOINT_GROUPS for j in range(6)]
+            + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
+            + ["conditioning", "reach"]
+        )
+
+    def evaluate(self, h) -> ThrowEvaluation:
+        """J(h) and U(h) for h of shape (8,) or (N, 8); always a batch result (N >= 1)."""
+        batch, _ = check_h(h)
+        n = batch.shape[0]
+        robot, options, weights = self.robot, self.options, self.weights
+        p0 = release_point(robot.release_centre_m, batch)
+        v0 = release_velocity(p0, self.target_m, batch[:, 5], self.gravity_m_s2)
+        rotation = release_frame(v0, batch[:, 3])
+        pose = np.zeros((n, 4, 4))
+        pose[:, :3, :3] = rotation
+        pose[:, :3, 3] = p0
+        pose[:, 3, 3] = 1.0
+        ik = self.ik.solve(pose)
+        n_sup = self.n_supplies
+        width = 38 + n_sup
+        status = np.empty(n, dtype=np.int8)
+        chosen = np.empty(n, dtype=np.int64)
+        q_r = np.empty((n, 6))
+        qd_r = np.empty((n, 6))
+        kappa = np.empty(n)
+        margins = np.empty((n, width))
+        quick = np.empty((n, 6 + n_sup))
+        peak = np.empty((n, 6))
+        peak_supply = np.empty((n, n_sup))
+        alpha, a, d, offset, mass, com, inertia = dynamics_arrays(robot)
+        _kernel.evaluate_kernel(
+            batch, v0, np.ascontiguousarray(rotation[:, :, 2]), ik.q_rad, ik.flags,
+            ik.reach_margin, alpha, a, d, offset, robot.transform_ball_to_flange,
+            robot.position_lower_rad, robot.position_upper_rad, robot.velocity_limit_rad_s,
+            robot.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
+            robot.k_m_a_per_nm, robot.motor_current_limit_a, robot.supply_feeds_motor,
+            robot.supply_current_limit_a, mass, com, inertia, self.gravity_m_s2,
+            options.condition_number_max, options.current_samples_per_segment,
+            options.current_check == "exact", status, chosen, q_r, qd_r, kappa, margins, quick,
+            peak, peak_supply)
+        h_s = batch[:, 6]
+        h_b = batch[:, 7] * h_s
+        h_a = h_s - h_b
+        jerk_integral = 4.0 * np.sum(qd_r**2, axis=1) * (1.0 / h_a**3 + 1.0 / h_b**3)
+        failed = (status == _kernel.STATUS_UNREACHABLE) | (status == _kernel.STATUS_SINGULAR)
+        j_time = weights.k_time * h_s
+        j_dec = weights.k_deceleration * batch[:, 7]
+        j_jerk = weights.k_jerk * jerk_integral
+        objective = j_time + j_dec + j_jerk + np.where(failed, options.failure_penalty, 0.0)
+        groups = {name: margins[:, 6 * i:6 * i + 6] for i, name in enumerate(PER_JOINT_GROUPS)}
+        groups["supply_current"] = margins[:, 36:36 + n_sup]
+        groups["conditioning"] = margins[:, 36 + n_sup]
+        groups["reach"] = margins[:, 37 + n_sup]
+        quick_margins = {
+            "motor_current": 1.0 - quick[:, :6] / robot.motor_current_limit_a,
+            "supply_current": 1.0 - quick[:, 6:] / robot.supply_current_limit_a,
+        }
+        evaluated = status != _kernel.STATUS_UNREACHABLE
+        for values in quick_margins.values():
+            values[~evaluated | (status == _kernel.STATUS_SINGULAR)] = _kernel.NOT_EVALUATED
+        return ThrowEvaluation(
+            h=batch, status=status, objective=objective, objective_time=j_time,
+            objective_deceleration=j_dec, objective_jerk=j_jerk, margins=groups,
+            quick_margins=quick_margins, q_release_rad=q_r, qd_release_rad_s=qd_r,
+            ball_position_m=p0, ball_velocity_m_s=v0, release_rotation=rotation,
+            condition_number=kappa, branch=chosen, n_valid_ik=ik.n_valid,
+            peak_motor_current_a=peak, peak_supply_current_a=peak_supply,
+            quick_motor_current_a=quick[:, :6], quick_supply_current_a=quick[:, 6:],
+            constraint_matrix=margins,
+        )

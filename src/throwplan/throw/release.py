@@ -1,0 +1,174 @@
+"""The release vector h and the ballistic release state it defines (Section IV, steps 1-2).
+
+h = [theta, phi, r, gamma, omega, F_l, H_s, d_r]:
+
+* (theta, phi, r): the release point p0 in spherical coordinates about the robot's
+  release centre: theta azimuth from +x towards +y, phi elevation above the xy plane,
+  r the radius. World frame = robot base frame, z up.
+* gamma, omega: orientation and spin of the release frame about its z axis (see
+  :func:`release_frame`).
+* F_l: flight time from p0 to the target; H_s: duration of the whole motion; d_r: the
+  deceleration ratio, h_b = d_r H_s. The paper's objective writes this term "b_r"; we
+  read it as d_r, the ratio that k_B rewards being small ("slowly accelerating but fast
+  decelerating").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from throwplan._arrays import as_batch
+from throwplan.errors import InputError
+
+H_NAMES = (
+    "theta_rad",
+    "phi_rad",
+    "radius_m",
+    "gamma_rad",
+    "omega_rad_s",
+    "flight_time_s",
+    "duration_s",
+    "deceleration_ratio",
+)
+"""Names of the eight components of h, in order."""
+
+PAPER_H_LOWER = np.array([-math.pi / 2, -math.pi / 2.5, 0.5, -math.pi, -math.pi / 2, 0.3, 0.2, 0.04])
+PAPER_H_UPPER = np.array([math.pi / 2, math.pi / 2, 1.0, math.pi, math.pi / 2, 3.0, 2.0, 0.4])
+for _bound in (PAPER_H_LOWER, PAPER_H_UPPER):
+    _bound.setflags(write=False)
+
+VERTICAL_TOL = 1e-9
+"""|v_hat x e_z| below which the release velocity counts as vertical (fallback z_RF = +y)."""
+
+
+@dataclass(frozen=True)
+class ReleaseVector:
+    """One h with named fields (SI units, radians)."""
+
+    theta_rad: float
+    phi_rad: float
+    radius_m: float
+    gamma_rad: float
+    omega_rad_s: float
+    flight_time_s: float
+    duration_s: float
+    deceleration_ratio: float
+
+    @classmethod
+    def from_array(cls, h: np.ndarray) -> ReleaseVector:
+        values = np.asarray(h, dtype=float).reshape(-1)
+        if values.shape != (8,):
+            raise InputError(f"h must have 8 components {H_NAMES}, got shape {np.shape(h)}")
+        return cls(*(float(v) for v in values))
+
+    def as_array(self) -> np.ndarray:
+        return np.array([getattr(self, name) for name in H_NAMES])
+
+    def as_dict(self) -> dict[str, float]:
+        return {name: getattr(self, name) for name in H_NAMES}
+
+
+@dataclass(frozen=True)
+class ReleaseBounds:
+    """Box bounds on h; defaults are the paper's (Section VI.A)."""
+
+    lower: np.ndarray = field(default_factory=lambda: PAPER_H_LOWER.copy())
+    upper: np.ndarray = field(default_factory=lambda: PAPER_H_UPPER.copy())
+
+    def __post_init__(self) -> None:
+        lower = np.asarray(self.lower, dtype=float)
+        upper = np.asarray(self.upper, dtype=float)
+        if lower.shape != (8,) or upper.shape != (8,):
+            raise InputError(f"bounds must have 8 components {H_NAMES}")
+        for i, name in enumerate(H_NAMES):
+            if not (math.isfinite(lower[i]) and math.isfinite(upper[i]) and lower[i] < upper[i]):
+                raise InputError(
+                    f"bounds on {name}: lower {lower[i]} must be finite and below upper {upper[i]}"
+                )
+        for name, lo, allowed in (("radius_m", 0.0, "> 0"), ("flight_time_s", 0.0, "> 0"),
+                                  ("duration_s", 0.0, "> 0"), ("deceleration_ratio", 0.0, "in (0, 1)")):
+            i = H_NAMES.index(name)
+            if lower[i] <= lo:
+                raise InputError(f"lower bound on {name} is {lower[i]}; it must be {allowed}")
+        i = H_NAMES.index("deceleration_ratio")
+        if upper[i] >= 1.0:
+            raise InputError(f"upper bound on deceleration_ratio is {upper[i]}; it must be < 1")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+
+
+def check_h(h: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Validate a batch of h: finite, positive times and radius, 0 < d_r < 1.
+
+    Returns:
+        (h as (N, 8), whether a single h was given).
+    """
+    batch, single = as_batch(h, (8,), "h")
+    for name, bad, allowed in (
+        ("radius_m", batch[:, 2] <= 0.0, "> 0"),
+        ("flight_time_s", batch[:, 5] <= 0.0, "> 0"),
+        ("duration_s", batch[:, 6] <= 0.0, "> 0"),
+        ("deceleration_ratio", (batch[:, 7] <= 0.0) | (batch[:, 7] >= 1.0), "in (0, 1)"),
+    ):
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            value = batch[k, H_NAMES.index(name)]
+            raise InputError(f"h[{k}].{name} = {value}; it must be {allowed}")
+    return batch, single
+
+
+def release_point(centre_m: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """p0 = centre + r [cos(phi) cos(theta), cos(phi) sin(theta), sin(phi)], array (N, 3)."""
+    theta, phi, radius = h[:, 0], h[:, 1], h[:, 2]
+    cphi = np.cos(phi)
+    offset = np.stack([cphi * np.cos(theta), cphi * np.sin(theta), np.sin(phi)], axis=1)
+    return np.asarray(centre_m)[None, :] + radius[:, None] * offset
+
+
+def release_velocity(p0_m: np.ndarray, target_m: np.ndarray, flight_time_s: np.ndarray,
+                     gravity_m_s2: np.ndarray) -> np.ndarray:
+    """Ballistic release velocity v0 = (p_tr - p0) / F_l - g F_l / 2, array (N, 3).
+
+    g is the gravity vector (pointing down), so for g = [0, 0, -9.81] the vertical
+    component gains +9.81 F_l / 2: the ball then passes p_tr at t = F_l.
+    """
+    fl = np.asarray(flight_time_s)[:, None]
+    return (np.asarray(target_m)[None, :] - p0_m) / fl - np.asarray(gravity_m_s2)[None, :] * fl / 2.0
+
+
+def ballistic_position(p0_m: np.ndarray, v0_m_s: np.ndarray, t_s: np.ndarray,
+                       gravity_m_s2: np.ndarray) -> np.ndarray:
+    """Drag-free ball position p0 + v0 t + g t^2 / 2, array (N, 3) for t of shape (N,)."""
+    t = np.asarray(t_s)[:, None]
+    return p0_m + v0_m_s * t + np.asarray(gravity_m_s2)[None, :] * t * t / 2.0
+
+
+def release_frame(v0_m_s: np.ndarray, gamma_rad: np.ndarray) -> np.ndarray:
+    """Rotation of the release frame RF in the world, columns [x_RF, y_RF, z_RF], (N, 3, 3).
+
+    z_RF = unit(v_hat x e_z) is horizontal and perpendicular to v0; when v0 is vertical
+    (|v_hat x e_z| < VERTICAL_TOL) z_RF = +y of the base frame. x_RF is v_hat turned by
+    gamma about z_RF, y_RF = z_RF x x_RF. At release the ball frame equals RF and the hand
+    spins at omega about z_RF.
+    """
+    speed = np.linalg.norm(v0_m_s, axis=1)
+    if np.any(speed <= 0.0):
+        raise InputError("release velocity is zero: the release point coincides with the target")
+    v_hat = v0_m_s / speed[:, None]
+    z = np.stack([v_hat[:, 1], -v_hat[:, 0], np.zeros(len(v_hat))], axis=1)  # v_hat x e_z
+    norm = np.linalg.norm(z, axis=1)
+    vertical = norm < VERTICAL_TOL
+    z[vertical] = [0.0, 1.0, 0.0]
+    norm[vertical] = 1.0
+    z /= norm[:, None]
+    # v_hat is perpendicular to z (or made so in the vertical fallback), so Rodrigues
+    # reduces to x = cos(gamma) v_hat + sin(gamma) (z x v_hat).
+    v_perp = v_hat - np.sum(v_hat * z, axis=1)[:, None] * z
+    v_perp /= np.linalg.norm(v_perp, axis=1)[:, None]
+    c, s = np.cos(gamma_rad)[:, None], np.sin(gamma_rad)[:, None]
+    x = c * v_perp + s * np.cross(z, v_perp)
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=2)
