@@ -162,7 +162,7 @@ def _branch_score(robot, pin_robot, h, q, v0, z):
     ratio = max(np.max(current / robot.motor_current_limit_a),
                 np.max(supply / robot.supply_current_limit_a))
     violation = -np.sum(np.minimum(kinematic, 0.0))
-    return (1, violation, ratio) if violation > 0 else (0, 0.0, ratio)
+    return (1, violation, 0.0) if violation > 0 else (0, 0.0, ratio)
 
 
 def test_branch_choice_prefers_admissible_then_lowest_current(robot, pin_robot, problem,

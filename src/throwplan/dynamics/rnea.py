@@ -12,29 +12,39 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import InputError
+from throwplan.kinematics.mdh import mdh_arrays
 from throwplan.robot import Robot
 
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 """Gravity in the base (world) frame: z up."""
 
 
+@nb.njit(cache=True)
+def rnea_workspace():
+    """Scratch memory for :func:`rnea_one`, allocated once per batch."""
+    return np.empty((6, 3, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((3, 3))
+
+
 @nb.njit(cache=True, inline="always")
-def rnea_one(q, qd, qdd, alpha, a, d, offset, mass, com, inertia, gravity, tau):
-    """Joint torques for one state, written into tau (6,). All arrays per the module doc."""
-    rot = np.empty((6, 3, 3))  # R_{i-1,i}
-    pos = np.empty((6, 3))  # origin of frame i in frame i-1
+def rnea_one(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity, tau,
+             work):
+    """Joint torques for one state, written into tau (6,). All arrays per the module doc.
+
+    ``work`` comes from :func:`rnea_workspace`; the hot loops call this millions of times.
+    """
+    rot, pos, force, moment, vectors = work  # R_{i-1,i}; origin of frame i in frame i-1
     for i in range(6):
         ct, st = np.cos(q[i] + offset[i]), np.sin(q[i] + offset[i])
-        ca, sa = np.cos(alpha[i]), np.sin(alpha[i])
+        ca, sa = cos_alpha[i], sin_alpha[i]
         rot[i, 0, 0], rot[i, 0, 1], rot[i, 0, 2] = ct, -st, 0.0
         rot[i, 1, 0], rot[i, 1, 1], rot[i, 1, 2] = st * ca, ct * ca, -sa
         rot[i, 2, 0], rot[i, 2, 1], rot[i, 2, 2] = st * sa, ct * sa, ca
         pos[i, 0], pos[i, 1], pos[i, 2] = a[i], -sa * d[i], ca * d[i]
-    force = np.empty((6, 3))
-    moment = np.empty((6, 3))
-    w = np.zeros(3)
-    wd = np.zeros(3)
-    vd = -gravity.copy()
+    w, wd, vd = vectors[0], vectors[1], vectors[2]
+    for i in range(3):
+        w[i] = 0.0
+        wd[i] = 0.0
+        vd[i] = -gravity[i]
     for i in range(6):
         r = rot[i]
         p = pos[i]
@@ -106,15 +116,17 @@ def rnea_one(q, qd, qdd, alpha, a, d, offset, mass, com, inertia, gravity, tau):
 
 
 @nb.njit(cache=True)
-def _rnea_kernel(q, qd, qdd, alpha, a, d, offset, mass, com, inertia, gravity, out):
+def _rnea_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity,
+                 out):
+    work = rnea_workspace()
     for n in range(q.shape[0]):
-        rnea_one(q[n], qd[n], qdd[n], alpha, a, d, offset, mass, com, inertia, gravity, out[n])
+        rnea_one(q[n], qd[n], qdd[n], cos_alpha, sin_alpha, a, d, offset, mass, com, inertia,
+                 gravity, out[n], work)
 
 
 def dynamics_arrays(robot: Robot) -> tuple[np.ndarray, ...]:
-    """The arrays the compiled kernels take: MDH columns then mass, com, inertia."""
-    return (robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m, robot.mdh_theta_offset_rad,
-            robot.link_mass_kg, robot.link_com_m, robot.link_inertia_kg_m2)
+    """The arrays the compiled kernels take: :func:`mdh_arrays`, then mass, com, inertia."""
+    return (*mdh_arrays(robot), robot.link_mass_kg, robot.link_com_m, robot.link_inertia_kg_m2)
 
 
 def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRAVITY_M_S2):

@@ -32,18 +32,18 @@ def _jacobian_from_frames(frames, t_ball, jac):
 
 
 @nb.njit(cache=True)
-def _jacobian_kernel(q, alpha, a, d, offset, t_ball, out):
+def _jacobian_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
     frames = np.empty((6, 4, 4))
     for n in range(q.shape[0]):
-        _chain_frames(q[n], alpha, a, d, offset, frames)
+        _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
         _jacobian_from_frames(frames, t_ball, out[n])
 
 
 @nb.njit(cache=True)
-def _pose_and_jacobian_kernel(q, alpha, a, d, offset, t_ball, pose, jac):
+def _pose_and_jacobian_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, pose, jac):
     frames = np.empty((6, 4, 4))
     for n in range(q.shape[0]):
-        _chain_frames(q[n], alpha, a, d, offset, frames)
+        _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
         pose[n] = frames[5] @ t_ball
         _jacobian_from_frames(frames, t_ball, jac[n])
 

@@ -16,7 +16,7 @@ from throwplan.robot import Robot
 
 
 @nb.njit(cache=True, inline="always")
-def _chain_frames(q, alpha, a, d, offset, out):
+def _chain_frames(q, cos_alpha, sin_alpha, a, d, offset, out):
     """Write frames 1..6 in the base frame for one configuration into out (6, 4, 4)."""
     r00, r01, r02 = 1.0, 0.0, 0.0
     r10, r11, r12 = 0.0, 1.0, 0.0
@@ -25,8 +25,8 @@ def _chain_frames(q, alpha, a, d, offset, out):
     for i in range(6):
         ct = np.cos(q[i] + offset[i])
         st = np.sin(q[i] + offset[i])
-        ca = np.cos(alpha[i])
-        sa = np.sin(alpha[i])
+        ca = cos_alpha[i]
+        sa = sin_alpha[i]
         # Local transform rows: [ct, -st, 0, a], [st ca, ct ca, -sa, -sa d], [st sa, ct sa, ca, ca d]
         l00, l01, l02, l03 = ct, -st, 0.0, a[i]
         l10, l11, l12, l13 = st * ca, ct * ca, -sa, -sa * d[i]
@@ -54,22 +54,27 @@ def _chain_frames(q, alpha, a, d, offset, out):
 
 
 @nb.njit(cache=True)
-def _fk_kernel(q, alpha, a, d, offset, frames):
+def _fk_kernel(q, cos_alpha, sin_alpha, a, d, offset, frames):
     for n in range(q.shape[0]):
-        _chain_frames(q[n], alpha, a, d, offset, frames[n])
+        _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames[n])
 
 
 @nb.njit(cache=True)
-def _ball_kernel(q, alpha, a, d, offset, t_ball, out):
+def _ball_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
     frames = np.empty((6, 4, 4))
     for n in range(q.shape[0]):
-        _chain_frames(q[n], alpha, a, d, offset, frames)
+        _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
         out[n] = frames[5] @ t_ball
 
 
-def mdh_arrays(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The MDH columns (alpha, a, d, offset) as the compiled kernels take them."""
-    return robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m, robot.mdh_theta_offset_rad
+def mdh_arrays(robot: Robot) -> tuple[np.ndarray, ...]:
+    """The MDH columns as the compiled kernels take them: cos(alpha), sin(alpha), a, d, offset.
+
+    The twist cosines and sines are constants of the arm; the hot loops take them
+    precomputed instead of calling cos and sin on them per configuration.
+    """
+    return (np.cos(robot.mdh_alpha_rad), np.sin(robot.mdh_alpha_rad), robot.mdh_a_m,
+            robot.mdh_d_m, robot.mdh_theta_offset_rad)
 
 
 def link_frames(robot: Robot, q_rad: np.ndarray) -> np.ndarray:

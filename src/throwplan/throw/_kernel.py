@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from throwplan.dynamics.rnea import rnea_one
+from throwplan.dynamics.rnea import rnea_one, rnea_workspace
 from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE
 from throwplan.kinematics.jacobian import _jacobian_from_frames
 from throwplan.kinematics.mdh import _chain_frames
@@ -29,13 +29,15 @@ _PIVOT_TOL = 1e-13
 
 
 @nb.njit(cache=True, inline="always")
-def _lu_solve_with_condition(jac, rhs, x):
+def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
     """Solve jac x = rhs (6x6) by LU with partial pivoting; return the 1-norm condition.
 
-    Returns inf (and x = 0) when a pivot vanishes.
+    lu (6, 6), perm (6,) int and y (6,) are scratch. Returns inf (and x = 0) when a pivot
+    vanishes.
     """
-    lu = jac.copy()
-    perm = np.arange(6)
+    lu[:, :] = jac
+    for i in range(6):
+        perm[i] = i
     norm1 = 0.0
     for j in range(6):
         col = 0.0
@@ -60,7 +62,6 @@ def _lu_solve_with_condition(jac, rhs, x):
                 lu[i, j] -= lu[i, k] * lu[k, j]
     # Columns 0..5 of the inverse give ||J^-1||_1; column 6 is the requested solution.
     inv_norm1 = 0.0
-    y = np.empty(6)
     for c in range(7):
         for i in range(6):
             b = rhs[perm[i]] if c == 6 else (1.0 if perm[i] == c else 0.0)
@@ -119,7 +120,7 @@ def _refined_peak(values, count):
 
 
 @nb.njit(cache=True)
-def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ball, lower, upper,
+def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_ball, lower, upper,
                     vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com, inertia,
                     gravity, kappa_max, n_samples, exact, status, chosen, q_r_out, qd_r_out,
                     kappa_out, margins, quick_current, peak_current, peak_supply):
@@ -136,6 +137,13 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ba
     zeros6 = np.zeros(6)
     kin = np.empty(30)
     samples = np.empty((n_sup + 6, n_samples))
+    work = rnea_workspace()
+    lu = np.empty((6, 6))
+    perm = np.empty(6, dtype=np.int64)
+    y = np.empty(6)
+    qs = np.empty(6)
+    qds = np.empty(6)
+    qdds = np.empty(6)
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s
@@ -156,38 +164,48 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ba
         status[n] = STATUS_UNREACHABLE
         best_score = np.inf
         best_kappa = np.inf
-        for s in range(n_cand):
-            if flags[n, s] & UNREACHABLE:
-                continue
-            q = q_cand[n, s]
-            _chain_frames(q, alpha, a, d, offset, frames)
-            _jacobian_from_frames(frames, t_ball, jac)
-            kappa = _lu_solve_with_condition(jac, rhs, qd_c)
-            if not kappa <= kappa_max:
-                score = 3e6 + min(kappa / kappa_max, 1e6)
-            else:
-                violation = _kinematic_margins(q, qd_c, h_a, h_b, lower, upper, vel, acc, jerk, kin)
-                rnea_one(q, qd_c, zeros6, alpha, a, d, offset, mass, com, inertia, gravity, tau)
-                ratio = 0.0
-                for j in range(6):
-                    ratio = max(ratio, (k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j])) / c_max[j])
-                for k in range(n_sup):
-                    total = 0.0
-                    for j in range(6):
-                        if feeds[k, j]:
-                            total += k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j])
-                    ratio = max(ratio, total / c_supply[k])
-                if flags[n, s] & OUT_OF_LIMITS:
-                    score = 2e6 + 1e3 * violation + ratio
-                elif violation > 0.0:
-                    score = 1e6 + 1e3 * violation + ratio
+        # Pass 0: branches within the joint limits. Pass 1, only if none of them is
+        # regular: branches outside the limits, so that the margins still point back.
+        for sweep in range(2):
+            if sweep == 1 and best_score < 2e6:
+                break
+            for s in range(n_cand):
+                flag = flags[n, s]
+                if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
+                    continue
+                q = q_cand[n, s]
+                _chain_frames(q, ca, sa, a, d, offset, frames)
+                _jacobian_from_frames(frames, t_ball, jac)
+                kappa = _lu_solve_with_condition(jac, rhs, qd_c, lu, perm, y)
+                if not kappa <= kappa_max:
+                    score = 3e6 + min(kappa / kappa_max, 1e6)
                 else:
-                    score = ratio
-            if score < best_score:
-                best_score = score
-                best_kappa = kappa
-                chosen[n] = s
-                best_qd[:] = qd_c
+                    violation = _kinematic_margins(q, qd_c, h_a, h_b, lower, upper, vel, acc,
+                                                   jerk, kin)
+                    if sweep == 1:
+                        score = 2e6 + violation
+                    elif violation > 0.0:
+                        score = 1e6 + violation
+                    else:
+                        # The paper's step 3: the lowest current (quick check) among
+                        # branches that satisfy (2)-(6).
+                        rnea_one(q, qd_c, zeros6, ca, sa, a, d, offset, mass, com, inertia,
+                                 gravity, tau, work)
+                        score = 0.0
+                        for j in range(6):
+                            score = max(score, (k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j]))
+                                        / c_max[j])
+                        for k in range(n_sup):
+                            total = 0.0
+                            for j in range(6):
+                                if feeds[k, j]:
+                                    total += k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j])
+                            score = max(score, total / c_supply[k])
+                if score < best_score:
+                    best_score = score
+                    best_kappa = kappa
+                    chosen[n] = s
+                    best_qd[:] = qd_c
         if chosen[n] < 0:
             continue
         s = chosen[n]
@@ -203,7 +221,8 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ba
         _kinematic_margins(q, best_qd, h_a, h_b, lower, upper, vel, acc, jerk, kin)
         margins[n, 0:30] = kin
         # The paper's quick check: the state at h_a, where qdd = 0 exactly.
-        rnea_one(q, best_qd, zeros6, alpha, a, d, offset, mass, com, inertia, gravity, tau)
+        rnea_one(q, best_qd, zeros6, ca, sa, a, d, offset, mass, com, inertia, gravity, tau,
+                         work)
         for j in range(6):
             quick_current[n, j] = k_b[j] * abs(best_qd[j]) + k_m[j] * abs(tau[j])
         for k in range(n_sup):
@@ -216,9 +235,6 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ba
             peak_current[n, :] = quick_current[n, 0:6]
             peak_supply[n, :] = quick_current[n, 6:]
         else:
-            qs = np.empty(6)
-            qds = np.empty(6)
-            qdds = np.empty(6)
             for segment in range(2):
                 for i in range(n_samples):
                     frac = i / (n_samples - 1)
@@ -226,7 +242,8 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, alpha, a, d, offset, t_ba
                     t = h_a * frac if segment == 0 else h_a + h_b * frac
                     for j in range(6):
                         qs[j], qds[j], qdds[j], _ = spline_state(t, q[j], best_qd[j], h_a, h_b)
-                    rnea_one(qs, qds, qdds, alpha, a, d, offset, mass, com, inertia, gravity, tau)
+                    rnea_one(qs, qds, qdds, ca, sa, a, d, offset, mass, com, inertia, gravity, tau,
+                         work)
                     for j in range(6):
                         samples[j, i] = k_b[j] * abs(qds[j]) + k_m[j] * abs(tau[j])
                     for k in range(n_sup):

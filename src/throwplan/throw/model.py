@@ -9,8 +9,11 @@ evaluate batches of h (N, 8). For each h:
 3. for each branch qd_r = J(q_r)^-1 [v0; omega z_RF], rejecting branches whose Jacobian
    1-norm condition number exceeds ``condition_number_max`` (the hand is commanded in m/s
    and rad/s, so the number is in those units);
-4. the branch chosen as the paper's step 3 does, lowest peak current (the quick check at
-   h_a, for speed), among branches that also satisfy (2)-(6) when any does;
+4. the branch chosen as the paper's step 3 does: among the regular branches within the
+   joint limits that satisfy (2)-(6), the one with the lowest peak current (quick check
+   at h_a, as a ratio to its limit, motors and supplies); when none satisfies (2)-(6),
+   the one with the least summed violation of (2)-(6); when no regular branch lies within
+   the limits, the least-violating branch outside them (status ``no_ik_within_limits``);
 5. the two-segment spline and the normalised margins of (2)-(8) (>= 0 satisfied);
 6. the objective k_T H_s + k_B d_r + k_J sum_j int jerk_j^2, in closed form.
 
@@ -245,10 +248,10 @@ class ThrowProblem:
         quick = np.empty((n, 6 + n_sup))
         peak = np.empty((n, 6))
         peak_supply = np.empty((n, n_sup))
-        alpha, a, d, offset, mass, com, inertia = dynamics_arrays(robot)
+        cos_alpha, sin_alpha, a, d, offset, mass, com, inertia = dynamics_arrays(robot)
         _kernel.evaluate_kernel(
             batch, v0, np.ascontiguousarray(rotation[:, :, 2]), ik.q_rad, ik.flags,
-            ik.reach_margin, alpha, a, d, offset, robot.transform_ball_to_flange,
+            ik.reach_margin, cos_alpha, sin_alpha, a, d, offset, robot.transform_ball_to_flange,
             robot.position_lower_rad, robot.position_upper_rad, robot.velocity_limit_rad_s,
             robot.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
             robot.k_m_a_per_nm, robot.motor_current_limit_a, robot.supply_feeds_motor,
