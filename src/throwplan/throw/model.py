@@ -43,7 +43,7 @@ import numpy as np
 from throwplan._arrays import as_batch
 from throwplan.dynamics.rnea import GRAVITY_M_S2, dynamics_arrays
 from throwplan.errors import InputError
-from throwplan.kinematics.ik import AnalyticIK
+from throwplan.kinematics.ik import AnalyticIK, IKSolutions
 from throwplan.robot import Robot
 from throwplan.throw import _kernel
 from throwplan.throw.release import (
@@ -191,6 +191,30 @@ class ThrowEvaluation:
         return {name: float(np.min(values[k])) for name, values in self.margins.items()}
 
 
+@dataclass
+class _RawEvaluation:
+    """Arrays of one batch evaluation, before they are named."""
+
+    batch: np.ndarray
+    p0: np.ndarray
+    v0: np.ndarray
+    rotation: np.ndarray
+    ik: IKSolutions
+    status: np.ndarray
+    chosen: np.ndarray
+    q_r: np.ndarray
+    qd_r: np.ndarray
+    kappa: np.ndarray
+    margins: np.ndarray
+    quick: np.ndarray
+    peak: np.ndarray
+    peak_supply: np.ndarray
+    objective: np.ndarray
+    objective_time: np.ndarray | None = None
+    objective_deceleration: np.ndarray | None = None
+    objective_jerk: np.ndarray | None = None
+
+
 class ThrowProblem:
     """A throw task: robot, target and weights; evaluates J and U on batches of h.
 
@@ -218,18 +242,25 @@ class ThrowProblem:
         self.options = options or ThrowModelOptions()
         self.ik = AnalyticIK(robot)
         self.n_supplies = robot.supply_current_limit_a.shape[0]
+        options = self.options
+        self._kernel_constants = (
+            *dynamics_arrays(robot)[:5], robot.transform_ball_to_flange,
+            robot.position_lower_rad, robot.position_upper_rad, robot.velocity_limit_rad_s,
+            robot.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
+            robot.k_m_a_per_nm, robot.motor_current_limit_a, robot.supply_feeds_motor,
+            robot.supply_current_limit_a, *dynamics_arrays(robot)[5:], self.gravity_m_s2,
+            options.condition_number_max, options.current_samples_per_segment,
+            options.current_check == "exact")
         self.constraint_names = tuple(
             [f"{g}[{j + 1}]" for g in PER_JOINT_GROUPS for j in range(6)]
             + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
             + ["conditioning", "reach"]
         )
 
-    def evaluate(self, h) -> ThrowEvaluation:
-        """J(h) and U(h) for h of shape (8,) or (N, 8); always a batch result (N >= 1)."""
+    def _run(self, h) -> _RawEvaluation:
         batch, _ = check_h(h)
         n = batch.shape[0]
-        robot, options, weights = self.robot, self.options, self.weights
-        p0 = release_point(robot.release_centre_m, batch)
+        p0 = release_point(self.robot.release_centre_m, batch)
         v0 = release_velocity(p0, self.target_m, batch[:, 5], self.gravity_m_s2)
         rotation = release_frame(v0, batch[:, 3])
         pose = np.zeros((n, 4, 4))
@@ -238,36 +269,38 @@ class ThrowProblem:
         pose[:, 3, 3] = 1.0
         ik = self.ik.solve(pose)
         n_sup = self.n_supplies
-        width = 38 + n_sup
-        status = np.empty(n, dtype=np.int8)
-        chosen = np.empty(n, dtype=np.int64)
-        q_r = np.empty((n, 6))
-        qd_r = np.empty((n, 6))
-        kappa = np.empty(n)
-        margins = np.empty((n, width))
-        quick = np.empty((n, 6 + n_sup))
-        peak = np.empty((n, 6))
-        peak_supply = np.empty((n, n_sup))
-        cos_alpha, sin_alpha, a, d, offset, mass, com, inertia = dynamics_arrays(robot)
+        raw = _RawEvaluation(
+            batch=batch, p0=p0, v0=v0, rotation=rotation, ik=ik,
+            status=np.empty(n, dtype=np.int8), chosen=np.empty(n, dtype=np.int64),
+            q_r=np.empty((n, 6)), qd_r=np.empty((n, 6)), kappa=np.empty(n),
+            margins=np.empty((n, 38 + n_sup)), quick=np.empty((n, 6 + n_sup)),
+            peak=np.empty((n, 6)), peak_supply=np.empty((n, n_sup)), objective=np.empty(n))
         _kernel.evaluate_kernel(
             batch, v0, np.ascontiguousarray(rotation[:, :, 2]), ik.q_rad, ik.flags,
-            ik.reach_margin, cos_alpha, sin_alpha, a, d, offset, robot.transform_ball_to_flange,
-            robot.position_lower_rad, robot.position_upper_rad, robot.velocity_limit_rad_s,
-            robot.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
-            robot.k_m_a_per_nm, robot.motor_current_limit_a, robot.supply_feeds_motor,
-            robot.supply_current_limit_a, mass, com, inertia, self.gravity_m_s2,
-            options.condition_number_max, options.current_samples_per_segment,
-            options.current_check == "exact", status, chosen, q_r, qd_r, kappa, margins, quick,
-            peak, peak_supply)
+            ik.reach_margin, *self._kernel_constants, raw.status, raw.chosen, raw.q_r, raw.qd_r,
+            raw.kappa, raw.margins, raw.quick, raw.peak, raw.peak_supply)
         h_s = batch[:, 6]
         h_b = batch[:, 7] * h_s
         h_a = h_s - h_b
-        jerk_integral = 4.0 * np.sum(qd_r**2, axis=1) * (1.0 / h_a**3 + 1.0 / h_b**3)
-        failed = (status == _kernel.STATUS_UNREACHABLE) | (status == _kernel.STATUS_SINGULAR)
-        j_time = weights.k_time * h_s
-        j_dec = weights.k_deceleration * batch[:, 7]
-        j_jerk = weights.k_jerk * jerk_integral
-        objective = j_time + j_dec + j_jerk + np.where(failed, options.failure_penalty, 0.0)
+        failed = (raw.status == _kernel.STATUS_UNREACHABLE) | (raw.status == _kernel.STATUS_SINGULAR)
+        raw.objective_time = self.weights.k_time * h_s
+        raw.objective_deceleration = self.weights.k_deceleration * batch[:, 7]
+        raw.objective_jerk = self.weights.k_jerk * (
+            4.0 * np.sum(raw.qd_r**2, axis=1) * (1.0 / h_a**3 + 1.0 / h_b**3))
+        raw.objective = (raw.objective_time + raw.objective_deceleration + raw.objective_jerk
+                         + np.where(failed, self.options.failure_penalty, 0.0))
+        return raw
+
+    def objective_and_constraints(self, h) -> tuple[np.ndarray, np.ndarray]:
+        """J(h) (N,) and U(h) (N, 38 + n_supplies) only: the optimisers' lean entry point."""
+        raw = self._run(h)
+        return raw.objective, raw.margins
+
+    def evaluate(self, h) -> ThrowEvaluation:
+        """J(h) and U(h) for h of shape (8,) or (N, 8); always a batch result (N >= 1)."""
+        raw = self._run(h)
+        robot, n_sup = self.robot, self.n_supplies
+        margins, quick, status = raw.margins, raw.quick, raw.status
         groups = {name: margins[:, 6 * i:6 * i + 6] for i, name in enumerate(PER_JOINT_GROUPS)}
         groups["supply_current"] = margins[:, 36:36 + n_sup]
         groups["conditioning"] = margins[:, 36 + n_sup]
@@ -276,16 +309,16 @@ class ThrowProblem:
             "motor_current": 1.0 - quick[:, :6] / robot.motor_current_limit_a,
             "supply_current": 1.0 - quick[:, 6:] / robot.supply_current_limit_a,
         }
-        evaluated = status != _kernel.STATUS_UNREACHABLE
+        not_evaluated = (status == _kernel.STATUS_UNREACHABLE) | (status == _kernel.STATUS_SINGULAR)
         for values in quick_margins.values():
-            values[~evaluated | (status == _kernel.STATUS_SINGULAR)] = _kernel.NOT_EVALUATED
+            values[not_evaluated] = _kernel.NOT_EVALUATED
         return ThrowEvaluation(
-            h=batch, status=status, objective=objective, objective_time=j_time,
-            objective_deceleration=j_dec, objective_jerk=j_jerk, margins=groups,
-            quick_margins=quick_margins, q_release_rad=q_r, qd_release_rad_s=qd_r,
-            ball_position_m=p0, ball_velocity_m_s=v0, release_rotation=rotation,
-            condition_number=kappa, branch=chosen, n_valid_ik=ik.n_valid,
-            peak_motor_current_a=peak, peak_supply_current_a=peak_supply,
-            quick_motor_current_a=quick[:, :6], quick_supply_current_a=quick[:, 6:],
-            constraint_matrix=margins,
+            h=raw.batch, status=status, objective=raw.objective, objective_time=raw.objective_time,
+            objective_deceleration=raw.objective_deceleration, objective_jerk=raw.objective_jerk,
+            margins=groups, quick_margins=quick_margins, q_release_rad=raw.q_r,
+            qd_release_rad_s=raw.qd_r, ball_position_m=raw.p0, ball_velocity_m_s=raw.v0,
+            release_rotation=raw.rotation, condition_number=raw.kappa, branch=raw.chosen,
+            n_valid_ik=raw.ik.n_valid, peak_motor_current_a=raw.peak,
+            peak_supply_current_a=raw.peak_supply, quick_motor_current_a=quick[:, :6],
+            quick_supply_current_a=quick[:, 6:], constraint_matrix=margins,
         )

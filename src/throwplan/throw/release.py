@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from throwplan._arrays import as_batch
@@ -107,11 +108,15 @@ def check_h(h: np.ndarray) -> tuple[np.ndarray, bool]:
         (h as (N, 8), whether a single h was given).
     """
     batch, single = as_batch(h, (8,), "h")
+    ratio = batch[:, 7]
+    if np.all(batch[:, 2] > 0.0) and np.all(batch[:, 5:7] > 0.0) and np.all(
+            (ratio > 0.0) & (ratio < 1.0)):
+        return batch, single
     for name, bad, allowed in (
         ("radius_m", batch[:, 2] <= 0.0, "> 0"),
         ("flight_time_s", batch[:, 5] <= 0.0, "> 0"),
         ("duration_s", batch[:, 6] <= 0.0, "> 0"),
-        ("deceleration_ratio", (batch[:, 7] <= 0.0) | (batch[:, 7] >= 1.0), "in (0, 1)"),
+        ("deceleration_ratio", (ratio <= 0.0) | (ratio >= 1.0), "in (0, 1)"),
     ):
         if np.any(bad):
             k = int(np.argmax(bad))
@@ -120,12 +125,45 @@ def check_h(h: np.ndarray) -> tuple[np.ndarray, bool]:
     return batch, single
 
 
+@nb.njit(cache=True)
+def _release_point_kernel(centre, h, out):
+    for n in range(h.shape[0]):
+        cphi = np.cos(h[n, 1])
+        out[n, 0] = centre[0] + h[n, 2] * cphi * np.cos(h[n, 0])
+        out[n, 1] = centre[1] + h[n, 2] * cphi * np.sin(h[n, 0])
+        out[n, 2] = centre[2] + h[n, 2] * np.sin(h[n, 1])
+
+
+@nb.njit(cache=True)
+def _release_frame_kernel(v0, gamma, out):
+    for n in range(v0.shape[0]):
+        speed = np.sqrt(v0[n, 0] ** 2 + v0[n, 1] ** 2 + v0[n, 2] ** 2)
+        vx, vy, vz = v0[n, 0] / speed, v0[n, 1] / speed, v0[n, 2] / speed
+        # z = v_hat x e_z = (vy, -vx, 0), horizontal and perpendicular to v0.
+        horizontal = np.sqrt(vx * vx + vy * vy)
+        if horizontal < VERTICAL_TOL:
+            zx, zy = 0.0, 1.0
+            # v_hat made exactly perpendicular to the fallback z.
+            px, py, pz = 0.0, 0.0, 1.0 if vz > 0.0 else -1.0
+        else:
+            zx, zy = vy / horizontal, -vx / horizontal
+            px, py, pz = vx, vy, vz
+        # x = cos(gamma) v_hat + sin(gamma) (z x v_hat); z x v = (zy vz, -zx vz, zx vy - zy vx)
+        c, s = np.cos(gamma[n]), np.sin(gamma[n])
+        xx = c * px + s * (zy * pz)
+        xy = c * py + s * (-zx * pz)
+        xz = c * pz + s * (zx * py - zy * px)
+        # y = z x x with z = (zx, zy, 0)
+        out[n, 0, 0], out[n, 1, 0], out[n, 2, 0] = xx, xy, xz
+        out[n, 0, 1], out[n, 1, 1], out[n, 2, 1] = zy * xz, -zx * xz, zx * xy - zy * xx
+        out[n, 0, 2], out[n, 1, 2], out[n, 2, 2] = zx, zy, 0.0
+
+
 def release_point(centre_m: np.ndarray, h: np.ndarray) -> np.ndarray:
     """p0 = centre + r [cos(phi) cos(theta), cos(phi) sin(theta), sin(phi)], array (N, 3)."""
-    theta, phi, radius = h[:, 0], h[:, 1], h[:, 2]
-    cphi = np.cos(phi)
-    offset = np.stack([cphi * np.cos(theta), cphi * np.sin(theta), np.sin(phi)], axis=1)
-    return np.asarray(centre_m)[None, :] + radius[:, None] * offset
+    out = np.empty((h.shape[0], 3))
+    _release_point_kernel(np.asarray(centre_m, dtype=float), np.ascontiguousarray(h), out)
+    return out
 
 
 def release_velocity(p0_m: np.ndarray, target_m: np.ndarray, flight_time_s: np.ndarray,
@@ -153,22 +191,13 @@ def release_frame(v0_m_s: np.ndarray, gamma_rad: np.ndarray) -> np.ndarray:
     (|v_hat x e_z| < VERTICAL_TOL) z_RF = +y of the base frame. x_RF is v_hat turned by
     gamma about z_RF, y_RF = z_RF x x_RF. At release the ball frame equals RF and the hand
     spins at omega about z_RF.
+
+    Raises:
+        InputError: when a release velocity is zero (release point on the target).
     """
-    speed = np.linalg.norm(v0_m_s, axis=1)
-    if np.any(speed <= 0.0):
+    v0 = np.ascontiguousarray(v0_m_s, dtype=float)
+    if np.any(np.linalg.norm(v0, axis=1) <= 0.0):
         raise InputError("release velocity is zero: the release point coincides with the target")
-    v_hat = v0_m_s / speed[:, None]
-    z = np.stack([v_hat[:, 1], -v_hat[:, 0], np.zeros(len(v_hat))], axis=1)  # v_hat x e_z
-    norm = np.linalg.norm(z, axis=1)
-    vertical = norm < VERTICAL_TOL
-    z[vertical] = [0.0, 1.0, 0.0]
-    norm[vertical] = 1.0
-    z /= norm[:, None]
-    # v_hat is perpendicular to z (or made so in the vertical fallback), so Rodrigues
-    # reduces to x = cos(gamma) v_hat + sin(gamma) (z x v_hat).
-    v_perp = v_hat - np.sum(v_hat * z, axis=1)[:, None] * z
-    v_perp /= np.linalg.norm(v_perp, axis=1)[:, None]
-    c, s = np.cos(gamma_rad)[:, None], np.sin(gamma_rad)[:, None]
-    x = c * v_perp + s * np.cross(z, v_perp)
-    y = np.cross(z, x)
-    return np.stack([x, y, z], axis=2)
+    out = np.empty((v0.shape[0], 3, 3))
+    _release_frame_kernel(v0, np.ascontiguousarray(gamma_rad, dtype=float), out)
+    return out

@@ -1,0 +1,275 @@
+"""Optimal throw planning: a batched global stage, then SLSQP to a KKT point.
+
+The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <= h_max.
+
+1. **Global stage** (the paper's random multi-start, done on a batch): evaluate
+   ``global_samples`` seeded uniform samples of the box at once, plus any warm starts;
+   rank them (feasible by objective, the rest by summed violation).
+2. **Local stage**: SLSQP from the ``local_starts`` best-ranked samples, on h scaled to the
+   unit box, with gradients of J and U by forward differences computed as one batch of
+   nine evaluations per iterate. Both stages use the paper's quick current check, which
+   is four times cheaper; the optimiser asks every constraint for a margin of
+   ``safety_margin`` and the currents for ``current_safety_margin`` (above the stated
+   accuracy of the sampled whole-motion maximum), so the returned plan holds with zero
+   tolerance under the dense re-check.
+3. **Acceptance** under the whole-motion current check: a local result that fails it is
+   polished by SLSQP on the whole-motion model. The best feasible result wins; status
+   "optimal" when its SLSQP run reported convergence.
+
+SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: on the
+same starts it reaches the same objectives with several times fewer evaluations.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import minimize
+
+from throwplan.errors import InputError
+from throwplan.plan.result import (
+    ACTIVE_MARGIN,
+    ReleaseState,
+    SolverStats,
+    ThrowPlan,
+    constraint_names_below,
+    margins_of,
+    sample_trajectory,
+)
+from throwplan.robot import Robot
+from throwplan.throw import (
+    ObjectiveWeights,
+    ReleaseBounds,
+    ReleaseVector,
+    ThrowModelOptions,
+    ThrowProblem,
+)
+from throwplan.throw.model import PER_JOINT_GROUPS
+
+PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
+"""The paper's target (Section VI.A)."""
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Options of :func:`plan_throw`.
+
+    Attributes:
+        seed: Seed of the global stage; equal seeds give equal plans.
+        global_samples: Uniform samples of the h box evaluated in the global stage.
+        local_starts: Local optimisations started from the best-ranked samples.
+        max_iterations: SLSQP iteration limit per start.
+        tolerance: SLSQP's ftol on the objective.
+        finite_difference_step: Forward-difference step on the unit-scaled h.
+        safety_margin: Normalised margin every constraint must keep during optimisation.
+        current_safety_margin: Margin the current constraints must keep (>= the sampled
+            maximum's accuracy, 0.5 %).
+        rate_hz: Sampling rate of the returned trajectory.
+        model: Options of the throw model used for the local stage and the final check.
+    """
+
+    seed: int = 0
+    global_samples: int = 4000
+    local_starts: int = 3
+    max_iterations: int = 100
+    tolerance: float = 1e-6
+    finite_difference_step: float = 1e-7
+    safety_margin: float = 1e-6
+    current_safety_margin: float = 0.01
+    rate_hz: float = 1000.0
+    model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
+
+    def __post_init__(self) -> None:
+        for name, minimum in (("global_samples", 1), ("local_starts", 1), ("max_iterations", 1)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < minimum:
+                raise InputError(f"{name} = {value!r}; it must be an integer >= {minimum}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError(f"seed = {self.seed!r}; it must be an integer >= 0")
+        for name in ("tolerance", "finite_difference_step", "rate_hz"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"{name} = {value!r}; it must be a finite number > 0")
+        for name in ("safety_margin", "current_safety_margin"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0 <= value < 0.5):
+                raise InputError(f"{name} = {value!r}; it must be in [0, 0.5)")
+
+
+@dataclass
+class _LocalResult:
+    h: np.ndarray
+    converged: bool
+    iterations: int
+    evaluations: int
+
+
+class _ScaledProblem:
+    """J and U on the unit box, with batched forward-difference gradients and a cache."""
+
+    def __init__(self, problem: ThrowProblem, options: PlannerOptions):
+        self.problem = problem
+        self.lower = problem.bounds.lower
+        self.scale = problem.bounds.upper - problem.bounds.lower
+        self.step = options.finite_difference_step
+        n_sup = problem.n_supplies
+        required = np.full(38 + n_sup, options.safety_margin)
+        current = [PER_JOINT_GROUPS.index("motor_current") * 6 + j for j in range(6)]
+        required[current] = options.current_safety_margin
+        required[36:36 + n_sup] = options.current_safety_margin
+        self.required = required
+        self.evaluations = 0
+        self._key = None
+        self._value = None
+
+    def h_of(self, x: np.ndarray) -> np.ndarray:
+        return self.lower + np.clip(x, 0.0, 1.0) * self.scale
+
+    def _evaluate(self, x: np.ndarray):
+        key = x.tobytes()
+        if key != self._key:
+            points = np.vstack([x, x + np.eye(8) * self.step])
+            f, c = self.problem.objective_and_constraints(self.h_of(points))
+            self.evaluations += 9
+            c = c - self.required
+            self._key = key
+            self._value = (f[0], (f[1:] - f[0]) / self.step, c[0], ((c[1:] - c[0]) / self.step).T)
+        return self._value
+
+    def objective(self, x):
+        return self._evaluate(x)[0]
+
+    def gradient(self, x):
+        return self._evaluate(x)[1]
+
+    def constraints(self, x):
+        return self._evaluate(x)[2]
+
+    def constraint_jacobian(self, x):
+        return self._evaluate(x)[3]
+
+
+def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions) -> _LocalResult:
+    scaled = _ScaledProblem(problem, options)
+    x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
+    result = minimize(
+        scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
+        constraints=[{"type": "ineq", "fun": scaled.constraints,
+                      "jac": scaled.constraint_jacobian}],
+        options={"maxiter": options.max_iterations, "ftol": options.tolerance},
+    )
+    return _LocalResult(scaled.h_of(result.x), bool(result.success), int(result.nit),
+                        scaled.evaluations)
+
+
+def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Evaluate h (N, 8) and order it: feasible by objective first, then by violation.
+
+    Returns:
+        (order, summed violation) with order indexing h.
+    """
+    evaluation = problem.evaluate(h)
+    violation = np.sum(np.maximum(-evaluation.constraints, 0.0), axis=1)
+    merit = np.where(violation == 0.0, evaluation.objective, 1e6 + violation)
+    return np.argsort(merit, kind="stable"), violation
+
+
+def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights | None = None,
+               options: PlannerOptions | None = None, bounds: ReleaseBounds | None = None,
+               warm_starts: np.ndarray | None = None) -> ThrowPlan:
+    """Plan an optimal throw of the ball to target_m.
+
+    Args:
+        robot: The arm.
+        target_m: Target point in the base frame, (3,).
+        weights: Objective weights (paper's defaults).
+        options: Planner options.
+        bounds: Box bounds on h (paper's defaults).
+        warm_starts: Release vectors (M, 8) to rank alongside the global samples, e.g.
+            from a knowledge base of earlier solutions.
+
+    Returns:
+        A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
+    """
+    options = options or PlannerOptions()
+    start_time = time.perf_counter()
+    problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options.model)
+    quick = ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
+                         options=replace(options.model, current_check="quick"))
+    lower, upper = problem.bounds.lower, problem.bounds.upper
+    rng = np.random.default_rng(options.seed)
+    samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
+    n_warm = 0
+    if warm_starts is not None:
+        warm = np.atleast_2d(np.asarray(warm_starts, dtype=float))
+        if warm.shape[1] != 8 or not np.all(np.isfinite(warm)):
+            raise InputError(f"warm_starts must be finite, shape (M, 8), got {warm.shape}")
+        warm = np.clip(warm, lower, upper)
+        n_warm = warm.shape[0]
+        samples = np.vstack([warm, samples])
+    order, violation = rank_candidates(quick, samples)
+    evaluations = samples.shape[0]
+    iterations = 0
+    best_h, best_objective, best_converged = None, math.inf, False
+    starts = order[: options.local_starts]
+    for index in starts:
+        local = _local_solve(quick, samples[index], options)
+        evaluations += local.evaluations + 1
+        iterations += local.iterations
+        evaluation = problem.evaluate(local.h)
+        if not evaluation.feasible[0]:
+            local = _local_solve(problem, local.h, options)
+            evaluations += local.evaluations + 1
+            iterations += local.iterations
+            evaluation = problem.evaluate(local.h)
+        if evaluation.feasible[0] and evaluation.objective[0] < best_objective:
+            best_h, best_objective, best_converged = local.h, evaluation.objective[0], local.converged
+    if best_h is not None:
+        status = "optimal" if best_converged else "feasible"
+        reason = ("SLSQP converged to a KKT point; every constraint holds over the whole motion"
+                  if best_converged else "feasible, but SLSQP stopped before convergence")
+        h = best_h
+    else:
+        status = "infeasible"
+        # The closest partial solution: the least-violating point seen, local or global.
+        candidates = np.vstack([samples[order[:1]]] + [
+            _local_solve(problem, samples[i], options).h[None] for i in starts[:1]])
+        sub_order, sub_violation = rank_candidates(problem, candidates)
+        h = candidates[sub_order[0]]
+        reason = f"no feasible throw found from {len(starts)} local starts"
+    stats = SolverStats(method="SLSQP", seed=options.seed, starts=len(starts),
+                        iterations=iterations, evaluations=evaluations,
+                        wall_time_s=time.perf_counter() - start_time, converged=best_converged,
+                        warm_starts=n_warm)
+    return build_plan(problem, h, status, reason, stats, options.rate_hz)
+
+
+def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
+               stats: SolverStats, rate_hz: float) -> ThrowPlan:
+    """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model)."""
+    evaluation = problem.evaluate(h)
+    margins = margins_of(evaluation)
+    failing = constraint_names_below(margins, 0.0)
+    if status == "infeasible" and evaluation.status[0] != 0:
+        failing = [evaluation.status_names[0], *failing]
+    spline = evaluation.spline()
+    trajectory = sample_trajectory(problem.robot, spline, problem.gravity_m_s2, rate_hz)
+    weights = problem.weights
+    release = ReleaseState(
+        t_s=float(spline.accel_duration_s[0]), q_rad=evaluation.q_release_rad[0],
+        qd_rad_s=evaluation.qd_release_rad_s[0], ball_position_m=evaluation.ball_position_m[0],
+        ball_velocity_m_s=evaluation.ball_velocity_m_s[0])
+    return ThrowPlan(
+        status=status, reason=reason, robot=problem.robot, target_m=problem.target_m,
+        gravity_m_s2=problem.gravity_m_s2,
+        weights=(weights.k_time, weights.k_deceleration, weights.k_jerk),
+        h=ReleaseVector.from_array(evaluation.h[0]),
+        objective={"total": float(evaluation.objective[0]),
+                   "time": float(evaluation.objective_time[0]),
+                   "deceleration": float(evaluation.objective_deceleration[0]),
+                   "jerk": float(evaluation.objective_jerk[0])},
+        margins=margins, active=constraint_names_below(margins, ACTIVE_MARGIN), failing=failing,
+        release=release, spline=spline, trajectory=trajectory, solver=stats)

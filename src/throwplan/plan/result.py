@@ -1,0 +1,154 @@
+"""The plan a user gets back: a dataclass with the throw, its margins, samples and statistics."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from throwplan.dynamics.rnea import inverse_dynamics
+from throwplan.robot import Robot
+from throwplan.throw import H_NAMES, ReleaseVector, ThrowEvaluation, TwoSegmentSpline
+
+ACTIVE_MARGIN = 1e-3
+"""A constraint whose normalised margin is below this is reported as active."""
+
+
+@dataclass(frozen=True)
+class ReleaseState:
+    """The release instant: time, joint state and the ball's state in the base frame."""
+
+    t_s: float
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray
+    ball_position_m: np.ndarray
+    ball_velocity_m_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class SampledTrajectory:
+    """The joint trajectory sampled uniformly on [0, H_s] inclusive.
+
+    Attributes:
+        t_s: Sample times, (K,), step H_s / (K - 1) <= 1 / rate.
+        q_rad, qd_rad_s, qdd_rad_s2, jerk_rad_s3: Joint states, each (K, 6). At t = 0 and
+            t = H_s the acceleration is the spline's one-sided value (0+ and H_s-).
+        motor_current_a: I_j(t) of eq. (9), (K, 6).
+        supply_current_a: Sum of the motor currents per supply, (K, n_supplies).
+    """
+
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray
+    qdd_rad_s2: np.ndarray
+    jerk_rad_s3: np.ndarray
+    motor_current_a: np.ndarray
+    supply_current_a: np.ndarray
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """How the plan was found."""
+
+    method: str
+    seed: int
+    starts: int
+    iterations: int
+    evaluations: int
+    wall_time_s: float
+    converged: bool
+    warm_starts: int = 0
+
+
+@dataclass(frozen=True)
+class ThrowPlan:
+    """An optimised throw and the evidence that it respects every limit.
+
+    Attributes:
+        status: "optimal" (KKT point, feasible), "feasible" (feasible, not converged) or
+            "infeasible" (no feasible throw found; the closest partial solution is kept).
+        reason: Human-readable explanation of the status.
+        robot: The arm the plan is for.
+        target_m: Target point (3,), base frame.
+        gravity_m_s2: Gravity vector (3,).
+        weights: (k_T, k_B, k_J).
+        h: The release vector by name.
+        objective: J(h) and its terms: total, time, deceleration, jerk.
+        margins: Named normalised margins (>= 0 satisfied): per-joint groups (6,),
+            supply_current (n,), conditioning, reach (scalars).
+        active: Names of constraints with margin below ACTIVE_MARGIN, e.g. "velocity[3]".
+        failing: Names of constraints with a negative margin (empty unless infeasible).
+        release: The release state.
+        spline: The two-segment spline (batch of one).
+        trajectory: Uniform samples of the motion and its currents.
+        solver: Solver statistics.
+    """
+
+    status: str
+    reason: str
+    robot: Robot
+    target_m: np.ndarray
+    gravity_m_s2: np.ndarray
+    weights: tuple[float, float, float]
+    h: ReleaseVector
+    objective: dict[str, float]
+    margins: dict[str, np.ndarray | float]
+    active: list[str]
+    failing: list[str]
+    release: ReleaseState
+    spline: TwoSegmentSpline
+    trajectory: SampledTrajectory
+    solver: SolverStats
+
+    @property
+    def found(self) -> bool:
+        """True when the plan can be executed (status optimal or feasible)."""
+        return self.status in ("optimal", "feasible")
+
+    def peak_motor_current_a(self) -> np.ndarray:
+        return self.trajectory.motor_current_a.max(axis=0)
+
+    def peak_supply_current_a(self) -> np.ndarray:
+        return self.trajectory.supply_current_a.max(axis=0)
+
+
+def sample_trajectory(robot: Robot, spline: TwoSegmentSpline, gravity_m_s2: np.ndarray,
+                      rate_hz: float) -> SampledTrajectory:
+    """Sample one spline uniformly on [0, H_s] inclusive with step <= 1 / rate_hz."""
+    duration = float(spline.duration_s[0])
+    count = int(math.ceil(duration * rate_hz - 1e-9)) + 1
+    t = np.linspace(0.0, duration, count)
+    q, qd, qdd, jerk = (x[0] for x in spline.sample(t))
+    tau = inverse_dynamics(robot, q, qd, qdd, gravity_m_s2)
+    current = robot.k_b_a_s_per_rad * np.abs(qd) + robot.k_m_a_per_nm * np.abs(tau)
+    supply = current @ robot.supply_feeds_motor.T.astype(float)
+    return SampledTrajectory(t, q, qd, qdd, jerk, current, supply)
+
+
+def margins_of(evaluation: ThrowEvaluation, k: int = 0) -> dict[str, np.ndarray | float]:
+    """The named margins of candidate k, scalars for conditioning and reach."""
+    out: dict[str, np.ndarray | float] = {}
+    for name, values in evaluation.margins.items():
+        row = values[k]
+        out[name] = float(row) if np.ndim(row) == 0 else np.array(row)
+    return out
+
+
+def constraint_names_below(margins: dict[str, np.ndarray | float], threshold: float) -> list[str]:
+    """Names like "velocity[3]" (1-based) of every margin below threshold."""
+    names = []
+    for group, values in margins.items():
+        if np.ndim(values) == 0:
+            if values < threshold:
+                names.append(group)
+            continue
+        for j, value in enumerate(values):
+            if value < threshold:
+                names.append(f"{group}[{j + 1}]")
+    return names
+
+
+def h_from_dict(values: dict[str, float]) -> np.ndarray:
+    """h as an array from a mapping by name (the plan file's form)."""
+    return np.array([float(values[name]) for name in H_NAMES])
