@@ -1,11 +1,13 @@
 """The ``throwplan`` command line.
 
-Exit status: 0 success, 2 bad input (never a traceback for a user error).
+Exit status: 0 success (plan found, check passed), 2 bad input, 3 no feasible throw (or a
+plan that fails its check). User errors never print a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
@@ -13,10 +15,20 @@ import numpy as np
 
 from throwplan.errors import ThrowplanError
 from throwplan.kinematics import AnalyticIK, ball_pose
+from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
+from throwplan.plan.io import (
+    read_plan_json,
+    write_joint_trajectory,
+    write_plan_json,
+    write_trajectory_csv,
+)
+from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, check_plan
 from throwplan.robot import DEFAULT_ROBOT, load_robot
+from throwplan.throw import H_NAMES, ObjectiveWeights
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+EXIT_INFEASIBLE = 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -35,6 +47,23 @@ def _finite_float(text: str) -> float:
     return value
 
 
+def _positive_float(text: str) -> float:
+    value = _finite_float(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"'{text}' must be > 0")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"'{text}' must be >= 0")
+    return value
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     print(robot.summary())
@@ -50,10 +79,152 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def plan_summary(plan: ThrowPlan) -> dict:
+    """The human summary's content as data (what ``--json`` prints)."""
+    robot = plan.robot
+    return {
+        "status": plan.status,
+        "reason": plan.reason,
+        "robot": robot.name,
+        "target": plan.target_m.tolist(),
+        "h": plan.h.as_dict(),
+        "objective": plan.objective,
+        "release": {
+            "t": plan.release.t_s,
+            "ball_position": plan.release.ball_position_m.tolist(),
+            "ball_speed": float(np.linalg.norm(plan.release.ball_velocity_m_s)),
+            "q": plan.release.q_rad.tolist(),
+            "qd": plan.release.qd_rad_s.tolist(),
+        },
+        "flight_time": plan.h.flight_time_s,
+        "duration": plan.h.duration_s,
+        "active": plan.active,
+        "failing": plan.failing,
+        "peak_motor_current": plan.peak_motor_current_a().tolist(),
+        "motor_current_limit": robot.motor_current_limit_a.tolist(),
+        "peak_supply_current": plan.peak_supply_current_a().tolist(),
+        "supply_current_limit": robot.supply_current_limit_a.tolist(),
+        "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
+                   "starts": plan.solver.starts, "iterations": plan.solver.iterations,
+                   "evaluations": plan.solver.evaluations,
+                   "wall_time_s": plan.solver.wall_time_s},
+    }
+
+
+def _print_summary(plan: ThrowPlan) -> None:
+    s = plan_summary(plan)
+    print(f"throw to {np.round(plan.target_m, 4).tolist()} m with {s['robot']}: {plan.status}")
+    print(f"  {plan.reason}")
+    print("  h: " + ", ".join(f"{n} {getattr(plan.h, n):.4f}" for n in H_NAMES))
+    o = plan.objective
+    print(f"  objective J = {o['total']:.4f} (time {o['time']:.4f}, deceleration "
+          f"{o['deceleration']:.4f}, jerk {o['jerk']:.4f})")
+    print(f"  release at t = {plan.release.t_s:.4f} s from "
+          f"{np.round(plan.release.ball_position_m, 4).tolist()} m at "
+          f"{s['release']['ball_speed']:.3f} m/s; flight {plan.h.flight_time_s:.4f} s; "
+          f"motion {plan.h.duration_s:.4f} s")
+    print(f"  active constraints: {', '.join(plan.active) or 'none'}")
+    if plan.failing:
+        print(f"  failing constraints: {', '.join(plan.failing)}")
+    motors = ", ".join(f"{i:.2f}/{c:.0f}" for i, c in zip(s["peak_motor_current"],
+                                                          s["motor_current_limit"]))
+    supplies = ", ".join(f"{i:.2f}/{c:.0f}" for i, c in zip(s["peak_supply_current"],
+                                                            s["supply_current_limit"]))
+    print(f"  peak motor currents [A]: {motors}")
+    print(f"  peak supply currents [A]: {supplies}")
+    st = plan.solver
+    print(f"  solver: {st.method}, {st.starts} starts, {st.iterations} iterations, "
+          f"{st.evaluations} evaluations, {st.wall_time_s:.3f} s")
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    robot = load_robot(args.robot)
+    weights = ObjectiveWeights(*args.weights)
+    options = PlannerOptions(seed=args.seed, rate_hz=args.rate)
+    plan = plan_throw(robot, np.array(args.target), weights=weights, options=options)
+    written = []
+    if args.out:
+        write_plan_json(plan, args.out)
+        written.append(args.out)
+    if args.csv:
+        write_trajectory_csv(plan, args.csv)
+        written.append(args.csv)
+    if args.ros:
+        write_joint_trajectory(plan, args.ros)
+        written.append(args.ros)
+    if args.plot:
+        from throwplan.viz import plot_plan
+
+        plot_plan(plan, args.plot)
+        written.append(args.plot)
+    if args.json:
+        print(json.dumps({**plan_summary(plan), "written": written}, indent=1))
+    else:
+        _print_summary(plan)
+        for path in written:
+            print(f"  wrote {path}")
+    if not plan.found:
+        print(f"throwplan: no feasible throw to {np.round(plan.target_m, 4).tolist()} m; "
+              f"closest partial solution h = {np.round(plan.h.as_array(), 4).tolist()} fails "
+              f"{', '.join(plan.failing) or 'the solver'}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    data = read_plan_json(args.plan)
+    result = check_plan(data, rate_hz=args.rate)
+    if args.json:
+        print(json.dumps({
+            "passed": result.passed,
+            "rate_hz": result.rate_hz,
+            "worst_margins": {k: {"margin": m, "index": i} for k, (m, i) in
+                              result.worst_margins.items()},
+            "landing_error_m": result.landing_error_m,
+            "sample_mismatch": result.sample_mismatch,
+            "finite_difference_velocity_error_rad_s": result.finite_difference_velocity_error_rad_s,
+        }, indent=1))
+    else:
+        print(f"check of {args.plan} at {result.rate_hz:.0f} Hz (margins >= 0 satisfied):")
+        for name, (margin, index) in result.worst_margins.items():
+            unit = "supply" if name == "supply_current" else "joint"
+            flag = "ok" if margin >= 0.0 else "VIOLATED"
+            print(f"  {name:15s} worst {margin:+.6f} at {unit} {index}  {flag}")
+        print(f"  landing error: {1000 * result.landing_error_m:.6f} mm")
+        print(f"  stored samples vs spline: {result.sample_mismatch:.2e}; finite-difference "
+              f"velocity error {result.finite_difference_velocity_error_rad_s:.2e} rad/s")
+        print(f"  {'PASSED' if result.passed else 'FAILED'}")
+    return EXIT_OK if result.passed else EXIT_INFEASIBLE
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``throwplan`` command."""
-    parser = _Parser(prog="throwplan", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="throwplan", description="Plan and verify optimal robot throws.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    plan = sub.add_parser("plan", help="plan an optimal throw (default: the paper's setting)")
+    plan.add_argument("--target", nargs=3, type=_finite_float, metavar=("X", "Y", "Z"),
+                      default=PAPER_TARGET_M.tolist(), help="target in the base frame, m")
+    plan.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in robot name or YAML file")
+    plan.add_argument("--weights", nargs=3, type=_finite_float, metavar=("KT", "KB", "KJ"),
+                      default=[15.0, 20.0, 0.01], help="objective weights k_T k_B k_J")
+    plan.add_argument("--seed", type=_seed, default=0, help="seed of the global stage")
+    plan.add_argument("--out", help="write the plan JSON here")
+    plan.add_argument("--csv", help="write the sampled trajectory CSV here")
+    plan.add_argument("--ros", help="write a trajectory_msgs/JointTrajectory (.yaml or .json)")
+    plan.add_argument("--rate", type=_positive_float, default=1000.0,
+                      help="trajectory sampling rate, Hz")
+    plan.add_argument("--plot", help="write a Fig.-2-style PNG here")
+    plan.add_argument("--json", action="store_true", help="print the summary as JSON")
+    plan.set_defaults(run=_cmd_plan)
+
+    check = sub.add_parser("check", help="re-verify a plan file densely")
+    check.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")
+    check.add_argument("--rate", type=_positive_float, default=DEFAULT_CHECK_RATE_HZ,
+                       help="resampling rate, Hz")
+    check.add_argument("--json", action="store_true", help="print the result as JSON")
+    check.set_defaults(run=_cmd_check)
+
     info = sub.add_parser("info", help="print the robot summary and solve IK for a sample pose")
     info.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in robot name or YAML file")
     info.add_argument("--q-deg", nargs=6, type=_finite_float, metavar="Q",

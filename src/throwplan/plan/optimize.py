@@ -41,6 +41,7 @@ from throwplan.plan.result import (
 )
 from throwplan.robot import Robot
 from throwplan.throw import (
+    H_NAMES,
     ObjectiveWeights,
     ReleaseBounds,
     ReleaseVector,
@@ -247,6 +248,19 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     return build_plan(problem, h, status, reason, stats, options.rate_hz)
 
 
+def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
+    """Names like "bound:deceleration_ratio=max" of the h components on their bounds."""
+    lower, upper = problem.bounds.lower, problem.bounds.upper
+    tol = 1e-6 * (upper - lower)
+    names = []
+    for i, name in enumerate(H_NAMES):
+        if h[i] <= lower[i] + tol[i]:
+            names.append(f"bound:{name}=min")
+        elif h[i] >= upper[i] - tol[i]:
+            names.append(f"bound:{name}=max")
+    return names
+
+
 def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                stats: SolverStats, rate_hz: float) -> ThrowPlan:
     """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model)."""
@@ -257,6 +271,7 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
         failing = [evaluation.status_names[0], *failing]
     spline = evaluation.spline()
     trajectory = sample_trajectory(problem.robot, spline, problem.gravity_m_s2, rate_hz)
+    active = constraint_names_below(margins, ACTIVE_MARGIN) + _active_bounds(problem, h)
     weights = problem.weights
     release = ReleaseState(
         t_s=float(spline.accel_duration_s[0]), q_rad=evaluation.q_release_rad[0],
@@ -271,5 +286,5 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                    "time": float(evaluation.objective_time[0]),
                    "deceleration": float(evaluation.objective_deceleration[0]),
                    "jerk": float(evaluation.objective_jerk[0])},
-        margins=margins, active=constraint_names_below(margins, ACTIVE_MARGIN), failing=failing,
+        margins=margins, active=active, failing=failing,
         release=release, spline=spline, trajectory=trajectory, solver=stats)

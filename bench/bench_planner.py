@@ -1,0 +1,141 @@
+"""Benchmark: cold planning over seeded random targets, against the paper's method done plainly.
+
+Ours: ``plan_throw`` (batched global stage, SLSQP with batched forward differences).
+Baseline, in the same run and on the first ``--n-baseline`` targets: random multi-start
+SLSQP with SciPy's own finite differences on the scalar model (one h per call), the best
+feasible local result kept, as the paper's fmincon set-up would do.
+``--compare-solvers`` also runs trust-constr from our starts, for the choice of local solver.
+
+Run:  python bench/bench_planner.py [--n 100] [--n-baseline 20] [--compare-solvers]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+from scipy.optimize import NonlinearConstraint, minimize  # noqa: E402
+
+from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
+from throwplan.plan.optimize import _ScaledProblem, rank_candidates  # noqa: E402
+from throwplan.robot import load_robot  # noqa: E402
+from throwplan.throw import ThrowProblem  # noqa: E402
+
+REGION_LOW = np.array([0.6, -1.2, -1.0])
+REGION_HIGH = np.array([1.4, 1.2, 0.0])
+
+
+def baseline_plan(robot, target, seed: int, starts: int):
+    """Random multi-start SLSQP, SciPy finite differences, one candidate per call."""
+    problem = ThrowProblem(robot, target)
+    lower, upper = problem.bounds.lower, problem.bounds.upper
+    rng = np.random.default_rng(seed)
+    cache: dict[bytes, tuple[float, np.ndarray]] = {}
+
+    def evaluate(h):
+        key = h.tobytes()
+        if key not in cache:
+            e = problem.evaluate(h)
+            cache.clear()
+            cache[key] = (float(e.objective[0]), e.constraints[0])
+        return cache[key]
+
+    best = None
+    for _ in range(starts):
+        result = minimize(lambda h: evaluate(h)[0], rng.uniform(lower, upper), method="SLSQP",
+                          bounds=list(zip(lower, upper)),
+                          constraints=[{"type": "ineq", "fun": lambda h: evaluate(h)[1]}],
+                          options={"maxiter": 100, "ftol": 1e-6})
+        e = problem.evaluate(result.x)
+        if e.feasible[0] and (best is None or e.objective[0] < best):
+            best = float(e.objective[0])
+    return best
+
+
+def compare_solvers(robot, targets) -> None:
+    print("\nlocal solver comparison from the same global-stage starts:")
+    for name in ("SLSQP", "trust-constr"):
+        times, objectives, evaluations = [], [], []
+        for i, target in enumerate(targets):
+            problem = ThrowProblem(robot, target)
+            options = PlannerOptions(seed=i)
+            rng = np.random.default_rng(i)
+            samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (4000, 8))
+            order, _ = rank_candidates(problem, samples)
+            scaled = _ScaledProblem(problem, options)
+            x0 = (samples[order[0]] - scaled.lower) / scaled.scale
+            start = time.perf_counter()
+            if name == "SLSQP":
+                result = minimize(scaled.objective, x0, jac=scaled.gradient, method="SLSQP",
+                                  bounds=[(0, 1)] * 8,
+                                  constraints=[{"type": "ineq", "fun": scaled.constraints,
+                                                "jac": scaled.constraint_jacobian}],
+                                  options={"maxiter": 100, "ftol": 1e-6})
+            else:
+                result = minimize(scaled.objective, x0, jac=scaled.gradient, method="trust-constr",
+                                  bounds=[(0, 1)] * 8,
+                                  constraints=[NonlinearConstraint(scaled.constraints, 0, np.inf,
+                                                                   jac=scaled.constraint_jacobian)],
+                                  options={"maxiter": 300})
+            times.append(time.perf_counter() - start)
+            e = problem.evaluate(scaled.h_of(result.x))
+            objectives.append(e.objective[0] if e.feasible[0] else np.nan)
+            evaluations.append(scaled.evaluations)
+        print(f"  {name:12s} feasible {np.sum(np.isfinite(objectives))}/{len(targets)}, median "
+              f"objective {np.nanmedian(objectives):.3f}, median time {np.median(times):.3f} s, "
+              f"median evaluations {np.median(evaluations):.0f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=100)
+    parser.add_argument("--n-baseline", type=int, default=20)
+    parser.add_argument("--baseline-starts", type=int, default=10)
+    parser.add_argument("--compare-solvers", action="store_true")
+    args = parser.parse_args()
+
+    robot = load_robot()
+    rng = np.random.default_rng(2026)
+    targets = rng.uniform(REGION_LOW, REGION_HIGH, size=(args.n, 3))
+    plan_throw(robot, targets[0])  # compile
+    times, objectives, found = [], [], []
+    for i, target in enumerate(targets):
+        start = time.perf_counter()
+        plan = plan_throw(robot, target, options=PlannerOptions(seed=i))
+        times.append(time.perf_counter() - start)
+        found.append(plan.found)
+        objectives.append(plan.objective["total"] if plan.found else np.nan)
+    times = np.array(times)
+    print(f"{args.n} targets in x {REGION_LOW[0]}..{REGION_HIGH[0]}, y {REGION_LOW[1]}.."
+          f"{REGION_HIGH[1]}, z {REGION_LOW[2]}..{REGION_HIGH[2]} m, one core")
+    print(f"ours:     solved {np.sum(found)}/{args.n} ({np.mean(found):.1%}); wall time median "
+          f"{np.median(times) * 1e3:.0f} ms, p95 {np.quantile(times, 0.95) * 1e3:.0f} ms; "
+          f"median objective {np.nanmedian(objectives):.3f}")
+
+    nb = min(args.n_baseline, args.n)
+    base_times, base_objectives = [], []
+    for i in range(nb):
+        start = time.perf_counter()
+        base_objectives.append(baseline_plan(robot, targets[i], seed=i,
+                                             starts=args.baseline_starts))
+        base_times.append(time.perf_counter() - start)
+    solved = [o is not None for o in base_objectives]
+    ours = np.array(objectives[:nb])
+    theirs = np.array([np.nan if o is None else o for o in base_objectives])
+    both = np.isfinite(ours) & np.isfinite(theirs)
+    print(f"baseline: {args.baseline_starts}-start SLSQP, SciPy FD, scalar model, first {nb} "
+          f"targets: solved {sum(solved)}/{nb}; wall time median {np.median(base_times):.2f} s")
+    print(f"  same {nb} targets, ours: median {np.median(times[:nb]) * 1e3:.0f} ms -> "
+          f"{np.median(base_times) / np.median(times[:nb]):.0f}x faster; objective ours - "
+          f"baseline on {both.sum()} solved by both: median {np.median((ours - theirs)[both]):+.3f}, "
+          f"ours better or equal on {np.sum(ours[both] <= theirs[both] + 1e-6)}")
+    if args.compare_solvers:
+        compare_solvers(robot, targets[:nb])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,174 @@
+"""Plan files: JSON (the documented schema), CSV samples, and a ROS JointTrajectory export.
+
+All files are written atomically. Units in the plan file are SI and radians; the embedded
+robot description keeps its own units (degrees where the paper's tables use them).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from throwplan._atomic import write_text_atomic
+from throwplan.errors import InputError
+from throwplan.plan.result import ThrowPlan
+
+PLAN_SCHEMA = "throwplan.plan/1"
+
+
+def _list(array) -> Any:
+    return np.asarray(array, dtype=float).tolist()
+
+
+def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
+    """The plan as plain JSON-ready data (schema ``throwplan.plan/1``, see the README)."""
+    robot = plan.robot
+    description = robot.description
+    trajectory = plan.trajectory
+    coefficients = {k: _list(v[0]) for k, v in plan.spline.coefficients().items()}
+    return {
+        "schema": PLAN_SCHEMA,
+        "status": plan.status,
+        "reason": plan.reason,
+        "target": _list(plan.target_m),
+        "gravity": _list(plan.gravity_m_s2),
+        "weights": dict(zip(("k_time", "k_deceleration", "k_jerk"), plan.weights)),
+        "h": plan.h.as_dict(),
+        "objective": plan.objective,
+        "margins": {k: (float(v) if np.ndim(v) == 0 else _list(v)) for k, v in plan.margins.items()},
+        "active": plan.active,
+        "failing": plan.failing,
+        "release": {
+            "t": plan.release.t_s,
+            "q": _list(plan.release.q_rad),
+            "qd": _list(plan.release.qd_rad_s),
+            "ball_position": _list(plan.release.ball_position_m),
+            "ball_velocity": _list(plan.release.ball_velocity_m_s),
+        },
+        "spline": {
+            "accel_duration_s": float(plan.spline.accel_duration_s[0]),
+            "decel_duration_s": float(plan.spline.decel_duration_s[0]),
+            "coefficients": coefficients,
+        },
+        "trajectory": {
+            "t": _list(trajectory.t_s),
+            "q": _list(trajectory.q_rad),
+            "qd": _list(trajectory.qd_rad_s),
+            "qdd": _list(trajectory.qdd_rad_s2),
+            "jerk": _list(trajectory.jerk_rad_s3),
+        },
+        "currents": {
+            "t": _list(trajectory.t_s),
+            "motor": _list(trajectory.motor_current_a),
+            "supply": _list(trajectory.supply_current_a),
+            "motor_limit": _list(robot.motor_current_limit_a),
+            "supply_limit": _list(robot.supply_current_limit_a),
+        },
+        "robot": {
+            "name": robot.name,
+            "joint_names": list(robot.joint_names),
+            "mdh": [joint.mdh.model_dump() for joint in description.joints],
+            "transform_ball_to_flange": _list(robot.transform_ball_to_flange),
+            "limits": {
+                "position_lower_rad": _list(robot.position_lower_rad),
+                "position_upper_rad": _list(robot.position_upper_rad),
+                "velocity_rad_s": _list(robot.velocity_limit_rad_s),
+                "acceleration_rad_s2": _list(robot.acceleration_limit_rad_s2),
+                "jerk_rad_s3": _list(robot.jerk_limit_rad_s3),
+                "motor_current_a": _list(robot.motor_current_limit_a),
+                "supply_current_a": _list(robot.supply_current_limit_a),
+            },
+            "description": description.model_dump(),
+        },
+        "solver": {
+            "method": plan.solver.method,
+            "seed": plan.solver.seed,
+            "starts": plan.solver.starts,
+            "warm_starts": plan.solver.warm_starts,
+            "iterations": plan.solver.iterations,
+            "evaluations": plan.solver.evaluations,
+            "wall_time_s": plan.solver.wall_time_s,
+            "converged": plan.solver.converged,
+        },
+    }
+
+
+def write_plan_json(plan: ThrowPlan, path: str | Path) -> None:
+    """Write the plan file atomically."""
+    write_text_atomic(path, json.dumps(plan_to_dict(plan), indent=1) + "\n")
+
+
+def read_plan_json(path: str | Path) -> dict[str, Any]:
+    """Read and minimally validate a plan file.
+
+    Raises:
+        InputError: naming the file and what is wrong with it.
+    """
+    file = Path(path)
+    try:
+        data = json.loads(file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"plan file '{file}' does not exist") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(f"plan file '{file}' is not readable JSON: {error}") from None
+    if not isinstance(data, dict) or data.get("schema") != PLAN_SCHEMA:
+        found = data.get("schema") if isinstance(data, dict) else type(data).__name__
+        raise InputError(f"plan file '{file}' has schema {found!r}; expected '{PLAN_SCHEMA}'")
+    for key in ("h", "release", "spline", "trajectory", "robot", "target", "gravity"):
+        if key not in data:
+            raise InputError(f"plan file '{file}' lacks the field '{key}'")
+    return data
+
+
+def trajectory_csv_text(plan: ThrowPlan) -> str:
+    """One row per sample: t, q, qd, qdd, jerk per joint, motor and supply currents."""
+    tr = plan.trajectory
+    n_sup = tr.supply_current_a.shape[1]
+    header = (["t_s"] + [f"q{j}_rad" for j in range(1, 7)] + [f"qd{j}_rad_s" for j in range(1, 7)]
+              + [f"qdd{j}_rad_s2" for j in range(1, 7)] + [f"jerk{j}_rad_s3" for j in range(1, 7)]
+              + [f"motor{j}_current_a" for j in range(1, 7)]
+              + [f"supply{k}_current_a" for k in range(1, n_sup + 1)])
+    rows = np.column_stack([tr.t_s, tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2, tr.jerk_rad_s3,
+                            tr.motor_current_a, tr.supply_current_a])
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    writer.writerows([[repr(float(v)) for v in row] for row in rows])
+    return buffer.getvalue()
+
+
+def write_trajectory_csv(plan: ThrowPlan, path: str | Path) -> None:
+    write_text_atomic(path, trajectory_csv_text(plan))
+
+
+def joint_trajectory_dict(plan: ThrowPlan) -> dict[str, Any]:
+    """A ``trajectory_msgs/JointTrajectory``-shaped mapping of the sampled motion."""
+    tr = plan.trajectory
+    points = []
+    for k, t in enumerate(tr.t_s):
+        seconds, nanoseconds = divmod(int(round(float(t) * 1e9)), 1_000_000_000)
+        points.append({
+            "positions": _list(tr.q_rad[k]),
+            "velocities": _list(tr.qd_rad_s[k]),
+            "accelerations": _list(tr.qdd_rad_s2[k]),
+            "effort": [],
+            "time_from_start": {"sec": seconds, "nanosec": nanoseconds},
+        })
+    return {"header": {"frame_id": "base"}, "joint_names": list(plan.robot.joint_names),
+            "points": points}
+
+
+def write_joint_trajectory(plan: ThrowPlan, path: str | Path) -> None:
+    """Write the ROS-shaped trajectory as YAML (.yaml/.yml) or JSON (anything else)."""
+    data = joint_trajectory_dict(plan)
+    if str(path).endswith((".yaml", ".yml")):
+        text = yaml.safe_dump(data, sort_keys=False)
+    else:
+        text = json.dumps(data, indent=1) + "\n"
+    write_text_atomic(path, text)

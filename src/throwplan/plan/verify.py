@@ -1,0 +1,127 @@
+"""Dense re-verification of a plan file, independent of the optimiser's own margins.
+
+The check rebuilds the robot from the description embedded in the file and resamples the
+spline from the stored release state at ``rate_hz`` (default 10 kHz), then reports the
+worst normalised margin of every constraint over the whole motion: positions, velocities,
+accelerations, jerks, motor and supply currents (inverse dynamics recomputed at every
+sample), and the ball's landing error from the release state recomputed by forward
+kinematics. It also checks that the stored samples agree with the resampled spline and
+that finite differences of the stored positions agree with the stored velocities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from throwplan.dynamics.rnea import inverse_dynamics
+from throwplan.errors import InputError
+from throwplan.kinematics import ball_pose_and_jacobian
+from throwplan.robot import Robot, robot_from_mapping
+from throwplan.throw import TwoSegmentSpline
+
+DEFAULT_CHECK_RATE_HZ = 10_000.0
+SAMPLE_AGREEMENT_TOL = 1e-9
+"""Largest difference allowed between stored samples and the resampled spline (rad, rad/s)."""
+
+
+@dataclass(frozen=True)
+class PlanCheck:
+    """Worst margins of a plan over a dense resampling (>= 0 satisfied).
+
+    Attributes:
+        worst_margins: Per constraint group, the smallest normalised margin and the joint
+            or supply (1-based) where it occurs.
+        landing_error_m: Closest approach of the ball's parabola to the target.
+        sample_mismatch: Largest difference between stored and resampled q and qd.
+        finite_difference_velocity_error_rad_s: max |central difference of stored q - qd|.
+        rate_hz: The resampling rate.
+    """
+
+    worst_margins: dict[str, tuple[float, int]]
+    landing_error_m: float
+    sample_mismatch: float
+    finite_difference_velocity_error_rad_s: float
+    rate_hz: float
+
+    @property
+    def passed(self) -> bool:
+        return (all(margin >= 0.0 for margin, _ in self.worst_margins.values())
+                and self.sample_mismatch <= SAMPLE_AGREEMENT_TOL)
+
+
+def _array(data: dict[str, Any], *keys: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    node: Any = data
+    for key in keys:
+        if not isinstance(node, dict) or key not in node:
+            raise InputError(f"plan file lacks the field '{'.'.join(keys)}'")
+        node = node[key]
+    try:
+        array = np.asarray(node, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"plan field '{'.'.join(keys)}' is not numeric") from None
+    if shape is not None and array.shape != shape:
+        raise InputError(f"plan field '{'.'.join(keys)}' has shape {array.shape}, expected {shape}")
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"plan field '{'.'.join(keys)}' holds NaN or inf")
+    return array
+
+
+def landing_error(robot: Robot, q_release: np.ndarray, qd_release: np.ndarray,
+                  target_m: np.ndarray, gravity_m_s2: np.ndarray) -> float:
+    """Closest approach to the target of the parabola launched by FK from (q, qd)."""
+    pose, jac = ball_pose_and_jacobian(robot, q_release)
+    p0 = pose[:3, 3]
+    v0 = (jac @ qd_release)[:3]
+    g = np.asarray(gravity_m_s2)
+    # d/dt |p(t) - target|^2 = 0 is a cubic in t; check its real roots and t = 0.
+    r = p0 - target_m
+    coefficients = [0.5 * g @ g, 1.5 * v0 @ g, v0 @ v0 + r @ g, r @ v0]
+    roots = np.roots(coefficients) if coefficients[0] != 0.0 else np.roots(coefficients[1:])
+    times = [0.0] + [t.real for t in roots if abs(t.imag) < 1e-9 and t.real > 0.0]
+    return float(min(np.linalg.norm(r + v0 * t + 0.5 * g * t * t) for t in times))
+
+
+def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ) -> PlanCheck:
+    """Re-verify a plan given as the mapping of a plan file (see :mod:`throwplan.plan.io`)."""
+    robot = robot_from_mapping(data["robot"].get("description"), source="embedded in the plan")
+    q_r = _array(data, "release", "q", shape=(6,))
+    qd_r = _array(data, "release", "qd", shape=(6,))
+    h_a = float(_array(data, "spline", "accel_duration_s"))
+    h_b = float(_array(data, "spline", "decel_duration_s"))
+    if not (h_a > 0.0 and h_b > 0.0):
+        raise InputError(f"plan spline durations must be > 0, got {h_a}, {h_b}")
+    target = _array(data, "target", shape=(3,))
+    gravity = _array(data, "gravity", shape=(3,))
+    spline = TwoSegmentSpline(q_r[None], qd_r[None], np.array([h_a]), np.array([h_b]))
+    count = int(np.ceil((h_a + h_b) * rate_hz)) + 1
+    t = np.union1d(np.linspace(0.0, h_a + h_b, count), [h_a])
+    q, qd, qdd, jerk = (x[0] for x in spline.sample(t))
+    tau = inverse_dynamics(robot, q, qd, qdd, gravity)
+    current = robot.k_b_a_s_per_rad * np.abs(qd) + robot.k_m_a_per_nm * np.abs(tau)
+    supply = current @ robot.supply_feeds_motor.T.astype(float)
+    span = robot.position_upper_rad - robot.position_lower_rad
+    groups = {
+        "position_upper": (robot.position_upper_rad - q.max(axis=0)) / span,
+        "position_lower": (q.min(axis=0) - robot.position_lower_rad) / span,
+        "velocity": 1.0 - np.abs(qd).max(axis=0) / robot.velocity_limit_rad_s,
+        "acceleration": 1.0 - np.abs(qdd).max(axis=0) / robot.acceleration_limit_rad_s2,
+        "jerk": 1.0 - np.abs(jerk).max(axis=0) / robot.jerk_limit_rad_s3,
+        "motor_current": 1.0 - current.max(axis=0) / robot.motor_current_limit_a,
+        "supply_current": 1.0 - supply.max(axis=0) / robot.supply_current_limit_a,
+    }
+    worst = {name: (float(v.min()), int(np.argmin(v)) + 1) for name, v in groups.items()}
+    stored_t = _array(data, "trajectory", "t")
+    stored_q = _array(data, "trajectory", "q", shape=(stored_t.shape[0], 6))
+    stored_qd = _array(data, "trajectory", "qd", shape=(stored_t.shape[0], 6))
+    resampled = spline.sample(stored_t)
+    mismatch = max(np.abs(resampled[0][0] - stored_q).max(), np.abs(resampled[1][0] - stored_qd).max())
+    dt = np.diff(stored_t)
+    fd = (stored_q[2:] - stored_q[:-2]) / (dt[1:] + dt[:-1])[:, None]
+    fd_error = float(np.abs(fd - stored_qd[1:-1]).max()) if len(stored_t) > 2 else 0.0
+    return PlanCheck(worst_margins=worst,
+                     landing_error_m=landing_error(robot, q_r, qd_r, target, gravity),
+                     sample_mismatch=float(mismatch), finite_difference_velocity_error_rad_s=fd_error,
+                     rate_hz=rate_hz)

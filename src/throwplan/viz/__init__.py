@@ -1,0 +1,5 @@
+"""Plots of plans."""
+
+from throwplan.viz.plot import plot_plan
+
+__all__ = ["plot_plan"]

@@ -1,0 +1,60 @@
+"""Figures in the spirit of the paper's Fig. 2: joint motion and currents of a plan."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from throwplan._atomic import write_bytes_atomic
+from throwplan.errors import InputError
+from throwplan.plan.result import ThrowPlan
+
+
+def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
+    """Joint positions and velocities, motor and supply currents with limits; release marked.
+
+    Requires matplotlib (extra ``viz``). The PNG is written atomically.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise InputError("plotting needs matplotlib: pip install 'throwplan[viz]'") from None
+    tr = plan.trajectory
+    robot = plan.robot
+    t = tr.t_s
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True, constrained_layout=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for j in range(6):
+        c = colors[j % len(colors)]
+        axes[0].plot(t, np.degrees(tr.q_rad[:, j]), color=c, label=f"joint {j + 1}")
+        axes[1].plot(t, np.degrees(tr.qd_rad_s[:, j]), color=c)
+        axes[1].axhline(np.degrees(robot.velocity_limit_rad_s[j]), color=c, ls=":", lw=0.8)
+        axes[1].axhline(-np.degrees(robot.velocity_limit_rad_s[j]), color=c, ls=":", lw=0.8)
+        axes[2].plot(t, tr.motor_current_a[:, j], color=c)
+        axes[2].axhline(robot.motor_current_limit_a[j], color=c, ls=":", lw=0.8)
+    for k in range(tr.supply_current_a.shape[1]):
+        c = colors[(6 + k) % len(colors)]
+        axes[3].plot(t, tr.supply_current_a[:, k], color=c, ls="--", label=f"supply {k + 1}")
+        axes[3].axhline(robot.supply_current_limit_a[k], color=c, ls=":", lw=0.8)
+    for ax in axes:
+        ax.axvline(plan.release.t_s, color="k", lw=1.0)
+        ax.grid(alpha=0.3)
+    axes[0].text(plan.release.t_s, axes[0].get_ylim()[1], " release", va="top")
+    axes[0].set_ylabel("position [deg]")
+    axes[1].set_ylabel("velocity [deg/s]")
+    axes[2].set_ylabel("motor current [A]")
+    axes[3].set_ylabel("supply current [A]")
+    axes[3].set_xlabel("time [s]")
+    axes[0].legend(ncol=3, fontsize=8)
+    axes[3].legend(fontsize=8)
+    axes[0].set_title(f"{robot.name}: throw to {np.round(plan.target_m, 3).tolist()} m "
+                      f"({plan.status}, J = {plan.objective['total']:.2f})")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110)
+    plt.close(fig)
+    write_bytes_atomic(path, buffer.getvalue())

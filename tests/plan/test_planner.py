@@ -1,0 +1,133 @@
+"""The planner end to end: seeded random targets, independent dense re-checks, landing."""
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from tests import fixtures
+from throwplan.errors import InputError
+from throwplan.plan import PlannerOptions, plan_throw
+from throwplan.plan.io import plan_to_dict
+from throwplan.robot.pinocchio_model import BALL_FRAME
+
+# A region in front of and beside the arm, down to the paper's floor height (z = -1 m).
+REGION_LOW = np.array([0.6, -1.2, -1.0])
+REGION_HIGH = np.array([1.4, 1.2, 0.0])
+N_TARGETS = 200
+# Quantities taken by finite differences of the 1 kHz samples may exceed a limit by this
+# fraction of it (their truncation error); quantities sampled directly get no tolerance.
+FD_TOLERANCE = 1e-3
+LANDING_TOLERANCE_M = 1e-3
+
+
+def _independent_check(data, model, pin_data):
+    """Re-check a plan file's samples without throwplan: limits, currents, landing."""
+    limits = data["robot"]["limits"]
+    lower = np.array(limits["position_lower_rad"])
+    upper = np.array(limits["position_upper_rad"])
+    t = np.array(data["trajectory"]["t"])
+    q = np.array(data["trajectory"]["q"])
+    qd = np.array(data["trajectory"]["qd"])
+    qdd = np.array(data["trajectory"]["qdd"])
+    jerk = np.array(data["trajectory"]["jerk"])
+    assert np.all(np.diff(t) <= 1e-3 + 1e-12) and t[0] == 0.0
+    assert t[-1] == pytest.approx(data["h"]["duration_s"], abs=1e-12)
+    assert np.all(q >= lower) and np.all(q <= upper)
+    vel = np.array(limits["velocity_rad_s"])
+    acc = np.array(limits["acceleration_rad_s2"])
+    assert np.all(np.abs(qd) <= vel)
+    assert np.all(np.abs(qdd) <= acc)
+    assert np.all(np.abs(jerk) <= np.array(limits["jerk_rad_s3"]))
+    dt = np.diff(t)
+    fd_velocity = (q[2:] - q[:-2]) / (dt[1:] + dt[:-1])[:, None]
+    fd_acceleration = (qd[2:] - qd[:-2]) / (dt[1:] + dt[:-1])[:, None]
+    assert np.all(np.abs(fd_velocity) <= vel * (1 + FD_TOLERANCE))
+    assert np.all(np.abs(fd_acceleration) <= acc * (1 + FD_TOLERANCE))
+    np.testing.assert_allclose(fd_velocity, qd[1:-1], atol=FD_TOLERANCE * vel.min())
+    tau = np.array([pin.rnea(model, pin_data, q[k], qd[k], qdd[k]) for k in range(len(t))])
+    description = data["robot"]["description"]
+    k_b = np.array([j["motor"]["k_b_a_s_per_rad"] for j in description["joints"]])
+    k_m = np.array([j["motor"]["k_m_a_per_nm"] for j in description["joints"]])
+    current = k_b * np.abs(qd) + k_m * np.abs(tau)
+    assert np.all(current <= np.array(limits["motor_current_a"]))
+    for supply in description["power_supplies"]:
+        total = current[:, [m - 1 for m in supply["motors"]]].sum(axis=1)
+        assert np.all(total <= supply["current_limit_a"])
+    # The ball: release state recomputed by FK from q(h_a), qd(h_a) of the spline.
+    q_r, qd_r = np.array(data["release"]["q"]), np.array(data["release"]["qd"])
+    ball_id = model.getFrameId(BALL_FRAME)
+    pin.framesForwardKinematics(model, pin_data, q_r)
+    p0 = pin_data.oMf[ball_id].translation.copy()
+    v0 = (pin.computeFrameJacobian(model, pin_data, q_r, ball_id, pin.LOCAL_WORLD_ALIGNED) @ qd_r)[:3]
+    target = np.array(data["target"])
+    g = np.array(data["gravity"])
+    times = np.linspace(0.0, 2.0 * data["h"]["flight_time_s"], 20001)
+    path = p0 + v0 * times[:, None] + 0.5 * g * times[:, None] ** 2
+    closest = np.argmin(np.linalg.norm(path - target, axis=1))
+    # Refine the closest approach on a fine local grid.
+    fine = np.linspace(times[max(closest - 1, 0)], times[min(closest + 1, len(times) - 1)], 2001)
+    fine_path = p0 + v0 * fine[:, None] + 0.5 * g * fine[:, None] ** 2
+    return float(np.linalg.norm(fine_path - target, axis=1).min())
+
+
+@pytest.fixture(scope="module")
+def random_plans(robot):
+    rng = np.random.default_rng(80)
+    targets = rng.uniform(REGION_LOW, REGION_HIGH, size=(N_TARGETS, 3))
+    return [plan_throw(robot, target, options=PlannerOptions(seed=i))
+            for i, target in enumerate(targets)]
+
+
+def test_random_targets_are_solved_and_pass_independent_checks(random_plans, pin_robot):
+    model, pin_data = pin_robot
+    found = [plan for plan in random_plans if plan.found]
+    assert len(found) >= 0.95 * N_TARGETS
+    for plan in found:
+        data = json.loads(json.dumps(plan_to_dict(plan)))
+        assert _independent_check(data, model, pin_data) < LANDING_TOLERANCE_M
+        assert not plan.failing
+
+
+def test_paper_setting(robot):
+    plan = plan_throw(robot)
+    assert plan.status == "optimal"
+    np.testing.assert_array_equal(plan.target_m, fixtures.PAPER_TARGET_M)
+    assert plan.weights == fixtures.PAPER_WEIGHTS
+    # The optimum improves on the paper's reported h, which violates the limits (55.7).
+    assert plan.objective["total"] < 40.0
+    assert sum(plan.objective[k] for k in ("time", "deceleration", "jerk")) == pytest.approx(
+        plan.objective["total"])
+
+
+def test_deterministic_for_a_seed(robot):
+    first = plan_throw(robot, [1.0, 0.5, -0.5], options=PlannerOptions(seed=3))
+    second = plan_throw(robot, [1.0, 0.5, -0.5], options=PlannerOptions(seed=3))
+    np.testing.assert_array_equal(first.h.as_array(), second.h.as_array())
+    assert first.objective == second.objective
+
+
+def test_warm_start_from_a_solution_is_never_worse(robot):
+    cold = plan_throw(robot, [1.1, -0.4, -0.6])
+    warm = plan_throw(robot, [1.1, -0.4, -0.6], options=PlannerOptions(global_samples=1,
+                                                                        local_starts=1),
+                      warm_starts=cold.h.as_array()[None])
+    assert warm.found and warm.solver.warm_starts == 1
+    assert warm.objective["total"] <= cold.objective["total"] + 1e-6
+
+
+def test_unreachable_target_is_infeasible_with_partial_solution(robot):
+    plan = plan_throw(robot, [4.0, 0.0, 0.0], options=PlannerOptions(local_starts=1))
+    assert plan.status == "infeasible" and not plan.found
+    assert plan.failing
+    assert np.all(np.isfinite(plan.h.as_array()))
+
+
+def test_bad_options_and_targets(robot):
+    with pytest.raises(InputError, match="global_samples"):
+        PlannerOptions(global_samples=0)
+    with pytest.raises(InputError, match="target_m must be finite"):
+        plan_throw(robot, [1.0, np.inf, 0.0])
+    with pytest.raises(InputError, match="warm_starts"):
+        plan_throw(robot, [1.0, 0.0, 0.0], warm_starts=np.zeros((1, 7)))

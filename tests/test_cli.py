@@ -1,0 +1,120 @@
+"""The command line: the README's main command, exit codes, files, and the check."""
+
+import json
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from throwplan.cli import EXIT_BAD_INPUT, EXIT_INFEASIBLE, EXIT_OK, main
+
+README = Path(__file__).parent.parent / "README.md"
+
+
+def _readme_commands():
+    blocks = re.findall(r"```bash\n(.*?)```", README.read_text(), flags=re.S)
+    return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
+
+
+def test_readme_has_exactly_two_setup_commands():
+    setup = [c for c in _readme_commands() if c.startswith("python -m pip install")]
+    assert len(setup) == 2
+    assert any("pytest" in c for c in setup)
+    ci = (README.parent / ".ci" / "run").read_text()
+    test_command = next(c for c in setup if "pytest" in c)
+    assert test_command in ci
+
+
+def test_readme_main_command_runs(tmp_path):
+    main_command = next(c for c in _readme_commands()
+                        if c.startswith("python -m pip install") and "pytest" not in c)
+    job = main_command.split("&&", 1)[1].strip()
+    argv = shlex.split(job)
+    assert argv[0] == "throwplan"
+    result = subprocess.run([sys.executable, "-m", "throwplan.cli", *argv[1:]], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == EXIT_OK, result.stderr
+    assert "optimal" in result.stdout
+
+
+def test_plan_writes_files_and_check_passes(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    code = main(["plan", "--target", "1.0", "0.5", "-0.5", "--out", str(out), "--csv",
+                 str(tmp_path / "t.csv"), "--ros", str(tmp_path / "t.yaml"), "--rate", "500"])
+    assert code == EXIT_OK
+    data = json.loads(out.read_text())
+    assert data["schema"] == "throwplan.plan/1" and data["status"] == "optimal"
+    assert len(data["trajectory"]["t"]) == len((tmp_path / "t.csv").read_text().splitlines()) - 1
+    assert "time_from_start" in (tmp_path / "t.yaml").read_text()
+    capsys.readouterr()
+    assert main(["check", str(out)]) == EXIT_OK
+    assert "PASSED" in capsys.readouterr().out
+
+
+def test_json_summary(capsys):
+    assert main(["plan", "--json", "--seed", "1"]) == EXIT_OK
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["status"] == "optimal" and summary["target"] == [1.0, 1.0, -1.0]
+    assert set(summary["h"]) == {"theta_rad", "phi_rad", "radius_m", "gamma_rad",
+                                 "omega_rad_s", "flight_time_s", "duration_s",
+                                 "deceleration_ratio"}
+
+
+def test_check_detects_a_tampered_plan(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--out", str(out)]) == EXIT_OK
+    data = json.loads(out.read_text())
+    for joint in data["robot"]["description"]["joints"]:
+        joint["velocity_limit_deg_s"] = 10.0
+    out.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["check", str(out)]) == EXIT_INFEASIBLE
+    assert "VIOLATED" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [
+    ["plan", "--target", "1", "nan", "0"],
+    ["plan", "--target", "1", "x", "0"],
+    ["plan", "--target", "1", "inf", "0"],
+    ["plan", "--seed", "-1"],
+    ["plan", "--rate", "0"],
+    ["plan", "--robot", "nope"],
+    ["plan", "--weights", "1", "2", "-3"],
+])
+def test_bad_input_exits_2_without_traceback(argv, capsys):
+    try:
+        code = main(argv)
+    except SystemExit as exit_:
+        code = exit_.code
+    assert code == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "error" in err
+
+
+def test_unreachable_target_exits_3_naming_partial_solution(capsys):
+    assert main(["plan", "--target", "5", "0", "0"]) == EXIT_INFEASIBLE
+    err = capsys.readouterr().err
+    assert "no feasible throw" in err and "closest partial solution h =" in err and "fails" in err
+
+
+def test_check_of_bad_files(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["check", str(bad)]) == EXIT_BAD_INPUT
+    bad.write_text(json.dumps({"schema": "other"}))
+    assert main(["check", str(bad)]) == EXIT_BAD_INPUT
+    assert main(["check", str(tmp_path / "missing.json")]) == EXIT_BAD_INPUT
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_unwritable_output_is_bad_input(tmp_path, capsys):
+    assert main(["plan", "--out", str(tmp_path / "no" / "such" / "dir.json")]) == EXIT_BAD_INPUT
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_info(capsys):
+    assert main(["info"]) == EXIT_OK
+    assert "IK solutions within limits" in capsys.readouterr().out
