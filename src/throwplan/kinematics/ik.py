@@ -100,9 +100,43 @@ def _mul_rx_rz(r, ca, sa, ct, st, out):
         out[i, 2] = a1 * l12 + a2 * l22
 
 
+@nb.njit(cache=True, inline="always")
+def _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out, flags_out, n, base, qb):
+    """Write one branch's joint angles, each 2*pi-shifted into its range, and their flags."""
+    for j in range(6):
+        lo = lower[j] - _LIMIT_TOL_RAD
+        span = theta[j] - offset[j] - lo
+        # atan2 angles minus an offset are within one turn of [0, 2 pi): a branch-free
+        # correction (random angles would mispredict a branch half the time).
+        span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
+        if span < 0.0 or span >= _TWO_PI:
+            span -= _TWO_PI * np.floor(span / _TWO_PI)
+        qb[j] = lo + span
+    if n_shift == 1:
+        flag = singular
+        for j in range(6):
+            if qb[j] > upper[j] + _LIMIT_TOL_RAD:
+                flag |= OUT_OF_LIMITS
+            q_out[n, base, j] = qb[j]
+        flags_out[n, base] = flag
+        return
+    for k in range(n_shift):
+        rem = k
+        flag = singular
+        for j in range(6):
+            shift = rem % nrep[j]
+            rem //= nrep[j]
+            value = qb[j] + _TWO_PI * shift
+            if value > upper[j] + _LIMIT_TOL_RAD:
+                flag |= OUT_OF_LIMITS
+                value = qb[j]
+            q_out[n, base + k, j] = value
+        flags_out[n, base + k] = flag
+
+
 @nb.njit(cache=True)
-def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case, q_out,
-               flags_out, reach_out):
+def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case, flip_twin,
+               q_out, flags_out, reach_out):
     # Angles come from atan2 of (sine, cosine) pairs built algebraically: one transcendental
     # call per angle instead of acos/asin followed by cos and sin.
     n_poses = t_ball.shape[0]
@@ -237,10 +271,20 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
                 # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which
                 # loses half the digits next to q5 = 0).
                 s5_abs = np.sqrt(max(0.0, m[0, 2] ** 2 + m[1, 2] ** 2 - qw * qw)) / abs(sa5)
+                th4, th5, th6 = 0.0, 0.0, 0.0
+                singular = np.uint8(0)
                 for i5 in range(2):
                     base = ((i3 * 2 + i2) * 2 + i5) * n_shift
+                    if i5 == 1 and flip_twin:
+                        # With |sin alpha_4| = |sin alpha_5| = 1 the second wrist branch is
+                        # (q4 + pi, -q5, q6 + pi): Rx(pi) Rz(t) Rx(pi) = Rz(-t).
+                        th4, th5, th6 = th4 + np.pi, -th5, th6 + np.pi
+                        theta[3], theta[4], theta[5] = th4, th5, th6
+                        _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out,
+                               flags_out, n, base, qb)
+                        continue
                     s5 = s5_abs if i5 == 0 else -s5_abs
-                    norm5 = np.hypot(s5, c5)
+                    norm5 = np.sqrt(s5 * s5 + c5 * c5)
                     th5 = np.arctan2(s5, c5)
                     pw = sa5 * s5
                     # Rz(th4) [pw, qw] = [M02, M12]
@@ -254,7 +298,7 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
                     else:
                         c4 = pw * m[0, 2] + qw * m[1, 2]
                         s4 = pw * m[1, 2] - qw * m[0, 2]
-                        norm4 = np.hypot(c4, s4)
+                        norm4 = np.sqrt(c4 * c4 + s4 * s4)
                         if norm4 < 1e-300:
                             c4, s4 = 1.0, 0.0
                         else:
@@ -269,30 +313,8 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
                     th6 = np.arctan2(n10, n00)
                     theta[3], theta[4], theta[5] = th4, th5, th6
                     singular = shoulder_flag | elbow_flag | wrist_flag
-                    for j in range(6):
-                        lo = lower[j] - _LIMIT_TOL_RAD
-                        span = theta[j] - offset[j] - lo
-                        qb[j] = lo + span - _TWO_PI * np.floor(span / _TWO_PI)
-                    if n_shift == 1:
-                        flag = singular
-                        for j in range(6):
-                            if qb[j] > upper[j] + _LIMIT_TOL_RAD:
-                                flag |= OUT_OF_LIMITS
-                            q_out[n, base, j] = qb[j]
-                        flags_out[n, base] = flag
-                        continue
-                    for k in range(n_shift):
-                        rem = k
-                        flag = singular
-                        for j in range(6):
-                            shift = rem % nrep[j]
-                            rem //= nrep[j]
-                            value = qb[j] + _TWO_PI * shift
-                            if value > upper[j] + _LIMIT_TOL_RAD:
-                                flag |= OUT_OF_LIMITS
-                                value = qb[j]
-                            q_out[n, base + k, j] = value
-                        flags_out[n, base + k] = flag
+                    _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out,
+                           flags_out, n, base, qb)
 
 
 class AnalyticIK:
@@ -341,6 +363,8 @@ class AnalyticIK:
                 f"robot '{robot.name}': the elbow (joint 3) does not change the wrist-centre "
                 "distance, so the position sub-problem is degenerate (rank-deficient arm)"
             )
+        self._flip_twin = bool(abs(abs(math.sin(alpha[4])) - 1.0) < 1e-12
+                               and abs(abs(math.sin(alpha[5])) - 1.0) < 1e-12)
         width = robot.position_upper_rad - robot.position_lower_rad
         self._nrep = np.maximum(1, np.ceil(width / _TWO_PI - 1e-12)).astype(np.int64)
         self.n_candidates = 8 * int(np.prod(self._nrep))
@@ -359,5 +383,5 @@ class AnalyticIK:
         reach = np.empty(t.shape[0])
         _ik_kernel(t, self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m,
                    r.mdh_theta_offset_rad, r.position_lower_rad, r.position_upper_rad,
-                   self._nrep, self._case, q, flags, reach)
+                   self._nrep, self._case, self._flip_twin, q, flags, reach)
         return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)
