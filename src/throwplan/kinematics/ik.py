@@ -258,9 +258,11 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
                 _mul_rx_rz(r_a, ca1, sa1, c2, s2, r_b)
                 _mul_rx_rz(r_b, ca2, sa2, c3, s3, r_a)
                 _mul_rx_rz(r_a, ca3, sa3, 1.0, 0.0, r_b)
+                # Only column 2 and row 2 of M are needed off the wrist singularity.
                 for i in range(3):
-                    for j in range(3):
-                        m[i, j] = r_b[0, i] * t[0, j] + r_b[1, i] * t[1, j] + r_b[2, i] * t[2, j]
+                    m[i, 2] = r_b[0, i] * t[0, 2] + r_b[1, i] * t[1, 2] + r_b[2, i] * t[2, 2]
+                for j in range(2):
+                    m[2, j] = r_b[0, 2] * t[0, j] + r_b[1, 2] * t[1, j] + r_b[2, 2] * t[2, j]
                 c5 = (ca4 * ca5 - m[2, 2]) / (sa4 * sa5)
                 best_reach = max(best_reach, min(branch_reach, 1.0 - abs(c5)))
                 reach_out[n] = best_reach
@@ -304,13 +306,23 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
                         else:
                             c4, s4 = c4 / norm4, s4 / norm4
                     th4 = np.arctan2(s4, c4)
-                    # q6 from the residual rotation keeps FK exact even where q4 is arbitrary.
-                    _mul_rx_rz(identity, 1.0, 0.0, c4, s4, r_a)
-                    _mul_rx_rz(r_a, ca4, sa4, c5 / norm5, s5 / norm5, r_c)
-                    _mul_rx_rz(r_c, ca5, sa5, 1.0, 0.0, r_a)
-                    n00 = r_a[0, 0] * m[0, 0] + r_a[1, 0] * m[1, 0] + r_a[2, 0] * m[2, 0]
-                    n10 = r_a[0, 1] * m[0, 0] + r_a[1, 1] * m[1, 0] + r_a[2, 1] * m[2, 0]
-                    th6 = np.arctan2(n10, n00)
+                    # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .] with p6, q6 below.
+                    p6 = sa4 * s5 / norm5
+                    q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
+                    den6 = p6 * p6 + q6 * q6
+                    if den6 > _SINGULAR_TOL * _SINGULAR_TOL:
+                        th6 = np.arctan2(q6 * m[2, 0] - p6 * m[2, 1], p6 * m[2, 0] + q6 * m[2, 1])
+                    else:
+                        # At the singularity q6 follows from the residual rotation, which
+                        # keeps FK exact whatever q4 was picked.
+                        for i in range(2):
+                            m[i, 0] = r_b[0, i] * t[0, 0] + r_b[1, i] * t[1, 0] + r_b[2, i] * t[2, 0]
+                        _mul_rx_rz(identity, 1.0, 0.0, c4, s4, r_a)
+                        _mul_rx_rz(r_a, ca4, sa4, c5 / norm5, s5 / norm5, r_c)
+                        _mul_rx_rz(r_c, ca5, sa5, 1.0, 0.0, r_a)
+                        n00 = r_a[0, 0] * m[0, 0] + r_a[1, 0] * m[1, 0] + r_a[2, 0] * m[2, 0]
+                        n10 = r_a[0, 1] * m[0, 0] + r_a[1, 1] * m[1, 0] + r_a[2, 1] * m[2, 0]
+                        th6 = np.arctan2(n10, n00)
                     theta[3], theta[4], theta[5] = th4, th5, th6
                     singular = shoulder_flag | elbow_flag | wrist_flag
                     _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out,
