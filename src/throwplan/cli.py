@@ -13,10 +13,12 @@ import sys
 
 import numpy as np
 
+from throwplan.collision import DEFAULT_SCENE, load_scene
 from throwplan.errors import ThrowplanError
 from throwplan.kinematics import AnalyticIK, ball_pose
 from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
 from throwplan.plan.io import (
+    collision_to_dict,
     read_plan_json,
     write_joint_trajectory,
     write_plan_json,
@@ -104,6 +106,7 @@ def plan_summary(plan: ThrowPlan) -> dict:
         "motor_current_limit": robot.motor_current_limit_a.tolist(),
         "peak_supply_current": plan.peak_supply_current_a().tolist(),
         "supply_current_limit": robot.supply_current_limit_a.tolist(),
+        "collision": collision_to_dict(plan.collision),
         "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
                    "starts": plan.solver.starts, "iterations": plan.solver.iterations,
                    "evaluations": plan.solver.evaluations,
@@ -132,16 +135,32 @@ def _print_summary(plan: ThrowPlan) -> None:
                                                             s["supply_current_limit"]))
     print(f"  peak motor currents [A]: {motors}")
     print(f"  peak supply currents [A]: {supplies}")
+    if plan.collision is not None:
+        _print_collision(plan.collision, plan.scene.name)
     st = plan.solver
     print(f"  solver: {st.method}, {st.starts} starts, {st.iterations} iterations, "
           f"{st.evaluations} evaluations, {st.wall_time_s:.3f} s")
 
 
+def _print_collision(report, scene_name: str) -> None:
+    state = "collision-free" if report.collision_free else "COLLIDES"
+    closest = report.closest
+    print(f"  collisions (scene '{scene_name}', {report.samples} samples, boxes padded "
+          f"<= {1000 * report.pad_m:.1f} mm): {state}; min clearance "
+          f"{1000 * report.min_clearance_m:.1f} mm, {closest.first} / {closest.second} at "
+          f"t = {closest.t_s:.3f} s")
+    for name, contact in report.by_category.items():
+        print(f"    {name:15s} {1000 * contact.separation_m:8.1f} mm  {contact.first} / "
+              f"{contact.second} at t = {contact.t_s:.3f} s")
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     weights = ObjectiveWeights(*args.weights)
-    options = PlannerOptions(seed=args.seed, rate_hz=args.rate)
-    plan = plan_throw(robot, np.array(args.target), weights=weights, options=options)
+    options = PlannerOptions(seed=args.seed, rate_hz=args.rate,
+                             check_collisions=not args.no_collisions)
+    scene = load_scene(args.scene)
+    plan = plan_throw(robot, np.array(args.target), weights=weights, options=options, scene=scene)
     written = []
     if args.out:
         write_plan_json(plan, args.out)
@@ -183,6 +202,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
             "landing_error_m": result.landing_error_m,
             "sample_mismatch": result.sample_mismatch,
             "finite_difference_velocity_error_rad_s": result.finite_difference_velocity_error_rad_s,
+            "collision": collision_to_dict(result.collision),
         }, indent=1))
     else:
         print(f"check of {args.plan} at {result.rate_hz:.0f} Hz (margins >= 0 satisfied):")
@@ -193,6 +213,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print(f"  landing error: {1000 * result.landing_error_m:.6f} mm")
         print(f"  stored samples vs spline: {result.sample_mismatch:.2e}; finite-difference "
               f"velocity error {result.finite_difference_velocity_error_rad_s:.2e} rad/s")
+        if result.collision is not None:
+            _print_collision(result.collision, data["scene"]["name"])
         print(f"  {'PASSED' if result.passed else 'FAILED'}")
     return EXIT_OK if result.passed else EXIT_INFEASIBLE
 
@@ -215,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--rate", type=_positive_float, default=1000.0,
                       help="trajectory sampling rate, Hz")
     plan.add_argument("--plot", help="write a Fig.-2-style PNG here")
+    plan.add_argument("--scene", default=DEFAULT_SCENE,
+                      help=f"obstacles: built-in scene name or YAML file (default {DEFAULT_SCENE})")
+    plan.add_argument("--no-collisions", action="store_true",
+                      help="plan without the collision check (the paper's constraints only)")
     plan.add_argument("--json", action="store_true", help="print the summary as JSON")
     plan.set_defaults(run=_cmd_plan)
 

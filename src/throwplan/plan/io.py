@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 
 from throwplan._atomic import write_text_atomic
+from throwplan.collision import CollisionReport
 from throwplan.errors import InputError
 from throwplan.plan.result import ThrowPlan
 
@@ -86,6 +87,8 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
             },
             "description": description.model_dump(),
         },
+        "collision": collision_to_dict(plan.collision),
+        "scene": plan.scene.model_dump() if plan.scene is not None else None,
         "solver": {
             "method": plan.solver.method,
             "seed": plan.solver.seed,
@@ -96,6 +99,25 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
             "wall_time_s": plan.solver.wall_time_s,
             "converged": plan.solver.converged,
         },
+    }
+
+
+def collision_to_dict(report: CollisionReport | None) -> dict[str, Any] | None:
+    """A collision report as plain data (None when collisions were not checked)."""
+    if report is None:
+        return None
+
+    def contact(c):
+        return {"category": c.category, "separation_m": c.separation_m, "first": c.first,
+                "second": c.second, "t": c.t_s}
+
+    return {
+        "collision_free": report.collision_free,
+        "min_clearance_m": report.min_clearance_m,
+        "closest": contact(report.closest) if report.closest is not None else None,
+        "by_category": {k: contact(c) for k, c in report.by_category.items()},
+        "samples": report.samples,
+        "pad_m": report.pad_m,
     }
 
 

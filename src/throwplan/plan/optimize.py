@@ -13,8 +13,12 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    accuracy of the sampled whole-motion maximum), so the returned plan holds with zero
    tolerance under the dense re-check.
 3. **Acceptance** under the whole-motion current check: a local result that fails it is
-   polished by SLSQP on the whole-motion model. The best feasible result wins; status
-   "optimal" when its SLSQP run reported convergence.
+   polished by SLSQP on the whole-motion model.
+4. **Collisions** (:mod:`throwplan.collision`): a feasible local result whose arm, scene or
+   ball collides is discarded and the next-ranked start tried, as the paper does; when
+   every optimum collides, SLSQP restarts from the best one with the throw's clearance as
+   an extra constraint. The best feasible, collision-free result wins; status "optimal"
+   when its SLSQP run reported convergence.
 
 SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: on the
 same starts it reaches the same objectives with several times fewer evaluations.
@@ -29,6 +33,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import minimize
 
+from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model
 from throwplan.errors import InputError
 from throwplan.plan.result import (
     ACTIVE_MARGIN,
@@ -45,6 +50,7 @@ from throwplan.throw import (
     ObjectiveWeights,
     ReleaseBounds,
     ReleaseVector,
+    ThrowEvaluation,
     ThrowModelOptions,
     ThrowProblem,
 )
@@ -52,6 +58,9 @@ from throwplan.throw.model import PER_JOINT_GROUPS
 
 PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
 """The paper's target (Section VI.A)."""
+
+CLEARANCE_SCALE_M = 0.05
+"""Clearance that counts as a margin of 1 when collision joins the constraints."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,13 @@ class PlannerOptions:
         current_safety_margin: Margin the current constraints must keep (>= the sampled
             maximum's accuracy, 0.5 %).
         rate_hz: Sampling rate of the returned trajectory.
+        check_collisions: Make a collision-free throw (arm, scene and ball) part of
+            feasibility.
+        collision_fallback_starts: Extra local starts tried when the optima collide.
+        start_separation: Smallest max-norm distance, on the unit-scaled h box, between
+            two local starts (so that they explore different basins).
+        clearance_pad_m: Box padding (sampling step) of the clearance constraint used to
+            steer a colliding optimum out of collision.
         model: Options of the throw model used for the local stage and the final check.
     """
 
@@ -81,6 +97,10 @@ class PlannerOptions:
     safety_margin: float = 1e-6
     current_safety_margin: float = 0.01
     rate_hz: float = 1000.0
+    check_collisions: bool = True
+    collision_fallback_starts: int = 20
+    start_separation: float = 0.25
+    clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
 
     def __post_init__(self) -> None:
@@ -109,10 +129,16 @@ class _LocalResult:
 
 
 class _ScaledProblem:
-    """J and U on the unit box, with batched forward-difference gradients and a cache."""
+    """J and U on the unit box, with batched forward-difference gradients and a cache.
 
-    def __init__(self, problem: ThrowProblem, options: PlannerOptions):
+    With a collision model, U gains one column: the throw's minimum clearance over
+    CLEARANCE_SCALE_M (-1 where the release state cannot be evaluated).
+    """
+
+    def __init__(self, problem: ThrowProblem, options: PlannerOptions,
+                 collisions: CollisionModel | None = None):
         self.problem = problem
+        self.collisions = collisions
         self.lower = problem.bounds.lower
         self.scale = problem.bounds.upper - problem.bounds.lower
         self.step = options.finite_difference_step
@@ -121,6 +147,8 @@ class _ScaledProblem:
         current = [PER_JOINT_GROUPS.index("motor_current") * 6 + j for j in range(6)]
         required[current] = options.current_safety_margin
         required[36:36 + n_sup] = options.current_safety_margin
+        if collisions is not None:
+            required = np.append(required, options.safety_margin)
         self.required = required
         self.evaluations = 0
         self._key = None
@@ -133,7 +161,16 @@ class _ScaledProblem:
         key = x.tobytes()
         if key != self._key:
             points = np.vstack([x, x + np.eye(8) * self.step])
-            f, c = self.problem.objective_and_constraints(self.h_of(points))
+            if self.collisions is None:
+                f, c = self.problem.objective_and_constraints(self.h_of(points))
+            else:
+                evaluation = self.problem.evaluate(self.h_of(points))
+                clearance = np.full(9, -1.0)
+                for k in np.flatnonzero(evaluation.status == 0):
+                    report = _check_collisions(self.collisions, self.problem, evaluation, k)
+                    clearance[k] = min(report.min_clearance_m / CLEARANCE_SCALE_M, 1.0)
+                f = evaluation.objective
+                c = np.column_stack([evaluation.constraints, clearance])
             self.evaluations += 9
             c = c - self.required
             self._key = key
@@ -153,8 +190,9 @@ class _ScaledProblem:
         return self._evaluate(x)[3]
 
 
-def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions) -> _LocalResult:
-    scaled = _ScaledProblem(problem, options)
+def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
+                 collisions: CollisionModel | None = None) -> _LocalResult:
+    scaled = _ScaledProblem(problem, options, collisions)
     x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
     result = minimize(
         scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
@@ -178,10 +216,35 @@ def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, n
     return np.argsort(merit, kind="stable"), violation
 
 
+def _diverse(order: np.ndarray, samples: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+             count: int, separation: float):
+    """Yield up to count indices from order, each at least ``separation`` (max-norm on the
+    unit-scaled box) away from those yielded before: starts in different basins."""
+    chosen: list[np.ndarray] = []
+    scaled = (samples - lower) / (upper - lower)
+    for index in order:
+        if len(chosen) >= count:
+            return
+        x = scaled[index]
+        if all(np.max(np.abs(x - y)) >= separation for y in chosen):
+            chosen.append(x)
+            yield index
+
+
+def _check_collisions(model: CollisionModel, problem: ThrowProblem, evaluation: ThrowEvaluation,
+                      k: int = 0) -> CollisionReport:
+    spline = evaluation.spline()
+    return model.check_throw(
+        evaluation.q_release_rad[k], evaluation.qd_release_rad_s[k],
+        float(spline.accel_duration_s[k]), float(spline.decel_duration_s[k]),
+        evaluation.ball_position_m[k], evaluation.ball_velocity_m_s[k],
+        float(evaluation.h[k, 5]), problem.target_m, problem.gravity_m_s2)
+
+
 def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights | None = None,
                options: PlannerOptions | None = None, bounds: ReleaseBounds | None = None,
-               warm_starts: np.ndarray | None = None) -> ThrowPlan:
-    """Plan an optimal throw of the ball to target_m.
+               warm_starts: np.ndarray | None = None, scene: Scene | None = None) -> ThrowPlan:
+    """Plan an optimal, collision-free throw of the ball to target_m.
 
     Args:
         robot: The arm.
@@ -191,6 +254,8 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         bounds: Box bounds on h (paper's defaults).
         warm_starts: Release vectors (M, 8) to rank alongside the global samples, e.g.
             from a knowledge base of earlier solutions.
+        scene: Obstacles (default: the built-in ``floor``); used when
+            ``options.check_collisions``.
 
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
@@ -200,6 +265,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options.model)
     quick = ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
                          options=replace(options.model, current_check="quick"))
+    collisions = collision_model(robot, scene) if options.check_collisions else None
     lower, upper = problem.bounds.lower, problem.bounds.upper
     rng = np.random.default_rng(options.seed)
     samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
@@ -211,41 +277,67 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         warm = np.clip(warm, lower, upper)
         n_warm = warm.shape[0]
         samples = np.vstack([warm, samples])
-    order, violation = rank_candidates(quick, samples)
-    evaluations = samples.shape[0]
-    iterations = 0
-    best_h, best_objective, best_converged = None, math.inf, False
-    starts = order[: options.local_starts]
-    for index in starts:
-        local = _local_solve(quick, samples[index], options)
-        evaluations += local.evaluations + 1
-        iterations += local.iterations
+    order, _ = rank_candidates(quick, samples)
+    stats = {"evaluations": samples.shape[0], "iterations": 0}
+    best: tuple[np.ndarray, float, bool] | None = None
+    colliding: list[tuple[float, np.ndarray]] = []
+    seen = [samples[order[0]]]
+
+    def consider(local: _LocalResult) -> None:
+        nonlocal best
+        stats["evaluations"] += local.evaluations + 1
+        stats["iterations"] += local.iterations
+        seen.append(local.h)
         evaluation = problem.evaluate(local.h)
         if not evaluation.feasible[0]:
+            return
+        objective = float(evaluation.objective[0])
+        if collisions is not None and not _check_collisions(collisions, problem,
+                                                            evaluation).collision_free:
+            colliding.append((objective, local.h))
+            return
+        if best is None or objective < best[1]:
+            best = (local.h, objective, local.converged)
+
+    # The paper's way: a colliding optimum is discarded and the next start tried, up to
+    # collision_fallback_starts extra starts.
+    limit = options.local_starts + (options.collision_fallback_starts if collisions else 0)
+    starts = []
+    for index in _diverse(order, samples, lower, upper, limit, options.start_separation):
+        if len(starts) >= options.local_starts and best is not None:
+            break
+        starts.append(index)
+        local = _local_solve(quick, samples[index], options)
+        if not problem.evaluate(local.h).feasible[0]:
+            stats["evaluations"] += local.evaluations + 1
+            stats["iterations"] += local.iterations
             local = _local_solve(problem, local.h, options)
-            evaluations += local.evaluations + 1
-            iterations += local.iterations
-            evaluation = problem.evaluate(local.h)
-        if evaluation.feasible[0] and evaluation.objective[0] < best_objective:
-            best_h, best_objective, best_converged = local.h, evaluation.objective[0], local.converged
-    if best_h is not None:
-        status = "optimal" if best_converged else "feasible"
+        consider(local)
+    if best is None and colliding and collisions is not None:
+        # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
+        # joins U as a smooth constraint, so SLSQP steers the best colliding optimum out.
+        coarse = collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
+        h_colliding = min(colliding, key=lambda item: item[0])[1]
+        consider(_local_solve(problem, h_colliding, replace(options, max_iterations=40), coarse))
+    if best is not None:
+        h, _, converged = best
+        status = "optimal" if converged else "feasible"
         reason = ("SLSQP converged to a KKT point; every constraint holds over the whole motion"
-                  if best_converged else "feasible, but SLSQP stopped before convergence")
-        h = best_h
+                  + (" and the throw is collision-free" if collisions is not None else "")
+                  if converged else "feasible, but SLSQP stopped before convergence")
     else:
+        converged = False
         status = "infeasible"
-        # The closest partial solution: the least-violating point seen, local or global.
-        candidates = np.vstack([samples[order[:1]]] + [
-            _local_solve(problem, samples[i], options).h[None] for i in starts[:1]])
-        sub_order, sub_violation = rank_candidates(problem, candidates)
+        candidates = np.array(seen)
+        sub_order, _ = rank_candidates(problem, candidates)
         h = candidates[sub_order[0]]
-        reason = f"no feasible throw found from {len(starts)} local starts"
-    stats = SolverStats(method="SLSQP", seed=options.seed, starts=len(starts),
-                        iterations=iterations, evaluations=evaluations,
-                        wall_time_s=time.perf_counter() - start_time, converged=best_converged,
-                        warm_starts=n_warm)
-    return build_plan(problem, h, status, reason, stats, options.rate_hz)
+        reason = (f"no feasible{' collision-free' if collisions else ''} throw found from "
+                  f"{len(starts)} local starts")
+    solver = SolverStats(method="SLSQP", seed=options.seed, starts=len(starts),
+                         iterations=stats["iterations"], evaluations=stats["evaluations"],
+                         wall_time_s=time.perf_counter() - start_time, converged=converged,
+                         warm_starts=n_warm)
+    return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions)
 
 
 def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
@@ -262,13 +354,20 @@ def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
 
 
 def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
-               stats: SolverStats, rate_hz: float) -> ThrowPlan:
+               stats: SolverStats, rate_hz: float,
+               collisions: CollisionModel | None = None) -> ThrowPlan:
     """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model)."""
     evaluation = problem.evaluate(h)
     margins = margins_of(evaluation)
     failing = constraint_names_below(margins, 0.0)
     if status == "infeasible" and evaluation.status[0] != 0:
         failing = [evaluation.status_names[0], *failing]
+    report = None
+    if collisions is not None and evaluation.status[0] == 0:
+        report = _check_collisions(collisions, problem, evaluation)
+        if not report.collision_free:
+            closest = report.closest
+            failing.append(f"collision:{closest.first}/{closest.second}")
     spline = evaluation.spline()
     trajectory = sample_trajectory(problem.robot, spline, problem.gravity_m_s2, rate_hz)
     active = constraint_names_below(margins, ACTIVE_MARGIN) + _active_bounds(problem, h)
@@ -287,4 +386,5 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                    "deceleration": float(evaluation.objective_deceleration[0]),
                    "jerk": float(evaluation.objective_jerk[0])},
         margins=margins, active=active, failing=failing,
-        release=release, spline=spline, trajectory=trajectory, solver=stats)
+        release=release, spline=spline, trajectory=trajectory, solver=stats, collision=report,
+        scene=collisions.scene if collisions is not None else None)

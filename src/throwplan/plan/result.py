@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from throwplan.collision import CollisionReport, Scene
 from throwplan.dynamics.rnea import inverse_dynamics
 from throwplan.robot import Robot
 from throwplan.throw import H_NAMES, ReleaseVector, ThrowEvaluation, TwoSegmentSpline
@@ -83,6 +84,8 @@ class ThrowPlan:
         spline: The two-segment spline (batch of one).
         trajectory: Uniform samples of the motion and its currents.
         solver: Solver statistics.
+        collision: The collision check of the throw (None when not checked).
+        scene: The obstacles it was checked against.
     """
 
     status: str
@@ -100,6 +103,8 @@ class ThrowPlan:
     spline: TwoSegmentSpline
     trajectory: SampledTrajectory
     solver: SolverStats
+    collision: CollisionReport | None = None
+    scene: Scene | None = None
 
     @property
     def found(self) -> bool:

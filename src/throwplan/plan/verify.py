@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from throwplan.collision import CollisionReport, collision_model
+from throwplan.collision.scene import scene_from_mapping
 from throwplan.dynamics.rnea import inverse_dynamics
 from throwplan.errors import InputError
 from throwplan.kinematics import ball_pose_and_jacobian
@@ -38,6 +40,8 @@ class PlanCheck:
         sample_mismatch: Largest difference between stored and resampled q and qd.
         finite_difference_velocity_error_rad_s: max |central difference of stored q - qd|.
         rate_hz: The resampling rate.
+        collision: The collision check re-run from the embedded robot and scene (None when
+            the plan has no scene).
     """
 
     worst_margins: dict[str, tuple[float, int]]
@@ -45,11 +49,13 @@ class PlanCheck:
     sample_mismatch: float
     finite_difference_velocity_error_rad_s: float
     rate_hz: float
+    collision: CollisionReport | None = None
 
     @property
     def passed(self) -> bool:
         return (all(margin >= 0.0 for margin, _ in self.worst_margins.values())
-                and self.sample_mismatch <= SAMPLE_AGREEMENT_TOL)
+                and self.sample_mismatch <= SAMPLE_AGREEMENT_TOL
+                and (self.collision is None or self.collision.collision_free))
 
 
 def _array(data: dict[str, Any], *keys: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
@@ -121,7 +127,14 @@ def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ) -> 
     dt = np.diff(stored_t)
     fd = (stored_q[2:] - stored_q[:-2]) / (dt[1:] + dt[:-1])[:, None]
     fd_error = float(np.abs(fd - stored_qd[1:-1]).max()) if len(stored_t) > 2 else 0.0
-    return PlanCheck(worst_margins=worst,
+    report = None
+    if data.get("scene") is not None:
+        model = collision_model(robot, scene_from_mapping(data["scene"], "embedded in the plan"))
+        report = model.check_throw(q_r, qd_r, h_a, h_b,
+                                   _array(data, "release", "ball_position", shape=(3,)),
+                                   _array(data, "release", "ball_velocity", shape=(3,)),
+                                   float(_array(data, "h", "flight_time_s")), target, gravity)
+    return PlanCheck(worst_margins=worst, collision=report,
                      landing_error_m=landing_error(robot, q_r, qd_r, target, gravity),
                      sample_mismatch=float(mismatch), finite_difference_velocity_error_rad_s=fd_error,
                      rate_hz=rate_hz)

@@ -148,8 +148,9 @@ class Pose(_Strict):
 
 
 class CollisionBox(_Strict):
-    """An oriented bounding box fixed to a link (0 = base), for the collision issue."""
+    """An oriented bounding box fixed to a link (0 = base/support), pose in that link's frame."""
 
+    name: str
     link: Annotated[int, Field(ge=0, le=NUM_JOINTS)]
     pose: Pose
     half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
@@ -170,6 +171,7 @@ class RobotDescription(_Strict):
         description="origin of the spherical release coordinates (theta, phi, r), base frame"
     )
     collision_boxes: list[CollisionBox] = Field(default_factory=list)
+    ball_radius_m: PositiveFloat = Field(default=0.03, description="radius of the thrown ball")
 
     @field_validator("schema_version")
     @classmethod

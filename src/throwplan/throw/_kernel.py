@@ -104,6 +104,19 @@ def _kinematic_margins(q_r, qd_r, h_a, h_b, lower, upper, vel, acc, jerk, out):
 
 
 @nb.njit(cache=True, inline="always")
+def _currents(qd, tau, k_b, k_m, feeds, out):
+    """Eq. (9) per motor into out[0:6], and each supply's sum into out[6:6 + n]."""
+    for j in range(6):
+        out[j] = k_b[j] * abs(qd[j]) + k_m[j] * abs(tau[j])
+    for k in range(feeds.shape[0]):
+        total = 0.0
+        for j in range(6):
+            if feeds[k, j]:
+                total += out[j]
+        out[6 + k] = total
+
+
+@nb.njit(cache=True, inline="always")
 def _refined_peak(values, count):
     """Largest of count uniform samples, refined by a parabola through the top three."""
     k = 0
@@ -137,6 +150,7 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_b
     zeros6 = np.zeros(6)
     kin = np.empty(30)
     samples = np.empty((n_sup + 6, n_samples))
+    current = np.empty(6 + n_sup)
     work = rnea_workspace()
     lu = np.empty((6, 6))
     perm = np.empty(6, dtype=np.int64)
@@ -191,16 +205,12 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_b
                         # branches that satisfy (2)-(6).
                         rnea_one(q, qd_c, zeros6, ca, sa, a, d, offset, mass, com, inertia,
                                  gravity, tau, work)
+                        _currents(qd_c, tau, k_b, k_m, feeds, current)
                         score = 0.0
                         for j in range(6):
-                            score = max(score, (k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j]))
-                                        / c_max[j])
+                            score = max(score, current[j] / c_max[j])
                         for k in range(n_sup):
-                            total = 0.0
-                            for j in range(6):
-                                if feeds[k, j]:
-                                    total += k_b[j] * abs(qd_c[j]) + k_m[j] * abs(tau[j])
-                            score = max(score, total / c_supply[k])
+                            score = max(score, current[6 + k] / c_supply[k])
                 if score < best_score:
                     best_score = score
                     best_kappa = kappa
@@ -222,15 +232,8 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_b
         margins[n, 0:30] = kin
         # The paper's quick check: the state at h_a, where qdd = 0 exactly.
         rnea_one(q, best_qd, zeros6, ca, sa, a, d, offset, mass, com, inertia, gravity, tau,
-                         work)
-        for j in range(6):
-            quick_current[n, j] = k_b[j] * abs(best_qd[j]) + k_m[j] * abs(tau[j])
-        for k in range(n_sup):
-            total = 0.0
-            for j in range(6):
-                if feeds[k, j]:
-                    total += quick_current[n, j]
-            quick_current[n, 6 + k] = total
+                 work)
+        _currents(best_qd, tau, k_b, k_m, feeds, quick_current[n])
         if not exact:
             peak_current[n, :] = quick_current[n, 0:6]
             peak_supply[n, :] = quick_current[n, 6:]
@@ -242,16 +245,10 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_b
                     t = h_a * frac if segment == 0 else h_a + h_b * frac
                     for j in range(6):
                         qs[j], qds[j], qdds[j], _ = spline_state(t, q[j], best_qd[j], h_a, h_b)
-                    rnea_one(qs, qds, qdds, ca, sa, a, d, offset, mass, com, inertia, gravity, tau,
-                         work)
-                    for j in range(6):
-                        samples[j, i] = k_b[j] * abs(qds[j]) + k_m[j] * abs(tau[j])
-                    for k in range(n_sup):
-                        total = 0.0
-                        for j in range(6):
-                            if feeds[k, j]:
-                                total += samples[j, i]
-                        samples[6 + k, i] = total
+                    rnea_one(qs, qds, qdds, ca, sa, a, d, offset, mass, com, inertia, gravity,
+                             tau, work)
+                    _currents(qds, tau, k_b, k_m, feeds, current)
+                    samples[:, i] = current
                 for j in range(6):
                     peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
                 for k in range(n_sup):

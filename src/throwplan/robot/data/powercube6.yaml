@@ -126,4 +126,25 @@ power_supplies:
   - {name: supply1, current_limit_a: 30.0, motors: [1, 2]}
   - {name: supply2, current_limit_a: 30.0, motors: [3, 4, 5, 6]}
 
-collision_boxes: []
+# [A] Oriented boxes after the paper's Fig. 1 (3-5 per link is the paper's count; we use
+# 1-2 per body), sized from the module envelopes (PR-090: 90 mm square, PR-070: 70 mm,
+# PW-070: 70 mm) and 60 mm polyamide tubes. Poses are in each link's MDH frame at the
+# corrected Table I: frame 2's x axis runs along the upper arm to the elbow (0.29 m),
+# frame 3's y axis along the forearm to the wrist centre (0.5 m), frame 5's -y axis from
+# the wrist centre to the flange (0.217 m). Link 0 is the base: the joint-1 module and the
+# steel support (plate and tube) the paper's robot stands on, down to the floor at -1 m.
+collision_boxes:
+  - {name: support_tube, link: 0, pose: {translation_m: [0.0, 0.0, -0.55]}, half_extents_m: [0.06, 0.06, 0.45]}
+  - {name: support_plate, link: 0, pose: {translation_m: [0.0, 0.0, -0.05]}, half_extents_m: [0.15, 0.15, 0.05]}
+  - {name: joint1_module, link: 0, pose: {translation_m: [0.0, 0.0, 0.1]}, half_extents_m: [0.045, 0.045, 0.1]}
+  - {name: joint2_module, link: 1, pose: {translation_m: [0.0, 0.0, 0.0]}, half_extents_m: [0.045, 0.075, 0.045]}
+  - {name: upper_arm_tube, link: 2, pose: {translation_m: [0.145, 0.0, 0.0]}, half_extents_m: [0.095, 0.03, 0.03]}
+  - {name: joint3_module, link: 2, pose: {translation_m: [0.29, 0.0, 0.0]}, half_extents_m: [0.045, 0.045, 0.075]}
+  - {name: joint4_module, link: 3, pose: {translation_m: [0.0, 0.12, 0.0]}, half_extents_m: [0.035, 0.06, 0.035]}
+  - {name: forearm_tube, link: 3, pose: {translation_m: [0.0, 0.30, 0.0]}, half_extents_m: [0.03, 0.12, 0.03]}
+  - {name: wrist_housing, link: 4, pose: {translation_m: [0.0, 0.0, -0.04]}, half_extents_m: [0.035, 0.035, 0.04]}
+  - {name: wrist_body, link: 5, pose: {translation_m: [0.0, -0.10, 0.0]}, half_extents_m: [0.03, 0.09, 0.03]}
+  - {name: gripper, link: 6, pose: {translation_m: [0.0, 0.0, 0.015]}, half_extents_m: [0.04, 0.04, 0.015]}
+
+# [A] A tennis-ball-sized ball.
+ball_radius_m: 0.03

@@ -1,0 +1,356 @@
+"""Collision checking of whole throws: the arm against itself and the scene, and the ball.
+
+The arm and its support are covered by oriented boxes fixed to the links (robot
+description), the scene by fixed boxes (:mod:`throwplan.collision.scene`), the ball is a
+sphere. A throw is collision-free when, over the whole motion,
+
+* no two robot boxes overlap, except boxes of adjacent links (they share a joint whose
+  limits, as the paper notes, keep the neighbours apart) and pairs proven never to meet;
+* no robot box overlaps an obstacle (the base, link 0, is fixed and exempt);
+* after release, the ball clears every robot box except the hand's (link 6; the ball
+  leaves it, which the k_B term of the objective is there to ensure) while the arm brakes
+  and after it stops, and clears every obstacle until it is within two radii of the target.
+
+**Sampling with zero tolerance.** Every point of a box on link j moves at a speed at most
+V = sum_k |qd_k|max R_k, where R_k bounds the distance from joint k's axis to the box (a
+chain of |(a, d)| offsets plus the box's own radius, independent of the configuration).
+Samples are spaced dt = 2 pad / V_max, and each box is inflated by its own V dt / 2 <= pad:
+then no overlap of the inflated boxes at the samples proves no overlap of the real boxes
+at any instant. The ball is treated the same way with its speed bound.
+
+**Pairs that cannot meet.** For a pair of links at most three joints apart the relative
+pose depends on those joints only. The signed separation (a lower bound on the distance)
+is evaluated on a grid of their joint ranges with spacing delta_k; the true distance can
+fall at most sum_k R_k delta_k / 2 below a grid value within its cell. When the smallest
+grid value exceeds that bound, the pair is proven never to meet and is not checked again.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numba as nb
+import numpy as np
+
+from throwplan.collision.sat import obb_separation, sphere_obb_separation
+from throwplan.collision.scene import Scene, load_scene
+from throwplan.errors import InputError
+from throwplan.kinematics.mdh import _chain_frames, mdh_arrays
+from throwplan.robot import Robot, robot_from_mapping
+from throwplan.throw.spline import spline_state
+
+DEFAULT_PAD_M = 0.005
+PROOF_STEP_RAD = {1: math.radians(1.0), 2: math.radians(2.0), 3: math.radians(5.0)}
+"""Grid spacing of the pair proofs by the number of joints between the two links."""
+PROOF_MAX_SPAN = 3
+
+ROBOT_ROBOT, ROBOT_OBSTACLE, BALL_ROBOT, BALL_OBSTACLE = range(4)
+CATEGORY_NAMES = ("robot-robot", "robot-obstacle", "ball-robot", "ball-obstacle")
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The closest approach in one category of checks."""
+
+    category: str
+    separation_m: float
+    first: str
+    second: str
+    t_s: float
+
+
+@dataclass(frozen=True)
+class CollisionReport:
+    """Result of checking one throw (separations include the sampling pads).
+
+    Attributes:
+        collision_free: Every separation > 0.
+        min_clearance_m: Smallest separation over all categories (inf if nothing checked).
+        closest: The contact with the smallest separation.
+        by_category: The closest contact of each category checked.
+        samples: Time samples of the arm's motion.
+        pad_m: Largest inflation of a box by the sampling argument.
+    """
+
+    collision_free: bool
+    min_clearance_m: float
+    closest: Contact | None
+    by_category: dict[str, Contact] = field(default_factory=dict)
+    samples: int = 0
+    pad_m: float = 0.0
+
+
+@nb.njit(cache=True)
+def _box_world(frames, link, local, out_c, out_r):
+    for b in range(link.shape[0]):
+        if link[b] == 0:
+            for i in range(3):
+                out_c[b, i] = local[b, i, 3]
+                for j in range(3):
+                    out_r[b, i, j] = local[b, i, j]
+            continue
+        f = frames[link[b] - 1]
+        for i in range(3):
+            out_c[b, i] = f[i, 3]
+            for k in range(3):
+                out_c[b, i] += f[i, k] * local[b, k, 3]
+            for j in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += f[i, k] * local[b, k, j]
+                out_r[b, i, j] = acc
+
+
+@nb.njit(cache=True)
+def _sweep_kernel(q_r, qd_r, h_a, h_b, dt, ca, sa, a, d, offset, link, local, half, obst_c,
+                  obst_r, obst_half, pairs_rr, pairs_ro, ball_on, p0, v0, gravity, flight,
+                  ball_radius, ball_pad, ball_skip, target, best, best_pair, best_t):
+    n_box = link.shape[0]
+    frames = np.empty((6, 4, 4))
+    c = np.empty((n_box, 3))
+    r = np.empty((n_box, 3, 3))
+    q = np.empty(6)
+    centre = np.empty(3)
+    for k in range(4):
+        best[k] = np.inf
+        best_pair[k, 0] = -1
+        best_pair[k, 1] = -1
+        best_t[k] = 0.0
+    duration = h_a + h_b
+    n_steps = int(np.ceil(duration / dt - 1e-12))
+    for step in range(n_steps + 1):
+        t = min(step * dt, duration)
+        for j in range(6):
+            q[j] = spline_state(t, q_r[j], qd_r[j], h_a, h_b)[0]
+        _chain_frames(q, ca, sa, a, d, offset, frames)
+        _box_world(frames, link, local, c, r)
+        for p in range(pairs_rr.shape[0]):
+            i, j = pairs_rr[p, 0], pairs_rr[p, 1]
+            s = obb_separation(c[i], r[i], half[i], c[j], r[j], half[j])
+            if s < best[0]:
+                best[0], best_pair[0, 0], best_pair[0, 1], best_t[0] = s, i, j, t
+        for p in range(pairs_ro.shape[0]):
+            i, j = pairs_ro[p, 0], pairs_ro[p, 1]
+            s = obb_separation(c[i], r[i], half[i], obst_c[j], obst_r[j], obst_half[j])
+            if s < best[1]:
+                best[1], best_pair[1, 0], best_pair[1, 1], best_t[1] = s, i, j, t
+        if ball_on and h_a <= t <= h_a + flight:
+            tau = t - h_a
+            for i in range(3):
+                centre[i] = p0[i] + v0[i] * tau + 0.5 * gravity[i] * tau * tau
+            for b in range(n_box):
+                if ball_skip[b]:
+                    continue
+                s = sphere_obb_separation(centre, ball_radius + ball_pad, c[b], r[b], half[b])
+                if s < best[2]:
+                    best[2], best_pair[2, 0], best_pair[2, 1], best_t[2] = s, b, -1, t
+    if not ball_on:
+        return
+    # After the arm stops (t = H_s) the boxes stay where they are; the ball flies on.
+    speed = np.sqrt(v0[0] ** 2 + v0[1] ** 2 + v0[2] ** 2) + np.sqrt(
+        gravity[0] ** 2 + gravity[1] ** 2 + gravity[2] ** 2) * flight
+    ball_dt = 2.0 * ball_pad / speed
+    n_ball = int(np.ceil(flight / ball_dt - 1e-12))
+    for step in range(n_ball + 1):
+        tau = min(step * ball_dt, flight)
+        for i in range(3):
+            centre[i] = p0[i] + v0[i] * tau + 0.5 * gravity[i] * tau * tau
+        to_target = np.sqrt((centre[0] - target[0]) ** 2 + (centre[1] - target[1]) ** 2
+                            + (centre[2] - target[2]) ** 2)
+        if tau > h_b:
+            for b in range(n_box):
+                if ball_skip[b]:
+                    continue
+                s = sphere_obb_separation(centre, ball_radius + ball_pad, c[b], r[b], half[b])
+                if s < best[2]:
+                    best[2], best_pair[2, 0], best_pair[2, 1], best_t[2] = s, b, -1, h_a + tau
+        if to_target <= 2.0 * ball_radius:
+            continue
+        for o in range(obst_c.shape[0]):
+            s = sphere_obb_separation(centre, ball_radius + ball_pad, obst_c[o], obst_r[o],
+                                      obst_half[o])
+            if s < best[3]:
+                best[3], best_pair[3, 0], best_pair[3, 1], best_t[3] = s, -1, o, h_a + tau
+
+
+@nb.njit(cache=True)
+def _grid_min_separation(grid, joints, ca, sa, a, d, offset, link, local, half, box_a, box_b):
+    """Smallest separation of boxes a and b over configurations grid (G, n) of joints."""
+    frames = np.empty((6, 4, 4))
+    pair_link = np.array([link[box_a], link[box_b]])
+    pair_local = np.stack((local[box_a], local[box_b]))
+    c = np.empty((2, 3))
+    r = np.empty((2, 3, 3))
+    q = np.zeros(6)
+    best = np.inf
+    for g in range(grid.shape[0]):
+        for k in range(joints.shape[0]):
+            q[joints[k]] = grid[g, k]
+        _chain_frames(q, ca, sa, a, d, offset, frames)
+        _box_world(frames, pair_link, pair_local, c, r)
+        s = obb_separation(c[0], r[0], half[box_a], c[1], r[1], half[box_b])
+        best = min(best, s)
+    return best
+
+
+class CollisionModel:
+    """The boxes of one robot in one scene, the pairs to check, and the throw check.
+
+    Args:
+        robot: The arm, with ``collision_boxes`` in its description.
+        scene: The obstacles (default: the built-in ``floor``).
+        pad_m: Largest box inflation allowed by the sampling argument (sets the step).
+    """
+
+    def __init__(self, robot: Robot, scene: Scene | None = None, pad_m: float = DEFAULT_PAD_M):
+        if not (math.isfinite(pad_m) and pad_m > 0.0):
+            raise InputError(f"pad_m = {pad_m}; it must be a finite number > 0")
+        self.robot = robot
+        self.scene = scene if scene is not None else load_scene()
+        self.pad_m = pad_m
+        boxes = robot.description.collision_boxes
+        if not boxes:
+            raise InputError(f"robot '{robot.name}' has no collision_boxes to check")
+        self.box_names = tuple(b.name for b in boxes)
+        self.link = np.array([b.link for b in boxes], dtype=np.int64)
+        self.local = np.array([b.pose.matrix() for b in boxes])
+        self.half = np.array([b.half_extents_m for b in boxes], dtype=float)
+        self.obstacle_names = tuple(o.name for o in self.scene.obstacles)
+        poses = np.array([o.pose.matrix() for o in self.scene.obstacles]).reshape(-1, 4, 4)
+        self.obstacle_centre = np.ascontiguousarray(poses[:, :3, 3])
+        self.obstacle_rotation = np.ascontiguousarray(poses[:, :3, :3])
+        self.obstacle_half = np.array([o.half_extents_m for o in self.scene.obstacles],
+                                      dtype=float).reshape(-1, 3)
+        self.ball_radius_m = robot.description.ball_radius_m
+        self.axis_distance_bound = self._axis_distance_bounds()
+        self.pair_notes: dict[tuple[str, str], str] = {}
+        pairs_rr = []
+        for i in range(len(boxes)):
+            for j in range(i + 1, len(boxes)):
+                li, lj = sorted((self.link[i], self.link[j]))
+                key = (self.box_names[i], self.box_names[j])
+                if lj - li <= 1:
+                    self.pair_notes[key] = "adjacent or same link: not checked"
+                    continue
+                proof = self._prove_apart(i, j) if lj - li <= PROOF_MAX_SPAN else None
+                if proof is not None:
+                    self.pair_notes[key] = proof
+                    continue
+                self.pair_notes[key] = "checked"
+                pairs_rr.append((i, j))
+        self.pairs_robot = np.array(pairs_rr, dtype=np.int64).reshape(-1, 2)
+        self.pairs_obstacle = np.array(
+            [(i, o) for i in range(len(boxes)) if self.link[i] > 0
+             for o in range(len(self.obstacle_names))], dtype=np.int64).reshape(-1, 2)
+        self.ball_skip = self.link == 6
+
+    def _axis_distance_bounds(self) -> np.ndarray:
+        """R[b, k]: bound on the distance from joint k+1's axis to any point of box b."""
+        robot = self.robot
+        step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_{m-1}|, m = 1..6
+        bounds = np.zeros((len(self.link), 6))
+        for b, link in enumerate(self.link):
+            radius = np.linalg.norm(self.local[b, :3, 3]) + np.linalg.norm(self.half[b])
+            for k in range(1, link + 1):  # joints 1..link move box b
+                # From frame k's origin (on axis k) out along the chain to frame `link`.
+                bounds[b, k - 1] = step[k:link].sum() + radius
+        return bounds
+
+    def _prove_apart(self, i: int, j: int) -> str | None:
+        if self.link[i] > self.link[j]:
+            i, j = j, i
+        joints = np.arange(self.link[i], self.link[j])  # 0-based joints between the links
+        robot = self.robot
+        axes = []
+        for k in joints:
+            lo, hi = robot.position_lower_rad[k], robot.position_upper_rad[k]
+            count = max(1, int(math.ceil((hi - lo) / PROOF_STEP_RAD[len(joints)])))
+            delta = (hi - lo) / count
+            axes.append((lo + delta * (np.arange(count) + 0.5), delta))
+        mesh = np.meshgrid(*[values for values, _ in axes], indexing="ij")
+        grid = np.ascontiguousarray(np.stack([m.ravel() for m in mesh], axis=1))
+        bound = sum(self.axis_distance_bound[j, k] * delta / 2.0
+                    for k, (_, delta) in zip(joints, axes))
+        smallest = _grid_min_separation(grid, joints.astype(np.int64), *mdh_arrays(robot),
+                                        self.link, self.local, self.half, i, j)
+        if smallest > bound:
+            return (f"proven apart: separation >= {smallest:.4f} m on a "
+                    f"{PROOF_STEP_RAD[len(joints)]:.4f} rad grid of joints "
+                    f"{[int(k) + 1 for k in joints]}, above the in-cell bound {bound:.4f} m")
+        return None
+
+    def check_throw(self, q_release_rad, qd_release_rad_s, accel_duration_s: float,
+                    decel_duration_s: float, ball_position_m=None, ball_velocity_m_s=None,
+                    flight_time_s: float = 0.0, target_m=None,
+                    gravity_m_s2=(0.0, 0.0, -9.81)) -> CollisionReport:
+        """Check one throw: the spline through (q_r, qd_r) and, if given, the ball's flight.
+
+        Args:
+            q_release_rad, qd_release_rad_s: Release state (6,).
+            accel_duration_s, decel_duration_s: h_a and h_b.
+            ball_position_m, ball_velocity_m_s: Ball state at release (3,); omit to check
+                the arm only.
+            flight_time_s: F_l.
+            target_m: Target (3,), where the ball may touch the scene.
+            gravity_m_s2: Gravity vector.
+        """
+        q_r = np.asarray(q_release_rad, dtype=float)
+        qd_r = np.asarray(qd_release_rad_s, dtype=float)
+        speed = (self.axis_distance_bound * np.abs(qd_r)[None, :]).sum(axis=1)
+        v_max = max(float(speed.max()), 1e-9)
+        duration = accel_duration_s + decel_duration_s
+        ball_on = ball_position_m is not None
+        p0 = np.asarray(ball_position_m if ball_on else np.zeros(3), dtype=float)
+        v0 = np.asarray(ball_velocity_m_s if ball_on else np.zeros(3), dtype=float)
+        target = np.asarray(target_m if target_m is not None else p0, dtype=float)
+        gravity = np.asarray(gravity_m_s2, dtype=float)
+        if ball_on:
+            # While the arm brakes the ball is sampled at the arm's instants too.
+            v_max = max(v_max, float(np.linalg.norm(v0) + np.linalg.norm(gravity)
+                                     * max(flight_time_s, decel_duration_s)))
+        dt = min(2.0 * self.pad_m / v_max, duration)
+        half = self.half + (speed * dt / 2.0)[:, None]
+        best = np.empty(4)
+        best_pair = np.empty((4, 2), dtype=np.int64)
+        best_t = np.empty(4)
+        _sweep_kernel(q_r, qd_r, accel_duration_s, decel_duration_s, dt, *mdh_arrays(self.robot),
+                      self.link, self.local, half, self.obstacle_centre, self.obstacle_rotation,
+                      self.obstacle_half, self.pairs_robot, self.pairs_obstacle, ball_on, p0, v0,
+                      gravity, float(flight_time_s), self.ball_radius_m, self.pad_m,
+                      self.ball_skip, target, best, best_pair, best_t)
+        contacts = {}
+        for k in range(4):
+            if not math.isfinite(best[k]):
+                continue
+            first = self.box_names[best_pair[k, 0]] if best_pair[k, 0] >= 0 else "ball"
+            if k in (ROBOT_ROBOT,):
+                second = self.box_names[best_pair[k, 1]]
+            elif k in (ROBOT_OBSTACLE, BALL_OBSTACLE):
+                second = self.obstacle_names[best_pair[k, 1]]
+            else:
+                second, first = first, "ball"
+            contacts[CATEGORY_NAMES[k]] = Contact(CATEGORY_NAMES[k], float(best[k]), first,
+                                                  second, float(best_t[k]))
+        closest = min(contacts.values(), key=lambda c: c.separation_m, default=None)
+        clearance = closest.separation_m if closest is not None else math.inf
+        return CollisionReport(collision_free=clearance > 0.0, min_clearance_m=clearance,
+                               closest=closest, by_category=contacts,
+                               samples=int(math.ceil(duration / dt)) + 1,
+                               pad_m=float((speed * dt / 2.0).max()))
+
+
+@lru_cache(maxsize=16)
+def _cached_model(robot_json: str, scene_json: str, pad_m: float) -> CollisionModel:
+    robot = robot_from_mapping(json.loads(robot_json))
+    return CollisionModel(robot, Scene.model_validate(json.loads(scene_json)), pad_m)
+
+
+def collision_model(robot: Robot, scene: Scene | None = None,
+                    pad_m: float = DEFAULT_PAD_M) -> CollisionModel:
+    """A CollisionModel, reused across calls for the same robot description and scene
+    (the pair proofs are computed once)."""
+    scene = scene if scene is not None else load_scene()
+    return _cached_model(robot.description.model_dump_json(), scene.model_dump_json(), pad_m)
