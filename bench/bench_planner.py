@@ -3,7 +3,8 @@
 Ours: ``plan_throw`` (batched global stage, SLSQP with batched forward differences).
 Baseline, in the same run and on the first ``--n-baseline`` targets: random multi-start
 SLSQP with SciPy's own finite differences on the scalar model (one h per call), the best
-feasible local result kept, as the paper's fmincon set-up would do.
+feasible and collision-free local result kept (the paper's binary collision check of the
+optima), as the paper's fmincon set-up would do.
 ``--compare-solvers`` also runs trust-constr from our starts, for the choice of local solver.
 
 Run:  python bench/bench_planner.py [--n 100] [--n-baseline 20] [--compare-solvers]
@@ -21,7 +22,8 @@ import numpy as np  # noqa: E402
 from scipy.optimize import NonlinearConstraint, minimize  # noqa: E402
 
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
-from throwplan.plan.optimize import _ScaledProblem, rank_candidates  # noqa: E402
+from throwplan.collision import collision_model  # noqa: E402
+from throwplan.plan.optimize import _check_collisions, _ScaledProblem, rank_candidates  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw import ThrowProblem  # noqa: E402
 
@@ -32,6 +34,7 @@ REGION_HIGH = np.array([1.4, 1.2, 0.0])
 def baseline_plan(robot, target, seed: int, starts: int):
     """Random multi-start SLSQP, SciPy finite differences, one candidate per call."""
     problem = ThrowProblem(robot, target)
+    collisions = collision_model(robot)
     lower, upper = problem.bounds.lower, problem.bounds.upper
     rng = np.random.default_rng(seed)
     cache: dict[bytes, tuple[float, np.ndarray]] = {}
@@ -51,7 +54,9 @@ def baseline_plan(robot, target, seed: int, starts: int):
                           constraints=[{"type": "ineq", "fun": lambda h: evaluate(h)[1]}],
                           options={"maxiter": 100, "ftol": 1e-6})
         e = problem.evaluate(result.x)
-        if e.feasible[0] and (best is None or e.objective[0] < best):
+        if not e.feasible[0] or (best is not None and e.objective[0] >= best):
+            continue
+        if _check_collisions(collisions, problem, e).collision_free:
             best = float(e.objective[0])
     return best
 

@@ -20,8 +20,9 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    an extra constraint. The best feasible, collision-free result wins; status "optimal"
    when its SLSQP run reported convergence.
 
-SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: on the
-same starts it reaches the same objectives with several times fewer evaluations.
+SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: from
+the same starts it reaches lower objectives (median 24.4 against 29.8 on ten targets) with
+less than half the evaluations and a tenth of the time.
 """
 
 from __future__ import annotations
