@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import coal  # noqa: E402
 import numpy as np  # noqa: E402
+from _timing import median_seconds  # noqa: E402
 
 from throwplan.collision import CollisionModel  # noqa: E402
 from throwplan.collision.model import _box_world  # noqa: E402
@@ -43,12 +42,7 @@ def main() -> None:
                                  plan.h.flight_time_s, plan.target_m)
 
     report = ours()
-    times = []
-    for _ in range(args.repeats):
-        start = time.perf_counter()
-        ours()
-        times.append(time.perf_counter() - start)
-    t_ours = statistics.median(times)
+    t_ours = median_seconds(ours, args.repeats)
 
     t = np.linspace(0.0, plan.h.duration_s, report.samples)
     q = plan.spline.sample(t)[0][0]
@@ -74,13 +68,7 @@ def main() -> None:
                                      coal.CollisionResult()) > 0
         return hits
 
-    baseline()
-    base_times = []
-    for _ in range(max(3, args.repeats // 5)):
-        start = time.perf_counter()
-        baseline()
-        base_times.append(time.perf_counter() - start)
-    t_base = statistics.median(base_times)
+    t_base = median_seconds(baseline, max(3, args.repeats // 5))
     n_pairs = len(model.pairs_robot) + len(model.pairs_obstacle)
     print(f"paper-setting throw, {report.samples} samples (boxes padded <= "
           f"{1000 * report.pad_m:.1f} mm), {n_pairs} box pairs + ball, one core")

@@ -11,27 +11,16 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
+from _timing import median_seconds  # noqa: E402
 
 from throwplan.kinematics import AnalyticIK, ball_pose, ball_pose_and_jacobian  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.robot.pinocchio_model import BALL_FRAME, to_pinocchio  # noqa: E402
-
-
-def _median_seconds(fn, repeats: int) -> float:
-    fn()  # compile / warm caches
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -47,8 +36,8 @@ def main() -> None:
     poses = ball_pose(robot, q)
     ik = AnalyticIK(robot)
 
-    t_ik = _median_seconds(lambda: ik.solve(poses), args.repeats)
-    t_fkj = _median_seconds(lambda: ball_pose_and_jacobian(robot, q), args.repeats)
+    t_ik = median_seconds(lambda: ik.solve(poses), args.repeats)
+    t_fkj = median_seconds(lambda: ball_pose_and_jacobian(robot, q), args.repeats)
 
     nb = args.n_baseline
     model, data = to_pinocchio(robot)
@@ -63,8 +52,8 @@ def main() -> None:
         for k in range(nb):
             ik.solve(poses[k])
 
-    t_pin = _median_seconds(pinocchio_loop, max(3, args.repeats // 2))
-    t_ik_loop = _median_seconds(ik_loop, max(3, args.repeats // 2))
+    t_pin = median_seconds(pinocchio_loop, max(3, args.repeats // 2))
+    t_ik_loop = median_seconds(ik_loop, max(3, args.repeats // 2))
 
     ik_rate = args.n / t_ik
     fkj_rate = args.n / t_fkj

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
-import time
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
+from _timing import median_seconds  # noqa: E402
 
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.robot.pinocchio_model import BALL_FRAME, to_pinocchio  # noqa: E402
@@ -33,16 +32,6 @@ from throwplan.throw import (  # noqa: E402
 )
 
 TARGET = np.array([1.0, 1.0, -1.0])
-
-
-def _median_seconds(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def _loop_evaluate(problem: ThrowProblem, model, data, h_batch: np.ndarray, exact: bool) -> None:
@@ -102,8 +91,8 @@ def main() -> None:
     print(f"batch {args.n} random h in the paper's bounds, loop {args.n_baseline}, one core")
     for check in ("quick", "exact"):
         problem = ThrowProblem(robot, TARGET, options=ThrowModelOptions(current_check=check))
-        t_batch = _median_seconds(lambda: problem.evaluate(h), args.repeats)
-        t_loop = _median_seconds(
+        t_batch = median_seconds(lambda: problem.evaluate(h), args.repeats)
+        t_loop = median_seconds(
             lambda: _loop_evaluate(problem, model, data, h[: args.n_baseline], check == "exact"),
             max(1, args.repeats // 2))
         rate = args.n / t_batch

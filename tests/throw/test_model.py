@@ -61,13 +61,14 @@ def _oracle(robot, pin_robot, h, q_r):
             "current": current, "supply": supply, "quick": quick, "h_a": h_a, "h_b": h_b}
 
 
-def test_statuses_and_no_nan_over_the_bounds(random_evaluation):
+def test_statuses_and_no_nan_over_the_bounds(random_evaluation, problem):
     e = random_evaluation
     assert np.all(np.isfinite(e.objective)) and np.all(np.isfinite(e.constraints))
     assert np.all(np.isfinite(e.q_release_rad)) and np.all(np.isfinite(e.qd_release_rad_s))
     names = set(e.status_names)
     assert {"ok", "unreachable"} <= names <= set(STATUS_NAMES.values())
     assert e.constraints.shape == (20_000, 40)
+    assert len(problem.constraint_names) == 40 and problem.constraint_names[-1] == "reach"
 
 
 def test_failed_evaluations_are_penalised_and_point_back(random_evaluation, problem):

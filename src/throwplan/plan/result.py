@@ -10,7 +10,7 @@ import numpy as np
 from throwplan.collision import CollisionReport, Scene
 from throwplan.dynamics.rnea import inverse_dynamics
 from throwplan.robot import Robot
-from throwplan.throw import H_NAMES, ReleaseVector, ThrowEvaluation, TwoSegmentSpline
+from throwplan.throw import ReleaseVector, ThrowEvaluation, TwoSegmentSpline
 
 ACTIVE_MARGIN = 1e-3
 """A constraint whose normalised margin is below this is reported as active."""
@@ -152,8 +152,3 @@ def constraint_names_below(margins: dict[str, np.ndarray | float], threshold: fl
             if value < threshold:
                 names.append(f"{group}[{j + 1}]")
     return names
-
-
-def h_from_dict(values: dict[str, float]) -> np.ndarray:
-    """h as an array from a mapping by name (the plan file's form)."""
-    return np.array([float(values[name]) for name in H_NAMES])
