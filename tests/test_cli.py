@@ -118,3 +118,9 @@ def test_unwritable_output_is_bad_input(tmp_path, capsys):
 def test_info(capsys):
     assert main(["info"]) == EXIT_OK
     assert "IK solutions within limits" in capsys.readouterr().out
+
+
+def test_plot_is_written(tmp_path):
+    out = tmp_path / "plan.png"
+    assert main(["plan", "--plot", str(out)]) == EXIT_OK
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

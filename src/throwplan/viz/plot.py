@@ -45,19 +45,23 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
         ax.axvline(plan.release.t_s, color="k", lw=1.0)
         ax.grid(alpha=0.3)
     axes[0].text(plan.release.t_s, axes[0].get_ylim()[1], " release", va="top")
-    if plan.collision is not None and plan.collision.closest is not None:
-        closest = plan.collision.closest
-        for ax in axes[:2]:
-            ax.axvline(closest.t_s, color="r", ls="--", lw=0.8)
-        axes[1].text(closest.t_s, axes[1].get_ylim()[0],
-                     f" closest: {closest.first}/{closest.second} "
-                     f"{1000 * closest.separation_m:.0f} mm", color="r", va="bottom", fontsize=8)
+    if plan.collision is not None:
+        # Mark the closest approach during the motion (the ball's later flight is off-axis).
+        during = [c for c in plan.collision.by_category.values() if c.t_s <= t[-1]]
+        if during:
+            closest = min(during, key=lambda c: c.separation_m)
+            for ax in axes[:2]:
+                ax.axvline(closest.t_s, color="r", ls="--", lw=0.8)
+            axes[1].text(closest.t_s, axes[1].get_ylim()[0],
+                         f" closest: {closest.first}/{closest.second} "
+                         f"{1000 * closest.separation_m:.0f} mm", color="r", va="bottom",
+                         fontsize=8, ha="right" if closest.t_s > 0.6 * t[-1] else "left")
     axes[0].set_ylabel("position [deg]")
     axes[1].set_ylabel("velocity [deg/s]")
     axes[2].set_ylabel("motor current [A]")
     axes[3].set_ylabel("supply current [A]")
     axes[3].set_xlabel("time [s]")
-    axes[0].legend(ncol=3, fontsize=8)
+    axes[0].legend(ncol=3, fontsize=8, loc="lower left")
     axes[3].legend(fontsize=8)
     axes[0].set_title(f"{robot.name}: throw to {np.round(plan.target_m, 3).tolist()} m "
                       f"({plan.status}, J = {plan.objective['total']:.2f})")
