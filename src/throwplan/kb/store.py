@@ -1,0 +1,285 @@
+"""The knowledge base store: SQLite (WAL), one file per robot + scene + weights + bounds.
+
+Section IV.C of the paper stores every evaluated h whose IK exists, keyed by which of the
+inequalities (2)-(8) it satisfies, and starts later optimisations near the most complete
+one. A row here is one release vector for one target: its status, the bitmask of
+satisfied constraint groups (``GROUPS``), the objective and the named margins.
+
+The file carries a fingerprint of everything that decides what a row means (robot
+description, scene, weights, bounds); opening it with another set is refused, so rows of
+different problems never mix. The schema is versioned (``meta.schema_version``) and
+``_MIGRATIONS`` upgrades older files in place, in one transaction.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from throwplan.errors import InputError, ThrowplanError
+
+SCHEMA_VERSION = 1
+
+GROUPS = ("position", "velocity", "acceleration", "jerk", "motor_current", "supply_current",
+          "collision")
+"""Constraint groups of the bitmask, bit k = GROUPS[k] satisfied."""
+ALL_GROUPS = (1 << len(GROUPS)) - 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS solutions (
+    id INTEGER PRIMARY KEY,
+    target_x REAL NOT NULL, target_y REAL NOT NULL, target_z REAL NOT NULL,
+    h TEXT NOT NULL,
+    status TEXT NOT NULL,
+    groups INTEGER NOT NULL,
+    objective REAL NOT NULL,
+    margins TEXT NOT NULL,
+    source TEXT NOT NULL,
+    created REAL NOT NULL
+);
+CREATE INDEX IF NOT EXISTS solutions_target ON solutions (target_x, target_y, target_z);
+CREATE TABLE IF NOT EXISTS tasks (
+    id INTEGER PRIMARY KEY,
+    target_x REAL NOT NULL, target_y REAL NOT NULL, target_z REAL NOT NULL,
+    seed INTEGER NOT NULL,
+    done INTEGER NOT NULL DEFAULT 0,
+    UNIQUE (target_x, target_y, target_z, seed)
+);
+"""
+
+# version -> SQL that upgrades a file of that version to version + 1.
+_MIGRATIONS: dict[int, str] = {}
+
+
+class KnowledgeBaseError(ThrowplanError):
+    """A knowledge base file is corrupt, foreign, of another problem, or not writable."""
+
+
+@dataclass(frozen=True)
+class StoredSolution:
+    """One row: a release vector for a target, how complete it is, and its objective."""
+
+    id: int
+    target_m: np.ndarray
+    h: np.ndarray
+    status: str
+    groups: int
+    objective: float
+    margins: dict[str, Any]
+    source: str
+
+    @property
+    def complete(self) -> bool:
+        """Every constraint group satisfied."""
+        return self.groups == ALL_GROUPS
+
+
+def fingerprint(problem: dict[str, Any]) -> str:
+    """SHA-256 of the canonical JSON of what decides the meaning of a row."""
+    text = json.dumps(problem, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def groups_of(margins: dict[str, Any], collision_free: bool | None) -> int:
+    """Bitmask of satisfied groups from named margins (and the collision verdict)."""
+    values = {
+        "position": min(np.min(margins["position_upper"]), np.min(margins["position_lower"])),
+        "velocity": np.min(margins["velocity"]),
+        "acceleration": np.min(margins["acceleration"]),
+        "jerk": np.min(margins["jerk"]),
+        "motor_current": np.min(margins["motor_current"]),
+        "supply_current": np.min(margins["supply_current"]),
+    }
+    mask = 0
+    for k, name in enumerate(GROUPS):
+        if name == "collision":
+            if collision_free:
+                mask |= 1 << k
+        elif values[name] >= 0.0:
+            mask |= 1 << k
+    return mask
+
+
+class KnowledgeBase:
+    """An open knowledge base file.
+
+    Args:
+        path: The SQLite file.
+        problem: What the rows mean (robot description, scene, weights, bounds) as plain
+            data; its fingerprint must match the file's.
+        create: Create the file when it does not exist.
+
+    Raises:
+        KnowledgeBaseError: for a corrupt or foreign file, a fingerprint mismatch, a schema
+            newer than this throwplan, or a location that cannot be written.
+    """
+
+    def __init__(self, path: str | Path, problem: dict[str, Any], create: bool = True):
+        self.path = Path(path)
+        self.fingerprint = fingerprint(problem)
+        exists = self.path.exists()
+        if not exists and not create:
+            raise KnowledgeBaseError(f"knowledge base '{self.path}' does not exist")
+        if not exists and not self.path.parent.is_dir():
+            raise KnowledgeBaseError(f"cannot create '{self.path}': folder does not exist")
+        try:
+            self._db = sqlite3.connect(self.path, timeout=60.0, isolation_level=None)
+            self._db.execute("PRAGMA journal_mode=WAL")
+            self._db.execute("PRAGMA synchronous=FULL")
+            self._check_or_initialise(problem, exists)
+        except sqlite3.DatabaseError as error:
+            raise KnowledgeBaseError(
+                f"'{self.path}' is not a usable throwplan knowledge base: {error}") from None
+
+    def _check_or_initialise(self, problem: dict[str, Any], exists: bool) -> None:
+        tables = {row[0] for row in self._db.execute(
+            "SELECT name FROM sqlite_master WHERE type='table'")}
+        if exists and tables and "meta" not in tables:
+            raise KnowledgeBaseError(f"'{self.path}' is an SQLite file of something else "
+                                     "(no throwplan meta table)")
+        if "meta" not in tables:
+            with self._transaction():
+                for statement in _SCHEMA.strip().split(";"):
+                    if statement.strip():
+                        self._db.execute(statement)
+                self._db.executemany("INSERT INTO meta (key, value) VALUES (?, ?)", [
+                    ("schema_version", str(SCHEMA_VERSION)),
+                    ("fingerprint", self.fingerprint),
+                    ("problem", json.dumps(problem, sort_keys=True)),
+                    ("created", repr(time.time())),
+                ])
+            return
+        meta = dict(self._db.execute("SELECT key, value FROM meta"))
+        version = int(meta.get("schema_version", "0"))
+        if version > SCHEMA_VERSION:
+            raise KnowledgeBaseError(f"'{self.path}' has schema {version}; this throwplan "
+                                     f"reads up to {SCHEMA_VERSION}")
+        if meta.get("fingerprint") != self.fingerprint:
+            raise KnowledgeBaseError(
+                f"'{self.path}' was built for another robot, scene, weights or bounds "
+                f"(fingerprint {meta.get('fingerprint', '?')[:12]}…, this problem "
+                f"{self.fingerprint[:12]}…); use another file")
+        while version < SCHEMA_VERSION:
+            with self._transaction():
+                self._db.executescript(_MIGRATIONS[version])
+                version += 1
+                self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'",
+                                 (str(version),))
+
+    class _Transaction:
+        def __init__(self, db):
+            self.db = db
+
+        def __enter__(self):
+            self.db.execute("BEGIN IMMEDIATE")
+            return self.db
+
+        def __exit__(self, kind, value, traceback):
+            self.db.execute("COMMIT" if kind is None else "ROLLBACK")
+            return False
+
+    def _transaction(self):
+        return KnowledgeBase._Transaction(self._db)
+
+    def close(self) -> None:
+        self._db.close()
+
+    def __enter__(self) -> KnowledgeBase:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def add(self, target_m, h, status: str, groups: int, objective: float,
+            margins: dict[str, Any], source: str) -> int:
+        """Store one row (its own transaction); returns its id."""
+        target = np.asarray(target_m, dtype=float)
+        h = np.asarray(h, dtype=float)
+        if target.shape != (3,) or h.shape != (8,) or not (
+                np.all(np.isfinite(target)) and np.all(np.isfinite(h)) and np.isfinite(objective)):
+            raise InputError(f"a row needs a finite target (3,), h (8,) and objective, got "
+                             f"{target.tolist()}, {h.tolist()}, {objective}")
+        try:
+            with self._transaction() as db:
+                cursor = db.execute(
+                    "INSERT INTO solutions (target_x, target_y, target_z, h, status, groups, "
+                    "objective, margins, source, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    (*target.tolist(), json.dumps(h.tolist()), status, int(groups),
+                     float(objective), json.dumps(_plain(margins)), source, time.time()))
+                return int(cursor.lastrowid)
+        except sqlite3.OperationalError as error:
+            raise KnowledgeBaseError(f"cannot write to '{self.path}': {error}") from None
+
+    def solutions(self, complete_only: bool = False) -> list[StoredSolution]:
+        """Every stored row (complete ones only if asked), oldest first."""
+        query = "SELECT * FROM solutions" + (" WHERE groups = ?" if complete_only else "")
+        rows = self._db.execute(query + " ORDER BY id",
+                                (ALL_GROUPS,) if complete_only else ()).fetchall()
+        return [StoredSolution(id=r[0], target_m=np.array(r[1:4]), h=np.array(json.loads(r[4])),
+                               status=r[5], groups=r[6], objective=r[7],
+                               margins=json.loads(r[8]), source=r[9]) for r in rows]
+
+    def nearest(self, target_m, count: int = 5) -> list[StoredSolution]:
+        """The stored rows for the targets nearest target_m: most complete first, then by
+        distance, then by objective (the paper's "most complete solution is preferred")."""
+        rows = self.solutions()
+        if not rows:
+            return []
+        target = np.asarray(target_m, dtype=float)
+        distance = [float(np.linalg.norm(r.target_m - target)) for r in rows]
+        order = sorted(range(len(rows)), key=lambda i: (-bin(rows[i].groups).count("1"),
+                                                        round(distance[i], 9), rows[i].objective))
+        return [rows[i] for i in order[:count]]
+
+    def add_tasks(self, targets: np.ndarray, seeds: list[int]) -> None:
+        """Register build tasks (targets (N, 3) with their seeds); existing ones are kept."""
+        with self._transaction() as db:
+            db.executemany(
+                "INSERT OR IGNORE INTO tasks (target_x, target_y, target_z, seed) VALUES (?, ?, ?, ?)",
+                [(*map(float, t), int(s)) for t, s in zip(targets, seeds)])
+
+    def pending_tasks(self) -> list[tuple[int, np.ndarray, int]]:
+        rows = self._db.execute(
+            "SELECT id, target_x, target_y, target_z, seed FROM tasks WHERE done = 0 ORDER BY id")
+        return [(r[0], np.array(r[1:4]), r[4]) for r in rows]
+
+    def complete_task(self, task_id: int, rows: list[dict[str, Any]]) -> None:
+        """Store a task's rows and mark it done, atomically (a killed build loses nothing
+        committed and repeats nothing half-done)."""
+        with self._transaction() as db:
+            for row in rows:
+                db.execute(
+                    "INSERT INTO solutions (target_x, target_y, target_z, h, status, groups, "
+                    "objective, margins, source, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    (*np.asarray(row["target"], dtype=float).tolist(), json.dumps(list(row["h"])),
+                     row["status"], int(row["groups"]), float(row["objective"]),
+                     json.dumps(_plain(row["margins"])), row["source"], time.time()))
+            db.execute("UPDATE tasks SET done = 1 WHERE id = ?", (task_id,))
+
+    def counts(self) -> dict[str, Any]:
+        """Rows per status and per satisfied group, and task progress."""
+        by_status = dict(self._db.execute("SELECT status, COUNT(*) FROM solutions GROUP BY status"))
+        masks = [r[0] for r in self._db.execute("SELECT groups FROM solutions")]
+        by_group = {name: sum(1 for m in masks if m & (1 << k)) for k, name in enumerate(GROUPS)}
+        tasks = dict(self._db.execute("SELECT done, COUNT(*) FROM tasks GROUP BY done"))
+        return {"rows": len(masks), "by_status": by_status, "by_group": by_group,
+                "complete": sum(1 for m in masks if m == ALL_GROUPS),
+                "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    return value
