@@ -160,7 +160,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     options = PlannerOptions(seed=args.seed, rate_hz=args.rate,
                              check_collisions=not args.no_collisions)
     scene = load_scene(args.scene)
-    plan = plan_throw(robot, np.array(args.target), weights=weights, options=options, scene=scene)
+    if args.kb:
+        from throwplan.kb import KnowledgeBase, KnowledgePlanner, problem_of
+        from throwplan.throw import ReleaseBounds
+
+        with KnowledgeBase(args.kb, problem_of(robot, scene, weights, ReleaseBounds()),
+                           create=False) as kb:
+            planner = KnowledgePlanner(kb, robot, scene, weights)
+        plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
+    else:
+        plan = plan_throw(robot, np.array(args.target), weights=weights, options=options,
+                          scene=scene)
     written = []
     if args.out:
         write_plan_json(plan, args.out)
@@ -219,6 +229,50 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return EXIT_OK if result.passed else EXIT_INFEASIBLE
 
 
+def _kb_problem(args: argparse.Namespace):
+    from throwplan.kb import problem_of
+    from throwplan.throw import ReleaseBounds
+
+    robot = load_robot(args.robot)
+    scene = load_scene(args.scene)
+    weights = ObjectiveWeights(*args.weights)
+    return robot, scene, weights, problem_of(robot, scene, weights, ReleaseBounds())
+
+
+def _cmd_kb_build(args: argparse.Namespace) -> int:
+    from throwplan.kb import KnowledgeBase, build, grid_targets
+
+    robot, scene, weights, problem = _kb_problem(args)
+    targets = grid_targets(args.region[:3], args.region[3:], args.spacing)
+    with KnowledgeBase(args.file, problem) as kb:
+        kb.set_meta("build", {"region": args.region, "spacing": args.spacing,
+                              "seed": args.seed, "targets": len(targets)})
+        stats = build(kb, problem, targets, seed=args.seed, workers=args.workers)
+        counts = kb.counts()
+    print(f"planned {stats['planned']} targets in {stats['wall_time_s']:.1f} s "
+          f"({stats['targets_per_s']:.2f} targets/s, {args.workers} workers); "
+          f"{counts['rows']} rows, {counts['complete']} complete")
+    return EXIT_OK
+
+
+def _cmd_kb_info(args: argparse.Namespace) -> int:
+    from throwplan.kb.store import describe
+
+    info = describe(args.file)
+    if args.json:
+        print(json.dumps(info, indent=1))
+        return EXIT_OK
+    counts = info["counts"]
+    print(f"knowledge base {args.file} (schema {info['schema_version']}, robot "
+          f"{info['robot']}, scene {info['scene']}, weights {info['weights']})")
+    print(f"  rows {counts['rows']}, complete {counts['complete']}; by status "
+          f"{counts['by_status']}")
+    print(f"  rows satisfying each group: {counts['by_group']}")
+    print(f"  tasks done {counts['tasks_done']}, pending {counts['tasks_pending']}")
+    print(f"  region covered: {info['region']}; build {info['build']}")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``throwplan`` command."""
     parser = _Parser(prog="throwplan", description="Plan and verify optimal robot throws.")
@@ -243,6 +297,31 @@ def build_parser() -> argparse.ArgumentParser:
                       help="plan without the collision check (the paper's constraints only)")
     plan.add_argument("--json", action="store_true", help="print the summary as JSON")
     plan.set_defaults(run=_cmd_plan)
+
+    plan.add_argument("--kb", help="plan from this knowledge base (built for the same "
+                      "robot, scene and weights)")
+    plan.add_argument("--refine", action="store_true",
+                      help="with --kb: refine the repaired plan by SLSQP")
+
+    kb = sub.add_parser("kb", help="knowledge bases of precomputed throws")
+    kb_sub = kb.add_subparsers(dest="kb_command", required=True, parser_class=_Parser)
+    kb_build = kb_sub.add_parser("build", help="precompute optimal plans over a grid")
+    kb_build.add_argument("file", help="SQLite file (created or resumed)")
+    kb_build.add_argument("--region", nargs=6, type=_finite_float, required=True,
+                          metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"), help="target box, m")
+    kb_build.add_argument("--spacing", type=_positive_float, required=True, help="grid step, m")
+    kb_build.add_argument("--workers", type=int, default=1, help="local processes")
+    kb_build.add_argument("--seed", type=_seed, default=0)
+    for sub_parser in (kb_build,):
+        sub_parser.add_argument("--robot", default=DEFAULT_ROBOT)
+        sub_parser.add_argument("--scene", default=DEFAULT_SCENE)
+        sub_parser.add_argument("--weights", nargs=3, type=_finite_float,
+                                default=[15.0, 20.0, 0.01], metavar=("KT", "KB", "KJ"))
+    kb_build.set_defaults(run=_cmd_kb_build)
+    kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
+    kb_info.add_argument("file")
+    kb_info.add_argument("--json", action="store_true")
+    kb_info.set_defaults(run=_cmd_kb_info)
 
     check = sub.add_parser("check", help="re-verify a plan file densely")
     check.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")

@@ -1,6 +1,7 @@
 """Knowledge base of planned throws: store, build, warm starts (paper Section IV.C)."""
 
 from throwplan.kb.build import build, grid_targets, plan_rows, problem_of, warm_plan
+from throwplan.kb.query import KnowledgePlanner
 from throwplan.kb.store import (
     ALL_GROUPS,
     GROUPS,
@@ -16,6 +17,7 @@ __all__ = [
     "GROUPS",
     "KnowledgeBase",
     "KnowledgeBaseError",
+    "KnowledgePlanner",
     "StoredSolution",
     "build",
     "fingerprint",

@@ -189,6 +189,12 @@ class KnowledgeBase:
     def _transaction(self):
         return KnowledgeBase._Transaction(self._db)
 
+    def set_meta(self, key: str, value: Any) -> None:
+        """Record a piece of metadata (e.g. build parameters) as JSON."""
+        with self._transaction() as db:
+            db.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)",
+                       (key, json.dumps(value)))
+
     def close(self) -> None:
         self._db.close()
 
@@ -273,6 +279,40 @@ class KnowledgeBase:
         return {"rows": len(masks), "by_status": by_status, "by_group": by_group,
                 "complete": sum(1 for m in masks if m == ALL_GROUPS),
                 "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
+
+
+def describe(path: str | Path) -> dict[str, Any]:
+    """Counts, region covered and problem of a knowledge base file, without opening it
+    for a particular problem (for ``throwplan kb info``).
+
+    Raises:
+        KnowledgeBaseError: for a missing, corrupt or foreign file.
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise KnowledgeBaseError(f"knowledge base '{file}' does not exist")
+    try:
+        db = sqlite3.connect(f"file:{file}?mode=ro", uri=True)
+        meta = dict(db.execute("SELECT key, value FROM meta"))
+        problem = json.loads(meta["problem"])
+    except (sqlite3.DatabaseError, KeyError, json.JSONDecodeError) as error:
+        raise KnowledgeBaseError(
+            f"'{file}' is not a usable throwplan knowledge base: {error}") from None
+    try:
+        kb = KnowledgeBase(file, problem, create=False)
+        counts = kb.counts()
+        targets = np.array([row.target_m for row in kb.solutions()]).reshape(-1, 3)
+        kb.close()
+    finally:
+        db.close()
+    return {
+        "schema_version": int(meta["schema_version"]), "fingerprint": meta["fingerprint"],
+        "robot": problem["robot"]["name"], "scene": problem["scene"]["name"],
+        "weights": problem["weights"], "counts": counts,
+        "region": ([targets.min(axis=0).tolist(), targets.max(axis=0).tolist()]
+                   if len(targets) else None),
+        "build": json.loads(meta.get("build", "{}")),
+    }
 
 
 def _plain(value: Any) -> Any:

@@ -314,6 +314,9 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             stats["iterations"] += local.iterations
             local = _local_solve(problem, local.h, options)
         consider(local)
+    # A warm start that is itself feasible competes too: a plan is never worse than its seed.
+    for index in range(n_warm):
+        consider(_LocalResult(samples[index], converged=False, iterations=0, evaluations=0))
     if best is None and colliding and collisions is not None:
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SLSQP steers the best colliding optimum out.

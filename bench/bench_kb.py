@@ -1,0 +1,88 @@
+"""Benchmark: knowledge-base build throughput and real-time query latency.
+
+Builds the same grid twice (1 and 2 local workers, fresh files) and reports targets per
+second and the scaling ratio; then times queries at seeded random targets inside the
+region: the fast repaired answer and the refined one, against cold planning of a subset
+in the same run.
+
+Run:  python bench/bench_kb.py [--spacing 0.05] [--queries 1000] [--cold 30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from throwplan.collision import load_scene  # noqa: E402
+from throwplan.kb import KnowledgeBase, KnowledgePlanner, build, grid_targets, problem_of  # noqa: E402
+from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
+from throwplan.robot import load_robot  # noqa: E402
+from throwplan.throw import ObjectiveWeights, ReleaseBounds  # noqa: E402
+
+LOW = np.array([0.9, -0.2, -0.7])
+HIGH = np.array([1.1, 0.2, -0.5])
+
+
+def _latency(values) -> str:
+    values = np.array(values) * 1e3
+    return f"median {np.median(values):.2f} ms, p99 {np.quantile(values, 0.99):.2f} ms"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--spacing", type=float, default=0.05)
+    parser.add_argument("--queries", type=int, default=1000)
+    parser.add_argument("--refined", type=int, default=200)
+    parser.add_argument("--cold", type=int, default=30)
+    args = parser.parse_args()
+    robot = load_robot()
+    problem = problem_of(robot, load_scene(), ObjectiveWeights(), ReleaseBounds())
+    targets = grid_targets(LOW, HIGH, args.spacing)
+    folder = tempfile.mkdtemp()
+    rates = {}
+    for workers in (1, 2):
+        with KnowledgeBase(os.path.join(folder, f"kb{workers}.sqlite"), problem) as kb:
+            rates[workers] = build(kb, problem, targets, workers=workers,
+                                   progress=None)["targets_per_s"]
+    print(f"build of {len(targets)} targets (spacing {args.spacing} m): 1 worker "
+          f"{rates[1]:.1f} targets/s, 2 workers {rates[2]:.1f} targets/s "
+          f"(scaling {rates[2] / rates[1]:.2f})")
+    with KnowledgeBase(os.path.join(folder, "kb2.sqlite"), problem, create=False) as kb:
+        planner = KnowledgePlanner(kb, robot)
+    rng = np.random.default_rng(3)
+    queries = rng.uniform(LOW, HIGH, size=(args.queries, 3))
+    planner.plan(queries[0])
+    fast, found, repaired = [], 0, 0
+    for target in queries:
+        start = time.perf_counter()
+        plan = planner.plan(target)
+        fast.append(time.perf_counter() - start)
+        found += plan.found
+        repaired += plan.reason.startswith("repaired")
+    refined = []
+    for target in queries[: args.refined]:
+        start = time.perf_counter()
+        planner.plan(target, refine=True)
+        refined.append(time.perf_counter() - start)
+    cold = []
+    for i, target in enumerate(queries[: args.cold]):
+        start = time.perf_counter()
+        plan_throw(robot, target, options=PlannerOptions(seed=i))
+        cold.append(time.perf_counter() - start)
+    nearest = planner.tree.query(queries)[0]
+    print(f"{args.queries} queries inside the region: feasible {found}, repaired {repaired} "
+          f"(the rest fell back to warm-started planning); worst distance to the nearest "
+          f"stored target {nearest.max():.3f} m")
+    print(f"  fast answer: {_latency(fast)}")
+    print(f"  refined ({args.refined}): {_latency(refined)}")
+    print(f"  cold planning ({args.cold}): {_latency(cold)}")
+
+
+if __name__ == "__main__":
+    main()

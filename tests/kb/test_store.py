@@ -1,0 +1,178 @@
+"""The knowledge base: fingerprints, bad files, concurrent writers, kill -9 and resume."""
+
+import json
+import multiprocessing
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from throwplan.collision import load_scene
+from throwplan.kb import (
+    ALL_GROUPS,
+    KnowledgeBase,
+    KnowledgeBaseError,
+    KnowledgePlanner,
+    build,
+    grid_targets,
+    problem_of,
+    warm_plan,
+)
+from throwplan.kb.store import describe
+from throwplan.throw import ObjectiveWeights, ReleaseBounds
+
+REGION = ([0.9, -0.2, -0.7], [1.1, 0.2, -0.5])
+
+
+@pytest.fixture(scope="module")
+def problem(robot):
+    return problem_of(robot, load_scene(), ObjectiveWeights(), ReleaseBounds())
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, problem):
+    path = tmp_path_factory.mktemp("kb") / "kb.sqlite"
+    with KnowledgeBase(path, problem) as kb:
+        build(kb, problem, grid_targets(*REGION, 0.1), workers=2, progress=None)
+    return path
+
+
+def _rows(path, problem):
+    with KnowledgeBase(path, problem, create=False) as kb:
+        return sorted((tuple(np.round(r.target_m, 9)), tuple(np.round(r.h, 12)), r.groups)
+                      for r in kb.solutions())
+
+
+def test_build_stores_complete_rows(built, problem):
+    with KnowledgeBase(built, problem, create=False) as kb:
+        counts = kb.counts()
+        assert counts["rows"] == counts["tasks_done"] == 45 and counts["tasks_pending"] == 0
+        assert counts["complete"] >= 40
+        assert all(r.groups == ALL_GROUPS for r in kb.solutions() if r.status != "infeasible")
+    info = describe(built)
+    assert info["robot"] == "powercube6" and info["region"][0] == pytest.approx(REGION[0])
+
+
+def test_rebuild_is_a_no_op(built, problem):
+    before = _rows(built, problem)
+    with KnowledgeBase(built, problem) as kb:
+        stats = build(kb, problem, grid_targets(*REGION, 0.1), progress=None)
+    assert stats["planned"] == 0 and _rows(built, problem) == before
+
+
+def test_fingerprint_mismatch_is_refused_and_nothing_damaged(built, problem, robot):
+    before = _rows(built, problem)
+    other = problem_of(robot, load_scene(), ObjectiveWeights(k_time=1.0), ReleaseBounds())
+    with pytest.raises(KnowledgeBaseError, match="built for another robot, scene, weights"):
+        KnowledgeBase(built, other)
+    assert _rows(built, problem) == before
+
+
+def test_corrupt_foreign_and_unwritable_files(tmp_path, problem):
+    garbage = tmp_path / "garbage.sqlite"
+    garbage.write_bytes(b"not a database at all" * 100)
+    with pytest.raises(KnowledgeBaseError, match="not a usable throwplan knowledge base"):
+        KnowledgeBase(garbage, problem)
+    assert garbage.read_bytes() == b"not a database at all" * 100
+    foreign = tmp_path / "foreign.sqlite"
+    with sqlite3.connect(foreign) as db:
+        db.execute("CREATE TABLE other (x)")
+    with pytest.raises(KnowledgeBaseError, match="of something else"):
+        KnowledgeBase(foreign, problem)
+    with pytest.raises(KnowledgeBaseError, match="folder does not exist"):
+        KnowledgeBase(tmp_path / "missing" / "kb.sqlite", problem)
+
+
+def test_newer_schema_is_refused(tmp_path, problem):
+    path = tmp_path / "kb.sqlite"
+    KnowledgeBase(path, problem).close()
+    with sqlite3.connect(path) as db:
+        db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
+    with pytest.raises(KnowledgeBaseError, match="schema 99"):
+        KnowledgeBase(path, problem)
+
+
+def _writer(args):
+    path, problem, worker = args
+    with KnowledgeBase(path, problem) as kb:
+        for k in range(50):
+            kb.add([worker, k, 0.0], np.full(8, 0.5), "feasible", 3, float(k), {}, "test")
+
+
+def test_concurrent_writers_lose_nothing(tmp_path, problem):
+    path = tmp_path / "kb.sqlite"
+    KnowledgeBase(path, problem).close()
+    with multiprocessing.get_context("spawn").Pool(4) as pool:
+        pool.map(_writer, [(path, problem, w) for w in range(4)])
+    with KnowledgeBase(path, problem) as kb:
+        rows = kb.solutions()
+    assert len(rows) == 200
+    assert {(int(r.target_m[0]), int(r.target_m[1])) for r in rows} == {
+        (w, k) for w in range(4) for k in range(50)}
+
+
+_BUILD_SCRIPT = """
+import json, sys
+from throwplan.collision import load_scene
+from throwplan.kb import KnowledgeBase, build, grid_targets, problem_of
+from throwplan.robot import load_robot
+from throwplan.throw import ObjectiveWeights, ReleaseBounds
+robot = load_robot()
+problem = problem_of(robot, load_scene(), ObjectiveWeights(), ReleaseBounds())
+with KnowledgeBase(sys.argv[1], problem) as kb:
+    build(kb, problem, grid_targets({low}, {high}, 0.1), progress=None)
+"""
+
+
+def test_kill_minus_nine_then_resume_gives_the_same_rows(tmp_path, problem):
+    low, high = [0.9, -0.1, -0.6], [1.1, 0.1, -0.6]  # 9 targets
+    script = _BUILD_SCRIPT.format(low=low, high=high)
+    killed = tmp_path / "killed.sqlite"
+    process = subprocess.Popen([sys.executable, "-c", script, str(killed)])
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        time.sleep(0.2)
+        if killed.exists():
+            try:
+                with sqlite3.connect(killed, timeout=1) as db:
+                    done = db.execute("SELECT COUNT(*) FROM tasks WHERE done = 1").fetchone()[0]
+            except sqlite3.DatabaseError:
+                continue
+            if done >= 2:
+                break
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    with KnowledgeBase(killed, problem) as kb:
+        assert 0 < kb.counts()["tasks_pending"] < 9
+        build(kb, problem, grid_targets(low, high, 0.1), progress=None)
+    clean = tmp_path / "clean.sqlite"
+    with KnowledgeBase(clean, problem) as kb:
+        build(kb, problem, grid_targets(low, high, 0.1), progress=None)
+    assert _rows(killed, problem) == _rows(clean, problem)
+
+
+def test_warm_start_never_worse_than_its_seed(built, problem, robot):
+    with KnowledgeBase(built, problem) as kb:
+        for seed_row in kb.solutions(complete_only=True)[:5]:
+            plan = warm_plan(kb, robot, seed_row.target_m, neighbours=1, write_back=False)
+            nearest = kb.nearest(seed_row.target_m, 1)[0]
+            assert plan.found
+            assert plan.objective["total"] <= nearest.objective + 1e-9
+
+
+def test_real_time_query_inside_and_outside(built, problem, robot):
+    with KnowledgeBase(built, problem, create=False) as kb:
+        planner = KnowledgePlanner(kb, robot)
+    rng = np.random.default_rng(7)
+    for target in rng.uniform(*REGION, size=(10, 3)):
+        plan = planner.plan(target)
+        assert plan.found and plan.collision.collision_free
+        assert "repaired" in plan.reason or "warm starts" in plan.reason
+    outside = planner.plan([0.7, 0.9, -0.3])
+    assert "outside the knowledge base's region" in outside.reason
+    json.dumps(outside.h.as_dict())
