@@ -124,3 +124,22 @@ def test_plot_is_written(tmp_path):
     out = tmp_path / "plan.png"
     assert main(["plan", "--plot", str(out)]) == EXIT_OK
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_kb_commands(tmp_path, capsys):
+    kb = tmp_path / "kb.sqlite"
+    region = ["0.95", "-0.1", "-0.6", "1.05", "0.1", "-0.6"]
+    assert main(["kb", "build", str(kb), "--region", *region, "--spacing", "0.1"]) == EXIT_OK
+    assert "planned 6 targets" in capsys.readouterr().out
+    assert main(["kb", "info", str(kb), "--json"]) == EXIT_OK
+    info = json.loads(capsys.readouterr().out)
+    assert info["counts"]["rows"] == 6 and info["build"]["spacing"] == 0.1
+    assert main(["kb", "plot", str(kb), "--out", str(tmp_path / "kb.png")]) == EXIT_OK
+    assert (tmp_path / "kb.png").read_bytes()[:4] == b"\x89PNG"
+    capsys.readouterr()
+    assert main(["plan", "--kb", str(kb), "--target", "1.0", "0.02", "-0.6"]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "repaired from the stored solution" in out or "as warm starts" in out
+    assert main(["plan", "--kb", str(kb), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
+    assert "built for another robot" in capsys.readouterr().err
+    assert main(["kb", "info", str(tmp_path / "none.sqlite")]) == EXIT_BAD_INPUT

@@ -260,7 +260,7 @@ def _cmd_kb_info(args: argparse.Namespace) -> int:
 
     info = describe(args.file)
     if args.json:
-        print(json.dumps(info, indent=1))
+        print(json.dumps({k: v for k, v in info.items() if k != "problem"}, indent=1))
         return EXIT_OK
     counts = info["counts"]
     print(f"knowledge base {args.file} (schema {info['schema_version']}, robot "
@@ -270,6 +270,20 @@ def _cmd_kb_info(args: argparse.Namespace) -> int:
     print(f"  rows satisfying each group: {counts['by_group']}")
     print(f"  tasks done {counts['tasks_done']}, pending {counts['tasks_pending']}")
     print(f"  region covered: {info['region']}; build {info['build']}")
+    return EXIT_OK
+
+
+def _cmd_kb_plot(args: argparse.Namespace) -> int:
+    from throwplan.kb import KnowledgeBase
+    from throwplan.kb.store import describe
+    from throwplan.viz import plot_knowledge_base
+
+    info = describe(args.file)
+    with KnowledgeBase(args.file, info["problem"], create=False) as kb:
+        rows = kb.solutions()
+    plot_knowledge_base(rows, args.out, title=f"{args.file}: {info['robot']}, scene "
+                                              f"{info['scene']}, {len(rows)} rows")
+    print(f"wrote {args.out}")
     return EXIT_OK
 
 
@@ -322,6 +336,10 @@ def build_parser() -> argparse.ArgumentParser:
     kb_info.add_argument("file")
     kb_info.add_argument("--json", action="store_true")
     kb_info.set_defaults(run=_cmd_kb_info)
+    kb_plot = kb_sub.add_parser("plot", help="map of feasible targets and optimal durations")
+    kb_plot.add_argument("file")
+    kb_plot.add_argument("--out", default="kb.png", help="PNG to write (default kb.png)")
+    kb_plot.set_defaults(run=_cmd_kb_plot)
 
     check = sub.add_parser("check", help="re-verify a plan file densely")
     check.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")

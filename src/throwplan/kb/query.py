@@ -72,36 +72,40 @@ class KnowledgePlanner:
                                       + plan.reason)
         evaluation = problem.evaluate(self.h[index])
         order = np.argsort(np.where(evaluation.feasible, evaluation.objective, np.inf))
-        chosen = None
+        chosen, report, source_distance = None, None, 0.0
         for k in order:
             if not evaluation.feasible[k]:
                 break
-            if _check_collisions(self.repair_collisions, problem, evaluation, k).collision_free:
-                chosen = evaluation.h[k]
+            report = _check_collisions(self.repair_collisions, problem, evaluation, k)
+            if report.collision_free:
+                chosen, source_distance = evaluation.h[k], distance[k]
                 break
         if chosen is None:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
                               warm_starts=self.h[index])
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                       "them as warm starts; " + plan.reason)
+        # The fast answer keeps the coarse collision proof it was accepted with.
+        collisions = self.repair_collisions
         status, reason, iterations, evaluations = "feasible", (
-            f"repaired from the stored solution for a target {distance[0]:.3f} m away"), 0, len(index)
+            f"repaired from the stored solution for a target {source_distance:.3f} m away"), 0, \
+            len(index)
         if refine:
             local = _local_solve(problem, chosen, PlannerOptions())
             refined = problem.evaluate(local.h)
             iterations, evaluations = local.iterations, evaluations + local.evaluations
-            if (refined.feasible[0] and refined.objective[0] <= problem.evaluate(chosen).objective[0]
-                    and _check_collisions(self.collisions, problem, refined).collision_free):
-                chosen = local.h
+            better = (refined.feasible[0]
+                      and refined.objective[0] <= problem.evaluate(chosen).objective[0])
+            refined_report = _check_collisions(self.collisions, problem, refined) if better else None
+            if better and refined_report.collision_free:
+                chosen, report, collisions = local.h, refined_report, self.collisions
                 status = "optimal" if local.converged else "feasible"
                 reason += "; refined by SLSQP"
         stats = SolverStats(method="kb-repair" + ("+SLSQP" if refine else ""), seed=0, starts=1,
                             iterations=iterations, evaluations=evaluations,
                             wall_time_s=time.perf_counter() - start,
                             converged=status == "optimal", warm_starts=len(index))
-        # The fast answer keeps the coarse collision proof it was accepted with.
-        return build_plan(problem, chosen, status, reason, stats, rate_hz,
-                          self.collisions if status == "optimal" else self.repair_collisions)
+        return build_plan(problem, chosen, status, reason, stats, rate_hz, collisions, report)
 
 
 def _with_reason(plan: ThrowPlan, reason: str) -> ThrowPlan:

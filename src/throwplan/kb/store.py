@@ -282,8 +282,9 @@ class KnowledgeBase:
 
 
 def describe(path: str | Path) -> dict[str, Any]:
-    """Counts, region covered and problem of a knowledge base file, without opening it
-    for a particular problem (for ``throwplan kb info``).
+    """Counts, region covered, build parameters and the problem (robot description, scene,
+    weights, bounds) of a knowledge base file, read from the file itself (for
+    ``throwplan kb info`` and ``kb plot``).
 
     Raises:
         KnowledgeBaseError: for a missing, corrupt or foreign file.
@@ -312,6 +313,7 @@ def describe(path: str | Path) -> dict[str, Any]:
         "region": ([targets.min(axis=0).tolist(), targets.max(axis=0).tolist()]
                    if len(targets) else None),
         "build": json.loads(meta.get("build", "{}")),
+        "problem": problem,
     }
 
 

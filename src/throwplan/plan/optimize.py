@@ -359,16 +359,20 @@ def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
 
 def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                stats: SolverStats, rate_hz: float,
-               collisions: CollisionModel | None = None) -> ThrowPlan:
-    """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model)."""
+               collisions: CollisionModel | None = None,
+               report: CollisionReport | None = None) -> ThrowPlan:
+    """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model).
+
+    ``report`` is the collision check of h by ``collisions`` when the caller has it already.
+    """
     evaluation = problem.evaluate(h)
     margins = margins_of(evaluation)
     failing = constraint_names_below(margins, 0.0)
     if status == "infeasible" and evaluation.status[0] != 0:
         failing = [evaluation.status_names[0], *failing]
-    report = None
-    if collisions is not None and evaluation.status[0] == 0:
+    if report is None and collisions is not None and evaluation.status[0] == 0:
         report = _check_collisions(collisions, problem, evaluation)
+    if report is not None:
         if not report.collision_free:
             closest = report.closest
             failing.append(f"collision:{closest.first}/{closest.second}")

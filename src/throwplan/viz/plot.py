@@ -69,3 +69,43 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
     fig.savefig(buffer, format="png", dpi=110)
     plt.close(fig)
     write_bytes_atomic(path, buffer.getvalue())
+
+
+def plot_knowledge_base(rows, path: str | Path, title: str = "") -> None:
+    """Maps of a knowledge base: which targets have a complete solution, and the optimal
+    motion duration H_s over the region (top view, and side view x-z).
+
+    Args:
+        rows: Stored solutions (``KnowledgeBase.solutions()``).
+        path: PNG to write (atomically).
+        title: Figure title.
+    """
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise InputError("plotting needs matplotlib: pip install 'throwplan[viz]'") from None
+    if not rows:
+        raise InputError("the knowledge base holds no rows to plot")
+    targets = np.array([row.target_m for row in rows])
+    complete = np.array([row.complete for row in rows])
+    duration = np.array([row.h[6] for row in rows])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), constrained_layout=True)
+    for ax, (i, j, label) in zip(axes, ((0, 1, "y [m]"), (0, 2, "z [m]"))):
+        ax.scatter(targets[~complete, i], targets[~complete, j], marker="x", color="0.5",
+                   label="no complete solution")
+        points = ax.scatter(targets[complete, i], targets[complete, j], c=duration[complete],
+                            cmap="viridis", label="complete solution")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel(label)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    fig.colorbar(points, ax=axes, label="optimal duration H_s [s]")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title or f"{len(rows)} stored targets, {complete.sum()} complete")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    plt.close(fig)
+    write_bytes_atomic(path, buffer.getvalue())
