@@ -74,35 +74,49 @@ def _matrices(kind: str, period_s: float):
     return np.array([[1.0, period_s], [0.0, 1.0]]), np.array([[period_s**2 / 2], [period_s]])
 
 
-def _solve(kind, a, b, u_max, corners, rate):
-    import cvxpy as cp
+class _Feasibility:
+    """The LMI feasibility problem of one design, built once; the rate is a parameter, so
+    each bisection step only re-solves (cvxpy's parametrised problems skip re-compiling)."""
 
-    q = cp.Variable((2, 2), symmetric=True)
-    y = cp.Variable((1, 2))
-    # A hair inside the bound, so that solver tolerance cannot put the verified peak over it.
-    inner = u_max * (1.0 - 1e-5)
-    constraints = [q >> 1e-9 * np.eye(2),
-                   cp.bmat([[np.array([[inner**2]]), y], [y.T, q]]) >> 0]
-    for c in corners:
-        c = c.reshape(2, 1)
-        constraints.append(cp.bmat([[np.eye(1) * (1.0 - 1e-5), c.T], [c, q]]) >> 0)
-    if kind == "continuous":
-        m = a @ q + q @ a.T + b @ y + y.T @ b.T + 2 * rate * q
-        constraints.append((m + m.T) / 2 << 0)
-    else:
-        closed = a @ q + b @ y
-        constraints.append(cp.bmat([[rate**2 * q, closed.T], [closed, q]]) >> 0)
-    problem = cp.Problem(cp.Minimize(0), constraints)
-    try:
-        with warnings.catch_warnings():
-            # "Inaccurate" solutions are accepted only if _verify passes them.
-            warnings.simplefilter("ignore", UserWarning)
-            problem.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError:
-        return None
-    if problem.status not in ("optimal", "optimal_inaccurate"):
-        return None
-    return np.array(q.value), np.array(y.value)
+    def __init__(self, kind, a, b, u_max, corners):
+        import cvxpy as cp
+
+        self.cp = cp
+        self.q = cp.Variable((2, 2), symmetric=True)
+        self.y = cp.Variable((1, 2))
+        self.rate = cp.Parameter(nonneg=True)
+        q, y = self.q, self.y
+        # A hair inside the bounds, so that solver tolerance cannot push the verified
+        # peak input or a box corner over them.
+        inner = u_max * (1.0 - 1e-5)
+        constraints = [q >> 1e-9 * np.eye(2),
+                       cp.bmat([[np.array([[inner**2]]), y], [y.T, q]]) >> 0]
+        for c in corners:
+            c = c.reshape(2, 1)
+            constraints.append(cp.bmat([[np.eye(1) * (1.0 - 1e-5), c.T], [c, q]]) >> 0)
+        if kind == "continuous":
+            m = a @ q + q @ a.T + b @ y + y.T @ b.T + 2 * self.rate * q
+            constraints.append((m + m.T) / 2 << 0)
+        else:
+            closed = a @ q + b @ y
+            constraints.append(cp.bmat([[self.rate * q, closed.T], [closed, q]]) >> 0)
+        self.kind = kind
+        self.problem = cp.Problem(cp.Minimize(0), constraints)
+
+    def solve(self, rate):
+        cp = self.cp
+        # The discrete LMI is linear in rho^2, the parameter there.
+        self.rate.value = rate if self.kind == "continuous" else rate**2
+        try:
+            with warnings.catch_warnings():
+                # "Inaccurate" solutions are accepted only if _verify passes them.
+                warnings.simplefilter("ignore", UserWarning)
+                self.problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return None
+        if self.problem.status not in ("optimal", "optimal_inaccurate"):
+            return None
+        return np.array(self.q.value), np.array(self.y.value)
 
 
 def _verify(kind, a, b, u_max, corners, rate, q, y):
@@ -137,7 +151,7 @@ def _verify(kind, a, b, u_max, corners, rate, q, y):
 
 
 def design_joint(u_max: float, e1_max: float, e2_max: float, kind: str = "continuous",
-                 period_s: float = 0.017, iterations: int = 30) -> JointDesign:
+                 period_s: float = 0.017, iterations: int = 20) -> JointDesign:
     """The fastest verified constrained state feedback for one joint.
 
     Args:
@@ -145,7 +159,7 @@ def design_joint(u_max: float, e1_max: float, e2_max: float, kind: str = "contin
         e1_max, e2_max: Initial-error box |e1| <= E1 (rad), |e2| <= E2 (rad/s), > 0.
         kind: "continuous" or "discrete".
         period_s: Sampling period for the discrete design (the CAN cycle, 17 ms).
-        iterations: Bisection steps on the decay rate.
+        iterations: Bisection steps on the decay rate (20 give it to 1e-6 of the range).
 
     Raises:
         UntrackablePlanError: when u_max <= 0.
@@ -171,17 +185,18 @@ def design_joint(u_max: float, e1_max: float, e2_max: float, kind: str = "contin
         good, bad = 0.0, 2.0 * math.sqrt(u_max / e1_max) + u_max / e2_max + 1.0
     else:
         good, bad = 1.0, 0.0
+    feasibility = _Feasibility(kind, a, b, u_max, corners)
     best = None
     for _ in range(iterations):
         rate = (good + bad) / 2
-        solution = _solve(kind, a, b, u_max, corners, rate)
+        solution = feasibility.solve(rate)
         checked = _verify(kind, a, b, u_max, corners, rate, *solution) if solution else None
         if checked is not None:
             good, best = rate, (solution, checked, rate)
         else:
             bad = rate
     if best is None:
-        solution = _solve(kind, a, b, u_max, corners, good)
+        solution = feasibility.solve(good)
         checked = _verify(kind, a, b, u_max, corners, good, *solution) if solution else None
         if checked is None:
             raise InputError(
