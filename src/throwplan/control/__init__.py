@@ -1,5 +1,6 @@
 """Tracking control: LMI-designed constrained state feedback per joint (paper Section V)."""
 
+from throwplan.control.design import TrackingDesign, design_tracking
 from throwplan.control.lmi import (
     JointDesign,
     UntrackablePlanError,
@@ -7,4 +8,11 @@ from throwplan.control.lmi import (
     symmetric_input_bound,
 )
 
-__all__ = ["JointDesign", "UntrackablePlanError", "design_joint", "symmetric_input_bound"]
+__all__ = [
+    "JointDesign",
+    "TrackingDesign",
+    "UntrackablePlanError",
+    "design_joint",
+    "design_tracking",
+    "symmetric_input_bound",
+]
