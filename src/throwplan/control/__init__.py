@@ -1,6 +1,7 @@
 """Tracking control: LMI-designed constrained state feedback per joint (paper Section V)."""
 
 from throwplan.control.design import TrackingDesign, design_tracking
+from throwplan.control.simulate import SimulationOptions, TrackingResult, simulate_tracking
 from throwplan.control.lmi import (
     JointDesign,
     UntrackablePlanError,
@@ -10,9 +11,12 @@ from throwplan.control.lmi import (
 
 __all__ = [
     "JointDesign",
+    "SimulationOptions",
     "TrackingDesign",
+    "TrackingResult",
     "UntrackablePlanError",
     "design_joint",
     "design_tracking",
+    "simulate_tracking",
     "symmetric_input_bound",
 ]

@@ -1,0 +1,39 @@
+"""Tracking a plan on simulated PowerCube joints: the paper's error envelope, landing."""
+
+import numpy as np
+import pytest
+
+from throwplan.control import SimulationOptions, design_tracking, simulate_tracking
+from throwplan.errors import InputError
+from throwplan.plan import plan_throw
+
+DISTURBED = SimulationOptions(initial_error_rad=(0.01,) * 6, initial_error_rad_s=(0.05,) * 6,
+                              coulomb_rad_s2=0.2, viscous_1_s=0.1, noise_rad=1e-4)
+
+
+@pytest.fixture(scope="module")
+def plan(robot):
+    return plan_throw(robot)
+
+
+def test_envelope_and_landing_with_disturbances(plan):
+    result = simulate_tracking(plan, design_tracking(plan, kind="discrete"), DISTURBED)
+    # Section VI.B: after a 0.1 s transient, |position error| < 0.05 rad, |velocity| < 0.1.
+    assert np.all(result.worst_after_rad < 0.05)
+    assert np.all(result.worst_after_rad_s < 0.1)
+    assert np.all(result.peak_command_rad_s2 <= plan.robot.acceleration_command_limit_rad_s2)
+    assert result.landing_error_m < 0.02
+
+
+def test_undisturbed_tracking_is_close(plan):
+    result = simulate_tracking(plan, design_tracking(plan, kind="discrete"))
+    assert np.abs(result.position_error_rad[0]).max() == 0.0
+    assert np.all(result.worst_after_rad < 0.02)
+    assert result.landing_error_m < 0.01
+
+
+def test_bad_options():
+    with pytest.raises(InputError, match="period_s"):
+        SimulationOptions(period_s=0.0)
+    with pytest.raises(InputError, match="initial_error_rad needs 6"):
+        SimulationOptions(initial_error_rad=(0.1,))
