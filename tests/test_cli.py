@@ -143,3 +143,17 @@ def test_kb_commands(tmp_path, capsys):
     assert main(["plan", "--kb", str(kb), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
     assert "built for another robot" in capsys.readouterr().err
     assert main(["kb", "info", str(tmp_path / "none.sqlite")]) == EXIT_BAD_INPUT
+
+
+def test_track_command(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--out", str(out)]) == EXIT_OK
+    capsys.readouterr()
+    code = main(["track", str(out), "--friction", "0.2", "0.1", "--plot", str(tmp_path / "t.png"),
+                 "--gains", str(tmp_path / "g.json"), "--json"])
+    assert code == EXIT_OK
+    summary = json.loads(capsys.readouterr().out)
+    assert len(summary["joints"]) == 6 and summary["landing_error_m"] < 0.02
+    assert all(j["worst_position_error_after_0_1_s"] < 0.05 for j in summary["joints"])
+    assert json.loads((tmp_path / "g.json").read_text())["design"] == "discrete"
+    assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"

@@ -13,10 +13,11 @@ import sys
 
 import numpy as np
 
-from throwplan.collision import DEFAULT_SCENE, load_scene
+from throwplan.collision import DEFAULT_SCENE, collision_model, load_scene
+from throwplan.collision.scene import scene_from_mapping
 from throwplan.errors import ThrowplanError
 from throwplan.kinematics import AnalyticIK, ball_pose
-from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
+from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.io import (
     collision_to_dict,
     read_plan_json,
@@ -25,8 +26,9 @@ from throwplan.plan.io import (
     write_trajectory_csv,
 )
 from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, check_plan
-from throwplan.robot import DEFAULT_ROBOT, load_robot
-from throwplan.throw import H_NAMES, ObjectiveWeights
+from throwplan.plan.result import SolverStats
+from throwplan.robot import DEFAULT_ROBOT, load_robot, robot_from_mapping
+from throwplan.throw import H_NAMES, ObjectiveWeights, ThrowProblem
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -287,6 +289,69 @@ def _cmd_kb_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _plan_from_file(path: str):
+    """Rebuild the ThrowPlan of a plan file (the plan's h on its embedded robot and scene)."""
+    data = read_plan_json(path)
+    robot = robot_from_mapping(data["robot"].get("description"), source="embedded in the plan")
+    weights = ObjectiveWeights(**data["weights"])
+    problem = ThrowProblem(robot, data["target"], weights=weights, gravity_m_s2=data["gravity"])
+    h = np.array([data["h"][name] for name in H_NAMES])
+    stats = SolverStats(method="from file", seed=0, starts=0, iterations=0, evaluations=1,
+                        wall_time_s=0.0, converged=data["status"] == "optimal")
+    scene = scene_from_mapping(data["scene"], "embedded") if data.get("scene") else None
+    return build_plan(problem, h, data["status"], data["reason"], stats, 1000.0,
+                      collision_model(robot, scene) if scene is not None else None)
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from throwplan.control import SimulationOptions, design_tracking, simulate_tracking
+
+    plan = _plan_from_file(args.plan)
+    design = design_tracking(plan, kind=args.design, period_s=args.period,
+                             initial_error=tuple(args.initial_error))
+    options = SimulationOptions(period_s=args.period,
+                                initial_error_rad=(args.initial_error[0],) * 6,
+                                initial_error_rad_s=(args.initial_error[1],) * 6,
+                                coulomb_rad_s2=args.friction[0], viscous_1_s=args.friction[1],
+                                noise_rad=args.noise, seed=args.seed)
+    result = simulate_tracking(plan, design, options)
+    if args.gains:
+        from throwplan._atomic import write_text_atomic
+
+        write_text_atomic(args.gains, json.dumps({
+            "design": args.design, "period_s": args.period,
+            "gains": design.gains.tolist(), "u_max": [j.u_max for j in design.joints],
+            "rate": [j.rate for j in design.joints]}, indent=1) + "\n")
+    v_max = plan.robot.acceleration_command_limit_rad_s2
+    summary = {
+        "design": args.design,
+        "joints": [{"gain": design.gains[j].tolist(), "u_max": design.joints[j].u_max,
+                    "rate": design.joints[j].rate,
+                    "worst_position_error_after_0_1_s": float(result.worst_after_rad[j]),
+                    "worst_velocity_error_after_0_1_s": float(result.worst_after_rad_s[j]),
+                    "peak_command": float(result.peak_command_rad_s2[j]),
+                    "command_limit": float(v_max[j])} for j in range(6)],
+        "landing_error_m": result.landing_error_m,
+    }
+    if args.plot:
+        from throwplan.viz import plot_tracking
+
+        plot_tracking(result, plan.release.t_s, args.plot)
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return EXIT_OK
+    print(f"tracking {args.plan} with the {args.design} design (period {args.period} s):")
+    print(" j  K = [k1, k2]            u_max   rate    |e1| after 0.1 s  |e2| after 0.1 s  "
+          "peak |v| / limit")
+    for j, joint in enumerate(summary["joints"]):
+        print(f" {j + 1}  [{joint['gain'][0]:8.2f}, {joint['gain'][1]:7.2f}]  "
+              f"{joint['u_max']:6.3f}  {joint['rate']:6.3f}  {joint['worst_position_error_after_0_1_s']:10.5f} rad"
+              f"    {joint['worst_velocity_error_after_0_1_s']:10.5f} rad/s  "
+              f"{joint['peak_command']:6.2f} / {joint['command_limit']:.1f}")
+    print(f"  landing error after tracking: {1000 * result.landing_error_m:.2f} mm")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``throwplan`` command."""
     parser = _Parser(prog="throwplan", description="Plan and verify optimal robot throws.")
@@ -347,6 +412,22 @@ def build_parser() -> argparse.ArgumentParser:
                        help="resampling rate, Hz")
     check.add_argument("--json", action="store_true", help="print the result as JSON")
     check.set_defaults(run=_cmd_check)
+
+    track = sub.add_parser("track", help="design the tracking feedback and simulate the throw")
+    track.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")
+    track.add_argument("--design", choices=["continuous", "discrete"], default="discrete")
+    track.add_argument("--period", type=_positive_float, default=0.017,
+                       help="CAN cycle of the six commands, s")
+    track.add_argument("--initial-error", nargs=2, type=_finite_float, default=[0.01, 0.05],
+                       metavar=("E1", "E2"), help="initial error box, rad and rad/s")
+    track.add_argument("--friction", nargs=2, type=_finite_float, default=[0.0, 0.0],
+                       metavar=("COULOMB", "VISCOUS"), help="rad/s^2 and 1/s")
+    track.add_argument("--noise", type=_finite_float, default=0.0, help="position noise, rad")
+    track.add_argument("--seed", type=_seed, default=0)
+    track.add_argument("--plot", help="write a Fig.-3-style PNG of the errors here")
+    track.add_argument("--gains", help="write the gains JSON here")
+    track.add_argument("--json", action="store_true")
+    track.set_defaults(run=_cmd_track)
 
     info = sub.add_parser("info", help="print the robot summary and solve IK for a sample pose")
     info.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in robot name or YAML file")

@@ -109,3 +109,30 @@ def plot_knowledge_base(rows, path: str | Path, title: str = "") -> None:
     fig.savefig(buffer, format="png", dpi=100)
     plt.close(fig)
     write_bytes_atomic(path, buffer.getvalue())
+
+
+def plot_tracking(result, release_t_s: float, path: str | Path) -> None:
+    """Position and velocity tracking errors per joint over time, release marked (Fig. 3)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise InputError("plotting needs matplotlib: pip install 'throwplan[viz]'") from None
+    fig, axes = plt.subplots(6, 1, figsize=(8, 11), sharex=True, constrained_layout=True)
+    for j, ax in enumerate(axes):
+        ax.plot(result.t_s, result.position_error_rad[:, j], label="position error [rad]")
+        ax.plot(result.t_s, result.velocity_error_rad_s[:, j], ls="--",
+                label="velocity error [rad/s]")
+        ax.axvline(release_t_s, color="k", lw=1.0)
+        ax.axvline(0.1, color="0.6", lw=0.8, ls=":")
+        ax.set_ylabel(f"joint {j + 1}")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8, loc="upper right")
+    axes[0].set_title(f"tracking errors (landing error {1000 * result.landing_error_m:.1f} mm)")
+    axes[-1].set_xlabel("time [s]")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    plt.close(fig)
+    write_bytes_atomic(path, buffer.getvalue())
