@@ -9,7 +9,7 @@ Run:  python examples/paper_optimum.py
 import numpy as np
 
 from throwplan.robot import load_robot
-from throwplan.throw import H_NAMES, ThrowProblem
+from throwplan.throw import H_NAMES, ThrowModelOptions, ThrowProblem
 
 PAPER_H = np.array([0.493, -0.465, 0.858, 0.583, -1.098, 0.586, 0.920, 0.391])
 TARGET_M = np.array([1.0, 1.0, -1.0])
@@ -17,7 +17,10 @@ TARGET_M = np.array([1.0, 1.0, -1.0])
 
 def main() -> None:
     robot = load_robot("powercube6")
-    evaluation = ThrowProblem(robot, TARGET_M).evaluate(PAPER_H)
+    # No headroom kept for the feedback: constraint (5) as close to the paper's as eq. (11)
+    # allows (its 10.4 rad/s^2 against Table II's 10.402).
+    paper = ThrowModelOptions(feedback_headroom=0.0)
+    evaluation = ThrowProblem(robot, TARGET_M, options=paper).evaluate(PAPER_H)
     print("h:", ", ".join(f"{n}={v:.3f}" for n, v in zip(H_NAMES, PAPER_H)))
     print(f"status: {evaluation.status_names[0]}, IK solutions within limits: "
           f"{evaluation.n_valid_ik[0]}, feasible: {bool(evaluation.feasible[0])}")

@@ -5,7 +5,7 @@ import pytest
 
 from throwplan.control import SimulationOptions, design_tracking, simulate_tracking
 from throwplan.errors import InputError
-from throwplan.plan import plan_throw
+from throwplan.plan import PlannerOptions, plan_throw
 
 DISTURBED = SimulationOptions(initial_error_rad=(0.01,) * 6, initial_error_rad_s=(0.05,) * 6,
                               coulomb_rad_s2=0.2, viscous_1_s=0.1, noise_rad=1e-4)
@@ -37,3 +37,18 @@ def test_bad_options():
         SimulationOptions(period_s=0.0)
     with pytest.raises(InputError, match="initial_error_rad needs 6"):
         SimulationOptions(initial_error_rad=(0.1,))
+
+
+def test_envelope_over_random_feasible_plans(robot):
+    rng = np.random.default_rng(11)
+    targets = rng.uniform([0.6, -1.2, -1.0], [1.4, 1.2, 0.0], size=(22, 3))
+    plans = [p for i, t in enumerate(targets)
+             if (p := plan_throw(robot, t, options=PlannerOptions(seed=i))).found]
+    assert len(plans) >= 20
+    landing = []
+    for plan in plans[:20]:
+        result = simulate_tracking(plan, design_tracking(plan, kind="discrete"), DISTURBED)
+        assert np.all(result.worst_after_rad < 0.05)
+        assert np.all(result.worst_after_rad_s < 0.1)
+        landing.append(result.landing_error_m)
+    assert np.median(landing) < 0.02

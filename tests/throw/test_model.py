@@ -91,7 +91,7 @@ def test_reach_margin_is_continuous_along_the_radius(problem):
     assert np.array_equal(reach < -1e-12, e.status == 1)
 
 
-def test_against_pinocchio_oracle_on_dense_grids(robot, pin_robot, random_evaluation):
+def test_against_pinocchio_oracle_on_dense_grids(robot, pin_robot, problem, random_evaluation):
     e = random_evaluation
     ok = np.flatnonzero(e.status == 0)[:25]
     assert len(ok) == 25
@@ -114,7 +114,7 @@ def test_against_pinocchio_oracle_on_dense_grids(robot, pin_robot, random_evalua
                                    atol=1e-9)
         np.testing.assert_allclose(
             e.margins["acceleration"][k],
-            1 - np.abs(ref["qdd"]).max(axis=0) / robot.acceleration_limit_rad_s2, atol=1e-9)
+            1 - np.abs(ref["qdd"]).max(axis=0) / problem.acceleration_limit_rad_s2, atol=1e-9)
         jerk = 2 * np.abs(ref["qd_r"]) / min(ref["h_a"], ref["h_b"]) ** 2
         np.testing.assert_allclose(e.margins["jerk"][k], 1 - jerk / robot.jerk_limit_rad_s3,
                                    atol=1e-9)
@@ -142,7 +142,7 @@ def test_whole_motion_current_maximum_within_one_percent(robot, pin_robot, probl
     assert worst < 0.01
 
 
-def _branch_score(robot, pin_robot, h, q, v0, z):
+def _branch_score(robot, pin_robot, h, q, v0, z, acceleration_limit):
     """The documented choice rule, recomputed with Pinocchio for one IK branch."""
     model, data = pin_robot
     ball_id = model.getFrameId(BALL_FRAME)
@@ -155,7 +155,7 @@ def _branch_score(robot, pin_robot, h, q, v0, z):
     kinematic = np.concatenate([
         (robot.position_upper_rad - ends.max(0)) / span, (ends.min(0) - robot.position_lower_rad) / span,
         1 - np.abs(qd) / robot.velocity_limit_rad_s,
-        1 - 2 * np.abs(qd) / min(h_a, h_b) / robot.acceleration_limit_rad_s2,
+        1 - 2 * np.abs(qd) / min(h_a, h_b) / acceleration_limit,
         1 - 2 * np.abs(qd) / min(h_a, h_b) ** 2 / robot.jerk_limit_rad_s3])
     tau = pin.rnea(model, data, q, qd, np.zeros(6))
     current = robot.k_b_a_s_per_rad * np.abs(qd) + robot.k_m_a_per_nm * np.abs(tau)
@@ -179,7 +179,8 @@ def test_branch_choice_prefers_admissible_then_lowest_current(robot, pin_robot, 
     for row, k in enumerate(several):
         z = e.release_rotation[k][:, 2]
         candidates = ik.q_rad[row][ik.valid[row]]
-        scores = [_branch_score(robot, pin_robot, e.h[k], c, e.ball_velocity_m_s[k], z)
+        scores = [_branch_score(robot, pin_robot, e.h[k], c, e.ball_velocity_m_s[k], z,
+                                problem.acceleration_limit_rad_s2)
                   for c in candidates]
         picked = [i for i, c in enumerate(candidates) if np.allclose(c, e.q_release_rad[k])]
         assert len(picked) == 1
@@ -219,3 +220,18 @@ def test_bad_inputs(robot):
     problem = ThrowProblem(robot, TARGET)
     with pytest.raises(InputError, match="deceleration_ratio"):
         problem.evaluate([0, 0, 0.8, 0, 0, 0.5, 1.0, 1.5])
+
+
+def test_feedback_headroom_tightens_constraint_5(robot):
+    plain = ThrowProblem(robot, TARGET, options=ThrowModelOptions(feedback_headroom=0.0))
+    kept = ThrowProblem(robot, TARGET)
+    np.testing.assert_array_equal(plain.acceleration_limit_rad_s2,
+                                  np.minimum(robot.acceleration_limit_rad_s2,
+                                             robot.acceleration_command_limit_rad_s2))
+    np.testing.assert_allclose(kept.acceleration_limit_rad_s2,
+                               np.minimum(robot.acceleration_limit_rad_s2,
+                                          0.9 * robot.acceleration_command_limit_rad_s2))
+    # Table II's 596 deg/s^2 exceeds eq. (11)'s 10.4 rad/s^2: headroom is not optional.
+    assert np.all(robot.acceleration_limit_rad_s2[:4] > robot.acceleration_command_limit_rad_s2[:4])
+    with pytest.raises(InputError, match="feedback_headroom"):
+        ThrowModelOptions(feedback_headroom=1.0)

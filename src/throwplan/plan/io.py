@@ -80,7 +80,10 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
                 "position_lower_rad": _list(robot.position_lower_rad),
                 "position_upper_rad": _list(robot.position_upper_rad),
                 "velocity_rad_s": _list(robot.velocity_limit_rad_s),
-                "acceleration_rad_s2": _list(robot.acceleration_limit_rad_s2),
+                "acceleration_rad_s2": _list(plan.acceleration_limit_rad_s2
+                                             if plan.acceleration_limit_rad_s2 is not None
+                                             else robot.acceleration_limit_rad_s2),
+                "acceleration_command_rad_s2": _list(robot.acceleration_command_limit_rad_s2),
                 "jerk_rad_s3": _list(robot.jerk_limit_rad_s3),
                 "motor_current_a": _list(robot.motor_current_limit_a),
                 "supply_current_a": _list(robot.supply_current_limit_a),

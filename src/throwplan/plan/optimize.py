@@ -395,4 +395,5 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                    "jerk": float(evaluation.objective_jerk[0])},
         margins=margins, active=active, failing=failing,
         release=release, spline=spline, trajectory=trajectory, solver=stats, collision=report,
-        scene=collisions.scene if collisions is not None else None)
+        scene=collisions.scene if collisions is not None else None,
+        acceleration_limit_rad_s2=problem.acceleration_limit_rad_s2)

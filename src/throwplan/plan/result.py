@@ -86,6 +86,8 @@ class ThrowPlan:
         solver: Solver statistics.
         collision: The collision check of the throw (None when not checked).
         scene: The obstacles it was checked against.
+        acceleration_limit_rad_s2: The limit of constraint (5) the plan respects (Table II's
+            Ac, less the feedback headroom under eq. (11)'s bound), (6,).
     """
 
     status: str
@@ -105,6 +107,7 @@ class ThrowPlan:
     solver: SolverStats
     collision: CollisionReport | None = None
     scene: Scene | None = None
+    acceleration_limit_rad_s2: np.ndarray | None = None
 
     @property
     def found(self) -> bool:

@@ -109,11 +109,13 @@ def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ) -> 
     current = robot.k_b_a_s_per_rad * np.abs(qd) + robot.k_m_a_per_nm * np.abs(tau)
     supply = current @ robot.supply_feeds_motor.T.astype(float)
     span = robot.position_upper_rad - robot.position_lower_rad
+    # The limit the plan was made to respect (Table II's, less the feedback headroom).
+    acceleration_limit = _array(data, "robot", "limits", "acceleration_rad_s2", shape=(6,))
     groups = {
         "position_upper": (robot.position_upper_rad - q.max(axis=0)) / span,
         "position_lower": (q.min(axis=0) - robot.position_lower_rad) / span,
         "velocity": 1.0 - np.abs(qd).max(axis=0) / robot.velocity_limit_rad_s,
-        "acceleration": 1.0 - np.abs(qdd).max(axis=0) / robot.acceleration_limit_rad_s2,
+        "acceleration": 1.0 - np.abs(qdd).max(axis=0) / acceleration_limit,
         "jerk": 1.0 - np.abs(jerk).max(axis=0) / robot.jerk_limit_rad_s3,
         "motor_current": 1.0 - current.max(axis=0) / robot.motor_current_limit_a,
         "supply_current": 1.0 - supply.max(axis=0) / robot.supply_current_limit_a,

@@ -91,12 +91,18 @@ class ThrowModelOptions:
         current_check: "exact" (whole-motion maximum decides) or "quick" (h_a only).
         current_samples_per_segment: Uniform samples per spline segment for the maximum.
         failure_penalty: Added to J(h) when the release pose is unreachable or singular.
+        feedback_headroom: Fraction f of eq. (11)'s acceleration-command bound v_max kept
+            free for the tracking feedback: constraint (5) uses min(Ac, (1 - f) v_max).
+            Table II's 596 deg/s^2 (10.402 rad/s^2) is above eq. (11)'s 10.4 rad/s^2, so
+            even f = 0 is (marginally) tighter than the paper's (5); a plan at the paper's
+            limit could not be tracked at all.
     """
 
     condition_number_max: float = 1e3
     current_check: Literal["exact", "quick"] = "exact"
     current_samples_per_segment: int = 16
     failure_penalty: float = 1e3
+    feedback_headroom: float = 0.1
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.condition_number_max) and self.condition_number_max > 1.0):
@@ -113,6 +119,8 @@ class ThrowModelOptions:
             )
         if not (math.isfinite(self.failure_penalty) and self.failure_penalty >= 0.0):
             raise InputError(f"failure_penalty = {self.failure_penalty}; it must be finite, >= 0")
+        if not (math.isfinite(self.feedback_headroom) and 0.0 <= self.feedback_headroom < 1.0):
+            raise InputError(f"feedback_headroom = {self.feedback_headroom}; it must be in [0, 1)")
 
 
 @dataclass(frozen=True)
@@ -243,10 +251,14 @@ class ThrowProblem:
         self.ik = AnalyticIK(robot)
         self.n_supplies = robot.supply_current_limit_a.shape[0]
         options = self.options
+        self.acceleration_limit_rad_s2 = np.minimum(
+            robot.acceleration_limit_rad_s2,
+            (1.0 - options.feedback_headroom) * robot.acceleration_command_limit_rad_s2)
+        """Limit of constraint (5) the plan must respect, (6,) (see ``feedback_headroom``)."""
         self._kernel_constants = (
             *dynamics_arrays(robot)[:5], robot.transform_ball_to_flange,
             robot.position_lower_rad, robot.position_upper_rad, robot.velocity_limit_rad_s,
-            robot.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
+            self.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
             robot.k_m_a_per_nm, robot.motor_current_limit_a, robot.supply_feeds_motor,
             robot.supply_current_limit_a, *dynamics_arrays(robot)[5:], self.gravity_m_s2,
             options.condition_number_max, options.current_samples_per_segment,
