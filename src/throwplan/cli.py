@@ -313,7 +313,9 @@ def _cmd_track(args: argparse.Namespace) -> int:
                                 initial_error_rad=(args.initial_error[0],) * 6,
                                 initial_error_rad_s=(args.initial_error[1],) * 6,
                                 coulomb_rad_s2=args.friction[0], viscous_1_s=args.friction[1],
-                                noise_rad=args.noise, seed=args.seed)
+                                noise_rad=args.noise, resonance_hz=args.resonance[0],
+                                resonance_damping=args.resonance[1],
+                                release_window_s=args.release_window, seed=args.seed)
     result = simulate_tracking(plan, design, options)
     if args.gains:
         from throwplan._atomic import write_text_atomic
@@ -332,6 +334,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
                     "peak_command": float(result.peak_command_rad_s2[j]),
                     "command_limit": float(v_max[j])} for j in range(6)],
         "landing_error_m": result.landing_error_m,
+        "release_t": result.release_t_s,
     }
     if args.plot:
         from throwplan.viz import plot_tracking
@@ -348,7 +351,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
               f"{joint['u_max']:6.3f}  {joint['rate']:6.3f}  {joint['worst_position_error_after_0_1_s']:10.5f} rad"
               f"    {joint['worst_velocity_error_after_0_1_s']:10.5f} rad/s  "
               f"{joint['peak_command']:6.2f} / {joint['command_limit']:.1f}")
-    print(f"  landing error after tracking: {1000 * result.landing_error_m:.2f} mm")
+    print(f"  landing error after tracking: {1000 * result.landing_error_m:.2f} mm "
+          f"(release at t = {result.release_t_s:.4f} s, planned {plan.release.t_s:.4f} s)")
     return EXIT_OK
 
 
@@ -423,6 +427,10 @@ def build_parser() -> argparse.ArgumentParser:
     track.add_argument("--friction", nargs=2, type=_finite_float, default=[0.0, 0.0],
                        metavar=("COULOMB", "VISCOUS"), help="rad/s^2 and 1/s")
     track.add_argument("--noise", type=_finite_float, default=0.0, help="position noise, rad")
+    track.add_argument("--resonance", nargs=2, type=_finite_float, default=[0.0, 0.1],
+                       metavar=("HZ", "DAMPING"), help="unmodelled joint mode (0 Hz: none)")
+    track.add_argument("--release-window", type=_finite_float, default=0.0, metavar="S",
+                       help="release within +-S of h_a where the predicted landing is best")
     track.add_argument("--seed", type=_seed, default=0)
     track.add_argument("--plot", help="write a Fig.-3-style PNG of the errors here")
     track.add_argument("--gains", help="write the gains JSON here")

@@ -1,5 +1,7 @@
 """Tracking a plan on simulated PowerCube joints: the paper's error envelope, landing."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -52,3 +54,21 @@ def test_envelope_over_random_feasible_plans(robot):
         assert np.all(result.worst_after_rad_s < 0.1)
         landing.append(result.landing_error_m)
     assert np.median(landing) < 0.02
+
+
+def test_release_window_never_lands_worse(plan):
+    design = design_tracking(plan, kind="discrete")
+    stiff = simulate_tracking(plan, design, DISTURBED)
+    windowed = simulate_tracking(plan, design, dataclasses.replace(DISTURBED,
+                                                                  release_window_s=0.02))
+    assert windowed.landing_error_m <= stiff.landing_error_m
+    assert abs(windowed.release_t_s - plan.release.t_s) <= 0.02 + 1e-9
+
+
+def test_unmodelled_resonance_is_simulated(plan):
+    design = design_tracking(plan, kind="discrete")
+    soft = simulate_tracking(plan, design, dataclasses.replace(DISTURBED, resonance_hz=30.0,
+                                                              resonance_damping=0.3))
+    stiff = simulate_tracking(plan, design, DISTURBED)
+    assert np.all(np.isfinite(soft.position_error_rad))
+    assert not np.allclose(soft.velocity_error_rad_s, stiff.velocity_error_rad_s)

@@ -151,7 +151,7 @@ def _verify(kind, a, b, u_max, corners, rate, q, y):
 
 
 def design_joint(u_max: float, e1_max: float, e2_max: float, kind: str = "continuous",
-                 period_s: float = 0.017, iterations: int = 20) -> JointDesign:
+                 period_s: float = 0.017, iterations: int = 16) -> JointDesign:
     """The fastest verified constrained state feedback for one joint.
 
     Args:
@@ -159,7 +159,7 @@ def design_joint(u_max: float, e1_max: float, e2_max: float, kind: str = "contin
         e1_max, e2_max: Initial-error box |e1| <= E1 (rad), |e2| <= E2 (rad/s), > 0.
         kind: "continuous" or "discrete".
         period_s: Sampling period for the discrete design (the CAN cycle, 17 ms).
-        iterations: Bisection steps on the decay rate (20 give it to 1e-6 of the range).
+        iterations: Bisection steps on the decay rate (16 give it to 2e-5 of the range).
 
     Raises:
         UntrackablePlanError: when u_max <= 0.

@@ -27,7 +27,15 @@ ENCODER_STEP_RAD = math.radians(0.02)
 
 @dataclass(frozen=True)
 class SimulationOptions:
-    """Options of :func:`simulate_tracking` (all per joint where arrays)."""
+    """Options of :func:`simulate_tracking` (all per joint where arrays).
+
+    ``resonance_hz`` > 0 adds an unmodelled mode: the joint's acceleration follows the
+    command through a second-order lag of that natural frequency and ``resonance_damping``
+    (a flexible gear, as the paper's "mechanical self oscillations"). ``release_window_s``
+    > 0 releases the ball at the instant within +/- that window around h_a whose
+    predicted landing error is smallest (the idea of the paper's ref. [2]); 0 releases at
+    h_a.
+    """
 
     period_s: float = 0.017
     delay_s: float = 0.002
@@ -36,10 +44,14 @@ class SimulationOptions:
     coulomb_rad_s2: float = 0.0
     viscous_1_s: float = 0.0
     noise_rad: float = 0.0
+    resonance_hz: float = 0.0
+    resonance_damping: float = 0.1
+    release_window_s: float = 0.0
     seed: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("period_s", "delay_s", "coulomb_rad_s2", "viscous_1_s", "noise_rad"):
+        for name in ("period_s", "delay_s", "coulomb_rad_s2", "viscous_1_s", "noise_rad",
+                     "resonance_hz", "resonance_damping", "release_window_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0.0):
                 raise InputError(f"{name} = {value}; it must be a finite number >= 0")
@@ -61,6 +73,7 @@ class TrackingResult:
         worst_after_rad, worst_after_rad_s: Largest |error| per joint after the first 0.1 s.
         peak_command_rad_s2: Largest |command| per joint (<= the eq. (11) bound).
         landing_error_m: The ball's miss, launched from the simulated state at release.
+        release_t_s: The release instant used (h_a unless a release window was given).
     """
 
     t_s: np.ndarray
@@ -71,6 +84,7 @@ class TrackingResult:
     worst_after_rad_s: np.ndarray
     peak_command_rad_s2: np.ndarray
     landing_error_m: float
+    release_t_s: float
 
 
 def simulate_tracking(plan: ThrowPlan, design: TrackingDesign,
@@ -91,6 +105,10 @@ def simulate_tracking(plan: ThrowPlan, design: TrackingDesign,
     q = ref_q[0] + np.array(options.initial_error_rad)
     qd = ref_qd[0] + np.array(options.initial_error_rad_s)
     command = np.zeros(6)
+    # State of the resonance filter: the acceleration the joint really has, and its rate.
+    actual_acc = np.zeros(6)
+    actual_jerk = np.zeros(6)
+    omega = 2.0 * math.pi * options.resonance_hz
     next_command = {j: 0 for j in range(6)}
     positions = np.empty((len(grid), 6))
     velocities = np.empty((len(grid), 6))
@@ -112,17 +130,37 @@ def simulate_tracking(plan: ThrowPlan, design: TrackingDesign,
         if k + 1 < len(grid):
             dt = grid[k + 1] - grid[k]
             friction = options.coulomb_rad_s2 * np.sign(qd) + options.viscous_1_s * qd
+            if omega > 0.0:
+                # Semi-implicit step of a'' + 2 zeta w a' + w^2 a = w^2 v (stable for w dt < 2).
+                steps = max(1, int(math.ceil(omega * dt / 0.2)))
+                h = dt / steps
+                for _ in range(steps):
+                    actual_jerk = actual_jerk + h * (omega**2 * (command - actual_acc)
+                                                     - 2 * options.resonance_damping * omega
+                                                     * actual_jerk)
+                    actual_acc = actual_acc + h * actual_jerk
+                    acceleration = actual_acc - friction
+                    q = q + qd * h + 0.5 * acceleration * h * h
+                    qd = qd + acceleration * h
+                continue
             acceleration = command - friction
             q = q + qd * dt + 0.5 * acceleration * dt * dt
             qd = qd + acceleration * dt
     position_error = positions - ref_q
     velocity_error = velocities - ref_qd
     after = grid >= 0.1
-    release = int(np.argmin(np.abs(grid - plan.release.t_s)))
-    miss = landing_error(plan.robot, positions[release], velocities[release], plan.target_m,
-                         plan.gravity_m_s2)
+    h_a = plan.release.t_s
+    if options.release_window_s > 0.0:
+        candidates = np.flatnonzero(np.abs(grid - h_a) <= options.release_window_s)
+    else:
+        candidates = [int(np.argmin(np.abs(grid - h_a)))]
+    misses = [landing_error(plan.robot, positions[k], velocities[k], plan.target_m,
+                            plan.gravity_m_s2) for k in candidates]
+    release = candidates[int(np.argmin(misses))]
+    miss = float(min(misses))
     return TrackingResult(
         t_s=grid, position_error_rad=position_error, velocity_error_rad_s=velocity_error,
         command_rad_s2=held, worst_after_rad=np.abs(position_error[after]).max(axis=0),
         worst_after_rad_s=np.abs(velocity_error[after]).max(axis=0),
-        peak_command_rad_s2=np.abs(held).max(axis=0), landing_error_m=miss)
+        peak_command_rad_s2=np.abs(held).max(axis=0), landing_error_m=miss,
+        release_t_s=float(grid[release]))
