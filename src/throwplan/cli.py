@@ -395,11 +395,10 @@ def build_parser() -> argparse.ArgumentParser:
     kb_build.add_argument("--spacing", type=_positive_float, required=True, help="grid step, m")
     kb_build.add_argument("--workers", type=int, default=1, help="local processes")
     kb_build.add_argument("--seed", type=_seed, default=0)
-    for sub_parser in (kb_build,):
-        sub_parser.add_argument("--robot", default=DEFAULT_ROBOT)
-        sub_parser.add_argument("--scene", default=DEFAULT_SCENE)
-        sub_parser.add_argument("--weights", nargs=3, type=_finite_float,
-                                default=[15.0, 20.0, 0.01], metavar=("KT", "KB", "KJ"))
+    kb_build.add_argument("--robot", default=DEFAULT_ROBOT)
+    kb_build.add_argument("--scene", default=DEFAULT_SCENE)
+    kb_build.add_argument("--weights", nargs=3, type=_finite_float, default=[15.0, 20.0, 0.01],
+                          metavar=("KT", "KB", "KJ"))
     kb_build.set_defaults(run=_cmd_kb_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
     kb_info.add_argument("file")
