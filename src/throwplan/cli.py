@@ -249,10 +249,11 @@ def _cmd_kb_build(args: argparse.Namespace) -> int:
     with KnowledgeBase(args.file, problem) as kb:
         kb.set_meta("build", {"region": args.region, "spacing": args.spacing,
                               "seed": args.seed, "targets": len(targets)})
-        stats = build(kb, problem, targets, seed=args.seed, workers=args.workers)
+        stats = build(kb, problem, targets, seed=args.seed, workers=args.workers,
+                      executor=args.executor, address=args.address)
         counts = kb.counts()
     print(f"planned {stats['planned']} targets in {stats['wall_time_s']:.1f} s "
-          f"({stats['targets_per_s']:.2f} targets/s, {args.workers} workers); "
+          f"({stats['targets_per_s']:.2f} targets/s, {args.executor} executor); "
           f"{counts['rows']} rows, {counts['complete']} complete")
     return EXIT_OK
 
@@ -393,7 +394,14 @@ def build_parser() -> argparse.ArgumentParser:
     kb_build.add_argument("--region", nargs=6, type=_finite_float, required=True,
                           metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"), help="target box, m")
     kb_build.add_argument("--spacing", type=_positive_float, required=True, help="grid step, m")
-    kb_build.add_argument("--workers", type=int, default=1, help="local processes")
+    kb_build.add_argument("--workers", type=int, default=1,
+                          help="local processes (with --executor ray and no --address: the "
+                               "CPUs of the local Ray instance)")
+    kb_build.add_argument("--executor", choices=["local", "ray"], default="local",
+                          help="local process pool (default) or Ray")
+    kb_build.add_argument("--address", default=None,
+                          help="with --executor ray: an existing cluster ('auto', "
+                               "'ray://host:10001'); omitted: start a local instance")
     kb_build.add_argument("--seed", type=_seed, default=0)
     kb_build.add_argument("--robot", default=DEFAULT_ROBOT)
     kb_build.add_argument("--scene", default=DEFAULT_SCENE)

@@ -1,5 +1,6 @@
 """The knowledge base: fingerprints, bad files, concurrent writers, kill -9 and resume."""
 
+import io
 import json
 import multiprocessing
 import os
@@ -23,7 +24,8 @@ from throwplan.kb import (
     problem_of,
     warm_plan,
 )
-from throwplan.kb.store import describe
+from throwplan.errors import InputError
+from throwplan.kb.store import SCHEMA_VERSION, describe, fingerprint
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
 
 REGION = ([0.9, -0.2, -0.7], [1.1, 0.2, -0.5])
@@ -95,6 +97,37 @@ def test_newer_schema_is_refused(tmp_path, problem):
         db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     with pytest.raises(KnowledgeBaseError, match="schema 99"):
         KnowledgeBase(path, problem)
+
+
+_SCHEMA_1 = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE solutions (
+    id INTEGER PRIMARY KEY,
+    target_x REAL NOT NULL, target_y REAL NOT NULL, target_z REAL NOT NULL,
+    h TEXT NOT NULL, status TEXT NOT NULL, groups INTEGER NOT NULL, objective REAL NOT NULL,
+    margins TEXT NOT NULL, source TEXT NOT NULL, created REAL NOT NULL);
+CREATE TABLE tasks (
+    id INTEGER PRIMARY KEY,
+    target_x REAL NOT NULL, target_y REAL NOT NULL, target_z REAL NOT NULL,
+    seed INTEGER NOT NULL, done INTEGER NOT NULL DEFAULT 0,
+    UNIQUE (target_x, target_y, target_z, seed));
+"""
+
+
+def test_a_schema_1_file_is_migrated_in_place_keeping_its_rows(tmp_path, problem):
+    path = tmp_path / "v1.sqlite"
+    with sqlite3.connect(path) as db:
+        db.executescript(_SCHEMA_1)
+        db.executemany("INSERT INTO meta VALUES (?, ?)", [
+            ("schema_version", "1"), ("fingerprint", fingerprint(problem)),
+            ("problem", json.dumps(problem, sort_keys=True))])
+        db.execute("INSERT INTO solutions VALUES (1, 1.0, 0.0, -0.6, ?, 'optimal', ?, 28.5, "
+                   "'{}', 'build', 0.0)", (json.dumps([0.1] * 8), ALL_GROUPS))
+    with KnowledgeBase(path, problem) as kb:
+        kb.add([1.0, 0.1, -0.6], np.full(8, 0.2), "feasible", ALL_GROUPS, 29.0, {}, "test", 5)
+        rows = kb.solutions()
+    assert [(r.id, r.objective, r.ik_candidate) for r in rows] == [(1, 28.5, -1), (2, 29.0, 5)]
+    assert describe(path)["schema_version"] == SCHEMA_VERSION == 2
 
 
 def _writer(args):
@@ -176,3 +209,51 @@ def test_real_time_query_inside_and_outside(built, problem, robot):
     outside = planner.plan([0.7, 0.9, -0.3])
     assert "outside the knowledge base's region" in outside.reason
     json.dumps(outside.h.as_dict())
+
+
+def test_ray_executor_stores_the_rows_of_the_local_one(tmp_path, problem):
+    pytest.importorskip("ray")
+    low, high = [1.0, -0.1, -0.6], [1.0, 0.1, -0.6]  # 3 targets
+    paths = {}
+    for executor in ("local", "ray"):
+        paths[executor] = tmp_path / f"{executor}.sqlite"
+        with KnowledgeBase(paths[executor], problem) as kb:
+            stats = build(kb, problem, grid_targets(low, high, 0.1), executor=executor,
+                          workers=2, progress=None)
+        assert stats["planned"] == 3
+    assert _rows(paths["ray"], problem) == _rows(paths["local"], problem)
+
+
+def test_bad_build_arguments_are_refused(tmp_path, problem):
+    with KnowledgeBase(tmp_path / "kb.sqlite", problem) as kb:
+        targets = grid_targets([1.0, 0.0, -0.6], [1.0, 0.0, -0.6], 0.1)
+        with pytest.raises(InputError, match="executor = 'dask'; allowed: local, ray"):
+            build(kb, problem, targets, executor="dask")
+        with pytest.raises(InputError, match="needs executor 'ray'"):
+            build(kb, problem, targets, address="auto")
+        with pytest.raises(InputError, match="workers = 0"):
+            build(kb, problem, targets, workers=0)
+        assert kb.counts()["rows"] == 0
+
+
+def test_progress_is_a_bar_on_a_terminal_and_lines_on_a_pipe():
+    from throwplan.kb.build import _Progress
+
+    class Stream(io.StringIO):
+        def __init__(self, tty):
+            super().__init__()
+            self.tty = tty
+
+        def isatty(self):
+            return self.tty
+
+    for tty in (True, False):
+        stream = Stream(tty)
+        bar = _Progress(stream, 20)
+        for _ in range(20):
+            bar.advance()
+        bar.close()
+        text = stream.getvalue()
+        assert "20/20" in text and "targets/s, ETA" in text
+        assert ("\r" in text) == tty
+        assert text.count("\n") == (1 if tty else 10)

@@ -235,3 +235,52 @@ def test_feedback_headroom_tightens_constraint_5(robot):
     assert np.all(robot.acceleration_limit_rad_s2[:4] > robot.acceleration_command_limit_rad_s2[:4])
     with pytest.raises(InputError, match="feedback_headroom"):
         ThrowModelOptions(feedback_headroom=1.0)
+
+
+def test_a_pinned_candidate_slot_is_evaluated_and_keeps_J_continuous(problem, random_evaluation):
+    e = random_evaluation
+    several = np.flatnonzero((e.status == 0) & (e.n_valid_ik >= 4))[:200]
+    # Pinning the slot the free choice made reproduces the free evaluation exactly.
+    pinned = problem.evaluate(e.h[several], e.branch[several])
+    np.testing.assert_array_equal(pinned.objective, e.objective[several])
+    np.testing.assert_array_equal(pinned.constraint_matrix, e.constraint_matrix[several])
+    # Any other existing slot is evaluated on its own configuration.
+    poses = np.zeros((len(several), 4, 4))
+    poses[:, :3, :3] = e.release_rotation[several]
+    poses[:, :3, 3] = e.ball_position_m[several]
+    poses[:, 3, 3] = 1.0
+    ik = problem.ik.solve(poses)
+    other = np.array([np.flatnonzero(ik.valid[i] & (np.arange(ik.valid.shape[1]) != b))[0]
+                      for i, b in enumerate(e.branch[several])])
+    moved = problem.evaluate(e.h[several], other)
+    np.testing.assert_array_equal(moved.branch, other)
+    np.testing.assert_allclose(moved.q_release_rad, ik.q_rad[np.arange(len(several)), other])
+    # Along paths through the paper's h on which the lowest-current choice switches slots,
+    # J on the pinned slot is smooth (second differences far below first differences);
+    # the free choice's J may jump where it switches.
+    rng = np.random.default_rng(1)
+    h0 = np.array(fixtures.PAPER_H_OPTIMUM)
+    span = np.array(PAPER_H_UPPER) - np.array(PAPER_H_LOWER)
+    switching = 0
+    for _ in range(200):
+        path = h0 + np.linspace(0.0, 1.0, 1001)[:, None] * rng.normal(size=8) * span * 0.05
+        free = problem.evaluate(path)
+        along = problem.evaluate(path, free.branch[0])
+        if not ((free.status == 0).all() and (along.status == 0).all()):
+            continue
+        if len(np.unique(free.branch)) == 1:
+            continue
+        switching += 1
+        first = np.abs(np.diff(along.objective)).max()
+        assert np.abs(np.diff(along.objective, 2)).max() < 0.05 * first
+        if switching == 5:
+            break
+    assert switching == 5
+
+
+def test_bad_branch_is_refused(problem):
+    h = np.array(fixtures.PAPER_H_OPTIMUM)
+    with pytest.raises(InputError, match=r"branch \[99\] must be integers in \[-1, "):
+        problem.evaluate(h, np.array([99]))
+    with pytest.raises(InputError, match="branch 0.5 must be integers"):
+        problem.evaluate(h, 0.5)

@@ -1,7 +1,7 @@
 """Building a knowledge base: optimal plans over a grid or a random set of targets.
 
 Each target is a task with its own seed, registered in the file before any work starts.
-Workers (local processes) plan; the parent process alone writes, storing each task's rows
+Workers (local processes, or the tasks of a Ray cluster) plan; the parent process alone writes, storing each task's rows
 and marking it done in one transaction. A build killed at any point (even SIGKILL)
 restarts where it stopped: done tasks are skipped, a task whose transaction did not
 commit is planned again with the same seed, so the rows equal those of an uninterrupted
@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
@@ -52,7 +53,8 @@ def plan_rows(plan: ThrowPlan, source: str) -> list[dict[str, Any]]:
     collision_free = plan.collision.collision_free if plan.collision is not None else None
     return [{"target": plan.target_m, "h": plan.h.as_array().tolist(), "status": plan.status,
              "groups": groups_of(plan.margins, collision_free),
-             "objective": plan.objective["total"], "margins": plan.margins, "source": source}]
+             "objective": plan.objective["total"], "margins": plan.margins, "source": source,
+             "ik_candidate": plan.release.ik_candidate}]
 
 
 def _plan_task(args: tuple) -> tuple[int, list[dict[str, Any]]]:
@@ -64,57 +66,124 @@ def _plan_task(args: tuple) -> tuple[int, list[dict[str, Any]]]:
     return task_id, plan_rows(plan, "build")
 
 
+EXECUTORS = ("local", "ray")
+
+
+def _run_local(jobs: list[tuple], workers: int) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    if workers == 1:
+        yield from map(_plan_task, jobs)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        yield from pool.map(_plan_task, jobs, chunksize=1)
+
+
+def _run_ray(jobs: list[tuple], workers: int | None,
+             address: str | None) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    try:
+        import ray
+    except ImportError:
+        raise InputError("executor 'ray' needs Ray: pip install 'throwplan[distributed]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        try:
+            # A local instance is started only when no address is given; with an address
+            # the cluster must exist (and have throwplan installed on its nodes).
+            ray.init(address=address, num_cpus=workers if address is None else None,
+                     include_dashboard=False, log_to_driver=False)
+        except (ConnectionError, ValueError, RuntimeError) as error:
+            raise InputError(f"cannot connect to the Ray cluster at address {address!r}: "
+                             f"{error}") from None
+    try:
+        plan_task = ray.remote(num_cpus=1)(_plan_task)
+        # A bounded window of tasks in flight: the parent writes each result as it comes
+        # (a kill costs at most the window's work), and the object store stays small.
+        window = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
+        pending, queue = [], iter(jobs)
+        for job in queue:
+            pending.append(plan_task.remote(job))
+            if len(pending) < window:
+                continue
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+class _Progress:
+    """A progress bar with rate and ETA on a terminal; a line per tenth of the work
+    (and none of the carriage returns) on a pipe or log file."""
+
+    def __init__(self, stream, total: int):
+        self.stream, self.total, self.done = stream, total, 0
+        self.start = time.perf_counter()
+        self.tty = stream is not None and hasattr(stream, "isatty") and stream.isatty()
+        self.step = max(1, total // 10)
+
+    def advance(self) -> None:
+        self.done += 1
+        if self.stream is None or not (self.tty or self.done % self.step == 0
+                                       or self.done == self.total):
+            return
+        elapsed = time.perf_counter() - self.start
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
+        text = f"{self.done}/{self.total} {rate:.1f} targets/s, ETA {eta:.0f} s"
+        if self.tty:
+            filled = int(30 * self.done / max(1, self.total))
+            print(f"\r[{'#' * filled}{'.' * (30 - filled)}] {text}", end="", file=self.stream,
+                  flush=True)
+        else:
+            print(text, file=self.stream, flush=True)
+
+    def close(self) -> None:
+        if self.tty and self.done:
+            print(file=self.stream)
+
+
 def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed: int = 0,
-          workers: int = 1, progress=sys.stderr) -> dict[str, float]:
+          workers: int = 1, executor: str = "local", address: str | None = None,
+          progress=sys.stderr) -> dict[str, float]:
     """Plan every target not yet done and store the results.
 
     Args:
         kb: The open knowledge base.
         problem: :func:`problem_of` of the robot, scene, weights and bounds.
         targets: Targets (N, 3); task k gets seed ``seed + k``.
-        workers: Local processes (1 plans in this process).
-        progress: Stream for the progress line (None for silence).
+        workers: Local processes (1 plans in this process); with ``executor="ray"`` and no
+            address, the CPUs of the local Ray instance started for the build.
+        executor: ``"local"`` (process pool) or ``"ray"``.
+        address: With ``"ray"``: an existing cluster's address (``"auto"``, ``"ray://…"``);
+            None starts a local instance for the build.
+        progress: Stream for the progress report (None for silence).
 
     Returns:
         Statistics: tasks planned now, wall time, targets per second.
     """
-    if not isinstance(workers, int) or workers < 1:
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise InputError(f"workers = {workers!r}; it must be an integer >= 1")
+    if executor not in EXECUTORS:
+        raise InputError(f"executor = {executor!r}; allowed: {', '.join(EXECUTORS)}")
+    if address is not None and executor != "ray":
+        raise InputError(f"address = {address!r} needs executor 'ray', not {executor!r}")
     kb.add_tasks(targets, [seed + k for k in range(len(targets))])
-    pending = kb.pending_tasks()
     jobs = [(task_id, target, task_seed, problem["robot"], problem["scene"], problem["weights"],
-             problem["bounds"]) for task_id, target, task_seed in pending]
+             problem["bounds"]) for task_id, target, task_seed in kb.pending_tasks()]
     start = time.perf_counter()
-    done = 0
-
-    def report():
-        if progress is None:
-            return
-        elapsed = time.perf_counter() - start
-        rate = done / elapsed if elapsed > 0 else 0.0
-        eta = (len(jobs) - done) / rate if rate > 0 else float("inf")
-        width = 30
-        filled = int(width * done / max(1, len(jobs)))
-        print(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{len(jobs)} "
-              f"{rate:.1f} targets/s, ETA {eta:.0f} s", end="", file=progress, flush=True)
-
-    if workers == 1:
-        for job in jobs:
-            task_id, rows = _plan_task(job)
+    bar = _Progress(progress, len(jobs))
+    results = (_run_ray(jobs, workers, address) if executor == "ray"
+               else _run_local(jobs, workers))
+    if jobs:
+        for task_id, rows in results:
             kb.complete_task(task_id, rows)
-            done += 1
-            report()
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for task_id, rows in pool.map(_plan_task, jobs, chunksize=1):
-                kb.complete_task(task_id, rows)
-                done += 1
-                report()
-    if progress is not None and jobs:
-        print(file=progress)
+            bar.advance()
+    bar.close()
     elapsed = time.perf_counter() - start
-    return {"planned": done, "wall_time_s": elapsed,
-            "targets_per_s": done / elapsed if elapsed > 0 else 0.0}
+    return {"planned": bar.done, "wall_time_s": elapsed,
+            "targets_per_s": bar.done / elapsed if elapsed > 0 else 0.0}
 
 
 def warm_plan(kb: KnowledgeBase, robot: Robot, target_m, scene: Scene | None = None,
@@ -125,12 +194,13 @@ def warm_plan(kb: KnowledgeBase, robot: Robot, target_m, scene: Scene | None = N
     result so the base keeps learning."""
     near = kb.nearest(target_m, neighbours)
     warm = np.array([row.h for row in near]) if near else None
+    warm_branch = np.array([row.ik_candidate for row in near]) if near else None
     options = PlannerOptions(seed=seed, global_samples=500 if near else 4000,
                              local_starts=2 if near else 3)
     plan = plan_throw(robot, target_m, weights=weights, options=options, scene=scene,
-                      warm_starts=warm)
+                      warm_starts=warm, warm_branch=warm_branch)
     if write_back:
         for row in plan_rows(plan, "warm"):
             kb.add(row["target"], row["h"], row["status"], row["groups"], row["objective"],
-                   row["margins"], row["source"])
+                   row["margins"], row["source"], row["ik_candidate"])
     return plan

@@ -50,6 +50,7 @@ class KnowledgePlanner:
             raise InputError(f"knowledge base '{kb.path}' holds no complete solution yet")
         self.targets = np.array([row.target_m for row in rows])
         self.h = np.array([row.h for row in rows])
+        self.ik_candidate = np.array([row.ik_candidate for row in rows], dtype=np.int64)
         self.tree = cKDTree(self.targets)
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m
@@ -66,11 +67,11 @@ class KnowledgePlanner:
         problem = ThrowProblem(self.robot, target, weights=self.weights)
         if distance[0] > self.max_distance_m:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                              warm_starts=self.h[index])
+                              warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
             return _with_reason(plan, f"outside the knowledge base's region (nearest stored "
                                       f"target {distance[0]:.3f} m away): planned cold; "
                                       + plan.reason)
-        evaluation = problem.evaluate(self.h[index])
+        evaluation = problem.evaluate(self.h[index], self.ik_candidate[index])
         order = np.argsort(np.where(evaluation.feasible, evaluation.objective, np.inf))
         chosen, report, source_distance = None, None, 0.0
         for k in order:
@@ -78,11 +79,12 @@ class KnowledgePlanner:
                 break
             report = _check_collisions(self.repair_collisions, problem, evaluation, k)
             if report.collision_free:
-                chosen, source_distance = evaluation.h[k], distance[k]
+                chosen, branch, source_distance = evaluation.h[k], int(evaluation.branch[k]), \
+                    distance[k]
                 break
         if chosen is None:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                              warm_starts=self.h[index])
+                              warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                       "them as warm starts; " + plan.reason)
         # The fast answer keeps the coarse collision proof it was accepted with.
@@ -91,21 +93,23 @@ class KnowledgePlanner:
             f"repaired from the stored solution for a target {source_distance:.3f} m away"), 0, \
             len(index)
         if refine:
-            local = _local_solve(problem, chosen, PlannerOptions())
-            refined = problem.evaluate(local.h)
+            local = _local_solve(problem, chosen, PlannerOptions(), branch=branch)
+            refined = problem.evaluate(local.h, local.branch)
             iterations, evaluations = local.iterations, evaluations + local.evaluations
             better = (refined.feasible[0]
-                      and refined.objective[0] <= problem.evaluate(chosen).objective[0])
+                      and refined.objective[0] <= problem.evaluate(chosen, branch).objective[0])
             refined_report = _check_collisions(self.collisions, problem, refined) if better else None
             if better and refined_report.collision_free:
-                chosen, report, collisions = local.h, refined_report, self.collisions
+                chosen, branch = local.h, int(refined.branch[0])
+                report, collisions = refined_report, self.collisions
                 status = "optimal" if local.converged else "feasible"
                 reason += "; refined by SLSQP"
         stats = SolverStats(method="kb-repair" + ("+SLSQP" if refine else ""), seed=0, starts=1,
                             iterations=iterations, evaluations=evaluations,
                             wall_time_s=time.perf_counter() - start,
                             converged=status == "optimal", warm_starts=len(index))
-        return build_plan(problem, chosen, status, reason, stats, rate_hz, collisions, report)
+        return build_plan(problem, chosen, status, reason, stats, rate_hz, collisions, report,
+                          branch=branch)
 
 
 def _with_reason(plan: ThrowPlan, reason: str) -> ThrowPlan:

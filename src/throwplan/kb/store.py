@@ -25,7 +25,7 @@ import numpy as np
 
 from throwplan.errors import InputError, ThrowplanError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 GROUPS = ("position", "velocity", "acceleration", "jerk", "motor_current", "supply_current",
           "collision")
@@ -43,7 +43,8 @@ CREATE TABLE IF NOT EXISTS solutions (
     objective REAL NOT NULL,
     margins TEXT NOT NULL,
     source TEXT NOT NULL,
-    created REAL NOT NULL
+    created REAL NOT NULL,
+    ik_candidate INTEGER NOT NULL DEFAULT -1
 );
 CREATE INDEX IF NOT EXISTS solutions_target ON solutions (target_x, target_y, target_z);
 CREATE TABLE IF NOT EXISTS tasks (
@@ -56,7 +57,14 @@ CREATE TABLE IF NOT EXISTS tasks (
 """
 
 # version -> SQL that upgrades a file of that version to version + 1.
-_MIGRATIONS: dict[int, str] = {}
+_MIGRATIONS: dict[int, str] = {
+    # 2: the IK candidate slot each h was optimised on (-1, "choose", for older rows).
+    1: "ALTER TABLE solutions ADD COLUMN ik_candidate INTEGER NOT NULL DEFAULT -1;",
+}
+_COLUMNS = ("id, target_x, target_y, target_z, h, status, groups, objective, margins, source, "
+            "ik_candidate")
+_INSERT = ("INSERT INTO solutions (target_x, target_y, target_z, h, status, groups, objective, "
+           "margins, source, created, ik_candidate) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
 
 
 class KnowledgeBaseError(ThrowplanError):
@@ -65,7 +73,11 @@ class KnowledgeBaseError(ThrowplanError):
 
 @dataclass(frozen=True)
 class StoredSolution:
-    """One row: a release vector for a target, how complete it is, and its objective."""
+    """One row: a release vector for a target, how complete it is, and its objective.
+
+    ``ik_candidate`` is the IK candidate slot h was optimised on (``ThrowPlan.release``;
+    -1: not recorded, choose).
+    """
 
     id: int
     target_m: np.ndarray
@@ -75,6 +87,7 @@ class StoredSolution:
     objective: float
     margins: dict[str, Any]
     source: str
+    ik_candidate: int = -1
 
     @property
     def complete(self) -> bool:
@@ -168,11 +181,20 @@ class KnowledgeBase:
                 f"(fingerprint {meta.get('fingerprint', '?')[:12]}…, this problem "
                 f"{self.fingerprint[:12]}…); use another file")
         while version < SCHEMA_VERSION:
-            with self._transaction():
-                self._db.executescript(_MIGRATIONS[version])
+            # executescript would commit on its own: statements go one by one, so that an
+            # upgrade is one transaction. The version is re-read inside it, because another
+            # process may have upgraded the file meanwhile.
+            with self._transaction() as db:
+                version = int(db.execute(
+                    "SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0])
+                if version >= SCHEMA_VERSION:
+                    break
+                for statement in _MIGRATIONS[version].split(";"):
+                    if statement.strip():
+                        db.execute(statement)
                 version += 1
-                self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'",
-                                 (str(version),))
+                db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'",
+                           (str(version),))
 
     class _Transaction:
         def __init__(self, db):
@@ -205,7 +227,7 @@ class KnowledgeBase:
         self.close()
 
     def add(self, target_m, h, status: str, groups: int, objective: float,
-            margins: dict[str, Any], source: str) -> int:
+            margins: dict[str, Any], source: str, ik_candidate: int = -1) -> int:
         """Store one row (its own transaction); returns its id."""
         target = np.asarray(target_m, dtype=float)
         h = np.asarray(h, dtype=float)
@@ -216,22 +238,23 @@ class KnowledgeBase:
         try:
             with self._transaction() as db:
                 cursor = db.execute(
-                    "INSERT INTO solutions (target_x, target_y, target_z, h, status, groups, "
-                    "objective, margins, source, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    (*target.tolist(), json.dumps(h.tolist()), status, int(groups),
-                     float(objective), json.dumps(_plain(margins)), source, time.time()))
+                    _INSERT, (*target.tolist(), json.dumps(h.tolist()), status, int(groups),
+                              float(objective), json.dumps(_plain(margins)), source, time.time(),
+                              int(ik_candidate)))
                 return int(cursor.lastrowid)
         except sqlite3.OperationalError as error:
             raise KnowledgeBaseError(f"cannot write to '{self.path}': {error}") from None
 
     def solutions(self, complete_only: bool = False) -> list[StoredSolution]:
         """Every stored row (complete ones only if asked), oldest first."""
-        query = "SELECT * FROM solutions" + (" WHERE groups = ?" if complete_only else "")
+        query = f"SELECT {_COLUMNS} FROM solutions" + (" WHERE groups = ?" if complete_only
+                                                        else "")
         rows = self._db.execute(query + " ORDER BY id",
                                 (ALL_GROUPS,) if complete_only else ()).fetchall()
         return [StoredSolution(id=r[0], target_m=np.array(r[1:4]), h=np.array(json.loads(r[4])),
                                status=r[5], groups=r[6], objective=r[7],
-                               margins=json.loads(r[8]), source=r[9]) for r in rows]
+                               margins=json.loads(r[8]), source=r[9], ik_candidate=r[10])
+                for r in rows]
 
     def nearest(self, target_m, count: int = 5) -> list[StoredSolution]:
         """The stored rows for the targets nearest target_m: most complete first, then by
@@ -263,11 +286,10 @@ class KnowledgeBase:
         with self._transaction() as db:
             for row in rows:
                 db.execute(
-                    "INSERT INTO solutions (target_x, target_y, target_z, h, status, groups, "
-                    "objective, margins, source, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    (*np.asarray(row["target"], dtype=float).tolist(), json.dumps(list(row["h"])),
-                     row["status"], int(row["groups"]), float(row["objective"]),
-                     json.dumps(_plain(row["margins"])), row["source"], time.time()))
+                    _INSERT, (*np.asarray(row["target"], dtype=float).tolist(),
+                              json.dumps(list(row["h"])), row["status"], int(row["groups"]),
+                              float(row["objective"]), json.dumps(_plain(row["margins"])),
+                              row["source"], time.time(), int(row.get("ik_candidate", -1))))
             db.execute("UPDATE tasks SET done = 1 WHERE id = ?", (task_id,))
 
     def counts(self) -> dict[str, Any]:

@@ -51,6 +51,7 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
             "qd": _list(plan.release.qd_rad_s),
             "ball_position": _list(plan.release.ball_position_m),
             "ball_velocity": _list(plan.release.ball_velocity_m_s),
+            "ik_candidate": plan.release.ik_candidate,
         },
         "spline": {
             "accel_duration_s": float(plan.spline.accel_duration_s[0]),

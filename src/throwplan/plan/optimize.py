@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import minimize
 
+from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model
 from throwplan.errors import InputError
 from throwplan.plan.result import (
@@ -127,19 +128,22 @@ class _LocalResult:
     converged: bool
     iterations: int
     evaluations: int
+    branch: int = -1
 
 
 class _ScaledProblem:
-    """J and U on the unit box, with batched forward-difference gradients and a cache.
+    """J and U on the unit box, on one IK candidate slot, with batched finite-difference
+    gradients (forward, backward on the upper face of the box) and a cache.
 
     With a collision model, U gains one column: the throw's minimum clearance over
     CLEARANCE_SCALE_M (-1 where the release state cannot be evaluated).
     """
 
     def __init__(self, problem: ThrowProblem, options: PlannerOptions,
-                 collisions: CollisionModel | None = None):
+                 collisions: CollisionModel | None = None, branch: int = -1):
         self.problem = problem
         self.collisions = collisions
+        self.branch = branch
         self.lower = problem.bounds.lower
         self.scale = problem.bounds.upper - problem.bounds.lower
         self.step = options.finite_difference_step
@@ -161,11 +165,14 @@ class _ScaledProblem:
     def _evaluate(self, x: np.ndarray):
         key = x.tobytes()
         if key != self._key:
-            points = np.vstack([x, x + np.eye(8) * self.step])
+            x = np.clip(x, 0.0, 1.0)
+            # On the upper face a forward step would be clipped away (a zero derivative).
+            step = np.where(x + self.step <= 1.0, self.step, -self.step)
+            points = np.vstack([x, x + np.diag(step)])
             if self.collisions is None:
-                f, c = self.problem.objective_and_constraints(self.h_of(points))
+                f, c = self.problem.objective_and_constraints(self.h_of(points), self.branch)
             else:
-                evaluation = self.problem.evaluate(self.h_of(points))
+                evaluation = self.problem.evaluate(self.h_of(points), self.branch)
                 clearance = np.full(9, -1.0)
                 for k in np.flatnonzero(evaluation.status == 0):
                     report = _check_collisions(self.collisions, self.problem, evaluation, k)
@@ -175,7 +182,7 @@ class _ScaledProblem:
             self.evaluations += 9
             c = c - self.required
             self._key = key
-            self._value = (f[0], (f[1:] - f[0]) / self.step, c[0], ((c[1:] - c[0]) / self.step).T)
+            self._value = (f[0], (f[1:] - f[0]) / step, c[0], ((c[1:] - c[0]).T / step))
         return self._value
 
     def objective(self, x):
@@ -192,17 +199,21 @@ class _ScaledProblem:
 
 
 def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
-                 collisions: CollisionModel | None = None) -> _LocalResult:
-    scaled = _ScaledProblem(problem, options, collisions)
+                 collisions: CollisionModel | None = None, branch: int | None = None) -> _LocalResult:
+    """SLSQP from h0 on one IK candidate slot: ``branch``, or the one chosen at h0."""
+    if branch is None:
+        branch = int(problem.evaluate(h0).branch[0])
+    scaled = _ScaledProblem(problem, options, collisions, branch)
     x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
-    result = minimize(
-        scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
-        constraints=[{"type": "ineq", "fun": scaled.constraints,
-                      "jac": scaled.constraint_jacobian}],
-        options={"maxiter": options.max_iterations, "ftol": options.tolerance},
-    )
+    with single_threaded_blas():
+        result = minimize(
+            scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
+            constraints=[{"type": "ineq", "fun": scaled.constraints,
+                          "jac": scaled.constraint_jacobian}],
+            options={"maxiter": options.max_iterations, "ftol": options.tolerance},
+        )
     return _LocalResult(scaled.h_of(result.x), bool(result.success), int(result.nit),
-                        scaled.evaluations)
+                        scaled.evaluations, branch)
 
 
 def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -244,7 +255,8 @@ def _check_collisions(model: CollisionModel, problem: ThrowProblem, evaluation: 
 
 def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights | None = None,
                options: PlannerOptions | None = None, bounds: ReleaseBounds | None = None,
-               warm_starts: np.ndarray | None = None, scene: Scene | None = None) -> ThrowPlan:
+               warm_starts: np.ndarray | None = None, scene: Scene | None = None,
+               warm_branch: np.ndarray | None = None) -> ThrowPlan:
     """Plan an optimal, collision-free throw of the ball to target_m.
 
     Args:
@@ -257,6 +269,8 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             from a knowledge base of earlier solutions.
         scene: Obstacles (default: the built-in ``floor``); used when
             ``options.check_collisions``.
+        warm_branch: IK candidate slot of each warm start (M,) (-1: choose), as stored
+            with them (``ThrowPlan.branch``).
 
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
@@ -273,32 +287,37 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     n_warm = 0
     if warm_starts is not None:
         warm = np.atleast_2d(np.asarray(warm_starts, dtype=float))
-        if warm.shape[1] != 8 or not np.all(np.isfinite(warm)):
+        if warm.ndim != 2 or warm.shape[1] != 8 or not np.all(np.isfinite(warm)):
             raise InputError(f"warm_starts must be finite, shape (M, 8), got {warm.shape}")
         warm = np.clip(warm, lower, upper)
         n_warm = warm.shape[0]
         samples = np.vstack([warm, samples])
+    warm_branches = np.full(n_warm, -1, dtype=np.int64)
+    if warm_branch is not None:
+        warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
     order, _ = rank_candidates(quick, samples)
     stats = {"evaluations": samples.shape[0], "iterations": 0}
-    best: tuple[np.ndarray, float, bool] | None = None
-    colliding: list[tuple[float, np.ndarray]] = []
+    best: _LocalResult | None = None
+    best_objective = math.inf
+    colliding: list[tuple[float, _LocalResult]] = []
     seen = [samples[order[0]]]
 
     def consider(local: _LocalResult) -> None:
-        nonlocal best
+        nonlocal best, best_objective
         stats["evaluations"] += local.evaluations + 1
         stats["iterations"] += local.iterations
         seen.append(local.h)
-        evaluation = problem.evaluate(local.h)
+        evaluation = problem.evaluate(local.h, local.branch)
         if not evaluation.feasible[0]:
             return
         objective = float(evaluation.objective[0])
+        local.branch = int(evaluation.branch[0])
         if collisions is not None and not _check_collisions(collisions, problem,
                                                             evaluation).collision_free:
-            colliding.append((objective, local.h))
+            colliding.append((objective, local))
             return
-        if best is None or objective < best[1]:
-            best = (local.h, objective, local.converged)
+        if objective < best_objective:
+            best, best_objective = local, objective
 
     # The paper's way: a colliding optimum is discarded and the next start tried, up to
     # collision_fallback_starts extra starts.
@@ -309,28 +328,32 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             break
         starts.append(index)
         local = _local_solve(quick, samples[index], options)
-        if not problem.evaluate(local.h).feasible[0]:
+        if not problem.evaluate(local.h, local.branch).feasible[0]:
             stats["evaluations"] += local.evaluations + 1
             stats["iterations"] += local.iterations
-            local = _local_solve(problem, local.h, options)
+            local = _local_solve(problem, local.h, options, branch=local.branch)
         consider(local)
-    # A warm start that is itself feasible competes too: a plan is never worse than its seed.
+    # A warm start that is itself feasible competes too (on the slot it was stored with,
+    # when known): a plan is never worse than its seed.
     for index in range(n_warm):
-        consider(_LocalResult(samples[index], converged=False, iterations=0, evaluations=0))
+        consider(_LocalResult(samples[index], converged=False, iterations=0, evaluations=0,
+                              branch=int(warm_branches[index])))
     if best is None and colliding and collisions is not None:
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SLSQP steers the best colliding optimum out.
         coarse = collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
-        h_colliding = min(colliding, key=lambda item: item[0])[1]
-        consider(_local_solve(problem, h_colliding, replace(options, max_iterations=40), coarse))
+        worst = min(colliding, key=lambda item: item[0])[1]
+        consider(_local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
+                              branch=worst.branch))
     if best is not None:
-        h, _, converged = best
+        h, branch, converged = best.h, best.branch, best.converged
         status = "optimal" if converged else "feasible"
         reason = ("SLSQP converged to a KKT point; every constraint holds over the whole motion"
                   + (" and the throw is collision-free" if collisions is not None else "")
                   if converged else "feasible, but SLSQP stopped before convergence")
     else:
         converged = False
+        branch = -1
         status = "infeasible"
         candidates = np.array(seen)
         sub_order, _ = rank_candidates(problem, candidates)
@@ -341,7 +364,8 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm)
-    return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions)
+    return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions,
+                      branch=branch)
 
 
 def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
@@ -360,12 +384,13 @@ def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
 def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                stats: SolverStats, rate_hz: float,
                collisions: CollisionModel | None = None,
-               report: CollisionReport | None = None) -> ThrowPlan:
+               report: CollisionReport | None = None, branch: int = -1) -> ThrowPlan:
     """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model).
 
-    ``report`` is the collision check of h by ``collisions`` when the caller has it already.
+    ``report`` is the collision check of h by ``collisions`` when the caller has it already;
+    ``branch`` the IK candidate slot the plan was optimised on (-1: choose).
     """
-    evaluation = problem.evaluate(h)
+    evaluation = problem.evaluate(h, branch)
     margins = margins_of(evaluation)
     failing = constraint_names_below(margins, 0.0)
     if status == "infeasible" and evaluation.status[0] != 0:
@@ -383,7 +408,7 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
     release = ReleaseState(
         t_s=float(spline.accel_duration_s[0]), q_rad=evaluation.q_release_rad[0],
         qd_rad_s=evaluation.qd_release_rad_s[0], ball_position_m=evaluation.ball_position_m[0],
-        ball_velocity_m_s=evaluation.ball_velocity_m_s[0])
+        ball_velocity_m_s=evaluation.ball_velocity_m_s[0], ik_candidate=int(evaluation.branch[0]))
     return ThrowPlan(
         status=status, reason=reason, robot=problem.robot, target_m=problem.target_m,
         gravity_m_s2=problem.gravity_m_s2,

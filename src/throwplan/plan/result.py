@@ -18,13 +18,19 @@ ACTIVE_MARGIN = 1e-3
 
 @dataclass(frozen=True)
 class ReleaseState:
-    """The release instant: time, joint state and the ball's state in the base frame."""
+    """The release instant: time, joint state and the ball's state in the base frame.
+
+    ``ik_candidate`` is the IK candidate slot of q_rad (``AnalyticIK`` layout: branch and
+    2 pi shift; -1 when unreachable), which ``ThrowProblem.evaluate(h, branch=...)``
+    takes to reproduce this release state from h.
+    """
 
     t_s: float
     q_rad: np.ndarray
     qd_rad_s: np.ndarray
     ball_position_m: np.ndarray
     ball_velocity_m_s: np.ndarray
+    ik_candidate: int = -1
 
 
 @dataclass(frozen=True)

@@ -133,7 +133,7 @@ def _refined_peak(values, count):
 
 
 @nb.njit(cache=True)
-def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_ball, lower, upper,
+def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball, lower, upper,
                     vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com, inertia,
                     gravity, kappa_max, n_samples, exact, status, chosen, q_r_out, qd_r_out,
                     kappa_out, margins, quick_current, peak_current, peak_supply):
@@ -178,12 +178,19 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, ca, sa, a, d, offset, t_b
         status[n] = STATUS_UNREACHABLE
         best_score = np.inf
         best_kappa = np.inf
+        # A pinned candidate slot is the only one considered while it exists: slots keep
+        # their branch and 2 pi shift as the pose moves, so J and U stay continuous.
+        only = pinned[n]
+        if only >= 0 and flags[n, only] & UNREACHABLE:
+            only = -1
         # Pass 0: branches within the joint limits. Pass 1, only if none of them is
         # regular: branches outside the limits, so that the margins still point back.
         for sweep in range(2):
             if sweep == 1 and best_score < 2e6:
                 break
             for s in range(n_cand):
+                if only >= 0 and s != only:
+                    continue
                 flag = flags[n, s]
                 if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
                     continue

@@ -144,7 +144,8 @@ class ThrowEvaluation:
         ball_velocity_m_s: v0, (N, 3).
         release_rotation: Columns x, y, z of RF in the world, (N, 3, 3).
         condition_number: 1-norm condition number of J(q_r), (N,) (inf when unreachable).
-        branch: Index of the chosen IK candidate, (N,) (-1 when unreachable).
+        branch: The chosen IK candidate slot (``AnalyticIK`` layout: branch and 2 pi shift),
+            (N,) (-1 when unreachable).
         n_valid_ik: IK candidates within limits, (N,).
         peak_motor_current_a: Peak current per motor (whole motion or quick), (N, 6).
         peak_supply_current_a: Peak current per supply, (N, n).
@@ -269,9 +270,20 @@ class ThrowProblem:
             + ["conditioning", "reach"]
         )
 
-    def _run(self, h) -> _RawEvaluation:
+    def _pinned(self, branch, n: int) -> np.ndarray:
+        if branch is None:
+            return np.full(n, -1, dtype=np.int64)
+        pinned = np.broadcast_to(np.asarray(branch), (n,))
+        if not np.issubdtype(pinned.dtype, np.integer) or np.any(
+                (pinned < -1) | (pinned >= self.ik.n_candidates)):
+            raise InputError(f"branch {np.asarray(branch).tolist()} must be integers in "
+                             f"[-1, {self.ik.n_candidates - 1}] (-1: choose), one or (N,)")
+        return np.ascontiguousarray(pinned, dtype=np.int64)
+
+    def _run(self, h, branch=None) -> _RawEvaluation:
         batch, _ = check_h(h)
         n = batch.shape[0]
+        pinned = self._pinned(branch, n)
         p0 = release_point(self.robot.release_centre_m, batch)
         v0 = release_velocity(p0, self.target_m, batch[:, 5], self.gravity_m_s2)
         rotation = release_frame(v0, batch[:, 3])
@@ -289,7 +301,7 @@ class ThrowProblem:
             peak=np.empty((n, 6)), peak_supply=np.empty((n, n_sup)), objective=np.empty(n))
         _kernel.evaluate_kernel(
             batch, v0, np.ascontiguousarray(rotation[:, :, 2]), ik.q_rad, ik.flags,
-            ik.reach_margin, *self._kernel_constants, raw.status, raw.chosen, raw.q_r, raw.qd_r,
+            ik.reach_margin, pinned, *self._kernel_constants, raw.status, raw.chosen, raw.q_r, raw.qd_r,
             raw.kappa, raw.margins, raw.quick, raw.peak, raw.peak_supply)
         h_s = batch[:, 6]
         h_b = batch[:, 7] * h_s
@@ -303,14 +315,23 @@ class ThrowProblem:
                          + np.where(failed, self.options.failure_penalty, 0.0))
         return raw
 
-    def objective_and_constraints(self, h) -> tuple[np.ndarray, np.ndarray]:
+    def objective_and_constraints(self, h, branch=None) -> tuple[np.ndarray, np.ndarray]:
         """J(h) (N,) and U(h) (N, 38 + n_supplies) only: the optimisers' lean entry point."""
-        raw = self._run(h)
+        raw = self._run(h, branch)
         return raw.objective, raw.margins
 
-    def evaluate(self, h) -> ThrowEvaluation:
-        """J(h) and U(h) for h of shape (8,) or (N, 8); always a batch result (N >= 1)."""
-        raw = self._run(h)
+    def evaluate(self, h, branch=None) -> ThrowEvaluation:
+        """J(h) and U(h) for h of shape (8,) or (N, 8); always a batch result (N >= 1).
+
+        Args:
+            h: Release vectors.
+            branch: IK candidate slot to evaluate, int or (N,) (see ``ThrowEvaluation.branch``);
+                -1 or None chooses as step 4 of the module docstring does. A pinned slot
+                is used, in or out of the joint limits, whenever the pose reaches it; an
+                optimiser that pins its start's slot sees a continuous J and U instead of
+                jumps where the lowest-current choice switches branches.
+        """
+        raw = self._run(h, branch)
         robot, n_sup = self.robot, self.n_supplies
         margins, quick, status = raw.margins, raw.quick, raw.status
         groups = {name: margins[:, 6 * i:6 * i + 6] for i, name in enumerate(PER_JOINT_GROUPS)}
