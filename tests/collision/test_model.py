@@ -1,11 +1,12 @@
 """Whole-throw collision checks: pair proofs, the sampling argument, rejects and accepts."""
 
+import coal
 import numpy as np
 import pytest
 
 from tests.helpers import default_description_mapping, random_configurations
 from throwplan.collision import CollisionModel, box_separation, load_scene
-from throwplan.collision.model import _box_world
+from throwplan.collision.model import _box_world, _pair_separation
 from throwplan.collision.scene import scene_from_mapping
 from throwplan.errors import InputError
 from throwplan.kinematics import link_frames
@@ -76,17 +77,61 @@ def _dense_min_separation(model, q_r, qd_r, h_a, h_b, rate=20_000):
     return worst
 
 
+def _coal_min_distance(model, q_r, qd_r, h_a, h_b, rate=2_000):
+    """The true smallest distance of the checked pairs (coal) at a 2 kHz sampling."""
+    spline = TwoSegmentSpline(q_r[None], qd_r[None], np.array([h_a]), np.array([h_b]))
+    t = np.linspace(0, h_a + h_b, int((h_a + h_b) * rate) + 1)
+    q = spline.sample(t)[0][0]
+    boxes = [coal.Box(*(2 * half)) for half in model.half]
+    request = coal.DistanceRequest()
+    worst = np.inf
+    for k in range(len(t)):
+        c, r = _world_boxes(model, q[k])
+        for i, j in model.pairs_robot:
+            result = coal.DistanceResult()
+            coal.distance(boxes[i], coal.Transform3s(r[i], c[i]), boxes[j],
+                          coal.Transform3s(r[j], c[j]), request, result)
+            worst = min(worst, result.min_distance)
+    return worst
+
+
 def test_sampling_argument_is_sound_and_tight(robot, model):
     rng = np.random.default_rng(101)
-    for _ in range(5):
+    for trial in range(5):
         q0 = random_configurations(robot, 1, seed=int(rng.integers(1 << 30)))[0]
         q1 = random_configurations(robot, 1, seed=int(rng.integers(1 << 30)))[0]
         q_r, qd_r, h_a, h_b = _spline_through(q0, q1)
         report = model.check_throw(q_r, qd_r, h_a, h_b)
         padded = report.by_category["robot-robot"].separation_m
         dense = _dense_min_separation(model, q_r, qd_r, h_a, h_b)
-        assert padded <= dense + 1e-12
         assert dense - padded <= 2 * report.pad_m + 2 * model.pad_m
+        if trial < 2:  # sound: below the true distance (coal) at every instant sampled
+            assert padded <= _coal_min_distance(model, q_r, qd_r, h_a, h_b) + 1e-12
+
+
+def test_pair_separation_is_a_lower_bound_at_least_sat_and_skips_exactly():
+    from tests.collision.test_sat import _coal, _random_pairs
+
+    ca, ra, ea, cb, rb, eb = _random_pairs(7, 5000)
+    hits, distance = _coal(ca, ra, ea, cb, rb, eb)
+    sat = box_separation(ca, ra, ea, cb, rb, eb)
+    ra_, rb_ = np.linalg.norm(ea, axis=1), np.linalg.norm(eb, axis=1)
+    value = np.array([_pair_separation(ca[k], ra[k], ea[k], ra_[k], cb[k], rb[k], eb[k],
+                                       rb_[k], np.inf) for k in range(len(ca))])
+    swapped = np.array([_pair_separation(cb[k], rb[k], eb[k], rb_[k], ca[k], ra[k], ea[k],
+                                         ra_[k], np.inf) for k in range(len(ca))])
+    np.testing.assert_allclose(value, swapped, rtol=0, atol=1e-12)
+    assert np.all(value >= sat)
+    assert np.all((value > 0) == ~hits)
+    apart = ~hits
+    assert np.all(value[apart] <= distance[apart] + 1e-9)
+    assert np.mean(value[apart] > sat[apart] + 1e-9) > 0.01  # the sphere gap does tighten
+    # A pair is skipped (inf) only when its value could not go below the bound.
+    for k in range(200):
+        bound = value[k] - 0.01
+        skipped = _pair_separation(ca[k], ra[k], ea[k], ra_[k], cb[k], rb[k], eb[k], rb_[k],
+                                   bound)
+        assert skipped == value[k] or (skipped == np.inf and value[k] >= bound)
 
 
 def test_colliding_trajectory_is_rejected_and_clear_one_accepted(robot, model):

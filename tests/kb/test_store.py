@@ -202,10 +202,13 @@ def test_real_time_query_inside_and_outside(built, problem, robot):
     with KnowledgeBase(built, problem, create=False) as kb:
         planner = KnowledgePlanner(kb, robot)
     rng = np.random.default_rng(7)
-    for target in rng.uniform(*REGION, size=(10, 3)):
+    repaired = 0
+    for target in rng.uniform(*REGION, size=(20, 3)):
         plan = planner.plan(target)
         assert plan.found and plan.collision.collision_free
         assert "repaired" in plan.reason or "warm starts" in plan.reason
+        repaired += plan.reason.startswith("repaired")
+    assert repaired >= 17  # moved throws repair nearly every target of a 0.1 m grid
     outside = planner.plan([0.7, 0.9, -0.3])
     assert "outside the knowledge base's region" in outside.reason
     json.dumps(outside.h.as_dict())

@@ -284,3 +284,20 @@ def test_bad_branch_is_refused(problem):
         problem.evaluate(h, np.array([99]))
     with pytest.raises(InputError, match="branch 0.5 must be integers"):
         problem.evaluate(h, 0.5)
+
+
+def test_with_target_and_take_agree_with_a_fresh_problem(robot, problem, random_evaluation):
+    other = np.array([0.8, -0.4, -0.7])
+    h = random_evaluation.h[:500]
+    fresh = ThrowProblem(robot, other).evaluate(h)
+    shared = problem.with_target(other).evaluate(h)
+    np.testing.assert_array_equal(shared.constraint_matrix, fresh.constraint_matrix)
+    np.testing.assert_array_equal(shared.objective, fresh.objective)
+    np.testing.assert_array_equal(problem.target_m, TARGET)
+    one = fresh.take(7)
+    again = ThrowProblem(robot, other).evaluate(h[7])
+    np.testing.assert_array_equal(one.constraint_matrix, again.constraint_matrix)
+    np.testing.assert_array_equal(one.margins["velocity"], again.margins["velocity"])
+    np.testing.assert_array_equal(one.q_release_rad, again.q_release_rad)
+    with pytest.raises(InputError, match="target_m"):
+        problem.with_target([1.0, np.nan, 0.0])

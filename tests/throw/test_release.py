@@ -17,6 +17,7 @@ from throwplan.throw import (
     release_frame,
     release_point,
     release_velocity,
+    translated_release,
 )
 from throwplan.throw.release import check_h
 
@@ -117,3 +118,24 @@ def test_bounds_validation():
     upper[0] = -2.0
     with pytest.raises(InputError, match="theta_rad"):
         ReleaseBounds(upper=upper)
+
+
+def test_translated_release_moves_the_throw_and_keeps_its_velocity():
+    rng = np.random.default_rng(12)
+    centre = np.array([0.0, 0.0, 0.27])
+    h = rng.uniform(PAPER_H_LOWER, PAPER_H_UPPER, size=(2000, 8))
+    target = rng.uniform(-1.5, 1.5, size=(2000, 3))
+    offset = rng.normal(0.0, 0.05, size=(2000, 3))
+    moved = translated_release(centre, h, offset)
+    np.testing.assert_array_equal(moved[:, 3:], h[:, 3:])
+    p0, p1 = release_point(centre, h), release_point(centre, moved)
+    np.testing.assert_allclose(p1, p0 + offset, atol=1e-12)
+    gravity = np.array([0.0, 0.0, -9.81])
+    v0 = release_velocity(p0, target[0], h[:, 5], gravity)
+    v1 = np.array([release_velocity(p1[k:k + 1], target[0] + offset[k], h[k:k + 1, 5], gravity)[0]
+                   for k in range(len(h))])
+    np.testing.assert_allclose(v1, v0, atol=1e-9)
+    np.testing.assert_allclose(release_frame(v1, moved[:, 3]), release_frame(v0, h[:, 3]),
+                               atol=1e-9)
+    with pytest.raises(InputError, match="falls on the release centre"):
+        translated_release(centre, h[:1], centre - p0[0])

@@ -18,6 +18,12 @@ Samples are spaced dt = 2 pad / V_max, and each box is inflated by its own V dt 
 then no overlap of the inflated boxes at the samples proves no overlap of the real boxes
 at any instant. The ball is treated the same way with its speed bound.
 
+**Separation of a pair** is the larger of the SAT signed separation
+(:mod:`throwplan.collision.sat`) and the gap between the boxes' bounding spheres: both
+are lower bounds on the distance, positive only for disjoint boxes, so the larger is a
+tighter lower bound. A pair whose sphere gap already exceeds the smallest separation found
+in its category cannot change the result and is skipped (half the SAT tests of a throw).
+
 **Pairs that cannot meet.** For a pair of links at most three joints apart the relative
 pose depends on those joints only. The signed separation (a lower bound on the distance)
 is evaluated on a grid of their joint ranges with spacing delta_k; the true distance can
@@ -104,6 +110,22 @@ def _box_world(frames, link, local, out_c, out_r):
                 out_r[b, i, j] = acc
 
 
+@nb.njit(cache=True, inline="always")
+def _pair_separation(ci, ri, hi, radius_i, cj, rj, hj, radius_j, best):
+    """max(SAT separation, bounding-sphere gap) of two boxes, or +inf when the sphere gap
+    alone shows the pair cannot go below ``best``.
+
+    Both are lower bounds on the distance (and positive only for disjoint boxes), so their
+    maximum is one too, and a tighter one: SAT's axes miss e.g. the diagonal of two aligned
+    cubes. That makes the skip exact: the value of a skipped pair is >= its gap >= best.
+    """
+    gap = math.sqrt((ci[0] - cj[0]) ** 2 + (ci[1] - cj[1]) ** 2
+                    + (ci[2] - cj[2]) ** 2) - radius_i - radius_j
+    if gap >= best:
+        return np.inf
+    return max(obb_separation(ci, ri, hi, cj, rj, hj), gap)
+
+
 @nb.njit(cache=True)
 def _sweep_kernel(q_r, qd_r, h_a, h_b, dt, ca, sa, a, d, offset, link, local, half, obst_c,
                   obst_r, obst_half, pairs_rr, pairs_ro, ball_on, p0, v0, gravity, flight,
@@ -114,6 +136,13 @@ def _sweep_kernel(q_r, qd_r, h_a, h_b, dt, ca, sa, a, d, offset, link, local, ha
     r = np.empty((n_box, 3, 3))
     q = np.empty(6)
     centre = np.empty(3)
+    radius = np.empty(n_box)
+    for b in range(n_box):
+        radius[b] = math.sqrt(half[b, 0] ** 2 + half[b, 1] ** 2 + half[b, 2] ** 2)
+    obst_radius = np.empty(obst_c.shape[0])
+    for o in range(obst_c.shape[0]):
+        obst_radius[o] = math.sqrt(obst_half[o, 0] ** 2 + obst_half[o, 1] ** 2
+                                   + obst_half[o, 2] ** 2)
     for k in range(4):
         best[k] = np.inf
         best_pair[k, 0] = -1
@@ -129,12 +158,14 @@ def _sweep_kernel(q_r, qd_r, h_a, h_b, dt, ca, sa, a, d, offset, link, local, ha
         _box_world(frames, link, local, c, r)
         for p in range(pairs_rr.shape[0]):
             i, j = pairs_rr[p, 0], pairs_rr[p, 1]
-            s = obb_separation(c[i], r[i], half[i], c[j], r[j], half[j])
+            s = _pair_separation(c[i], r[i], half[i], radius[i], c[j], r[j], half[j],
+                                 radius[j], best[0])
             if s < best[0]:
                 best[0], best_pair[0, 0], best_pair[0, 1], best_t[0] = s, i, j, t
         for p in range(pairs_ro.shape[0]):
             i, j = pairs_ro[p, 0], pairs_ro[p, 1]
-            s = obb_separation(c[i], r[i], half[i], obst_c[j], obst_r[j], obst_half[j])
+            s = _pair_separation(c[i], r[i], half[i], radius[i], obst_c[j], obst_r[j],
+                                 obst_half[j], obst_radius[j], best[1])
             if s < best[1]:
                 best[1], best_pair[1, 0], best_pair[1, 1], best_t[1] = s, i, j, t
         if ball_on and h_a <= t <= h_a + flight:

@@ -1,9 +1,11 @@
 """Real-time planning from a knowledge base: repair the nearest stored throws.
 
-For a new target the stored release vectors of the nearest built targets are evaluated
-as they are (one batch of the whole-motion model; the release velocity, frame and joint
-rates follow the new target), the feasible ones checked for collisions with coarsely
-padded boxes (still a proof, just more conservative), and the best one returned. That is
+For a new target the stored throws of the nearest built targets are moved onto it
+(release point shifted by the target offset, so v0 and the release frame stay) and also
+taken as stored (re-aimed from the same release point); all of them, on the IK candidate
+slot they were optimised on, are evaluated in one batch of the whole-motion model, the
+feasible ones checked for collisions with coarsely padded boxes (still a proof, just more
+conservative), and the best one returned. That is
 the fast, feasible answer; ``refine=True`` then runs one SLSQP from it. Outside the built
 region (nearest stored target farther than ``max_distance_m``) the planner plans cold and
 says so in the plan's reason.
@@ -24,7 +26,7 @@ from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import _check_collisions, _local_solve
 from throwplan.plan.result import SolverStats
 from throwplan.robot import Robot
-from throwplan.throw import ObjectiveWeights, ThrowProblem
+from throwplan.throw import ObjectiveWeights, ReleaseBounds, ThrowProblem, translated_release
 
 REPAIR_PAD_M = 0.02
 
@@ -52,64 +54,81 @@ class KnowledgePlanner:
         self.h = np.array([row.h for row in rows])
         self.ik_candidate = np.array([row.ik_candidate for row in rows], dtype=np.int64)
         self.tree = cKDTree(self.targets)
+        self.lower, self.upper = ReleaseBounds().lower, ReleaseBounds().upper
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m
+        self.problem = ThrowProblem(robot, self.targets[0], weights=self.weights)
         self.collisions = collision_model(robot, self.scene)
         self.repair_collisions = collision_model(robot, self.scene, pad_m=REPAIR_PAD_M)
+
+    def _repair(self, problem: ThrowProblem, index: np.ndarray, distance: np.ndarray):
+        """The best feasible, collision-free candidate (one-row evaluation, its collision
+        report, the source's distance, evaluations spent), or None."""
+        target = problem.target_m
+        stored = self.h[index]
+        slots = self.ik_candidate[index]
+        evaluations = 0
+        # First each neighbour's throw moved onto the new target (same v0, frame and
+        # spin: usually feasible and better), then as stored (same release point,
+        # re-aimed). Only candidates inside the h box count.
+        for candidates in (translated_release(self.robot.release_centre_m, stored,
+                                              target - self.targets[index]), stored):
+            inside = np.all((candidates >= self.lower) & (candidates <= self.upper), axis=1)
+            if not inside.any():
+                continue
+            evaluation = problem.evaluate(candidates[inside], slots[inside])
+            evaluations += int(inside.sum())
+            order = np.argsort(np.where(evaluation.feasible, evaluation.objective, np.inf))
+            for k in order:
+                if not evaluation.feasible[k]:
+                    break
+                report = _check_collisions(self.repair_collisions, problem, evaluation, k)
+                if report.collision_free:
+                    return evaluation.take(k), report, distance[inside][k], evaluations
+        return None
 
     def plan(self, target_m, refine: bool = False, rate_hz: float = 1000.0) -> ThrowPlan:
         """A feasible, collision-free plan for target_m, repaired from stored solutions."""
         start = time.perf_counter()
-        target = np.asarray(target_m, dtype=float)
+        problem = self.problem.with_target(target_m)
+        target = problem.target_m
         distance, index = self.tree.query(target, k=self.neighbours)
         index = np.atleast_1d(index)
         distance = np.atleast_1d(distance)
-        problem = ThrowProblem(self.robot, target, weights=self.weights)
         if distance[0] > self.max_distance_m:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
                               warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
             return _with_reason(plan, f"outside the knowledge base's region (nearest stored "
                                       f"target {distance[0]:.3f} m away): planned cold; "
                                       + plan.reason)
-        evaluation = problem.evaluate(self.h[index], self.ik_candidate[index])
-        order = np.argsort(np.where(evaluation.feasible, evaluation.objective, np.inf))
-        chosen, report, source_distance = None, None, 0.0
-        for k in order:
-            if not evaluation.feasible[k]:
-                break
-            report = _check_collisions(self.repair_collisions, problem, evaluation, k)
-            if report.collision_free:
-                chosen, branch, source_distance = evaluation.h[k], int(evaluation.branch[k]), \
-                    distance[k]
-                break
-        if chosen is None:
+        repaired = self._repair(problem, index, distance)
+        if repaired is None:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
                               warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                       "them as warm starts; " + plan.reason)
+        evaluation, report, source_distance, evaluations = repaired
         # The fast answer keeps the coarse collision proof it was accepted with.
         collisions = self.repair_collisions
-        status, reason, iterations, evaluations = "feasible", (
-            f"repaired from the stored solution for a target {source_distance:.3f} m away"), 0, \
-            len(index)
+        status, iterations = "feasible", 0
+        reason = f"repaired from the stored solution for a target {source_distance:.3f} m away"
         if refine:
-            local = _local_solve(problem, chosen, PlannerOptions(), branch=branch)
+            local = _local_solve(problem, evaluation.h[0], PlannerOptions(),
+                                 branch=int(evaluation.branch[0]))
             refined = problem.evaluate(local.h, local.branch)
             iterations, evaluations = local.iterations, evaluations + local.evaluations
-            better = (refined.feasible[0]
-                      and refined.objective[0] <= problem.evaluate(chosen, branch).objective[0])
+            better = refined.feasible[0] and refined.objective[0] <= evaluation.objective[0]
             refined_report = _check_collisions(self.collisions, problem, refined) if better else None
             if better and refined_report.collision_free:
-                chosen, branch = local.h, int(refined.branch[0])
-                report, collisions = refined_report, self.collisions
+                evaluation, report, collisions = refined, refined_report, self.collisions
                 status = "optimal" if local.converged else "feasible"
                 reason += "; refined by SLSQP"
         stats = SolverStats(method="kb-repair" + ("+SLSQP" if refine else ""), seed=0, starts=1,
                             iterations=iterations, evaluations=evaluations,
                             wall_time_s=time.perf_counter() - start,
                             converged=status == "optimal", warm_starts=len(index))
-        return build_plan(problem, chosen, status, reason, stats, rate_hz, collisions, report,
-                          branch=branch)
+        return build_plan(problem, evaluation.h[0], status, reason, stats, rate_hz, collisions,
+                          report, branch=int(evaluation.branch[0]), evaluation=evaluation)
 
 
 def _with_reason(plan: ThrowPlan, reason: str) -> ThrowPlan:

@@ -44,7 +44,6 @@ from throwplan.plan.result import (
     ThrowPlan,
     constraint_names_below,
     margins_of,
-    sample_trajectory,
 )
 from throwplan.robot import Robot
 from throwplan.throw import (
@@ -384,13 +383,16 @@ def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
 def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                stats: SolverStats, rate_hz: float,
                collisions: CollisionModel | None = None,
-               report: CollisionReport | None = None, branch: int = -1) -> ThrowPlan:
+               report: CollisionReport | None = None, branch: int = -1,
+               evaluation: ThrowEvaluation | None = None) -> ThrowPlan:
     """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model).
 
-    ``report`` is the collision check of h by ``collisions`` when the caller has it already;
-    ``branch`` the IK candidate slot the plan was optimised on (-1: choose).
+    ``report`` is the collision check of h by ``collisions`` and ``evaluation`` the
+    one-row evaluation of (h, branch) by ``problem``, when the caller has them already;
+    ``branch`` is the IK candidate slot the plan was optimised on (-1: choose).
     """
-    evaluation = problem.evaluate(h, branch)
+    if evaluation is None:
+        evaluation = problem.evaluate(h, branch)
     margins = margins_of(evaluation)
     failing = constraint_names_below(margins, 0.0)
     if status == "infeasible" and evaluation.status[0] != 0:
@@ -402,7 +404,6 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
             closest = report.closest
             failing.append(f"collision:{closest.first}/{closest.second}")
     spline = evaluation.spline()
-    trajectory = sample_trajectory(problem.robot, spline, problem.gravity_m_s2, rate_hz)
     active = constraint_names_below(margins, ACTIVE_MARGIN) + _active_bounds(problem, h)
     weights = problem.weights
     release = ReleaseState(
@@ -419,6 +420,6 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
                    "deceleration": float(evaluation.objective_deceleration[0]),
                    "jerk": float(evaluation.objective_jerk[0])},
         margins=margins, active=active, failing=failing,
-        release=release, spline=spline, trajectory=trajectory, solver=stats, collision=report,
+        release=release, spline=spline, solver=stats, collision=report, rate_hz=rate_hz,
         scene=collisions.scene if collisions is not None else None,
         acceleration_limit_rad_s2=problem.acceleration_limit_rad_s2)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -88,12 +89,12 @@ class ThrowPlan:
         failing: Names of constraints with a negative margin (empty unless infeasible).
         release: The release state.
         spline: The two-segment spline (batch of one).
-        trajectory: Uniform samples of the motion and its currents.
         solver: Solver statistics.
         collision: The collision check of the throw (None when not checked).
         scene: The obstacles it was checked against.
         acceleration_limit_rad_s2: The limit of constraint (5) the plan respects (Table II's
             Ac, less the feedback headroom under eq. (11)'s bound), (6,).
+        rate_hz: Sampling rate of ``trajectory``.
     """
 
     status: str
@@ -109,11 +110,18 @@ class ThrowPlan:
     failing: list[str]
     release: ReleaseState
     spline: TwoSegmentSpline
-    trajectory: SampledTrajectory
     solver: SolverStats
     collision: CollisionReport | None = None
     scene: Scene | None = None
     acceleration_limit_rad_s2: np.ndarray | None = None
+    rate_hz: float = 1000.0
+
+    @cached_property
+    def trajectory(self) -> SampledTrajectory:
+        """Uniform samples of the motion and its currents at ``rate_hz``, computed on first
+        use (the spline defines the plan; a real-time caller that executes the spline does
+        not pay for 1 kHz inverse dynamics it never reads)."""
+        return sample_trajectory(self.robot, self.spline, self.gravity_m_s2, self.rate_hz)
 
     @property
     def found(self) -> bool:

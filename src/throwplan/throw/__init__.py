@@ -18,6 +18,7 @@ from throwplan.throw.release import (
     release_frame,
     release_point,
     release_velocity,
+    translated_release,
 )
 from throwplan.throw.spline import TwoSegmentSpline
 
@@ -38,4 +39,5 @@ __all__ = [
     "release_frame",
     "release_point",
     "release_velocity",
+    "translated_release",
 ]

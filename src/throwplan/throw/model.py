@@ -34,8 +34,9 @@ is evaluated on its least-violating branch, so its margins keep pointing back.
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Literal
 
 import numpy as np
@@ -195,6 +196,14 @@ class ThrowEvaluation:
         h_b = self.h[:, 7] * h_s
         return TwoSegmentSpline(self.q_release_rad, self.qd_release_rad_s, h_s - h_b, h_b)
 
+    def take(self, k: int) -> ThrowEvaluation:
+        """The evaluation of candidate k alone (a batch of one)."""
+        rows = [k]
+        return ThrowEvaluation(**{
+            f.name: ({name: v[rows] for name, v in value.items()} if isinstance(value, dict)
+                     else value[rows])
+            for f in fields(self) for value in (getattr(self, f.name),)})
+
     def worst_margins(self, k: int = 0) -> dict[str, float]:
         """Smallest margin of each group for candidate k."""
         return {name: float(np.min(values[k])) for name, values in self.margins.items()}
@@ -269,6 +278,16 @@ class ThrowProblem:
             + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
             + ["conditioning", "reach"]
         )
+
+    def with_target(self, target_m) -> ThrowProblem:
+        """The same problem for another target, sharing everything else (no rebuild of
+        the IK solver or the kernel constants: the real-time path's per-query cost)."""
+        target, _ = as_batch(target_m, (3,), "target_m")
+        if target.shape[0] != 1:
+            raise InputError(f"target_m must be one point (3,), got shape {np.shape(target_m)}")
+        other = copy.copy(self)
+        other.target_m = target[0]
+        return other
 
     def _pinned(self, branch, n: int) -> np.ndarray:
         if branch is None:

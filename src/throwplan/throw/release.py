@@ -166,6 +166,37 @@ def release_point(centre_m: np.ndarray, h: np.ndarray) -> np.ndarray:
     return out
 
 
+def translated_release(centre_m: np.ndarray, h: np.ndarray, offset_m: np.ndarray) -> np.ndarray:
+    """The release vectors of the same throws moved by offset_m, array (N, 8).
+
+    The release point moves by the offset and (gamma, omega, F_l, H_s, d_r) stay, so for a
+    target moved by the same offset the release velocity v0, hence the release frame and
+    the hand's spin, are unchanged: only the release position differs. This is the natural
+    repair of a stored throw for a nearby target (a drop, v0 near 0, keeps its frame,
+    which re-aiming from the same release point would turn arbitrarily).
+
+    Args:
+        centre_m: Centre of the release coordinates, (3,).
+        h: Release vectors, (N, 8).
+        offset_m: Offsets, (3,) or (N, 3).
+
+    Raises:
+        InputError: when a moved release point falls on the centre (no spherical coordinates).
+    """
+    batch, _ = check_h(h)
+    p0 = release_point(centre_m, batch) + np.asarray(offset_m, dtype=float)
+    relative = p0 - np.asarray(centre_m, dtype=float)
+    radius = np.linalg.norm(relative, axis=1)
+    if np.any(radius <= 0.0):
+        raise InputError("a moved release point falls on the release centre; offset_m "
+                         f"{np.asarray(offset_m).tolist()} is not allowed for these h")
+    moved = batch.copy()
+    moved[:, 0] = np.arctan2(relative[:, 1], relative[:, 0])
+    moved[:, 1] = np.arcsin(np.clip(relative[:, 2] / radius, -1.0, 1.0))
+    moved[:, 2] = radius
+    return moved
+
+
 def release_velocity(p0_m: np.ndarray, target_m: np.ndarray, flight_time_s: np.ndarray,
                      gravity_m_s2: np.ndarray) -> np.ndarray:
     """Ballistic release velocity v0 = (p_tr - p0) / F_l - g F_l / 2, array (N, 3).
