@@ -301,3 +301,14 @@ def test_with_target_and_take_agree_with_a_fresh_problem(robot, problem, random_
     np.testing.assert_array_equal(one.q_release_rad, again.q_release_rad)
     with pytest.raises(InputError, match="target_m"):
         problem.with_target([1.0, np.nan, 0.0])
+
+
+def test_condition_number_is_the_frobenius_one_of_the_ball_jacobian(robot, random_evaluation):
+    from throwplan.kinematics import ball_jacobian
+
+    e = random_evaluation
+    ok = np.flatnonzero(e.status == 0)[:500]
+    jac = ball_jacobian(robot, e.q_release_rad[ok])
+    expected = np.linalg.cond(jac, "fro")
+    np.testing.assert_allclose(e.condition_number[ok], expected, rtol=1e-9)
+    assert np.all(e.condition_number[ok] <= ThrowModelOptions().condition_number_max)

@@ -382,6 +382,14 @@ class AnalyticIK:
         self.n_candidates = 8 * int(np.prod(self._nrep))
         self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
 
+    def kernel_arguments(self) -> tuple:
+        """The constant arguments of the compiled solver after the poses, for callers that
+        fuse it into their own kernel (``_ik_kernel(poses, *these, q, flags, reach)``)."""
+        r = self.robot
+        return (self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m, r.mdh_theta_offset_rad,
+                r.position_lower_rad, r.position_upper_rad, self._nrep, self._case,
+                self._flip_twin)
+
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
 
@@ -389,11 +397,8 @@ class AnalyticIK:
             IKSolutions with N rows (N = 1 for a single pose).
         """
         t, _ = as_batch(transform_ball_to_world, (4, 4), "transform_ball_to_world")
-        r = self.robot
         q = np.empty((t.shape[0], self.n_candidates, 6))
         flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
         reach = np.empty(t.shape[0])
-        _ik_kernel(t, self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m,
-                   r.mdh_theta_offset_rad, r.position_lower_rad, r.position_upper_rad,
-                   self._nrep, self._case, self._flip_twin, q, flags, reach)
+        _ik_kernel(t, *self.kernel_arguments(), q, flags, reach)
         return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)

@@ -154,6 +154,7 @@ class _ScaledProblem:
         if collisions is not None:
             required = np.append(required, options.safety_margin)
         self.required = required
+        self.reach_column = 37 + n_sup
         self.evaluations = 0
         self._key = None
         self._value = None
@@ -161,25 +162,36 @@ class _ScaledProblem:
     def h_of(self, x: np.ndarray) -> np.ndarray:
         return self.lower + np.clip(x, 0.0, 1.0) * self.scale
 
+    def _values(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """J (M,) and U - required (M, G) at unit-box points (M, 8)."""
+        if self.collisions is None:
+            f, c = self.problem.objective_and_constraints(self.h_of(points), self.branch)
+        else:
+            evaluation = self.problem.evaluate(self.h_of(points), self.branch)
+            clearance = np.full(len(points), -1.0)
+            for k in np.flatnonzero(evaluation.status == 0):
+                report = _check_collisions(self.collisions, self.problem, evaluation, k)
+                clearance[k] = min(report.min_clearance_m / CLEARANCE_SCALE_M, 1.0)
+            f = evaluation.objective
+            c = np.column_stack([evaluation.constraints, clearance])
+        self.evaluations += len(points)
+        return f, c - self.required
+
     def _evaluate(self, x: np.ndarray):
         key = x.tobytes()
         if key != self._key:
             x = np.clip(x, 0.0, 1.0)
             # On the upper face a forward step would be clipped away (a zero derivative).
             step = np.where(x + self.step <= 1.0, self.step, -self.step)
-            points = np.vstack([x, x + np.diag(step)])
-            if self.collisions is None:
-                f, c = self.problem.objective_and_constraints(self.h_of(points), self.branch)
-            else:
-                evaluation = self.problem.evaluate(self.h_of(points), self.branch)
-                clearance = np.full(9, -1.0)
-                for k in np.flatnonzero(evaluation.status == 0):
-                    report = _check_collisions(self.collisions, self.problem, evaluation, k)
-                    clearance[k] = min(report.min_clearance_m / CLEARANCE_SCALE_M, 1.0)
-                f = evaluation.objective
-                c = np.column_stack([evaluation.constraints, clearance])
-            self.evaluations += 9
-            c = c - self.required
+            f, c = self._values(np.vstack([x, x + np.diag(step)]))
+            # A step across the edge of the reachable set lands on the "not evaluated"
+            # values, a jump of order 1 that no derivative has: difference the other way.
+            reach = self.reach_column
+            across = np.flatnonzero((c[1:, reach] < -self.required[reach])
+                                    & (c[0, reach] >= -self.required[reach]))
+            if across.size:
+                step[across] = -step[across]
+                f[1 + across], c[1 + across] = self._values(x + np.diag(step)[across])
             self._key = key
             self._value = (f[0], (f[1:] - f[0]) / step, c[0], ((c[1:] - c[0]).T / step))
         return self._value
@@ -344,6 +356,20 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         worst = min(colliding, key=lambda item: item[0])[1]
         consider(_local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
                               branch=worst.branch))
+    if best is not None and not best.converged:
+        # The best throw came from a run that stopped early (iteration limit, or a line
+        # search at a kink of the reach or conditioning boundary): one more run from it, on
+        # the whole-motion model, either certifies it as a KKT point or improves it.
+        polish = _local_solve(problem, best.h, options, branch=best.branch)
+        stats["evaluations"] += polish.evaluations
+        stats["iterations"] += polish.iterations
+        evaluation = problem.evaluate(polish.h, polish.branch)
+        if (polish.converged and evaluation.feasible[0]
+                and float(evaluation.objective[0]) <= best_objective + 1e-9 * abs(best_objective)
+                and (collisions is None or _check_collisions(collisions, problem,
+                                                             evaluation).collision_free)):
+            polish.branch = int(evaluation.branch[0])
+            best = polish
     if best is not None:
         h, branch, converged = best.h, best.branch, best.converged
         status = "optimal" if converged else "feasible"

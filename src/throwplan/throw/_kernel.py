@@ -12,9 +12,10 @@ import numba as nb
 import numpy as np
 
 from throwplan.dynamics.rnea import rnea_one, rnea_workspace
-from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE
+from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel
 from throwplan.kinematics.jacobian import _jacobian_from_frames
 from throwplan.kinematics.mdh import _chain_frames
+from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
 from throwplan.throw.spline import spline_state
 
 STATUS_OK = 0
@@ -30,19 +31,25 @@ _PIVOT_TOL = 1e-13
 
 @nb.njit(cache=True, inline="always")
 def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
-    """Solve jac x = rhs (6x6) by LU with partial pivoting; return the 1-norm condition.
+    """Solve jac x = rhs (6x6) by LU with partial pivoting; return the Frobenius-norm
+    condition number ||J||_F ||J^-1||_F.
 
-    lu (6, 6), perm (6,) int and y (6,) are scratch. Returns inf (and x = 0) when a pivot
-    vanishes.
+    The Frobenius number is smooth wherever J is invertible (the 1- and 2-norm ones have
+    kinks where the maximising column or singular value changes), so the conditioning
+    margin built on it has the derivatives an optimiser needs; it bounds the 2-norm number
+    from above, kappa_2 <= kappa_F <= 6 kappa_2. lu (6, 6), perm (6,) int and y (6,) are
+    scratch. Returns inf (and x = 0) when a pivot vanishes.
     """
     lu[:, :] = jac
     for i in range(6):
         perm[i] = i
     norm1 = 0.0
+    norm_f2 = 0.0
     for j in range(6):
         col = 0.0
         for i in range(6):
             col += abs(jac[i, j])
+            norm_f2 += jac[i, j] * jac[i, j]
         norm1 = max(norm1, col)
     for k in range(6):
         p = k
@@ -60,8 +67,8 @@ def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
             lu[i, k] /= lu[k, k]
             for j in range(k + 1, 6):
                 lu[i, j] -= lu[i, k] * lu[k, j]
-    # Columns 0..5 of the inverse give ||J^-1||_1; column 6 is the requested solution.
-    inv_norm1 = 0.0
+    # Columns 0..5 of the inverse give ||J^-1||_F; column 6 is the requested solution.
+    inv_norm_f2 = 0.0
     for c in range(7):
         for i in range(6):
             b = rhs[perm[i]] if c == 6 else (1.0 if perm[i] == c else 0.0)
@@ -76,11 +83,9 @@ def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
         if c == 6:
             x[:] = y
         else:
-            col = 0.0
             for i in range(6):
-                col += abs(y[i])
-            inv_norm1 = max(inv_norm1, col)
-    return norm1 * inv_norm1
+                inv_norm_f2 += y[i] * y[i]
+    return np.sqrt(norm_f2 * inv_norm_f2)
 
 
 @nb.njit(cache=True, inline="always")
@@ -265,3 +270,77 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
             margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
         for k in range(n_sup):
             margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]
+
+
+@nb.njit(cache=True)
+def h_valid(h):
+    """True when every h (N, 8) is finite with r, F_l, H_s > 0 and 0 < d_r < 1 (the
+    compiled fast path of ``check_h``, which explains what is wrong otherwise)."""
+    for n in range(h.shape[0]):
+        for k in range(8):
+            if not np.isfinite(h[n, k]):
+                return False
+        if not (h[n, 2] > 0.0 and h[n, 5] > 0.0 and h[n, 6] > 0.0 and 0.0 < h[n, 7] < 1.0):
+            return False
+    return True
+
+
+@nb.njit(cache=True)
+def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
+               p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
+               kappa, margins, quick, peak, peak_supply, objective, objective_terms):
+    """The whole evaluation of a batch in one call: release point and velocity (step 1),
+    release frame, IK of the ball pose (step 2), :func:`evaluate_kernel` (steps 3-5) and the
+    objective terms k_T H_s, k_B d_r, k_J sum int jerk^2 (step 6) with the failure penalty.
+
+    Returns:
+        The number of h whose release velocity is zero (no release frame; the caller raises).
+    """
+    n_poses = h.shape[0]
+    _release_point_kernel(centre, h, p0)
+    zero = 0
+    for n in range(n_poses):
+        flight = h[n, 5]
+        speed2 = 0.0
+        for i in range(3):
+            v0[n, i] = (target[i] - p0[n, i]) / flight - gravity[i] * flight / 2.0
+            speed2 += v0[n, i] * v0[n, i]
+        if speed2 <= 0.0:
+            zero += 1
+            v0[n, 2] = 1.0  # any direction: the caller refuses the batch
+    gamma = np.empty(n_poses)
+    for n in range(n_poses):
+        gamma[n] = h[n, 3]
+    _release_frame_kernel(v0, gamma, rotation)
+    for n in range(n_poses):
+        for i in range(3):
+            for j in range(3):
+                pose[n, i, j] = rotation[n, i, j]
+            pose[n, i, 3] = p0[n, i]
+            pose[n, 3, i] = 0.0
+            z_rf[n, i] = rotation[n, i, 2]
+        pose[n, 3, 3] = 1.0
+    (t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
+     flip_twin) = ik_args
+    _ik_kernel(pose, t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
+               flip_twin, q_cand, flags, reach)
+    (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
+     c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
+    evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
+                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
+                    inertia, gravity_dyn, kappa_max, n_samples, exact, status, chosen, q_r,
+                    qd_r, kappa, margins, quick, peak, peak_supply)
+    for n in range(n_poses):
+        h_s = h[n, 6]
+        h_b = h[n, 7] * h_s
+        h_a = h_s - h_b
+        rates2 = 0.0
+        for j in range(6):
+            rates2 += qd_r[n, j] * qd_r[n, j]
+        objective_terms[n, 0] = weights[0] * h_s
+        objective_terms[n, 1] = weights[1] * h[n, 7]
+        objective_terms[n, 2] = weights[2] * 4.0 * rates2 * (1.0 / h_a ** 3 + 1.0 / h_b ** 3)
+        objective[n] = objective_terms[n, 0] + objective_terms[n, 1] + objective_terms[n, 2]
+        if status[n] == STATUS_UNREACHABLE or status[n] == STATUS_SINGULAR:
+            objective[n] += penalty
+    return zero

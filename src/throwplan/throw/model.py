@@ -7,7 +7,7 @@ evaluate batches of h (N, 8). For each h:
    frame (:mod:`throwplan.throw.release`);
 2. every IK branch of the ball pose RF at p0 within the joint limits;
 3. for each branch qd_r = J(q_r)^-1 [v0; omega z_RF], rejecting branches whose Jacobian
-   1-norm condition number exceeds ``condition_number_max`` (the hand is commanded in m/s
+   Frobenius-norm condition number exceeds ``condition_number_max`` (the hand is commanded in m/s
    and rad/s, so the number is in those units);
 4. the branch chosen as the paper's step 3 does: among the regular branches within the
    joint limits that satisfy (2)-(6), the one with the lowest peak current (quick check
@@ -47,13 +47,7 @@ from throwplan.errors import InputError
 from throwplan.kinematics.ik import AnalyticIK, IKSolutions
 from throwplan.robot import Robot
 from throwplan.throw import _kernel
-from throwplan.throw.release import (
-    ReleaseBounds,
-    check_h,
-    release_frame,
-    release_point,
-    release_velocity,
-)
+from throwplan.throw.release import ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
 PER_JOINT_GROUPS = ("position_upper", "position_lower", "velocity", "acceleration", "jerk",
@@ -88,7 +82,8 @@ class ThrowModelOptions:
     """Numerical options of the throw model.
 
     Attributes:
-        condition_number_max: Largest admissible 1-norm condition number of J(q_r).
+        condition_number_max: Largest admissible Frobenius-norm condition number of J(q_r)
+            (smooth, unlike the 1- and 2-norm ones, so the margin has derivatives).
         current_check: "exact" (whole-motion maximum decides) or "quick" (h_a only).
         current_samples_per_segment: Uniform samples per spline segment for the maximum.
         failure_penalty: Added to J(h) when the release pose is unreachable or singular.
@@ -144,7 +139,8 @@ class ThrowEvaluation:
         ball_position_m: p0, (N, 3).
         ball_velocity_m_s: v0, (N, 3).
         release_rotation: Columns x, y, z of RF in the world, (N, 3, 3).
-        condition_number: 1-norm condition number of J(q_r), (N,) (inf when unreachable).
+        condition_number: Frobenius-norm condition number of J(q_r), (N,) (inf when
+            unreachable).
         branch: The chosen IK candidate slot (``AnalyticIK`` layout: branch and 2 pi shift),
             (N,) (-1 when unreachable).
         n_valid_ik: IK candidates within limits, (N,).
@@ -228,9 +224,7 @@ class _RawEvaluation:
     peak: np.ndarray
     peak_supply: np.ndarray
     objective: np.ndarray
-    objective_time: np.ndarray | None = None
-    objective_deceleration: np.ndarray | None = None
-    objective_jerk: np.ndarray | None = None
+    objective_terms: np.ndarray
 
 
 class ThrowProblem:
@@ -273,6 +267,10 @@ class ThrowProblem:
             robot.supply_current_limit_a, *dynamics_arrays(robot)[5:], self.gravity_m_s2,
             options.condition_number_max, options.current_samples_per_segment,
             options.current_check == "exact")
+        self._ik_arguments = self.ik.kernel_arguments()
+        self._centre = np.ascontiguousarray(robot.release_centre_m, dtype=float)
+        self._weights = np.array([self.weights.k_time, self.weights.k_deceleration,
+                                  self.weights.k_jerk])
         self.constraint_names = tuple(
             [f"{g}[{j + 1}]" for g in PER_JOINT_GROUPS for j in range(6)]
             + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
@@ -290,48 +288,48 @@ class ThrowProblem:
         return other
 
     def _pinned(self, branch, n: int) -> np.ndarray:
+        n_cand = self.ik.n_candidates
         if branch is None:
             return np.full(n, -1, dtype=np.int64)
-        pinned = np.broadcast_to(np.asarray(branch), (n,))
-        if not np.issubdtype(pinned.dtype, np.integer) or np.any(
-                (pinned < -1) | (pinned >= self.ik.n_candidates)):
-            raise InputError(f"branch {np.asarray(branch).tolist()} must be integers in "
-                             f"[-1, {self.ik.n_candidates - 1}] (-1: choose), one or (N,)")
-        return np.ascontiguousarray(pinned, dtype=np.int64)
+        if isinstance(branch, (int, np.integer)) and not isinstance(branch, bool):
+            if -1 <= branch < n_cand:
+                return np.full(n, branch, dtype=np.int64)
+        else:
+            pinned = np.asarray(branch)
+            if (pinned.shape in ((), (n,)) and np.issubdtype(pinned.dtype, np.integer)
+                    and pinned.min(initial=-1) >= -1 and pinned.max(initial=-1) < n_cand):
+                return np.ascontiguousarray(np.broadcast_to(pinned, (n,)), dtype=np.int64)
+        raise InputError(f"branch {np.asarray(branch).tolist()} must be integers in "
+                         f"[-1, {n_cand - 1}] (-1: choose), one or (N,) = ({n},)")
 
     def _run(self, h, branch=None) -> _RawEvaluation:
-        batch, _ = check_h(h)
+        if (isinstance(h, np.ndarray) and h.dtype == np.float64 and h.ndim == 2
+                and h.shape[1] == 8 and h.flags.c_contiguous and _kernel.h_valid(h)):
+            batch = h  # the optimisers' hot path: valid batches skip the explaining checks
+        else:
+            batch, _ = check_h(h)
         n = batch.shape[0]
         pinned = self._pinned(branch, n)
-        p0 = release_point(self.robot.release_centre_m, batch)
-        v0 = release_velocity(p0, self.target_m, batch[:, 5], self.gravity_m_s2)
-        rotation = release_frame(v0, batch[:, 3])
-        pose = np.zeros((n, 4, 4))
-        pose[:, :3, :3] = rotation
-        pose[:, :3, 3] = p0
-        pose[:, 3, 3] = 1.0
-        ik = self.ik.solve(pose)
-        n_sup = self.n_supplies
+        n_sup, n_cand = self.n_supplies, self.ik.n_candidates
         raw = _RawEvaluation(
-            batch=batch, p0=p0, v0=v0, rotation=rotation, ik=ik,
+            batch=batch, p0=np.empty((n, 3)), v0=np.empty((n, 3)), rotation=np.empty((n, 3, 3)),
+            ik=IKSolutions(q_rad=np.empty((n, n_cand, 6)),
+                           flags=np.empty((n, n_cand), dtype=np.uint8), reach_margin=np.empty(n)),
             status=np.empty(n, dtype=np.int8), chosen=np.empty(n, dtype=np.int64),
             q_r=np.empty((n, 6)), qd_r=np.empty((n, 6)), kappa=np.empty(n),
             margins=np.empty((n, 38 + n_sup)), quick=np.empty((n, 6 + n_sup)),
-            peak=np.empty((n, 6)), peak_supply=np.empty((n, n_sup)), objective=np.empty(n))
-        _kernel.evaluate_kernel(
-            batch, v0, np.ascontiguousarray(rotation[:, :, 2]), ik.q_rad, ik.flags,
-            ik.reach_margin, pinned, *self._kernel_constants, raw.status, raw.chosen, raw.q_r, raw.qd_r,
-            raw.kappa, raw.margins, raw.quick, raw.peak, raw.peak_supply)
-        h_s = batch[:, 6]
-        h_b = batch[:, 7] * h_s
-        h_a = h_s - h_b
-        failed = (raw.status == _kernel.STATUS_UNREACHABLE) | (raw.status == _kernel.STATUS_SINGULAR)
-        raw.objective_time = self.weights.k_time * h_s
-        raw.objective_deceleration = self.weights.k_deceleration * batch[:, 7]
-        raw.objective_jerk = self.weights.k_jerk * (
-            4.0 * np.sum(raw.qd_r**2, axis=1) * (1.0 / h_a**3 + 1.0 / h_b**3))
-        raw.objective = (raw.objective_time + raw.objective_deceleration + raw.objective_jerk
-                         + np.where(failed, self.options.failure_penalty, 0.0))
+            peak=np.empty((n, 6)), peak_supply=np.empty((n, n_sup)), objective=np.empty(n),
+            objective_terms=np.empty((n, 3)))
+        zero = _kernel.run_kernel(
+            batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
+            self._kernel_constants, self._weights, self.options.failure_penalty, raw.p0, raw.v0,
+            raw.rotation, np.empty((n, 4, 4)), np.empty((n, 3)), raw.ik.q_rad, raw.ik.flags,
+            raw.ik.reach_margin, raw.status, raw.chosen, raw.q_r, raw.qd_r, raw.kappa,
+            raw.margins, raw.quick, raw.peak, raw.peak_supply, raw.objective,
+            raw.objective_terms)
+        if zero:
+            raise InputError("release velocity is zero: the release point coincides with the "
+                             "target")
         return raw
 
     def objective_and_constraints(self, h, branch=None) -> tuple[np.ndarray, np.ndarray]:
@@ -365,8 +363,10 @@ class ThrowProblem:
         for values in quick_margins.values():
             values[not_evaluated] = _kernel.NOT_EVALUATED
         return ThrowEvaluation(
-            h=raw.batch, status=status, objective=raw.objective, objective_time=raw.objective_time,
-            objective_deceleration=raw.objective_deceleration, objective_jerk=raw.objective_jerk,
+            h=raw.batch, status=status, objective=raw.objective,
+            objective_time=raw.objective_terms[:, 0],
+            objective_deceleration=raw.objective_terms[:, 1],
+            objective_jerk=raw.objective_terms[:, 2],
             margins=groups, quick_margins=quick_margins, q_release_rad=raw.q_r,
             qd_release_rad_s=raw.qd_r, ball_position_m=raw.p0, ball_velocity_m_s=raw.v0,
             release_rotation=raw.rotation, condition_number=raw.kappa, branch=raw.chosen,
