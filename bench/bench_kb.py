@@ -3,9 +3,11 @@
 Builds the same grid twice (1 and 2 local workers, fresh files) and reports targets per
 second and the scaling ratio; then times queries at seeded random targets inside the
 region: the fast repaired answer and the refined one, against cold planning of a subset
-in the same run.
+in the same run; and the warm-started planner (``warm_plan``: the stored neighbours as
+starts, a smaller global stage) against cold planning on the same targets: evaluations,
+wall time and objective.
 
-Run:  python bench/bench_kb.py [--spacing 0.05] [--queries 1000] [--cold 30]
+Run:  python bench/bench_kb.py [--spacing 0.05] [--queries 1000] [--cold 30] [--warm 50]
 """
 
 from __future__ import annotations
@@ -20,7 +22,14 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from throwplan.collision import load_scene  # noqa: E402
-from throwplan.kb import KnowledgeBase, KnowledgePlanner, build, grid_targets, problem_of  # noqa: E402
+from throwplan.kb import (  # noqa: E402
+    KnowledgeBase,
+    KnowledgePlanner,
+    build,
+    grid_targets,
+    problem_of,
+    warm_plan,
+)
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw import ObjectiveWeights, ReleaseBounds  # noqa: E402
@@ -40,6 +49,7 @@ def main() -> None:
     parser.add_argument("--queries", type=int, default=1000)
     parser.add_argument("--refined", type=int, default=200)
     parser.add_argument("--cold", type=int, default=30)
+    parser.add_argument("--warm", type=int, default=50)
     args = parser.parse_args()
     robot = load_robot()
     problem = problem_of(robot, load_scene(), ObjectiveWeights(), ReleaseBounds())
@@ -82,6 +92,25 @@ def main() -> None:
     print(f"  fast answer: {_latency(fast)}")
     print(f"  refined ({args.refined}): {_latency(refined)}")
     print(f"  cold planning ({args.cold}): {_latency(cold)}")
+    runs = {"warm": ([], [], []), "cold": ([], [], [])}
+    with KnowledgeBase(os.path.join(folder, "kb2.sqlite"), problem, create=False) as kb:
+        for i, target in enumerate(queries[: args.warm]):
+            for name in runs:
+                start = time.perf_counter()
+                plan = (warm_plan(kb, robot, target, seed=i, write_back=False) if name == "warm"
+                        else plan_throw(robot, target, options=PlannerOptions(seed=i)))
+                elapsed = time.perf_counter() - start
+                evaluations, times, objectives = runs[name]
+                evaluations.append(plan.solver.evaluations)
+                times.append(elapsed)
+                objectives.append(plan.objective["total"] if plan.found else np.nan)
+    (we, wt, wo), (ce, ct, co) = runs["warm"], runs["cold"]
+    print(f"warm start vs cold on {args.warm} targets: evaluations median {np.median(we):.0f} "
+          f"vs {np.median(ce):.0f} ({np.median(ce) / np.median(we):.1f}x fewer), wall time "
+          f"median {np.median(wt) * 1e3:.1f} vs {np.median(ct) * 1e3:.1f} ms "
+          f"({np.median(ct) / np.median(wt):.1f}x); objective warm - cold median "
+          f"{np.nanmedian(np.array(wo) - np.array(co)):+.3f}, warm better or equal on "
+          f"{int(np.sum(np.array(wo) <= np.array(co) + 1e-9))}")
 
 
 if __name__ == "__main__":
