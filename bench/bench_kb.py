@@ -63,6 +63,15 @@ def main() -> None:
     print(f"build of {len(targets)} targets (spacing {args.spacing} m): 1 worker "
           f"{rates[1]:.1f} targets/s, 2 workers {rates[2]:.1f} targets/s "
           f"(scaling {rates[2] / rates[1]:.2f})")
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        print("  (Ray not installed: pip install 'throwplan[distributed]' to time the Ray executor)")
+    else:
+        with KnowledgeBase(os.path.join(folder, "kb_ray.sqlite"), problem) as kb:
+            stats = build(kb, problem, targets, workers=2, executor="ray", progress=None)
+        print(f"  Ray executor, local instance of 2 CPUs (start-up included): "
+              f"{stats['targets_per_s']:.1f} targets/s")
     with KnowledgeBase(os.path.join(folder, "kb2.sqlite"), problem, create=False) as kb:
         planner = KnowledgePlanner(kb, robot)
     rng = np.random.default_rng(3)

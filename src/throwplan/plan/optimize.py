@@ -77,7 +77,7 @@ class PlannerOptions:
         finite_difference_step: Forward-difference step on the unit-scaled h.
         safety_margin: Normalised margin every constraint must keep during optimisation.
         current_safety_margin: Margin the current constraints must keep (>= the sampled
-            maximum's accuracy, 0.5 %).
+            maximum's accuracy, 0.75 %).
         rate_hz: Sampling rate of the returned trajectory.
         check_collisions: Make a collision-free throw (arm, scene and ball) part of
             feasibility.

@@ -21,9 +21,9 @@ Motor and supply currents I_j = K_B |qd_j| + K_M |tau_j| (eq. (9)) are checked t
 the paper's quick check (tau at h_a with qdd = 0, the exact state there) and the maximum
 over the whole motion, sampled on ``current_samples_per_segment`` uniform instants per
 segment and refined by a parabola through the top three samples (16 per segment by
-default: within 0.5 % of a 3001-point grid on every candidate that respects the velocity
-and acceleration limits, the only ones whose feasibility the currents can decide; see
-tests/throw/test_model.py). Feasibility uses the whole-motion maximum unless
+default: within 0.75 % of a 3001-point grid on 239 seeded candidates that respect the
+velocity and acceleration limits, the only ones whose feasibility the currents can decide;
+12 per segment reach 1.4 %; see tests/throw/test_model.py). Feasibility uses the whole-motion maximum unless
 ``current_check="quick"`` is asked for.
 
 Failed evaluations never return NaN or inf: an unreachable release pose gets the
