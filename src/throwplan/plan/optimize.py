@@ -7,7 +7,9 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    rank them (feasible by objective, the rest by summed violation).
 2. **Local stage**: SLSQP from the ``local_starts`` best-ranked samples, on h scaled to the
    unit box, with gradients of J and U by forward differences computed as one batch of
-   nine evaluations per iterate. Both stages use the paper's quick current check, which
+   nine evaluations per iterate. Each run stays on the IK candidate slot chosen at its
+   start (``ThrowProblem.evaluate(h, branch=...)``): the lowest-current choice switches
+   branches inside a run, and J and U jump there. Both stages use the paper's quick current check, which
    is four times cheaper; the optimiser asks every constraint for a margin of
    ``safety_margin`` and the currents for ``current_safety_margin`` (above the stated
    accuracy of the sampled whole-motion maximum), so the returned plan holds with zero
@@ -17,12 +19,13 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
 4. **Collisions** (:mod:`throwplan.collision`): a feasible local result whose arm, scene or
    ball collides is discarded and the next-ranked start tried, as the paper does; when
    every optimum collides, SLSQP restarts from the best one with the throw's clearance as
-   an extra constraint. The best feasible, collision-free result wins; status "optimal"
-   when its SLSQP run reported convergence.
+   an extra constraint. The best feasible, collision-free result wins; if its run stopped
+   early, one more run from it either certifies it (status "optimal", a KKT point) or
+   leaves it "feasible".
 
 SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: from
-the same starts it reaches lower objectives (median 24.4 against 29.8 on ten targets) with
-less than half the evaluations and a tenth of the time.
+the same starts it reaches lower objectives (median 25.7 against 29.0 on ten targets) with
+two thirds of the evaluations and a sixth of the time.
 """
 
 from __future__ import annotations
