@@ -143,6 +143,12 @@ def test_kb_commands(tmp_path, capsys):
     assert main(["plan", "--kb", str(kb), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
     assert "built for another robot" in capsys.readouterr().err
     assert main(["kb", "info", str(tmp_path / "none.sqlite")]) == EXIT_BAD_INPUT
+    assert main(["kb", "build", str(tmp_path / "far.sqlite"), "--region", "20", "0", "0", "21",
+                 "1", "0", "--spacing", "0.5"]) == EXIT_BAD_INPUT
+    assert "outside the reach of 'powercube6'" in capsys.readouterr().err
+    assert main(["kb", "build", str(kb), "--region", *region, "--spacing", "0.1",
+                 "--address", "auto"]) == EXIT_BAD_INPUT
+    assert "needs executor 'ray'" in capsys.readouterr().err
 
 
 def test_track_command(tmp_path, capsys):

@@ -260,3 +260,11 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_on_a_pipe():
         assert "20/20" in text and "targets/s, ETA" in text
         assert ("\r" in text) == tty
         assert text.count("\n") == (1 if tty else 10)
+
+
+def test_a_region_out_of_reach_is_refused_and_nothing_stored(tmp_path, problem):
+    with KnowledgeBase(tmp_path / "kb.sqlite", problem) as kb:
+        with pytest.raises(InputError, match=r"region \[20.0, 0.0, 0.0\]..\[21.0, 1.0, 0.0\] m "
+                                             r"is outside the reach of 'powercube6'"):
+            build(kb, problem, grid_targets([20.0, 0.0, 0.0], [21.0, 1.0, 0.0], 0.5))
+        assert kb.counts()["rows"] == 0 and kb.counts()["tasks_pending"] == 0

@@ -25,6 +25,7 @@ from throwplan.kb.store import KnowledgeBase, groups_of
 from throwplan.plan import PlannerOptions, ThrowPlan, plan_throw
 from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
+from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 
 
 def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
@@ -162,6 +163,9 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
 
     Returns:
         Statistics: tasks planned now, wall time, targets per second.
+
+    Raises:
+        InputError: for bad arguments, or a region no throw can reach (nothing is stored).
     """
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise InputError(f"workers = {workers!r}; it must be an integer >= 1")
@@ -169,6 +173,16 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
         raise InputError(f"executor = {executor!r}; allowed: {', '.join(EXECUTORS)}")
     if address is not None and executor != "ray":
         raise InputError(f"address = {address!r} needs executor 'ray', not {executor!r}")
+    robot = robot_from_mapping(problem["robot"])
+    bounds = ReleaseBounds(np.array(problem["bounds"][0]), np.array(problem["bounds"][1]))
+    unreachable = provably_unreachable(robot, targets, bounds)
+    if np.all(unreachable):
+        low, high = np.min(targets, axis=0), np.max(targets, axis=0)
+        raise InputError(
+            f"region {np.round(low, 3).tolist()}..{np.round(high, 3).tolist()} m is outside "
+            f"the reach of '{robot.name}': no throw within the h bounds (release radius <= "
+            f"{bounds.upper[2]} m, flight time <= {bounds.upper[5]} s, ball speed <= "
+            f"{ball_speed_bound_m_s(robot):.2f} m/s at the joint velocity limits) gets there")
     kb.add_tasks(targets, [seed + k for k in range(len(targets))])
     jobs = [(task_id, target, task_seed, problem["robot"], problem["scene"], problem["weights"],
              problem["bounds"]) for task_id, target, task_seed in kb.pending_tasks()]

@@ -149,6 +149,9 @@ class KnowledgeBase:
             self._db.execute("PRAGMA synchronous=FULL")
             self._check_or_initialise(problem, exists)
         except sqlite3.DatabaseError as error:
+            if "readonly" in str(error) or "unable to open" in str(error):
+                raise KnowledgeBaseError(f"cannot write to '{self.path}' (a read-only file or "
+                                         f"folder?): {error}") from None
             raise KnowledgeBaseError(
                 f"'{self.path}' is not a usable throwplan knowledge base: {error}") from None
 

@@ -1,0 +1,52 @@
+"""Which targets no throw can reach: a proof from the arm's speed and the release bounds.
+
+Every point of the hand moves at most V = sum_k |qd_k|max R_k, R_k bounding the distance
+from joint k's axis to the ball centre (the chain of |(a, d)| offsets beyond joint k plus
+|T_ball|'s offset, whatever the configuration). A throw released from p0, within r_max of
+the release centre c (the radius bound of h), reaches the target t at flight time F only
+with v0 = (t - p0) / F - g F / 2, so |v0| <= V needs
+
+    f(F) = |t - c - g F^2 / 2| - r_max - V F <= 0
+
+for some F in the flight-time bounds. f has slope at most |g| F_max + V, so f above that
+slope times half a grid step at every point of a grid of F proves f > 0 on the whole
+interval: no throw within the bounds reaches t. The test is one-sided: a target it does
+not refuse may still be out of reach of the joint limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from throwplan._arrays import as_batch
+from throwplan.dynamics.rnea import GRAVITY_M_S2
+from throwplan.robot import Robot
+from throwplan.throw.release import ReleaseBounds
+
+_GRID = 2001
+
+
+def ball_speed_bound_m_s(robot: Robot) -> float:
+    """V = sum_k |qd_k|max R_k: no configuration moves the ball centre faster."""
+    step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_(m-1)|, m = 1..6
+    offset = float(np.linalg.norm(robot.transform_ball_to_flange[:3, 3]))
+    radius = np.array([step[k:].sum() for k in range(1, 7)]) + offset
+    return float(np.sum(robot.velocity_limit_rad_s * radius))
+
+
+def provably_unreachable(robot: Robot, targets_m, bounds: ReleaseBounds | None = None,
+                         gravity_m_s2=GRAVITY_M_S2) -> np.ndarray:
+    """True for every target (N, 3) that no throw within the bounds can reach, (N,)."""
+    targets, _ = as_batch(targets_m, (3,), "targets_m")
+    bounds = bounds or ReleaseBounds()
+    gravity = np.asarray(gravity_m_s2, dtype=float)
+    speed = ball_speed_bound_m_s(robot)
+    r_max = float(bounds.upper[2])
+    f_lo, f_hi = float(bounds.lower[5]), float(bounds.upper[5])
+    flight = np.linspace(f_lo, f_hi, _GRID)
+    slope = float(np.linalg.norm(gravity)) * f_hi + speed
+    tolerance = slope * (flight[1] - flight[0]) / 2.0
+    relative = (targets - robot.release_centre_m)[:, None, :] - (
+        gravity[None, None, :] * flight[None, :, None] ** 2 / 2.0)
+    excess = np.linalg.norm(relative, axis=2) - r_max - speed * flight[None, :]
+    return np.all(excess > tolerance, axis=1)
