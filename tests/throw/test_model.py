@@ -240,10 +240,13 @@ def test_feedback_headroom_tightens_constraint_5(robot):
 def test_a_pinned_candidate_slot_is_evaluated_and_keeps_J_continuous(problem, random_evaluation):
     e = random_evaluation
     several = np.flatnonzero((e.status == 0) & (e.n_valid_ik >= 4))[:200]
-    # Pinning the slot the free choice made reproduces the free evaluation exactly.
+    # Pinning the slot the free choice made reproduces the free evaluation (to rounding: the
+    # free choice takes a wrist twin's rates from its partner's solve).
     pinned = problem.evaluate(e.h[several], e.branch[several])
-    np.testing.assert_array_equal(pinned.objective, e.objective[several])
-    np.testing.assert_array_equal(pinned.constraint_matrix, e.constraint_matrix[several])
+    np.testing.assert_array_equal(pinned.branch, e.branch[several])
+    np.testing.assert_allclose(pinned.objective, e.objective[several], rtol=1e-12)
+    np.testing.assert_allclose(pinned.constraint_matrix, e.constraint_matrix[several],
+                               rtol=1e-12, atol=1e-12)
     # Any other existing slot is evaluated on its own configuration.
     poses = np.zeros((len(several), 4, 4))
     poses[:, :3, :3] = e.release_rotation[several]
@@ -312,3 +315,18 @@ def test_condition_number_is_the_frobenius_one_of_the_ball_jacobian(robot, rando
     expected = np.linalg.cond(jac, "fro")
     np.testing.assert_allclose(e.condition_number[ok], expected, rtol=1e-9)
     assert np.all(e.condition_number[ok] <= ThrowModelOptions().condition_number_max)
+
+
+def test_wrist_twins_rates_equal_their_own_solve(robot, problem, random_evaluation):
+    # The shortcut (twin rates = partner's with qd_5 negated) against solving J(q_twin).
+    from throwplan.kinematics import ball_jacobian
+
+    e = random_evaluation
+    stride = problem.ik.twin_stride
+    assert stride > 0
+    ok = np.flatnonzero((e.status == 0) & ((e.branch // stride) % 2 == 1))[:300]
+    assert len(ok) >= 100
+    z = e.release_rotation[ok][:, :, 2]
+    rhs = np.concatenate([e.ball_velocity_m_s[ok], e.h[ok, 4:5] * z], axis=1)
+    solved = np.linalg.solve(ball_jacobian(robot, e.q_release_rad[ok]), rhs[:, :, None])[..., 0]
+    np.testing.assert_allclose(e.qd_release_rad_s[ok], solved, rtol=1e-9, atol=1e-9)

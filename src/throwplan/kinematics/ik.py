@@ -380,6 +380,9 @@ class AnalyticIK:
         width = robot.position_upper_rad - robot.position_lower_rad
         self._nrep = np.maximum(1, np.ceil(width / _TWO_PI - 1e-12)).astype(np.int64)
         self.n_candidates = 8 * int(np.prod(self._nrep))
+        self.twin_stride = self.n_candidates // 8 if self._flip_twin else 0
+        """Slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi) of slot s when
+        (s // twin_stride) is even; 0 when the wrist has no such twins."""
         self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
 
     def kernel_arguments(self) -> tuple:

@@ -138,11 +138,18 @@ def _refined_peak(values, count):
 
 
 @nb.njit(cache=True)
-def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball, lower, upper,
-                    vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com, inertia,
-                    gravity, kappa_max, n_samples, exact, status, chosen, q_r_out, qd_r_out,
-                    kappa_out, margins, quick_current, peak_current, peak_supply):
+def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, sa, a, d, offset,
+                    t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass,
+                    com, inertia, gravity, kappa_max, n_samples, exact, status, chosen, q_r_out,
+                    qd_r_out, kappa_out, margins, quick_current, peak_current, peak_supply):
     n_poses, n_cand = flags.shape
+    # With twin_stride > 0, slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi)
+    # of slot s (when (s // twin_stride) is even): the same hand pose with the joint-5
+    # column of J negated, so its rates are qd with qd_5 negated and its condition number
+    # is the same; only the positions and the dynamics differ.
+    twin_qd = np.empty((n_cand, 6))
+    twin_kappa = np.empty(n_cand)
+    twin_done = np.zeros(n_cand, dtype=np.bool_)
     n_sup = feeds.shape[0]
     g_cond = 36 + n_sup
     g_reach = g_cond + 1
@@ -193,6 +200,7 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
         for sweep in range(2):
             if sweep == 1 and best_score < 2e6:
                 break
+            twin_done[:] = False
             for s in range(n_cand):
                 if only >= 0 and s != only:
                     continue
@@ -200,9 +208,19 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
                     continue
                 q = q_cand[n, s]
-                _chain_frames(q, ca, sa, a, d, offset, frames)
-                _jacobian_from_frames(frames, t_ball, jac)
-                kappa = _lu_solve_with_condition(jac, rhs, qd_c, lu, perm, y)
+                first = twin_stride == 0 or (s // twin_stride) % 2 == 0
+                if not first and twin_done[s - twin_stride]:
+                    qd_c[:] = twin_qd[s - twin_stride]
+                    qd_c[4] = -qd_c[4]
+                    kappa = twin_kappa[s - twin_stride]
+                else:
+                    _chain_frames(q, ca, sa, a, d, offset, frames)
+                    _jacobian_from_frames(frames, t_ball, jac)
+                    kappa = _lu_solve_with_condition(jac, rhs, qd_c, lu, perm, y)
+                    if first and twin_stride > 0:
+                        twin_qd[s] = qd_c
+                        twin_kappa[s] = kappa
+                        twin_done[s] = True
                 if not kappa <= kappa_max:
                     score = 3e6 + min(kappa / kappa_max, 1e6)
                 else:
@@ -252,8 +270,12 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
         else:
             for segment in range(2):
                 for i in range(n_samples):
+                    # Segment a covers [0, h_a], b covers [h_a, H_s]. They meet at h_a, where
+                    # the state is the release state with qdd = 0: the quick check's.
+                    if (segment == 0 and i == n_samples - 1) or (segment == 1 and i == 0):
+                        samples[:, i] = quick_current[n]
+                        continue
                     frac = i / (n_samples - 1)
-                    # Segment a covers [0, h_a], b covers [h_a, H_s]; they agree at h_a.
                     t = h_a * frac if segment == 0 else h_a + h_b * frac
                     for j in range(6):
                         qs[j], qds[j], qdds[j], _ = spline_state(t, q[j], best_qd[j], h_a, h_b)
@@ -286,7 +308,8 @@ def h_valid(h):
 
 
 @nb.njit(cache=True)
-def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
+def run_kernel(h, centre, target, gravity, pinned, twin_stride, ik_args, kernel_args, weights,
+               penalty,
                p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
                kappa, margins, quick, peak, peak_supply, objective, objective_terms):
     """The whole evaluation of a batch in one call: release point and velocity (step 1),
@@ -326,10 +349,10 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
                flip_twin, q_cand, flags, reach)
     (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
      c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
-    evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
-                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                    inertia, gravity_dyn, kappa_max, n_samples, exact, status, chosen, q_r,
-                    qd_r, kappa, margins, quick, peak, peak_supply)
+    evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, sa, a, d, offset,
+                    t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply,
+                    mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact, status,
+                    chosen, q_r, qd_r, kappa, margins, quick, peak, peak_supply)
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s

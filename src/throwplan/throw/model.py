@@ -268,6 +268,7 @@ class ThrowProblem:
             options.condition_number_max, options.current_samples_per_segment,
             options.current_check == "exact")
         self._ik_arguments = self.ik.kernel_arguments()
+        self._twin_stride = self.ik.twin_stride
         self._centre = np.ascontiguousarray(robot.release_centre_m, dtype=float)
         self._weights = np.array([self.weights.k_time, self.weights.k_deceleration,
                                   self.weights.k_jerk])
@@ -321,7 +322,8 @@ class ThrowProblem:
             peak=np.empty((n, 6)), peak_supply=np.empty((n, n_sup)), objective=np.empty(n),
             objective_terms=np.empty((n, 3)))
         zero = _kernel.run_kernel(
-            batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
+            batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._twin_stride,
+            self._ik_arguments,
             self._kernel_constants, self._weights, self.options.failure_penalty, raw.p0, raw.v0,
             raw.rotation, np.empty((n, 4, 4)), np.empty((n, 3)), raw.ik.q_rad, raw.ik.flags,
             raw.ik.reach_margin, raw.status, raw.chosen, raw.q_r, raw.qd_r, raw.kappa,
