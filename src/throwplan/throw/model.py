@@ -14,6 +14,8 @@ evaluate batches of h (N, 8). For each h:
    at h_a, as a ratio to its limit, motors and supplies); when none satisfies (2)-(6),
    the one with the least summed violation of (2)-(6); when no regular branch lies within
    the limits, the least-violating branch outside them (status ``no_ik_within_limits``);
+   or, when ``evaluate(h, branch=S)`` pins IK candidate slot S, that slot whenever the
+   pose reaches it;
 5. the two-segment spline and the normalised margins of (2)-(8) (>= 0 satisfied);
 6. the objective k_T H_s + k_B d_r + k_J sum_j int jerk_j^2, in closed form.
 
@@ -26,7 +28,8 @@ velocity and acceleration limits, the only ones whose feasibility the currents c
 12 per segment reach 1.4 %; see tests/throw/test_model.py). Feasibility uses the whole-motion maximum unless
 ``current_check="quick"`` is asked for.
 
-Failed evaluations never return NaN or inf: an unreachable release pose gets the
+All of it runs in one compiled call per batch (``_kernel.run_kernel``): an optimiser's
+step of nine candidates costs about 30 us. Failed evaluations never return NaN or inf: an unreachable release pose gets the
 continuous reach margin (negative), -1 ("not evaluated") for every other margin and an
 objective raised by ``failure_penalty``; a pose reachable only outside the joint limits
 is evaluated on its least-violating branch, so its margins keep pointing back.
