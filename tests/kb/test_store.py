@@ -200,7 +200,8 @@ def test_warm_start_never_worse_than_its_seed(built, problem, robot):
 
 def test_real_time_query_inside_and_outside(built, problem, robot):
     with KnowledgeBase(built, problem, create=False) as kb:
-        planner = KnowledgePlanner(kb, robot)
+        planner = KnowledgePlanner(kb)  # robot, scene, weights and bounds from the file
+    assert planner.robot.name == robot.name and planner.scene.name == "floor"
     rng = np.random.default_rng(7)
     repaired = 0
     for target in rng.uniform(*REGION, size=(20, 3)):

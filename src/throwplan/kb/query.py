@@ -19,13 +19,13 @@ from dataclasses import replace
 import numpy as np
 from scipy.spatial import cKDTree
 
-from throwplan.collision import Scene, collision_model, load_scene
+from throwplan.collision import Scene, collision_model
 from throwplan.errors import InputError
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import _check_collisions, _local_solve
 from throwplan.plan.result import SolverStats
-from throwplan.robot import Robot
+from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ReleaseBounds, ThrowProblem, translated_release
 
 REPAIR_PAD_M = 0.02
@@ -35,18 +35,24 @@ class KnowledgePlanner:
     """Plans from the complete solutions stored in a knowledge base.
 
     Args:
-        kb: The open knowledge base (its rows must be complete solutions of this problem).
-        robot, scene, weights: The problem the base was built for.
+        kb: The open knowledge base; the robot, scene, weights and bounds it was built for
+            come from it (``kb.problem``), so ``KnowledgePlanner(kb).plan(target)`` is all
+            a caller needs.
+        robot, scene, weights: The same problem as objects, when the caller has them
+            already (they are not re-derived then).
         neighbours: Stored solutions tried per query.
         max_distance_m: Farther than this from every stored target, plan cold.
     """
 
-    def __init__(self, kb: KnowledgeBase, robot: Robot, scene: Scene | None = None,
+    def __init__(self, kb: KnowledgeBase, robot: Robot | None = None, scene: Scene | None = None,
                  weights: ObjectiveWeights | None = None, neighbours: int = 8,
                  max_distance_m: float = 0.2):
-        self.robot = robot
-        self.scene = scene if scene is not None else load_scene()
-        self.weights = weights or ObjectiveWeights()
+        problem = kb.problem
+        self.robot = robot if robot is not None else robot_from_mapping(problem["robot"])
+        self.scene = scene if scene is not None else Scene.model_validate(problem["scene"])
+        self.weights = weights or ObjectiveWeights(*problem["weights"])
+        self.bounds = ReleaseBounds(np.array(problem["bounds"][0]), np.array(problem["bounds"][1]))
+        robot = self.robot
         rows = kb.solutions(complete_only=True)
         if not rows:
             raise InputError(f"knowledge base '{kb.path}' holds no complete solution yet")
@@ -54,10 +60,11 @@ class KnowledgePlanner:
         self.h = np.array([row.h for row in rows])
         self.ik_candidate = np.array([row.ik_candidate for row in rows], dtype=np.int64)
         self.tree = cKDTree(self.targets)
-        self.lower, self.upper = ReleaseBounds().lower, ReleaseBounds().upper
+        self.lower, self.upper = self.bounds.lower, self.bounds.upper
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m
-        self.problem = ThrowProblem(robot, self.targets[0], weights=self.weights)
+        self.problem = ThrowProblem(robot, self.targets[0], weights=self.weights,
+                                    bounds=self.bounds)
         self.collisions = collision_model(robot, self.scene)
         self.repair_collisions = collision_model(robot, self.scene, pad_m=REPAIR_PAD_M)
 
@@ -97,14 +104,16 @@ class KnowledgePlanner:
         distance = np.atleast_1d(distance)
         if distance[0] > self.max_distance_m:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                              warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
+                              bounds=self.bounds, warm_starts=self.h[index],
+                              warm_branch=self.ik_candidate[index])
             return _with_reason(plan, f"outside the knowledge base's region (nearest stored "
                                       f"target {distance[0]:.3f} m away): planned cold; "
                                       + plan.reason)
         repaired = self._repair(problem, index, distance)
         if repaired is None:
             plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                              warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
+                              bounds=self.bounds, warm_starts=self.h[index],
+                              warm_branch=self.ik_candidate[index])
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                       "them as warm starts; " + plan.reason)
         evaluation, report, source_distance, evaluations = repaired

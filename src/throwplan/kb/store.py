@@ -137,6 +137,8 @@ class KnowledgeBase:
 
     def __init__(self, path: str | Path, problem: dict[str, Any], create: bool = True):
         self.path = Path(path)
+        self.problem = problem
+        """What the rows mean: robot description, scene, weights and bounds (plain data)."""
         self.fingerprint = fingerprint(problem)
         exists = self.path.exists()
         if not exists and not create:
