@@ -316,6 +316,15 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     colliding: list[tuple[float, _LocalResult]] = []
     seen = [samples[order[0]]]
 
+    coarse = (collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
+              if collisions is not None else None)
+
+    def collision_free(evaluation: ThrowEvaluation) -> bool:
+        # Coarsely padded boxes that do not meet are a proof too, at a quarter of the
+        # samples; only a throw they cannot clear needs the fine check.
+        return (_check_collisions(coarse, problem, evaluation).collision_free
+                or _check_collisions(collisions, problem, evaluation).collision_free)
+
     def consider(local: _LocalResult) -> None:
         nonlocal best, best_objective
         stats["evaluations"] += local.evaluations + 1
@@ -326,8 +335,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             return
         objective = float(evaluation.objective[0])
         local.branch = int(evaluation.branch[0])
-        if collisions is not None and not _check_collisions(collisions, problem,
-                                                            evaluation).collision_free:
+        if collisions is not None and not collision_free(evaluation):
             colliding.append((objective, local))
             return
         if objective < best_objective:
@@ -355,7 +363,6 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     if best is None and colliding and collisions is not None:
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SLSQP steers the best colliding optimum out.
-        coarse = collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
         worst = min(colliding, key=lambda item: item[0])[1]
         consider(_local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
                               branch=worst.branch))
@@ -369,8 +376,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         evaluation = problem.evaluate(polish.h, polish.branch)
         if (polish.converged and evaluation.feasible[0]
                 and float(evaluation.objective[0]) <= best_objective + 1e-9 * abs(best_objective)
-                and (collisions is None or _check_collisions(collisions, problem,
-                                                             evaluation).collision_free)):
+                and (collisions is None or collision_free(evaluation))):
             polish.branch = int(evaluation.branch[0])
             best = polish
     if best is not None:
