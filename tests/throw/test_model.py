@@ -245,8 +245,13 @@ def test_a_pinned_candidate_slot_is_evaluated_and_keeps_J_continuous(problem, ra
     pinned = problem.evaluate(e.h[several], e.branch[several])
     np.testing.assert_array_equal(pinned.branch, e.branch[several])
     np.testing.assert_allclose(pinned.objective, e.objective[several], rtol=1e-12)
-    np.testing.assert_allclose(pinned.constraint_matrix, e.constraint_matrix[several],
-                               rtol=1e-12, atol=1e-12)
+    reach = problem.constraint_names.index("reach")
+    others = np.arange(pinned.constraint_matrix.shape[1]) != reach
+    np.testing.assert_allclose(pinned.constraint_matrix[:, others],
+                               e.constraint_matrix[several][:, others], rtol=1e-12, atol=1e-12)
+    # The reach margin is the pinned branch's own, the free one the best over branches.
+    assert np.all(pinned.margins["reach"] <= e.margins["reach"][several] + 1e-15)
+    assert np.all(pinned.margins["reach"] >= 0.0)
     # Any other existing slot is evaluated on its own configuration.
     poses = np.zeros((len(several), 4, 4))
     poses[:, :3, :3] = e.release_rotation[several]

@@ -135,8 +135,10 @@ def _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out, flags_ou
 
 
 @nb.njit(cache=True)
-def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case, flip_twin,
-               q_out, flags_out, reach_out):
+def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case,
+               flip_twin, q_out, flags_out, reach_out):
+    # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
+    # wrist solutions); its reach margin is then that branch's own.
     # Angles come from atan2 of (sine, cosine) pairs built algebraically: one transcendental
     # call per angle instead of acos/asin followed by cos and sin.
     n_poses = t_ball.shape[0]
@@ -203,7 +205,13 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
         elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
         c3arg = min(1.0, max(-1.0, c3arg))
         s3arg = np.sqrt(1.0 - c3arg * c3arg)
+        pin_i3, pin_i2 = -1, -1
+        if pinned[n] >= 0:
+            group = pinned[n] // n_shift
+            pin_i3, pin_i2 = group // 4, (group // 2) % 2
         for i3 in range(2):
+            if pin_i3 >= 0 and i3 != pin_i3:
+                continue
             # theta3 = phi3 +/- acos(c3arg)
             sb = s3arg if i3 == 0 else -s3arg
             c3 = cphi3 * c3arg - sphi3 * sb
@@ -231,6 +239,8 @@ def _ik_kernel(t_ball, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case
             arg2 = min(1.0, max(-1.0, arg2))
             other2 = np.sqrt(1.0 - arg2 * arg2)
             for i2 in range(2):
+                if pin_i2 >= 0 and i2 != pin_i2:
+                    continue
                 # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
                 if case == 0:
                     sbeta = arg2
@@ -386,8 +396,9 @@ class AnalyticIK:
         self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
 
     def kernel_arguments(self) -> tuple:
-        """The constant arguments of the compiled solver after the poses, for callers that
-        fuse it into their own kernel (``_ik_kernel(poses, *these, q, flags, reach)``)."""
+        """The constant arguments of the compiled solver after the poses and the pinned
+        slots, for callers that fuse it into their own kernel
+        (``_ik_kernel(poses, pinned, *these, q, flags, reach)``)."""
         r = self.robot
         return (self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m, r.mdh_theta_offset_rad,
                 r.position_lower_rad, r.position_upper_rad, self._nrep, self._case,
@@ -403,5 +414,6 @@ class AnalyticIK:
         q = np.empty((t.shape[0], self.n_candidates, 6))
         flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
         reach = np.empty(t.shape[0])
-        _ik_kernel(t, *self.kernel_arguments(), q, flags, reach)
+        _ik_kernel(t, np.full(t.shape[0], -1, dtype=np.int64), *self.kernel_arguments(), q,
+                   flags, reach)
         return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)

@@ -190,11 +190,11 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
         status[n] = STATUS_UNREACHABLE
         best_score = np.inf
         best_kappa = np.inf
-        # A pinned candidate slot is the only one considered while it exists: slots keep
-        # their branch and 2 pi shift as the pose moves, so J and U stay continuous.
+        # A pinned candidate slot is the only one considered (the IK solved no other):
+        # slots keep their branch and 2 pi shift as the pose moves, so J and U stay
+        # continuous; where the pose does not reach it the candidate is unreachable, with
+        # the branch's own reach margin pointing back.
         only = pinned[n]
-        if only >= 0 and flags[n, only] & UNREACHABLE:
-            only = -1
         # Pass 0: branches within the joint limits. Pass 1, only if none of them is
         # regular: branches outside the limits, so that the margins still point back.
         for sweep in range(2):
@@ -345,8 +345,8 @@ def run_kernel(h, centre, target, gravity, pinned, twin_stride, ik_args, kernel_
         pose[n, 3, 3] = 1.0
     (t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
      flip_twin) = ik_args
-    _ik_kernel(pose, t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
-               flip_twin, q_cand, flags, reach)
+    _ik_kernel(pose, pinned, t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep,
+               case, flip_twin, q_cand, flags, reach)
     (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
      c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
     evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, sa, a, d, offset,

@@ -14,8 +14,7 @@ evaluate batches of h (N, 8). For each h:
    at h_a, as a ratio to its limit, motors and supplies); when none satisfies (2)-(6),
    the one with the least summed violation of (2)-(6); when no regular branch lies within
    the limits, the least-violating branch outside them (status ``no_ik_within_limits``);
-   or, when ``evaluate(h, branch=S)`` pins IK candidate slot S, that slot whenever the
-   pose reaches it;
+   or, when ``evaluate(h, branch=S)`` pins IK candidate slot S, that slot alone;
 5. the two-segment spline and the normalised margins of (2)-(8) (>= 0 satisfied);
 6. the objective k_T H_s + k_B d_r + k_J sum_j int jerk_j^2, in closed form.
 
@@ -348,10 +347,12 @@ class ThrowProblem:
         Args:
             h: Release vectors.
             branch: IK candidate slot to evaluate, int or (N,) (see ``ThrowEvaluation.branch``);
-                -1 or None chooses as step 4 of the module docstring does. A pinned slot
-                is used, in or out of the joint limits, whenever the pose reaches it; an
-                optimiser that pins its start's slot sees a continuous J and U instead of
-                jumps where the lowest-current choice switches branches.
+                -1 or None chooses as step 4 of the module docstring does. Only a pinned
+                slot is solved and evaluated, in or out of the joint limits; where the pose
+                does not reach it the candidate is unreachable, its reach margin that of
+                the slot's branch. An optimiser that pins its start's slot sees a
+                continuous J and U instead of jumps where the lowest-current choice
+                switches branches, at a quarter of the IK cost.
         """
         raw = self._run(h, branch)
         robot, n_sup = self.robot, self.n_supplies
