@@ -78,8 +78,12 @@ class KnowledgePlanner:
         # First each neighbour's throw moved onto the new target (same v0, frame and
         # spin: usually feasible and better), then as stored (same release point,
         # re-aimed). Only candidates inside the h box count.
-        for candidates in (translated_release(self.robot.release_centre_m, stored,
-                                              target - self.targets[index]), stored):
+        try:
+            moved = translated_release(self.robot.release_centre_m, stored,
+                                       target - self.targets[index])
+        except InputError:  # a moved release point on the centre: only with a huge max distance
+            moved = stored[:0]
+        for candidates in (moved, stored):
             inside = np.all((candidates >= self.lower) & (candidates <= self.upper), axis=1)
             if not inside.any():
                 continue

@@ -163,6 +163,7 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
     kin = np.empty(30)
     samples = np.empty((n_sup + 6, n_samples))
     current = np.empty(6 + n_sup)
+    best_current = np.empty(6 + n_sup)
     work = rnea_workspace()
     lu = np.empty((6, 6))
     perm = np.empty(6, dtype=np.int64)
@@ -246,6 +247,8 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
                     best_kappa = kappa
                     chosen[n] = s
                     best_qd[:] = qd_c
+                    if score < 1e6:  # the choice computed this branch's quick currents
+                        best_current[:] = current
         if chosen[n] < 0:
             continue
         s = chosen[n]
@@ -260,10 +263,14 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
         qd_r_out[n, :] = best_qd
         _kinematic_margins(q, best_qd, h_a, h_b, lower, upper, vel, acc, jerk, kin)
         margins[n, 0:30] = kin
-        # The paper's quick check: the state at h_a, where qdd = 0 exactly.
-        rnea_one(q, best_qd, zeros6, ca, sa, a, d, offset, mass, com, inertia, gravity, tau,
-                 work)
-        _currents(best_qd, tau, k_b, k_m, feeds, quick_current[n])
+        # The paper's quick check: the state at h_a, where qdd = 0 exactly (already
+        # computed when the branch choice compared currents).
+        if best_score < 1e6:
+            quick_current[n, :] = best_current
+        else:
+            rnea_one(q, best_qd, zeros6, ca, sa, a, d, offset, mass, com, inertia, gravity,
+                     tau, work)
+            _currents(best_qd, tau, k_b, k_m, feeds, quick_current[n])
         if not exact:
             peak_current[n, :] = quick_current[n, 0:6]
             peak_supply[n, :] = quick_current[n, 6:]
