@@ -115,9 +115,14 @@ class KnowledgePlanner:
                                       + plan.reason)
         repaired = self._repair(problem, index, distance)
         if repaired is None:
-            plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                              bounds=self.bounds, warm_starts=self.h[index],
-                              warm_branch=self.ik_candidate[index])
+            # The neighbours are good starts: a small global stage first (as warm_plan),
+            # the full cold one only if that finds nothing.
+            for options in (PlannerOptions(global_samples=500, local_starts=2), None):
+                plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
+                                  bounds=self.bounds, options=options,
+                                  warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
+                if plan.found:
+                    break
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                       "them as warm starts; " + plan.reason)
         evaluation, report, source_distance, evaluations = repaired
