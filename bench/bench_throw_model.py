@@ -3,7 +3,8 @@
 The loop does the same work per candidate with Pinocchio's Python calls: release state,
 analytic IK (throwplan's, one pose at a time), Jacobian and RNEA from Pinocchio for each
 valid branch, branch choice, margins, and for the exact check RNEA on the same sample
-grid.
+grid. Last, one optimiser step as the planner makes it: nine candidates (an iterate and
+its forward differences) on one pinned IK slot, with the quick check.
 
 Run:  python bench/bench_throw_model.py [--n 100000] [--n-baseline 300]
 """
@@ -101,6 +102,13 @@ def main() -> None:
         print(f"{check:5s} current check: {rate:10.0f} candidates/s ({1e6 / rate:.2f} us each); "
               f"loop {loop_rate:8.0f}/s; batch is {rate / loop_rate:.0f}x  "
               f"(reachable {np.mean(status != 1):.0%})")
+    quick = ThrowProblem(robot, TARGET, options=ThrowModelOptions(current_check="quick"))
+    feasible = h[np.flatnonzero(quick.evaluate(h[:20000]).status == 0)[0]]
+    slot = int(quick.evaluate(feasible).branch[0])
+    step = feasible + np.vstack([np.zeros(8), np.eye(8) * 1e-7])
+    t_step = median_seconds(lambda: [quick.objective_and_constraints(step, slot)
+                                     for _ in range(1000)], args.repeats) / 1000
+    print(f"one optimiser step (9 candidates, pinned slot, quick check): {t_step * 1e6:.1f} us")
 
 
 if __name__ == "__main__":

@@ -174,15 +174,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         plan = plan_throw(robot, np.array(args.target), weights=weights, options=options,
                           scene=scene)
     written = []
-    if args.out:
-        write_plan_json(plan, args.out)
-        written.append(args.out)
-    if args.csv:
-        write_trajectory_csv(plan, args.csv)
-        written.append(args.csv)
-    if args.ros:
-        write_joint_trajectory(plan, args.ros)
-        written.append(args.ros)
+    for path, write in ((args.out, write_plan_json), (args.csv, write_trajectory_csv),
+                        (args.ros, write_joint_trajectory)):
+        if path:
+            write(plan, path)
+            written.append(path)
     if args.plot:
         from throwplan.viz import plot_plan
 

@@ -36,6 +36,11 @@ def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
             "bounds": [bounds.lower.tolist(), bounds.upper.tolist()]}
 
 
+def bounds_of(problem: dict[str, Any]) -> ReleaseBounds:
+    """The h bounds of a :func:`problem_of` mapping."""
+    return ReleaseBounds(np.array(problem["bounds"][0]), np.array(problem["bounds"][1]))
+
+
 def grid_targets(low_m, high_m, spacing_m: float) -> np.ndarray:
     """Targets on a regular grid covering the box [low, high], array (N, 3)."""
     low, high = np.asarray(low_m, dtype=float), np.asarray(high_m, dtype=float)
@@ -174,7 +179,7 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
     if address is not None and executor != "ray":
         raise InputError(f"address = {address!r} needs executor 'ray', not {executor!r}")
     robot = robot_from_mapping(problem["robot"])
-    bounds = ReleaseBounds(np.array(problem["bounds"][0]), np.array(problem["bounds"][1]))
+    bounds = bounds_of(problem)
     unreachable = provably_unreachable(robot, targets, bounds)
     if np.all(unreachable):
         low, high = np.min(targets, axis=0), np.max(targets, axis=0)

@@ -21,12 +21,13 @@ from scipy.spatial import cKDTree
 
 from throwplan.collision import Scene, collision_model
 from throwplan.errors import InputError
+from throwplan.kb.build import bounds_of
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import _check_collisions, _local_solve
 from throwplan.plan.result import SolverStats
 from throwplan.robot import Robot, robot_from_mapping
-from throwplan.throw import ObjectiveWeights, ReleaseBounds, ThrowProblem, translated_release
+from throwplan.throw import ObjectiveWeights, ThrowProblem, translated_release
 
 REPAIR_PAD_M = 0.02
 
@@ -51,7 +52,7 @@ class KnowledgePlanner:
         self.robot = robot if robot is not None else robot_from_mapping(problem["robot"])
         self.scene = scene if scene is not None else Scene.model_validate(problem["scene"])
         self.weights = weights or ObjectiveWeights(*problem["weights"])
-        self.bounds = ReleaseBounds(np.array(problem["bounds"][0]), np.array(problem["bounds"][1]))
+        self.bounds = bounds_of(problem)
         robot = self.robot
         rows = kb.solutions(complete_only=True)
         if not rows:
@@ -60,7 +61,6 @@ class KnowledgePlanner:
         self.h = np.array([row.h for row in rows])
         self.ik_candidate = np.array([row.ik_candidate for row in rows], dtype=np.int64)
         self.tree = cKDTree(self.targets)
-        self.lower, self.upper = self.bounds.lower, self.bounds.upper
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m
         self.problem = ThrowProblem(robot, self.targets[0], weights=self.weights,
@@ -84,7 +84,8 @@ class KnowledgePlanner:
         except InputError:  # a moved release point on the centre: only with a huge max distance
             moved = stored[:0]
         for candidates in (moved, stored):
-            inside = np.all((candidates >= self.lower) & (candidates <= self.upper), axis=1)
+            inside = np.all((candidates >= self.bounds.lower)
+                            & (candidates <= self.bounds.upper), axis=1)
             if not inside.any():
                 continue
             evaluation = problem.evaluate(candidates[inside], slots[inside])
@@ -98,6 +99,13 @@ class KnowledgePlanner:
                     return evaluation.take(k), report, distance[inside][k], evaluations
         return None
 
+    def _plan_from(self, target: np.ndarray, index: np.ndarray,
+                   options: PlannerOptions | None = None) -> ThrowPlan:
+        """plan_throw with the stored solutions at index as warm starts, on their slots."""
+        return plan_throw(self.robot, target, weights=self.weights, options=options,
+                          bounds=self.bounds, warm_starts=self.h[index], scene=self.scene,
+                          warm_branch=self.ik_candidate[index])
+
     def plan(self, target_m, refine: bool = False, rate_hz: float = 1000.0) -> ThrowPlan:
         """A feasible, collision-free plan for target_m, repaired from stored solutions."""
         start = time.perf_counter()
@@ -107,9 +115,7 @@ class KnowledgePlanner:
         index = np.atleast_1d(index)
         distance = np.atleast_1d(distance)
         if distance[0] > self.max_distance_m:
-            plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                              bounds=self.bounds, warm_starts=self.h[index],
-                              warm_branch=self.ik_candidate[index])
+            plan = self._plan_from(target, index)
             return _with_reason(plan, f"outside the knowledge base's region (nearest stored "
                                       f"target {distance[0]:.3f} m away): planned cold; "
                                       + plan.reason)
@@ -117,12 +123,10 @@ class KnowledgePlanner:
         if repaired is None:
             # The neighbours are good starts: a small global stage first (as warm_plan),
             # the full cold one only if that finds nothing.
-            for options in (PlannerOptions(global_samples=500, local_starts=2), None):
-                plan = plan_throw(self.robot, target, weights=self.weights, scene=self.scene,
-                                  bounds=self.bounds, options=options,
-                                  warm_starts=self.h[index], warm_branch=self.ik_candidate[index])
-                if plan.found:
-                    break
+            plan = self._plan_from(target, index, PlannerOptions(global_samples=500,
+                                                                 local_starts=2))
+            if not plan.found:
+                plan = self._plan_from(target, index)
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                       "them as warm starts; " + plan.reason)
         evaluation, report, source_distance, evaluations = repaired

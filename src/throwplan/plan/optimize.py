@@ -9,8 +9,8 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    unit box, with gradients of J and U by forward differences computed as one batch of
    nine evaluations per iterate. Each run stays on the IK candidate slot chosen at its
    start (``ThrowProblem.evaluate(h, branch=...)``): the lowest-current choice switches
-   branches inside a run, and J and U jump there. Both stages use the paper's quick current check, which
-   is four times cheaper; the optimiser asks every constraint for a margin of
+   branches inside a run, and J and U jump there. Both stages use the paper's quick
+   current check, which is four times cheaper; the optimiser asks every constraint for a margin of
    ``safety_margin`` and the currents for ``current_safety_margin`` (above the stated
    accuracy of the sampled whole-motion maximum), so the returned plan holds with zero
    tolerance under the dense re-check.
@@ -284,7 +284,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         scene: Obstacles (default: the built-in ``floor``); used when
             ``options.check_collisions``.
         warm_branch: IK candidate slot of each warm start (M,) (-1: choose), as stored
-            with them (``ThrowPlan.branch``).
+            with them (``ThrowPlan.release.ik_candidate``).
 
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
@@ -325,12 +325,13 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         return (_check_collisions(coarse, problem, evaluation).collision_free
                 or _check_collisions(collisions, problem, evaluation).collision_free)
 
-    def consider(local: _LocalResult) -> None:
+    def consider(local: _LocalResult, evaluation: ThrowEvaluation | None = None) -> None:
         nonlocal best, best_objective
         stats["evaluations"] += local.evaluations + 1
         stats["iterations"] += local.iterations
         seen.append(local.h)
-        evaluation = problem.evaluate(local.h, local.branch)
+        if evaluation is None:
+            evaluation = problem.evaluate(local.h, local.branch)
         if not evaluation.feasible[0]:
             return
         objective = float(evaluation.objective[0])
@@ -350,11 +351,13 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             break
         starts.append(index)
         local = _local_solve(quick, samples[index], options)
-        if not problem.evaluate(local.h, local.branch).feasible[0]:
+        evaluation = problem.evaluate(local.h, local.branch)
+        if not evaluation.feasible[0]:
             stats["evaluations"] += local.evaluations + 1
             stats["iterations"] += local.iterations
             local = _local_solve(problem, local.h, options, branch=local.branch)
-        consider(local)
+            evaluation = None
+        consider(local, evaluation)
     # A warm start that is itself feasible competes too (on the slot it was stored with,
     # when known): a plan is never worse than its seed.
     for index in range(n_warm):

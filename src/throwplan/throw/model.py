@@ -28,10 +28,11 @@ velocity and acceleration limits, the only ones whose feasibility the currents c
 ``current_check="quick"`` is asked for.
 
 All of it runs in one compiled call per batch (``_kernel.run_kernel``): an optimiser's
-step of nine candidates costs about 30 us. Failed evaluations never return NaN or inf: an unreachable release pose gets the
-continuous reach margin (negative), -1 ("not evaluated") for every other margin and an
-objective raised by ``failure_penalty``; a pose reachable only outside the joint limits
-is evaluated on its least-violating branch, so its margins keep pointing back.
+step of nine candidates costs about 30 us (bench/bench_throw_model.py). Failed evaluations never return NaN or inf: an
+unreachable release pose gets the continuous reach margin (negative), -1 ("not evaluated")
+for every other margin and an objective raised by ``failure_penalty``; a pose reachable
+only outside the joint limits is evaluated on its least-violating branch, so its margins
+keep pointing back.
 """
 
 from __future__ import annotations
