@@ -1,11 +1,11 @@
 """Building a knowledge base: optimal plans over a grid or a random set of targets.
 
 Each target is a task with its own seed, registered in the file before any work starts.
-Workers (local processes, or the tasks of a Ray cluster) plan; the parent process alone writes, storing each task's rows
-and marking it done in one transaction. A build killed at any point (even SIGKILL)
-restarts where it stopped: done tasks are skipped, a task whose transaction did not
-commit is planned again with the same seed, so the rows equal those of an uninterrupted
-build.
+Workers (local processes, or the tasks of a Ray cluster) plan; the parent process alone
+writes, storing each task's rows and marking it done in one transaction. A build killed at
+any point (even SIGKILL) restarts where it stopped: done tasks are skipped, a task whose
+transaction did not commit is planned again with the same seed, so the rows equal those of
+an uninterrupted build.
 """
 
 from __future__ import annotations
@@ -104,13 +104,12 @@ def _run_ray(jobs: list[tuple], workers: int | None,
         # A bounded window of tasks in flight: the parent writes each result as it comes
         # (a kill costs at most the window's work), and the object store stays small.
         window = 2 * max(1, int(ray.cluster_resources().get("CPU", 1)))
-        pending, queue = [], iter(jobs)
-        for job in queue:
+        pending = []
+        for job in jobs:
+            if len(pending) == window:
+                ready, pending = ray.wait(pending, num_returns=1)
+                yield ray.get(ready[0])
             pending.append(plan_task.remote(job))
-            if len(pending) < window:
-                continue
-            ready, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(ready[0])
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
             yield ray.get(ready[0])

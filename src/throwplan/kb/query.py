@@ -1,14 +1,15 @@
 """Real-time planning from a knowledge base: repair the nearest stored throws.
 
-For a new target the stored throws of the nearest built targets are moved onto it
-(release point shifted by the target offset, so v0 and the release frame stay) and also
-taken as stored (re-aimed from the same release point); all of them, on the IK candidate
-slot they were optimised on, are evaluated in one batch of the whole-motion model, the
-feasible ones checked for collisions with coarsely padded boxes (still a proof, just more
-conservative), and the best one returned. That is
-the fast, feasible answer; ``refine=True`` then runs one SLSQP from it. Outside the built
-region (nearest stored target farther than ``max_distance_m``) the planner plans cold and
-says so in the plan's reason.
+For a new target the stored throws of the nearest built targets are first moved onto it
+(release point shifted by the target offset, so v0 and the release frame stay), then, only
+if none of those works, taken as stored (re-aimed from the same release point). Each set,
+on the IK candidate slots the throws were optimised on, is evaluated in one batch of the
+whole-motion model, the feasible ones are checked for collisions with coarsely padded boxes
+(still a proof, just more conservative), and the best one is returned. That is the fast,
+feasible answer; ``refine=True`` then runs one SLSQP from it. When no neighbour repairs,
+the planner plans with them as warm starts (a small global stage first). Outside the built
+region (nearest stored target farther than ``max_distance_m``) it plans cold and says so in
+the plan's reason.
 """
 
 from __future__ import annotations
