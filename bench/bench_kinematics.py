@@ -2,7 +2,8 @@
 
 Baseline in the same run: Pinocchio's forward kinematics + frame Jacobian called per
 configuration from Python (FK+J), and the same per-pose loop through throwplan's own IK
-called one pose at a time (IK; Pinocchio has no analytic IK).
+called one pose at a time (IK; Pinocchio has no analytic IK). Also the IK's vectorised
+atan2 pass against numpy's arctan2 on the same pairs.
 
 Run:  python bench/bench_kinematics.py [--n 200000] [--repeats 7]
 """
@@ -19,6 +20,7 @@ import pinocchio as pin  # noqa: E402
 from _timing import median_seconds  # noqa: E402
 
 from throwplan.kinematics import AnalyticIK, ball_pose, ball_pose_and_jacobian  # noqa: E402
+from throwplan.kinematics._atan2 import atan2_batch  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.robot.pinocchio_model import BALL_FRAME, to_pinocchio  # noqa: E402
 
@@ -52,6 +54,11 @@ def main() -> None:
         for k in range(nb):
             ik.solve(poses[k])
 
+    sines, cosines = rng.normal(size=(2, 48 * 20_000))
+    angles = np.empty_like(sines)
+    t_atan2 = median_seconds(lambda: atan2_batch(sines, cosines, angles), args.repeats)
+    t_np_atan2 = median_seconds(lambda: np.arctan2(sines, cosines, out=angles), args.repeats)
+
     t_pin = median_seconds(pinocchio_loop, max(3, args.repeats // 2))
     t_ik_loop = median_seconds(ik_loop, max(3, args.repeats // 2))
 
@@ -62,6 +69,8 @@ def main() -> None:
           f"({1e6 * t_ik / args.n:.3f} us/pose)")
     print(f"  per-pose Python loop     : {nb / t_ik_loop / 1e6:7.3f} M poses/s  "
           f"-> batch is {ik_rate / (nb / t_ik_loop):.0f}x")
+    print(f"  atan2 pass               : {1e9 * t_atan2 / sines.size:7.2f} ns/angle, "
+          f"numpy arctan2 {1e9 * t_np_atan2 / sines.size:.2f} ns/angle")
     print(f"FK + Jacobian (ball)       : {fkj_rate / 1e6:7.3f} M configs/s "
           f"({1e6 * t_fkj / args.n:.3f} us/config)")
     print(f"  Pinocchio per-config loop: {nb / t_pin / 1e6:7.3f} M configs/s "

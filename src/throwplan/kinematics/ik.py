@@ -24,6 +24,7 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import UnsupportedKinematicsError
+from throwplan.kinematics._atan2 import atan2_batch
 from throwplan.robot import Robot
 
 OUT_OF_LIMITS = np.uint8(1)
@@ -45,6 +46,8 @@ _LIMIT_TOL_RAD = 1e-12
 # the angles that the pose barely determines lose digits, so the flagged candidates
 # reproduce the pose only to about 1e-16 / distance; unflagged ones to 1e-9 or better.
 _SINGULAR_TOL = 1e-6
+
+_BLOCK_POSES = 32  # poses whose angles share one vectorised atan2 pass
 
 _CASE_A1_ZERO = 0
 _CASE_PARALLEL_12 = 1
@@ -100,47 +103,14 @@ def _mul_rx_rz(r, ca, sa, ct, st, out):
         out[i, 2] = a1 * l12 + a2 * l22
 
 
-@nb.njit(cache=True, inline="always")
-def _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out, flags_out, n, base, qb):
-    """Write one branch's joint angles, each 2*pi-shifted into its range, and their flags."""
-    for j in range(6):
-        lo = lower[j] - _LIMIT_TOL_RAD
-        span = theta[j] - offset[j] - lo
-        # atan2 angles minus an offset are within one turn of [0, 2 pi): a branch-free
-        # correction (random angles would mispredict a branch half the time).
-        span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
-        if span < 0.0 or span >= _TWO_PI:
-            span -= _TWO_PI * np.floor(span / _TWO_PI)
-        qb[j] = lo + span
-    if n_shift == 1:
-        flag = singular
-        for j in range(6):
-            if qb[j] > upper[j] + _LIMIT_TOL_RAD:
-                flag |= OUT_OF_LIMITS
-            q_out[n, base, j] = qb[j]
-        flags_out[n, base] = flag
-        return
-    for k in range(n_shift):
-        rem = k
-        flag = singular
-        for j in range(6):
-            shift = rem % nrep[j]
-            rem //= nrep[j]
-            value = qb[j] + _TWO_PI * shift
-            if value > upper[j] + _LIMIT_TOL_RAD:
-                flag |= OUT_OF_LIMITS
-                value = qb[j]
-            q_out[n, base + k, j] = value
-        flags_out[n, base + k] = flag
-
-
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case,
                flip_twin, q_out, flags_out, reach_out):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
-    # Angles come from atan2 of (sine, cosine) pairs built algebraically: one transcendental
-    # call per angle instead of acos/asin followed by cos and sin.
+    # Each joint angle is first built as a (sine, cosine) pair, algebraically; the angles of
+    # a block of poses then come from one vectorised atan2 pass, and a placement pass puts
+    # them into the joint ranges.
     n_poses = t_ball.shape[0]
     n_shift = q_out.shape[1] // 8
     ca0, sa0 = np.cos(alpha[0]), np.sin(alpha[0])
@@ -171,173 +141,220 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
     r_c = np.empty((3, 3))
     m = np.empty((3, 3))
     t = np.empty((3, 4))
-    theta = np.empty(6)
     qb = np.empty(6)
-    for n in range(n_poses):
-        # Flange pose = ball pose @ inv(T_ball).
-        tb = t_ball[n]
-        for i in range(3):
-            for j in range(4):
-                t[i, j] = (tb[i, 0] * t_ball_inv[0, j] + tb[i, 1] * t_ball_inv[1, j]
-                           + tb[i, 2] * t_ball_inv[2, j] + tb[i, 3] * t_ball_inv[3, j])
-        for k in range(q_out.shape[1]):
-            flags_out[n, k] = UNREACHABLE
-            for j in range(6):
-                q_out[n, k, j] = 0.0
-        wx = t[0, 3] - d6 * t[0, 2]
-        wy = t[1, 3] - d6 * t[1, 2]
-        wz = t[2, 3] - d6 * t[2, 2]
-        # Wrist centre in the frame before joint 1 (undo Rx(alpha0) Tx(a0)).
-        x = wx - a0
-        y = ca0 * wy + sa0 * wz
-        z = -sa0 * wy + ca0 * wz - d1
-        rr = x * x + y * y + z * z
-        rxy = np.hypot(x, y)
-        shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
-        if case == 0:
-            c3arg = (rr - coef_c) / rho
-        else:
-            c3arg = (ca1 * z - d2 - coef_c) / rho
-        reach_out[n] = 1.0 - abs(c3arg)
-        if abs(c3arg) > 1.0 + _REACH_TOL:
-            continue
-        best_reach = -np.inf
-        elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
-        c3arg = min(1.0, max(-1.0, c3arg))
-        s3arg = np.sqrt(1.0 - c3arg * c3arg)
-        pin_i3, pin_i2 = -1, -1
-        if pinned[n] >= 0:
-            group = pinned[n] // n_shift
-            pin_i3, pin_i2 = group // 4, (group // 2) % 2
-        for i3 in range(2):
-            if pin_i3 >= 0 and i3 != pin_i3:
-                continue
-            # theta3 = phi3 +/- acos(c3arg)
-            sb = s3arg if i3 == 0 else -s3arg
-            c3 = cphi3 * c3arg - sphi3 * sb
-            s3 = sphi3 * c3arg + cphi3 * sb
-            th3 = np.arctan2(s3, c3)
-            v1 = a2 + c3 * u1 - s3 * u2
-            v2 = s3 * u1 + c3 * u2
-            f1 = v1
-            f2 = ca2 * v2 - sa2 * w3
-            f3 = sa2 * v2 + ca2 * w3
-            rf = np.hypot(f1, f2)
-            if rf < 1e-12:
-                continue
-            cphi2, sphi2 = f1 / rf, f2 / rf
+    # Per block: the (sine, cosine) pair of joint j of branch g of the block's pose i at
+    # ((i * 8 + g) * 6 + j), and the branch's flags at (i * 8 + g).
+    sin_pair = np.empty(_BLOCK_POSES * 48)
+    cos_pair = np.empty(_BLOCK_POSES * 48)
+    angle = np.empty(_BLOCK_POSES * 48)
+    branch_flags = np.empty(_BLOCK_POSES * 8, dtype=np.uint8)
+    for block_start in range(0, n_poses, _BLOCK_POSES):
+        block_stop = min(block_start + _BLOCK_POSES, n_poses)
+        for k in range((block_stop - block_start) * 48):
+            sin_pair[k] = 0.0
+            cos_pair[k] = 1.0
+        for k in range((block_stop - block_start) * 8):
+            branch_flags[k] = UNREACHABLE
+        for n in range(block_start, block_stop):
+            # Flange pose = ball pose @ inv(T_ball).
+            tb = t_ball[n]
+            for i in range(3):
+                for j in range(4):
+                    t[i, j] = (tb[i, 0] * t_ball_inv[0, j] + tb[i, 1] * t_ball_inv[1, j]
+                               + tb[i, 2] * t_ball_inv[2, j] + tb[i, 3] * t_ball_inv[3, j])
+            local = (n - block_start) * 8
+            wx = t[0, 3] - d6 * t[0, 2]
+            wy = t[1, 3] - d6 * t[1, 2]
+            wz = t[2, 3] - d6 * t[2, 2]
+            # Wrist centre in the frame before joint 1 (undo Rx(alpha0) Tx(a0)).
+            x = wx - a0
+            y = ca0 * wy + sa0 * wz
+            z = -sa0 * wy + ca0 * wz - d1
+            rr = x * x + y * y + z * z
+            rxy = np.hypot(x, y)
+            shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
             if case == 0:
-                arg2 = (z - ca1 * (f3 + d2)) / (sa1 * rf)
+                c3arg = (rr - coef_c) / rho
             else:
-                norm_f = f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2)
-                arg2 = (rr - a1 * a1 - norm_f) / (2.0 * a1 * rf)
-            branch_reach = min(1.0 - abs(c3arg), 1.0 - abs(arg2))
-            if abs(arg2) > 1.0 + _REACH_TOL:
-                best_reach = max(best_reach, branch_reach)
-                reach_out[n] = best_reach
+                c3arg = (ca1 * z - d2 - coef_c) / rho
+            reach_out[n] = 1.0 - abs(c3arg)
+            if abs(c3arg) > 1.0 + _REACH_TOL:
                 continue
-            arg2 = min(1.0, max(-1.0, arg2))
-            other2 = np.sqrt(1.0 - arg2 * arg2)
-            for i2 in range(2):
-                if pin_i2 >= 0 and i2 != pin_i2:
+            best_reach = -np.inf
+            elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
+            c3arg = min(1.0, max(-1.0, c3arg))
+            s3arg = np.sqrt(1.0 - c3arg * c3arg)
+            pin_i3, pin_i2 = -1, -1
+            if pinned[n] >= 0:
+                group = pinned[n] // n_shift
+                pin_i3, pin_i2 = group // 4, (group // 2) % 2
+            for i3 in range(2):
+                if pin_i3 >= 0 and i3 != pin_i3:
                     continue
-                # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
+                # theta3 = phi3 +/- acos(c3arg)
+                sb = s3arg if i3 == 0 else -s3arg
+                c3 = cphi3 * c3arg - sphi3 * sb
+                s3 = sphi3 * c3arg + cphi3 * sb
+                v1 = a2 + c3 * u1 - s3 * u2
+                v2 = s3 * u1 + c3 * u2
+                f1 = v1
+                f2 = ca2 * v2 - sa2 * w3
+                f3 = sa2 * v2 + ca2 * w3
+                rf = np.hypot(f1, f2)
+                if rf < 1e-12:
+                    continue
+                cphi2, sphi2 = f1 / rf, f2 / rf
                 if case == 0:
-                    sbeta = arg2
-                    cbeta = other2 if i2 == 0 else -other2
+                    arg2 = (z - ca1 * (f3 + d2)) / (sa1 * rf)
                 else:
-                    cbeta = arg2
-                    sbeta = other2 if i2 == 0 else -other2
-                c2 = cbeta * cphi2 + sbeta * sphi2
-                s2 = sbeta * cphi2 - cbeta * sphi2
-                th2 = np.arctan2(s2, c2)
-                g1 = a1 + c2 * f1 - s2 * f2
-                g2 = ca1 * (s2 * f1 + c2 * f2) - sa1 * (f3 + d2)
-                # theta1 = atan2(y, x) - atan2(g2, g1)
-                if rxy < 1e-300:
-                    c1, s1 = 1.0, 0.0
-                else:
-                    c1 = x * g1 + y * g2
-                    s1 = y * g1 - x * g2
-                    norm1 = np.hypot(c1, s1)
-                    c1, s1 = c1 / norm1, s1 / norm1
-                th1 = np.arctan2(s1, c1)
-                theta[0], theta[1], theta[2] = th1, th2, th3
-                # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
-                _mul_rx_rz(identity, ca0, sa0, c1, s1, r_a)
-                _mul_rx_rz(r_a, ca1, sa1, c2, s2, r_b)
-                _mul_rx_rz(r_b, ca2, sa2, c3, s3, r_a)
-                _mul_rx_rz(r_a, ca3, sa3, 1.0, 0.0, r_b)
-                # Only column 2 and row 2 of M are needed off the wrist singularity.
-                for i in range(3):
-                    m[i, 2] = r_b[0, i] * t[0, 2] + r_b[1, i] * t[1, 2] + r_b[2, i] * t[2, 2]
-                for j in range(2):
-                    m[2, j] = r_b[0, 2] * t[0, j] + r_b[1, 2] * t[1, j] + r_b[2, 2] * t[2, j]
-                c5 = (ca4 * ca5 - m[2, 2]) / (sa4 * sa5)
-                best_reach = max(best_reach, min(branch_reach, 1.0 - abs(c5)))
-                reach_out[n] = best_reach
-                if abs(c5) > 1.0 + _REACH_TOL:
+                    norm_f = f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2)
+                    arg2 = (rr - a1 * a1 - norm_f) / (2.0 * a1 * rf)
+                branch_reach = min(1.0 - abs(c3arg), 1.0 - abs(arg2))
+                if abs(arg2) > 1.0 + _REACH_TOL:
+                    best_reach = max(best_reach, branch_reach)
+                    reach_out[n] = best_reach
                     continue
-                c5 = min(1.0, max(-1.0, c5))
-                qw = -ca4 * sa5 * c5 - sa4 * ca5
-                # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which
-                # loses half the digits next to q5 = 0).
-                s5_abs = np.sqrt(max(0.0, m[0, 2] ** 2 + m[1, 2] ** 2 - qw * qw)) / abs(sa5)
-                th4, th5, th6 = 0.0, 0.0, 0.0
-                singular = np.uint8(0)
-                for i5 in range(2):
-                    base = ((i3 * 2 + i2) * 2 + i5) * n_shift
-                    if i5 == 1 and flip_twin:
-                        # With |sin alpha_4| = |sin alpha_5| = 1 the second wrist branch is
-                        # (q4 + pi, -q5, q6 + pi): Rx(pi) Rz(t) Rx(pi) = Rz(-t).
-                        th4, th5, th6 = th4 + np.pi, -th5, th6 + np.pi
-                        theta[3], theta[4], theta[5] = th4, th5, th6
-                        _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out,
-                               flags_out, n, base, qb)
+                arg2 = min(1.0, max(-1.0, arg2))
+                other2 = np.sqrt(1.0 - arg2 * arg2)
+                for i2 in range(2):
+                    if pin_i2 >= 0 and i2 != pin_i2:
                         continue
-                    s5 = s5_abs if i5 == 0 else -s5_abs
-                    norm5 = np.sqrt(s5 * s5 + c5 * c5)
-                    th5 = np.arctan2(s5, c5)
-                    pw = sa5 * s5
-                    # Rz(th4) [pw, qw] = [M02, M12]
-                    den = pw * pw + qw * qw
-                    if den < _SINGULAR_TOL * _SINGULAR_TOL:
-                        wrist_flag = WRIST_SINGULAR
+                    # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
+                    if case == 0:
+                        sbeta = arg2
+                        cbeta = other2 if i2 == 0 else -other2
                     else:
-                        wrist_flag = np.uint8(0)
-                    if den < 1e-300:
-                        c4, s4 = 1.0, 0.0
+                        cbeta = arg2
+                        sbeta = other2 if i2 == 0 else -other2
+                    c2 = cbeta * cphi2 + sbeta * sphi2
+                    s2 = sbeta * cphi2 - cbeta * sphi2
+                    g1 = a1 + c2 * f1 - s2 * f2
+                    g2 = ca1 * (s2 * f1 + c2 * f2) - sa1 * (f3 + d2)
+                    # theta1 = atan2(y, x) - atan2(g2, g1)
+                    if rxy < 1e-300:
+                        c1, s1 = 1.0, 0.0
                     else:
-                        c4 = pw * m[0, 2] + qw * m[1, 2]
-                        s4 = pw * m[1, 2] - qw * m[0, 2]
-                        norm4 = np.sqrt(c4 * c4 + s4 * s4)
-                        if norm4 < 1e-300:
-                            c4, s4 = 1.0, 0.0
+                        c1 = x * g1 + y * g2
+                        s1 = y * g1 - x * g2
+                        norm1 = np.hypot(c1, s1)
+                        c1, s1 = c1 / norm1, s1 / norm1
+                    # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
+                    _mul_rx_rz(identity, ca0, sa0, c1, s1, r_a)
+                    _mul_rx_rz(r_a, ca1, sa1, c2, s2, r_b)
+                    _mul_rx_rz(r_b, ca2, sa2, c3, s3, r_a)
+                    _mul_rx_rz(r_a, ca3, sa3, 1.0, 0.0, r_b)
+                    # Only column 2 and row 2 of M are needed off the wrist singularity.
+                    for i in range(3):
+                        m[i, 2] = r_b[0, i] * t[0, 2] + r_b[1, i] * t[1, 2] + r_b[2, i] * t[2, 2]
+                    for j in range(2):
+                        m[2, j] = r_b[0, 2] * t[0, j] + r_b[1, 2] * t[1, j] + r_b[2, 2] * t[2, j]
+                    c5 = (ca4 * ca5 - m[2, 2]) / (sa4 * sa5)
+                    best_reach = max(best_reach, min(branch_reach, 1.0 - abs(c5)))
+                    reach_out[n] = best_reach
+                    if abs(c5) > 1.0 + _REACH_TOL:
+                        continue
+                    c5 = min(1.0, max(-1.0, c5))
+                    qw = -ca4 * sa5 * c5 - sa4 * ca5
+                    # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which
+                    # loses half the digits next to q5 = 0).
+                    s5_abs = np.sqrt(max(0.0, m[0, 2] ** 2 + m[1, 2] ** 2 - qw * qw)) / abs(sa5)
+                    c4, s4, s5, c6, s6 = 1.0, 0.0, 0.0, 1.0, 0.0
+                    singular = np.uint8(0)
+                    for i5 in range(2):
+                        if i5 == 1 and flip_twin:
+                            # With |sin alpha_4| = |sin alpha_5| = 1 the second wrist branch is
+                            # (q4 + pi, -q5, q6 + pi): Rx(pi) Rz(t) Rx(pi) = Rz(-t).
+                            c4, s4, s5, c6, s6 = -c4, -s4, -s5, -c6, -s6
                         else:
-                            c4, s4 = c4 / norm4, s4 / norm4
-                    th4 = np.arctan2(s4, c4)
-                    # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .] with p6, q6 below.
-                    p6 = sa4 * s5 / norm5
-                    q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
-                    den6 = p6 * p6 + q6 * q6
-                    if den6 > _SINGULAR_TOL * _SINGULAR_TOL:
-                        th6 = np.arctan2(q6 * m[2, 0] - p6 * m[2, 1], p6 * m[2, 0] + q6 * m[2, 1])
-                    else:
-                        # At the singularity q6 follows from the residual rotation, which
-                        # keeps FK exact whatever q4 was picked.
-                        for i in range(2):
-                            m[i, 0] = r_b[0, i] * t[0, 0] + r_b[1, i] * t[1, 0] + r_b[2, i] * t[2, 0]
-                        _mul_rx_rz(identity, 1.0, 0.0, c4, s4, r_a)
-                        _mul_rx_rz(r_a, ca4, sa4, c5 / norm5, s5 / norm5, r_c)
-                        _mul_rx_rz(r_c, ca5, sa5, 1.0, 0.0, r_a)
-                        n00 = r_a[0, 0] * m[0, 0] + r_a[1, 0] * m[1, 0] + r_a[2, 0] * m[2, 0]
-                        n10 = r_a[0, 1] * m[0, 0] + r_a[1, 1] * m[1, 0] + r_a[2, 1] * m[2, 0]
-                        th6 = np.arctan2(n10, n00)
-                    theta[3], theta[4], theta[5] = th4, th5, th6
-                    singular = shoulder_flag | elbow_flag | wrist_flag
-                    _place(theta, offset, lower, upper, nrep, n_shift, singular, q_out,
-                           flags_out, n, base, qb)
-
+                            s5 = s5_abs if i5 == 0 else -s5_abs
+                            norm5 = np.sqrt(s5 * s5 + c5 * c5)
+                            pw = sa5 * s5
+                            # Rz(th4) [pw, qw] = [M02, M12]
+                            den = pw * pw + qw * qw
+                            if den < _SINGULAR_TOL * _SINGULAR_TOL:
+                                wrist_flag = WRIST_SINGULAR
+                            else:
+                                wrist_flag = np.uint8(0)
+                            if den < 1e-300:
+                                c4, s4 = 1.0, 0.0
+                            else:
+                                c4 = pw * m[0, 2] + qw * m[1, 2]
+                                s4 = pw * m[1, 2] - qw * m[0, 2]
+                                norm4 = np.sqrt(c4 * c4 + s4 * s4)
+                                if norm4 < 1e-300:
+                                    c4, s4 = 1.0, 0.0
+                                else:
+                                    c4, s4 = c4 / norm4, s4 / norm4
+                            # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .], p6 and q6 below.
+                            p6 = sa4 * s5 / norm5
+                            q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
+                            den6 = p6 * p6 + q6 * q6
+                            if den6 > _SINGULAR_TOL * _SINGULAR_TOL:
+                                s6 = q6 * m[2, 0] - p6 * m[2, 1]
+                                c6 = p6 * m[2, 0] + q6 * m[2, 1]
+                            else:
+                                # At the singularity q6 follows from the residual rotation,
+                                # which keeps FK exact whatever q4 was picked.
+                                for i in range(2):
+                                    m[i, 0] = (r_b[0, i] * t[0, 0] + r_b[1, i] * t[1, 0]
+                                               + r_b[2, i] * t[2, 0])
+                                _mul_rx_rz(identity, 1.0, 0.0, c4, s4, r_a)
+                                _mul_rx_rz(r_a, ca4, sa4, c5 / norm5, s5 / norm5, r_c)
+                                _mul_rx_rz(r_c, ca5, sa5, 1.0, 0.0, r_a)
+                                c6 = r_a[0, 0] * m[0, 0] + r_a[1, 0] * m[1, 0] + r_a[2, 0] * m[2, 0]
+                                s6 = r_a[0, 1] * m[0, 0] + r_a[1, 1] * m[1, 0] + r_a[2, 1] * m[2, 0]
+                            singular = shoulder_flag | elbow_flag | wrist_flag
+                        group = local + (i3 * 2 + i2) * 2 + i5
+                        branch_flags[group] = singular
+                        k = group * 6
+                        sin_pair[k], sin_pair[k + 1], sin_pair[k + 2] = s1, s2, s3
+                        cos_pair[k], cos_pair[k + 1], cos_pair[k + 2] = c1, c2, c3
+                        sin_pair[k + 3], sin_pair[k + 4], sin_pair[k + 5] = s4, s5, s6
+                        cos_pair[k + 3], cos_pair[k + 4], cos_pair[k + 5] = c4, c5, c6
+        n_block = block_stop - block_start
+        atan2_batch(sin_pair[:n_block * 48], cos_pair[:n_block * 48], angle)
+        for i in range(n_block):
+            n = block_start + i
+            for g in range(8):
+                group = i * 8 + g
+                base = g * n_shift
+                if branch_flags[group] & UNREACHABLE:
+                    for k in range(base, base + n_shift):
+                        flags_out[n, k] = UNREACHABLE
+                        for j in range(6):
+                            q_out[n, k, j] = 0.0
+                    continue
+                # Each angle minus its offset, into [lower, lower + 2 pi).
+                for j in range(6):
+                    lo = lower[j] - _LIMIT_TOL_RAD
+                    span = angle[group * 6 + j] - offset[j] - lo
+                    # atan2 angles minus an offset are within one turn of [0, 2 pi): a
+                    # branch-free correction (random angles would mispredict a branch).
+                    span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
+                    if span < 0.0 or span >= _TWO_PI:
+                        span -= _TWO_PI * np.floor(span / _TWO_PI)
+                    qb[j] = lo + span
+                if n_shift == 1:
+                    flag = branch_flags[group]
+                    for j in range(6):
+                        if qb[j] > upper[j] + _LIMIT_TOL_RAD:
+                            flag |= OUT_OF_LIMITS
+                        q_out[n, base, j] = qb[j]
+                    flags_out[n, base] = flag
+                    continue
+                # Every combination of 2 pi shifts that keeps each joint inside its range.
+                for k in range(n_shift):
+                    rem = k
+                    flag = branch_flags[group]
+                    for j in range(6):
+                        shift = rem % nrep[j]
+                        rem //= nrep[j]
+                        value = qb[j] + _TWO_PI * shift
+                        if value > upper[j] + _LIMIT_TOL_RAD:
+                            flag |= OUT_OF_LIMITS
+                            value = qb[j]
+                        q_out[n, base + k, j] = value
+                    flags_out[n, base + k] = flag
 
 class AnalyticIK:
     """Pieper inverse kinematics of one robot; construct once, solve many batches.
