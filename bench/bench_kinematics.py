@@ -20,7 +20,7 @@ import pinocchio as pin  # noqa: E402
 from _timing import median_seconds  # noqa: E402
 
 from throwplan.kinematics import AnalyticIK, ball_pose, ball_pose_and_jacobian  # noqa: E402
-from throwplan.kinematics._atan2 import atan2_batch  # noqa: E402
+from throwplan.kinematics._vecmath import atan2_batch  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.robot.pinocchio_model import BALL_FRAME, to_pinocchio  # noqa: E402
 

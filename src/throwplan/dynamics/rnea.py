@@ -12,6 +12,7 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import InputError
+from throwplan.kinematics._vecmath import sincos_select
 from throwplan.kinematics.mdh import mdh_arrays
 from throwplan.robot import Robot
 
@@ -21,8 +22,8 @@ GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 
 @nb.njit(cache=True)
 def rnea_workspace():
-    """Scratch memory for :func:`rnea_one`, allocated once per batch."""
-    return np.empty((6, 3, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 3)), np.empty((3, 3))
+    """Scratch memory for :func:`rnea_one` and :func:`rnea_trig`, allocated once per batch."""
+    return np.empty((6, 3)), np.empty((6, 3)), np.empty(6), np.empty(6)
 
 
 @nb.njit(cache=True, inline="always")
@@ -32,85 +33,91 @@ def rnea_one(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia,
 
     ``work`` comes from :func:`rnea_workspace`; the hot loops call this millions of times.
     """
-    rot, pos, force, moment, vectors = work  # R_{i-1,i}; origin of frame i in frame i-1
+    cos_theta, sin_theta = work[2], work[3]
     for i in range(6):
-        ct, st = np.cos(q[i] + offset[i]), np.sin(q[i] + offset[i])
+        sin_theta[i], cos_theta[i] = sincos_select(q[i] + offset[i])
+    rnea_trig(cos_theta, sin_theta, qd, qdd, 0, cos_alpha, sin_alpha, a, d, mass, com, inertia,
+              gravity, tau, work)
+
+
+@nb.njit(cache=True, inline="always")
+def rnea_trig(cos_theta, sin_theta, qd, qdd, start, cos_alpha, sin_alpha, a, d, mass, com,
+              inertia, gravity, tau, work):
+    """:func:`rnea_one` for the state at ``start`` of flat per-joint arrays: joint i's angle
+    theta_i = q_i + offset_i given by cos_theta[start + i] and sin_theta[start + i], its
+    rate and acceleration by qd[start + i] and qdd[start + i]. For callers that compute
+    the trigonometry of many states in one vectorised pass."""
+    force, moment = work[0], work[1]
+    # Frame i-1's angular velocity w, angular acceleration wd and linear acceleration vd,
+    # in frame i-1; scalars so that they stay in registers.
+    w0, w1, w2 = 0.0, 0.0, 0.0
+    wd0, wd1, wd2 = 0.0, 0.0, 0.0
+    vd0, vd1, vd2 = -gravity[0], -gravity[1], -gravity[2]
+    for i in range(6):
+        # R = R_{i-1,i} = Rx(alpha) Rz(theta); p = origin of frame i in frame i-1.
+        ct, st = cos_theta[start + i], sin_theta[start + i]
         ca, sa = cos_alpha[i], sin_alpha[i]
-        rot[i, 0, 0], rot[i, 0, 1], rot[i, 0, 2] = ct, -st, 0.0
-        rot[i, 1, 0], rot[i, 1, 1], rot[i, 1, 2] = st * ca, ct * ca, -sa
-        rot[i, 2, 0], rot[i, 2, 1], rot[i, 2, 2] = st * sa, ct * sa, ca
-        pos[i, 0], pos[i, 1], pos[i, 2] = a[i], -sa * d[i], ca * d[i]
-    w, wd, vd = vectors[0], vectors[1], vectors[2]
-    for i in range(3):
-        w[i] = 0.0
-        wd[i] = 0.0
-        vd[i] = -gravity[i]
-    for i in range(6):
-        r = rot[i]
-        p = pos[i]
-        # Quantities of frame i-1 seen from frame i: R^T x.
+        p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
         # v̇_i = R^T (ω̇ × p + ω × (ω × p) + v̇)
-        wxp0 = w[1] * p[2] - w[2] * p[1]
-        wxp1 = w[2] * p[0] - w[0] * p[2]
-        wxp2 = w[0] * p[1] - w[1] * p[0]
-        t0 = wd[1] * p[2] - wd[2] * p[1] + (w[1] * wxp2 - w[2] * wxp1) + vd[0]
-        t1 = wd[2] * p[0] - wd[0] * p[2] + (w[2] * wxp0 - w[0] * wxp2) + vd[1]
-        t2 = wd[0] * p[1] - wd[1] * p[0] + (w[0] * wxp1 - w[1] * wxp0) + vd[2]
-        vd0 = r[0, 0] * t0 + r[1, 0] * t1 + r[2, 0] * t2
-        vd1 = r[0, 1] * t0 + r[1, 1] * t1 + r[2, 1] * t2
-        vd2 = r[0, 2] * t0 + r[1, 2] * t1 + r[2, 2] * t2
-        rw0 = r[0, 0] * w[0] + r[1, 0] * w[1] + r[2, 0] * w[2]
-        rw1 = r[0, 1] * w[0] + r[1, 1] * w[1] + r[2, 1] * w[2]
-        rw2 = r[0, 2] * w[0] + r[1, 2] * w[1] + r[2, 2] * w[2]
-        rwd0 = r[0, 0] * wd[0] + r[1, 0] * wd[1] + r[2, 0] * wd[2]
-        rwd1 = r[0, 1] * wd[0] + r[1, 1] * wd[1] + r[2, 1] * wd[2]
-        rwd2 = r[0, 2] * wd[0] + r[1, 2] * wd[1] + r[2, 2] * wd[2]
+        wxp0 = w1 * p2 - w2 * p1
+        wxp1 = w2 * p0 - w0 * p2
+        wxp2 = w0 * p1 - w1 * p0
+        t0 = wd1 * p2 - wd2 * p1 + (w1 * wxp2 - w2 * wxp1) + vd0
+        t1 = wd2 * p0 - wd0 * p2 + (w2 * wxp0 - w0 * wxp2) + vd1
+        t2 = wd0 * p1 - wd1 * p0 + (w0 * wxp1 - w1 * wxp0) + vd2
+        # R^T x = [ct x0 + st (ca x1 + sa x2), -st x0 + ct (ca x1 + sa x2), ca x2 - sa x1]
+        u = ca * t1 + sa * t2
+        vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
+        u = ca * w1 + sa * w2
+        rw0, rw1, rw2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
+        u = ca * wd1 + sa * wd2
+        rwd0, rwd1, rwd2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
         # ω_i = R^T ω + qd z;  ω̇_i = R^T ω̇ + (R^T ω) × qd z + qdd z
-        w[0], w[1], w[2] = rw0, rw1, rw2 + qd[i]
-        wd[0] = rwd0 + rw1 * qd[i]
-        wd[1] = rwd1 - rw0 * qd[i]
-        wd[2] = rwd2 + qdd[i]
-        vd[0], vd[1], vd[2] = vd0, vd1, vd2
-        c = com[i]
-        wxc0 = w[1] * c[2] - w[2] * c[1]
-        wxc1 = w[2] * c[0] - w[0] * c[2]
-        wxc2 = w[0] * c[1] - w[1] * c[0]
-        ac0 = wd[1] * c[2] - wd[2] * c[1] + (w[1] * wxc2 - w[2] * wxc1) + vd[0]
-        ac1 = wd[2] * c[0] - wd[0] * c[2] + (w[2] * wxc0 - w[0] * wxc2) + vd[1]
-        ac2 = wd[0] * c[1] - wd[1] * c[0] + (w[0] * wxc1 - w[1] * wxc0) + vd[2]
+        rate = qd[start + i]
+        w0, w1, w2 = rw0, rw1, rw2 + rate
+        wd0, wd1, wd2 = rwd0 + rw1 * rate, rwd1 - rw0 * rate, rwd2 + qdd[start + i]
+        c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
+        wxc0 = w1 * c2 - w2 * c1
+        wxc1 = w2 * c0 - w0 * c2
+        wxc2 = w0 * c1 - w1 * c0
         m = mass[i]
-        force[i, 0], force[i, 1], force[i, 2] = m * ac0, m * ac1, m * ac2
-        inn = inertia[i]
-        iw0 = inn[0, 0] * w[0] + inn[0, 1] * w[1] + inn[0, 2] * w[2]
-        iw1 = inn[1, 0] * w[0] + inn[1, 1] * w[1] + inn[1, 2] * w[2]
-        iw2 = inn[2, 0] * w[0] + inn[2, 1] * w[1] + inn[2, 2] * w[2]
-        moment[i, 0] = inn[0, 0] * wd[0] + inn[0, 1] * wd[1] + inn[0, 2] * wd[2] + (w[1] * iw2 - w[2] * iw1)
-        moment[i, 1] = inn[1, 0] * wd[0] + inn[1, 1] * wd[1] + inn[1, 2] * wd[2] + (w[2] * iw0 - w[0] * iw2)
-        moment[i, 2] = inn[2, 0] * wd[0] + inn[2, 1] * wd[1] + inn[2, 2] * wd[2] + (w[0] * iw1 - w[1] * iw0)
+        force[i, 0] = m * (wd1 * c2 - wd2 * c1 + (w1 * wxc2 - w2 * wxc1) + vd0)
+        force[i, 1] = m * (wd2 * c0 - wd0 * c2 + (w2 * wxc0 - w0 * wxc2) + vd1)
+        force[i, 2] = m * (wd0 * c1 - wd1 * c0 + (w0 * wxc1 - w1 * wxc0) + vd2)
+        i00, i01, i02 = inertia[i, 0, 0], inertia[i, 0, 1], inertia[i, 0, 2]
+        i10, i11, i12 = inertia[i, 1, 0], inertia[i, 1, 1], inertia[i, 1, 2]
+        i20, i21, i22 = inertia[i, 2, 0], inertia[i, 2, 1], inertia[i, 2, 2]
+        iw0 = i00 * w0 + i01 * w1 + i02 * w2
+        iw1 = i10 * w0 + i11 * w1 + i12 * w2
+        iw2 = i20 * w0 + i21 * w1 + i22 * w2
+        moment[i, 0] = i00 * wd0 + i01 * wd1 + i02 * wd2 + (w1 * iw2 - w2 * iw1)
+        moment[i, 1] = i10 * wd0 + i11 * wd1 + i12 * wd2 + (w2 * iw0 - w0 * iw2)
+        moment[i, 2] = i20 * wd0 + i21 * wd1 + i22 * wd2 + (w0 * iw1 - w1 * iw0)
     f0, f1, f2 = 0.0, 0.0, 0.0  # f_{i+1} expressed in frame i
     n0, n1, n2 = 0.0, 0.0, 0.0
     for i in range(5, -1, -1):
-        c = com[i]
         fi0, fi1, fi2 = force[i, 0], force[i, 1], force[i, 2]
         if i < 5:
-            r = rot[i + 1]
-            p = pos[i + 1]
-            rf0 = r[0, 0] * f0 + r[0, 1] * f1 + r[0, 2] * f2
-            rf1 = r[1, 0] * f0 + r[1, 1] * f1 + r[1, 2] * f2
-            rf2 = r[2, 0] * f0 + r[2, 1] * f1 + r[2, 2] * f2
-            rn0 = r[0, 0] * n0 + r[0, 1] * n1 + r[0, 2] * n2
-            rn1 = r[1, 0] * n0 + r[1, 1] * n1 + r[1, 2] * n2
-            rn2 = r[2, 0] * n0 + r[2, 1] * n1 + r[2, 2] * n2
-            pf0 = p[1] * rf2 - p[2] * rf1
-            pf1 = p[2] * rf0 - p[0] * rf2
-            pf2 = p[0] * rf1 - p[1] * rf0
+            # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u + (-sa) x2, sa u + ca x2],
+            # u = st x0 + ct x1; p = origin of frame i+1 in frame i.
+            ct, st = cos_theta[start + i + 1], sin_theta[start + i + 1]
+            ca, sa = cos_alpha[i + 1], sin_alpha[i + 1]
+            p0, p1, p2 = a[i + 1], -sa * d[i + 1], ca * d[i + 1]
+            u = st * f0 + ct * f1
+            rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
+            u = st * n0 + ct * n1
+            rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
+            pf0 = p1 * rf2 - p2 * rf1
+            pf1 = p2 * rf0 - p0 * rf2
+            pf2 = p0 * rf1 - p1 * rf0
         else:
             rf0 = rf1 = rf2 = 0.0
             rn0 = rn1 = rn2 = 0.0
             pf0 = pf1 = pf2 = 0.0
-        n0 = moment[i, 0] + rn0 + (c[1] * fi2 - c[2] * fi1) + pf0
-        n1 = moment[i, 1] + rn1 + (c[2] * fi0 - c[0] * fi2) + pf1
-        n2 = moment[i, 2] + rn2 + (c[0] * fi1 - c[1] * fi0) + pf2
+        c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
+        n0 = moment[i, 0] + rn0 + (c1 * fi2 - c2 * fi1) + pf0
+        n1 = moment[i, 1] + rn1 + (c2 * fi0 - c0 * fi2) + pf1
+        n2 = moment[i, 2] + rn2 + (c0 * fi1 - c1 * fi0) + pf2
         f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
         tau[i] = n2
 

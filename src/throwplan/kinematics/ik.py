@@ -24,7 +24,7 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import UnsupportedKinematicsError
-from throwplan.kinematics._atan2 import atan2_batch
+from throwplan.kinematics._vecmath import atan2_batch
 from throwplan.robot import Robot
 
 OUT_OF_LIMITS = np.uint8(1)

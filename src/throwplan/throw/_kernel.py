@@ -11,7 +11,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from throwplan.dynamics.rnea import rnea_one, rnea_workspace
+from throwplan.dynamics.rnea import rnea_one, rnea_trig, rnea_workspace
+from throwplan.kinematics._vecmath import sincos_batch
 from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel
 from throwplan.kinematics.jacobian import _jacobian_from_frames
 from throwplan.kinematics.mdh import _chain_frames
@@ -109,10 +110,11 @@ def _kinematic_margins(q_r, qd_r, h_a, h_b, lower, upper, vel, acc, jerk, out):
 
 
 @nb.njit(cache=True, inline="always")
-def _currents(qd, tau, k_b, k_m, feeds, out):
-    """Eq. (9) per motor into out[0:6], and each supply's sum into out[6:6 + n]."""
+def _currents(qd, start, tau, k_b, k_m, feeds, out):
+    """Eq. (9) per motor into out[0:6], and each supply's sum into out[6:6 + n]; the
+    rates are qd[start:start + 6]."""
     for j in range(6):
-        out[j] = k_b[j] * abs(qd[j]) + k_m[j] * abs(tau[j])
+        out[j] = k_b[j] * abs(qd[start + j]) + k_m[j] * abs(tau[j])
     for k in range(feeds.shape[0]):
         total = 0.0
         for j in range(6):
@@ -168,9 +170,13 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
     lu = np.empty((6, 6))
     perm = np.empty(6, dtype=np.int64)
     y = np.empty(6)
-    qs = np.empty(6)
-    qds = np.empty(6)
-    qdds = np.empty(6)
+    # Whole-motion samples: per sample, the joint angles theta = q + offset, rates and
+    # accelerations (6 each), flat.
+    qs = np.empty(12 * n_samples)
+    qds = np.empty(12 * n_samples)
+    qdds = np.empty(12 * n_samples)
+    sin_s = np.empty(12 * n_samples)
+    cos_s = np.empty(12 * n_samples)
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s
@@ -236,7 +242,7 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
                         # branches that satisfy (2)-(6).
                         rnea_one(q, qd_c, zeros6, ca, sa, a, d, offset, mass, com, inertia,
                                  gravity, tau, work)
-                        _currents(qd_c, tau, k_b, k_m, feeds, current)
+                        _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
                         score = 0.0
                         for j in range(6):
                             score = max(score, current[j] / c_max[j])
@@ -270,25 +276,35 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
         else:
             rnea_one(q, best_qd, zeros6, ca, sa, a, d, offset, mass, com, inertia, gravity,
                      tau, work)
-            _currents(best_qd, tau, k_b, k_m, feeds, quick_current[n])
+            _currents(best_qd, 0, tau, k_b, k_m, feeds, quick_current[n])
         if not exact:
             peak_current[n, :] = quick_current[n, 0:6]
             peak_supply[n, :] = quick_current[n, 6:]
         else:
+            # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
+            # with the next n_samples. First every sample's state, then the sines and
+            # cosines of all their joint angles in one vectorised pass, then RNEA.
             for segment in range(2):
                 for i in range(n_samples):
-                    # Segment a covers [0, h_a], b covers [h_a, H_s]. They meet at h_a, where
-                    # the state is the release state with qdd = 0: the quick check's.
+                    frac = i / (n_samples - 1)
+                    t = h_a * frac if segment == 0 else h_a + h_b * frac
+                    base = (segment * n_samples + i) * 6
+                    for j in range(6):
+                        qs[base + j], qds[base + j], qdds[base + j], _ = spline_state(
+                            t, q[j], best_qd[j], h_a, h_b)
+                        qs[base + j] += offset[j]
+            sincos_batch(qs, sin_s, cos_s)
+            for segment in range(2):
+                for i in range(n_samples):
+                    # The segments meet at h_a, where the state is the release state with
+                    # qdd = 0: the quick check's.
                     if (segment == 0 and i == n_samples - 1) or (segment == 1 and i == 0):
                         samples[:, i] = quick_current[n]
                         continue
-                    frac = i / (n_samples - 1)
-                    t = h_a * frac if segment == 0 else h_a + h_b * frac
-                    for j in range(6):
-                        qs[j], qds[j], qdds[j], _ = spline_state(t, q[j], best_qd[j], h_a, h_b)
-                    rnea_one(qs, qds, qdds, ca, sa, a, d, offset, mass, com, inertia, gravity,
-                             tau, work)
-                    _currents(qds, tau, k_b, k_m, feeds, current)
+                    base = (segment * n_samples + i) * 6
+                    rnea_trig(cos_s, sin_s, qds, qdds, base, ca, sa, a, d, mass, com, inertia,
+                              gravity, tau, work)
+                    _currents(qds, base, tau, k_b, k_m, feeds, current)
                     samples[:, i] = current
                 for j in range(6):
                     peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))

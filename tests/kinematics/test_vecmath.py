@@ -1,9 +1,10 @@
-"""The vectorisable atan2 against numpy's (libm's) at 10^6 random pairs and the edge cases."""
+"""The vectorisable atan2 and sincos against numpy (libm) at 10^6 random arguments and the
+edge cases."""
 
 import numpy as np
 import pytest
 
-from throwplan.kinematics._atan2 import atan2_batch
+from throwplan.kinematics._vecmath import atan2_batch, sincos_batch
 
 MAX_ULP = 4.0
 
@@ -38,3 +39,23 @@ def test_axes_signed_zeros_and_fold_points(y, x):
     ulp, out, ref = _ulp_error(np.array([y]), np.array([x]))
     assert np.signbit(out[0]) == np.signbit(ref[0])
     assert out[0] == ref[0] or ulp[0] <= MAX_ULP
+
+
+def test_sincos_within_2e16_of_numpy_at_a_million_angles():
+    rng = np.random.default_rng(41)
+    # Joint-angle magnitudes, a wide range, and points next to multiples of pi/4 (the
+    # quadrant and polynomial-interval edges).
+    edges = np.pi / 4 * rng.integers(-400, 400, size=300_000)
+    x = np.concatenate([rng.uniform(-10, 10, 400_000), rng.uniform(-100, 100, 300_000),
+                        edges + 1e-12 * rng.normal(size=edges.size)])
+    sin_x, cos_x = np.empty_like(x), np.empty_like(x)
+    sincos_batch(x, sin_x, cos_x)
+    assert np.abs(sin_x - np.sin(x)).max() <= 2.3e-16
+    assert np.abs(cos_x - np.cos(x)).max() <= 2.3e-16
+
+
+@pytest.mark.parametrize("x", [0.0, -0.0, np.pi / 2, -np.pi / 2, np.pi, 3 * np.pi / 4, 1e-300])
+def test_sincos_special_angles(x):
+    sin_x, cos_x = np.empty(1), np.empty(1)
+    sincos_batch(np.array([x]), sin_x, cos_x)
+    assert abs(sin_x[0] - np.sin(x)) <= 2.3e-16 and abs(cos_x[0] - np.cos(x)) <= 2.3e-16
