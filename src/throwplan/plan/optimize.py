@@ -7,8 +7,9 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    rank them (feasible by objective, the rest by summed violation).
 2. **Local stage**: SLSQP from the ``local_starts`` best-ranked samples, on h scaled to the
    unit box, with gradients of J and U by forward differences computed as one batch of
-   nine evaluations per iterate. Each run stays on the IK candidate slot chosen at its
-   start (``ThrowProblem.evaluate(h, branch=...)``): the lowest-current choice switches
+   eight evaluations per iterate (a point the line search rejects costs one). Each run
+   stays on the IK candidate slot chosen at its start
+   (``ThrowProblem.evaluate(h, branch=...)``): the lowest-current choice switches
    branches inside a run, and J and U jump there. Both stages use the paper's quick
    current check, which is four times cheaper; the optimiser asks every constraint for a margin of
    ``safety_margin`` and the currents for ``current_safety_margin`` (above the stated
@@ -20,8 +21,8 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    ball collides is discarded and the next-ranked start tried, as the paper does; when
    every optimum collides, SLSQP restarts from the best one with the throw's clearance as
    an extra constraint. The best feasible, collision-free result wins; if its run stopped
-   early, one more run from it either certifies it (status "optimal", a KKT point) or
-   leaves it "feasible".
+   early, one more run from it (quick model, then the whole-motion check) either
+   certifies it (status "optimal", a KKT point) or leaves it "feasible".
 
 SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: from
 the same starts it reaches lower objectives (median 25.7 against 29.0 on ten targets) with
@@ -137,6 +138,9 @@ class _ScaledProblem:
     """J and U on the unit box, on one IK candidate slot, with batched finite-difference
     gradients (forward, backward on the upper face of the box) and a cache.
 
+    A point the line search tries costs one evaluation; only a point whose derivatives
+    SLSQP asks for costs the eight more of its differences.
+
     With a collision model, U gains one column: the throw's minimum clearance over
     CLEARANCE_SCALE_M (-1 where the release state cannot be evaluated).
     """
@@ -159,8 +163,8 @@ class _ScaledProblem:
         self.required = required
         self.reach_column = 37 + n_sup
         self.evaluations = 0
-        self._key = None
-        self._value = None
+        self._point_key = self._derivative_key = None
+        self._point_value = self._derivative_value = None
 
     def h_of(self, x: np.ndarray) -> np.ndarray:
         return self.lower + np.clip(x, 0.0, 1.0) * self.scale
@@ -180,36 +184,47 @@ class _ScaledProblem:
         self.evaluations += len(points)
         return f, c - self.required
 
-    def _evaluate(self, x: np.ndarray):
+    def _point(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """J and U - required at x alone: what SLSQP's line search asks for."""
         key = x.tobytes()
-        if key != self._key:
+        if key != self._point_key:
+            f, c = self._values(np.clip(x, 0.0, 1.0)[None])
+            self._point_key = key
+            self._point_value = (f[0], c[0])
+        return self._point_value
+
+    def _derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Forward differences of J (8,) and U (G, 8) at x, as one batch of eight points."""
+        key = x.tobytes()
+        if key != self._derivative_key:
+            f0, c0 = self._point(x)
             x = np.clip(x, 0.0, 1.0)
             # On the upper face a forward step would be clipped away (a zero derivative).
             step = np.where(x + self.step <= 1.0, self.step, -self.step)
-            f, c = self._values(np.vstack([x, x + np.diag(step)]))
+            f, c = self._values(x + np.diag(step))
             # A step across the edge of the reachable set lands on the "not evaluated"
             # values, a jump of order 1 that no derivative has: difference the other way.
             reach = self.reach_column
-            across = np.flatnonzero((c[1:, reach] < -self.required[reach])
-                                    & (c[0, reach] >= -self.required[reach]))
-            if across.size:
-                step[across] = -step[across]
-                f[1 + across], c[1 + across] = self._values(x + np.diag(step)[across])
-            self._key = key
-            self._value = (f[0], (f[1:] - f[0]) / step, c[0], ((c[1:] - c[0]).T / step))
-        return self._value
+            if c0[reach] >= -self.required[reach]:
+                across = np.flatnonzero(c[:, reach] < -self.required[reach])
+                if across.size:
+                    step[across] = -step[across]
+                    f[across], c[across] = self._values(x + np.diag(step)[across])
+            self._derivative_key = key
+            self._derivative_value = ((f - f0) / step, ((c - c0).T / step))
+        return self._derivative_value
 
     def objective(self, x):
-        return self._evaluate(x)[0]
+        return self._point(x)[0]
 
     def gradient(self, x):
-        return self._evaluate(x)[1]
+        return self._derivatives(x)[0]
 
     def constraints(self, x):
-        return self._evaluate(x)[2]
+        return self._point(x)[1]
 
     def constraint_jacobian(self, x):
-        return self._evaluate(x)[3]
+        return self._derivatives(x)[1]
 
 
 def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
@@ -371,9 +386,12 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
                               branch=worst.branch))
     if best is not None and not best.converged:
         # The best throw came from a run that stopped early (iteration limit, or a line
-        # search at a kink of the reach or conditioning boundary): one more run from it, on
-        # the whole-motion model, either certifies it as a KKT point or improves it.
-        polish = _local_solve(problem, best.h, options, branch=best.branch)
+        # search at a kink of the reach or conditioning boundary): one more run from it
+        # either certifies it as a KKT point or improves it. It runs on the quick model,
+        # as the local stage does: the sampled whole-motion peak has kinks where its
+        # maximising sample changes, on which SLSQP rarely converges; the whole-motion
+        # check then decides.
+        polish = _local_solve(quick, best.h, options, branch=best.branch)
         stats["evaluations"] += polish.evaluations
         stats["iterations"] += polish.iterations
         evaluation = problem.evaluate(polish.h, polish.branch)
