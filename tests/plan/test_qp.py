@@ -4,7 +4,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from throwplan.plan.qp import QP_INFEASIBLE, QP_OPTIMAL, solve_qp
+from throwplan.plan.qp import QP_INFEASIBLE, QP_OPTIMAL, QP_SINGULAR, solve_qp
 
 
 def _random_qp(rng, n, m):
@@ -67,3 +67,10 @@ def test_duplicated_and_dependent_constraints(seed):
     _, x_ref, _ = _solve(g, a, c, b)
     assert np.allclose(x, x_ref, atol=1e-7)
     assert np.all(c2 @ x - b2 >= -1e-9 * (1 + np.abs(b2)))
+
+
+def test_indefinite_or_nonfinite_hessian_is_reported():
+    c, b = np.eye(2), np.zeros(2)
+    for g in (np.diag([1.0, -1.0]), np.array([[1.0, np.nan], [np.nan, 1.0]])):
+        status, _, _ = _solve(g, np.zeros(2), c, b)
+        assert status == QP_SINGULAR

@@ -49,6 +49,7 @@ from throwplan.plan.result import (
     constraint_names_below,
     margins_of,
 )
+from throwplan.plan.sqp import solve_sqp
 from throwplan.robot import Robot
 from throwplan.throw import (
     H_NAMES,
@@ -229,11 +230,26 @@ class _ScaledProblem:
 
 def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
                  collisions: CollisionModel | None = None, branch: int | None = None) -> _LocalResult:
-    """SLSQP from h0 on one IK candidate slot: ``branch``, or the one chosen at h0."""
+    """SQP from h0 on one IK candidate slot: ``branch``, or the one chosen at h0.
+
+    The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
+    converging, and for the clearance-constrained problem (the collision model is Python),
+    SciPy's SLSQP takes over from its last iterate.
+    """
     if branch is None:
         branch = int(problem.evaluate(h0).branch[0])
     scaled = _ScaledProblem(problem, options, collisions, branch)
     x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
+    iterations = evaluations = 0
+    if collisions is None:
+        with single_threaded_blas():
+            compiled = solve_sqp(problem, x0, scaled.required, branch,
+                                 options.finite_difference_step, options.max_iterations,
+                                 options.tolerance)
+        if compiled.converged:
+            return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
+                                compiled.evaluations, branch)
+        x0, iterations, evaluations = compiled.x, compiled.iterations, compiled.evaluations
     with single_threaded_blas():
         result = minimize(
             scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
@@ -241,8 +257,8 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
                           "jac": scaled.constraint_jacobian}],
             options={"maxiter": options.max_iterations, "ftol": options.tolerance},
         )
-    return _LocalResult(scaled.h_of(result.x), bool(result.success), int(result.nit),
-                        scaled.evaluations, branch)
+    return _LocalResult(scaled.h_of(result.x), bool(result.success),
+                        iterations + int(result.nit), evaluations + scaled.evaluations, branch)
 
 
 def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

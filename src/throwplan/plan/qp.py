@@ -22,6 +22,7 @@ import numpy as np
 QP_OPTIMAL = 0
 QP_INFEASIBLE = 1
 QP_ITERATION_LIMIT = 2
+QP_SINGULAR = 3
 
 
 @nb.njit(cache=True)
@@ -38,10 +39,17 @@ def solve_qp(g, a, c, b, x, multipliers, active):
         active: Scratch, int (m,).
 
     Returns:
-        QP_OPTIMAL, QP_INFEASIBLE or QP_ITERATION_LIMIT.
+        QP_OPTIMAL, QP_INFEASIBLE, QP_ITERATION_LIMIT, or QP_SINGULAR when G is not
+        positive definite or finite (or an active set is degenerate beyond round-off).
     """
     n, m = g.shape[0], c.shape[0]
-    g_inv = np.linalg.inv(g)
+    if not np.all(np.isfinite(g)) or not np.all(np.isfinite(a)):
+        return QP_SINGULAR
+    try:
+        np.linalg.cholesky(g)
+        g_inv = np.linalg.inv(g)
+    except Exception:  # noqa: BLE001 - numba raises LinAlgError, caught as Exception
+        return QP_SINGULAR
     x[:] = -(g_inv @ a)
     multipliers[:] = 0.0
     n_active = 0
@@ -76,7 +84,10 @@ def solve_qp(g, a, c, b, x, multipliers, active):
                 for k in range(n_active):
                     nmat[:, k] = c[active[k]]
                 ginv_nmat = g_inv @ nmat
-                r = np.linalg.solve(nmat.T @ ginv_nmat, nmat.T @ ginv_n)
+                try:
+                    r = np.linalg.solve(nmat.T @ ginv_nmat, nmat.T @ ginv_n)
+                except Exception:  # noqa: BLE001
+                    return QP_SINGULAR
                 z = ginv_n - ginv_nmat @ r
             t_dual, drop = np.inf, -1
             for k in range(n_active):

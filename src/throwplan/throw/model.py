@@ -281,6 +281,16 @@ class ThrowProblem:
             + ["conditioning", "reach"]
         )
 
+    def kernel_inputs(self) -> tuple:
+        """The constant arguments of :func:`throwplan.throw._kernel.run_kernel` other than
+        the batch, the pinned slots and the outputs, in its order, for compiled callers
+        that evaluate without a Python round trip (the planner's SQP):
+        ``(centre, target, gravity, twin_stride, ik_arguments, kernel_constants, weights,
+        failure_penalty)``."""
+        return (self._centre, np.ascontiguousarray(self.target_m, dtype=float),
+                self.gravity_m_s2, self._twin_stride, self._ik_arguments,
+                self._kernel_constants, self._weights, float(self.options.failure_penalty))
+
     def with_target(self, target_m) -> ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
         the IK solver or the kernel constants: the real-time path's per-query cost)."""

@@ -1,0 +1,69 @@
+"""The compiled SQP against SciPy's SLSQP from the same starts, on seeded random targets."""
+
+import numpy as np
+import pytest
+
+from throwplan.plan import PlannerOptions
+from throwplan.plan.optimize import _ScaledProblem, rank_candidates
+from throwplan.plan.sqp import solve_sqp
+from throwplan.throw import ThrowModelOptions, ThrowProblem
+from scipy.optimize import minimize
+
+N_STARTS = 24
+OPTIONS = PlannerOptions()
+
+
+@pytest.fixture(scope="module")
+def runs(robot):
+    """(scaled problem, start x, ours, SciPy's) on N_STARTS targets' best global samples."""
+    rng = np.random.default_rng(60)
+    targets = rng.uniform([0.6, -1.2, -1.0], [1.4, 1.2, 0.0], size=(N_STARTS, 3))
+    out = []
+    for target in targets:
+        problem = ThrowProblem(robot, target, options=ThrowModelOptions(current_check="quick"))
+        samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (2000, 8))
+        order, _ = rank_candidates(problem, samples)
+        h0 = samples[order[0]]
+        branch = int(problem.evaluate(h0).branch[0])
+        scaled = _ScaledProblem(problem, OPTIONS, None, branch)
+        x0 = (h0 - scaled.lower) / scaled.scale
+        ours = solve_sqp(problem, x0, scaled.required, branch, OPTIONS.finite_difference_step,
+                         OPTIONS.max_iterations, OPTIONS.tolerance)
+        theirs = minimize(scaled.objective, x0, jac=scaled.gradient, method="SLSQP",
+                          bounds=[(0.0, 1.0)] * 8,
+                          constraints=[{"type": "ineq", "fun": scaled.constraints,
+                                        "jac": scaled.constraint_jacobian}],
+                          options={"maxiter": OPTIONS.max_iterations, "ftol": OPTIONS.tolerance})
+        out.append((scaled, x0, ours, theirs))
+    return out
+
+
+def test_converged_results_satisfy_every_constraint(runs):
+    converged = [(scaled, ours) for scaled, _, ours, _ in runs if ours.converged]
+    assert len(converged) >= 0.75 * N_STARTS
+    for scaled, ours in converged:
+        _, margins = scaled._point(ours.x)
+        assert margins.min() >= -1e-6
+        assert np.all((ours.x >= 0.0) & (ours.x <= 1.0))
+
+
+def test_objectives_match_scipy_where_both_converge(runs):
+    differences = []
+    for scaled, _, ours, theirs in runs:
+        if ours.converged and theirs.success:
+            differences.append(scaled._point(ours.x)[0] - scaled._point(theirs.x)[0])
+    differences = np.array(differences)
+    assert differences.size >= 0.6 * N_STARTS
+    # From the same start the two mostly reach the same KKT point; where they part, to
+    # different local optima, neither is better on the whole.
+    same = np.abs(differences) <= 1e-4 * 30.0
+    assert same.mean() >= 0.6
+    assert np.median(differences) <= 1e-6
+
+
+def test_deterministic(runs):
+    scaled, x0, ours, _ = runs[0]
+    again = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
+                      OPTIONS.finite_difference_step, OPTIONS.max_iterations, OPTIONS.tolerance)
+    assert np.array_equal(again.x, ours.x) and again.status == ours.status
+    assert again.evaluations == ours.evaluations
