@@ -5,7 +5,8 @@ Baseline, in the same run and on the first ``--n-baseline`` targets: random mult
 SLSQP with SciPy's own finite differences on the scalar model (one h per call), the best
 feasible and collision-free local result kept (the paper's binary collision check of the
 optima), as the paper's fmincon set-up would do.
-``--compare-solvers`` also runs trust-constr from our starts, for the choice of local solver.
+``--compare-solvers`` runs the compiled SQP, SciPy's SLSQP and trust-constr from the same
+starts, for the choice of local solver.
 
 Run:  python bench/bench_planner.py [--n 100] [--n-baseline 20] [--compare-solvers]
 """
@@ -24,6 +25,7 @@ from scipy.optimize import NonlinearConstraint, minimize  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.collision import collision_model  # noqa: E402
 from throwplan.plan.optimize import _check_collisions, _ScaledProblem, rank_candidates  # noqa: E402
+from throwplan.plan.sqp import solve_sqp  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw import ThrowProblem  # noqa: E402
 
@@ -63,7 +65,7 @@ def baseline_plan(robot, target, seed: int, starts: int):
 
 def compare_solvers(robot, targets) -> None:
     print("\nlocal solver comparison from the same global-stage starts:")
-    for name in ("SLSQP", "trust-constr"):
+    for name in ("compiled SQP", "SLSQP", "trust-constr"):
         times, objectives, evaluations = [], [], []
         for i, target in enumerate(targets):
             problem = ThrowProblem(robot, target)
@@ -74,7 +76,12 @@ def compare_solvers(robot, targets) -> None:
             scaled = _ScaledProblem(problem, options)
             x0 = (samples[order[0]] - scaled.lower) / scaled.scale
             start = time.perf_counter()
-            if name == "SLSQP":
+            if name == "compiled SQP":
+                result = solve_sqp(problem, x0, scaled.required, scaled.branch,
+                                   options.finite_difference_step, options.max_iterations,
+                                   options.tolerance)
+                scaled.evaluations = result.evaluations
+            elif name == "SLSQP":
                 result = minimize(scaled.objective, x0, jac=scaled.gradient, method="SLSQP",
                                   bounds=[(0, 1)] * 8,
                                   constraints=[{"type": "ineq", "fun": scaled.constraints,

@@ -74,3 +74,22 @@ def test_indefinite_or_nonfinite_hessian_is_reported():
     for g in (np.diag([1.0, -1.0]), np.array([[1.0, np.nan], [np.nan, 1.0]])):
         status, _, _ = _solve(g, np.zeros(2), c, b)
         assert status == QP_SINGULAR
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_degenerate_vertex_more_active_than_variables(seed):
+    # m > n constraints all tight at the optimum: the active set must stay at n or fewer.
+    # The pure-Python body is run, so that any index beyond the scratch arrays raises.
+    rng = np.random.default_rng(2000 + seed)
+    n, m = 3, 12
+    vertex = rng.normal(size=n)
+    c = rng.normal(size=(m, n))
+    c[:, 0] = np.abs(c[:, 0]) + 0.5  # every normal leans the same way: the vertex is tight
+    b = c @ vertex
+    # The unconstrained minimum, vertex - 5 e_0, violates every constraint.
+    g, a = np.eye(n), -(vertex - 5.0 * np.eye(n)[0])
+    x, multipliers = np.empty(n), np.empty(m)
+    status = solve_qp.py_func(g, a, c, b, x, multipliers, np.empty(m, dtype=np.int64))
+    assert status == QP_OPTIMAL
+    assert np.all(c @ x - b >= -1e-9)
+    assert np.allclose(g @ x + a, c.T @ multipliers, atol=1e-7)

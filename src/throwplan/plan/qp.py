@@ -50,76 +50,134 @@ def solve_qp(g, a, c, b, x, multipliers, active):
         g_inv = np.linalg.inv(g)
     except Exception:  # noqa: BLE001 - numba raises LinAlgError, caught as Exception
         return QP_SINGULAR
-    x[:] = -(g_inv @ a)
+    # w[i] = G^-1 c_i: every product the method needs is a dot product with these rows.
+    w = np.ascontiguousarray(c @ g_inv)
+    for j in range(n):
+        total = 0.0
+        for k in range(n):
+            total += g_inv[j, k] * a[k]
+        x[j] = -total
     multipliers[:] = 0.0
-    n_active = 0
+    is_active = np.zeros(m, dtype=np.bool_)
     scale = np.empty(m)
     for i in range(m):
-        scale[i] = 1.0 + abs(b[i]) + np.sqrt(np.sum(c[i] * c[i]))
+        norm2 = 0.0
+        for j in range(n):
+            norm2 += c[i, j] * c[i, j]
+        scale[i] = 1.0 + abs(b[i]) + np.sqrt(norm2)
+    gram = np.empty((n, n))
+    chol = np.empty((n, n))
+    rhs = np.empty(n)
+    r = np.empty(n)
+    z = np.empty(n)
+    n_active = 0
     tol = 1e-12
     for _ in range(10 * (m + n)):
         # The most violated constraint (relative to its scale).
         worst, p = -tol, -1
         for i in range(m):
-            inactive = True
-            for k in range(n_active):
-                if active[k] == i:
-                    inactive = False
-            if inactive:
-                slack = (c[i] @ x - b[i]) / scale[i]
+            if not is_active[i]:
+                slack = -b[i]
+                for j in range(n):
+                    slack += c[i, j] * x[j]
+                slack /= scale[i]
                 if slack < worst:
                     worst, p = slack, i
         if p < 0:
             return QP_OPTIMAL
-        normal = c[p]
         u_new = 0.0
         while True:
-            # Primal direction z (normal projected off the active normals in the G^-1
-            # metric) and the dual change r of the active multipliers.
-            ginv_n = g_inv @ normal
-            r = np.zeros(n_active)
-            z = ginv_n.copy()
-            if n_active > 0:
-                nmat = np.empty((n, n_active))
-                for k in range(n_active):
-                    nmat[:, k] = c[active[k]]
-                ginv_nmat = g_inv @ nmat
-                try:
-                    r = np.linalg.solve(nmat.T @ ginv_nmat, nmat.T @ ginv_n)
-                except Exception:  # noqa: BLE001
-                    return QP_SINGULAR
-                z = ginv_n - ginv_nmat @ r
+            # Primal direction z = G^-1 n+ - G^-1 N r (the normal n+ = c_p projected off the
+            # active normals N in the G^-1 metric), r solving (N^T G^-1 N) r = N^T G^-1 n+:
+            # the change of the active multipliers.
+            k_n = n_active
+            for k in range(k_n):
+                ak = active[k]
+                for l in range(k + 1):
+                    total = 0.0
+                    for j in range(n):
+                        total += c[ak, j] * w[active[l], j]
+                    gram[k, l] = total
+                total = 0.0
+                for j in range(n):
+                    total += c[ak, j] * w[p, j]
+                rhs[k] = total
+            if not _cholesky_solve(gram, chol, rhs, r, k_n):
+                return QP_SINGULAR
+            norm_w = 0.0
+            norm_z = 0.0
+            curvature = 0.0
+            for j in range(n):
+                value = w[p, j]
+                for k in range(k_n):
+                    value -= r[k] * w[active[k], j]
+                z[j] = value
+                norm_w += w[p, j] * w[p, j]
+                norm_z += value * value
+                curvature += value * c[p, j]
             t_dual, drop = np.inf, -1
-            for k in range(n_active):
+            for k in range(k_n):
                 if r[k] > 1e-14:
                     ratio = multipliers[active[k]] / r[k]
                     if ratio < t_dual:
                         t_dual, drop = ratio, k
-            # z vanishes (to round-off) when the normal depends on the active ones: then
-            # only a dual step can make room.
-            curvature = z @ normal
-            if (np.sqrt(np.sum(z * z)) <= 1e-9 * np.sqrt(np.sum(ginv_n * ginv_n))
-                    or curvature <= 0.0):
+            # z vanishes (to round-off) when the normal depends on the active ones, as it
+            # must once n are active: then only a dual step can make room.
+            if norm_z <= 1e-18 * norm_w or curvature <= 0.0 or k_n == n:
                 t_primal = np.inf
             else:
-                t_primal = -(normal @ x - b[p]) / curvature
+                slack = -b[p]
+                for j in range(n):
+                    slack += c[p, j] * x[j]
+                t_primal = -slack / curvature
             step = min(t_dual, t_primal)
             if step == np.inf:
                 return QP_INFEASIBLE
             if t_primal < np.inf:
-                x += step * z
-            for k in range(n_active):
+                for j in range(n):
+                    x[j] += step * z[j]
+            for k in range(k_n):
                 # The ratio test keeps these >= 0; max() only removes round-off.
                 multipliers[active[k]] = max(0.0, multipliers[active[k]] - step * r[k])
             u_new += step
             if t_primal <= t_dual:
                 active[n_active] = p
+                is_active[p] = True
                 n_active += 1
                 multipliers[p] = u_new
                 break
             # A multiplier reached zero first: that constraint leaves the active set.
             multipliers[active[drop]] = 0.0
+            is_active[active[drop]] = False
             for k in range(drop, n_active - 1):
                 active[k] = active[k + 1]
             n_active -= 1
     return QP_ITERATION_LIMIT
+
+
+@nb.njit(cache=True)
+def _cholesky_solve(gram, chol, rhs, out, k):
+    """out[:k] = gram[:k, :k]^-1 rhs[:k] for the lower triangle of an SPD gram; False when
+    it is not positive definite (dependent active normals)."""
+    for i in range(k):
+        for j in range(i + 1):
+            total = gram[i, j]
+            for l in range(j):
+                total -= chol[i, l] * chol[j, l]
+            if i == j:
+                if total <= 1e-14 * max(1.0, abs(gram[i, i])):
+                    return False
+                chol[i, i] = np.sqrt(total)
+            else:
+                chol[i, j] = total / chol[j, j]
+    for i in range(k):
+        total = rhs[i]
+        for l in range(i):
+            total -= chol[i, l] * out[l]
+        out[i] = total / chol[i, i]
+    for i in range(k - 1, -1, -1):
+        total = out[i]
+        for l in range(i + 1, k):
+            total -= chol[l, i] * out[l]
+        out[i] = total / chol[i, i]
+    return True
