@@ -367,11 +367,14 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             return
         objective = float(evaluation.objective[0])
         local.branch = int(evaluation.branch[0])
+        if objective >= best_objective:
+            # It cannot win, and the colliding ones are only needed while nothing has won:
+            # no collision check.
+            return
         if collisions is not None and not collision_free(evaluation):
             colliding.append((objective, local))
             return
-        if objective < best_objective:
-            best, best_objective = local, objective
+        best, best_objective = local, objective
 
     # The paper's way: a colliding optimum is discarded and the next start tried, up to
     # collision_fallback_starts extra starts.
