@@ -381,7 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--kb", help="plan from this knowledge base (built for the same "
                       "robot, scene and weights)")
     plan.add_argument("--refine", action="store_true",
-                      help="with --kb: refine the repaired plan by SLSQP")
+                      help="with --kb: refine the repaired plan by SQP")
 
     kb = sub.add_parser("kb", help="knowledge bases of precomputed throws")
     kb_sub = kb.add_subparsers(dest="kb_command", required=True, parser_class=_Parser)

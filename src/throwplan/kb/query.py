@@ -6,7 +6,7 @@ if none of those works, taken as stored (re-aimed from the same release point). 
 on the IK candidate slots the throws were optimised on, is evaluated in one batch of the
 whole-motion model, the feasible ones are checked for collisions with coarsely padded boxes
 (still a proof, just more conservative), and the best one is returned. That is the fast,
-feasible answer; ``refine=True`` then runs one SLSQP from it. When no neighbour repairs,
+feasible answer; ``refine=True`` then runs one SQP from it. When no neighbour repairs,
 the planner plans with them as warm starts (a small global stage first). Outside the built
 region (nearest stored target farther than ``max_distance_m``) it plans cold and says so in
 the plan's reason.
@@ -145,8 +145,8 @@ class KnowledgePlanner:
             if better and refined_report.collision_free:
                 evaluation, report, collisions = refined, refined_report, self.collisions
                 status = "optimal" if local.converged else "feasible"
-                reason += "; refined by SLSQP"
-        stats = SolverStats(method="kb-repair" + ("+SLSQP" if refine else ""), seed=0, starts=1,
+                reason += "; refined by SQP"
+        stats = SolverStats(method="kb-repair" + ("+SQP" if refine else ""), seed=0, starts=1,
                             iterations=iterations, evaluations=evaluations,
                             wall_time_s=time.perf_counter() - start,
                             converged=status == "optimal", warm_starts=len(index))

@@ -1,11 +1,12 @@
-"""Optimal throw planning: a batched global stage, then SLSQP to a KKT point.
+"""Optimal throw planning: a batched global stage, then SQP to a KKT point.
 
 The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <= h_max.
 
 1. **Global stage** (the paper's random multi-start, done on a batch): evaluate
    ``global_samples`` seeded uniform samples of the box at once, plus any warm starts;
    rank them (feasible by objective, the rest by summed violation).
-2. **Local stage**: SLSQP from the ``local_starts`` best-ranked samples, on h scaled to the
+2. **Local stage**: SQP (:mod:`throwplan.plan.sqp`, compiled; SciPy's SLSQP takes over
+   where it stops unconverged) from the ``local_starts`` best-ranked samples, on h scaled to the
    unit box, with gradients of J and U by forward differences computed as one batch of
    eight evaluations per iterate (a point the line search rejects costs one). Each run
    stays on the IK candidate slot chosen at its start
@@ -16,17 +17,19 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    accuracy of the sampled whole-motion maximum), so the returned plan holds with zero
    tolerance under the dense re-check.
 3. **Acceptance** under the whole-motion current check: a local result that fails it is
-   polished by SLSQP on the whole-motion model.
+   polished by SQP on the whole-motion model.
 4. **Collisions** (:mod:`throwplan.collision`): a feasible local result whose arm, scene or
    ball collides is discarded and the next-ranked start tried, as the paper does; when
-   every optimum collides, SLSQP restarts from the best one with the throw's clearance as
+   every optimum collides, SciPy's SLSQP restarts from the best one with the throw's clearance as
    an extra constraint. The best feasible, collision-free result wins; if its run stopped
    early, one more run from it (quick model, then the whole-motion check) either
    certifies it (status "optimal", a KKT point) or leaves it "feasible".
 
-SLSQP was chosen over trust-constr by ``bench/bench_planner.py --compare-solvers``: from
-the same starts it reaches lower objectives (median 25.7 against 29.0 on ten targets) with
-two thirds of the evaluations and a sixth of the time.
+The method is SLSQP's, chosen over trust-constr by ``bench/bench_planner.py
+--compare-solvers``: from the same starts it reaches lower objectives (median 25.9 against
+29.5 on twenty targets) with a third of the evaluations. The compiled SQP runs it at half
+the time of SciPy's SLSQP there (8 against 16 ms) and at a quarter in the planner, where
+SciPy's wrapper and the Python callbacks were three quarters of each iteration.
 """
 
 from __future__ import annotations
@@ -77,8 +80,9 @@ class PlannerOptions:
         seed: Seed of the global stage; equal seeds give equal plans.
         global_samples: Uniform samples of the h box evaluated in the global stage.
         local_starts: Local optimisations started from the best-ranked samples.
-        max_iterations: SLSQP iteration limit per start.
-        tolerance: SLSQP's ftol on the objective.
+        max_iterations: SQP iteration limit per start.
+        tolerance: SQP's convergence tolerance on the objective change and the summed
+            violation (SLSQP's ftol).
         finite_difference_step: Forward-difference step on the unit-scaled h.
         safety_margin: Normalised margin every constraint must keep during optimisation.
         current_safety_margin: Margin the current constraints must keep (>= the sampled
@@ -399,7 +403,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
                               branch=int(warm_branches[index])))
     if best is None and colliding and collisions is not None:
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
-        # joins U as a smooth constraint, so SLSQP steers the best colliding optimum out.
+        # joins U as a smooth constraint, so SQP steers the best colliding optimum out.
         worst = min(colliding, key=lambda item: item[0])[1]
         consider(_local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
                               branch=worst.branch))
@@ -408,7 +412,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         # search at a kink of the reach or conditioning boundary): one more run from it
         # either certifies it as a KKT point or improves it. It runs on the quick model,
         # as the local stage does: the sampled whole-motion peak has kinks where its
-        # maximising sample changes, on which SLSQP rarely converges; the whole-motion
+        # maximising sample changes, on which SQP rarely converges; the whole-motion
         # check then decides.
         polish = _local_solve(quick, best.h, options, branch=best.branch)
         stats["evaluations"] += polish.evaluations
@@ -422,9 +426,9 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     if best is not None:
         h, branch, converged = best.h, best.branch, best.converged
         status = "optimal" if converged else "feasible"
-        reason = ("SLSQP converged to a KKT point; every constraint holds over the whole motion"
+        reason = ("SQP converged to a KKT point; every constraint holds over the whole motion"
                   + (" and the throw is collision-free" if collisions is not None else "")
-                  if converged else "feasible, but SLSQP stopped before convergence")
+                  if converged else "feasible, but SQP stopped before convergence")
     else:
         converged = False
         branch = -1
@@ -434,7 +438,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
         h = candidates[sub_order[0]]
         reason = (f"no feasible{' collision-free' if collisions else ''} throw found from "
                   f"{len(starts)} local starts")
-    solver = SolverStats(method="SLSQP", seed=options.seed, starts=len(starts),
+    solver = SolverStats(method="SQP", seed=options.seed, starts=len(starts),
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm)
