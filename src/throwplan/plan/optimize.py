@@ -354,11 +354,17 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     coarse = (collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
               if collisions is not None else None)
 
+    fine_reports: dict[tuple[bytes, int], CollisionReport] = {}
+
     def collision_free(evaluation: ThrowEvaluation) -> bool:
         # Coarsely padded boxes that do not meet are a proof too, at a quarter of the
-        # samples; only a throw they cannot clear needs the fine check.
-        return (_check_collisions(coarse, problem, evaluation).collision_free
-                or _check_collisions(collisions, problem, evaluation).collision_free)
+        # samples; only a throw they cannot clear needs the fine check, whose report the
+        # plan then reuses.
+        if _check_collisions(coarse, problem, evaluation).collision_free:
+            return True
+        report = _check_collisions(collisions, problem, evaluation)
+        fine_reports[evaluation.h[0].tobytes(), int(evaluation.branch[0])] = report
+        return report.collision_free
 
     def consider(local: _LocalResult, evaluation: ThrowEvaluation | None = None) -> None:
         nonlocal best, best_objective
@@ -443,6 +449,7 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm)
     return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions,
+                      report=fine_reports.get((np.asarray(h, dtype=float).tobytes(), branch)),
                       branch=branch)
 
 
