@@ -14,6 +14,7 @@ the height of the paper's target.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
@@ -68,15 +69,22 @@ def load_scene(name_or_path: str | Path = DEFAULT_SCENE) -> Scene:
     """A built-in scene by name (see :func:`builtin_scene_names`) or a scene YAML file."""
     text_name = str(name_or_path)
     if text_name in builtin_scene_names():
-        text = (resources.files("throwplan.collision") / "data" / f"{text_name}.yaml").read_text()
-        source = f"'{text_name}'"
-    else:
-        path = Path(name_or_path)
-        if not path.is_file():
-            raise InputError(f"scene '{text_name}' is neither a built-in scene "
-                             f"{builtin_scene_names()} nor an existing YAML file")
-        text = path.read_text(encoding="utf-8")
-        source = f"'{path}'"
+        return _builtin_scene(text_name)
+    path = Path(name_or_path)
+    if not path.is_file():
+        raise InputError(f"scene '{text_name}' is neither a built-in scene "
+                         f"{builtin_scene_names()} nor an existing YAML file")
+    return _parse_scene(path.read_text(encoding="utf-8"), f"'{path}'")
+
+
+@lru_cache(maxsize=None)
+def _builtin_scene(name: str) -> Scene:
+    # Parsed once: every plan asks for its scene (Scene is frozen, so sharing it is safe).
+    text = (resources.files("throwplan.collision") / "data" / f"{name}.yaml").read_text()
+    return _parse_scene(text, f"'{name}'")
+
+
+def _parse_scene(text: str, source: str) -> Scene:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:

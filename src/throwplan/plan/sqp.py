@@ -6,7 +6,7 @@ on the unit-scaled release vector x (h = lower + x * scale) and one pinned IK ca
 slot. It is the method of SLSQP (Kraft 1988), Han-Powell SQP: each iteration solves a QP
 on a damped-BFGS model of the Lagrangian's Hessian (:mod:`throwplan.plan.qp`) for the
 step, and an Armijo backtracking search on the l1 merit function J + sum mu_i max(0, -c_i)
-with Powell's penalty update takes it. When the linearised constraints are inconsistent
+with Powell's penalty update takes it (its tenth trial when none passes, as SLSQP does). When the linearised constraints are inconsistent
 (an iterate outside the reachable set, say) the QP is solved in elastic mode, every
 constraint relaxed by one slack t >= 0 at a price rho t + t^2 / 2.
 
@@ -234,10 +234,12 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
             hessian[:, :] = np.eye(n)
             reset = True
             continue
+        # Armijo backtracking; as in SLSQP, the tenth trial is taken when none satisfies
+        # the test (at a kink of the reach or conditioning margins the linear model can
+        # promise a decrease no step delivers; SLSQP then moves on by a short step).
         alpha = 1.0
-        accepted = False
         f_trial = 0.0
-        for _ in range(12):
+        for _ in range(10):
             for j in range(n):
                 x_trial[j] = min(1.0, max(0.0, x[j] + alpha * d[j]))
             points[0, :] = x_trial
@@ -247,19 +249,11 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
             f_trial = f_buf[0]
             merit_trial = f_trial + _violation(c_buf[0], mu)
             if merit_trial <= merit + 0.1 * alpha * slope:
-                accepted = True
                 break
             # Backtrack by the minimiser of the interpolating parabola, within [0.1, 0.5].
             curvature = merit_trial - merit - alpha * slope
             guess = -0.5 * slope * alpha * alpha / curvature if curvature > 0.0 else 0.1 * alpha
             alpha = min(0.5 * alpha, max(0.1 * alpha, guess))
-        if not accepted:
-            if reset:
-                status = SQP_LINE_SEARCH_FAILED
-                break
-            hessian[:, :] = np.eye(n)
-            reset = True
-            continue
         c_trial = c_buf[0].copy()
         if abs(f_trial - f) < tol and _violation(c_trial, ones) < tol:
             x[:] = x_trial
