@@ -62,7 +62,7 @@ def test_duplicated_and_dependent_constraints(seed):
     pairs = c[:10] + c[10:20]
     c2 = np.vstack([c, c, pairs])
     b2 = np.concatenate([b, b, b[:10] + b[10:20] - 1.0])
-    status, x, multipliers = _solve(g, a, c2, b2)
+    status, x, _ = _solve(g, a, c2, b2)
     assert status == QP_OPTIMAL
     _, x_ref, _ = _solve(g, a, c, b)
     assert np.allclose(x, x_ref, atol=1e-7)

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 
 from throwplan.plan import PlannerOptions
 from throwplan.plan.optimize import _ScaledProblem, rank_candidates
 from throwplan.plan.sqp import solve_sqp
 from throwplan.throw import ThrowModelOptions, ThrowProblem
-from scipy.optimize import minimize
 
 N_STARTS = 24
 OPTIONS = PlannerOptions()

@@ -14,7 +14,7 @@ the height of the paper's target.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
@@ -23,7 +23,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from throwplan.errors import InputError
-from throwplan.robot.description import PositiveFloat, Pose
+from throwplan.robot.description import Pose, PositiveFloat
 from throwplan.robot.io import _format_validation_error
 
 DEFAULT_SCENE = "floor"
@@ -77,7 +77,7 @@ def load_scene(name_or_path: str | Path = DEFAULT_SCENE) -> Scene:
     return _parse_scene(path.read_text(encoding="utf-8"), f"'{path}'")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _builtin_scene(name: str) -> Scene:
     # Parsed once: every plan asks for its scene (Scene is frozen, so sharing it is safe).
     text = (resources.files("throwplan.collision") / "data" / f"{name}.yaml").read_text()
