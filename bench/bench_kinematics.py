@@ -3,7 +3,8 @@
 Baseline in the same run: Pinocchio's forward kinematics + frame Jacobian called per
 configuration from Python (FK+J), and the same per-pose loop through throwplan's own IK
 called one pose at a time (IK; Pinocchio has no analytic IK). Also the IK's vectorised
-atan2 pass against numpy's arctan2 on the same pairs.
+atan2 pass against a compiled loop of libm atan2 calls (what the IK made before) and
+numpy's arctan2 on the same pairs.
 
 Run:  python bench/bench_kinematics.py [--n 200000] [--repeats 7]
 """
@@ -11,10 +12,12 @@ Run:  python bench/bench_kinematics.py [--n 200000] [--repeats 7]
 from __future__ import annotations
 
 import argparse
+import math
 import os
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
+import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 import pinocchio as pin  # noqa: E402
 from _timing import median_seconds  # noqa: E402
@@ -23,6 +26,12 @@ from throwplan.kinematics import AnalyticIK, ball_pose, ball_pose_and_jacobian  
 from throwplan.kinematics._vecmath import atan2_batch  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.robot.pinocchio_model import BALL_FRAME, to_pinocchio  # noqa: E402
+
+
+@nb.njit(cache=True)
+def _libm_atan2(y, x, out):
+    for k in range(y.shape[0]):
+        out[k] = math.atan2(y[k], x[k])
 
 
 def main() -> None:
@@ -57,6 +66,8 @@ def main() -> None:
     sines, cosines = rng.normal(size=(2, 48 * 20_000))
     angles = np.empty_like(sines)
     t_atan2 = median_seconds(lambda: atan2_batch(sines, cosines, angles), args.repeats)
+    _libm_atan2(sines, cosines, angles)
+    t_libm_atan2 = median_seconds(lambda: _libm_atan2(sines, cosines, angles), args.repeats)
     t_np_atan2 = median_seconds(lambda: np.arctan2(sines, cosines, out=angles), args.repeats)
 
     t_pin = median_seconds(pinocchio_loop, max(3, args.repeats // 2))
@@ -70,6 +81,7 @@ def main() -> None:
     print(f"  per-pose Python loop     : {nb / t_ik_loop / 1e6:7.3f} M poses/s  "
           f"-> batch is {ik_rate / (nb / t_ik_loop):.0f}x")
     print(f"  atan2 pass               : {1e9 * t_atan2 / sines.size:7.2f} ns/angle, "
+          f"libm loop {1e9 * t_libm_atan2 / sines.size:.2f}, "
           f"numpy arctan2 {1e9 * t_np_atan2 / sines.size:.2f} ns/angle")
     print(f"FK + Jacobian (ball)       : {fkj_rate / 1e6:7.3f} M configs/s "
           f"({1e6 * t_fkj / args.n:.3f} us/config)")

@@ -22,12 +22,12 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from scipy.optimize import NonlinearConstraint, minimize  # noqa: E402
 
-from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.collision import collision_model  # noqa: E402
+from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.plan.optimize import _check_collisions, _ScaledProblem, rank_candidates  # noqa: E402
 from throwplan.plan.sqp import solve_sqp  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
-from throwplan.throw import ThrowProblem  # noqa: E402
+from throwplan.throw import ThrowModelOptions, ThrowProblem  # noqa: E402
 
 REGION_LOW = np.array([0.6, -1.2, -1.0])
 REGION_HIGH = np.array([1.4, 1.2, 0.0])
@@ -64,16 +64,18 @@ def baseline_plan(robot, target, seed: int, starts: int):
 
 
 def compare_solvers(robot, targets) -> None:
-    print("\nlocal solver comparison from the same global-stage starts:")
+    print("\nlocal solver comparison from the same global-stage starts, as the planner's local "
+          "stage runs (quick model, the start's IK slot pinned):")
     for name in ("compiled SQP", "SLSQP", "trust-constr"):
-        times, objectives, evaluations = [], [], []
+        times, objectives, evaluations, iterations = [], [], [], []
         for i, target in enumerate(targets):
-            problem = ThrowProblem(robot, target)
+            problem = ThrowProblem(robot, target, options=ThrowModelOptions(current_check="quick"))
             options = PlannerOptions(seed=i)
             rng = np.random.default_rng(i)
             samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (4000, 8))
             order, _ = rank_candidates(problem, samples)
-            scaled = _ScaledProblem(problem, options)
+            branch = int(problem.evaluate(samples[order[0]]).branch[0])
+            scaled = _ScaledProblem(problem, options, branch=branch)
             x0 = (samples[order[0]] - scaled.lower) / scaled.scale
             start = time.perf_counter()
             if name == "compiled SQP":
@@ -81,25 +83,31 @@ def compare_solvers(robot, targets) -> None:
                                    options.finite_difference_step, options.max_iterations,
                                    options.tolerance)
                 scaled.evaluations = result.evaluations
+                iterations.append(result.iterations)
             elif name == "SLSQP":
                 result = minimize(scaled.objective, x0, jac=scaled.gradient, method="SLSQP",
                                   bounds=[(0, 1)] * 8,
                                   constraints=[{"type": "ineq", "fun": scaled.constraints,
                                                 "jac": scaled.constraint_jacobian}],
                                   options={"maxiter": 100, "ftol": 1e-6})
+                iterations.append(result.nit)
             else:
                 result = minimize(scaled.objective, x0, jac=scaled.gradient, method="trust-constr",
                                   bounds=[(0, 1)] * 8,
                                   constraints=[NonlinearConstraint(scaled.constraints, 0, np.inf,
                                                                    jac=scaled.constraint_jacobian)],
                                   options={"maxiter": 300})
+                iterations.append(result.nit)
             times.append(time.perf_counter() - start)
-            e = problem.evaluate(scaled.h_of(result.x))
+            e = problem.evaluate(scaled.h_of(result.x), branch)
             objectives.append(e.objective[0] if e.feasible[0] else np.nan)
             evaluations.append(scaled.evaluations)
         print(f"  {name:12s} feasible {np.sum(np.isfinite(objectives))}/{len(targets)}, median "
-              f"objective {np.nanmedian(objectives):.3f}, median time {np.median(times):.3f} s, "
-              f"median evaluations {np.median(evaluations):.0f}")
+              f"objective {np.nanmedian(objectives):.3f}, median time "
+              f"{1e3 * np.median(times):.1f} ms, "
+              f"median evaluations {np.median(evaluations):.0f}, "
+              f"median {1e6 * np.median(np.array(times) / np.maximum(iterations, 1)):.0f} us "
+              f"per iteration")
 
 
 def main() -> None:

@@ -78,8 +78,8 @@ def test_indefinite_or_nonfinite_hessian_is_reported():
 
 @pytest.mark.parametrize("seed", range(20))
 def test_degenerate_vertex_more_active_than_variables(seed):
-    # m > n constraints all tight at the optimum: the active set must stay at n or fewer.
-    # The pure-Python body is run, so that any index beyond the scratch arrays raises.
+    # m > n constraints through one vertex, which the unconstrained minimum lies beyond.
+    # The pure-Python body is run, so that an index beyond the scratch arrays would raise.
     rng = np.random.default_rng(2000 + seed)
     n, m = 3, 12
     vertex = rng.normal(size=n)

@@ -1,14 +1,14 @@
 """Branch-free atan2 and sincos that the compiler can vectorise, for the batched kernels.
 
-libm's atan2, sin and cos are calls LLVM cannot vectorise (numba's llvmlite has no SVML):
-atan2 was a third of the analytic IK's time, sincos a fifth of the whole-motion current
-check's. These are straight-line arithmetic with selects, so a loop over arrays of them
-compiles to SIMD code (``bench/bench_kinematics.py`` prints atan2's rate against numpy's).
-``tests/kinematics/test_vecmath.py`` checks both against numpy at 10^6 random arguments
-and at the edge cases.
+libm's atan2, sin and cos are calls LLVM cannot vectorise (numba's llvmlite has no SVML),
+and the IK and the whole-motion current check make many of them. These are straight-line
+arithmetic with selects, so a loop over arrays of them compiles to SIMD code
+(``bench/bench_kinematics.py`` prints the atan2 pass against a compiled loop of libm calls
+and against numpy's). ``tests/kinematics/test_vecmath.py`` checks both against numpy at
+10^6 random arguments and at the edge cases.
 
-atan2, within 4 ulp of ``np.arctan2``: reduce to t = min(|y|, |x|) / max(|y|, |x|) in [0, 1], then to |u| <= tan(pi/8)
-with atan(t) = pi/4 + atan((t - 1) / (t + 1)), evaluate atan(u) = u + u z P(z), z = u^2,
+atan2, within 4 ulp of ``np.arctan2``: reduce to t = min(|y|, |x|) / max(|y|, |x|) in
+[0, 1], then to |u| <= tan(pi/8) with atan(t) = pi/4 + atan((t - 1) / (t + 1)), evaluate atan(u) = u + u z P(z), z = u^2,
 and undo the reductions (pi/2 - a when |y| > |x|, pi - a when x < 0, the sign of y).
 P is the degree-10 Chebyshev least-squares fit of (atan(u) - u) / (u z) on
 z in [0, tan(pi/8)^2], made from its Taylor series (-1)^(k+1) z^k / (2k + 3); its error
@@ -29,27 +29,30 @@ import math
 import numba as nb
 
 _TAN_PI_8 = math.tan(math.pi / 8.0)
-_P0 = -0.3333333333333334
-_P1 = 0.19999999999996318
-_P2 = -0.1428571428479976
-_P3 = 0.11111111024662089
-_P4 = -0.09090904923590765
-_P5 = 0.07692190546448699
-_P6 = -0.0666460728334985
-_P7 = 0.058589247167503626
-_P8 = -0.05089257088732503
-_P9 = 0.03933537879503627
-_P10 = -0.019297228256576454
+# Polynomial coefficients, highest degree first (the order Horner's rule takes them).
+_ATAN_P = (-0.019297228256576454, 0.03933537879503627, -0.05089257088732503,
+           0.058589247167503626, -0.0666460728334985, 0.07692190546448699,
+           -0.09090904923590765, 0.11111111024662089, -0.1428571428479976,
+           0.19999999999996318, -0.3333333333333334)
 
 _PIO2_1 = 1.5707963267341256  # pi/2 = _PIO2_1 + _PIO2_2 + _PIO2_3 to 1e-37
 _PIO2_2 = 6.077100506303966e-11
 _PIO2_3 = 2.0222662487959506e-21
-_S0, _S1, _S2, _S3 = (-0.16666666666666666, 0.008333333333333331, -0.00019841269841265065,
-                      2.7557319219339963e-06)
-_S4, _S5, _S6 = -2.5052106232697e-08, 1.6058531654927026e-10, -7.586699059819358e-13
-_C0, _C1, _C2, _C3 = (0.041666666666666664, -0.0013888888888888887, 2.480158730158465e-05,
-                      -2.755731922140322e-07)
-_C4, _C5, _C6 = 2.087675579120521e-09, -1.1470460905591153e-11, 4.745872873683365e-14
+_SIN_S = (-7.586699059819358e-13, 1.6058531654927026e-10, -2.5052106232697e-08,
+          2.7557319219339963e-06, -0.00019841269841265065, 0.008333333333333331,
+          -0.16666666666666666)
+_COS_C = (4.745872873683365e-14, -1.1470460905591153e-11, 2.087675579120521e-09,
+          -2.755731922140322e-07, 2.480158730158465e-05, -0.0013888888888888887,
+          0.041666666666666664)
+
+
+@nb.njit(cache=True, inline="always")
+def _horner(z, coefficients):
+    """The polynomial with ``coefficients`` (highest degree first) at z."""
+    p = coefficients[0]
+    for coefficient in coefficients[1:]:
+        p = p * z + coefficient
+    return p
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -64,18 +67,7 @@ def atan2_select(y, x):
     folded = t > _TAN_PI_8
     u = (t - 1.0) / (t + 1.0) if folded else t
     z = u * u
-    p = _P10
-    p = p * z + _P9
-    p = p * z + _P8
-    p = p * z + _P7
-    p = p * z + _P6
-    p = p * z + _P5
-    p = p * z + _P4
-    p = p * z + _P3
-    p = p * z + _P2
-    p = p * z + _P1
-    p = p * z + _P0
-    angle = u + u * z * p
+    angle = u + u * z * _horner(z, _ATAN_P)
     angle = angle + math.pi / 4.0 if folded else angle
     angle = math.pi / 2.0 - angle if steep else angle
     angle = math.pi - angle if math.copysign(1.0, x) < 0.0 else angle
@@ -95,22 +87,8 @@ def sincos_select(x):
     k = math.floor(x * (2.0 / math.pi) + 0.5)
     r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
     z = r * r
-    s = _S6
-    s = s * z + _S5
-    s = s * z + _S4
-    s = s * z + _S3
-    s = s * z + _S2
-    s = s * z + _S1
-    s = s * z + _S0
-    s = r + r * z * s
-    c = _C6
-    c = c * z + _C5
-    c = c * z + _C4
-    c = c * z + _C3
-    c = c * z + _C2
-    c = c * z + _C1
-    c = c * z + _C0
-    c = (1.0 - 0.5 * z) + z * z * c
+    s = r + r * z * _horner(z, _SIN_S)
+    c = (1.0 - 0.5 * z) + z * z * _horner(z, _COS_C)
     quadrant = k - 4.0 * math.floor(k * 0.25)
     odd = quadrant == 1.0 or quadrant == 3.0
     sin_x = c if odd else s

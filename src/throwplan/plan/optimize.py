@@ -25,11 +25,11 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    early, one more run from it (quick model, then the whole-motion check) either
    certifies it (status "optimal", a KKT point) or leaves it "feasible".
 
-The method is SLSQP's, chosen over trust-constr by ``bench/bench_planner.py
---compare-solvers``: from the same starts it reaches lower objectives (median 25.9 against
-29.5 on twenty targets) with a third of the evaluations. The compiled SQP runs it at half
-the time of SciPy's SLSQP there (8 against 16 ms) and at a quarter in the planner, where
-SciPy's wrapper and the Python callbacks were three quarters of each iteration.
+The method is SLSQP's. ``bench/bench_planner.py --compare-solvers`` runs the local stage
+from the same starts on twenty targets: the compiled SQP, SciPy's SLSQP and trust-constr
+all end feasible, at median objectives 25.50, 26.38 and 25.46, in a median 1.5, 6.7 and
+262 ms (40, 188 and 1101 us per iteration; trust-constr needs eight times the
+evaluations).
 """
 
 from __future__ import annotations

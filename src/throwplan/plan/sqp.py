@@ -16,10 +16,10 @@ way where a step crosses the edge of the reachable set), as in the SciPy path of
 accepted one eight more.
 
 Why not SciPy's SLSQP: with the model compiled, SciPy's Python wrapper and our callbacks
-were three quarters of an iteration (about 150 of 200 us); here the whole run is one
-compiled call, and an iteration costs its evaluations and a QP (``bench/bench_planner.py``
-reports both solvers). The planner still runs SciPy's SLSQP from where this one stops
-without converging, and ``tests/plan/test_sqp.py`` holds its optima against SciPy's.
+were most of an iteration; here the whole run is one compiled call, and an iteration costs
+its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 40 against 188 us
+per iteration, same starts). The planner still runs SciPy's SLSQP from where this one
+stops without converging, and ``tests/plan/test_sqp.py`` holds its optima against SciPy's.
 """
 
 from __future__ import annotations
@@ -34,11 +34,11 @@ from throwplan.throw import _kernel
 
 SQP_CONVERGED = 0
 SQP_ITERATION_LIMIT = 1
-SQP_LINE_SEARCH_FAILED = 2
+SQP_NO_DESCENT = 2
 SQP_QP_FAILED = 3
 SQP_ZERO_RELEASE_VELOCITY = 4
 
-_STATUS_NAMES = ("converged", "iteration limit", "line search failed", "QP failed",
+_STATUS_NAMES = ("converged", "iteration limit", "no descent", "QP failed",
                  "zero release velocity")
 
 
@@ -48,8 +48,9 @@ class SqpResult:
 
     Attributes:
         x: Final iterate on the unit box, (8,).
-        status: One of "converged", "iteration limit", "line search failed", "QP failed",
-            "zero release velocity".
+        status: One of "converged", "iteration limit", "no descent" (the QP step does not
+            decrease the merit at an infeasible point, even from a fresh Hessian model),
+            "QP failed", "zero release velocity".
         iterations: Major (QP) iterations.
         evaluations: Model evaluations (points).
     """
@@ -66,7 +67,10 @@ class SqpResult:
 
 @nb.njit(cache=True)
 def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
-    """J (k,) into f and U - required (k, G) into c at the first k unit-box points."""
+    """J (k,) into f and U - required (k, G) into c at the first k unit-box points.
+
+    ``out`` is an (8, 8) buffer for h followed by ``ThrowProblem.kernel_outputs(8)``.
+    """
     (centre, target, gravity, twin_stride, ik_args, kernel_args, weights, penalty) = inputs
     (h, p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
      kappa, margins, quick, peak, peak_supply, objective, objective_terms) = out
@@ -195,6 +199,9 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
             qp_b[n_g + j] = -x[j]
             qp_c[n_g + n + j, j] = -1.0
             qp_b[n_g + n + j] = x[j] - 1.0
+        # A stall (no QP step, or no descent for the merit at an infeasible point) is
+        # retried once from a fresh Hessian model before the run gives up.
+        stall = -1
         if solve_qp(hessian, grad, qp_c, qp_b, d, lam, active) != QP_OPTIMAL:
             rho = 1e3 * (1.0 + np.max(np.abs(grad)) + np.max(mu))
             el_g[:n, :n] = hessian
@@ -207,29 +214,26 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
                 el_c[g, n] = 1.0
             el_c[m, n] = 1.0
             el_b[m] = 0.0
-            if solve_qp(el_g, el_a, el_c, el_b, el_x, el_lam, active) != QP_OPTIMAL:
-                if reset:
-                    status = SQP_QP_FAILED
+            if solve_qp(el_g, el_a, el_c, el_b, el_x, el_lam, active) == QP_OPTIMAL:
+                d[:] = el_x[:n]
+                lam[:m] = el_lam[:m]
+            else:
+                stall = SQP_QP_FAILED
+        if stall < 0:
+            # Powell's penalty update, as in SLSQP.
+            for g in range(n_g):
+                mu[g] = max(abs(lam[g]), 0.5 * (mu[g] + abs(lam[g])))
+            violation = _violation(c, mu)
+            merit = f + violation
+            slope = grad @ d - violation
+            if slope >= -1e-14 * (1.0 + abs(f)):
+                if _violation(c, ones) < tol:
+                    status = SQP_CONVERGED
                     break
-                hessian[:, :] = np.eye(n)
-                reset = True
-                continue
-            d[:] = el_x[:n]
-            lam[:m] = el_lam[:m]
-        # Powell's penalty update, as in SLSQP.
-        for g in range(n_g):
-            mu[g] = max(abs(lam[g]), 0.5 * (mu[g] + abs(lam[g])))
-        violation = _violation(c, mu)
-        merit = f + violation
-        slope = grad @ d - violation
-        if slope >= -1e-14 * (1.0 + abs(f)):
-            # No descent for the merit: converged if feasible, else one retry from a fresh
-            # Hessian model.
-            if _violation(c, ones) < tol:
-                status = SQP_CONVERGED
-                break
+                stall = SQP_NO_DESCENT
+        if stall >= 0:
             if reset:
-                status = SQP_LINE_SEARCH_FAILED
+                status = stall
                 break
             hessian[:, :] = np.eye(n)
             reset = True
@@ -295,17 +299,6 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
     return status, iteration, evaluations
 
 
-def _outputs(problem, rows: int) -> tuple:
-    n_cand, n_sup = problem.ik.n_candidates, problem.n_supplies
-    return (np.empty((rows, 8)), np.empty((rows, 3)), np.empty((rows, 3)),
-            np.empty((rows, 3, 3)), np.empty((rows, 4, 4)), np.empty((rows, 3)),
-            np.empty((rows, n_cand, 6)), np.empty((rows, n_cand), dtype=np.uint8),
-            np.empty(rows), np.empty(rows, dtype=np.int8), np.empty(rows, dtype=np.int64),
-            np.empty((rows, 6)), np.empty((rows, 6)), np.empty(rows),
-            np.empty((rows, 38 + n_sup)), np.empty((rows, 6 + n_sup)), np.empty((rows, 6)),
-            np.empty((rows, n_sup)), np.empty(rows), np.empty((rows, 3)))
-
-
 def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
               finite_difference_step: float, max_iterations: int,
               tolerance: float) -> SqpResult:
@@ -328,6 +321,7 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         np.ascontiguousarray(x0, dtype=float), lower, scale,
         np.ascontiguousarray(required, dtype=float), 37 + problem.n_supplies,
         float(finite_difference_step), int(max_iterations), float(tolerance),
-        problem.kernel_inputs(), int(branch), _outputs(problem, 8), x)
+        problem.kernel_inputs(), int(branch),
+        (np.empty((8, 8)), *problem.kernel_outputs(8)), x)
     return SqpResult(x=x, status=_STATUS_NAMES[status], iterations=int(iterations),
                      evaluations=int(evaluations))

@@ -172,7 +172,7 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
     y = np.empty(6)
     # Whole-motion samples: per sample, the joint angles theta = q + offset, rates and
     # accelerations (6 each), flat.
-    qs = np.empty(12 * n_samples)
+    theta_s = np.empty(12 * n_samples)
     qds = np.empty(12 * n_samples)
     qdds = np.empty(12 * n_samples)
     sin_s = np.empty(12 * n_samples)
@@ -290,10 +290,10 @@ def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, 
                     t = h_a * frac if segment == 0 else h_a + h_b * frac
                     base = (segment * n_samples + i) * 6
                     for j in range(6):
-                        qs[base + j], qds[base + j], qdds[base + j], _ = spline_state(
+                        theta_s[base + j], qds[base + j], qdds[base + j], _ = spline_state(
                             t, q[j], best_qd[j], h_a, h_b)
-                        qs[base + j] += offset[j]
-            sincos_batch(qs, sin_s, cos_s)
+                        theta_s[base + j] += offset[j]
+            sincos_batch(theta_s, sin_s, cos_s)
             for segment in range(2):
                 for i in range(n_samples):
                     # The segments meet at h_a, where the state is the release state with

@@ -291,6 +291,19 @@ class ThrowProblem:
                 self.gravity_m_s2, self._twin_stride, self._ik_arguments,
                 self._kernel_constants, self._weights, float(self.options.failure_penalty))
 
+    def kernel_outputs(self, n: int) -> tuple[np.ndarray, ...]:
+        """Uninitialised output arrays of :func:`throwplan.throw._kernel.run_kernel` for n
+        rows, in its order: p0, v0, rotation, pose, z_rf, IK candidates, IK flags, reach,
+        status, chosen slot, q_r, qd_r, kappa, margins, quick currents, peak motor and
+        supply currents, objective, objective terms."""
+        n_sup, n_cand = self.n_supplies, self.ik.n_candidates
+        return (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 4, 4)),
+                np.empty((n, 3)), np.empty((n, n_cand, 6)), np.empty((n, n_cand), dtype=np.uint8),
+                np.empty(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int64),
+                np.empty((n, 6)), np.empty((n, 6)), np.empty(n), np.empty((n, 38 + n_sup)),
+                np.empty((n, 6 + n_sup)), np.empty((n, 6)), np.empty((n, n_sup)), np.empty(n),
+                np.empty((n, 3)))
+
     def with_target(self, target_m) -> ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
         the IK solver or the kernel constants: the real-time path's per-query cost)."""
@@ -324,24 +337,19 @@ class ThrowProblem:
             batch, _ = check_h(h)
         n = batch.shape[0]
         pinned = self._pinned(branch, n)
-        n_sup, n_cand = self.n_supplies, self.ik.n_candidates
-        raw = _RawEvaluation(
-            batch=batch, p0=np.empty((n, 3)), v0=np.empty((n, 3)), rotation=np.empty((n, 3, 3)),
-            ik=IKSolutions(q_rad=np.empty((n, n_cand, 6)),
-                           flags=np.empty((n, n_cand), dtype=np.uint8), reach_margin=np.empty(n)),
-            status=np.empty(n, dtype=np.int8), chosen=np.empty(n, dtype=np.int64),
-            q_r=np.empty((n, 6)), qd_r=np.empty((n, 6)), kappa=np.empty(n),
-            margins=np.empty((n, 38 + n_sup)), quick=np.empty((n, 6 + n_sup)),
-            peak=np.empty((n, 6)), peak_supply=np.empty((n, n_sup)), objective=np.empty(n),
-            objective_terms=np.empty((n, 3)))
+        outputs = self.kernel_outputs(n)
         zero = _kernel.run_kernel(
             batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._twin_stride,
-            self._ik_arguments,
-            self._kernel_constants, self._weights, self.options.failure_penalty, raw.p0, raw.v0,
-            raw.rotation, np.empty((n, 4, 4)), np.empty((n, 3)), raw.ik.q_rad, raw.ik.flags,
-            raw.ik.reach_margin, raw.status, raw.chosen, raw.q_r, raw.qd_r, raw.kappa,
-            raw.margins, raw.quick, raw.peak, raw.peak_supply, raw.objective,
-            raw.objective_terms)
+            self._ik_arguments, self._kernel_constants, self._weights,
+            self.options.failure_penalty, *outputs)
+        (p0, v0, rotation, _, _, q_cand, flags, reach, status, chosen, q_r, qd_r, kappa, margins,
+         quick, peak, peak_supply, objective, objective_terms) = outputs
+        raw = _RawEvaluation(
+            batch=batch, p0=p0, v0=v0, rotation=rotation,
+            ik=IKSolutions(q_rad=q_cand, flags=flags, reach_margin=reach), status=status,
+            chosen=chosen, q_r=q_r, qd_r=qd_r, kappa=kappa, margins=margins, quick=quick,
+            peak=peak, peak_supply=peak_supply, objective=objective,
+            objective_terms=objective_terms)
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")
