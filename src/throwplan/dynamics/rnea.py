@@ -11,6 +11,7 @@ import numba as nb
 import numpy as np
 
 from throwplan._arrays import as_batch
+from throwplan._lanes import LANES
 from throwplan.errors import InputError
 from throwplan.kinematics._vecmath import sincos_select
 from throwplan.kinematics.mdh import mdh_arrays
@@ -120,6 +121,123 @@ def rnea_trig(cos_theta, sin_theta, qd, qdd, start, cos_alpha, sin_alpha, a, d, 
         n2 = moment[i, 2] + rn2 + (c0 * fi1 - c1 * fi0) + pf2
         f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
         tau[i] = n2
+
+
+RNEA_LANE_WORK_ROWS = 45
+"""Scratch rows :func:`rnea_lanes` needs: the running w, wd, vd (9) and every link's force
+and moment (36)."""
+
+
+@nb.njit(cache=True, inline="always")
+def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_alpha,
+               sin_alpha, a, d, mass, com, inertia, gravity):
+    """:func:`rnea_trig` for every lane of a lane block (:mod:`throwplan._lanes`).
+
+    The 6 rows from ``sin_row`` and ``cos_row`` hold sin and cos of theta_i = q_i + offset_i,
+    those from ``qd_row`` and ``qdd_row`` the rates and accelerations; the torques go into
+    the 6 rows from ``tau_row``. ``work_row`` is the first of ``RNEA_LANE_WORK_ROWS``
+    scratch rows. The arithmetic is rnea_trig's, in the same order.
+    """
+    kin, links = work_row * LANES, (work_row + 9) * LANES
+    g0, g1, g2 = -gravity[0], -gravity[1], -gravity[2]
+    for lane in range(LANES):
+        for k in range(6):
+            block[kin + k * LANES + lane] = 0.0
+        block[kin + 6 * LANES + lane] = g0
+        block[kin + 7 * LANES + lane] = g1
+        block[kin + 8 * LANES + lane] = g2
+    for i in range(6):
+        ca, sa = cos_alpha[i], sin_alpha[i]
+        p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
+        c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
+        m = mass[i]
+        i00, i01, i02 = inertia[i, 0, 0], inertia[i, 0, 1], inertia[i, 0, 2]
+        i10, i11, i12 = inertia[i, 1, 0], inertia[i, 1, 1], inertia[i, 1, 2]
+        i20, i21, i22 = inertia[i, 2, 0], inertia[i, 2, 1], inertia[i, 2, 2]
+        ct_i, st_i = (cos_row + i) * LANES, (sin_row + i) * LANES
+        qd_i, qdd_i = (qd_row + i) * LANES, (qdd_row + i) * LANES
+        link = links + 6 * i * LANES
+        for lane in range(LANES):
+            w0, w1, w2 = block[kin + lane], block[kin + LANES + lane], block[kin + 2 * LANES + lane]
+            wd0, wd1, wd2 = (block[kin + 3 * LANES + lane], block[kin + 4 * LANES + lane],
+                             block[kin + 5 * LANES + lane])
+            vd0, vd1, vd2 = (block[kin + 6 * LANES + lane], block[kin + 7 * LANES + lane],
+                             block[kin + 8 * LANES + lane])
+            ct, st = block[ct_i + lane], block[st_i + lane]
+            wxp0 = w1 * p2 - w2 * p1
+            wxp1 = w2 * p0 - w0 * p2
+            wxp2 = w0 * p1 - w1 * p0
+            t0 = wd1 * p2 - wd2 * p1 + (w1 * wxp2 - w2 * wxp1) + vd0
+            t1 = wd2 * p0 - wd0 * p2 + (w2 * wxp0 - w0 * wxp2) + vd1
+            t2 = wd0 * p1 - wd1 * p0 + (w0 * wxp1 - w1 * wxp0) + vd2
+            u = ca * t1 + sa * t2
+            vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
+            u = ca * w1 + sa * w2
+            rw0, rw1, rw2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
+            u = ca * wd1 + sa * wd2
+            rwd0, rwd1, rwd2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
+            rate = block[qd_i + lane]
+            w0, w1, w2 = rw0, rw1, rw2 + rate
+            wd0, wd1, wd2 = rwd0 + rw1 * rate, rwd1 - rw0 * rate, rwd2 + block[qdd_i + lane]
+            wxc0 = w1 * c2 - w2 * c1
+            wxc1 = w2 * c0 - w0 * c2
+            wxc2 = w0 * c1 - w1 * c0
+            block[link + lane] = m * (wd1 * c2 - wd2 * c1 + (w1 * wxc2 - w2 * wxc1) + vd0)
+            block[link + LANES + lane] = m * (wd2 * c0 - wd0 * c2 + (w2 * wxc0 - w0 * wxc2) + vd1)
+            block[link + 2 * LANES + lane] = m * (wd0 * c1 - wd1 * c0 + (w0 * wxc1 - w1 * wxc0)
+                                                  + vd2)
+            iw0 = i00 * w0 + i01 * w1 + i02 * w2
+            iw1 = i10 * w0 + i11 * w1 + i12 * w2
+            iw2 = i20 * w0 + i21 * w1 + i22 * w2
+            block[link + 3 * LANES + lane] = (i00 * wd0 + i01 * wd1 + i02 * wd2
+                                              + (w1 * iw2 - w2 * iw1))
+            block[link + 4 * LANES + lane] = (i10 * wd0 + i11 * wd1 + i12 * wd2
+                                              + (w2 * iw0 - w0 * iw2))
+            block[link + 5 * LANES + lane] = (i20 * wd0 + i21 * wd1 + i22 * wd2
+                                              + (w0 * iw1 - w1 * iw0))
+            block[kin + lane], block[kin + LANES + lane], block[kin + 2 * LANES + lane] = w0, w1, w2
+            block[kin + 3 * LANES + lane] = wd0
+            block[kin + 4 * LANES + lane] = wd1
+            block[kin + 5 * LANES + lane] = wd2
+            block[kin + 6 * LANES + lane] = vd0
+            block[kin + 7 * LANES + lane] = vd1
+            block[kin + 8 * LANES + lane] = vd2
+    # Backward pass: the running f_{i+1} and n_{i+1} (in frame i) replace w and wd.
+    for lane in range(LANES):
+        for k in range(6):
+            block[kin + k * LANES + lane] = 0.0
+    for i in range(5, -1, -1):
+        c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
+        # The last link has no successor: R = I and p = 0 act on f = n = 0.
+        nxt = min(i + 1, 5)
+        ca, sa = (cos_alpha[i + 1], sin_alpha[i + 1]) if i < 5 else (1.0, 0.0)
+        p0, p1, p2 = (a[i + 1], -sa * d[i + 1], ca * d[i + 1]) if i < 5 else (0.0, 0.0, 0.0)
+        ct_n, st_n = (cos_row + nxt) * LANES, (sin_row + nxt) * LANES
+        link = links + 6 * i * LANES
+        tau_i = (tau_row + i) * LANES
+        for lane in range(LANES):
+            f0, f1, f2 = block[kin + lane], block[kin + LANES + lane], block[kin + 2 * LANES + lane]
+            n0, n1, n2 = (block[kin + 3 * LANES + lane], block[kin + 4 * LANES + lane],
+                          block[kin + 5 * LANES + lane])
+            ct, st = block[ct_n + lane], block[st_n + lane]
+            fi0, fi1, fi2 = block[link + lane], block[link + LANES + lane], block[link + 2 * LANES + lane]
+            u = st * f0 + ct * f1
+            rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
+            u = st * n0 + ct * n1
+            rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
+            pf0 = p1 * rf2 - p2 * rf1
+            pf1 = p2 * rf0 - p0 * rf2
+            pf2 = p0 * rf1 - p1 * rf0
+            n0 = block[link + 3 * LANES + lane] + rn0 + (c1 * fi2 - c2 * fi1) + pf0
+            n1 = block[link + 4 * LANES + lane] + rn1 + (c2 * fi0 - c0 * fi2) + pf1
+            n2 = block[link + 5 * LANES + lane] + rn2 + (c0 * fi1 - c1 * fi0) + pf2
+            block[kin + lane] = fi0 + rf0
+            block[kin + LANES + lane] = fi1 + rf1
+            block[kin + 2 * LANES + lane] = fi2 + rf2
+            block[kin + 3 * LANES + lane] = n0
+            block[kin + 4 * LANES + lane] = n1
+            block[kin + 5 * LANES + lane] = n2
+            block[tau_i + lane] = n2
 
 
 @nb.njit(cache=True)

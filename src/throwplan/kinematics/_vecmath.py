@@ -28,6 +28,8 @@ import math
 
 import numba as nb
 
+from throwplan._lanes import LANES
+
 _TAN_PI_8 = math.tan(math.pi / 8.0)
 # Polynomial coefficients, highest degree first (the order Horner's rule takes them).
 _ATAN_P = (-0.019297228256576454, 0.03933537879503627, -0.05089257088732503,
@@ -103,3 +105,55 @@ def sincos_batch(x, sin_out, cos_out):
     """sin_out[k], cos_out[k] = sin(x[k]), cos(x[k]) for 1-D arrays; the loop vectorises."""
     for k in range(x.shape[0]):
         sin_out[k], cos_out[k] = sincos_select(x[k])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def sincos_lanes(block, angle_row, sin_row, cos_row, n_rows):
+    """Sines and cosines of ``n_rows`` rows of a lane block (:mod:`throwplan._lanes`),
+    row by row: the rows from ``angle_row`` into those from ``sin_row`` and ``cos_row``."""
+    for r in range(n_rows):
+        src, dst_s, dst_c = (angle_row + r) * LANES, (sin_row + r) * LANES, (cos_row + r) * LANES
+        for lane in range(LANES):
+            block[dst_s + lane], block[dst_c + lane] = sincos_select(block[src + lane])
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_product(x, y):
+    """x @ y for 3x3 matrices given as row-major 9-tuples (values, not arrays, so that a
+    lane loop keeps them in registers)."""
+    return (x[0] * y[0] + x[1] * y[3] + x[2] * y[6], x[0] * y[1] + x[1] * y[4] + x[2] * y[7],
+            x[0] * y[2] + x[1] * y[5] + x[2] * y[8],
+            x[3] * y[0] + x[4] * y[3] + x[5] * y[6], x[3] * y[1] + x[4] * y[4] + x[5] * y[7],
+            x[3] * y[2] + x[4] * y[5] + x[5] * y[8],
+            x[6] * y[0] + x[7] * y[3] + x[8] * y[6], x[6] * y[1] + x[7] * y[4] + x[8] * y[7],
+            x[6] * y[2] + x[7] * y[5] + x[8] * y[8])
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_vector(x, v):
+    """x @ v for a row-major 9-tuple x and a 3-tuple v."""
+    return (x[0] * v[0] + x[1] * v[1] + x[2] * v[2], x[3] * v[0] + x[4] * v[1] + x[5] * v[2],
+            x[6] * v[0] + x[7] * v[1] + x[8] * v[2])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def mat3_inverse(x):
+    """(x^-1, det x, Hadamard ratio) for a row-major 9-tuple x, by the adjugate.
+
+    The Hadamard ratio |det x| / (|x_0| |x_1| |x_2|) over the columns lies in [0, 1]: 1 for
+    orthogonal columns, 0 for singular x. A caller trusts the adjugate inverse only where it
+    is not small (its relative error grows like 1 / ratio). Singular x gives inf or nan
+    entries and ratio 0 or nan, without raising.
+    """
+    c00 = x[4] * x[8] - x[5] * x[7]
+    c01 = x[5] * x[6] - x[3] * x[8]
+    c02 = x[3] * x[7] - x[4] * x[6]
+    det = x[0] * c00 + x[1] * c01 + x[2] * c02
+    inv = 1.0 / det
+    inverse = (c00 * inv, (x[2] * x[7] - x[1] * x[8]) * inv, (x[1] * x[5] - x[2] * x[4]) * inv,
+               c01 * inv, (x[0] * x[8] - x[2] * x[6]) * inv, (x[2] * x[3] - x[0] * x[5]) * inv,
+               c02 * inv, (x[1] * x[6] - x[0] * x[7]) * inv, (x[0] * x[4] - x[1] * x[3]) * inv)
+    columns = math.sqrt((x[0] * x[0] + x[3] * x[3] + x[6] * x[6])
+                        * (x[1] * x[1] + x[4] * x[4] + x[7] * x[7])
+                        * (x[2] * x[2] + x[5] * x[5] + x[8] * x[8]))
+    return inverse, det, abs(det) / columns

@@ -10,6 +10,7 @@ import numba as nb
 import numpy as np
 
 from throwplan._arrays import as_batch
+from throwplan._lanes import LANES
 from throwplan.kinematics.mdh import _chain_frames, mdh_arrays
 from throwplan.robot import Robot
 
@@ -71,3 +72,85 @@ def ball_pose_and_jacobian(robot: Robot, q_rad: np.ndarray) -> tuple[np.ndarray,
     jac = np.empty((q.shape[0], 6, 6))
     _pose_and_jacobian_kernel(q, *mdh_arrays(robot), robot.transform_ball_to_flange, pose, jac)
     return (pose[0], jac[0]) if single else (pose, jac)
+
+
+JACOBIAN_LANE_WORK_ROWS = 30
+"""Scratch rows :func:`jacobian_lanes` needs."""
+
+
+@nb.njit(cache=True, inline="always")
+def jacobian_lanes(block, sin_row, cos_row, jac_row, work_row, cos_alpha, sin_alpha, a, d, t_ball):
+    """The ball Jacobian of every lane of a lane block (:mod:`throwplan._lanes`).
+
+    Args:
+        block: The lane block.
+        sin_row: First of the 6 rows holding sin(theta_i), theta_i = q_i + offset_i.
+        cos_row: First of the 6 rows holding cos(theta_i).
+        jac_row: Where the Jacobian goes: entry (r, c) into row jac_row + 6 r + c.
+        work_row: First of 30 scratch rows: the running rotation (9) and origin (3), then
+            the origins of frames 1..6 (18).
+        cos_alpha, sin_alpha, a, d: The MDH columns (:func:`mdh_arrays`).
+        t_ball: Ball frame in the flange frame, (4, 4).
+    """
+    rot, origin, origins = work_row * LANES, (work_row + 9) * LANES, (work_row + 12) * LANES
+    for lane in range(LANES):
+        for k in range(9):
+            block[rot + k * LANES + lane] = 1.0 if k % 4 == 0 else 0.0
+        for k in range(3):
+            block[origin + k * LANES + lane] = 0.0
+    for i in range(6):
+        ca, sa, a_i, d_i = cos_alpha[i], sin_alpha[i], a[i], d[i]
+        sin_i, cos_i = (sin_row + i) * LANES, (cos_row + i) * LANES
+        z_col = (jac_row + 18 + i) * LANES
+        p_i = origins + 3 * i * LANES
+        for lane in range(LANES):
+            r00, r01, r02 = block[rot + lane], block[rot + LANES + lane], block[rot + 2 * LANES + lane]
+            r10, r11, r12 = (block[rot + 3 * LANES + lane], block[rot + 4 * LANES + lane],
+                             block[rot + 5 * LANES + lane])
+            r20, r21, r22 = (block[rot + 6 * LANES + lane], block[rot + 7 * LANES + lane],
+                             block[rot + 8 * LANES + lane])
+            ct, st = block[cos_i + lane], block[sin_i + lane]
+            # Local transform rows: [ct, -st, 0, a], [st ca, ct ca, -sa, -sa d],
+            # [st sa, ct sa, ca, ca d], as in _chain_frames.
+            l10, l11, l13 = st * ca, ct * ca, -sa * d_i
+            l20, l21, l23 = st * sa, ct * sa, ca * d_i
+            px = block[origin + lane] + r00 * a_i + r01 * l13 + r02 * l23
+            py = block[origin + LANES + lane] + r10 * a_i + r11 * l13 + r12 * l23
+            pz = block[origin + 2 * LANES + lane] + r20 * a_i + r21 * l13 + r22 * l23
+            n00, n01, n02 = r00 * ct + r01 * l10 + r02 * l20, -r00 * st + r01 * l11 + r02 * l21, -r01 * sa + r02 * ca
+            n10, n11, n12 = r10 * ct + r11 * l10 + r12 * l20, -r10 * st + r11 * l11 + r12 * l21, -r11 * sa + r12 * ca
+            n20, n21, n22 = r20 * ct + r21 * l10 + r22 * l20, -r20 * st + r21 * l11 + r22 * l21, -r21 * sa + r22 * ca
+            block[rot + lane], block[rot + LANES + lane], block[rot + 2 * LANES + lane] = n00, n01, n02
+            block[rot + 3 * LANES + lane], block[rot + 4 * LANES + lane] = n10, n11
+            block[rot + 5 * LANES + lane] = n12
+            block[rot + 6 * LANES + lane], block[rot + 7 * LANES + lane] = n20, n21
+            block[rot + 8 * LANES + lane] = n22
+            block[origin + lane], block[origin + LANES + lane] = px, py
+            block[origin + 2 * LANES + lane] = pz
+            block[p_i + lane], block[p_i + LANES + lane], block[p_i + 2 * LANES + lane] = px, py, pz
+            block[z_col + lane] = n02
+            block[z_col + 6 * LANES + lane] = n12
+            block[z_col + 2 * 6 * LANES + lane] = n22
+    tx, ty, tz = t_ball[0, 3], t_ball[1, 3], t_ball[2, 3]
+    # The ball centre replaces the running origin.
+    for lane in range(LANES):
+        bx = (block[rot + lane] * tx + block[rot + LANES + lane] * ty
+              + block[rot + 2 * LANES + lane] * tz + block[origin + lane])
+        by = (block[rot + 3 * LANES + lane] * tx + block[rot + 4 * LANES + lane] * ty
+              + block[rot + 5 * LANES + lane] * tz + block[origin + LANES + lane])
+        bz = (block[rot + 6 * LANES + lane] * tx + block[rot + 7 * LANES + lane] * ty
+              + block[rot + 8 * LANES + lane] * tz + block[origin + 2 * LANES + lane])
+        block[origin + lane], block[origin + LANES + lane], block[origin + 2 * LANES + lane] = bx, by, bz
+    for i in range(6):
+        p_i = origins + 3 * i * LANES
+        v_col = (jac_row + i) * LANES
+        z_col = (jac_row + 18 + i) * LANES
+        step = 6 * LANES
+        for lane in range(LANES):
+            zx, zy, zz = block[z_col + lane], block[z_col + step + lane], block[z_col + 2 * step + lane]
+            rx = block[origin + lane] - block[p_i + lane]
+            ry = block[origin + LANES + lane] - block[p_i + LANES + lane]
+            rz = block[origin + 2 * LANES + lane] - block[p_i + 2 * LANES + lane]
+            block[v_col + lane] = zy * rz - zz * ry
+            block[v_col + step + lane] = zz * rx - zx * rz
+            block[v_col + 2 * step + lane] = zx * ry - zy * rx

@@ -71,14 +71,14 @@ def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
 
     ``out`` is an (8, 8) buffer for h followed by ``ThrowProblem.kernel_outputs(8)``.
     """
-    (centre, target, gravity, twin_stride, ik_args, kernel_args, weights, penalty) = inputs
+    (centre, target, gravity, ik_args, kernel_args, weights, penalty) = inputs
     (h, p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
      kappa, margins, quick, peak, peak_supply, objective, objective_terms) = out
     for i in range(k):
         for j in range(8):
             h[i, j] = lower[j] + min(1.0, max(0.0, points[i, j])) * scale[j]
     zero = _kernel.run_kernel(
-        h[:k], centre, target, gravity, pinned[:k], twin_stride, ik_args, kernel_args,
+        h[:k], centre, target, gravity, pinned[:k], ik_args, kernel_args,
         weights, penalty, p0[:k], v0[:k], rotation[:k], pose[:k], z_rf[:k], q_cand[:k],
         flags[:k], reach[:k], status[:k], chosen[:k], q_r[:k], qd_r[:k], kappa[:k],
         margins[:k], quick[:k], peak[:k], peak_supply[:k], objective[:k],

@@ -8,16 +8,18 @@ motor current 30:36, supply current 36:36+n_s, conditioning, reach.
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
-from throwplan.dynamics.rnea import rnea_one, rnea_trig, rnea_workspace
-from throwplan.kinematics._vecmath import sincos_batch
+from throwplan._lanes import LANES
+from throwplan.dynamics.rnea import RNEA_LANE_WORK_ROWS, rnea_lanes
+from throwplan.kinematics._vecmath import mat3_inverse, mat3_product, mat3_vector, sincos_lanes
 from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel
-from throwplan.kinematics.jacobian import _jacobian_from_frames
-from throwplan.kinematics.mdh import _chain_frames
+from throwplan.kinematics.jacobian import JACOBIAN_LANE_WORK_ROWS, jacobian_lanes
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
-from throwplan.throw.spline import spline_state
+from throwplan.throw.spline import spline_lanes
 
 STATUS_OK = 0
 STATUS_UNREACHABLE = 1
@@ -139,182 +141,364 @@ def _refined_peak(values, count):
     return peak
 
 
-@nb.njit(cache=True)
-def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, sa, a, d, offset,
-                    t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass,
-                    com, inertia, gravity, kappa_max, n_samples, exact, status, chosen, q_r_out,
+_TRUSTED_RATIO = 1e-2
+"""Smallest Hadamard ratio (see :func:`mat3_inverse`) of the two 3x3 pivots for which
+:func:`_solve_lanes` trusts its block solution; below it the lane is solved by LU."""
+
+
+@nb.njit(cache=True, inline="always")
+def _frobenius2(x):
+    total = 0.0
+    for value in x:
+        total += value * value
+    return total
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _solve_lanes(block, jac_row, rhs_row, x_row, kappa_row, lu_row):
+    """qd = J^-1 rhs and the Frobenius-norm condition number ||J||_F ||J^-1||_F of every
+    lane of a lane block, by 3x3 blocks.
+
+    With J = [[Jv1, Jv2], [Jw1, Jw2]] (rows: ball velocity, hand angular velocity; columns:
+    joints 1-3, 4-6) the system is [[A, B], [C, D]] [qd_456; qd_123] = [w; v] with the
+    wrist block A = Jw2, B = Jw1, C = Jv2, D = Jv1, and the Schur complement
+    S = D - C A^-1 B gives qd_123 = S^-1 (v - C A^-1 w), qd_456 = A^-1 (w - B qd_123) and
+    every block of J^-1 from the two 3x3 inverses, straight-line code that vectorises.
+    Where the Hadamard ratio of A or S is below ``_TRUSTED_RATIO`` (near a wrist
+    singularity, or a J that is nearly singular or badly scaled) the lane's lu_row is set to 1
+    and the caller solves it by :func:`_lu_solve_with_condition`, with pivoting.
+
+    Rows: J entry (r, c) at jac_row + 6 r + c, rhs at the 6 rows from rhs_row, qd into the
+    6 rows from x_row, the condition number into kappa_row, the flag into lu_row.
+    """
+    for lane in range(LANES):
+        o = jac_row * LANES + lane
+        d = (block[o], block[o + LANES], block[o + 2 * LANES],
+             block[o + 6 * LANES], block[o + 7 * LANES], block[o + 8 * LANES],
+             block[o + 12 * LANES], block[o + 13 * LANES], block[o + 14 * LANES])
+        c = (block[o + 3 * LANES], block[o + 4 * LANES], block[o + 5 * LANES],
+             block[o + 9 * LANES], block[o + 10 * LANES], block[o + 11 * LANES],
+             block[o + 15 * LANES], block[o + 16 * LANES], block[o + 17 * LANES])
+        b = (block[o + 18 * LANES], block[o + 19 * LANES], block[o + 20 * LANES],
+             block[o + 24 * LANES], block[o + 25 * LANES], block[o + 26 * LANES],
+             block[o + 30 * LANES], block[o + 31 * LANES], block[o + 32 * LANES])
+        a = (block[o + 21 * LANES], block[o + 22 * LANES], block[o + 23 * LANES],
+             block[o + 27 * LANES], block[o + 28 * LANES], block[o + 29 * LANES],
+             block[o + 33 * LANES], block[o + 34 * LANES], block[o + 35 * LANES])
+        r = rhs_row * LANES + lane
+        v = (block[r], block[r + LANES], block[r + 2 * LANES])
+        w = (block[r + 3 * LANES], block[r + 4 * LANES], block[r + 5 * LANES])
+        a_inv, _, ratio_a = mat3_inverse(a)
+        a_inv_b = mat3_product(a_inv, b)
+        c_a_inv = mat3_product(c, a_inv)
+        cab = mat3_product(c, a_inv_b)
+        s = (d[0] - cab[0], d[1] - cab[1], d[2] - cab[2], d[3] - cab[3], d[4] - cab[4],
+             d[5] - cab[5], d[6] - cab[6], d[7] - cab[7], d[8] - cab[8])
+        s_inv, _, ratio_s = mat3_inverse(s)
+        caw = mat3_vector(c_a_inv, w)
+        x123 = mat3_vector(s_inv, (v[0] - caw[0], v[1] - caw[1], v[2] - caw[2]))
+        bx = mat3_vector(b, x123)
+        x456 = mat3_vector(a_inv, (w[0] - bx[0], w[1] - bx[1], w[2] - bx[2]))
+        # J^-1 = [[A^-1 + A^-1 B S^-1 C A^-1, -A^-1 B S^-1], [-S^-1 C A^-1, S^-1]] in the
+        # reordered variables; the Frobenius norm does not see the reordering.
+        top_right = mat3_product(a_inv_b, s_inv)
+        bottom_left = mat3_product(s_inv, c_a_inv)
+        correction = mat3_product(top_right, c_a_inv)
+        top_left = (a_inv[0] + correction[0], a_inv[1] + correction[1],
+                    a_inv[2] + correction[2], a_inv[3] + correction[3],
+                    a_inv[4] + correction[4], a_inv[5] + correction[5],
+                    a_inv[6] + correction[6], a_inv[7] + correction[7],
+                    a_inv[8] + correction[8])
+        inverse_f2 = (_frobenius2(top_left) + _frobenius2(top_right) + _frobenius2(bottom_left)
+                      + _frobenius2(s_inv))
+        jac_f2 = _frobenius2(a) + _frobenius2(b) + _frobenius2(c) + _frobenius2(d)
+        trusted = ratio_a >= _TRUSTED_RATIO and ratio_s >= _TRUSTED_RATIO
+        x = x_row * LANES + lane
+        block[x] = x123[0]
+        block[x + LANES] = x123[1]
+        block[x + 2 * LANES] = x123[2]
+        block[x + 3 * LANES] = x456[0]
+        block[x + 4 * LANES] = x456[1]
+        block[x + 5 * LANES] = x456[2]
+        block[kappa_row * LANES + lane] = math.sqrt(jac_f2 * inverse_f2)
+        block[lu_row * LANES + lane] = 0.0 if trusted else 1.0
+
+
+# Rows of a branch block (one lane per IK branch; see throwplan._lanes).
+_B_THETA, _B_SIN, _B_COS, _B_RHS, _B_QD, _B_QDD, _B_TAU, _B_Q = 0, 6, 12, 18, 24, 30, 36, 42
+_B_HA, _B_HB, _B_KAPPA, _B_LU, _B_VIOLATION = 48, 49, 50, 51, 52
+_B_JAC, _B_WORK = 53, 89
+_B_ROWS = _B_WORK + max(RNEA_LANE_WORK_ROWS, JACOBIAN_LANE_WORK_ROWS)
+# Rows of a sample block (one lane per whole-motion sample); the currents (6 motors, then
+# the supplies) follow the last row.
+_S_T, _S_HA, _S_HB, _S_QR, _S_QDR, _S_THETA, _S_SIN, _S_COS = 0, 1, 2, 3, 9, 15, 21, 27
+_S_QD, _S_QDD, _S_TAU, _S_WORK = 33, 39, 45, 51
+_S_CURRENT = _S_WORK + RNEA_LANE_WORK_ROWS
+
+_CHUNK = 64
+"""Poses whose branches and samples are evaluated together (bounds the scratch)."""
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _violation_lanes(block, lower, upper, vel, acc, jerk):
+    """The summed violation of (2)-(6) of every lane of a branch block, the sum of the
+    negative margins :func:`_kinematic_margins` gives."""
+    out = _B_VIOLATION * LANES
+    for lane in range(LANES):
+        block[out + lane] = 0.0
+    for j in range(6):
+        lo, up, v_max, a_max, j_max = lower[j], upper[j], vel[j], acc[j], jerk[j]
+        span = up - lo
+        q_j, qd_j = (_B_Q + j) * LANES, (_B_QD + j) * LANES
+        for lane in range(LANES):
+            q_r, qd_r = block[q_j + lane], block[qd_j + lane]
+            h_a, h_b = block[_B_HA * LANES + lane], block[_B_HB * LANES + lane]
+            q0 = q_r - 2.0 * qd_r * h_a / 3.0
+            q1 = q_r + 2.0 * qd_r * h_b / 3.0
+            speed = abs(qd_r)
+            h_min = min(h_a, h_b)
+            block[out + lane] += (max(-(up - max(q0, q1)) / span, 0.0)
+                                  + max(-(min(q0, q1) - lo) / span, 0.0)
+                                  + max(speed / v_max - 1.0, 0.0)
+                                  + max(2.0 * speed / h_min / a_max - 1.0, 0.0)
+                                  + max(2.0 * speed / (h_min ** 2) / j_max - 1.0, 0.0))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _motor_currents_lanes(block, k_b, k_m, feeds):
+    """Eq. (9) in every lane of a sample block: motor currents, then each supply's sum."""
+    current = _S_CURRENT * LANES
+    for j in range(6):
+        k_b_j, k_m_j = k_b[j], k_m[j]
+        qd_j, tau_j, out = (_S_QD + j) * LANES, (_S_TAU + j) * LANES, current + j * LANES
+        for lane in range(LANES):
+            block[out + lane] = k_b_j * abs(block[qd_j + lane]) + k_m_j * abs(block[tau_j + lane])
+    for k in range(feeds.shape[0]):
+        out = current + (6 + k) * LANES
+        for lane in range(LANES):
+            block[out + lane] = 0.0
+        for j in range(6):
+            if feeds[k, j]:
+                for lane in range(LANES):
+                    block[out + lane] += block[current + j * LANES + lane]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
+                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
+                    inertia, gravity, kappa_max, n_samples, exact, status, chosen, q_r_out,
                     qd_r_out, kappa_out, margins, quick_current, peak_current, peak_supply):
+    """Steps 3-5 of the model for a batch whose IK is solved (see ``ThrowProblem.evaluate``).
+
+    Poses are taken in chunks of ``_CHUNK``. The branches of a chunk fill branch blocks,
+    one lane each, where the Jacobian, the release rates, the condition number, the
+    summed violation of (2)-(6) and the torques at h_a are computed for all lanes at once;
+    the branch choice then reads them per pose. For the exact check the chosen branches'
+    whole-motion samples fill sample blocks the same way.
+    """
     n_poses, n_cand = flags.shape
-    # With twin_stride > 0, slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi)
-    # of slot s (when (s // twin_stride) is even): the same hand pose with the joint-5
-    # column of J negated, so its rates are qd with qd_5 negated and its condition number
-    # is the same; only the positions and the dynamics differ.
-    twin_qd = np.empty((n_cand, 6))
-    twin_kappa = np.empty(n_cand)
-    twin_done = np.zeros(n_cand, dtype=np.bool_)
     n_sup = feeds.shape[0]
     g_cond = 36 + n_sup
     g_reach = g_cond + 1
-    frames = np.empty((6, 4, 4))
+    branch_block = np.zeros(_B_ROWS * LANES)
+    sample_block = np.zeros((_S_CURRENT + 6 + n_sup) * LANES)
+    for lane in range(LANES):  # lanes without an evaluation keep a harmless state
+        branch_block[_B_HA * LANES + lane] = 1.0
+        branch_block[_B_HB * LANES + lane] = 1.0
+        sample_block[_S_HA * LANES + lane] = 1.0
+        sample_block[_S_HB * LANES + lane] = 1.0
+    lane_pose = np.empty(_CHUNK * n_cand, dtype=np.int64)
+    lane_slot = np.empty(_CHUNK * n_cand, dtype=np.int64)
+    best_score = np.empty(_CHUNK)
+    stream = np.empty((6 + n_sup, _CHUNK * 2 * n_samples))
+    stream_start = np.empty(_CHUNK, dtype=np.int64)
     jac = np.empty((6, 6))
     rhs = np.empty(6)
     qd_c = np.empty(6)
-    best_qd = np.empty(6)
     tau = np.empty(6)
-    zeros6 = np.zeros(6)
+    current = np.empty(6 + n_sup)
     kin = np.empty(30)
     samples = np.empty((n_sup + 6, n_samples))
-    current = np.empty(6 + n_sup)
-    best_current = np.empty(6 + n_sup)
-    work = rnea_workspace()
     lu = np.empty((6, 6))
     perm = np.empty(6, dtype=np.int64)
     y = np.empty(6)
-    # Whole-motion samples: per sample, the joint angles theta = q + offset, rates and
-    # accelerations (6 each), flat.
-    theta_s = np.empty(12 * n_samples)
-    qds = np.empty(12 * n_samples)
-    qdds = np.empty(12 * n_samples)
-    sin_s = np.empty(12 * n_samples)
-    cos_s = np.empty(12 * n_samples)
-    for n in range(n_poses):
-        h_s = h[n, 6]
-        h_b = h[n, 7] * h_s
-        h_a = h_s - h_b
-        omega = h[n, 4]
-        for i in range(3):
-            rhs[i] = v0[n, i]
-            rhs[3 + i] = omega * z_rf[n, i]
-        margins[n, :] = NOT_EVALUATED
-        margins[n, g_reach] = reach[n]
-        quick_current[n, :] = 0.0
-        peak_current[n, :] = 0.0
-        peak_supply[n, :] = 0.0
-        q_r_out[n, :] = 0.0
-        qd_r_out[n, :] = 0.0
-        kappa_out[n] = np.inf
-        chosen[n] = -1
-        status[n] = STATUS_UNREACHABLE
-        best_score = np.inf
-        best_kappa = np.inf
-        # A pinned candidate slot is the only one considered (the IK solved no other):
-        # slots keep their branch and 2 pi shift as the pose moves, so J and U stay
-        # continuous; where the pose does not reach it the candidate is unreachable, with
-        # the branch's own reach margin pointing back.
-        only = pinned[n]
-        # Pass 0: branches within the joint limits. Pass 1, only if none of them is
-        # regular: branches outside the limits, so that the margins still point back.
+    for first in range(0, n_poses, _CHUNK):
+        last = min(first + _CHUNK, n_poses)
+        for n in range(first, last):
+            margins[n, :] = NOT_EVALUATED
+            margins[n, g_reach] = reach[n]
+            quick_current[n, :] = 0.0
+            peak_current[n, :] = 0.0
+            peak_supply[n, :] = 0.0
+            q_r_out[n, :] = 0.0
+            qd_r_out[n, :] = 0.0
+            kappa_out[n] = np.inf
+            chosen[n] = -1
+            status[n] = STATUS_UNREACHABLE
+            best_score[n - first] = np.inf
+        # Pass 0: branches within the joint limits. Pass 1, only for poses none of whose
+        # branches is regular there: branches outside the limits, so that the margins
+        # still point back. A pinned slot (the IK solved no other) is the only one
+        # considered: slots keep their branch and 2 pi shift as the pose moves, so J and U
+        # stay continuous.
         for sweep in range(2):
-            if sweep == 1 and best_score < 2e6:
-                break
-            twin_done[:] = False
-            for s in range(n_cand):
-                if only >= 0 and s != only:
+            count = 0
+            for n in range(first, last):
+                if sweep == 1 and best_score[n - first] < 2e6:
                     continue
-                flag = flags[n, s]
-                if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
-                    continue
-                q = q_cand[n, s]
-                first = twin_stride == 0 or (s // twin_stride) % 2 == 0
-                if not first and twin_done[s - twin_stride]:
-                    qd_c[:] = twin_qd[s - twin_stride]
-                    qd_c[4] = -qd_c[4]
-                    kappa = twin_kappa[s - twin_stride]
-                else:
-                    _chain_frames(q, ca, sa, a, d, offset, frames)
-                    _jacobian_from_frames(frames, t_ball, jac)
-                    kappa = _lu_solve_with_condition(jac, rhs, qd_c, lu, perm, y)
-                    if first and twin_stride > 0:
-                        twin_qd[s] = qd_c
-                        twin_kappa[s] = kappa
-                        twin_done[s] = True
-                if not kappa <= kappa_max:
-                    score = 3e6 + min(kappa / kappa_max, 1e6)
-                else:
-                    violation = _kinematic_margins(q, qd_c, h_a, h_b, lower, upper, vel, acc,
-                                                   jerk, kin)
-                    if sweep == 1:
+                for s in range(n_cand):
+                    flag = flags[n, s]
+                    if pinned[n] >= 0 and s != pinned[n]:
+                        continue
+                    if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
+                        continue
+                    lane_pose[count] = n
+                    lane_slot[count] = s
+                    count += 1
+            for block_first in range(0, count, LANES):
+                used = min(LANES, count - block_first)
+                for lane in range(used):
+                    n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
+                    h_b = h[n, 7] * h[n, 6]
+                    branch_block[_B_HA * LANES + lane] = h[n, 6] - h_b
+                    branch_block[_B_HB * LANES + lane] = h_b
+                    for j in range(6):
+                        branch_block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
+                        branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, s, j] + offset[j]
+                    for i in range(3):
+                        branch_block[(_B_RHS + i) * LANES + lane] = v0[n, i]
+                        branch_block[(_B_RHS + 3 + i) * LANES + lane] = h[n, 4] * z_rf[n, i]
+                sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
+                jacobian_lanes(branch_block, _B_SIN, _B_COS, _B_JAC, _B_WORK, ca, sa, a, d,
+                               t_ball)
+                _solve_lanes(branch_block, _B_JAC, _B_RHS, _B_QD, _B_KAPPA, _B_LU)
+                for lane in range(used):
+                    if branch_block[_B_LU * LANES + lane] == 0.0:
+                        continue
+                    for r in range(6):
+                        rhs[r] = branch_block[(_B_RHS + r) * LANES + lane]
+                        for c in range(6):
+                            jac[r, c] = branch_block[(_B_JAC + 6 * r + c) * LANES + lane]
+                    branch_block[_B_KAPPA * LANES + lane] = _lu_solve_with_condition(
+                        jac, rhs, qd_c, lu, perm, y)
+                    for j in range(6):
+                        branch_block[(_B_QD + j) * LANES + lane] = qd_c[j]
+                _violation_lanes(branch_block, lower, upper, vel, acc, jerk)
+                # The paper's quick check: the state at h_a, where qdd = 0 exactly (_B_QDD
+                # stays zero).
+                rnea_lanes(branch_block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca,
+                           sa, a, d, mass, com, inertia, gravity)
+                for lane in range(used):
+                    n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
+                    kappa = branch_block[_B_KAPPA * LANES + lane]
+                    violation = branch_block[_B_VIOLATION * LANES + lane]
+                    for j in range(6):
+                        qd_c[j] = branch_block[(_B_QD + j) * LANES + lane]
+                        tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
+                    if not kappa <= kappa_max:
+                        score = 3e6 + min(kappa / kappa_max, 1e6)
+                    elif sweep == 1:
                         score = 2e6 + violation
                     elif violation > 0.0:
                         score = 1e6 + violation
                     else:
                         # The paper's step 3: the lowest current (quick check) among
                         # branches that satisfy (2)-(6).
-                        rnea_one(q, qd_c, zeros6, ca, sa, a, d, offset, mass, com, inertia,
-                                 gravity, tau, work)
                         _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
                         score = 0.0
                         for j in range(6):
                             score = max(score, current[j] / c_max[j])
                         for k in range(n_sup):
                             score = max(score, current[6 + k] / c_supply[k])
-                if score < best_score:
-                    best_score = score
-                    best_kappa = kappa
-                    chosen[n] = s
-                    best_qd[:] = qd_c
-                    if score < 1e6:  # the choice computed this branch's quick currents
-                        best_current[:] = current
-        if chosen[n] < 0:
-            continue
-        s = chosen[n]
-        q = q_cand[n, s]
-        q_r_out[n, :] = q
-        kappa_out[n] = best_kappa
-        margins[n, g_cond] = 1.0 - best_kappa / kappa_max if best_kappa < np.inf else -1e6
-        if not best_kappa <= kappa_max:
-            status[n] = STATUS_SINGULAR
-            continue
-        status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
-        qd_r_out[n, :] = best_qd
-        _kinematic_margins(q, best_qd, h_a, h_b, lower, upper, vel, acc, jerk, kin)
-        margins[n, 0:30] = kin
-        # The paper's quick check: the state at h_a, where qdd = 0 exactly (already
-        # computed when the branch choice compared currents).
-        if best_score < 1e6:
-            quick_current[n, :] = best_current
-        else:
-            rnea_one(q, best_qd, zeros6, ca, sa, a, d, offset, mass, com, inertia, gravity,
-                     tau, work)
-            _currents(best_qd, 0, tau, k_b, k_m, feeds, quick_current[n])
-        if not exact:
-            peak_current[n, :] = quick_current[n, 0:6]
-            peak_supply[n, :] = quick_current[n, 6:]
-        else:
+                    if score < best_score[n - first]:
+                        best_score[n - first] = score
+                        kappa_out[n] = kappa
+                        chosen[n] = s
+                        qd_r_out[n, :] = qd_c
+                        _currents(qd_c, 0, tau, k_b, k_m, feeds, quick_current[n])
+        n_stream = 0
+        for n in range(first, last):
+            s = chosen[n]
+            if s < 0:
+                continue
+            margins[n, g_cond] = (1.0 - kappa_out[n] / kappa_max if kappa_out[n] < np.inf
+                                  else -1e6)
+            if not kappa_out[n] <= kappa_max:
+                status[n] = STATUS_SINGULAR
+                qd_r_out[n, :] = 0.0
+                quick_current[n, :] = 0.0
+                continue
+            status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
+            q_r_out[n, :] = q_cand[n, s]
+            _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
+                               h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
+            margins[n, 0:30] = kin
+            if not exact:
+                peak_current[n, :] = quick_current[n, 0:6]
+                peak_supply[n, :] = quick_current[n, 6:]
+                continue
             # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
-            # with the next n_samples. First every sample's state, then the sines and
-            # cosines of all their joint angles in one vectorised pass, then RNEA.
+            # with the next n_samples: a stream of sample lanes, block by block.
+            stream_start[n - first] = n_stream
+            h_b = h[n, 7] * h[n, 6]
+            h_a = h[n, 6] - h_b
             for segment in range(2):
                 for i in range(n_samples):
                     frac = i / (n_samples - 1)
-                    t = h_a * frac if segment == 0 else h_a + h_b * frac
-                    base = (segment * n_samples + i) * 6
+                    lane = n_stream % LANES
+                    sample_block[_S_T * LANES + lane] = h_a * frac if segment == 0 else h_a + h_b * frac
+                    sample_block[_S_HA * LANES + lane] = h_a
+                    sample_block[_S_HB * LANES + lane] = h_b
                     for j in range(6):
-                        theta_s[base + j], qds[base + j], qdds[base + j], _ = spline_state(
-                            t, q[j], best_qd[j], h_a, h_b)
-                        theta_s[base + j] += offset[j]
-            sincos_batch(theta_s, sin_s, cos_s)
+                        sample_block[(_S_QR + j) * LANES + lane] = q_r_out[n, j]
+                        sample_block[(_S_QDR + j) * LANES + lane] = qd_r_out[n, j]
+                    n_stream += 1
+                    if lane == LANES - 1:
+                        _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
+                                         gravity, k_b, k_m, feeds)
+                        stream[:, n_stream - LANES:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
+        if n_stream % LANES:
+            _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
+                             k_b, k_m, feeds)
+            done = n_stream - n_stream % LANES
+            stream[:, done:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)[:, :n_stream - done]
+        for n in range(first, last):
+            if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
+                continue
             for segment in range(2):
-                for i in range(n_samples):
-                    # The segments meet at h_a, where the state is the release state with
-                    # qdd = 0: the quick check's.
-                    if (segment == 0 and i == n_samples - 1) or (segment == 1 and i == 0):
-                        samples[:, i] = quick_current[n]
-                        continue
-                    base = (segment * n_samples + i) * 6
-                    rnea_trig(cos_s, sin_s, qds, qdds, base, ca, sa, a, d, mass, com, inertia,
-                              gravity, tau, work)
-                    _currents(qds, base, tau, k_b, k_m, feeds, current)
-                    samples[:, i] = current
+                base = stream_start[n - first] + segment * n_samples
+                samples[:, :] = stream[:, base:base + n_samples]
+                # The segments meet at h_a, where the state is the release state with
+                # qdd = 0: the quick check's.
+                samples[:, n_samples - 1 if segment == 0 else 0] = quick_current[n]
                 for j in range(6):
                     peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
                 for k in range(n_sup):
                     peak_supply[n, k] = max(peak_supply[n, k],
                                             _refined_peak(samples[6 + k], n_samples))
-        for j in range(6):
-            margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
-        for k in range(n_sup):
-            margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]
+        for n in range(first, last):
+            if chosen[n] < 0 or status[n] == STATUS_SINGULAR:
+                continue
+            for j in range(6):
+                margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
+            for k in range(n_sup):
+                margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _sample_currents(block, offset, ca, sa, a, d, mass, com, inertia, gravity, k_b, k_m, feeds):
+    """The motor and supply currents of every lane of a sample block (its states from the
+    spline), into the rows from _S_CURRENT."""
+    spline_lanes(block, _S_T, _S_HA, _S_HB, _S_QR, _S_QDR, _S_THETA, _S_QD, _S_QDD)
+    for j in range(6):
+        offset_j = offset[j]
+        row = (_S_THETA + j) * LANES
+        for lane in range(LANES):
+            block[row + lane] += offset_j
+    sincos_lanes(block, _S_THETA, _S_SIN, _S_COS, 6)
+    rnea_lanes(block, _S_SIN, _S_COS, _S_QD, _S_QDD, _S_TAU, _S_WORK, ca, sa, a, d, mass, com,
+               inertia, gravity)
+    _motor_currents_lanes(block, k_b, k_m, feeds)
 
 
 @nb.njit(cache=True)
@@ -331,8 +515,7 @@ def h_valid(h):
 
 
 @nb.njit(cache=True)
-def run_kernel(h, centre, target, gravity, pinned, twin_stride, ik_args, kernel_args, weights,
-               penalty,
+def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
                p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
                kappa, margins, quick, peak, peak_supply, objective, objective_terms):
     """The whole evaluation of a batch in one call: release point and velocity (step 1),
@@ -372,10 +555,10 @@ def run_kernel(h, centre, target, gravity, pinned, twin_stride, ik_args, kernel_
                case, flip_twin, q_cand, flags, reach)
     (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
      c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
-    evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, twin_stride, ca, sa, a, d, offset,
-                    t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply,
-                    mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact, status,
-                    chosen, q_r, qd_r, kappa, margins, quick, peak, peak_supply)
+    evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
+                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
+                    inertia, gravity_dyn, kappa_max, n_samples, exact, status, chosen, q_r, qd_r,
+                    kappa, margins, quick, peak, peak_supply)
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s

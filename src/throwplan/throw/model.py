@@ -271,7 +271,6 @@ class ThrowProblem:
             options.condition_number_max, options.current_samples_per_segment,
             options.current_check == "exact")
         self._ik_arguments = self.ik.kernel_arguments()
-        self._twin_stride = self.ik.twin_stride
         self._centre = np.ascontiguousarray(robot.release_centre_m, dtype=float)
         self._weights = np.array([self.weights.k_time, self.weights.k_deceleration,
                                   self.weights.k_jerk])
@@ -285,10 +284,10 @@ class ThrowProblem:
         """The constant arguments of :func:`throwplan.throw._kernel.run_kernel` other than
         the batch, the pinned slots and the outputs, in its order, for compiled callers
         that evaluate without a Python round trip (the planner's SQP):
-        ``(centre, target, gravity, twin_stride, ik_arguments, kernel_constants, weights,
+        ``(centre, target, gravity, ik_arguments, kernel_constants, weights,
         failure_penalty)``."""
         return (self._centre, np.ascontiguousarray(self.target_m, dtype=float),
-                self.gravity_m_s2, self._twin_stride, self._ik_arguments,
+                self.gravity_m_s2, self._ik_arguments,
                 self._kernel_constants, self._weights, float(self.options.failure_penalty))
 
     def kernel_outputs(self, n: int) -> tuple[np.ndarray, ...]:
@@ -339,9 +338,8 @@ class ThrowProblem:
         pinned = self._pinned(branch, n)
         outputs = self.kernel_outputs(n)
         zero = _kernel.run_kernel(
-            batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._twin_stride,
-            self._ik_arguments, self._kernel_constants, self._weights,
-            self.options.failure_penalty, *outputs)
+            batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
+            self._kernel_constants, self._weights, self.options.failure_penalty, *outputs)
         (p0, v0, rotation, _, _, q_cand, flags, reach, status, chosen, q_r, qd_r, kappa, margins,
          quick, peak, peak_supply, objective, objective_terms) = outputs
         raw = _RawEvaluation(

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from throwplan._lanes import LANES
+
 
 @nb.njit(cache=True, inline="always")
 def spline_state(t, q_r, qd_r, h_a, h_b):
@@ -43,6 +45,24 @@ def spline_state(t, q_r, qd_r, h_a, h_b):
     db = q_r + qd_r * (-h_a + h_a ** 3 / (3.0 * h_b * h_b))
     return (((ab * t + bb) * t + cb) * t + db, (3.0 * ab * t + 2.0 * bb) * t + cb,
             6.0 * ab * t + 2.0 * bb, 6.0 * ab)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def spline_lanes(block, t_row, ha_row, hb_row, q_r_row, qd_r_row, q_row, qd_row, qdd_row):
+    """:func:`spline_state` in every lane of a lane block (:mod:`throwplan._lanes`): the
+    time, h_a and h_b rows and the 6 rows of q_r and qd_r in, the 6 rows each of q, qd and
+    qdd out. Both segments' polynomials are evaluated and one is selected, so the loop has
+    no branch."""
+    for j in range(6):
+        q_r_j, qd_r_j = (q_r_row + j) * LANES, (qd_r_row + j) * LANES
+        q_j, qd_j, qdd_j = (q_row + j) * LANES, (qd_row + j) * LANES, (qdd_row + j) * LANES
+        for lane in range(LANES):
+            q, qd, qdd, _ = spline_state(block[t_row * LANES + lane], block[q_r_j + lane],
+                                         block[qd_r_j + lane], block[ha_row * LANES + lane],
+                                         block[hb_row * LANES + lane])
+            block[q_j + lane] = q
+            block[qd_j + lane] = qd
+            block[qdd_j + lane] = qdd
 
 
 @nb.njit(cache=True)
