@@ -13,114 +13,12 @@ import numpy as np
 from throwplan._arrays import as_batch
 from throwplan._lanes import LANES
 from throwplan.errors import InputError
-from throwplan.kinematics._vecmath import sincos_select
+from throwplan.kinematics._vecmath import sincos_lanes
 from throwplan.kinematics.mdh import mdh_arrays
 from throwplan.robot import Robot
 
 GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 """Gravity in the base (world) frame: z up."""
-
-
-@nb.njit(cache=True)
-def rnea_workspace():
-    """Scratch memory for :func:`rnea_one` and :func:`rnea_trig`, allocated once per batch."""
-    return np.empty((6, 3)), np.empty((6, 3)), np.empty(6), np.empty(6)
-
-
-@nb.njit(cache=True, inline="always")
-def rnea_one(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity, tau,
-             work):
-    """Joint torques for one state, written into tau (6,). All arrays per the module doc.
-
-    ``work`` comes from :func:`rnea_workspace`; the hot loops call this millions of times.
-    """
-    cos_theta, sin_theta = work[2], work[3]
-    for i in range(6):
-        sin_theta[i], cos_theta[i] = sincos_select(q[i] + offset[i])
-    rnea_trig(cos_theta, sin_theta, qd, qdd, 0, cos_alpha, sin_alpha, a, d, mass, com, inertia,
-              gravity, tau, work)
-
-
-@nb.njit(cache=True, inline="always")
-def rnea_trig(cos_theta, sin_theta, qd, qdd, start, cos_alpha, sin_alpha, a, d, mass, com,
-              inertia, gravity, tau, work):
-    """:func:`rnea_one` for the state at ``start`` of flat per-joint arrays: joint i's angle
-    theta_i = q_i + offset_i given by cos_theta[start + i] and sin_theta[start + i], its
-    rate and acceleration by qd[start + i] and qdd[start + i]. For callers that compute
-    the trigonometry of many states in one vectorised pass."""
-    force, moment = work[0], work[1]
-    # Frame i-1's angular velocity w, angular acceleration wd and linear acceleration vd,
-    # in frame i-1; scalars so that they stay in registers.
-    w0, w1, w2 = 0.0, 0.0, 0.0
-    wd0, wd1, wd2 = 0.0, 0.0, 0.0
-    vd0, vd1, vd2 = -gravity[0], -gravity[1], -gravity[2]
-    for i in range(6):
-        # R = R_{i-1,i} = Rx(alpha) Rz(theta); p = origin of frame i in frame i-1.
-        ct, st = cos_theta[start + i], sin_theta[start + i]
-        ca, sa = cos_alpha[i], sin_alpha[i]
-        p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
-        # v̇_i = R^T (ω̇ × p + ω × (ω × p) + v̇)
-        wxp0 = w1 * p2 - w2 * p1
-        wxp1 = w2 * p0 - w0 * p2
-        wxp2 = w0 * p1 - w1 * p0
-        t0 = wd1 * p2 - wd2 * p1 + (w1 * wxp2 - w2 * wxp1) + vd0
-        t1 = wd2 * p0 - wd0 * p2 + (w2 * wxp0 - w0 * wxp2) + vd1
-        t2 = wd0 * p1 - wd1 * p0 + (w0 * wxp1 - w1 * wxp0) + vd2
-        # R^T x = [ct x0 + st (ca x1 + sa x2), -st x0 + ct (ca x1 + sa x2), ca x2 - sa x1]
-        u = ca * t1 + sa * t2
-        vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
-        u = ca * w1 + sa * w2
-        rw0, rw1, rw2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
-        u = ca * wd1 + sa * wd2
-        rwd0, rwd1, rwd2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
-        # ω_i = R^T ω + qd z;  ω̇_i = R^T ω̇ + (R^T ω) × qd z + qdd z
-        rate = qd[start + i]
-        w0, w1, w2 = rw0, rw1, rw2 + rate
-        wd0, wd1, wd2 = rwd0 + rw1 * rate, rwd1 - rw0 * rate, rwd2 + qdd[start + i]
-        c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
-        wxc0 = w1 * c2 - w2 * c1
-        wxc1 = w2 * c0 - w0 * c2
-        wxc2 = w0 * c1 - w1 * c0
-        m = mass[i]
-        force[i, 0] = m * (wd1 * c2 - wd2 * c1 + (w1 * wxc2 - w2 * wxc1) + vd0)
-        force[i, 1] = m * (wd2 * c0 - wd0 * c2 + (w2 * wxc0 - w0 * wxc2) + vd1)
-        force[i, 2] = m * (wd0 * c1 - wd1 * c0 + (w0 * wxc1 - w1 * wxc0) + vd2)
-        i00, i01, i02 = inertia[i, 0, 0], inertia[i, 0, 1], inertia[i, 0, 2]
-        i10, i11, i12 = inertia[i, 1, 0], inertia[i, 1, 1], inertia[i, 1, 2]
-        i20, i21, i22 = inertia[i, 2, 0], inertia[i, 2, 1], inertia[i, 2, 2]
-        iw0 = i00 * w0 + i01 * w1 + i02 * w2
-        iw1 = i10 * w0 + i11 * w1 + i12 * w2
-        iw2 = i20 * w0 + i21 * w1 + i22 * w2
-        moment[i, 0] = i00 * wd0 + i01 * wd1 + i02 * wd2 + (w1 * iw2 - w2 * iw1)
-        moment[i, 1] = i10 * wd0 + i11 * wd1 + i12 * wd2 + (w2 * iw0 - w0 * iw2)
-        moment[i, 2] = i20 * wd0 + i21 * wd1 + i22 * wd2 + (w0 * iw1 - w1 * iw0)
-    f0, f1, f2 = 0.0, 0.0, 0.0  # f_{i+1} expressed in frame i
-    n0, n1, n2 = 0.0, 0.0, 0.0
-    for i in range(5, -1, -1):
-        fi0, fi1, fi2 = force[i, 0], force[i, 1], force[i, 2]
-        if i < 5:
-            # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u + (-sa) x2, sa u + ca x2],
-            # u = st x0 + ct x1; p = origin of frame i+1 in frame i.
-            ct, st = cos_theta[start + i + 1], sin_theta[start + i + 1]
-            ca, sa = cos_alpha[i + 1], sin_alpha[i + 1]
-            p0, p1, p2 = a[i + 1], -sa * d[i + 1], ca * d[i + 1]
-            u = st * f0 + ct * f1
-            rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
-            u = st * n0 + ct * n1
-            rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
-            pf0 = p1 * rf2 - p2 * rf1
-            pf1 = p2 * rf0 - p0 * rf2
-            pf2 = p0 * rf1 - p1 * rf0
-        else:
-            rf0 = rf1 = rf2 = 0.0
-            rn0 = rn1 = rn2 = 0.0
-            pf0 = pf1 = pf2 = 0.0
-        c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
-        n0 = moment[i, 0] + rn0 + (c1 * fi2 - c2 * fi1) + pf0
-        n1 = moment[i, 1] + rn1 + (c2 * fi0 - c0 * fi2) + pf1
-        n2 = moment[i, 2] + rn2 + (c0 * fi1 - c1 * fi0) + pf2
-        f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
-        tau[i] = n2
 
 
 RNEA_LANE_WORK_ROWS = 45
@@ -131,12 +29,12 @@ and moment (36)."""
 @nb.njit(cache=True, inline="always")
 def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_alpha,
                sin_alpha, a, d, mass, com, inertia, gravity):
-    """:func:`rnea_trig` for every lane of a lane block (:mod:`throwplan._lanes`).
+    """Joint torques of every lane of a lane block (:mod:`throwplan._lanes`).
 
     The 6 rows from ``sin_row`` and ``cos_row`` hold sin and cos of theta_i = q_i + offset_i,
     those from ``qd_row`` and ``qdd_row`` the rates and accelerations; the torques go into
     the 6 rows from ``tau_row``. ``work_row`` is the first of ``RNEA_LANE_WORK_ROWS``
-    scratch rows. The arithmetic is rnea_trig's, in the same order.
+    scratch rows.
     """
     kin, links = work_row * LANES, (work_row + 9) * LANES
     g0, g1, g2 = -gravity[0], -gravity[1], -gravity[2]
@@ -146,7 +44,10 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
         block[kin + 6 * LANES + lane] = g0
         block[kin + 7 * LANES + lane] = g1
         block[kin + 8 * LANES + lane] = g2
+    # Forward pass: frame i-1's angular velocity w, angular acceleration wd and linear
+    # acceleration vd, in frame i-1, become frame i's.
     for i in range(6):
+        # R = R_{i-1,i} = Rx(alpha) Rz(theta); p = origin of frame i in frame i-1.
         ca, sa = cos_alpha[i], sin_alpha[i]
         p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
         c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
@@ -164,21 +65,25 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
             vd0, vd1, vd2 = (block[kin + 6 * LANES + lane], block[kin + 7 * LANES + lane],
                              block[kin + 8 * LANES + lane])
             ct, st = block[ct_i + lane], block[st_i + lane]
+            # vd_i = R^T (wd x p + w x (w x p) + vd)
             wxp0 = w1 * p2 - w2 * p1
             wxp1 = w2 * p0 - w0 * p2
             wxp2 = w0 * p1 - w1 * p0
             t0 = wd1 * p2 - wd2 * p1 + (w1 * wxp2 - w2 * wxp1) + vd0
             t1 = wd2 * p0 - wd0 * p2 + (w2 * wxp0 - w0 * wxp2) + vd1
             t2 = wd0 * p1 - wd1 * p0 + (w0 * wxp1 - w1 * wxp0) + vd2
+            # R^T x = [ct x0 + st (ca x1 + sa x2), -st x0 + ct (ca x1 + sa x2), ca x2 - sa x1]
             u = ca * t1 + sa * t2
             vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
             u = ca * w1 + sa * w2
             rw0, rw1, rw2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
             u = ca * wd1 + sa * wd2
             rwd0, rwd1, rwd2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
+            # w_i = R^T w + qd z;  wd_i = R^T wd + (R^T w) x qd z + qdd z
             rate = block[qd_i + lane]
             w0, w1, w2 = rw0, rw1, rw2 + rate
             wd0, wd1, wd2 = rwd0 + rw1 * rate, rwd1 - rw0 * rate, rwd2 + block[qdd_i + lane]
+            # Link i's force m (wd x c + w x (w x c) + vd) and moment I wd + w x I w.
             wxc0 = w1 * c2 - w2 * c1
             wxc1 = w2 * c0 - w0 * c2
             wxc2 = w0 * c1 - w1 * c0
@@ -221,6 +126,8 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
                           block[kin + 5 * LANES + lane])
             ct, st = block[ct_n + lane], block[st_n + lane]
             fi0, fi1, fi2 = block[link + lane], block[link + LANES + lane], block[link + 2 * LANES + lane]
+            # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u - sa x2, sa u + ca x2],
+            # u = st x0 + ct x1; p = origin of frame i+1 in frame i.
             u = st * f0 + ct * f1
             rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
             u = st * n0 + ct * n1
@@ -240,13 +147,27 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
             block[tau_i + lane] = n2
 
 
+# Rows of the lane block of _rnea_kernel.
+_THETA, _SIN, _COS, _QD, _QDD, _TAU, _WORK = 0, 6, 12, 18, 24, 30, 36
+
+
 @nb.njit(cache=True)
 def _rnea_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity,
                  out):
-    work = rnea_workspace()
-    for n in range(q.shape[0]):
-        rnea_one(q[n], qd[n], qdd[n], cos_alpha, sin_alpha, a, d, offset, mass, com, inertia,
-                 gravity, out[n], work)
+    block = np.zeros((_WORK + RNEA_LANE_WORK_ROWS) * LANES)
+    for first in range(0, q.shape[0], LANES):
+        used = min(LANES, q.shape[0] - first)
+        for lane in range(used):
+            for j in range(6):
+                block[(_THETA + j) * LANES + lane] = q[first + lane, j] + offset[j]
+                block[(_QD + j) * LANES + lane] = qd[first + lane, j]
+                block[(_QDD + j) * LANES + lane] = qdd[first + lane, j]
+        sincos_lanes(block, _THETA, _SIN, _COS, 6)
+        rnea_lanes(block, _SIN, _COS, _QD, _QDD, _TAU, _WORK, cos_alpha, sin_alpha, a, d, mass,
+                   com, inertia, gravity)
+        for lane in range(used):
+            for j in range(6):
+                out[first + lane, j] = block[(_TAU + j) * LANES + lane]
 
 
 def dynamics_arrays(robot: Robot) -> tuple[np.ndarray, ...]:

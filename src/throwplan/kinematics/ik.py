@@ -171,7 +171,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
             y = ca0 * wy + sa0 * wz
             z = -sa0 * wy + ca0 * wz - d1
             rr = x * x + y * y + z * z
-            rxy = np.hypot(x, y)
+            rxy = np.sqrt(x * x + y * y)
             shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
             if case == 0:
                 c3arg = (rr - coef_c) / rho
@@ -200,7 +200,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                 f1 = v1
                 f2 = ca2 * v2 - sa2 * w3
                 f3 = sa2 * v2 + ca2 * w3
-                rf = np.hypot(f1, f2)
+                rf = np.sqrt(f1 * f1 + f2 * f2)
                 if rf < 1e-12:
                     continue
                 cphi2, sphi2 = f1 / rf, f2 / rf
@@ -236,7 +236,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                     else:
                         c1 = x * g1 + y * g2
                         s1 = y * g1 - x * g2
-                        norm1 = np.hypot(c1, s1)
+                        norm1 = np.sqrt(c1 * c1 + s1 * s1)
                         c1, s1 = c1 / norm1, s1 / norm1
                     # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
                     _mul_rx_rz(identity, ca0, sa0, c1, s1, r_a)

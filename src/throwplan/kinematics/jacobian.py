@@ -11,67 +11,9 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan._lanes import LANES
-from throwplan.kinematics.mdh import _chain_frames, mdh_arrays
+from throwplan.kinematics._vecmath import sincos_lanes
+from throwplan.kinematics.mdh import ball_pose, mdh_arrays
 from throwplan.robot import Robot
-
-
-@nb.njit(cache=True, inline="always")
-def _jacobian_from_frames(frames, t_ball, jac):
-    f6 = frames[5]
-    bx = f6[0, 0] * t_ball[0, 3] + f6[0, 1] * t_ball[1, 3] + f6[0, 2] * t_ball[2, 3] + f6[0, 3]
-    by = f6[1, 0] * t_ball[0, 3] + f6[1, 1] * t_ball[1, 3] + f6[1, 2] * t_ball[2, 3] + f6[1, 3]
-    bz = f6[2, 0] * t_ball[0, 3] + f6[2, 1] * t_ball[1, 3] + f6[2, 2] * t_ball[2, 3] + f6[2, 3]
-    for i in range(6):
-        zx, zy, zz = frames[i, 0, 2], frames[i, 1, 2], frames[i, 2, 2]
-        rx, ry, rz = bx - frames[i, 0, 3], by - frames[i, 1, 3], bz - frames[i, 2, 3]
-        jac[0, i] = zy * rz - zz * ry
-        jac[1, i] = zz * rx - zx * rz
-        jac[2, i] = zx * ry - zy * rx
-        jac[3, i] = zx
-        jac[4, i] = zy
-        jac[5, i] = zz
-
-
-@nb.njit(cache=True)
-def _jacobian_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
-    frames = np.empty((6, 4, 4))
-    for n in range(q.shape[0]):
-        _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
-        _jacobian_from_frames(frames, t_ball, out[n])
-
-
-@nb.njit(cache=True)
-def _pose_and_jacobian_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, pose, jac):
-    frames = np.empty((6, 4, 4))
-    for n in range(q.shape[0]):
-        _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
-        pose[n] = frames[5] @ t_ball
-        _jacobian_from_frames(frames, t_ball, jac[n])
-
-
-def ball_jacobian(robot: Robot, q_rad: np.ndarray) -> np.ndarray:
-    """6x6 geometric Jacobian [v_ball; omega_hand] = J(q) q_dot, base frame.
-
-    Args:
-        robot: The arm.
-        q_rad: Joint positions, array (6,) or (N, 6).
-
-    Returns:
-        Array (N, 6, 6), or (6, 6) for a single configuration.
-    """
-    q, single = as_batch(q_rad, (6,), "q_rad")
-    out = np.empty((q.shape[0], 6, 6))
-    _jacobian_kernel(q, *mdh_arrays(robot), robot.transform_ball_to_flange, out)
-    return out[0] if single else out
-
-
-def ball_pose_and_jacobian(robot: Robot, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Ball pose (N, 4, 4) and Jacobian (N, 6, 6) from one pass over the chain."""
-    q, single = as_batch(q_rad, (6,), "q_rad")
-    pose = np.empty((q.shape[0], 4, 4))
-    jac = np.empty((q.shape[0], 6, 6))
-    _pose_and_jacobian_kernel(q, *mdh_arrays(robot), robot.transform_ball_to_flange, pose, jac)
-    return (pose[0], jac[0]) if single else (pose, jac)
 
 
 JACOBIAN_LANE_WORK_ROWS = 30
@@ -154,3 +96,44 @@ def jacobian_lanes(block, sin_row, cos_row, jac_row, work_row, cos_alpha, sin_al
             block[v_col + lane] = zy * rz - zz * ry
             block[v_col + step + lane] = zz * rx - zx * rz
             block[v_col + 2 * step + lane] = zx * ry - zy * rx
+
+
+# Rows of the lane block of _jacobian_kernel.
+_THETA, _SIN, _COS, _JAC, _WORK = 0, 6, 12, 18, 54
+
+
+@nb.njit(cache=True)
+def _jacobian_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
+    block = np.zeros((_WORK + JACOBIAN_LANE_WORK_ROWS) * LANES)
+    for first in range(0, q.shape[0], LANES):
+        used = min(LANES, q.shape[0] - first)
+        for lane in range(used):
+            for j in range(6):
+                block[(_THETA + j) * LANES + lane] = q[first + lane, j] + offset[j]
+        sincos_lanes(block, _THETA, _SIN, _COS, 6)
+        jacobian_lanes(block, _SIN, _COS, _JAC, _WORK, cos_alpha, sin_alpha, a, d, t_ball)
+        for lane in range(used):
+            for r in range(6):
+                for c in range(6):
+                    out[first + lane, r, c] = block[(_JAC + 6 * r + c) * LANES + lane]
+
+
+def ball_jacobian(robot: Robot, q_rad: np.ndarray) -> np.ndarray:
+    """6x6 geometric Jacobian [v_ball; omega_hand] = J(q) q_dot, base frame.
+
+    Args:
+        robot: The arm.
+        q_rad: Joint positions, array (6,) or (N, 6).
+
+    Returns:
+        Array (N, 6, 6), or (6, 6) for a single configuration.
+    """
+    q, single = as_batch(q_rad, (6,), "q_rad")
+    out = np.empty((q.shape[0], 6, 6))
+    _jacobian_kernel(q, *mdh_arrays(robot), robot.transform_ball_to_flange, out)
+    return out[0] if single else out
+
+
+def ball_pose_and_jacobian(robot: Robot, q_rad: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ball pose (N, 4, 4) and Jacobian (N, 6, 6) (or (4, 4) and (6, 6) for a single q)."""
+    return ball_pose(robot, q_rad), ball_jacobian(robot, q_rad)

@@ -72,17 +72,16 @@ def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
     ``out`` is an (8, 8) buffer for h followed by ``ThrowProblem.kernel_outputs(8)``.
     """
     (centre, target, gravity, ik_args, kernel_args, weights, penalty) = inputs
-    (h, p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
-     kappa, margins, quick, peak, peak_supply, objective, objective_terms) = out
+    (h, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
+     peak_supply, objective, objective_terms) = out
     for i in range(k):
         for j in range(8):
             h[i, j] = lower[j] + min(1.0, max(0.0, points[i, j])) * scale[j]
     zero = _kernel.run_kernel(
         h[:k], centre, target, gravity, pinned[:k], ik_args, kernel_args,
-        weights, penalty, p0[:k], v0[:k], rotation[:k], pose[:k], z_rf[:k], q_cand[:k],
-        flags[:k], reach[:k], status[:k], chosen[:k], q_r[:k], qd_r[:k], kappa[:k],
-        margins[:k], quick[:k], peak[:k], peak_supply[:k], objective[:k],
-        objective_terms[:k])
+        weights, penalty, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k], chosen[:k],
+        q_r[:k], qd_r[:k], kappa[:k], margins[:k], quick[:k], peak[:k], peak_supply[:k],
+        objective[:k], objective_terms[:k])
     for i in range(k):
         f[i] = objective[i]
         for g in range(required.shape[0]):

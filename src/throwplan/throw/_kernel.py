@@ -236,7 +236,7 @@ _S_QD, _S_QDD, _S_TAU, _S_WORK = 33, 39, 45, 51
 _S_CURRENT = _S_WORK + RNEA_LANE_WORK_ROWS
 
 _CHUNK = 64
-"""Poses whose branches and samples are evaluated together (bounds the scratch)."""
+"""Poses solved and evaluated together (bounds the scratch)."""
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -247,8 +247,10 @@ def _violation_lanes(block, lower, upper, vel, acc, jerk):
     for lane in range(LANES):
         block[out + lane] = 0.0
     for j in range(6):
-        lo, up, v_max, a_max, j_max = lower[j], upper[j], vel[j], acc[j], jerk[j]
-        span = up - lo
+        # Reciprocals: multiplications vectorise at a fraction of a division's cost.
+        lo, up = lower[j], upper[j]
+        per_span, per_vel = 1.0 / (up - lo), 1.0 / vel[j]
+        per_acc, per_jerk = 2.0 / acc[j], 2.0 / jerk[j]
         q_j, qd_j = (_B_Q + j) * LANES, (_B_QD + j) * LANES
         for lane in range(LANES):
             q_r, qd_r = block[q_j + lane], block[qd_j + lane]
@@ -256,12 +258,12 @@ def _violation_lanes(block, lower, upper, vel, acc, jerk):
             q0 = q_r - 2.0 * qd_r * h_a / 3.0
             q1 = q_r + 2.0 * qd_r * h_b / 3.0
             speed = abs(qd_r)
-            h_min = min(h_a, h_b)
-            block[out + lane] += (max(-(up - max(q0, q1)) / span, 0.0)
-                                  + max(-(min(q0, q1) - lo) / span, 0.0)
-                                  + max(speed / v_max - 1.0, 0.0)
-                                  + max(2.0 * speed / h_min / a_max - 1.0, 0.0)
-                                  + max(2.0 * speed / (h_min ** 2) / j_max - 1.0, 0.0))
+            rate = speed / min(h_a, h_b)
+            block[out + lane] += (max((max(q0, q1) - up) * per_span, 0.0)
+                                  + max((lo - min(q0, q1)) * per_span, 0.0)
+                                  + max(speed * per_vel - 1.0, 0.0)
+                                  + max(rate * per_acc - 1.0, 0.0)
+                                  + max(rate / min(h_a, h_b) * per_jerk - 1.0, 0.0))
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -283,206 +285,252 @@ def _motor_currents_lanes(block, k_b, k_m, feeds):
                     block[out + lane] += block[current + j * LANES + lane]
 
 
-@nb.njit(cache=True, error_model="numpy")
-def evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
-                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                    inertia, gravity, kappa_max, n_samples, exact, status, chosen, q_r_out,
-                    qd_r_out, kappa_out, margins, quick_current, peak_current, peak_supply):
-    """Steps 3-5 of the model for a batch whose IK is solved (see ``ThrowProblem.evaluate``).
+@nb.njit(cache=True)
+def _evaluate_workspace(n_cand, n_sup, n_samples, chunk):
+    """Scratch of :func:`_evaluate_chunk` for chunks of up to ``chunk`` poses.
 
-    Poses are taken in chunks of ``_CHUNK``. The branches of a chunk fill branch blocks,
-    one lane each, where the Jacobian, the release rates, the condition number, the
-    summed violation of (2)-(6) and the torques at h_a are computed for all lanes at once;
-    the branch choice then reads them per pose. For the exact check the chosen branches'
-    whole-motion samples fill sample blocks the same way.
+    Of the lane blocks only the input rows are initialised: every other row is written
+    for all lanes before it is read. Lanes without an evaluation keep a harmless state
+    (at rest, h_a = h_b = 1).
+    """
+    branch_block = np.empty(_B_ROWS * LANES)
+    branch_block[_B_THETA * LANES:(_B_RHS + 6) * LANES] = 0.0  # theta, sin, cos, rhs
+    branch_block[_B_QDD * LANES:(_B_QDD + 6) * LANES] = 0.0  # qdd = 0 at h_a, never written
+    branch_block[_B_Q * LANES:(_B_Q + 6) * LANES] = 0.0
+    branch_block[_B_HA * LANES:(_B_HB + 1) * LANES] = 1.0
+    sample_block = np.empty((_S_CURRENT + 6 + n_sup) * LANES)
+    sample_block[_S_T * LANES:(_S_QDR + 6) * LANES] = 0.0
+    sample_block[_S_HA * LANES:(_S_HB + 1) * LANES] = 1.0
+    return (branch_block, sample_block, np.empty(chunk * n_cand, dtype=np.int64),
+            np.empty(chunk * n_cand, dtype=np.int64), np.empty(chunk),
+            np.empty(chunk, dtype=np.bool_), np.empty((6 + n_sup, chunk * 2 * n_samples)), np.empty(chunk, dtype=np.int64),
+            np.empty((n_sup + 6, n_samples)))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
+                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
+                    inertia, gravity, kappa_max, n_samples, exact, workspace, status, chosen,
+                    q_r_out, qd_r_out, kappa_out, margins, quick_current, peak_current,
+                    peak_supply):
+    """Steps 3-5 of the model for up to ``_CHUNK`` poses whose IK is solved (see
+    ``ThrowProblem.evaluate`` for the outputs).
+
+    The branches fill branch blocks, one lane each, where the Jacobian, the release
+    rates, the condition number, the summed violation of (2)-(6) and the torques at h_a
+    are computed for all lanes at once; the branch choice then reads them per pose. For
+    the exact check the chosen branches' whole-motion samples fill sample blocks the same
+    way.
     """
     n_poses, n_cand = flags.shape
     n_sup = feeds.shape[0]
     g_cond = 36 + n_sup
     g_reach = g_cond + 1
-    branch_block = np.zeros(_B_ROWS * LANES)
-    sample_block = np.zeros((_S_CURRENT + 6 + n_sup) * LANES)
-    for lane in range(LANES):  # lanes without an evaluation keep a harmless state
-        branch_block[_B_HA * LANES + lane] = 1.0
-        branch_block[_B_HB * LANES + lane] = 1.0
-        sample_block[_S_HA * LANES + lane] = 1.0
-        sample_block[_S_HB * LANES + lane] = 1.0
-    lane_pose = np.empty(_CHUNK * n_cand, dtype=np.int64)
-    lane_slot = np.empty(_CHUNK * n_cand, dtype=np.int64)
-    best_score = np.empty(_CHUNK)
-    stream = np.empty((6 + n_sup, _CHUNK * 2 * n_samples))
-    stream_start = np.empty(_CHUNK, dtype=np.int64)
+    (branch_block, sample_block, lane_pose, lane_slot, best_score, has_current, stream,
+     stream_start, samples) = workspace
     jac = np.empty((6, 6))
     rhs = np.empty(6)
     qd_c = np.empty(6)
     tau = np.empty(6)
     current = np.empty(6 + n_sup)
     kin = np.empty(30)
-    samples = np.empty((n_sup + 6, n_samples))
     lu = np.empty((6, 6))
     perm = np.empty(6, dtype=np.int64)
     y = np.empty(6)
-    for first in range(0, n_poses, _CHUNK):
-        last = min(first + _CHUNK, n_poses)
-        for n in range(first, last):
-            margins[n, :] = NOT_EVALUATED
-            margins[n, g_reach] = reach[n]
-            quick_current[n, :] = 0.0
-            peak_current[n, :] = 0.0
-            peak_supply[n, :] = 0.0
-            q_r_out[n, :] = 0.0
-            qd_r_out[n, :] = 0.0
-            kappa_out[n] = np.inf
-            chosen[n] = -1
-            status[n] = STATUS_UNREACHABLE
-            best_score[n - first] = np.inf
-        # Pass 0: branches within the joint limits. Pass 1, only for poses none of whose
-        # branches is regular there: branches outside the limits, so that the margins
-        # still point back. A pinned slot (the IK solved no other) is the only one
-        # considered: slots keep their branch and 2 pi shift as the pose moves, so J and U
-        # stay continuous.
-        for sweep in range(2):
-            count = 0
-            for n in range(first, last):
-                if sweep == 1 and best_score[n - first] < 2e6:
+    for n in range(n_poses):
+        margins[n, :] = NOT_EVALUATED
+        margins[n, g_reach] = reach[n]
+        quick_current[n, :] = 0.0
+        peak_current[n, :] = 0.0
+        peak_supply[n, :] = 0.0
+        q_r_out[n, :] = 0.0
+        qd_r_out[n, :] = 0.0
+        kappa_out[n] = np.inf
+        chosen[n] = -1
+        status[n] = STATUS_UNREACHABLE
+        best_score[n] = np.inf
+        has_current[n] = False
+    # Pass 0: branches within the joint limits. Pass 1, only for poses none of whose
+    # branches is regular there: branches outside the limits, so that the margins
+    # still point back. A pinned slot (the IK solved no other) is the only one
+    # considered: slots keep their branch and 2 pi shift as the pose moves, so J and U
+    # stay continuous.
+    for sweep in range(2):
+        count = 0
+        for n in range(n_poses):
+            if sweep == 1 and best_score[n] < 2e6:
+                continue
+            for s in range(n_cand):
+                flag = flags[n, s]
+                if pinned[n] >= 0 and s != pinned[n]:
                     continue
-                for s in range(n_cand):
-                    flag = flags[n, s]
-                    if pinned[n] >= 0 and s != pinned[n]:
-                        continue
-                    if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
-                        continue
-                    lane_pose[count] = n
-                    lane_slot[count] = s
-                    count += 1
-            for block_first in range(0, count, LANES):
-                used = min(LANES, count - block_first)
-                for lane in range(used):
-                    n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
-                    h_b = h[n, 7] * h[n, 6]
-                    branch_block[_B_HA * LANES + lane] = h[n, 6] - h_b
-                    branch_block[_B_HB * LANES + lane] = h_b
-                    for j in range(6):
-                        branch_block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
-                        branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, s, j] + offset[j]
-                    for i in range(3):
-                        branch_block[(_B_RHS + i) * LANES + lane] = v0[n, i]
-                        branch_block[(_B_RHS + 3 + i) * LANES + lane] = h[n, 4] * z_rf[n, i]
-                sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
-                jacobian_lanes(branch_block, _B_SIN, _B_COS, _B_JAC, _B_WORK, ca, sa, a, d,
-                               t_ball)
-                _solve_lanes(branch_block, _B_JAC, _B_RHS, _B_QD, _B_KAPPA, _B_LU)
-                for lane in range(used):
-                    if branch_block[_B_LU * LANES + lane] == 0.0:
-                        continue
-                    for r in range(6):
-                        rhs[r] = branch_block[(_B_RHS + r) * LANES + lane]
-                        for c in range(6):
-                            jac[r, c] = branch_block[(_B_JAC + 6 * r + c) * LANES + lane]
-                    branch_block[_B_KAPPA * LANES + lane] = _lu_solve_with_condition(
-                        jac, rhs, qd_c, lu, perm, y)
-                    for j in range(6):
-                        branch_block[(_B_QD + j) * LANES + lane] = qd_c[j]
-                _violation_lanes(branch_block, lower, upper, vel, acc, jerk)
+                if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
+                    continue
+                lane_pose[count] = n
+                lane_slot[count] = s
+                count += 1
+        for block_first in range(0, count, LANES):
+            used = min(LANES, count - block_first)
+            for lane in range(used):
+                n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
+                h_b = h[n, 7] * h[n, 6]
+                branch_block[_B_HA * LANES + lane] = h[n, 6] - h_b
+                branch_block[_B_HB * LANES + lane] = h_b
+                for j in range(6):
+                    branch_block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
+                    branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, s, j] + offset[j]
+                for i in range(3):
+                    branch_block[(_B_RHS + i) * LANES + lane] = v0[n, i]
+                    branch_block[(_B_RHS + 3 + i) * LANES + lane] = h[n, 4] * z_rf[n, i]
+            sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
+            jacobian_lanes(branch_block, _B_SIN, _B_COS, _B_JAC, _B_WORK, ca, sa, a, d,
+                           t_ball)
+            _solve_lanes(branch_block, _B_JAC, _B_RHS, _B_QD, _B_KAPPA, _B_LU)
+            for lane in range(used):
+                if branch_block[_B_LU * LANES + lane] == 0.0:
+                    continue
+                for r in range(6):
+                    rhs[r] = branch_block[(_B_RHS + r) * LANES + lane]
+                    for c in range(6):
+                        jac[r, c] = branch_block[(_B_JAC + 6 * r + c) * LANES + lane]
+                branch_block[_B_KAPPA * LANES + lane] = _lu_solve_with_condition(
+                    jac, rhs, qd_c, lu, perm, y)
+                for j in range(6):
+                    branch_block[(_B_QD + j) * LANES + lane] = qd_c[j]
+            _violation_lanes(branch_block, lower, upper, vel, acc, jerk)
+            # Torques only where the choice compares currents: regular branches within the
+            # limits that satisfy (2)-(6). The chosen branches of the others get theirs
+            # below.
+            compares = False
+            for lane in range(used):
+                compares |= (sweep == 0 and branch_block[_B_KAPPA * LANES + lane] <= kappa_max
+                             and branch_block[_B_VIOLATION * LANES + lane] <= 0.0)
+            if compares:
                 # The paper's quick check: the state at h_a, where qdd = 0 exactly (_B_QDD
                 # stays zero).
                 rnea_lanes(branch_block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca,
                            sa, a, d, mass, com, inertia, gravity)
-                for lane in range(used):
-                    n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
-                    kappa = branch_block[_B_KAPPA * LANES + lane]
-                    violation = branch_block[_B_VIOLATION * LANES + lane]
-                    for j in range(6):
-                        qd_c[j] = branch_block[(_B_QD + j) * LANES + lane]
-                        tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
-                    if not kappa <= kappa_max:
-                        score = 3e6 + min(kappa / kappa_max, 1e6)
-                    elif sweep == 1:
-                        score = 2e6 + violation
-                    elif violation > 0.0:
-                        score = 1e6 + violation
-                    else:
-                        # The paper's step 3: the lowest current (quick check) among
-                        # branches that satisfy (2)-(6).
-                        _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
-                        score = 0.0
-                        for j in range(6):
-                            score = max(score, current[j] / c_max[j])
-                        for k in range(n_sup):
-                            score = max(score, current[6 + k] / c_supply[k])
-                    if score < best_score[n - first]:
-                        best_score[n - first] = score
-                        kappa_out[n] = kappa
-                        chosen[n] = s
-                        qd_r_out[n, :] = qd_c
-                        _currents(qd_c, 0, tau, k_b, k_m, feeds, quick_current[n])
-        n_stream = 0
-        for n in range(first, last):
-            s = chosen[n]
-            if s < 0:
-                continue
-            margins[n, g_cond] = (1.0 - kappa_out[n] / kappa_max if kappa_out[n] < np.inf
-                                  else -1e6)
-            if not kappa_out[n] <= kappa_max:
-                status[n] = STATUS_SINGULAR
-                qd_r_out[n, :] = 0.0
-                quick_current[n, :] = 0.0
-                continue
-            status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
-            q_r_out[n, :] = q_cand[n, s]
-            _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
-                               h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
-            margins[n, 0:30] = kin
-            if not exact:
-                peak_current[n, :] = quick_current[n, 0:6]
-                peak_supply[n, :] = quick_current[n, 6:]
-                continue
-            # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
-            # with the next n_samples: a stream of sample lanes, block by block.
-            stream_start[n - first] = n_stream
-            h_b = h[n, 7] * h[n, 6]
-            h_a = h[n, 6] - h_b
-            for segment in range(2):
-                for i in range(n_samples):
-                    frac = i / (n_samples - 1)
-                    lane = n_stream % LANES
-                    sample_block[_S_T * LANES + lane] = h_a * frac if segment == 0 else h_a + h_b * frac
-                    sample_block[_S_HA * LANES + lane] = h_a
-                    sample_block[_S_HB * LANES + lane] = h_b
-                    for j in range(6):
-                        sample_block[(_S_QR + j) * LANES + lane] = q_r_out[n, j]
-                        sample_block[(_S_QDR + j) * LANES + lane] = qd_r_out[n, j]
-                    n_stream += 1
-                    if lane == LANES - 1:
-                        _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
-                                         gravity, k_b, k_m, feeds)
-                        stream[:, n_stream - LANES:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
-        if n_stream % LANES:
-            _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
-                             k_b, k_m, feeds)
-            done = n_stream - n_stream % LANES
-            stream[:, done:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)[:, :n_stream - done]
-        for n in range(first, last):
-            if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
-                continue
-            for segment in range(2):
-                base = stream_start[n - first] + segment * n_samples
-                samples[:, :] = stream[:, base:base + n_samples]
-                # The segments meet at h_a, where the state is the release state with
-                # qdd = 0: the quick check's.
-                samples[:, n_samples - 1 if segment == 0 else 0] = quick_current[n]
+            for lane in range(used):
+                n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
+                kappa = branch_block[_B_KAPPA * LANES + lane]
+                violation = branch_block[_B_VIOLATION * LANES + lane]
                 for j in range(6):
-                    peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
-                for k in range(n_sup):
-                    peak_supply[n, k] = max(peak_supply[n, k],
-                                            _refined_peak(samples[6 + k], n_samples))
-        for n in range(first, last):
-            if chosen[n] < 0 or status[n] == STATUS_SINGULAR:
-                continue
+                    qd_c[j] = branch_block[(_B_QD + j) * LANES + lane]
+                feasible = False
+                if not kappa <= kappa_max:
+                    score = 3e6 + min(kappa / kappa_max, 1e6)
+                elif sweep == 1:
+                    score = 2e6 + violation
+                elif violation > 0.0:
+                    score = 1e6 + violation
+                else:
+                    # The paper's step 3: the lowest current (quick check) among
+                    # branches that satisfy (2)-(6).
+                    feasible = True
+                    for j in range(6):
+                        tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
+                    _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
+                    score = 0.0
+                    for j in range(6):
+                        score = max(score, current[j] / c_max[j])
+                    for k in range(n_sup):
+                        score = max(score, current[6 + k] / c_supply[k])
+                if score < best_score[n]:
+                    best_score[n] = score
+                    kappa_out[n] = kappa
+                    chosen[n] = s
+                    qd_r_out[n, :] = qd_c
+                    has_current[n] = feasible
+                    if feasible:
+                        quick_current[n, :] = current
+    # The quick currents of the chosen regular branches that the choice did not compute.
+    count = 0
+    for n in range(n_poses):
+        if chosen[n] >= 0 and kappa_out[n] <= kappa_max and not has_current[n]:
+            lane_pose[count] = n
+            count += 1
+    for block_first in range(0, count, LANES):
+        used = min(LANES, count - block_first)
+        for lane in range(used):
+            n = lane_pose[block_first + lane]
             for j in range(6):
-                margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
+                branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, chosen[n], j] + offset[j]
+                branch_block[(_B_QD + j) * LANES + lane] = qd_r_out[n, j]
+        sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
+        rnea_lanes(branch_block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca, sa, a, d,
+                   mass, com, inertia, gravity)
+        for lane in range(used):
+            n = lane_pose[block_first + lane]
+            for j in range(6):
+                tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
+            _currents(qd_r_out[n], 0, tau, k_b, k_m, feeds, quick_current[n])
+    n_stream = 0
+    for n in range(n_poses):
+        s = chosen[n]
+        if s < 0:
+            continue
+        margins[n, g_cond] = (1.0 - kappa_out[n] / kappa_max if kappa_out[n] < np.inf
+                              else -1e6)
+        if not kappa_out[n] <= kappa_max:
+            status[n] = STATUS_SINGULAR
+            qd_r_out[n, :] = 0.0
+            quick_current[n, :] = 0.0
+            continue
+        status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
+        q_r_out[n, :] = q_cand[n, s]
+        _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
+                           h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
+        margins[n, 0:30] = kin
+        if not exact:
+            peak_current[n, :] = quick_current[n, 0:6]
+            peak_supply[n, :] = quick_current[n, 6:]
+            continue
+        # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
+        # with the next n_samples: a stream of sample lanes, block by block.
+        stream_start[n] = n_stream
+        h_b = h[n, 7] * h[n, 6]
+        h_a = h[n, 6] - h_b
+        for segment in range(2):
+            for i in range(n_samples):
+                frac = i / (n_samples - 1)
+                lane = n_stream % LANES
+                sample_block[_S_T * LANES + lane] = h_a * frac if segment == 0 else h_a + h_b * frac
+                sample_block[_S_HA * LANES + lane] = h_a
+                sample_block[_S_HB * LANES + lane] = h_b
+                for j in range(6):
+                    sample_block[(_S_QR + j) * LANES + lane] = q_r_out[n, j]
+                    sample_block[(_S_QDR + j) * LANES + lane] = qd_r_out[n, j]
+                n_stream += 1
+                if lane == LANES - 1:
+                    _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
+                                     gravity, k_b, k_m, feeds)
+                    stream[:, n_stream - LANES:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
+    if n_stream % LANES:
+        _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
+                         k_b, k_m, feeds)
+        done = n_stream - n_stream % LANES
+        stream[:, done:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)[:, :n_stream - done]
+    for n in range(n_poses):
+        if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
+            continue
+        for segment in range(2):
+            base = stream_start[n] + segment * n_samples
+            samples[:, :] = stream[:, base:base + n_samples]
+            # The segments meet at h_a, where the state is the release state with
+            # qdd = 0: the quick check's.
+            samples[:, n_samples - 1 if segment == 0 else 0] = quick_current[n]
+            for j in range(6):
+                peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
             for k in range(n_sup):
-                margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]
+                peak_supply[n, k] = max(peak_supply[n, k],
+                                        _refined_peak(samples[6 + k], n_samples))
+    for n in range(n_poses):
+        if chosen[n] < 0 or status[n] == STATUS_SINGULAR:
+            continue
+        for j in range(6):
+            margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
+        for k in range(n_sup):
+            margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -516,11 +564,14 @@ def h_valid(h):
 
 @nb.njit(cache=True)
 def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
-               p0, v0, rotation, pose, z_rf, q_cand, flags, reach, status, chosen, q_r, qd_r,
-               kappa, margins, quick, peak, peak_supply, objective, objective_terms):
+               p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick,
+               peak, peak_supply, objective, objective_terms):
     """The whole evaluation of a batch in one call: release point and velocity (step 1),
-    release frame, IK of the ball pose (step 2), :func:`evaluate_kernel` (steps 3-5) and the
+    release frame, IK of the ball pose (step 2), :func:`_evaluate_chunk` (steps 3-5) and the
     objective terms k_T H_s, k_B d_r, k_J sum int jerk^2 (step 6) with the failure penalty.
+
+    The IK and steps 3-5 run chunk by chunk, so their scratch (the IK candidates, the lane
+    blocks) stays in the cache whatever the batch size.
 
     Returns:
         The number of h whose release velocity is zero (no release frame; the caller raises).
@@ -541,24 +592,46 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
     for n in range(n_poses):
         gamma[n] = h[n, 3]
     _release_frame_kernel(v0, gamma, rotation)
-    for n in range(n_poses):
-        for i in range(3):
-            for j in range(3):
-                pose[n, i, j] = rotation[n, i, j]
-            pose[n, i, 3] = p0[n, i]
-            pose[n, 3, i] = 0.0
-            z_rf[n, i] = rotation[n, i, 2]
-        pose[n, 3, 3] = 1.0
     (t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
      flip_twin) = ik_args
-    _ik_kernel(pose, pinned, t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep,
-               case, flip_twin, q_cand, flags, reach)
     (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
      c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
-    evaluate_kernel(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
-                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                    inertia, gravity_dyn, kappa_max, n_samples, exact, status, chosen, q_r, qd_r,
-                    kappa, margins, quick, peak, peak_supply)
+    n_cand = 8
+    for j in range(6):
+        n_cand *= nrep[j]
+    chunk = max(1, min(_CHUNK, n_poses))
+    pose = np.empty((chunk, 4, 4))
+    z_rf = np.empty((chunk, 3))
+    q_cand = np.empty((chunk, n_cand, 6))
+    flags = np.empty((chunk, n_cand), dtype=np.uint8)
+    reach = np.empty(chunk)
+    workspace = _evaluate_workspace(n_cand, feeds.shape[0], n_samples, chunk)
+    for first in range(0, n_poses, chunk):
+        last = min(first + chunk, n_poses)
+        k = last - first
+        for n in range(k):
+            for i in range(3):
+                for j in range(3):
+                    pose[n, i, j] = rotation[first + n, i, j]
+                pose[n, i, 3] = p0[first + n, i]
+                pose[n, 3, i] = 0.0
+                z_rf[n, i] = rotation[first + n, i, 2]
+            pose[n, 3, 3] = 1.0
+        _ik_kernel(pose[:k], pinned[first:last], t_ball_inv, alpha, a_ik, d_ik, offset_ik,
+                   lower_ik, upper_ik, nrep, case, flip_twin, q_cand[:k], flags[:k], reach[:k])
+        for n in range(k):
+            valid = 0
+            for s in range(n_cand):
+                if flags[n, s] == 0:
+                    valid += 1
+            n_valid[first + n] = valid
+        _evaluate_chunk(h[first:last], v0[first:last], z_rf[:k], q_cand[:k], flags[:k],
+                        reach[:k], pinned[first:last], ca, sa, a, d, offset, t_ball, lower,
+                        upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
+                        inertia, gravity_dyn, kappa_max, n_samples, exact, workspace,
+                        status[first:last], chosen[first:last], q_r[first:last],
+                        qd_r[first:last], kappa[first:last], margins[first:last],
+                        quick[first:last], peak[first:last], peak_supply[first:last])
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s

@@ -47,7 +47,7 @@ import numpy as np
 from throwplan._arrays import as_batch
 from throwplan.dynamics.rnea import GRAVITY_M_S2, dynamics_arrays
 from throwplan.errors import InputError
-from throwplan.kinematics.ik import AnalyticIK, IKSolutions
+from throwplan.kinematics.ik import AnalyticIK
 from throwplan.robot import Robot
 from throwplan.throw import _kernel
 from throwplan.throw.release import ReleaseBounds, check_h
@@ -216,7 +216,7 @@ class _RawEvaluation:
     p0: np.ndarray
     v0: np.ndarray
     rotation: np.ndarray
-    ik: IKSolutions
+    n_valid_ik: np.ndarray
     status: np.ndarray
     chosen: np.ndarray
     q_r: np.ndarray
@@ -292,16 +292,15 @@ class ThrowProblem:
 
     def kernel_outputs(self, n: int) -> tuple[np.ndarray, ...]:
         """Uninitialised output arrays of :func:`throwplan.throw._kernel.run_kernel` for n
-        rows, in its order: p0, v0, rotation, pose, z_rf, IK candidates, IK flags, reach,
-        status, chosen slot, q_r, qd_r, kappa, margins, quick currents, peak motor and
-        supply currents, objective, objective terms."""
-        n_sup, n_cand = self.n_supplies, self.ik.n_candidates
-        return (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 4, 4)),
-                np.empty((n, 3)), np.empty((n, n_cand, 6)), np.empty((n, n_cand), dtype=np.uint8),
-                np.empty(n), np.empty(n, dtype=np.int8), np.empty(n, dtype=np.int64),
-                np.empty((n, 6)), np.empty((n, 6)), np.empty(n), np.empty((n, 38 + n_sup)),
-                np.empty((n, 6 + n_sup)), np.empty((n, 6)), np.empty((n, n_sup)), np.empty(n),
-                np.empty((n, 3)))
+        rows, in its order: p0, v0, rotation, number of valid IK candidates, status, chosen
+        slot, q_r, qd_r, kappa, margins, quick currents, peak motor and supply currents,
+        objective, objective terms."""
+        n_sup = self.n_supplies
+        return (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)),
+                np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int8),
+                np.empty(n, dtype=np.int64), np.empty((n, 6)), np.empty((n, 6)), np.empty(n),
+                np.empty((n, 38 + n_sup)), np.empty((n, 6 + n_sup)), np.empty((n, 6)),
+                np.empty((n, n_sup)), np.empty(n), np.empty((n, 3)))
 
     def with_target(self, target_m) -> ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
@@ -340,11 +339,11 @@ class ThrowProblem:
         zero = _kernel.run_kernel(
             batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
             self._kernel_constants, self._weights, self.options.failure_penalty, *outputs)
-        (p0, v0, rotation, _, _, q_cand, flags, reach, status, chosen, q_r, qd_r, kappa, margins,
-         quick, peak, peak_supply, objective, objective_terms) = outputs
+        (p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
+         peak_supply, objective, objective_terms) = outputs
         raw = _RawEvaluation(
             batch=batch, p0=p0, v0=v0, rotation=rotation,
-            ik=IKSolutions(q_rad=q_cand, flags=flags, reach_margin=reach), status=status,
+            n_valid_ik=n_valid, status=status,
             chosen=chosen, q_r=q_r, qd_r=qd_r, kappa=kappa, margins=margins, quick=quick,
             peak=peak, peak_supply=peak_supply, objective=objective,
             objective_terms=objective_terms)
@@ -393,7 +392,7 @@ class ThrowProblem:
             margins=groups, quick_margins=quick_margins, q_release_rad=raw.q_r,
             qd_release_rad_s=raw.qd_r, ball_position_m=raw.p0, ball_velocity_m_s=raw.v0,
             release_rotation=raw.rotation, condition_number=raw.kappa, branch=raw.chosen,
-            n_valid_ik=raw.ik.n_valid, peak_motor_current_a=raw.peak,
+            n_valid_ik=raw.n_valid_ik, peak_motor_current_a=raw.peak,
             peak_supply_current_a=raw.peak_supply, quick_motor_current_a=quick[:, :6],
             quick_supply_current_a=quick[:, 6:], constraint_matrix=margins,
         )
