@@ -157,3 +157,13 @@ def mat3_inverse(x):
                         * (x[1] * x[1] + x[4] * x[4] + x[7] * x[7])
                         * (x[2] * x[2] + x[5] * x[5] + x[8] * x[8]))
     return inverse, det, abs(det) / columns
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def atan2_lanes(block, sin_row, cos_row, angle_row, n_rows):
+    """atan2 of ``n_rows`` (sine, cosine) row pairs of a lane block (:mod:`throwplan._lanes`)
+    into the rows from ``angle_row``."""
+    for r in range(n_rows):
+        src_s, src_c, dst = (sin_row + r) * LANES, (cos_row + r) * LANES, (angle_row + r) * LANES
+        for lane in range(LANES):
+            block[dst + lane] = atan2_select(block[src_s + lane], block[src_c + lane])

@@ -24,7 +24,8 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import UnsupportedKinematicsError
-from throwplan.kinematics._vecmath import atan2_batch
+from throwplan._lanes import LANES
+from throwplan.kinematics._vecmath import atan2_lanes, mat3_product
 from throwplan.robot import Robot
 
 OUT_OF_LIMITS = np.uint8(1)
@@ -46,8 +47,6 @@ _LIMIT_TOL_RAD = 1e-12
 # the angles that the pose barely determines lose digits, so the flagged candidates
 # reproduce the pose only to about 1e-16 / distance; unflagged ones to 1e-9 or better.
 _SINGULAR_TOL = 1e-6
-
-_BLOCK_POSES = 32  # poses whose angles share one vectorised atan2 pass
 
 _CASE_A1_ZERO = 0
 _CASE_PARALLEL_12 = 1
@@ -92,15 +91,195 @@ class IKSolutions:
 
 
 @nb.njit(cache=True, inline="always")
-def _mul_rx_rz(r, ca, sa, ct, st, out):
-    """out = r @ Rx(alpha) @ Rz(theta) for 3x3 rotations, from the cosines and sines."""
-    l10, l11, l12 = st * ca, ct * ca, -sa
-    l20, l21, l22 = st * sa, ct * sa, ca
-    for i in range(3):
-        a0, a1, a2 = r[i, 0], r[i, 1], r[i, 2]
-        out[i, 0] = a0 * ct + a1 * l10 + a2 * l20
-        out[i, 1] = -a0 * st + a1 * l11 + a2 * l21
-        out[i, 2] = a1 * l12 + a2 * l22
+def _rx_rz(ca, sa, ct, st):
+    """Rx(alpha) @ Rz(theta) as a row-major 9-tuple, from the cosines and sines."""
+    return (ct, -st, 0.0, st * ca, ct * ca, -sa, st * sa, ct * sa, ca)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _wrist(m, r_b, t, s5, c5, ca4, sa4, ca5, sa5):
+    """(c4, s4, c6, s6, wrist flag) of one wrist branch (the sign of s5 picks it) from
+    M = P^T R_target (tuple, row-major); r_b is P, t the flange pose (tuples)."""
+    norm5 = math.sqrt(s5 * s5 + c5 * c5)
+    qw = -ca4 * sa5 * c5 - sa4 * ca5
+    pw = sa5 * s5
+    # Rz(th4) [pw, qw] = [M02, M12]
+    den = pw * pw + qw * qw
+    wrist_flag = WRIST_SINGULAR if den < _SINGULAR_TOL * _SINGULAR_TOL else np.uint8(0)
+    c4 = pw * m[2] + qw * m[5]
+    s4 = pw * m[5] - qw * m[2]
+    norm4 = math.sqrt(c4 * c4 + s4 * s4)
+    regular4 = den >= 1e-300 and norm4 >= 1e-300
+    c4, s4 = (c4 / norm4, s4 / norm4) if regular4 else (1.0, 0.0)
+    # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .], p6 and q6 below.
+    p6 = sa4 * s5 / norm5
+    q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
+    # At the singularity q6 follows from the residual rotation, which keeps FK exact
+    # whatever q4 was picked: column 0 of M against Rz(th4) Rx(a4) Rz(th5) Rx(a5). Both
+    # are computed and one is selected, so that the lane loop stays branch-free.
+    m00 = r_b[0] * t[0] + r_b[3] * t[3] + r_b[6] * t[6]
+    m10 = r_b[1] * t[0] + r_b[4] * t[3] + r_b[7] * t[6]
+    r_a = mat3_product(mat3_product(_rx_rz(1.0, 0.0, c4, s4),
+                                    _rx_rz(ca4, sa4, c5 / norm5, s5 / norm5)),
+                       _rx_rz(ca5, sa5, 1.0, 0.0))
+    regular6 = p6 * p6 + q6 * q6 > _SINGULAR_TOL * _SINGULAR_TOL
+    c6 = p6 * m[6] + q6 * m[7] if regular6 else r_a[0] * m00 + r_a[3] * m10 + r_a[6] * m[6]
+    s6 = q6 * m[6] - p6 * m[7] if regular6 else r_a[1] * m00 + r_a[4] * m10 + r_a[7] * m[6]
+    return c4, s4, c6, s6, wrist_flag
+
+
+# Rows of the IK's lane block: one lane per pose and elbow/shoulder branch (4 per pose),
+# each solving both wrist branches.
+_L_T, _L_ACTIVE, _L_SIN, _L_COS, _L_ANGLE, _L_FLAG, _L_REACH, _L_REACH0, _L_OUT = (
+    0, 12, 13, 25, 37, 49, 51, 52, 53)
+_L_ROWS = 55
+_POSES_PER_BLOCK = LANES // 4
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin):
+    """Every lane's elbow/shoulder branch (lane % 4 = 2 i3 + i2) and both of its wrist
+    branches, as (sine, cosine) pairs per joint, with flags and reach margins (the
+    module's algorithm, straight-line: unreachable sub-problems are clamped and flagged
+    instead of skipped)."""
+    ca0, sa0, ca1, sa1, ca2, sa2, ca3, sa3, ca4, sa4, ca5, sa5 = (
+        ca[0], sa[0], ca[1], sa[1], ca[2], sa[2], ca[3], sa[3], ca[4], sa[4], ca[5], sa[5])
+    a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
+    d1, d2, d3, d4, d6 = d[0], d[1], d[2], d[3], d[5]
+    u1 = a3
+    u2 = -sa3 * d4
+    w3 = ca3 * d4 + d3
+    for lane in range(LANES):
+        t = (block[_L_T * LANES + lane], block[(_L_T + 1) * LANES + lane],
+             block[(_L_T + 2) * LANES + lane], block[(_L_T + 3) * LANES + lane],
+             block[(_L_T + 4) * LANES + lane], block[(_L_T + 5) * LANES + lane],
+             block[(_L_T + 6) * LANES + lane], block[(_L_T + 7) * LANES + lane],
+             block[(_L_T + 8) * LANES + lane])
+        px = block[(_L_T + 9) * LANES + lane]
+        py = block[(_L_T + 10) * LANES + lane]
+        pz = block[(_L_T + 11) * LANES + lane]
+        active = block[_L_ACTIVE * LANES + lane] > 0.0
+        sign3 = 1.0 if (lane // 2) % 2 == 0 else -1.0
+        sign2 = 1.0 if lane % 2 == 0 else -1.0
+        # Wrist centre in the frame before joint 1 (undo Rx(alpha0) Tx(a0)).
+        x = px - d6 * t[2] - a0
+        wy = py - d6 * t[5]
+        wz = pz - d6 * t[8]
+        y = ca0 * wy + sa0 * wz
+        z = -sa0 * wy + ca0 * wz - d1
+        rr = x * x + y * y + z * z
+        rxy = math.sqrt(x * x + y * y)
+        shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
+        c3arg = (rr - coef_c) / rho if case == 0 else (ca1 * z - d2 - coef_c) / rho
+        reach0 = 1.0 - abs(c3arg)
+        ok3 = abs(c3arg) <= 1.0 + _REACH_TOL
+        elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
+        c3arg = min(1.0, max(-1.0, c3arg))
+        # theta3 = phi3 +/- acos(c3arg)
+        sb = sign3 * math.sqrt(1.0 - c3arg * c3arg)
+        c3 = cphi3 * c3arg - sphi3 * sb
+        s3 = sphi3 * c3arg + cphi3 * sb
+        v1 = a2 + c3 * u1 - s3 * u2
+        v2 = s3 * u1 + c3 * u2
+        f1 = v1
+        f2 = ca2 * v2 - sa2 * w3
+        f3 = sa2 * v2 + ca2 * w3
+        rf = math.sqrt(f1 * f1 + f2 * f2)
+        ok_f = rf >= 1e-12
+        rf = rf if ok_f else 1.0
+        cphi2, sphi2 = f1 / rf, f2 / rf
+        if case == 0:
+            arg2 = (z - ca1 * (f3 + d2)) / (sa1 * rf)
+        else:
+            arg2 = (rr - a1 * a1 - (f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2))) / (2.0 * a1 * rf)
+        branch_reach = min(reach0, 1.0 - abs(arg2))
+        ok2 = abs(arg2) <= 1.0 + _REACH_TOL
+        arg2 = min(1.0, max(-1.0, arg2))
+        other2 = sign2 * math.sqrt(1.0 - arg2 * arg2)
+        # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
+        sbeta, cbeta = (arg2, other2) if case == 0 else (other2, arg2)
+        c2 = cbeta * cphi2 + sbeta * sphi2
+        s2 = sbeta * cphi2 - cbeta * sphi2
+        g1 = a1 + c2 * f1 - s2 * f2
+        g2 = ca1 * (s2 * f1 + c2 * f2) - sa1 * (f3 + d2)
+        # theta1 = atan2(y, x) - atan2(g2, g1)
+        c1 = x * g1 + y * g2
+        s1 = y * g1 - x * g2
+        norm1 = math.sqrt(c1 * c1 + s1 * s1)
+        c1, s1 = (c1 / norm1, s1 / norm1) if rxy >= 1e-300 else (1.0, 0.0)
+        # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
+        r_b = mat3_product(mat3_product(mat3_product(_rx_rz(ca0, sa0, c1, s1),
+                                                     _rx_rz(ca1, sa1, c2, s2)),
+                                        _rx_rz(ca2, sa2, c3, s3)), _rx_rz(ca3, sa3, 1.0, 0.0))
+        # Only column 2 and row 2 of M are needed off the wrist singularity.
+        m = (0.0, 0.0, r_b[0] * t[2] + r_b[3] * t[5] + r_b[6] * t[8],
+             0.0, 0.0, r_b[1] * t[2] + r_b[4] * t[5] + r_b[7] * t[8],
+             r_b[2] * t[0] + r_b[5] * t[3] + r_b[8] * t[6],
+             r_b[2] * t[1] + r_b[5] * t[4] + r_b[8] * t[7],
+             r_b[2] * t[2] + r_b[5] * t[5] + r_b[8] * t[8])
+        c5 = (ca4 * ca5 - m[8]) / (sa4 * sa5)
+        reach5 = min(branch_reach, 1.0 - abs(c5))
+        ok5 = abs(c5) <= 1.0 + _REACH_TOL
+        c5 = min(1.0, max(-1.0, c5))
+        qw = -ca4 * sa5 * c5 - sa4 * ca5
+        # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which loses
+        # half the digits next to q5 = 0).
+        s5_abs = math.sqrt(max(0.0, m[2] ** 2 + m[5] ** 2 - qw * qw)) / abs(sa5)
+        c4, s4, c6, s6, wrist0 = _wrist(m, r_b, t, s5_abs, c5, ca4, sa4, ca5, sa5)
+        if flip_twin:
+            # With |sin alpha_4| = |sin alpha_5| = 1 the second wrist branch is
+            # (q4 + pi, -q5, q6 + pi): Rx(pi) Rz(t) Rx(pi) = Rz(-t).
+            c4b, s4b, c6b, s6b, wrist1 = -c4, -s4, -c6, -s6, wrist0
+        else:
+            c4b, s4b, c6b, s6b, wrist1 = _wrist(m, r_b, t, -s5_abs, c5, ca4, sa4, ca5, sa5)
+        # Reach: that of the deepest sub-problem solved (none when this branch is not
+        # asked for or degenerate); the caller takes the best over a pose's branches.
+        reach = reach0 if not ok3 else (-np.inf if not (active and ok_f) else
+                                        (branch_reach if not ok2 else reach5))
+        solved = active and ok3 and ok_f and ok2 and ok5
+        block[_L_REACH * LANES + lane] = reach
+        block[_L_REACH0 * LANES + lane] = reach0
+        singular = shoulder_flag | elbow_flag
+        block[_L_FLAG * LANES + lane] = float(singular | wrist0) if solved else float(UNREACHABLE)
+        block[(_L_FLAG + 1) * LANES + lane] = (float(singular | wrist1) if solved
+                                               else float(UNREACHABLE))
+        sin_at, cos_at = _L_SIN * LANES + lane, _L_COS * LANES + lane
+        block[sin_at], block[cos_at] = s1, c1
+        block[sin_at + LANES], block[cos_at + LANES] = s2, c2
+        block[sin_at + 2 * LANES], block[cos_at + 2 * LANES] = s3, c3
+        block[sin_at + 3 * LANES], block[cos_at + 3 * LANES] = s4, c4
+        block[sin_at + 4 * LANES], block[cos_at + 4 * LANES] = s5_abs, c5
+        block[sin_at + 5 * LANES], block[cos_at + 5 * LANES] = s6, c6
+        block[sin_at + 6 * LANES], block[cos_at + 6 * LANES] = s1, c1
+        block[sin_at + 7 * LANES], block[cos_at + 7 * LANES] = s2, c2
+        block[sin_at + 8 * LANES], block[cos_at + 8 * LANES] = s3, c3
+        block[sin_at + 9 * LANES], block[cos_at + 9 * LANES] = s4b, c4b
+        block[sin_at + 10 * LANES], block[cos_at + 10 * LANES] = -s5_abs, c5
+        block[sin_at + 11 * LANES], block[cos_at + 11 * LANES] = s6b, c6b
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _place_lanes(block, offset, lower, upper):
+    """Each angle row minus its joint offset, into [lower, lower + 2 pi) (in place), and
+    per wrist branch whether a joint of this shift is above its upper limit (_L_OUT)."""
+    for wrist in range(2):
+        out = (_L_OUT + wrist) * LANES
+        for lane in range(LANES):
+            block[out + lane] = 0.0
+        for j in range(6):
+            lo = lower[j] - _LIMIT_TOL_RAD
+            shift, hi = offset[j] + lo, upper[j] + _LIMIT_TOL_RAD
+            row = (_L_ANGLE + 6 * wrist + j) * LANES
+            for lane in range(LANES):
+                span = block[row + lane] - shift
+                # atan2 angles minus an offset are within one turn of [0, 2 pi): the
+                # first correction; the second only for offsets beyond a turn.
+                span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
+                span = (span - _TWO_PI * np.floor(span / _TWO_PI)
+                        if span < 0.0 or span >= _TWO_PI else span)
+                value = lo + span
+                block[row + lane] = value
+                block[out + lane] = 1.0 if value > hi else block[out + lane]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -108,253 +287,82 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                flip_twin, q_out, flags_out, reach_out):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
-    # Each joint angle is first built as a (sine, cosine) pair, algebraically; the angles of
-    # a block of poses then come from one vectorised atan2 pass, and a placement pass puts
-    # them into the joint ranges.
+    # Poses go through lane blocks of _POSES_PER_BLOCK: their branches as (sine, cosine)
+    # pairs (_arm_branch_lanes), then one vectorised atan2 pass, then a placement pass
+    # that puts the angles into the joint ranges.
     n_poses = t_ball.shape[0]
     n_shift = q_out.shape[1] // 8
-    ca0, sa0 = np.cos(alpha[0]), np.sin(alpha[0])
-    ca1, sa1 = np.cos(alpha[1]), np.sin(alpha[1])
-    ca2, sa2 = np.cos(alpha[2]), np.sin(alpha[2])
-    ca3, sa3 = np.cos(alpha[3]), np.sin(alpha[3])
-    ca4, sa4 = np.cos(alpha[4]), np.sin(alpha[4])
-    ca5, sa5 = np.cos(alpha[5]), np.sin(alpha[5])
-    a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
-    d1, d2, d3, d4, d6 = d[0], d[1], d[2], d[3], d[5]
-    u1 = a3
-    u2 = -sa3 * d4
-    w3 = ca3 * d4 + d3
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    u1, u2, w3 = a[3], -sa[3] * d[3], ca[3] * d[3] + d[2]
     if case == 0:
-        coef_a = 2.0 * (a2 * u1 + d2 * sa2 * u2)
-        coef_b = 2.0 * (d2 * sa2 * u1 - a2 * u2)
-        coef_c = a2 * a2 + u1 * u1 + u2 * u2 + w3 * w3 + d2 * d2 + 2.0 * d2 * ca2 * w3
+        coef_a = 2.0 * (a[2] * u1 + d[1] * sa[2] * u2)
+        coef_b = 2.0 * (d[1] * sa[2] * u1 - a[2] * u2)
+        coef_c = a[2] * a[2] + u1 * u1 + u2 * u2 + w3 * w3 + d[1] * d[1] + 2.0 * d[1] * ca[2] * w3
     else:
-        coef_a = sa2 * u2
-        coef_b = sa2 * u1
-        coef_c = ca2 * w3
+        coef_a = sa[2] * u2
+        coef_b = sa[2] * u1
+        coef_c = ca[2] * w3
     rho = np.hypot(coef_a, coef_b)
     cphi3, sphi3 = coef_a / rho, coef_b / rho
-
-    identity = np.eye(3)
-    r_a = np.empty((3, 3))
-    r_b = np.empty((3, 3))
-    r_c = np.empty((3, 3))
-    m = np.empty((3, 3))
-    t = np.empty((3, 4))
-    qb = np.empty(6)
-    # Per block: the (sine, cosine) pair of joint j of branch g of the block's pose i at
-    # ((i * 8 + g) * 6 + j), and the branch's flags at (i * 8 + g).
-    sin_pair = np.empty(_BLOCK_POSES * 48)
-    cos_pair = np.empty(_BLOCK_POSES * 48)
-    angle = np.empty(_BLOCK_POSES * 48)
-    branch_flags = np.empty(_BLOCK_POSES * 8, dtype=np.uint8)
-    for block_start in range(0, n_poses, _BLOCK_POSES):
-        block_stop = min(block_start + _BLOCK_POSES, n_poses)
-        for k in range((block_stop - block_start) * 48):
-            sin_pair[k] = 0.0
-            cos_pair[k] = 1.0
-        for k in range((block_stop - block_start) * 8):
-            branch_flags[k] = UNREACHABLE
-        for n in range(block_start, block_stop):
-            # Flange pose = ball pose @ inv(T_ball).
+    block = np.zeros(_L_ROWS * LANES)
+    for first in range(0, n_poses, _POSES_PER_BLOCK):
+        used = min(_POSES_PER_BLOCK, n_poses - first)
+        for i in range(used):
+            n = first + i
+            # Flange pose = ball pose @ inv(T_ball), rotation row-major then position.
             tb = t_ball[n]
-            for i in range(3):
-                for j in range(4):
-                    t[i, j] = (tb[i, 0] * t_ball_inv[0, j] + tb[i, 1] * t_ball_inv[1, j]
-                               + tb[i, 2] * t_ball_inv[2, j] + tb[i, 3] * t_ball_inv[3, j])
-            local = (n - block_start) * 8
-            wx = t[0, 3] - d6 * t[0, 2]
-            wy = t[1, 3] - d6 * t[1, 2]
-            wz = t[2, 3] - d6 * t[2, 2]
-            # Wrist centre in the frame before joint 1 (undo Rx(alpha0) Tx(a0)).
-            x = wx - a0
-            y = ca0 * wy + sa0 * wz
-            z = -sa0 * wy + ca0 * wz - d1
-            rr = x * x + y * y + z * z
-            rxy = np.sqrt(x * x + y * y)
-            shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
-            if case == 0:
-                c3arg = (rr - coef_c) / rho
-            else:
-                c3arg = (ca1 * z - d2 - coef_c) / rho
-            reach_out[n] = 1.0 - abs(c3arg)
-            if abs(c3arg) > 1.0 + _REACH_TOL:
-                continue
-            best_reach = -np.inf
-            elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
-            c3arg = min(1.0, max(-1.0, c3arg))
-            s3arg = np.sqrt(1.0 - c3arg * c3arg)
-            pin_i3, pin_i2 = -1, -1
-            if pinned[n] >= 0:
-                group = pinned[n] // n_shift
-                pin_i3, pin_i2 = group // 4, (group // 2) % 2
-            for i3 in range(2):
-                if pin_i3 >= 0 and i3 != pin_i3:
-                    continue
-                # theta3 = phi3 +/- acos(c3arg)
-                sb = s3arg if i3 == 0 else -s3arg
-                c3 = cphi3 * c3arg - sphi3 * sb
-                s3 = sphi3 * c3arg + cphi3 * sb
-                v1 = a2 + c3 * u1 - s3 * u2
-                v2 = s3 * u1 + c3 * u2
-                f1 = v1
-                f2 = ca2 * v2 - sa2 * w3
-                f3 = sa2 * v2 + ca2 * w3
-                rf = np.sqrt(f1 * f1 + f2 * f2)
-                if rf < 1e-12:
-                    continue
-                cphi2, sphi2 = f1 / rf, f2 / rf
-                if case == 0:
-                    arg2 = (z - ca1 * (f3 + d2)) / (sa1 * rf)
-                else:
-                    norm_f = f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2)
-                    arg2 = (rr - a1 * a1 - norm_f) / (2.0 * a1 * rf)
-                branch_reach = min(1.0 - abs(c3arg), 1.0 - abs(arg2))
-                if abs(arg2) > 1.0 + _REACH_TOL:
-                    best_reach = max(best_reach, branch_reach)
-                    reach_out[n] = best_reach
-                    continue
-                arg2 = min(1.0, max(-1.0, arg2))
-                other2 = np.sqrt(1.0 - arg2 * arg2)
-                for i2 in range(2):
-                    if pin_i2 >= 0 and i2 != pin_i2:
-                        continue
-                    # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
-                    if case == 0:
-                        sbeta = arg2
-                        cbeta = other2 if i2 == 0 else -other2
-                    else:
-                        cbeta = arg2
-                        sbeta = other2 if i2 == 0 else -other2
-                    c2 = cbeta * cphi2 + sbeta * sphi2
-                    s2 = sbeta * cphi2 - cbeta * sphi2
-                    g1 = a1 + c2 * f1 - s2 * f2
-                    g2 = ca1 * (s2 * f1 + c2 * f2) - sa1 * (f3 + d2)
-                    # theta1 = atan2(y, x) - atan2(g2, g1)
-                    if rxy < 1e-300:
-                        c1, s1 = 1.0, 0.0
-                    else:
-                        c1 = x * g1 + y * g2
-                        s1 = y * g1 - x * g2
-                        norm1 = np.sqrt(c1 * c1 + s1 * s1)
-                        c1, s1 = c1 / norm1, s1 / norm1
-                    # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
-                    _mul_rx_rz(identity, ca0, sa0, c1, s1, r_a)
-                    _mul_rx_rz(r_a, ca1, sa1, c2, s2, r_b)
-                    _mul_rx_rz(r_b, ca2, sa2, c3, s3, r_a)
-                    _mul_rx_rz(r_a, ca3, sa3, 1.0, 0.0, r_b)
-                    # Only column 2 and row 2 of M are needed off the wrist singularity.
-                    for i in range(3):
-                        m[i, 2] = r_b[0, i] * t[0, 2] + r_b[1, i] * t[1, 2] + r_b[2, i] * t[2, 2]
-                    for j in range(2):
-                        m[2, j] = r_b[0, 2] * t[0, j] + r_b[1, 2] * t[1, j] + r_b[2, 2] * t[2, j]
-                    c5 = (ca4 * ca5 - m[2, 2]) / (sa4 * sa5)
-                    best_reach = max(best_reach, min(branch_reach, 1.0 - abs(c5)))
-                    reach_out[n] = best_reach
-                    if abs(c5) > 1.0 + _REACH_TOL:
-                        continue
-                    c5 = min(1.0, max(-1.0, c5))
-                    qw = -ca4 * sa5 * c5 - sa4 * ca5
-                    # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which
-                    # loses half the digits next to q5 = 0).
-                    s5_abs = np.sqrt(max(0.0, m[0, 2] ** 2 + m[1, 2] ** 2 - qw * qw)) / abs(sa5)
-                    c4, s4, s5, c6, s6 = 1.0, 0.0, 0.0, 1.0, 0.0
-                    singular = np.uint8(0)
-                    for i5 in range(2):
-                        if i5 == 1 and flip_twin:
-                            # With |sin alpha_4| = |sin alpha_5| = 1 the second wrist branch is
-                            # (q4 + pi, -q5, q6 + pi): Rx(pi) Rz(t) Rx(pi) = Rz(-t).
-                            c4, s4, s5, c6, s6 = -c4, -s4, -s5, -c6, -s6
-                        else:
-                            s5 = s5_abs if i5 == 0 else -s5_abs
-                            norm5 = np.sqrt(s5 * s5 + c5 * c5)
-                            pw = sa5 * s5
-                            # Rz(th4) [pw, qw] = [M02, M12]
-                            den = pw * pw + qw * qw
-                            if den < _SINGULAR_TOL * _SINGULAR_TOL:
-                                wrist_flag = WRIST_SINGULAR
-                            else:
-                                wrist_flag = np.uint8(0)
-                            if den < 1e-300:
-                                c4, s4 = 1.0, 0.0
-                            else:
-                                c4 = pw * m[0, 2] + qw * m[1, 2]
-                                s4 = pw * m[1, 2] - qw * m[0, 2]
-                                norm4 = np.sqrt(c4 * c4 + s4 * s4)
-                                if norm4 < 1e-300:
-                                    c4, s4 = 1.0, 0.0
-                                else:
-                                    c4, s4 = c4 / norm4, s4 / norm4
-                            # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .], p6 and q6 below.
-                            p6 = sa4 * s5 / norm5
-                            q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
-                            den6 = p6 * p6 + q6 * q6
-                            if den6 > _SINGULAR_TOL * _SINGULAR_TOL:
-                                s6 = q6 * m[2, 0] - p6 * m[2, 1]
-                                c6 = p6 * m[2, 0] + q6 * m[2, 1]
-                            else:
-                                # At the singularity q6 follows from the residual rotation,
-                                # which keeps FK exact whatever q4 was picked.
-                                for i in range(2):
-                                    m[i, 0] = (r_b[0, i] * t[0, 0] + r_b[1, i] * t[1, 0]
-                                               + r_b[2, i] * t[2, 0])
-                                _mul_rx_rz(identity, 1.0, 0.0, c4, s4, r_a)
-                                _mul_rx_rz(r_a, ca4, sa4, c5 / norm5, s5 / norm5, r_c)
-                                _mul_rx_rz(r_c, ca5, sa5, 1.0, 0.0, r_a)
-                                c6 = r_a[0, 0] * m[0, 0] + r_a[1, 0] * m[1, 0] + r_a[2, 0] * m[2, 0]
-                                s6 = r_a[0, 1] * m[0, 0] + r_a[1, 1] * m[1, 0] + r_a[2, 1] * m[2, 0]
-                            singular = shoulder_flag | elbow_flag | wrist_flag
-                        group = local + (i3 * 2 + i2) * 2 + i5
-                        branch_flags[group] = singular
-                        k = group * 6
-                        sin_pair[k], sin_pair[k + 1], sin_pair[k + 2] = s1, s2, s3
-                        cos_pair[k], cos_pair[k + 1], cos_pair[k + 2] = c1, c2, c3
-                        sin_pair[k + 3], sin_pair[k + 4], sin_pair[k + 5] = s4, s5, s6
-                        cos_pair[k + 3], cos_pair[k + 4], cos_pair[k + 5] = c4, c5, c6
-        n_block = block_stop - block_start
-        atan2_batch(sin_pair[:n_block * 48], cos_pair[:n_block * 48], angle)
-        for i in range(n_block):
-            n = block_start + i
+            for r in range(3):
+                for c in range(4):
+                    value = (tb[r, 0] * t_ball_inv[0, c] + tb[r, 1] * t_ball_inv[1, c]
+                             + tb[r, 2] * t_ball_inv[2, c] + tb[r, 3] * t_ball_inv[3, c])
+                    row = _L_T + 9 + r if c == 3 else _L_T + 3 * r + c
+                    for b in range(4):
+                        block[row * LANES + 4 * i + b] = value
+            group = pinned[n] // n_shift
+            for b in range(4):
+                block[_L_ACTIVE * LANES + 4 * i + b] = 1.0 if pinned[n] < 0 or group // 2 == b else 0.0
+        _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin)
+        atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 12)
+        _place_lanes(block, offset, lower, upper)
+        for i in range(used):
+            n = first + i
+            reach = -np.inf
+            for b in range(4):
+                reach = max(reach, block[_L_REACH * LANES + 4 * i + b])
+            reach_out[n] = reach if reach > -np.inf else block[_L_REACH0 * LANES + 4 * i]
             for g in range(8):
-                group = i * 8 + g
+                lane, wrist = 4 * i + g // 2, g % 2
                 base = g * n_shift
-                if branch_flags[group] & UNREACHABLE:
+                flag = np.uint8(block[(_L_FLAG + wrist) * LANES + lane])
+                if flag & UNREACHABLE:
                     for k in range(base, base + n_shift):
                         flags_out[n, k] = UNREACHABLE
                         for j in range(6):
                             q_out[n, k, j] = 0.0
                     continue
-                # Each angle minus its offset, into [lower, lower + 2 pi).
-                for j in range(6):
-                    lo = lower[j] - _LIMIT_TOL_RAD
-                    span = angle[group * 6 + j] - offset[j] - lo
-                    # atan2 angles minus an offset are within one turn of [0, 2 pi): a
-                    # branch-free correction (random angles would mispredict a branch).
-                    span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
-                    if span < 0.0 or span >= _TWO_PI:
-                        span -= _TWO_PI * np.floor(span / _TWO_PI)
-                    qb[j] = lo + span
+                angles = (_L_ANGLE + 6 * wrist) * LANES + lane
                 if n_shift == 1:
-                    flag = branch_flags[group]
+                    if block[(_L_OUT + wrist) * LANES + lane] > 0.0:
+                        flag |= OUT_OF_LIMITS
                     for j in range(6):
-                        if qb[j] > upper[j] + _LIMIT_TOL_RAD:
-                            flag |= OUT_OF_LIMITS
-                        q_out[n, base, j] = qb[j]
+                        q_out[n, base, j] = block[angles + j * LANES]
                     flags_out[n, base] = flag
                     continue
                 # Every combination of 2 pi shifts that keeps each joint inside its range.
                 for k in range(n_shift):
                     rem = k
-                    flag = branch_flags[group]
+                    shifted_flag = flag
                     for j in range(6):
                         shift = rem % nrep[j]
                         rem //= nrep[j]
-                        value = qb[j] + _TWO_PI * shift
+                        placed = block[angles + j * LANES]
+                        value = placed + _TWO_PI * shift
                         if value > upper[j] + _LIMIT_TOL_RAD:
-                            flag |= OUT_OF_LIMITS
-                            value = qb[j]
+                            shifted_flag |= OUT_OF_LIMITS
+                            value = placed
                         q_out[n, base + k, j] = value
-                    flags_out[n, base + k] = flag
+                    flags_out[n, base + k] = shifted_flag
+
 
 class AnalyticIK:
     """Pieper inverse kinematics of one robot; construct once, solve many batches.
