@@ -100,6 +100,15 @@ def sincos_select(x):
     return sin_x, cos_x
 
 
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def sincos(x):
+    """(sin x, cos x) for any finite x: :func:`sincos_select` where it is accurate
+    (|x| < 100), libm beyond."""
+    if abs(x) < 100.0:
+        return sincos_select(x)
+    return math.sin(x), math.cos(x)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def sincos_batch(x, sin_out, cos_out):
     """sin_out[k], cos_out[k] = sin(x[k]), cos(x[k]) for 1-D arrays; the loop vectorises."""

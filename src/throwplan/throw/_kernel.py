@@ -95,16 +95,18 @@ def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
 def _kinematic_margins(q_r, qd_r, h_a, h_b, lower, upper, vel, acc, jerk, out):
     """Margins of (2)-(6) into out[0:30]; returns the summed violation."""
     violation = 0.0
+    to_start, to_end = 2.0 * h_a / 3.0, 2.0 * h_b / 3.0
+    step_rate = 2.0 / min(h_a, h_b)  # the acceleration step is step_rate |qd_r|
     for j in range(6):
         span = upper[j] - lower[j]
-        q0 = q_r[j] - 2.0 * qd_r[j] * h_a / 3.0
-        q1 = q_r[j] + 2.0 * qd_r[j] * h_b / 3.0
+        q0 = q_r[j] - qd_r[j] * to_start
+        q1 = q_r[j] + qd_r[j] * to_end
         speed = abs(qd_r[j])
         out[j] = (upper[j] - max(q0, q1)) / span
         out[6 + j] = (min(q0, q1) - lower[j]) / span
         out[12 + j] = 1.0 - speed / vel[j]
-        out[18 + j] = 1.0 - 2.0 * speed / min(h_a, h_b) / acc[j]
-        out[24 + j] = 1.0 - 2.0 * speed / (min(h_a, h_b) ** 2) / jerk[j]
+        out[18 + j] = 1.0 - step_rate * speed / acc[j]
+        out[24 + j] = 1.0 - step_rate * speed / min(h_a, h_b) / jerk[j]
     for i in range(30):
         if out[i] < 0.0:
             violation -= out[i]
@@ -226,8 +228,8 @@ def _solve_lanes(block, jac_row, rhs_row, x_row, kappa_row, lu_row):
 
 # Rows of a branch block (one lane per IK branch; see throwplan._lanes).
 _B_THETA, _B_SIN, _B_COS, _B_RHS, _B_QD, _B_QDD, _B_TAU, _B_Q = 0, 6, 12, 18, 24, 30, 36, 42
-_B_HA, _B_HB, _B_KAPPA, _B_LU, _B_VIOLATION = 48, 49, 50, 51, 52
-_B_JAC, _B_WORK = 53, 89
+_B_HA, _B_HB, _B_KAPPA, _B_LU, _B_VIOLATION, _B_TIMES = 48, 49, 50, 51, 52, 53
+_B_JAC, _B_WORK = 56, 92
 _B_ROWS = _B_WORK + max(RNEA_LANE_WORK_ROWS, JACOBIAN_LANE_WORK_ROWS)
 # Rows of a sample block (one lane per whole-motion sample); the currents (6 motors, then
 # the supplies) follow the last row.
@@ -244,26 +246,31 @@ def _violation_lanes(block, lower, upper, vel, acc, jerk):
     """The summed violation of (2)-(6) of every lane of a branch block, the sum of the
     negative margins :func:`_kinematic_margins` gives."""
     out = _B_VIOLATION * LANES
+    # Per lane 2 h_a / 3, 2 h_b / 3 and 1 / min(h_a, h_b), so that the joints' loops
+    # multiply: a multiplication vectorises at a fraction of a division's cost.
+    to_start, to_end, per_h = _B_TIMES * LANES, (_B_TIMES + 1) * LANES, (_B_TIMES + 2) * LANES
     for lane in range(LANES):
         block[out + lane] = 0.0
+        h_a, h_b = block[_B_HA * LANES + lane], block[_B_HB * LANES + lane]
+        block[to_start + lane] = 2.0 * h_a / 3.0
+        block[to_end + lane] = 2.0 * h_b / 3.0
+        block[per_h + lane] = 1.0 / min(h_a, h_b)
     for j in range(6):
-        # Reciprocals: multiplications vectorise at a fraction of a division's cost.
         lo, up = lower[j], upper[j]
         per_span, per_vel = 1.0 / (up - lo), 1.0 / vel[j]
         per_acc, per_jerk = 2.0 / acc[j], 2.0 / jerk[j]
         q_j, qd_j = (_B_Q + j) * LANES, (_B_QD + j) * LANES
         for lane in range(LANES):
             q_r, qd_r = block[q_j + lane], block[qd_j + lane]
-            h_a, h_b = block[_B_HA * LANES + lane], block[_B_HB * LANES + lane]
-            q0 = q_r - 2.0 * qd_r * h_a / 3.0
-            q1 = q_r + 2.0 * qd_r * h_b / 3.0
+            q0 = q_r - qd_r * block[to_start + lane]
+            q1 = q_r + qd_r * block[to_end + lane]
             speed = abs(qd_r)
-            rate = speed / min(h_a, h_b)
+            rate = speed * block[per_h + lane]
             block[out + lane] += (max((max(q0, q1) - up) * per_span, 0.0)
                                   + max((lo - min(q0, q1)) * per_span, 0.0)
                                   + max(speed * per_vel - 1.0, 0.0)
                                   + max(rate * per_acc - 1.0, 0.0)
-                                  + max(rate / min(h_a, h_b) * per_jerk - 1.0, 0.0))
+                                  + max(rate * block[per_h + lane] * per_jerk - 1.0, 0.0))
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -285,33 +292,48 @@ def _motor_currents_lanes(block, k_b, k_m, feeds):
                     block[out + lane] += block[current + j * LANES + lane]
 
 
+@nb.njit(cache=True, inline="always")
+def _eligible(flag, pinned, slot, sweep):
+    """Whether a candidate slot enters a sweep: reachable, within the limits in sweep 0
+    and outside them in sweep 1, and the pinned slot if one is."""
+    if pinned >= 0 and slot != pinned:
+        return False
+    return not (flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS))
+
+
 @nb.njit(cache=True)
 def _evaluate_workspace(n_cand, n_sup, n_samples, chunk):
     """Scratch of :func:`_evaluate_chunk` for chunks of up to ``chunk`` poses.
 
-    Of the lane blocks only the input rows are initialised: every other row is written
-    for all lanes before it is read. Lanes without an evaluation keep a harmless state
-    (at rest, h_a = h_b = 1).
+    Of the lane blocks only the rows some lanes read before all are written are
+    initialised (qdd stays zero: the quick check's state at h_a). Lanes without an
+    evaluation keep a harmless state (at rest, h_a = h_b = 1).
     """
     branch_block = np.empty(_B_ROWS * LANES)
-    branch_block[_B_THETA * LANES:(_B_RHS + 6) * LANES] = 0.0  # theta, sin, cos, rhs
-    branch_block[_B_QDD * LANES:(_B_QDD + 6) * LANES] = 0.0  # qdd = 0 at h_a, never written
-    branch_block[_B_Q * LANES:(_B_Q + 6) * LANES] = 0.0
-    branch_block[_B_HA * LANES:(_B_HB + 1) * LANES] = 1.0
+    twin_block = np.empty(_B_ROWS * LANES)
+    for block in (branch_block, twin_block):
+        block[_B_THETA * LANES:(_B_QDD + 6) * LANES] = 0.0  # theta, sin, cos, rhs, qd, qdd
+        block[_B_Q * LANES:(_B_Q + 6) * LANES] = 0.0
+        block[_B_HA * LANES:(_B_HB + 1) * LANES] = 1.0
+        block[_B_KAPPA * LANES:(_B_KAPPA + 1) * LANES] = 1.0
     sample_block = np.empty((_S_CURRENT + 6 + n_sup) * LANES)
     sample_block[_S_T * LANES:(_S_QDR + 6) * LANES] = 0.0
     sample_block[_S_HA * LANES:(_S_HB + 1) * LANES] = 1.0
-    return (branch_block, sample_block, np.empty(chunk * n_cand, dtype=np.int64),
+    lanes = np.empty((4, LANES), dtype=np.int64)
+    twins = np.empty((3, chunk * n_cand), dtype=np.int64)
+    return (branch_block, twin_block, sample_block, lanes, twins,
+            np.empty(n_cand, dtype=np.int64), np.empty(chunk * n_cand, dtype=np.int64),
             np.empty(chunk * n_cand, dtype=np.int64), np.empty(chunk),
-            np.empty(chunk, dtype=np.bool_), np.empty((6 + n_sup, chunk * 2 * n_samples)), np.empty(chunk, dtype=np.int64),
+            np.empty(chunk, dtype=np.bool_), np.empty((6 + n_sup, chunk * 2 * n_samples)),
+            np.empty(chunk, dtype=np.int64),
             np.empty((n_sup + 6, n_samples)))
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
                     lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                    inertia, gravity, kappa_max, n_samples, exact, workspace, status, chosen,
-                    q_r_out, qd_r_out, kappa_out, margins, quick_current, peak_current,
+                    inertia, gravity, kappa_max, n_samples, exact, twin_stride, workspace, status,
+                    chosen, q_r_out, qd_r_out, kappa_out, margins, quick_current, peak_current,
                     peak_supply):
     """Steps 3-5 of the model for up to ``_CHUNK`` poses whose IK is solved (see
     ``ThrowProblem.evaluate`` for the outputs).
@@ -326,8 +348,10 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
     n_sup = feeds.shape[0]
     g_cond = 36 + n_sup
     g_reach = g_cond + 1
-    (branch_block, sample_block, lane_pose, lane_slot, best_score, has_current, stream,
-     stream_start, samples) = workspace
+    (branch_block, twin_block, sample_block, lanes, twins, slot_lane, lane_pose, lane_slot,
+     best_score, has_current, stream, stream_start, samples) = workspace
+    block_pose, block_slot, twin_block_pose, twin_block_slot = lanes[0], lanes[1], lanes[2], lanes[3]
+    twin_pose, twin_slot, twin_source = twins[0], twins[1], twins[2]
     jac = np.empty((6, 6))
     rhs = np.empty(6)
     qd_c = np.empty(6)
@@ -355,24 +379,40 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
     # still point back. A pinned slot (the IK solved no other) is the only one
     # considered: slots keep their branch and 2 pi shift as the pose moves, so J and U
     # stay continuous.
+    # With twin_stride > 0, slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi)
+    # of slot s (when (s // twin_stride) is even): the same hand pose with the joint-5
+    # column of J negated, so its rates are qd with qd_5 negated and its condition number
+    # is the same. A twin whose partner is evaluated gets no Jacobian lane of its own: it
+    # goes to the twin block, with its trigonometry from the partner's.
+    sin_2o, cos_2o = math.sin(2.0 * offset[4]), math.cos(2.0 * offset[4])
     for sweep in range(2):
         count = 0
+        n_twins = 0
         for n in range(n_poses):
             if sweep == 1 and best_score[n] < 2e6:
                 continue
             for s in range(n_cand):
-                flag = flags[n, s]
-                if pinned[n] >= 0 and s != pinned[n]:
+                if not _eligible(flags[n, s], pinned[n], s, sweep):
                     continue
-                if flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS):
+                partner = s - twin_stride
+                if (twin_stride > 0 and (s // twin_stride) % 2 == 1
+                        and _eligible(flags[n, partner], pinned[n], partner, sweep)):
+                    twin_pose[n_twins] = n
+                    twin_slot[n_twins] = s
+                    twin_source[n_twins] = slot_lane[partner]
+                    n_twins += 1
                     continue
+                slot_lane[s] = count
                 lane_pose[count] = n
                 lane_slot[count] = s
                 count += 1
+        next_twin = 0
         for block_first in range(0, count, LANES):
             used = min(LANES, count - block_first)
             for lane in range(used):
                 n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
+                block_pose[lane] = n
+                block_slot[lane] = s
                 h_b = h[n, 7] * h[n, 6]
                 branch_block[_B_HA * LANES + lane] = h[n, 6] - h_b
                 branch_block[_B_HB * LANES + lane] = h_b
@@ -397,52 +437,90 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                     jac, rhs, qd_c, lu, perm, y)
                 for j in range(6):
                     branch_block[(_B_QD + j) * LANES + lane] = qd_c[j]
-            _violation_lanes(branch_block, lower, upper, vel, acc, jerk)
-            # Torques only where the choice compares currents: regular branches within the
-            # limits that satisfy (2)-(6). The chosen branches of the others get theirs
-            # below.
-            compares = False
-            for lane in range(used):
-                compares |= (sweep == 0 and branch_block[_B_KAPPA * LANES + lane] <= kappa_max
-                             and branch_block[_B_VIOLATION * LANES + lane] <= 0.0)
-            if compares:
-                # The paper's quick check: the state at h_a, where qdd = 0 exactly (_B_QDD
-                # stays zero).
-                rnea_lanes(branch_block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca,
-                           sa, a, d, mass, com, inertia, gravity)
-            for lane in range(used):
-                n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
-                kappa = branch_block[_B_KAPPA * LANES + lane]
-                violation = branch_block[_B_VIOLATION * LANES + lane]
+            # The twins of this block's lanes, from their partners.
+            n_block_twins = 0
+            while next_twin < n_twins and twin_source[next_twin] < block_first + used:
+                lane = n_block_twins
+                source = twin_source[next_twin] - block_first
+                n, s = twin_pose[next_twin], twin_slot[next_twin]
+                twin_block_pose[lane] = n
+                twin_block_slot[lane] = s
+                for row in (_B_HA, _B_HB, _B_KAPPA):
+                    twin_block[row * LANES + lane] = branch_block[row * LANES + source]
                 for j in range(6):
-                    qd_c[j] = branch_block[(_B_QD + j) * LANES + lane]
-                feasible = False
-                if not kappa <= kappa_max:
-                    score = 3e6 + min(kappa / kappa_max, 1e6)
-                elif sweep == 1:
-                    score = 2e6 + violation
-                elif violation > 0.0:
-                    score = 1e6 + violation
-                else:
-                    # The paper's step 3: the lowest current (quick check) among
-                    # branches that satisfy (2)-(6).
-                    feasible = True
+                    twin_block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
+                    twin_block[(_B_QD + j) * LANES + lane] = branch_block[(_B_QD + j) * LANES
+                                                                          + source]
+                    twin_block[(_B_SIN + j) * LANES + lane] = branch_block[(_B_SIN + j) * LANES
+                                                                           + source]
+                    twin_block[(_B_COS + j) * LANES + lane] = branch_block[(_B_COS + j) * LANES
+                                                                           + source]
+                # q4 + pi and q6 + pi negate their sine and cosine; theta_5 of the twin is
+                # 2 offset_5 - theta_5, and its rate is -qd_5.
+                for j in (3, 5):
+                    twin_block[(_B_SIN + j) * LANES + lane] *= -1.0
+                    twin_block[(_B_COS + j) * LANES + lane] *= -1.0
+                sin_5 = branch_block[(_B_SIN + 4) * LANES + source]
+                cos_5 = branch_block[(_B_COS + 4) * LANES + source]
+                twin_block[(_B_SIN + 4) * LANES + lane] = sin_2o * cos_5 - cos_2o * sin_5
+                twin_block[(_B_COS + 4) * LANES + lane] = cos_2o * cos_5 + sin_2o * sin_5
+                twin_block[(_B_QD + 4) * LANES + lane] *= -1.0
+                n_block_twins += 1
+                next_twin += 1
+            for which in range(2):
+                block = branch_block if which == 0 else twin_block
+                block_used = used if which == 0 else n_block_twins
+                if block_used == 0:
+                    continue
+                poses = block_pose if which == 0 else twin_block_pose
+                slots = block_slot if which == 0 else twin_block_slot
+                _violation_lanes(block, lower, upper, vel, acc, jerk)
+                # Torques only where the choice compares currents: regular branches
+                # within the limits that satisfy (2)-(6). The chosen branches of the
+                # others get theirs below.
+                compares = False
+                for lane in range(block_used):
+                    compares |= (sweep == 0 and block[_B_KAPPA * LANES + lane] <= kappa_max
+                                 and block[_B_VIOLATION * LANES + lane] <= 0.0)
+                if compares:
+                    # The paper's quick check: the state at h_a, where qdd = 0 exactly
+                    # (_B_QDD stays zero).
+                    rnea_lanes(block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca, sa,
+                               a, d, mass, com, inertia, gravity)
+                for lane in range(block_used):
+                    n, s = poses[lane], slots[lane]
+                    kappa = block[_B_KAPPA * LANES + lane]
+                    violation = block[_B_VIOLATION * LANES + lane]
                     for j in range(6):
-                        tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
-                    _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
-                    score = 0.0
-                    for j in range(6):
-                        score = max(score, current[j] / c_max[j])
-                    for k in range(n_sup):
-                        score = max(score, current[6 + k] / c_supply[k])
-                if score < best_score[n]:
-                    best_score[n] = score
-                    kappa_out[n] = kappa
-                    chosen[n] = s
-                    qd_r_out[n, :] = qd_c
-                    has_current[n] = feasible
-                    if feasible:
-                        quick_current[n, :] = current
+                        qd_c[j] = block[(_B_QD + j) * LANES + lane]
+                    feasible = False
+                    if not kappa <= kappa_max:
+                        score = 3e6 + min(kappa / kappa_max, 1e6)
+                    elif sweep == 1:
+                        score = 2e6 + violation
+                    elif violation > 0.0:
+                        score = 1e6 + violation
+                    else:
+                        # The paper's step 3: the lowest current (quick check) among
+                        # branches that satisfy (2)-(6).
+                        feasible = True
+                        for j in range(6):
+                            tau[j] = block[(_B_TAU + j) * LANES + lane]
+                        _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
+                        score = 0.0
+                        for j in range(6):
+                            score = max(score, current[j] / c_max[j])
+                        for k in range(n_sup):
+                            score = max(score, current[6 + k] / c_supply[k])
+                    # Ties go to the lower slot, whatever the order of evaluation.
+                    if score < best_score[n] or (score == best_score[n] and s < chosen[n]):
+                        best_score[n] = score
+                        kappa_out[n] = kappa
+                        chosen[n] = s
+                        qd_r_out[n, :] = qd_c
+                        has_current[n] = feasible
+                        if feasible:
+                            quick_current[n, :] = current
     # The quick currents of the chosen regular branches that the choice did not compute.
     count = 0
     for n in range(n_poses):
@@ -606,6 +684,8 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
     flags = np.empty((chunk, n_cand), dtype=np.uint8)
     reach = np.empty(chunk)
     workspace = _evaluate_workspace(n_cand, feeds.shape[0], n_samples, chunk)
+    # Wrist twins exist when the IK makes them (see throwplan.kinematics.ik.AnalyticIK).
+    twin_stride = n_cand // 8 if flip_twin else 0
     for first in range(0, n_poses, chunk):
         last = min(first + chunk, n_poses)
         k = last - first
@@ -628,7 +708,7 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
         _evaluate_chunk(h[first:last], v0[first:last], z_rf[:k], q_cand[:k], flags[:k],
                         reach[:k], pinned[first:last], ca, sa, a, d, offset, t_ball, lower,
                         upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                        inertia, gravity_dyn, kappa_max, n_samples, exact, workspace,
+                        inertia, gravity_dyn, kappa_max, n_samples, exact, twin_stride, workspace,
                         status[first:last], chosen[first:last], q_r[first:last],
                         qd_r[first:last], kappa[first:last], margins[first:last],
                         quick[first:last], peak[first:last], peak_supply[first:last])

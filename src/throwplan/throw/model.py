@@ -53,6 +53,9 @@ from throwplan.throw import _kernel
 from throwplan.throw.release import ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
+_LEAN_CHUNK = 2048
+"""Rows per kernel call in :meth:`ThrowProblem.objective_and_constraints`."""
+
 PER_JOINT_GROUPS = ("position_upper", "position_lower", "velocity", "acceleration", "jerk",
                     "motor_current")
 """Margin groups with one column per joint, in the order of U(h)."""
@@ -327,35 +330,58 @@ class ThrowProblem:
         raise InputError(f"branch {np.asarray(branch).tolist()} must be integers in "
                          f"[-1, {n_cand - 1}] (-1: choose), one or (N,) = ({n},)")
 
-    def _run(self, h, branch=None) -> _RawEvaluation:
+    def _batch(self, h, branch) -> tuple[np.ndarray, np.ndarray]:
+        """The validated batch (N, 8) and its pinned slots (N,)."""
         if (isinstance(h, np.ndarray) and h.dtype == np.float64 and h.ndim == 2
                 and h.shape[1] == 8 and h.flags.c_contiguous and _kernel.h_valid(h)):
             batch = h  # the optimisers' hot path: valid batches skip the explaining checks
         else:
             batch, _ = check_h(h)
-        n = batch.shape[0]
-        pinned = self._pinned(branch, n)
-        outputs = self.kernel_outputs(n)
+        return batch, self._pinned(branch, batch.shape[0])
+
+    def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: tuple) -> None:
         zero = _kernel.run_kernel(
             batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
             self._kernel_constants, self._weights, self.options.failure_penalty, *outputs)
-        (p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
-         peak_supply, objective, objective_terms) = outputs
-        raw = _RawEvaluation(
-            batch=batch, p0=p0, v0=v0, rotation=rotation,
-            n_valid_ik=n_valid, status=status,
-            chosen=chosen, q_r=q_r, qd_r=qd_r, kappa=kappa, margins=margins, quick=quick,
-            peak=peak, peak_supply=peak_supply, objective=objective,
-            objective_terms=objective_terms)
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")
-        return raw
+
+    def _run(self, h, branch=None) -> _RawEvaluation:
+        batch, pinned = self._batch(h, branch)
+        outputs = self.kernel_outputs(batch.shape[0])
+        self._kernel(batch, pinned, outputs)
+        (p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
+         peak_supply, objective, objective_terms) = outputs
+        return _RawEvaluation(
+            batch=batch, p0=p0, v0=v0, rotation=rotation, n_valid_ik=n_valid, status=status,
+            chosen=chosen, q_r=q_r, qd_r=qd_r, kappa=kappa, margins=margins, quick=quick,
+            peak=peak, peak_supply=peak_supply, objective=objective,
+            objective_terms=objective_terms)
 
     def objective_and_constraints(self, h, branch=None) -> tuple[np.ndarray, np.ndarray]:
-        """J(h) (N,) and U(h) (N, 38 + n_supplies) only: the optimisers' lean entry point."""
-        raw = self._run(h, branch)
-        return raw.objective, raw.margins
+        """J(h) (N,) and U(h) (N, 38 + n_supplies) only: the optimisers' lean entry point.
+
+        Large batches run in chunks of ``_LEAN_CHUNK`` through one set of the kernel's
+        outputs, of which only J and U are kept: the other outputs (release state,
+        currents, ...) stay in the cache instead of being written for every candidate.
+        """
+        batch, pinned = self._batch(h, branch)
+        n = batch.shape[0]
+        chunk = min(n, _LEAN_CHUNK)
+        scratch = self.kernel_outputs(chunk)
+        if n == chunk:
+            self._kernel(batch, pinned, scratch)
+            return scratch[13], scratch[9]
+        objective = np.empty(n)
+        margins = np.empty((n, scratch[9].shape[1]))
+        for start in range(0, n, chunk):
+            stop = min(start + chunk, n)
+            outputs = tuple(array[:stop - start] for array in scratch)
+            self._kernel(batch[start:stop], pinned[start:stop], outputs)
+            objective[start:stop] = outputs[13]
+            margins[start:stop] = outputs[9]
+        return objective, margins
 
     def evaluate(self, h, branch=None) -> ThrowEvaluation:
         """J(h) and U(h) for h of shape (8,) or (N, 8); always a batch result (N >= 1).

@@ -23,6 +23,7 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import InputError
+from throwplan.kinematics._vecmath import sincos
 
 H_NAMES = (
     "theta_rad",
@@ -128,10 +129,11 @@ def check_h(h: np.ndarray) -> tuple[np.ndarray, bool]:
 @nb.njit(cache=True)
 def _release_point_kernel(centre, h, out):
     for n in range(h.shape[0]):
-        cphi = np.cos(h[n, 1])
-        out[n, 0] = centre[0] + h[n, 2] * cphi * np.cos(h[n, 0])
-        out[n, 1] = centre[1] + h[n, 2] * cphi * np.sin(h[n, 0])
-        out[n, 2] = centre[2] + h[n, 2] * np.sin(h[n, 1])
+        s_theta, c_theta = sincos(h[n, 0])
+        s_phi, c_phi = sincos(h[n, 1])
+        out[n, 0] = centre[0] + h[n, 2] * c_phi * c_theta
+        out[n, 1] = centre[1] + h[n, 2] * c_phi * s_theta
+        out[n, 2] = centre[2] + h[n, 2] * s_phi
 
 
 @nb.njit(cache=True)
@@ -149,7 +151,7 @@ def _release_frame_kernel(v0, gamma, out):
             zx, zy = vy / horizontal, -vx / horizontal
             px, py, pz = vx, vy, vz
         # x = cos(gamma) v_hat + sin(gamma) (z x v_hat); z x v = (zy vz, -zx vz, zx vy - zy vx)
-        c, s = np.cos(gamma[n]), np.sin(gamma[n])
+        s, c = sincos(gamma[n])
         xx = c * px + s * (zy * pz)
         xy = c * py + s * (-zx * pz)
         xz = c * pz + s * (zx * py - zy * px)
