@@ -97,9 +97,10 @@ def _rx_rz(ca, sa, ct, st):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _wrist(m, r_b, t, s5, c5, ca4, sa4, ca5, sa5):
-    """(c4, s4, c6, s6, wrist flag) of one wrist branch (the sign of s5 picks it) from
-    M = P^T R_target (tuple, row-major); r_b is P, t the flange pose (tuples)."""
+def _wrist(m, s5, c5, ca4, sa4, ca5, sa5):
+    """(c4, s4, c6, s6, wrist flag, regular) of one wrist branch (the sign of s5 picks it)
+    from M = P^T R_target (tuple, row-major). Where ``regular`` is False, q6 must come
+    from the residual rotation (:func:`_residual_q6`) instead."""
     norm5 = math.sqrt(s5 * s5 + c5 * c5)
     qw = -ca4 * sa5 * c5 - sa4 * ca5
     pw = sa5 * s5
@@ -114,25 +115,30 @@ def _wrist(m, r_b, t, s5, c5, ca4, sa4, ca5, sa5):
     # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .], p6 and q6 below.
     p6 = sa4 * s5 / norm5
     q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
-    # At the singularity q6 follows from the residual rotation, which keeps FK exact
-    # whatever q4 was picked: column 0 of M against Rz(th4) Rx(a4) Rz(th5) Rx(a5). Both
-    # are computed and one is selected, so that the lane loop stays branch-free.
-    m00 = r_b[0] * t[0] + r_b[3] * t[3] + r_b[6] * t[6]
-    m10 = r_b[1] * t[0] + r_b[4] * t[3] + r_b[7] * t[6]
+    regular6 = p6 * p6 + q6 * q6 > _SINGULAR_TOL * _SINGULAR_TOL
+    return c4, s4, p6 * m[6] + q6 * m[7], q6 * m[6] - p6 * m[7], wrist_flag, regular6
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _residual_q6(m00, m10, m20, c4, s4, s5, c5, ca4, sa4, ca5, sa5):
+    """(c6, s6) at the singularity, where q6 follows from the residual rotation, which
+    keeps FK exact whatever q4 was picked: column 0 of M against
+    Rz(th4) Rx(a4) Rz(th5) Rx(a5)."""
+    norm5 = math.sqrt(s5 * s5 + c5 * c5)
     r_a = mat3_product(mat3_product(_rx_rz(1.0, 0.0, c4, s4),
                                     _rx_rz(ca4, sa4, c5 / norm5, s5 / norm5)),
                        _rx_rz(ca5, sa5, 1.0, 0.0))
-    regular6 = p6 * p6 + q6 * q6 > _SINGULAR_TOL * _SINGULAR_TOL
-    c6 = p6 * m[6] + q6 * m[7] if regular6 else r_a[0] * m00 + r_a[3] * m10 + r_a[6] * m[6]
-    s6 = q6 * m[6] - p6 * m[7] if regular6 else r_a[1] * m00 + r_a[4] * m10 + r_a[7] * m[6]
-    return c4, s4, c6, s6, wrist_flag
+    return r_a[0] * m00 + r_a[3] * m10 + r_a[6] * m20, r_a[1] * m00 + r_a[4] * m10 + r_a[7] * m20
 
 
 # Rows of the IK's lane block: one lane per pose and elbow/shoulder branch (4 per pose),
 # each solving both wrist branches.
+# The angle rows: theta_1..3, then theta_4..6 of the first and of the second wrist branch.
+# _L_M0: column 0 of M; _L_RESIDUAL: per wrist branch, 1 where q6 needs _residual_q6.
 _L_T, _L_ACTIVE, _L_SIN, _L_COS, _L_ANGLE, _L_FLAG, _L_REACH, _L_REACH0, _L_OUT = (
-    0, 12, 13, 25, 37, 49, 51, 52, 53)
-_L_ROWS = 55
+    0, 12, 13, 22, 31, 40, 42, 43, 44)
+_L_M0, _L_RESIDUAL = 46, 49
+_L_ROWS = 51
 _POSES_PER_BLOCK = LANES // 4
 
 
@@ -225,13 +231,19 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
         # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which loses
         # half the digits next to q5 = 0).
         s5_abs = math.sqrt(max(0.0, m[2] ** 2 + m[5] ** 2 - qw * qw)) / abs(sa5)
-        c4, s4, c6, s6, wrist0 = _wrist(m, r_b, t, s5_abs, c5, ca4, sa4, ca5, sa5)
+        c4, s4, c6, s6, wrist0, regular0 = _wrist(m, s5_abs, c5, ca4, sa4, ca5, sa5)
         if flip_twin:
             # With |sin alpha_4| = |sin alpha_5| = 1 the second wrist branch is
             # (q4 + pi, -q5, q6 + pi): Rx(pi) Rz(t) Rx(pi) = Rz(-t).
-            c4b, s4b, c6b, s6b, wrist1 = -c4, -s4, -c6, -s6, wrist0
+            c4b, s4b, c6b, s6b, wrist1, regular1 = -c4, -s4, -c6, -s6, wrist0, regular0
         else:
-            c4b, s4b, c6b, s6b, wrist1 = _wrist(m, r_b, t, -s5_abs, c5, ca4, sa4, ca5, sa5)
+            c4b, s4b, c6b, s6b, wrist1, regular1 = _wrist(m, -s5_abs, c5, ca4, sa4, ca5, sa5)
+        # Column 0 of M, for the branches whose q6 comes from the residual rotation.
+        block[_L_M0 * LANES + lane] = r_b[0] * t[0] + r_b[3] * t[3] + r_b[6] * t[6]
+        block[(_L_M0 + 1) * LANES + lane] = r_b[1] * t[0] + r_b[4] * t[3] + r_b[7] * t[6]
+        block[(_L_M0 + 2) * LANES + lane] = m[6]
+        block[_L_RESIDUAL * LANES + lane] = 0.0 if regular0 else 1.0
+        block[(_L_RESIDUAL + 1) * LANES + lane] = 0.0 if regular1 else 1.0
         # Reach: that of the deepest sub-problem solved (none when this branch is not
         # asked for or degenerate); the caller takes the best over a pose's branches.
         reach = reach0 if not ok3 else (-np.inf if not (active and ok_f) else
@@ -250,36 +262,44 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
         block[sin_at + 3 * LANES], block[cos_at + 3 * LANES] = s4, c4
         block[sin_at + 4 * LANES], block[cos_at + 4 * LANES] = s5_abs, c5
         block[sin_at + 5 * LANES], block[cos_at + 5 * LANES] = s6, c6
-        block[sin_at + 6 * LANES], block[cos_at + 6 * LANES] = s1, c1
-        block[sin_at + 7 * LANES], block[cos_at + 7 * LANES] = s2, c2
-        block[sin_at + 8 * LANES], block[cos_at + 8 * LANES] = s3, c3
-        block[sin_at + 9 * LANES], block[cos_at + 9 * LANES] = s4b, c4b
-        block[sin_at + 10 * LANES], block[cos_at + 10 * LANES] = -s5_abs, c5
-        block[sin_at + 11 * LANES], block[cos_at + 11 * LANES] = s6b, c6b
+        block[sin_at + 6 * LANES], block[cos_at + 6 * LANES] = s4b, c4b
+        block[sin_at + 7 * LANES], block[cos_at + 7 * LANES] = -s5_abs, c5
+        block[sin_at + 8 * LANES], block[cos_at + 8 * LANES] = s6b, c6b
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _place_lanes(block, offset, lower, upper):
     """Each angle row minus its joint offset, into [lower, lower + 2 pi) (in place), and
     per wrist branch whether a joint of this shift is above its upper limit (_L_OUT)."""
-    for wrist in range(2):
-        out = (_L_OUT + wrist) * LANES
+    out0, out1 = _L_OUT * LANES, (_L_OUT + 1) * LANES
+    for lane in range(LANES):
+        block[out0 + lane] = 0.0
+        block[out1 + lane] = 0.0
+    for k in range(9):
+        j = k if k < 3 else 3 + (k - 3) % 3
+        lo = lower[j] - _LIMIT_TOL_RAD
+        shift, hi = offset[j] + lo, upper[j] + _LIMIT_TOL_RAD
+        row = (_L_ANGLE + k) * LANES
+        # Rows 0-2 belong to both wrist branches, 3-5 to the first, 6-8 to the second.
+        first, second = k < 6, k < 3 or k >= 6
         for lane in range(LANES):
-            block[out + lane] = 0.0
-        for j in range(6):
-            lo = lower[j] - _LIMIT_TOL_RAD
-            shift, hi = offset[j] + lo, upper[j] + _LIMIT_TOL_RAD
-            row = (_L_ANGLE + 6 * wrist + j) * LANES
-            for lane in range(LANES):
-                span = block[row + lane] - shift
-                # atan2 angles minus an offset are within one turn of [0, 2 pi): the
-                # first correction; the second only for offsets beyond a turn.
-                span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
-                span = (span - _TWO_PI * np.floor(span / _TWO_PI)
-                        if span < 0.0 or span >= _TWO_PI else span)
-                value = lo + span
-                block[row + lane] = value
-                block[out + lane] = 1.0 if value > hi else block[out + lane]
+            span = block[row + lane] - shift
+            # atan2 angles minus an offset are within one turn of [0, 2 pi): the first
+            # correction; the second only for offsets beyond a turn.
+            span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
+            span = (span - _TWO_PI * np.floor(span / _TWO_PI)
+                    if span < 0.0 or span >= _TWO_PI else span)
+            value = lo + span
+            block[row + lane] = value
+            above = value > hi
+            block[out0 + lane] = 1.0 if above and first else block[out0 + lane]
+            block[out1 + lane] = 1.0 if above and second else block[out1 + lane]
+
+
+@nb.njit(cache=True, inline="always")
+def _angle_row(joint, wrist):
+    """The angle row of a joint on a wrist branch (rows 0-2 are shared)."""
+    return _L_ANGLE + (joint if joint < 3 else joint + 3 * wrist)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -322,7 +342,24 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
             for b in range(4):
                 block[_L_ACTIVE * LANES + 4 * i + b] = 1.0 if pinned[n] < 0 or group // 2 == b else 0.0
         _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin)
-        atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 12)
+        for lane in range(4 * used):
+            for wrist in range(2):
+                if block[(_L_RESIDUAL + wrist) * LANES + lane] == 0.0:
+                    continue
+                if wrist == 1 and flip_twin:  # the twin of the first branch, fixed above
+                    c6 = -block[(_L_COS + 5) * LANES + lane]
+                    s6 = -block[(_L_SIN + 5) * LANES + lane]
+                else:
+                    k = 3 + 3 * wrist  # theta_4 of this wrist branch; theta_5, theta_6 follow
+                    c6, s6 = _residual_q6(
+                        block[_L_M0 * LANES + lane], block[(_L_M0 + 1) * LANES + lane],
+                        block[(_L_M0 + 2) * LANES + lane], block[(_L_COS + k) * LANES + lane],
+                        block[(_L_SIN + k) * LANES + lane],
+                        block[(_L_SIN + k + 1) * LANES + lane],
+                        block[(_L_COS + k + 1) * LANES + lane], ca[4], sa[4], ca[5], sa[5])
+                block[(_L_COS + 5 + 3 * wrist) * LANES + lane] = c6
+                block[(_L_SIN + 5 + 3 * wrist) * LANES + lane] = s6
+        atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 9)
         _place_lanes(block, offset, lower, upper)
         for i in range(used):
             n = first + i
@@ -340,12 +377,11 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                         for j in range(6):
                             q_out[n, k, j] = 0.0
                     continue
-                angles = (_L_ANGLE + 6 * wrist) * LANES + lane
                 if n_shift == 1:
                     if block[(_L_OUT + wrist) * LANES + lane] > 0.0:
                         flag |= OUT_OF_LIMITS
                     for j in range(6):
-                        q_out[n, base, j] = block[angles + j * LANES]
+                        q_out[n, base, j] = block[_angle_row(j, wrist) * LANES + lane]
                     flags_out[n, base] = flag
                     continue
                 # Every combination of 2 pi shifts that keeps each joint inside its range.
@@ -355,7 +391,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                     for j in range(6):
                         shift = rem % nrep[j]
                         rem //= nrep[j]
-                        placed = block[angles + j * LANES]
+                        placed = block[_angle_row(j, wrist) * LANES + lane]
                         value = placed + _TWO_PI * shift
                         if value > upper[j] + _LIMIT_TOL_RAD:
                             shifted_flag |= OUT_OF_LIMITS
