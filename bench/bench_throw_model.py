@@ -1,5 +1,9 @@
 """Benchmark: batched J(h) + U(h) throughput, one core, against a per-candidate loop.
 
+The batch rate is that of ``ThrowProblem.objective_and_constraints`` (J and U, what the
+optimisers call); the rate of ``evaluate`` (every named output as well: release state,
+currents, ...) is printed next to it.
+
 The loop does the same work per candidate with Pinocchio's Python calls: release state,
 analytic IK (throwplan's, one pose at a time), Jacobian and RNEA from Pinocchio for each
 valid branch, branch choice, margins, and for the exact check RNEA on the same sample
@@ -92,7 +96,8 @@ def main() -> None:
     print(f"batch {args.n} random h in the paper's bounds, loop {args.n_baseline}, one core")
     for check in ("quick", "exact"):
         problem = ThrowProblem(robot, TARGET, options=ThrowModelOptions(current_check=check))
-        t_batch = median_seconds(lambda: problem.evaluate(h), args.repeats)
+        t_batch = median_seconds(lambda: problem.objective_and_constraints(h), args.repeats)
+        t_full = median_seconds(lambda: problem.evaluate(h), args.repeats)
         t_loop = median_seconds(
             lambda: _loop_evaluate(problem, model, data, h[: args.n_baseline], check == "exact"),
             max(1, args.repeats // 2))
@@ -101,7 +106,8 @@ def main() -> None:
         status = problem.evaluate(h[:20000]).status
         print(f"{check:5s} current check: {rate:10.0f} candidates/s ({1e6 / rate:.2f} us each); "
               f"loop {loop_rate:8.0f}/s; batch is {rate / loop_rate:.0f}x  "
-              f"(reachable {np.mean(status != 1):.0%})")
+              f"(reachable {np.mean(status != 1):.0%}); evaluate(): "
+              f"{args.n / t_full:.0f}/s ({1e6 * t_full / args.n:.2f} us)")
     quick = ThrowProblem(robot, TARGET, options=ThrowModelOptions(current_check="quick"))
     feasible = h[np.flatnonzero(quick.evaluate(h[:20000]).status == 0)[0]]
     slot = int(quick.evaluate(feasible).branch[0])
