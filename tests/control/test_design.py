@@ -27,7 +27,8 @@ def test_every_joint_of_the_default_plan_is_designed(plan, kind):
 
 
 def test_plan_using_the_whole_command_range_is_untrackable(plan):
-    limits = plan.trajectory.qdd_rad_s2.max(axis=0) * 0.5 + 1e-3
+    # Half of every joint's peak acceleration: each joint is untrackable, the first named.
+    limits = np.abs(plan.trajectory.qdd_rad_s2).max(axis=0) * 0.5
     robot = dataclasses.replace(plan.robot, acceleration_command_limit_rad_s2=limits)
     with pytest.raises(UntrackablePlanError, match="joint 1: .*no feedback is left"):
         design_tracking(dataclasses.replace(plan, robot=robot))

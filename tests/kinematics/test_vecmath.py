@@ -88,7 +88,8 @@ def test_3x3_tuple_algebra_matches_numpy():
     n = 20_000
     x, y = rng.normal(size=(2, n, 9))
     v = rng.normal(size=(n, 3))
-    inverse, product, ratio, vector = np.empty((n, 9)), np.empty((n, 9)), np.empty(n), np.empty((n, 3))
+    inverse, product = np.empty((n, 9)), np.empty((n, 9))
+    ratio, vector = np.empty(n), np.empty((n, 3))
     _mat3_batch(x, y, v, inverse, ratio, product, vector)
     xm, ym = x.reshape(n, 3, 3), y.reshape(n, 3, 3)
     np.testing.assert_allclose(product, (xm @ ym).reshape(n, 9), atol=1e-13)

@@ -125,7 +125,9 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
             n0, n1, n2 = (block[kin + 3 * LANES + lane], block[kin + 4 * LANES + lane],
                           block[kin + 5 * LANES + lane])
             ct, st = block[ct_n + lane], block[st_n + lane]
-            fi0, fi1, fi2 = block[link + lane], block[link + LANES + lane], block[link + 2 * LANES + lane]
+            fi0 = block[link + lane]
+            fi1 = block[link + LANES + lane]
+            fi2 = block[link + 2 * LANES + lane]
             # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u - sa x2, sa u + ca x2],
             # u = st x0 + ct x1; p = origin of frame i+1 in frame i.
             u = st * f0 + ct * f1

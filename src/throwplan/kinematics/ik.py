@@ -302,9 +302,15 @@ def _angle_row(joint, wrist):
     return _L_ANGLE + (joint if joint < 3 else joint + 3 * wrist)
 
 
+@nb.njit(cache=True)
+def ik_workspace():
+    """The lane block :func:`_ik_kernel` works in (allocate once, reuse across calls)."""
+    return np.zeros(_L_ROWS * LANES)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case,
-               flip_twin, q_out, flags_out, reach_out):
+               flip_twin, q_out, flags_out, reach_out, block):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
     # Poses go through lane blocks of _POSES_PER_BLOCK: their branches as (sine, cosine)
@@ -324,7 +330,6 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
         coef_c = ca[2] * w3
     rho = np.hypot(coef_a, coef_b)
     cphi3, sphi3 = coef_a / rho, coef_b / rho
-    block = np.zeros(_L_ROWS * LANES)
     for first in range(0, n_poses, _POSES_PER_BLOCK):
         used = min(_POSES_PER_BLOCK, n_poses - first)
         for i in range(used):
@@ -340,7 +345,8 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                         block[row * LANES + 4 * i + b] = value
             group = pinned[n] // n_shift
             for b in range(4):
-                block[_L_ACTIVE * LANES + 4 * i + b] = 1.0 if pinned[n] < 0 or group // 2 == b else 0.0
+                asked = pinned[n] < 0 or group // 2 == b
+                block[_L_ACTIVE * LANES + 4 * i + b] = 1.0 if asked else 0.0
         _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin)
         for lane in range(4 * used):
             for wrist in range(2):
@@ -459,7 +465,7 @@ class AnalyticIK:
     def kernel_arguments(self) -> tuple:
         """The constant arguments of the compiled solver after the poses and the pinned
         slots, for callers that fuse it into their own kernel
-        (``_ik_kernel(poses, pinned, *these, q, flags, reach)``)."""
+        (``_ik_kernel(poses, pinned, *these, q, flags, reach, ik_workspace())``)."""
         r = self.robot
         return (self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m, r.mdh_theta_offset_rad,
                 r.position_lower_rad, r.position_upper_rad, self._nrep, self._case,
@@ -476,5 +482,5 @@ class AnalyticIK:
         flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
         reach = np.empty(t.shape[0])
         _ik_kernel(t, np.full(t.shape[0], -1, dtype=np.int64), *self.kernel_arguments(), q,
-                   flags, reach)
+                   flags, reach, ik_workspace())
         return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)

@@ -46,7 +46,8 @@ def jacobian_lanes(block, sin_row, cos_row, jac_row, work_row, cos_alpha, sin_al
         z_col = (jac_row + 18 + i) * LANES
         p_i = origins + 3 * i * LANES
         for lane in range(LANES):
-            r00, r01, r02 = block[rot + lane], block[rot + LANES + lane], block[rot + 2 * LANES + lane]
+            r00, r01 = block[rot + lane], block[rot + LANES + lane]
+            r02 = block[rot + 2 * LANES + lane]
             r10, r11, r12 = (block[rot + 3 * LANES + lane], block[rot + 4 * LANES + lane],
                              block[rot + 5 * LANES + lane])
             r20, r21, r22 = (block[rot + 6 * LANES + lane], block[rot + 7 * LANES + lane],
@@ -59,10 +60,17 @@ def jacobian_lanes(block, sin_row, cos_row, jac_row, work_row, cos_alpha, sin_al
             px = block[origin + lane] + r00 * a_i + r01 * l13 + r02 * l23
             py = block[origin + LANES + lane] + r10 * a_i + r11 * l13 + r12 * l23
             pz = block[origin + 2 * LANES + lane] + r20 * a_i + r21 * l13 + r22 * l23
-            n00, n01, n02 = r00 * ct + r01 * l10 + r02 * l20, -r00 * st + r01 * l11 + r02 * l21, -r01 * sa + r02 * ca
-            n10, n11, n12 = r10 * ct + r11 * l10 + r12 * l20, -r10 * st + r11 * l11 + r12 * l21, -r11 * sa + r12 * ca
-            n20, n21, n22 = r20 * ct + r21 * l10 + r22 * l20, -r20 * st + r21 * l11 + r22 * l21, -r21 * sa + r22 * ca
-            block[rot + lane], block[rot + LANES + lane], block[rot + 2 * LANES + lane] = n00, n01, n02
+            n00 = r00 * ct + r01 * l10 + r02 * l20
+            n01 = -r00 * st + r01 * l11 + r02 * l21
+            n02 = -r01 * sa + r02 * ca
+            n10 = r10 * ct + r11 * l10 + r12 * l20
+            n11 = -r10 * st + r11 * l11 + r12 * l21
+            n12 = -r11 * sa + r12 * ca
+            n20 = r20 * ct + r21 * l10 + r22 * l20
+            n21 = -r20 * st + r21 * l11 + r22 * l21
+            n22 = -r21 * sa + r22 * ca
+            block[rot + lane], block[rot + LANES + lane] = n00, n01
+            block[rot + 2 * LANES + lane] = n02
             block[rot + 3 * LANES + lane], block[rot + 4 * LANES + lane] = n10, n11
             block[rot + 5 * LANES + lane] = n12
             block[rot + 6 * LANES + lane], block[rot + 7 * LANES + lane] = n20, n21
@@ -82,14 +90,17 @@ def jacobian_lanes(block, sin_row, cos_row, jac_row, work_row, cos_alpha, sin_al
               + block[rot + 5 * LANES + lane] * tz + block[origin + LANES + lane])
         bz = (block[rot + 6 * LANES + lane] * tx + block[rot + 7 * LANES + lane] * ty
               + block[rot + 8 * LANES + lane] * tz + block[origin + 2 * LANES + lane])
-        block[origin + lane], block[origin + LANES + lane], block[origin + 2 * LANES + lane] = bx, by, bz
+        block[origin + lane] = bx
+        block[origin + LANES + lane] = by
+        block[origin + 2 * LANES + lane] = bz
     for i in range(6):
         p_i = origins + 3 * i * LANES
         v_col = (jac_row + i) * LANES
         z_col = (jac_row + 18 + i) * LANES
         step = 6 * LANES
         for lane in range(LANES):
-            zx, zy, zz = block[z_col + lane], block[z_col + step + lane], block[z_col + 2 * step + lane]
+            zx, zy = block[z_col + lane], block[z_col + step + lane]
+            zz = block[z_col + 2 * step + lane]
             rx = block[origin + lane] - block[p_i + lane]
             ry = block[origin + LANES + lane] - block[p_i + LANES + lane]
             rz = block[origin + 2 * LANES + lane] - block[p_i + 2 * LANES + lane]

@@ -69,17 +69,18 @@ class SqpResult:
 def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
     """J (k,) into f and U - required (k, G) into c at the first k unit-box points.
 
-    ``out`` is an (8, 8) buffer for h followed by ``ThrowProblem.kernel_outputs(8)``.
+    ``out`` is an (8, 8) buffer for h, ``ThrowProblem.kernel_workspace(8)`` and
+    ``ThrowProblem.kernel_outputs(8)``.
     """
     (centre, target, gravity, ik_args, kernel_args, weights, penalty) = inputs
-    (h, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
-     peak_supply, objective, objective_terms) = out
+    (h, workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick,
+     peak, peak_supply, objective, objective_terms) = out
     for i in range(k):
         for j in range(8):
             h[i, j] = lower[j] + min(1.0, max(0.0, points[i, j])) * scale[j]
     zero = _kernel.run_kernel(
         h[:k], centre, target, gravity, pinned[:k], ik_args, kernel_args,
-        weights, penalty, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k], chosen[:k],
+        weights, penalty, workspace, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k], chosen[:k],
         q_r[:k], qd_r[:k], kappa[:k], margins[:k], quick[:k], peak[:k], peak_supply[:k],
         objective[:k], objective_terms[:k])
     for i in range(k):
@@ -321,6 +322,6 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         np.ascontiguousarray(required, dtype=float), 37 + problem.n_supplies,
         float(finite_difference_step), int(max_iterations), float(tolerance),
         problem.kernel_inputs(), int(branch),
-        (np.empty((8, 8)), *problem.kernel_outputs(8)), x)
+        (np.empty((8, 8)), problem.kernel_workspace(8), *problem.kernel_outputs(8)), x)
     return SqpResult(x=x, status=_STATUS_NAMES[status], iterations=int(iterations),
                      evaluations=int(evaluations))

@@ -16,7 +16,7 @@ import numpy as np
 from throwplan._lanes import LANES
 from throwplan.dynamics.rnea import RNEA_LANE_WORK_ROWS, rnea_lanes
 from throwplan.kinematics._vecmath import mat3_inverse, mat3_product, mat3_vector, sincos_lanes
-from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel
+from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel, ik_workspace
 from throwplan.kinematics.jacobian import JACOBIAN_LANE_WORK_ROWS, jacobian_lanes
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
 from throwplan.throw.spline import spline_lanes
@@ -237,8 +237,8 @@ _S_T, _S_HA, _S_HB, _S_QR, _S_QDR, _S_THETA, _S_SIN, _S_COS = 0, 1, 2, 3, 9, 15,
 _S_QD, _S_QDD, _S_TAU, _S_WORK = 33, 39, 45, 51
 _S_CURRENT = _S_WORK + RNEA_LANE_WORK_ROWS
 
-_CHUNK = 64
-"""Poses solved and evaluated together (bounds the scratch)."""
+CHUNK = 64
+"""Poses solved and evaluated together, at most (bounds the scratch)."""
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -335,7 +335,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                     inertia, gravity, kappa_max, n_samples, exact, twin_stride, workspace, status,
                     chosen, q_r_out, qd_r_out, kappa_out, margins, quick_current, peak_current,
                     peak_supply):
-    """Steps 3-5 of the model for up to ``_CHUNK`` poses whose IK is solved (see
+    """Steps 3-5 of the model for up to ``CHUNK`` poses whose IK is solved (see
     ``ThrowProblem.evaluate`` for the outputs).
 
     The branches fill branch blocks, one lane each, where the Jacobian, the release
@@ -350,8 +350,11 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
     g_reach = g_cond + 1
     (branch_block, twin_block, sample_block, lanes, twins, slot_lane, lane_pose, lane_slot,
      best_score, has_current, stream, stream_start, samples) = workspace
-    block_pose, block_slot, twin_block_pose, twin_block_slot = lanes[0], lanes[1], lanes[2], lanes[3]
+    block_pose, block_slot, twin_block_pose, twin_block_slot = (lanes[0], lanes[1], lanes[2],
+                                                                lanes[3])
     twin_pose, twin_slot, twin_source = twins[0], twins[1], twins[2]
+    # The sample block's current rows, (6 + n_sup, LANES).
+    sample_currents = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
     jac = np.empty((6, 6))
     rhs = np.empty(6)
     qd_c = np.empty(6)
@@ -582,12 +585,12 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 if lane == LANES - 1:
                     _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
                                      gravity, k_b, k_m, feeds)
-                    stream[:, n_stream - LANES:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
+                    stream[:, n_stream - LANES:n_stream] = sample_currents
     if n_stream % LANES:
         _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
                          k_b, k_m, feeds)
         done = n_stream - n_stream % LANES
-        stream[:, done:n_stream] = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)[:, :n_stream - done]
+        stream[:, done:n_stream] = sample_currents[:, :n_stream - done]
     for n in range(n_poses):
         if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
             continue
@@ -641,15 +644,26 @@ def h_valid(h):
 
 
 @nb.njit(cache=True)
+def kernel_workspace(n_cand, n_sup, n_samples, chunk):
+    """Scratch of :func:`run_kernel` for chunks of ``chunk`` poses (at most ``CHUNK``):
+    the IK's lane block, the chunk's poses, release z axes and IK candidates, and the
+    scratch of :func:`_evaluate_chunk`."""
+    return (ik_workspace(), np.empty((chunk, 4, 4)), np.empty((chunk, 3)),
+            np.empty((chunk, n_cand, 6)), np.empty((chunk, n_cand), dtype=np.uint8),
+            np.empty(chunk), _evaluate_workspace(n_cand, n_sup, n_samples, chunk))
+
+
+@nb.njit(cache=True)
 def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
-               p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick,
-               peak, peak_supply, objective, objective_terms):
+               workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins,
+               quick, peak, peak_supply, objective, objective_terms):
     """The whole evaluation of a batch in one call: release point and velocity (step 1),
     release frame, IK of the ball pose (step 2), :func:`_evaluate_chunk` (steps 3-5) and the
     objective terms k_T H_s, k_B d_r, k_J sum int jerk^2 (step 6) with the failure penalty.
 
-    The IK and steps 3-5 run chunk by chunk, so their scratch (the IK candidates, the lane
-    blocks) stays in the cache whatever the batch size.
+    The IK and steps 3-5 run chunk by chunk in ``workspace`` (:func:`kernel_workspace`),
+    so their scratch (the IK candidates, the lane blocks) stays in the cache whatever the
+    batch size, and a caller that evaluates small batches often allocates it once.
 
     Returns:
         The number of h whose release velocity is zero (no release frame; the caller raises).
@@ -674,16 +688,9 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
      flip_twin) = ik_args
     (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
      c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
-    n_cand = 8
-    for j in range(6):
-        n_cand *= nrep[j]
-    chunk = max(1, min(_CHUNK, n_poses))
-    pose = np.empty((chunk, 4, 4))
-    z_rf = np.empty((chunk, 3))
-    q_cand = np.empty((chunk, n_cand, 6))
-    flags = np.empty((chunk, n_cand), dtype=np.uint8)
-    reach = np.empty(chunk)
-    workspace = _evaluate_workspace(n_cand, feeds.shape[0], n_samples, chunk)
+    ik_block, pose, z_rf, q_cand, flags, reach, evaluate_workspace = workspace
+    n_cand = flags.shape[1]
+    chunk = pose.shape[0]
     # Wrist twins exist when the IK makes them (see throwplan.kinematics.ik.AnalyticIK).
     twin_stride = n_cand // 8 if flip_twin else 0
     for first in range(0, n_poses, chunk):
@@ -698,7 +705,8 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
                 z_rf[n, i] = rotation[first + n, i, 2]
             pose[n, 3, 3] = 1.0
         _ik_kernel(pose[:k], pinned[first:last], t_ball_inv, alpha, a_ik, d_ik, offset_ik,
-                   lower_ik, upper_ik, nrep, case, flip_twin, q_cand[:k], flags[:k], reach[:k])
+                   lower_ik, upper_ik, nrep, case, flip_twin, q_cand[:k], flags[:k], reach[:k],
+                   ik_block)
         for n in range(k):
             valid = 0
             for s in range(n_cand):
@@ -708,7 +716,8 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
         _evaluate_chunk(h[first:last], v0[first:last], z_rf[:k], q_cand[:k], flags[:k],
                         reach[:k], pinned[first:last], ca, sa, a, d, offset, t_ball, lower,
                         upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                        inertia, gravity_dyn, kappa_max, n_samples, exact, twin_stride, workspace,
+                        inertia, gravity_dyn, kappa_max, n_samples, exact, twin_stride,
+                        evaluate_workspace,
                         status[first:last], chosen[first:last], q_r[first:last],
                         qd_r[first:last], kappa[first:last], margins[first:last],
                         quick[first:last], peak[first:last], peak_supply[first:last])

@@ -285,8 +285,8 @@ class ThrowProblem:
 
     def kernel_inputs(self) -> tuple:
         """The constant arguments of :func:`throwplan.throw._kernel.run_kernel` other than
-        the batch, the pinned slots and the outputs, in its order, for compiled callers
-        that evaluate without a Python round trip (the planner's SQP):
+        the batch, the pinned slots, the workspace and the outputs, in its order, for
+        compiled callers that evaluate without a Python round trip (the planner's SQP):
         ``(centre, target, gravity, ik_arguments, kernel_constants, weights,
         failure_penalty)``."""
         return (self._centre, np.ascontiguousarray(self.target_m, dtype=float),
@@ -339,10 +339,18 @@ class ThrowProblem:
             batch, _ = check_h(h)
         return batch, self._pinned(branch, batch.shape[0])
 
+    def kernel_workspace(self, n: int) -> tuple:
+        """Scratch of :func:`throwplan.throw._kernel.run_kernel` for batches of up to n
+        rows (any n works; beyond ``_kernel.CHUNK`` the kernel goes chunk by chunk)."""
+        return _kernel.kernel_workspace(self.ik.n_candidates, self.n_supplies,
+                                        self.options.current_samples_per_segment,
+                                        max(1, min(n, _kernel.CHUNK)))
+
     def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: tuple) -> None:
         zero = _kernel.run_kernel(
             batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
-            self._kernel_constants, self._weights, self.options.failure_penalty, *outputs)
+            self._kernel_constants, self._weights, self.options.failure_penalty,
+            self.kernel_workspace(batch.shape[0]), *outputs)
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")

@@ -51,8 +51,8 @@ def spline_state(t, q_r, qd_r, h_a, h_b):
 def spline_lanes(block, t_row, ha_row, hb_row, q_r_row, qd_r_row, q_row, qd_row, qdd_row):
     """:func:`spline_state` in every lane of a lane block (:mod:`throwplan._lanes`): the
     time, h_a and h_b rows and the 6 rows of q_r and qd_r in, the 6 rows each of q, qd and
-    qdd out. Both segments' polynomials are evaluated and one is selected, so the loop has
-    no branch."""
+    qdd out. The segment test compiles to a select (both segments are short arithmetic),
+    so the loop vectorises."""
     for j in range(6):
         q_r_j, qd_r_j = (q_r_row + j) * LANES, (qd_r_row + j) * LANES
         q_j, qd_j, qdd_j = (q_row + j) * LANES, (qd_row + j) * LANES, (qdd_row + j) * LANES
