@@ -4,15 +4,17 @@ A lane block is a flat float64 array of ``rows * LANES`` values holding the same
 quantities for ``LANES`` independent evaluations (IK branches, or whole-motion samples):
 quantity r of lane l is ``block[r * LANES + l]``. The lane functions
 (:func:`throwplan.kinematics.jacobian.jacobian_lanes`,
-:func:`throwplan.dynamics.rnea.rnea_lanes`, ...) take row offsets and are inlined where
-the offsets are literals, and every lane loop runs over all ``LANES`` lanes. The loop
-bounds and the distances between rows are then compile-time constants, so LLVM proves
-that the rows do not overlap and compiles each lane loop to SIMD code, with no runtime
-alias checks. A lane that carries no evaluation holds zeros (a valid state: no NaN or
-denormal enters the arithmetic).
+:func:`throwplan.dynamics.rnea.rnea_lanes`, ...) take row offsets, are inlined where the
+offsets are literals, and run every lane loop over all ``LANES`` lanes, so the loop
+bounds and the distances between rows are constants the compiler sees. Each lane loop
+then compiles to SIMD code, which the packed-instruction counts of the compiled kernels
+show; the same arithmetic in a loop over evaluations stays scalar (a whole 6x6 solve or
+RNEA pass per iteration, the vectoriser gives up). A lane that carries no evaluation
+keeps a valid state (zeros at first, later a previous evaluation's values), so no NaN or
+denormal enters the arithmetic.
 
-Written per evaluation the same arithmetic is scalar code; on this layout it runs about
-four times faster (``bench/bench_throw_model.py``).
+Where a step has data-dependent work (a pivoting LU, a singular wrist) the lane loop
+flags the lanes that need it and a scalar pass handles only those.
 """
 
 LANES = 32

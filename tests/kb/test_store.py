@@ -163,13 +163,15 @@ with KnowledgeBase(sys.argv[1], problem) as kb:
 
 
 def test_kill_minus_nine_then_resume_gives_the_same_rows(tmp_path, problem):
-    low, high = [0.9, -0.1, -0.6], [1.1, 0.1, -0.6]  # 9 targets
+    # 35 targets: a plan takes tens of ms, so the build is still running when two are done.
+    low, high = [0.8, -0.3, -0.6], [1.2, 0.3, -0.6]
+    n_targets = len(grid_targets(low, high, 0.1))
     script = _BUILD_SCRIPT.format(low=low, high=high)
     killed = tmp_path / "killed.sqlite"
     process = subprocess.Popen([sys.executable, "-c", script, str(killed)])
     deadline = time.time() + 300
     while time.time() < deadline:
-        time.sleep(0.2)
+        time.sleep(0.02)
         if killed.exists():
             try:
                 with sqlite3.connect(killed, timeout=1) as db:
@@ -181,7 +183,7 @@ def test_kill_minus_nine_then_resume_gives_the_same_rows(tmp_path, problem):
     os.kill(process.pid, signal.SIGKILL)
     process.wait()
     with KnowledgeBase(killed, problem) as kb:
-        assert 0 < kb.counts()["tasks_pending"] < 9
+        assert 0 < kb.counts()["tasks_pending"] < n_targets
         build(kb, problem, grid_targets(low, high, 0.1), progress=None)
     clean = tmp_path / "clean.sqlite"
     with KnowledgeBase(clean, problem) as kb:

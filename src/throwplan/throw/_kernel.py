@@ -1,7 +1,11 @@
 """Compiled inner loop of the throw model: release state, IK-branch choice, margins.
 
-Called by :meth:`throwplan.throw.model.ThrowProblem.evaluate` after the batched IK; see
-there for the meaning of every output. Column layout of ``margins`` (G = 38 + n_supply):
+Called by :meth:`throwplan.throw.model.ThrowProblem.evaluate`; see there for the meaning
+of every output. Poses go chunk by chunk: the IK of the chunk, then its branches in
+branch blocks (one lane per IK branch: Jacobian, release rates and condition number by
+3x3 blocks, violations of (2)-(6), torques where the choice compares currents), the
+wrist twins' from their partners' lanes, then the whole-motion samples of the chosen
+branches in sample blocks (see :mod:`throwplan._lanes`). Column layout of ``margins`` (G = 38 + n_supply):
 position upper 0:6, position lower 6:12, velocity 12:18, acceleration 18:24, jerk 24:30,
 motor current 30:36, supply current 36:36+n_s, conditioning, reach.
 """
