@@ -143,6 +143,21 @@ _POSES_PER_BLOCK = LANES // 4
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _elbow_argument(ax, ay, az, px, py, pz, a0, d1, d2, d6, ca0, sa0, ca1, case, coef_c, rho):
+    """The wrist centre (x, y, z) in the frame before joint 1 and the cosine argument of
+    the theta_3 sub-problem, from the flange's approach axis (ax, ay, az) and origin; the
+    pose is out of reach where |argument| > 1."""
+    # Undo Rx(alpha0) Tx(a0).
+    x = px - d6 * ax - a0
+    wy = py - d6 * ay
+    wz = pz - d6 * az
+    y = ca0 * wy + sa0 * wz
+    z = -sa0 * wy + ca0 * wz - d1
+    rr = x * x + y * y + z * z
+    return x, y, z, (rr - coef_c) / rho if case == 0 else (ca1 * z - d2 - coef_c) / rho
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin):
     """Every lane's elbow/shoulder branch (lane % 4 = 2 i3 + i2) and both of its wrist
     branches, as (sine, cosine) pairs per joint, with flags and reach margins (the
@@ -167,16 +182,11 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
         active = block[_L_ACTIVE * LANES + lane] > 0.0
         sign3 = 1.0 if (lane // 2) % 2 == 0 else -1.0
         sign2 = 1.0 if lane % 2 == 0 else -1.0
-        # Wrist centre in the frame before joint 1 (undo Rx(alpha0) Tx(a0)).
-        x = px - d6 * t[2] - a0
-        wy = py - d6 * t[5]
-        wz = pz - d6 * t[8]
-        y = ca0 * wy + sa0 * wz
-        z = -sa0 * wy + ca0 * wz - d1
+        x, y, z, c3arg = _elbow_argument(t[2], t[5], t[8], px, py, pz, a0, d1, d2, d6, ca0, sa0,
+                                         ca1, case, coef_c, rho)
         rr = x * x + y * y + z * z
         rxy = math.sqrt(x * x + y * y)
         shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
-        c3arg = (rr - coef_c) / rho if case == 0 else (ca1 * z - d2 - coef_c) / rho
         reach0 = 1.0 - abs(c3arg)
         ok3 = abs(c3arg) <= 1.0 + _REACH_TOL
         elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
@@ -330,23 +340,47 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
         coef_c = ca[2] * w3
     rho = np.hypot(coef_a, coef_b)
     cphi3, sphi3 = coef_a / rho, coef_b / rho
-    for first in range(0, n_poses, _POSES_PER_BLOCK):
-        used = min(_POSES_PER_BLOCK, n_poses - first)
-        for i in range(used):
-            n = first + i
-            # Flange pose = ball pose @ inv(T_ball), rotation row-major then position.
+    flange = np.empty((3, 4))
+    block_poses = np.empty(_POSES_PER_BLOCK, dtype=np.int64)
+    cursor = 0
+    while cursor < n_poses:
+        # The next poses the elbow can reach get the block's lanes; the others (a third of
+        # random release points) are answered here.
+        used = 0
+        while used < _POSES_PER_BLOCK and cursor < n_poses:
+            n = cursor
+            cursor += 1
+            # Flange pose = ball pose @ inv(T_ball).
             tb = t_ball[n]
             for r in range(3):
                 for c in range(4):
-                    value = (tb[r, 0] * t_ball_inv[0, c] + tb[r, 1] * t_ball_inv[1, c]
-                             + tb[r, 2] * t_ball_inv[2, c] + tb[r, 3] * t_ball_inv[3, c])
+                    flange[r, c] = (tb[r, 0] * t_ball_inv[0, c] + tb[r, 1] * t_ball_inv[1, c]
+                                    + tb[r, 2] * t_ball_inv[2, c] + tb[r, 3] * t_ball_inv[3, c])
+            _, _, _, c3arg = _elbow_argument(
+                flange[0, 2], flange[1, 2], flange[2, 2], flange[0, 3], flange[1, 3],
+                flange[2, 3], a[0], d[0], d[1], d[5], ca[0], sa[0], ca[1], case, coef_c, rho)
+            if abs(c3arg) > 1.0 + _REACH_TOL:
+                reach_out[n] = 1.0 - abs(c3arg)
+                for k in range(q_out.shape[1]):
+                    flags_out[n, k] = UNREACHABLE
+                    for j in range(6):
+                        q_out[n, k, j] = 0.0
+                continue
+            i = used
+            block_poses[i] = n
+            used += 1
+            # Rotation row-major, then position.
+            for r in range(3):
+                for c in range(4):
                     row = _L_T + 9 + r if c == 3 else _L_T + 3 * r + c
                     for b in range(4):
-                        block[row * LANES + 4 * i + b] = value
+                        block[row * LANES + 4 * i + b] = flange[r, c]
             group = pinned[n] // n_shift
             for b in range(4):
                 asked = pinned[n] < 0 or group // 2 == b
                 block[_L_ACTIVE * LANES + 4 * i + b] = 1.0 if asked else 0.0
+        if used == 0:
+            continue
         _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin)
         for lane in range(4 * used):
             for wrist in range(2):
@@ -368,7 +402,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
         atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 9)
         _place_lanes(block, offset, lower, upper)
         for i in range(used):
-            n = first + i
+            n = block_poses[i]
             reach = -np.inf
             for b in range(4):
                 reach = max(reach, block[_L_REACH * LANES + 4 * i + b])
