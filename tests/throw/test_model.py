@@ -184,7 +184,7 @@ def test_branch_choice_prefers_admissible_then_lowest_current(robot, pin_robot, 
                   for c in candidates]
         picked = [i for i, c in enumerate(candidates) if np.allclose(c, e.q_release_rad[k])]
         assert len(picked) == 1
-        # Wrist-flipped twins tie (to rounding), so compare scores rather than configurations.
+        # Wrist-flipped twins tie exactly, so compare scores rather than configurations.
         best = min(scores)
         got = scores[picked[0]]
         assert got[0] == best[0]
@@ -240,7 +240,8 @@ def test_feedback_headroom_tightens_constraint_5(robot):
 def test_a_pinned_candidate_slot_is_evaluated_and_keeps_J_continuous(problem, random_evaluation):
     e = random_evaluation
     several = np.flatnonzero((e.status == 0) & (e.n_valid_ik >= 4))[:200]
-    # Pinning the slot the free choice made reproduces the free evaluation.
+    # Pinning the slot the free choice made reproduces the free evaluation (to rounding: the
+    # free choice takes a wrist twin's rates from its partner's solve).
     pinned = problem.evaluate(e.h[several], e.branch[several])
     np.testing.assert_array_equal(pinned.branch, e.branch[several])
     np.testing.assert_allclose(pinned.objective, e.objective[several], rtol=1e-12)
@@ -322,7 +323,7 @@ def test_condition_number_is_the_frobenius_one_of_the_ball_jacobian(robot, rando
 
 
 def test_wrist_twins_rates_equal_their_own_solve(robot, problem, random_evaluation):
-    # The twin branches (q4 + pi, -q5, q6 + pi) against numpy's solve of J(q_twin).
+    # The shortcut (twin rates = partner's with qd_5 negated) against solving J(q_twin).
     from throwplan.kinematics import ball_jacobian
 
     e = random_evaluation
