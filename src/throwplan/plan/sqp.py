@@ -78,7 +78,7 @@ def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
     for i in range(k):
         for j in range(8):
             h[i, j] = lower[j] + min(1.0, max(0.0, points[i, j])) * scale[j]
-    zero = _kernel.run_kernel(
+    zero = _kernel.run_kernel_in(
         h[:k], centre, target, gravity, pinned[:k], ik_args, kernel_args,
         weights, penalty, workspace, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k], chosen[:k],
         q_r[:k], qd_r[:k], kappa[:k], margins[:k], quick[:k], peak[:k], peak_supply[:k],

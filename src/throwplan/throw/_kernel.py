@@ -659,8 +659,27 @@ def kernel_workspace(n_cand, n_sup, n_samples, chunk):
 
 @nb.njit(cache=True)
 def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
-               workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins,
-               quick, peak, peak_supply, objective, objective_terms):
+               p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
+               peak_supply, objective, objective_terms):
+    """:func:`run_kernel_in` with a workspace of its own (for callers from Python, where
+    handing a workspace across costs more than allocating it here)."""
+    nrep = ik_args[7]  # 2 pi shifts per joint: 8 prod(nrep) IK candidates
+    feeds, n_samples = kernel_args[14], kernel_args[21]
+    n_cand = 8
+    for j in range(6):
+        n_cand *= nrep[j]
+    workspace = kernel_workspace(n_cand, feeds.shape[0], n_samples,
+                                 max(1, min(CHUNK, h.shape[0])))
+    return run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weights,
+                         penalty, workspace, p0, v0, rotation, n_valid, status, chosen, q_r,
+                         qd_r, kappa, margins, quick, peak, peak_supply, objective,
+                         objective_terms)
+
+
+@nb.njit(cache=True)
+def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
+                  workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa,
+                  margins, quick, peak, peak_supply, objective, objective_terms):
     """The whole evaluation of a batch in one call: release point and velocity (step 1),
     release frame, IK of the ball pose (step 2), :func:`_evaluate_chunk` (steps 3-5) and the
     objective terms k_T H_s, k_B d_r, k_J sum int jerk^2 (step 6) with the failure penalty.

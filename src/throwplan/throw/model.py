@@ -342,8 +342,9 @@ class ThrowProblem:
         return batch, self._pinned(branch, batch.shape[0])
 
     def kernel_workspace(self, n: int) -> tuple:
-        """Scratch of :func:`throwplan.throw._kernel.run_kernel` for batches of up to n
-        rows (any n works; beyond ``_kernel.CHUNK`` the kernel goes chunk by chunk)."""
+        """Scratch of :func:`throwplan.throw._kernel.run_kernel_in` for batches of up to n
+        rows (any n works; beyond ``_kernel.CHUNK`` the kernel goes chunk by chunk), for
+        compiled callers that evaluate many small batches (the planner's SQP)."""
         return _kernel.kernel_workspace(self.ik.n_candidates, self.n_supplies,
                                         self.options.current_samples_per_segment,
                                         max(1, min(n, _kernel.CHUNK)))
@@ -351,8 +352,7 @@ class ThrowProblem:
     def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: tuple) -> None:
         zero = _kernel.run_kernel(
             batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
-            self._kernel_constants, self._weights, self.options.failure_penalty,
-            self.kernel_workspace(batch.shape[0]), *outputs)
+            self._kernel_constants, self._weights, self.options.failure_penalty, *outputs)
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")
