@@ -17,7 +17,7 @@ accepted one eight more.
 
 Why not SciPy's SLSQP: with the model compiled, SciPy's Python wrapper and our callbacks
 were most of an iteration; here the whole run is one compiled call, and an iteration costs
-its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 43 against 222 us
+its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 44 against 187 us
 per iteration, same starts). The planner still runs SciPy's SLSQP from where this one
 stops without converging, and ``tests/plan/test_sqp.py`` holds its optima against SciPy's.
 """
