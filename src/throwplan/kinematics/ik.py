@@ -314,13 +314,15 @@ def _angle_row(joint, wrist):
 
 @nb.njit(cache=True)
 def ik_workspace():
-    """The lane block :func:`_ik_kernel` works in (allocate once, reuse across calls)."""
-    return np.zeros(_L_ROWS * LANES)
+    """The scratch :func:`_ik_kernel` works in (allocate once, reuse across calls): its lane
+    block, a flange pose and the poses of a block."""
+    return (np.zeros(_L_ROWS * LANES), np.empty((3, 4)),
+            np.empty(_POSES_PER_BLOCK, dtype=np.int64))
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case,
-               flip_twin, q_out, flags_out, reach_out, block):
+               flip_twin, q_out, flags_out, reach_out, workspace):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
     # Poses go through lane blocks of _POSES_PER_BLOCK: their branches as (sine, cosine)
@@ -340,8 +342,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
         coef_c = ca[2] * w3
     rho = np.hypot(coef_a, coef_b)
     cphi3, sphi3 = coef_a / rho, coef_b / rho
-    flange = np.empty((3, 4))
-    block_poses = np.empty(_POSES_PER_BLOCK, dtype=np.int64)
+    block, flange, block_poses = workspace
     cursor = 0
     while cursor < n_poses:
         # The next poses the elbow can reach get the block's lanes; the others (a third of

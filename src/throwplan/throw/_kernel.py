@@ -329,8 +329,9 @@ def _evaluate_workspace(n_cand, n_sup, n_samples, chunk):
             np.empty(n_cand, dtype=np.int64), np.empty(chunk * n_cand, dtype=np.int64),
             np.empty(chunk * n_cand, dtype=np.int64), np.empty(chunk),
             np.empty(chunk, dtype=np.bool_), np.empty((6 + n_sup, chunk * 2 * n_samples)),
-            np.empty(chunk, dtype=np.int64),
-            np.empty((n_sup + 6, n_samples)))
+            np.empty(chunk, dtype=np.int64), np.empty((n_sup + 6, n_samples)),
+            (np.empty((6, 6)), np.empty(6), np.empty(6), np.empty(6), np.empty(6 + n_sup),
+             np.empty(30), np.empty((6, 6)), np.empty(6, dtype=np.int64), np.empty(6)))
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -353,21 +354,13 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
     g_cond = 36 + n_sup
     g_reach = g_cond + 1
     (branch_block, twin_block, sample_block, lanes, twins, slot_lane, lane_pose, lane_slot,
-     best_score, has_current, stream, stream_start, samples) = workspace
+     best_score, has_current, stream, stream_start, samples, scalar_scratch) = workspace
     block_pose, block_slot, twin_block_pose, twin_block_slot = (lanes[0], lanes[1], lanes[2],
                                                                 lanes[3])
     twin_pose, twin_slot, twin_source = twins[0], twins[1], twins[2]
     # The sample block's current rows, (6 + n_sup, LANES).
     sample_currents = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
-    jac = np.empty((6, 6))
-    rhs = np.empty(6)
-    qd_c = np.empty(6)
-    tau = np.empty(6)
-    current = np.empty(6 + n_sup)
-    kin = np.empty(30)
-    lu = np.empty((6, 6))
-    perm = np.empty(6, dtype=np.int64)
-    y = np.empty(6)
+    jac, rhs, qd_c, tau, current, kin, lu, perm, y = scalar_scratch
     for n in range(n_poses):
         margins[n, :] = NOT_EVALUATED
         margins[n, g_reach] = reach[n]
@@ -649,9 +642,9 @@ def h_valid(h):
 
 @nb.njit(cache=True)
 def kernel_workspace(n_cand, n_sup, n_samples, chunk):
-    """Scratch of :func:`run_kernel` for chunks of ``chunk`` poses (at most ``CHUNK``):
-    the IK's lane block, the chunk's poses, release z axes and IK candidates, and the
-    scratch of :func:`_evaluate_chunk`."""
+    """Scratch of :func:`run_kernel_in` for chunks of ``chunk`` poses (at most ``CHUNK``):
+    the IK's (:func:`ik_workspace`), the chunk's poses, release z axes and IK candidates,
+    and that of :func:`_evaluate_chunk`."""
     return (ik_workspace(), np.empty((chunk, 4, 4)), np.empty((chunk, 3)),
             np.empty((chunk, n_cand, 6)), np.empty((chunk, n_cand), dtype=np.uint8),
             np.empty(chunk), _evaluate_workspace(n_cand, n_sup, n_samples, chunk))
@@ -703,15 +696,12 @@ def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weig
         if speed2 <= 0.0:
             zero += 1
             v0[n, 2] = 1.0  # any direction: the caller refuses the batch
-    gamma = np.empty(n_poses)
-    for n in range(n_poses):
-        gamma[n] = h[n, 3]
-    _release_frame_kernel(v0, gamma, rotation)
+    _release_frame_kernel(v0, h[:, 3], rotation)
     (t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
      flip_twin) = ik_args
     (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
      c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
-    ik_block, pose, z_rf, q_cand, flags, reach, evaluate_workspace = workspace
+    ik_scratch, pose, z_rf, q_cand, flags, reach, evaluate_workspace = workspace
     n_cand = flags.shape[1]
     chunk = pose.shape[0]
     # Wrist twins exist when the IK makes them (see throwplan.kinematics.ik.AnalyticIK).
@@ -729,7 +719,7 @@ def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weig
             pose[n, 3, 3] = 1.0
         _ik_kernel(pose[:k], pinned[first:last], t_ball_inv, alpha, a_ik, d_ik, offset_ik,
                    lower_ik, upper_ik, nrep, case, flip_twin, q_cand[:k], flags[:k], reach[:k],
-                   ik_block)
+                   ik_scratch)
         for n in range(k):
             valid = 0
             for s in range(n_cand):
