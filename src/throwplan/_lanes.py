@@ -18,5 +18,5 @@ flags the lanes that need it and a scalar pass handles only those.
 """
 
 LANES = 32
-"""Evaluations per lane block: eight iterations of 4-wide AVX2 per lane loop, and the
-throw kernel's blocks stay in the L1 cache."""
+"""Evaluations per lane block: eight iterations of 4-wide AVX2 per lane loop, and each of
+the throw kernel's blocks (27-35 KB) fits the L1 cache."""

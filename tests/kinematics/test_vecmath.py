@@ -10,10 +10,16 @@ from throwplan.kinematics._vecmath import (
     mat3_inverse,
     mat3_product,
     mat3_vector,
-    sincos_batch,
+    sincos_select,
 )
 
 MAX_ULP = 4.0
+
+
+@nb.njit(error_model="numpy")
+def sincos_batch(x, sin_out, cos_out):
+    for k in range(x.shape[0]):
+        sin_out[k], cos_out[k] = sincos_select(x[k])
 
 
 def _ulp_error(y, x):

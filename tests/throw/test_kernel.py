@@ -54,7 +54,7 @@ def test_block_solve_matches_lu_on_the_arm_s_jacobians(robot):
     assert trusted.mean() > 0.9
     well = trusted & (expected_kappa < 1e4)
     scale = np.abs(expected).max(axis=1, keepdims=True)
-    assert np.abs(x - expected)[well].max() / 1.0 <= 1e-10 * scale[well].max()
+    assert np.abs(x - expected)[well].max() <= 1e-10 * scale[well].max()
     np.testing.assert_allclose(kappa[well], expected_kappa[well], rtol=1e-10)
 
 

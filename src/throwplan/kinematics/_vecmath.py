@@ -1,4 +1,6 @@
-"""Branch-free atan2 and sincos that the compiler can vectorise, for the batched kernels.
+"""Branch-free math that the compiler can vectorise, for the batched kernels: atan2 and
+sincos (with their passes over lane-block rows, :mod:`throwplan._lanes`) and 3x3 matrix
+algebra on tuples, which a lane loop keeps in registers.
 
 libm's atan2, sin and cos are calls LLVM cannot vectorise (numba's llvmlite has no SVML),
 and the IK and the whole-motion current check make many of them. These are straight-line
@@ -8,8 +10,9 @@ and against numpy's). ``tests/kinematics/test_vecmath.py`` checks both against n
 10^6 random arguments and at the edge cases.
 
 atan2, within 4 ulp of ``np.arctan2``: reduce to t = min(|y|, |x|) / max(|y|, |x|) in
-[0, 1], then to |u| <= tan(pi/8) with atan(t) = pi/4 + atan((t - 1) / (t + 1)), evaluate atan(u) = u + u z P(z), z = u^2,
-and undo the reductions (pi/2 - a when |y| > |x|, pi - a when x < 0, the sign of y).
+[0, 1], then to |u| <= tan(pi/8) with atan(t) = pi/4 + atan((t - 1) / (t + 1)),
+evaluate atan(u) = u + u z P(z), z = u^2, and undo the reductions (pi/2 - a when
+|y| > |x|, pi - a when x < 0, the sign of y).
 P is the degree-10 Chebyshev least-squares fit of (atan(u) - u) / (u z) on
 z in [0, tan(pi/8)^2], made from its Taylor series (-1)^(k+1) z^k / (2k + 3); its error
 there is below 3e-17 in atan(u), a half ulp.
@@ -107,13 +110,6 @@ def sincos(x):
     if abs(x) < 100.0:
         return sincos_select(x)
     return math.sin(x), math.cos(x)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def sincos_batch(x, sin_out, cos_out):
-    """sin_out[k], cos_out[k] = sin(x[k]), cos(x[k]) for 1-D arrays; the loop vectorises."""
-    for k in range(x.shape[0]):
-        sin_out[k], cos_out[k] = sincos_select(x[k])
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

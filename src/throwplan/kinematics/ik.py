@@ -325,9 +325,10 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                flip_twin, q_out, flags_out, reach_out, workspace):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
-    # Poses go through lane blocks of _POSES_PER_BLOCK: their branches as (sine, cosine)
-    # pairs (_arm_branch_lanes), then one vectorised atan2 pass, then a placement pass
-    # that puts the angles into the joint ranges.
+    # Poses whose elbow can reach go through lane blocks of _POSES_PER_BLOCK: their
+    # branches as (sine, cosine) pairs (_arm_branch_lanes), the flagged singular wrists'
+    # q6 fixed, one vectorised atan2 pass, the angles placed into the joint ranges
+    # (_place_lanes), then copied out per candidate slot.
     n_poses = t_ball.shape[0]
     n_shift = q_out.shape[1] // 8
     ca, sa = np.cos(alpha), np.sin(alpha)

@@ -5,8 +5,9 @@ of every output. Poses go chunk by chunk: the IK of the chunk, then its branches
 branch blocks (one lane per IK branch: Jacobian, release rates and condition number by
 3x3 blocks, violations of (2)-(6), torques where the choice compares currents), the
 wrist twins' from their partners' lanes, then the whole-motion samples of the chosen
-branches in sample blocks (see :mod:`throwplan._lanes`). Column layout of ``margins`` (G = 38 + n_supply):
-position upper 0:6, position lower 6:12, velocity 12:18, acceleration 18:24, jerk 24:30,
+branches in sample blocks (see :mod:`throwplan._lanes`).
+
+Column layout of ``margins`` (G = 38 + n_supply): position upper 0:6, position lower 6:12, velocity 12:18, acceleration 18:24, jerk 24:30,
 motor current 30:36, supply current 36:36+n_s, conditioning, reach.
 """
 
@@ -118,11 +119,10 @@ def _kinematic_margins(q_r, qd_r, h_a, h_b, lower, upper, vel, acc, jerk, out):
 
 
 @nb.njit(cache=True, inline="always")
-def _currents(qd, start, tau, k_b, k_m, feeds, out):
-    """Eq. (9) per motor into out[0:6], and each supply's sum into out[6:6 + n]; the
-    rates are qd[start:start + 6]."""
+def _currents(qd, tau, k_b, k_m, feeds, out):
+    """Eq. (9) per motor into out[0:6], and each supply's sum into out[6:6 + n]."""
     for j in range(6):
-        out[j] = k_b[j] * abs(qd[start + j]) + k_m[j] * abs(tau[j])
+        out[j] = k_b[j] * abs(qd[j]) + k_m[j] * abs(tau[j])
     for k in range(feeds.shape[0]):
         total = 0.0
         for j in range(6):
@@ -278,7 +278,7 @@ def _violation_lanes(block, lower, upper, vel, acc, jerk):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _motor_currents_lanes(block, k_b, k_m, feeds):
+def _currents_lanes(block, k_b, k_m, feeds):
     """Eq. (9) in every lane of a sample block: motor currents, then each supply's sum."""
     current = _S_CURRENT * LANES
     for j in range(6):
@@ -506,7 +506,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                         feasible = True
                         for j in range(6):
                             tau[j] = block[(_B_TAU + j) * LANES + lane]
-                        _currents(qd_c, 0, tau, k_b, k_m, feeds, current)
+                        _currents(qd_c, tau, k_b, k_m, feeds, current)
                         score = 0.0
                         for j in range(6):
                             score = max(score, current[j] / c_max[j])
@@ -541,7 +541,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
             n = lane_pose[block_first + lane]
             for j in range(6):
                 tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
-            _currents(qd_r_out[n], 0, tau, k_b, k_m, feeds, quick_current[n])
+            _currents(qd_r_out[n], tau, k_b, k_m, feeds, quick_current[n])
     n_stream = 0
     for n in range(n_poses):
         s = chosen[n]
@@ -624,7 +624,7 @@ def _sample_currents(block, offset, ca, sa, a, d, mass, com, inertia, gravity, k
     sincos_lanes(block, _S_THETA, _S_SIN, _S_COS, 6)
     rnea_lanes(block, _S_SIN, _S_COS, _S_QD, _S_QDD, _S_TAU, _S_WORK, ca, sa, a, d, mass, com,
                inertia, gravity)
-    _motor_currents_lanes(block, k_b, k_m, feeds)
+    _currents_lanes(block, k_b, k_m, feeds)
 
 
 @nb.njit(cache=True)
@@ -657,7 +657,8 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
     """:func:`run_kernel_in` with a workspace of its own (for callers from Python, where
     handing a workspace across costs more than allocating it here)."""
     nrep = ik_args[7]  # 2 pi shifts per joint: 8 prod(nrep) IK candidates
-    feeds, n_samples = kernel_args[14], kernel_args[21]
+    (_, _, _, _, _, _, _, _, _, _, _, _, _, _, feeds, _, _, _, _, _, _, n_samples,
+     _) = kernel_args
     n_cand = 8
     for j in range(6):
         n_cand *= nrep[j]
