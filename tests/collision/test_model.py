@@ -126,12 +126,16 @@ def test_pair_separation_is_a_lower_bound_at_least_sat_and_skips_exactly():
     apart = ~hits
     assert np.all(value[apart] <= distance[apart] + 1e-9)
     assert np.mean(value[apart] > sat[apart] + 1e-9) > 0.01  # the sphere gap does tighten
-    # A pair is skipped (inf) only when its value could not go below the bound.
-    for k in range(200):
-        bound = value[k] - 0.01
-        skipped = _pair_separation(ca[k], ra[k], ea[k], ra_[k], cb[k], rb[k], eb[k], rb_[k],
+    # Below the bound the value is exact; at or above it, what comes back is at least the
+    # bound and at most the value (a skip, or SAT stopped at its first axis past the bound).
+    for k in range(1000):
+        for bound in (value[k] + 0.01, value[k] - 0.01, value[k] - 1.0):
+            cut = _pair_separation(ca[k], ra[k], ea[k], ra_[k], cb[k], rb[k], eb[k], rb_[k],
                                    bound)
-        assert skipped == value[k] or (skipped == np.inf and value[k] >= bound)
+            if value[k] < bound:
+                assert cut == value[k]
+            else:
+                assert bound <= cut and (cut <= value[k] or cut == np.inf)
 
 
 def test_colliding_trajectory_is_rejected_and_clear_one_accepted(robot, model):

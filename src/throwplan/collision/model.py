@@ -41,7 +41,7 @@ from functools import lru_cache
 import numba as nb
 import numpy as np
 
-from throwplan.collision.sat import obb_separation, sphere_obb_separation
+from throwplan.collision.sat import obb_separation, obb_separation_below, sphere_obb_separation
 from throwplan.collision.scene import Scene, load_scene
 from throwplan.errors import InputError
 from throwplan.kinematics.mdh import _chain_frames, mdh_arrays
@@ -112,18 +112,19 @@ def _box_world(frames, link, local, out_c, out_r):
 
 @nb.njit(cache=True, inline="always")
 def _pair_separation(ci, ri, hi, radius_i, cj, rj, hj, radius_j, best):
-    """max(SAT separation, bounding-sphere gap) of two boxes, or +inf when the sphere gap
-    alone shows the pair cannot go below ``best``.
+    """max(SAT separation, bounding-sphere gap) of two boxes where it is below ``best``;
+    otherwise a value >= best (+inf when the sphere gap alone shows it).
 
     Both are lower bounds on the distance (and positive only for disjoint boxes), so their
     maximum is one too, and a tighter one: SAT's axes miss e.g. the diagonal of two aligned
-    cubes. That makes the skip exact: the value of a skipped pair is >= its gap >= best.
+    cubes. That makes the skips exact: the value of a skipped pair is >= its gap >= best,
+    and SAT stops at the first axis whose gap reaches best.
     """
     gap = math.sqrt((ci[0] - cj[0]) ** 2 + (ci[1] - cj[1]) ** 2
                     + (ci[2] - cj[2]) ** 2) - radius_i - radius_j
     if gap >= best:
         return np.inf
-    return max(obb_separation(ci, ri, hi, cj, rj, hj), gap)
+    return max(obb_separation_below(ci, ri, hi, cj, rj, hj, best), gap)
 
 
 @nb.njit(cache=True)
