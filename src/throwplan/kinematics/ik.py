@@ -24,6 +24,7 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan.errors import UnsupportedKinematicsError
+from throwplan._jit import NO_RUNTIME
 from throwplan._lanes import LANES
 from throwplan.kinematics._vecmath import atan2_lanes, mat3_product
 from throwplan.robot import Robot
@@ -315,12 +316,12 @@ def _angle_row(joint, wrist):
 @nb.njit(cache=True)
 def ik_workspace():
     """The scratch :func:`_ik_kernel` works in (allocate once, reuse across calls): its lane
-    block, a flange pose and the poses of a block."""
+    block, a flange pose, the poses of a block and the cosines and sines of the twists."""
     return (np.zeros(_L_ROWS * LANES), np.empty((3, 4)),
-            np.empty(_POSES_PER_BLOCK, dtype=np.int64))
+            np.empty(_POSES_PER_BLOCK, dtype=np.int64), np.empty((2, 6)))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case,
                flip_twin, q_out, flags_out, reach_out, workspace):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
@@ -331,7 +332,11 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
     # (_place_lanes), then copied out per candidate slot.
     n_poses = t_ball.shape[0]
     n_shift = q_out.shape[1] // 8
-    ca, sa = np.cos(alpha), np.sin(alpha)
+    block, flange, block_poses, twist = workspace
+    for j in range(6):
+        twist[0, j] = math.cos(alpha[j])
+        twist[1, j] = math.sin(alpha[j])
+    ca, sa = twist[0], twist[1]
     u1, u2, w3 = a[3], -sa[3] * d[3], ca[3] * d[3] + d[2]
     if case == 0:
         coef_a = 2.0 * (a[2] * u1 + d[1] * sa[2] * u2)
@@ -343,7 +348,6 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
         coef_c = ca[2] * w3
     rho = np.hypot(coef_a, coef_b)
     cphi3, sphi3 = coef_a / rho, coef_b / rho
-    block, flange, block_poses = workspace
     cursor = 0
     while cursor < n_poses:
         # The next poses the elbow can reach get the block's lanes; the others (a third of

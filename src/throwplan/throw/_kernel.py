@@ -18,6 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
+from throwplan._jit import NO_RUNTIME
 from throwplan._lanes import LANES
 from throwplan.dynamics.rnea import RNEA_LANE_WORK_ROWS, rnea_lanes
 from throwplan.kinematics._vecmath import mat3_inverse, mat3_product, mat3_vector, sincos_lanes
@@ -48,9 +49,10 @@ def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
     from above, kappa_2 <= kappa_F <= 6 kappa_2. lu (6, 6), perm (6,) int and y (6,) are
     scratch. Returns inf (and x = 0) when a pivot vanishes.
     """
-    lu[:, :] = jac
     for i in range(6):
         perm[i] = i
+        for j in range(6):
+            lu[i, j] = jac[i, j]
     norm1 = 0.0
     norm_f2 = 0.0
     for j in range(6):
@@ -89,7 +91,8 @@ def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
                 b -= lu[i, j] * y[j]
             y[i] = b / lu[i, i]
         if c == 6:
-            x[:] = y
+            for i in range(6):
+                x[i] = y[i]
         else:
             for i in range(6):
                 inv_norm_f2 += y[i] * y[i]
@@ -334,7 +337,7 @@ def _evaluate_workspace(n_cand, n_sup, n_samples, chunk):
              np.empty(30), np.empty((6, 6)), np.empty(6, dtype=np.int64), np.empty(6)))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
                     lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
                     inertia, gravity, kappa_max, n_samples, exact, twin_stride, workspace, status,
@@ -517,10 +520,12 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                         best_score[n] = score
                         kappa_out[n] = kappa
                         chosen[n] = s
-                        qd_r_out[n, :] = qd_c
+                        for j in range(6):
+                            qd_r_out[n, j] = qd_c[j]
                         has_current[n] = feasible
                         if feasible:
-                            quick_current[n, :] = current
+                            for k in range(6 + n_sup):
+                                quick_current[n, k] = current[k]
     # The quick currents of the chosen regular branches that the choice did not compute.
     count = 0
     for n in range(n_poses):
@@ -555,13 +560,17 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
             quick_current[n, :] = 0.0
             continue
         status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
-        q_r_out[n, :] = q_cand[n, s]
+        for j in range(6):
+            q_r_out[n, j] = q_cand[n, s, j]
         _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
                            h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
-        margins[n, 0:30] = kin
+        for g in range(30):
+            margins[n, g] = kin[g]
         if not exact:
-            peak_current[n, :] = quick_current[n, 0:6]
-            peak_supply[n, :] = quick_current[n, 6:]
+            for j in range(6):
+                peak_current[n, j] = quick_current[n, j]
+            for k in range(n_sup):
+                peak_supply[n, k] = quick_current[n, 6 + k]
             continue
         # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
         # with the next n_samples: a stream of sample lanes, block by block.
@@ -582,21 +591,29 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 if lane == LANES - 1:
                     _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
                                      gravity, k_b, k_m, feeds)
-                    stream[:, n_stream - LANES:n_stream] = sample_currents
+                    for row in range(6 + n_sup):
+                        for lane_done in range(LANES):
+                            stream[row, n_stream - LANES + lane_done] = sample_currents[row,
+                                                                                       lane_done]
     if n_stream % LANES:
         _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
                          k_b, k_m, feeds)
         done = n_stream - n_stream % LANES
-        stream[:, done:n_stream] = sample_currents[:, :n_stream - done]
+        for row in range(6 + n_sup):
+            for lane in range(n_stream - done):
+                stream[row, done + lane] = sample_currents[row, lane]
     for n in range(n_poses):
         if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
             continue
         for segment in range(2):
             base = stream_start[n] + segment * n_samples
-            samples[:, :] = stream[:, base:base + n_samples]
-            # The segments meet at h_a, where the state is the release state with
-            # qdd = 0: the quick check's.
-            samples[:, n_samples - 1 if segment == 0 else 0] = quick_current[n]
+            knot = n_samples - 1 if segment == 0 else 0
+            for row in range(6 + n_sup):
+                for i in range(n_samples):
+                    samples[row, i] = stream[row, base + i]
+                # The segments meet at h_a, where the state is the release state with
+                # qdd = 0: the quick check's.
+                samples[row, knot] = quick_current[n, row]
             for j in range(6):
                 peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
             for k in range(n_sup):
@@ -670,7 +687,7 @@ def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights
                          objective_terms)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_RUNTIME)
 def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
                   workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa,
                   margins, quick, peak, peak_supply, objective, objective_terms):
