@@ -4,7 +4,8 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from throwplan.plan.qp import QP_INFEASIBLE, QP_OPTIMAL, QP_SINGULAR, solve_qp
+from throwplan.plan.qp import (QP_INFEASIBLE, QP_OPTIMAL, QP_SINGULAR, qp_workspace, solve_qp,
+                               solve_qp_in)
 
 
 def _random_qp(rng, n, m):
@@ -89,7 +90,29 @@ def test_degenerate_vertex_more_active_than_variables(seed):
     # The unconstrained minimum, vertex - 5 e_0, violates every constraint.
     g, a = np.eye(n), -(vertex - 5.0 * np.eye(n)[0])
     x, multipliers = np.empty(n), np.empty(m)
-    status = solve_qp.py_func(g, a, c, b, x, multipliers, np.empty(m, dtype=np.int64))
+    status = solve_qp_in.py_func(g, a, c, b, x, multipliers, np.empty(m, dtype=np.int64),
+                                 qp_workspace.py_func(n, m))
     assert status == QP_OPTIMAL
     assert np.all(c @ x - b >= -1e-9)
     assert np.allclose(g @ x + a, c.T @ multipliers, atol=1e-7)
+
+
+def test_cholesky_inverse_against_numpy():
+    from throwplan.plan.qp import _cholesky_inverse
+
+    rng = np.random.default_rng(77)
+    for trial in range(500):
+        n = int(rng.integers(1, 10))
+        root = rng.normal(size=(n, n))
+        g = root @ root.T + 1e-3 * np.eye(n)
+        out, chol = np.empty((9, 9)), np.empty((9, 9))
+        assert _cholesky_inverse(g, n, chol, out)
+        np.testing.assert_allclose(out[:n, :n], np.linalg.inv(g), rtol=1e-8,
+                                   atol=1e-8 * np.abs(np.linalg.inv(g)).max())
+        # An indefinite matrix (one negative eigenvalue) is refused.
+        values, vectors = np.linalg.eigh(g)
+        values[0] = -abs(values[0]) - 1e-6
+        assert not _cholesky_inverse((vectors * values) @ vectors.T, n, chol, out)
+        bad = g.copy()
+        bad[n - 1, 0] = np.nan
+        assert not _cholesky_inverse(bad, n, chol, out)

@@ -19,10 +19,20 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from throwplan._jit import NO_RUNTIME
+
 QP_OPTIMAL = 0
 QP_INFEASIBLE = 1
 QP_ITERATION_LIMIT = 2
 QP_SINGULAR = 3
+
+
+@nb.njit(cache=True)
+def qp_workspace(n, m):
+    """Scratch of :func:`solve_qp_in` for up to n variables and m constraints."""
+    return (np.empty((n, n)), np.empty((n, n)), np.empty((m, n)), np.empty(m, dtype=np.bool_),
+            np.empty(m), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n),
+            np.empty(n))
 
 
 @nb.njit(cache=True)
@@ -42,34 +52,40 @@ def solve_qp(g, a, c, b, x, multipliers, active):
         QP_OPTIMAL, QP_INFEASIBLE, QP_ITERATION_LIMIT, or QP_SINGULAR when G is not
         positive definite or finite (or an active set is degenerate beyond round-off).
     """
+    return solve_qp_in(g, a, c, b, x, multipliers, active,
+                       qp_workspace(g.shape[0], c.shape[0]))
+
+
+@nb.njit(cache=True, **NO_RUNTIME)
+def solve_qp_in(g, a, c, b, x, multipliers, active, workspace):
+    """:func:`solve_qp` in a workspace of :func:`qp_workspace` (at least n and m), for
+    callers that solve many (the SQP): no allocation."""
     n, m = g.shape[0], c.shape[0]
-    if not np.all(np.isfinite(g)) or not np.all(np.isfinite(a)):
-        return QP_SINGULAR
-    try:
-        np.linalg.cholesky(g)
-        g_inv = np.linalg.inv(g)
-    except Exception:  # noqa: BLE001 - numba raises LinAlgError, caught as Exception
+    g_inv, chol_g, w, is_active, scale, gram, chol, rhs, r, z = workspace
+    for j in range(n):
+        if not np.isfinite(a[j]):
+            return QP_SINGULAR
+    if not _cholesky_inverse(g, n, chol_g, g_inv):
         return QP_SINGULAR
     # w[i] = G^-1 c_i: every product the method needs is a dot product with these rows.
-    w = np.ascontiguousarray(c @ g_inv)
+    for i in range(m):
+        for j in range(n):
+            total = 0.0
+            for k in range(n):
+                total += c[i, k] * g_inv[k, j]
+            w[i, j] = total
     for j in range(n):
         total = 0.0
         for k in range(n):
             total += g_inv[j, k] * a[k]
         x[j] = -total
-    multipliers[:] = 0.0
-    is_active = np.zeros(m, dtype=np.bool_)
-    scale = np.empty(m)
     for i in range(m):
+        multipliers[i] = 0.0
+        is_active[i] = False
         norm2 = 0.0
         for j in range(n):
             norm2 += c[i, j] * c[i, j]
         scale[i] = 1.0 + abs(b[i]) + np.sqrt(norm2)
-    gram = np.empty((n, n))
-    chol = np.empty((n, n))
-    rhs = np.empty(n)
-    r = np.empty(n)
-    z = np.empty(n)
     n_active = 0
     tol = 1e-12
     for _ in range(10 * (m + n)):
@@ -180,4 +196,52 @@ def _cholesky_solve(gram, chol, rhs, out, k):
         for l in range(i + 1, k):
             total -= chol[l, i] * out[l]
         out[i] = total / chol[i, i]
+    return True
+
+
+@nb.njit(cache=True)
+def cholesky(g, n, chol):
+    """The Cholesky factor of the symmetric g[:n, :n] (its lower triangle) into the lower
+    triangle of chol; False when g is not finite or not positive definite."""
+    for i in range(n):
+        for j in range(n):
+            if not np.isfinite(g[i, j]):
+                return False
+    for i in range(n):
+        for j in range(i + 1):
+            total = g[i, j]
+            for k in range(j):
+                total -= chol[i, k] * chol[j, k]
+            if i == j:
+                if not total > 0.0:
+                    return False
+                chol[i, i] = np.sqrt(total)
+            else:
+                chol[i, j] = total / chol[j, j]
+    return True
+
+
+@nb.njit(cache=True)
+def _cholesky_inverse(g, n, chol, out):
+    """out[:n, :n] = g^-1 by :func:`cholesky` (chol: scratch); False when g is not finite
+    or not positive definite."""
+    if not cholesky(g, n, chol):
+        return False
+    # L^-1 into the lower triangle of out, then g^-1 = L^-T L^-1.
+    for j in range(n):
+        out[j, j] = 1.0 / chol[j, j]
+        for i in range(j + 1, n):
+            total = 0.0
+            for k in range(j, i):
+                total -= chol[i, k] * out[k, j]
+            out[i, j] = total / chol[i, i]
+    for i in range(n):
+        for j in range(i + 1):
+            total = 0.0
+            for k in range(i, n):
+                total += out[k, i] * out[k, j]
+            out[j, i] = total
+    for i in range(n):
+        for j in range(i):
+            out[i, j] = out[j, i]
     return True

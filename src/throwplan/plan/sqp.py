@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from throwplan.plan.qp import QP_OPTIMAL, solve_qp
+from throwplan._jit import NO_RUNTIME
+from throwplan.plan.qp import QP_OPTIMAL, cholesky, qp_workspace, solve_qp_in
 from throwplan.throw import _kernel
 
 SQP_CONVERGED = 0
@@ -90,14 +91,16 @@ def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
     return zero
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, **NO_RUNTIME)
 def _derivatives(x, f0, c0, fd_step, reach_column, required, lower, scale, inputs, pinned,
-                 out, points, f, c, step, grad, jac):
+                 out, points, f, c, f_flip, c_flip, step, grad, jac):
     """Forward differences of J into grad (8,) and of U into jac (G, 8); returns the
-    number of evaluations, or -1 for a zero release velocity."""
+    number of evaluations, or -1 for a zero release velocity. f_flip (8,) and c_flip
+    (8, G) are scratch."""
     for j in range(8):
         step[j] = fd_step if x[j] + fd_step <= 1.0 else -fd_step
-        points[j, :] = x
+        for k in range(8):
+            points[j, k] = x[k]
         points[j, j] += step[j]
     if _values(points, 8, lower, scale, required, inputs, pinned, out, f, c):
         return -1
@@ -109,12 +112,11 @@ def _derivatives(x, f0, c0, fd_step, reach_column, required, lower, scale, input
         for j in range(8):
             if c[j, reach_column] < -required[reach_column]:
                 step[j] = -step[j]
-                points[flipped, :] = x
+                for k in range(8):
+                    points[flipped, k] = x[k]
                 points[flipped, j] += step[j]
                 flipped += 1
         if flipped:
-            f_flip = np.empty(flipped)
-            c_flip = np.empty((flipped, c.shape[1]))
             if _values(points, flipped, lower, scale, required, inputs, pinned, out, f_flip,
                        c_flip):
                 return -1
@@ -123,13 +125,34 @@ def _derivatives(x, f0, c0, fd_step, reach_column, required, lower, scale, input
             for j in range(8):
                 if (step[j] > 0.0) != (x[j] + fd_step <= 1.0):
                     f[j] = f_flip[row]
-                    c[j, :] = c_flip[row]
+                    _copy(c_flip[row], c[j])
                     row += 1
     for j in range(8):
         grad[j] = (f[j] - f0) / step[j]
         for g in range(c.shape[1]):
             jac[g, j] = (c[j, g] - c0[g]) / step[j]
     return count
+
+
+@nb.njit(cache=True, inline="always")
+def _copy(source, target):
+    for i in range(source.shape[0]):
+        target[i] = source[i]
+
+
+@nb.njit(cache=True, inline="always")
+def _dot(u, v):
+    total = 0.0
+    for i in range(u.shape[0]):
+        total += u[i] * v[i]
+    return total
+
+
+@nb.njit(cache=True, inline="always")
+def _set_identity(matrix):
+    for i in range(matrix.shape[0]):
+        for j in range(matrix.shape[1]):
+            matrix[i, j] = 1.0 if i == j else 0.0
 
 
 @nb.njit(cache=True)
@@ -143,80 +166,111 @@ def _violation(c, weights):
 
 
 @nb.njit(cache=True)
+def _sqp_workspace(n_g):
+    """Scratch of :func:`_sqp_run` for G = n_g constraints, its QPs' included."""
+    n = 8
+    m = n_g + 2 * n
+    vectors = np.empty((9, n))
+    return (np.empty((8, 8)), np.empty(8), np.empty((8, n_g)), np.empty(8),
+            np.empty((8, n_g)), np.empty(n_g), np.empty(n_g), np.empty(n_g), np.empty(n_g),
+            np.empty((n_g, n)), np.empty((n_g, n)), np.empty((n, n)), np.empty((n, n)),
+            np.empty((m, n)), np.empty(m), np.empty(m), np.empty(m + 1, dtype=np.int64),
+            np.empty((n + 1, n + 1)), np.empty(n + 1), np.empty((m + 1, n + 1)),
+            np.empty(m + 1), np.empty(n + 1), np.empty(m + 1), vectors,
+            qp_workspace(n + 1, m + 1))
+
+
+@nb.njit(cache=True)
 def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
                 inputs, branch, out, x_out):
+    """:func:`_sqp_run` in a workspace of its own."""
+    return _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
+                    inputs, branch, out, x_out, _sqp_workspace(required.shape[0]),
+                    np.full(8, branch, dtype=np.int64))
+
+
+@nb.njit(cache=True, **NO_RUNTIME)
+def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
+             inputs, branch, out, x_out, workspace, pinned):
     n, n_g = 8, required.shape[0]
-    pinned = np.full(8, branch, dtype=np.int64)
-    points = np.empty((8, 8))
-    f_buf = np.empty(8)
-    c_buf = np.empty((8, n_g))
-    step = np.empty(8)
-    ones = np.ones(n_g)
-    x = np.empty(n)
+    (points, f_buf, c_buf, f_flip, c_flip, c, c_trial, mu, ones, jac, jac_new, hessian,
+     chol, qp_c, qp_b, lam, active, el_g, el_a, el_c, el_b, el_x, el_lam, vectors,
+     qp_scratch) = workspace
+    x, x_trial, d, step, grad = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
+    grad_new, s, y, hs = vectors[5], vectors[6], vectors[7], vectors[8]
+    for g in range(n_g):
+        ones[g] = 1.0
+        mu[g] = 0.0
     for j in range(n):
         x[j] = min(1.0, max(0.0, x0[j]))
-    points[0, :] = x
+        points[0, j] = x[j]
     if _values(points, 1, lower, scale, required, inputs, pinned, out, f_buf, c_buf):
         return SQP_ZERO_RELEASE_VELOCITY, 0, 1
     f = f_buf[0]
-    c = c_buf[0].copy()
-    grad = np.empty(n)
-    jac = np.empty((n_g, n))
+    _copy(c_buf[0], c)
     count = _derivatives(x, f, c, fd_step, reach_column, required, lower, scale, inputs,
-                         pinned, out, points, f_buf, c_buf, step, grad, jac)
+                         pinned, out, points, f_buf, c_buf, f_flip, c_flip, step, grad, jac)
     if count < 0:
         return SQP_ZERO_RELEASE_VELOCITY, 0, 9
     evaluations = 1 + count
-    hessian = np.eye(n)
-    mu = np.zeros(n_g)
+    _set_identity(hessian)
     # QP data: n_g linearised constraints, then x + d >= 0 and x + d <= 1.
     m = n_g + 2 * n
-    qp_c = np.zeros((m, n))
-    qp_b = np.empty(m)
-    d = np.empty(n)
-    lam = np.empty(m)
-    active = np.empty(m + 1, dtype=np.int64)
+    for i in range(m):
+        for j in range(n):
+            qp_c[i, j] = 0.0
+    for j in range(n):
+        qp_c[n_g + j, j] = 1.0
+        qp_c[n_g + n + j, j] = -1.0
     # Elastic mode: variables (d, t), one more row for t >= 0.
-    el_g = np.zeros((n + 1, n + 1))
-    el_a = np.empty(n + 1)
-    el_c = np.zeros((m + 1, n + 1))
-    el_b = np.empty(m + 1)
-    el_x = np.empty(n + 1)
-    el_lam = np.empty(m + 1)
-    x_trial = np.empty(n)
-    grad_new = np.empty(n)
-    jac_new = np.empty((n_g, n))
+    for i in range(m + 1):
+        el_c[i, n] = 1.0 if i < n_g or i == m else 0.0
+        for j in range(n):
+            el_c[i, j] = qp_c[i, j] if i < m else 0.0
+    for i in range(n + 1):
+        for j in range(n + 1):
+            el_g[i, j] = 0.0
+    el_g[n, n] = 1.0
+    el_b[m] = 0.0
     reset = False
     status = SQP_ITERATION_LIMIT
     iteration = 0
     while iteration < max_iterations:
         iteration += 1
         for g in range(n_g):
-            qp_c[g, :] = jac[g]
+            for j in range(n):
+                qp_c[g, j] = jac[g, j]
             qp_b[g] = -c[g]
         for j in range(n):
-            qp_c[n_g + j, j] = 1.0
             qp_b[n_g + j] = -x[j]
-            qp_c[n_g + n + j, j] = -1.0
             qp_b[n_g + n + j] = x[j] - 1.0
         # A stall (no QP step, or no descent for the merit at an infeasible point) is
         # retried once from a fresh Hessian model before the run gives up.
         stall = -1
-        if solve_qp(hessian, grad, qp_c, qp_b, d, lam, active) != QP_OPTIMAL:
-            rho = 1e3 * (1.0 + np.max(np.abs(grad)) + np.max(mu))
-            el_g[:n, :n] = hessian
-            el_g[n, n] = 1.0
-            el_a[:n] = grad
-            el_a[n] = rho
-            el_c[:m, :n] = qp_c
-            el_b[:m] = qp_b
+        if solve_qp_in(hessian, grad, qp_c, qp_b, d, lam, active, qp_scratch) != QP_OPTIMAL:
+            largest = 0.0
+            for j in range(n):
+                largest = max(largest, abs(grad[j]))
+            largest_mu = mu[0]
             for g in range(n_g):
-                el_c[g, n] = 1.0
-            el_c[m, n] = 1.0
-            el_b[m] = 0.0
-            if solve_qp(el_g, el_a, el_c, el_b, el_x, el_lam, active) == QP_OPTIMAL:
-                d[:] = el_x[:n]
-                lam[:m] = el_lam[:m]
+                largest_mu = max(largest_mu, mu[g])
+            rho = 1e3 * (1.0 + largest + largest_mu)
+            for i in range(n):
+                for j in range(n):
+                    el_g[i, j] = hessian[i, j]
+                el_a[i] = grad[i]
+            el_a[n] = rho
+            for g in range(n_g):
+                for j in range(n):
+                    el_c[g, j] = jac[g, j]
+            for i in range(m):
+                el_b[i] = qp_b[i]
+            if solve_qp_in(el_g, el_a, el_c, el_b, el_x, el_lam, active,
+                           qp_scratch) == QP_OPTIMAL:
+                for j in range(n):
+                    d[j] = el_x[j]
+                for i in range(m):
+                    lam[i] = el_lam[i]
             else:
                 stall = SQP_QP_FAILED
         if stall < 0:
@@ -225,7 +279,7 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
                 mu[g] = max(abs(lam[g]), 0.5 * (mu[g] + abs(lam[g])))
             violation = _violation(c, mu)
             merit = f + violation
-            slope = grad @ d - violation
+            slope = _dot(grad, d) - violation
             if slope >= -1e-14 * (1.0 + abs(f)):
                 if _violation(c, ones) < tol:
                     status = SQP_CONVERGED
@@ -235,7 +289,7 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
             if reset:
                 status = stall
                 break
-            hessian[:, :] = np.eye(n)
+            _set_identity(hessian)
             reset = True
             continue
         # Armijo backtracking; as in SLSQP, the tenth trial is taken when none satisfies
@@ -246,7 +300,7 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
         for _ in range(10):
             for j in range(n):
                 x_trial[j] = min(1.0, max(0.0, x[j] + alpha * d[j]))
-            points[0, :] = x_trial
+                points[0, j] = x_trial[j]
             if _values(points, 1, lower, scale, required, inputs, pinned, out, f_buf, c_buf):
                 return SQP_ZERO_RELEASE_VELOCITY, iteration, evaluations + 1
             evaluations += 1
@@ -258,44 +312,50 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
             curvature = merit_trial - merit - alpha * slope
             guess = -0.5 * slope * alpha * alpha / curvature if curvature > 0.0 else 0.1 * alpha
             alpha = min(0.5 * alpha, max(0.1 * alpha, guess))
-        c_trial = c_buf[0].copy()
+        _copy(c_buf[0], c_trial)
         if abs(f_trial - f) < tol and _violation(c_trial, ones) < tol:
-            x[:] = x_trial
+            _copy(x_trial, x)
             status = SQP_CONVERGED
             break
         count = _derivatives(x_trial, f_trial, c_trial, fd_step, reach_column, required, lower,
-                             scale, inputs, pinned, out, points, f_buf, c_buf, step, grad_new,
-                             jac_new)
+                             scale, inputs, pinned, out, points, f_buf, c_buf, f_flip, c_flip,
+                             step, grad_new, jac_new)
         if count < 0:
             return SQP_ZERO_RELEASE_VELOCITY, iteration, evaluations + 8
         evaluations += count
         # Damped BFGS on the Lagrangian L = J - lam^T c (Powell 1978).
-        s = x_trial - x
-        y = grad_new - grad
+        for j in range(n):
+            s[j] = x_trial[j] - x[j]
+            y[j] = grad_new[j] - grad[j]
         for g in range(n_g):
             for j in range(n):
                 y[j] -= lam[g] * (jac_new[g, j] - jac[g, j])
-        hs = hessian @ s
-        shs = s @ hs
-        sy = s @ y
+        for i in range(n):
+            hs[i] = _dot(hessian[i], s)
+        shs = _dot(s, hs)
+        sy = _dot(s, y)
         if shs > 1e-300:
             if sy < 0.2 * shs:
                 theta = 0.8 * shs / (shs - sy)
-                y = theta * y + (1.0 - theta) * hs
-                sy = s @ y
+                for j in range(n):
+                    y[j] = theta * y[j] + (1.0 - theta) * hs[j]
+                sy = _dot(s, y)
             if sy > 1e-300:
-                hessian += np.outer(y, y) / sy - np.outer(hs, hs) / shs
+                for i in range(n):
+                    for j in range(n):
+                        hessian[i, j] += y[i] * y[j] / sy - hs[i] * hs[j] / shs
         # The QP needs a positive definite model; round-off in the updates can take that
         # away, and then the model starts afresh.
-        if not np.all(np.isfinite(hessian)) or np.linalg.eigvalsh(hessian)[0] <= 0.0:
-            hessian[:, :] = np.eye(n)
-        x[:] = x_trial
+        if not cholesky(hessian, n, chol):
+            _set_identity(hessian)
+        _copy(x_trial, x)
         f = f_trial
-        c[:] = c_trial
-        grad[:] = grad_new
-        jac[:, :] = jac_new
+        _copy(c_trial, c)
+        _copy(grad_new, grad)
+        for g in range(n_g):
+            _copy(jac_new[g], jac[g])
         reset = False
-    x_out[:] = x
+    _copy(x, x_out)
     return status, iteration, evaluations
 
 
