@@ -17,6 +17,9 @@ Where a step has data-dependent work (a pivoting LU, a singular wrist) the lane 
 flags the lanes that need it and a scalar pass handles only those.
 """
 
-LANES = 32
-"""Evaluations per lane block: eight iterations of 4-wide AVX2 per lane loop, and each of
-the throw kernel's blocks (27-35 KB) fits the L1 cache."""
+LANES = 16
+"""Evaluations per lane block: four iterations of 4-wide AVX2 per lane loop, and each of the
+throw kernel's blocks (14-18 KB) fits the L1 cache. 16 rather than 32: the optimiser's
+small batches (1 or 8 candidates, a quarter of their IK lanes used) pay for every lane of
+a block, and large batches run as fast (``bench/bench_throw_model.py``,
+``bench/bench_kinematics.py``: within the machine's noise of 32, 8 is slower)."""

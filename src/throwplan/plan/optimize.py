@@ -271,9 +271,9 @@ def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, n
     Returns:
         (order, summed violation) with order indexing h.
     """
-    evaluation = problem.evaluate(h)
-    violation = np.sum(np.maximum(-evaluation.constraints, 0.0), axis=1)
-    merit = np.where(violation == 0.0, evaluation.objective, 1e6 + violation)
+    objective, constraints = problem.objective_and_constraints(h)
+    violation = np.sum(np.maximum(-constraints, 0.0), axis=1)
+    merit = np.where(violation == 0.0, objective, 1e6 + violation)
     return np.argsort(merit, kind="stable"), violation
 
 
