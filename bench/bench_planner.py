@@ -1,10 +1,10 @@
 """Benchmark: cold planning over seeded random targets, against the paper's method done plainly.
 
-Ours: ``plan_throw`` (batched global stage, SLSQP with batched forward differences).
-Baseline, in the same run and on the first ``--n-baseline`` targets: random multi-start
-SLSQP with SciPy's own finite differences on the scalar model (one h per call), the best
-feasible and collision-free local result kept (the paper's binary collision check of the
-optima), as the paper's fmincon set-up would do.
+Ours: ``plan_throw`` (batched global stage, compiled SQP with batched forward differences).
+Baseline, in the same run, on each of the first ``--n-baseline`` targets right after ours:
+random multi-start SLSQP with SciPy's own finite differences on the scalar model (one h per
+call), the best feasible and collision-free local result kept (the paper's binary
+collision check of the optima), as the paper's fmincon set-up would do.
 ``--compare-solvers`` runs the compiled SQP, SciPy's SLSQP and trust-constr from the same
 starts, for the choice of local solver.
 
@@ -122,13 +122,22 @@ def main() -> None:
     rng = np.random.default_rng(2026)
     targets = rng.uniform(REGION_LOW, REGION_HIGH, size=(args.n, 3))
     plan_throw(robot, targets[0])  # compile
+    nb = min(args.n_baseline, args.n)
     times, objectives, found = [], [], []
+    base_times, base_objectives = [], []
     for i, target in enumerate(targets):
         start = time.perf_counter()
         plan = plan_throw(robot, target, options=PlannerOptions(seed=i))
         times.append(time.perf_counter() - start)
         found.append(plan.found)
         objectives.append(plan.objective["total"] if plan.found else np.nan)
+        if i < nb:
+            # Right after ours on the same target, so that both see the same machine (its
+            # speed drifts by tens of percent over a run).
+            start = time.perf_counter()
+            base_objectives.append(baseline_plan(robot, target, seed=i,
+                                                 starts=args.baseline_starts))
+            base_times.append(time.perf_counter() - start)
     times = np.array(times)
     print(f"{args.n} targets in x {REGION_LOW[0]}..{REGION_HIGH[0]}, y {REGION_LOW[1]}.."
           f"{REGION_HIGH[1]}, z {REGION_LOW[2]}..{REGION_HIGH[2]} m, one core")
@@ -136,13 +145,6 @@ def main() -> None:
           f"{np.median(times) * 1e3:.0f} ms, p95 {np.quantile(times, 0.95) * 1e3:.0f} ms; "
           f"median objective {np.nanmedian(objectives):.3f}")
 
-    nb = min(args.n_baseline, args.n)
-    base_times, base_objectives = [], []
-    for i in range(nb):
-        start = time.perf_counter()
-        base_objectives.append(baseline_plan(robot, targets[i], seed=i,
-                                             starts=args.baseline_starts))
-        base_times.append(time.perf_counter() - start)
     solved = [o is not None for o in base_objectives]
     ours = np.array(objectives[:nb])
     theirs = np.array([np.nan if o is None else o for o in base_objectives])
