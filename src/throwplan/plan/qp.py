@@ -175,17 +175,8 @@ def solve_qp_in(g, a, c, b, x, multipliers, active, workspace):
 def _cholesky_solve(gram, chol, rhs, out, k):
     """out[:k] = gram[:k, :k]^-1 rhs[:k] for the lower triangle of an SPD gram; False when
     it is not positive definite (dependent active normals)."""
-    for i in range(k):
-        for j in range(i + 1):
-            total = gram[i, j]
-            for l in range(j):
-                total -= chol[i, l] * chol[j, l]
-            if i == j:
-                if total <= 1e-14 * max(1.0, abs(gram[i, i])):
-                    return False
-                chol[i, i] = np.sqrt(total)
-            else:
-                chol[i, j] = total / chol[j, j]
+    if not cholesky(gram, k, chol, 1e-14):
+        return False
     for i in range(k):
         total = rhs[i]
         for l in range(i):
@@ -200,11 +191,12 @@ def _cholesky_solve(gram, chol, rhs, out, k):
 
 
 @nb.njit(cache=True)
-def cholesky(g, n, chol):
+def cholesky(g, n, chol, pivot_tol=0.0):
     """The Cholesky factor of the symmetric g[:n, :n] (its lower triangle) into the lower
-    triangle of chol; False when g is not finite or not positive definite."""
+    triangle of chol; False when that triangle is not finite or a pivot is not above
+    pivot_tol max(1, |g_ii|) (not positive definite, or nearly singular)."""
     for i in range(n):
-        for j in range(n):
+        for j in range(i + 1):
             if not np.isfinite(g[i, j]):
                 return False
     for i in range(n):
@@ -213,7 +205,7 @@ def cholesky(g, n, chol):
             for k in range(j):
                 total -= chol[i, k] * chol[j, k]
             if i == j:
-                if not total > 0.0:
+                if not total > pivot_tol * max(1.0, abs(g[i, i])):
                     return False
                 chol[i, i] = np.sqrt(total)
             else:

@@ -17,8 +17,9 @@ accepted one eight more.
 
 Why not SciPy's SLSQP: with the model compiled, SciPy's Python wrapper and our callbacks
 were most of an iteration; here the whole run is one compiled call, and an iteration costs
-its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 44 against 187 us
-per iteration, same starts). The planner still runs SciPy's SLSQP from where this one
+its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 21 against 165 us
+per iteration, same starts). The run allocates its scratch once (:func:`_sqp_workspace`)
+and iterates without Numba's runtime (:mod:`throwplan._jit`), as the model's kernel does. The planner still runs SciPy's SLSQP from where this one
 stops without converging, and ``tests/plan/test_sqp.py`` holds its optima against SciPy's.
 """
 
