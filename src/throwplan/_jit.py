@@ -16,7 +16,16 @@ though not a documented one: where a Numba version lacks it, ``NO_RUNTIME`` is e
 the kernels run with the runtime, as before.
 """
 
+import numba as nb
 from numba.core.options import DefaultOptions
 
 NO_RUNTIME = {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
 """Keyword options of ``numba.njit`` for allocation-free kernels (see the module)."""
+
+
+@nb.njit(cache=True, inline="always")
+def copy_into(source, target):
+    """target[:] = source for 1-D arrays of source's length, as a loop: without the runtime,
+    Numba has no array-to-array slice assignment (it may need a temporary)."""
+    for i in range(source.shape[0]):
+        target[i] = source[i]

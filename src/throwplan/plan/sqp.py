@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from throwplan._jit import NO_RUNTIME
+from throwplan._jit import NO_RUNTIME, copy_into
 from throwplan.plan.qp import QP_OPTIMAL, cholesky, qp_workspace, solve_qp_in
 from throwplan.throw import _kernel
 
@@ -126,19 +126,13 @@ def _derivatives(x, f0, c0, fd_step, reach_column, required, lower, scale, input
             for j in range(8):
                 if (step[j] > 0.0) != (x[j] + fd_step <= 1.0):
                     f[j] = f_flip[row]
-                    _copy(c_flip[row], c[j])
+                    copy_into(c_flip[row], c[j])
                     row += 1
     for j in range(8):
         grad[j] = (f[j] - f0) / step[j]
         for g in range(c.shape[1]):
             jac[g, j] = (c[j, g] - c0[g]) / step[j]
     return count
-
-
-@nb.njit(cache=True, inline="always")
-def _copy(source, target):
-    for i in range(source.shape[0]):
-        target[i] = source[i]
 
 
 @nb.njit(cache=True, inline="always")
@@ -208,7 +202,7 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     if _values(points, 1, lower, scale, required, inputs, pinned, out, f_buf, c_buf):
         return SQP_ZERO_RELEASE_VELOCITY, 0, 1
     f = f_buf[0]
-    _copy(c_buf[0], c)
+    copy_into(c_buf[0], c)
     count = _derivatives(x, f, c, fd_step, reach_column, required, lower, scale, inputs,
                          pinned, out, points, f_buf, c_buf, f_flip, c_flip, step, grad, jac)
     if count < 0:
@@ -313,9 +307,9 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
             curvature = merit_trial - merit - alpha * slope
             guess = -0.5 * slope * alpha * alpha / curvature if curvature > 0.0 else 0.1 * alpha
             alpha = min(0.5 * alpha, max(0.1 * alpha, guess))
-        _copy(c_buf[0], c_trial)
+        copy_into(c_buf[0], c_trial)
         if abs(f_trial - f) < tol and _violation(c_trial, ones) < tol:
-            _copy(x_trial, x)
+            copy_into(x_trial, x)
             status = SQP_CONVERGED
             break
         count = _derivatives(x_trial, f_trial, c_trial, fd_step, reach_column, required, lower,
@@ -349,14 +343,14 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
         # away, and then the model starts afresh.
         if not cholesky(hessian, n, chol):
             _set_identity(hessian)
-        _copy(x_trial, x)
+        copy_into(x_trial, x)
         f = f_trial
-        _copy(c_trial, c)
-        _copy(grad_new, grad)
+        copy_into(c_trial, c)
+        copy_into(grad_new, grad)
         for g in range(n_g):
-            _copy(jac_new[g], jac[g])
+            copy_into(jac_new[g], jac[g])
         reset = False
-    _copy(x, x_out)
+    copy_into(x, x_out)
     return status, iteration, evaluations
 
 

@@ -18,7 +18,7 @@ import math
 import numba as nb
 import numpy as np
 
-from throwplan._jit import NO_RUNTIME
+from throwplan._jit import NO_RUNTIME, copy_into
 from throwplan._lanes import LANES
 from throwplan.dynamics.rnea import RNEA_LANE_WORK_ROWS, rnea_lanes
 from throwplan.kinematics._vecmath import mat3_inverse, mat3_product, mat3_vector, sincos_lanes
@@ -520,12 +520,10 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                         best_score[n] = score
                         kappa_out[n] = kappa
                         chosen[n] = s
-                        for j in range(6):
-                            qd_r_out[n, j] = qd_c[j]
+                        copy_into(qd_c, qd_r_out[n])
                         has_current[n] = feasible
                         if feasible:
-                            for k in range(6 + n_sup):
-                                quick_current[n, k] = current[k]
+                            copy_into(current, quick_current[n])
     # The quick currents of the chosen regular branches that the choice did not compute.
     count = 0
     for n in range(n_poses):
@@ -560,8 +558,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
             quick_current[n, :] = 0.0
             continue
         status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
-        for j in range(6):
-            q_r_out[n, j] = q_cand[n, s, j]
+        copy_into(q_cand[n, s], q_r_out[n])
         _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
                            h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
         for g in range(30):
@@ -592,16 +589,13 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                     _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
                                      gravity, k_b, k_m, feeds)
                     for row in range(6 + n_sup):
-                        for lane_done in range(LANES):
-                            stream[row, n_stream - LANES + lane_done] = sample_currents[row,
-                                                                                       lane_done]
+                        copy_into(sample_currents[row], stream[row, n_stream - LANES:n_stream])
     if n_stream % LANES:
         _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
                          k_b, k_m, feeds)
         done = n_stream - n_stream % LANES
         for row in range(6 + n_sup):
-            for lane in range(n_stream - done):
-                stream[row, done + lane] = sample_currents[row, lane]
+            copy_into(sample_currents[row, :n_stream - done], stream[row, done:n_stream])
     for n in range(n_poses):
         if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
             continue
@@ -609,8 +603,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
             base = stream_start[n] + segment * n_samples
             knot = n_samples - 1 if segment == 0 else 0
             for row in range(6 + n_sup):
-                for i in range(n_samples):
-                    samples[row, i] = stream[row, base + i]
+                copy_into(stream[row, base:base + n_samples], samples[row])
                 # The segments meet at h_a, where the state is the release state with
                 # qdd = 0: the quick check's.
                 samples[row, knot] = quick_current[n, row]
