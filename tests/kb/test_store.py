@@ -271,3 +271,20 @@ def test_a_region_out_of_reach_is_refused_and_nothing_stored(tmp_path, problem):
                                              r"is outside the reach of 'powercube6'"):
             build(kb, problem, grid_targets([20.0, 0.0, 0.0], [21.0, 1.0, 0.0], 0.5))
         assert kb.counts()["rows"] == 0 and kb.counts()["tasks_pending"] == 0
+
+
+def test_nearest_ranks_as_the_whole_table_does(built, problem):
+    # Oracle: every row read whole and sorted by (completeness, distance, objective).
+    with KnowledgeBase(built, problem) as kb:
+        rows = kb.solutions()
+        rng = np.random.default_rng(11)
+        for target in rng.uniform(*REGION, size=(20, 3)):
+            distance = [float(np.linalg.norm(r.target_m - target)) for r in rows]
+            order = sorted(range(len(rows)), key=lambda i: (-bin(rows[i].groups).count("1"),
+                                                            round(distance[i], 9),
+                                                            rows[i].objective))
+            for count in (1, 5, len(rows) + 3):
+                got = kb.nearest(target, count)
+                assert [r.id for r in got] == [rows[i].id for i in order[:count]]
+                want = rows[order[0]]
+                assert np.array_equal(got[0].h, want.h) and got[0].margins == want.margins

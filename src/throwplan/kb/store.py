@@ -256,22 +256,28 @@ class KnowledgeBase:
                                                         else "")
         rows = self._db.execute(query + " ORDER BY id",
                                 (ALL_GROUPS,) if complete_only else ()).fetchall()
-        return [StoredSolution(id=r[0], target_m=np.array(r[1:4]), h=np.array(json.loads(r[4])),
-                               status=r[5], groups=r[6], objective=r[7],
-                               margins=json.loads(r[8]), source=r[9], ik_candidate=r[10])
-                for r in rows]
+        return [_solution(r) for r in rows]
 
     def nearest(self, target_m, count: int = 5) -> list[StoredSolution]:
         """The stored rows for the targets nearest target_m: most complete first, then by
         distance, then by objective (the paper's "most complete solution is preferred")."""
-        rows = self.solutions()
-        if not rows:
+        # Rank on the key columns alone and read whole rows (their JSON) only for the
+        # winners: a warm-started plan pays a fraction of a millisecond, not one JSON
+        # decode per stored row.
+        keys = self._db.execute(
+            "SELECT id, target_x, target_y, target_z, groups, objective FROM solutions "
+            "ORDER BY id").fetchall()
+        if not keys:
             return []
         target = np.asarray(target_m, dtype=float)
-        distance = [float(np.linalg.norm(r.target_m - target)) for r in rows]
-        order = sorted(range(len(rows)), key=lambda i: (-bin(rows[i].groups).count("1"),
-                                                        round(distance[i], 9), rows[i].objective))
-        return [rows[i] for i in order[:count]]
+        distance = np.linalg.norm(np.array([k[1:4] for k in keys]) - target, axis=1)
+        order = sorted(range(len(keys)), key=lambda i: (-bin(keys[i][4]).count("1"),
+                                                        round(float(distance[i]), 9), keys[i][5]))
+        ids = [keys[i][0] for i in order[:count]]
+        rows = self._db.execute(f"SELECT {_COLUMNS} FROM solutions WHERE id IN "
+                                f"({', '.join('?' * len(ids))})", ids).fetchall()
+        by_id = {r[0]: _solution(r) for r in rows}
+        return [by_id[i] for i in ids]
 
     def add_tasks(self, targets: np.ndarray, seeds: list[int]) -> None:
         """Register build tasks (targets (N, 3) with their seeds); existing ones are kept."""
@@ -342,6 +348,13 @@ def describe(path: str | Path) -> dict[str, Any]:
         "build": json.loads(meta.get("build", "{}")),
         "problem": problem,
     }
+
+
+def _solution(r: tuple) -> StoredSolution:
+    """A row of ``_COLUMNS`` as a StoredSolution."""
+    return StoredSolution(id=r[0], target_m=np.array(r[1:4]), h=np.array(json.loads(r[4])),
+                          status=r[5], groups=r[6], objective=r[7], margins=json.loads(r[8]),
+                          source=r[9], ik_candidate=r[10])
 
 
 def _plain(value: Any) -> Any:
