@@ -26,9 +26,9 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    certifies it (status "optimal", a KKT point) or leaves it "feasible".
 
 The method is SLSQP's. ``bench/bench_planner.py --compare-solvers`` runs the local stage
-from the same starts on twenty targets: the compiled SQP, SciPy's SLSQP and trust-constr
-all end feasible, at median objectives 25.50, 26.38 and 25.46, in a median 1.5, 6.7 and
-262 ms (40, 188 and 1101 us per iteration; trust-constr needs eight times the
+from the same starts on twenty targets: the compiled SQP ends feasible on 20, SciPy's SLSQP
+on 17 and trust-constr on 20, at median objectives 25.50, 25.21 and 25.56, in a median 0.8,
+6.1 and 311 ms (21, 165 and 1064 us per iteration; trust-constr needs eight times the
 evaluations).
 """
 

@@ -28,13 +28,13 @@ velocity and acceleration limits, the only ones whose feasibility the currents c
 ``current_check="quick"`` is asked for.
 
 All of it runs in one compiled call per batch (``_kernel.run_kernel``), whose inner loops
-work on lane blocks (:mod:`throwplan._lanes`): about 1 us per candidate with the quick
-check, 3.5-4.5 us with the whole-motion one, and an optimiser's step of nine candidates
-about 30 us from Python (bench/bench_throw_model.py). Failed evaluations never return NaN or inf: an
-unreachable release pose gets the continuous reach margin (negative), -1 ("not evaluated")
-for every other margin and an objective raised by ``failure_penalty``; a pose reachable
-only outside the joint limits is evaluated on its least-violating branch, so its margins
-keep pointing back.
+work on lane blocks (:mod:`throwplan._lanes`): about 0.8 us per candidate with the quick
+check, 3.2-3.4 us with the whole-motion one, and an optimiser's step of nine candidates
+about 20 us from Python (bench/bench_throw_model.py). Failed evaluations never return NaN
+or inf: an unreachable release pose gets the continuous reach margin (negative), -1 ("not
+evaluated") for every other margin and an objective raised by ``failure_penalty``; a pose
+reachable only outside the joint limits is evaluated on its least-violating branch, so its
+margins keep pointing back.
 """
 
 from __future__ import annotations
