@@ -6,9 +6,10 @@ on the unit-scaled release vector x (h = lower + x * scale) and one pinned IK ca
 slot. It is the method of SLSQP (Kraft 1988), Han-Powell SQP: each iteration solves a QP
 on a damped-BFGS model of the Lagrangian's Hessian (:mod:`throwplan.plan.qp`) for the
 step, and an Armijo backtracking search on the l1 merit function J + sum mu_i max(0, -c_i)
-with Powell's penalty update takes it (its tenth trial when none passes, as SLSQP does). When the linearised constraints are inconsistent
-(an iterate outside the reachable set, say) the QP is solved in elastic mode, every
-constraint relaxed by one slack t >= 0 at a price rho t + t^2 / 2.
+with Powell's penalty update takes it (its tenth trial when none passes, as SLSQP does).
+When the linearised constraints are inconsistent (an iterate outside the reachable set,
+say) the QP is solved in elastic mode, every constraint relaxed by one slack t >= 0 at a
+price rho t + t^2 / 2.
 
 Gradients are forward differences (backward on the upper face of the box, and the other
 way where a step crosses the edge of the reachable set), as in the SciPy path of
@@ -19,8 +20,9 @@ Why not SciPy's SLSQP: with the model compiled, SciPy's Python wrapper and our c
 were most of an iteration; here the whole run is one compiled call, and an iteration costs
 its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 21 against 165 us
 per iteration, same starts). The run allocates its scratch once (:func:`_sqp_workspace`)
-and iterates without Numba's runtime (:mod:`throwplan._jit`), as the model's kernel does. The planner still runs SciPy's SLSQP from where this one
-stops without converging, and ``tests/plan/test_sqp.py`` holds its optima against SciPy's.
+and iterates without Numba's runtime (:mod:`throwplan._jit`), as the model's kernel does.
+The planner still runs SciPy's SLSQP from where this one stops without converging, and
+``tests/plan/test_sqp.py`` holds its optima against SciPy's.
 """
 
 from __future__ import annotations
@@ -68,8 +70,11 @@ class SqpResult:
 
 
 @nb.njit(cache=True)
-def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
-    """J (k,) into f and U - required (k, G) into c at the first k unit-box points.
+def _values(points, lower, scale, required, inputs, pinned, out, f, c):
+    """J (k,) into f and U - required (k, G) into c at the k unit-box points (k, 8).
+
+    Callers pass a slice of their points (not a count), so that Numba compiles this once
+    rather than once per literal count.
 
     ``out`` is an (8, 8) buffer for h, ``ThrowProblem.kernel_workspace(8)`` and
     ``ThrowProblem.kernel_outputs(8)``.
@@ -77,14 +82,15 @@ def _values(points, k, lower, scale, required, inputs, pinned, out, f, c):
     (centre, target, gravity, ik_args, kernel_args, weights, penalty) = inputs
     (h, workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick,
      peak, peak_supply, objective, objective_terms) = out
+    k = points.shape[0]
     for i in range(k):
         for j in range(8):
             h[i, j] = lower[j] + min(1.0, max(0.0, points[i, j])) * scale[j]
     zero = _kernel.run_kernel_in(
         h[:k], centre, target, gravity, pinned[:k], ik_args, kernel_args,
-        weights, penalty, workspace, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k], chosen[:k],
-        q_r[:k], qd_r[:k], kappa[:k], margins[:k], quick[:k], peak[:k], peak_supply[:k],
-        objective[:k], objective_terms[:k])
+        weights, penalty, workspace, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k],
+        chosen[:k], q_r[:k], qd_r[:k], kappa[:k], margins[:k], quick[:k], peak[:k],
+        peak_supply[:k], objective[:k], objective_terms[:k])
     for i in range(k):
         f[i] = objective[i]
         for g in range(required.shape[0]):
@@ -103,7 +109,7 @@ def _derivatives(x, f0, c0, fd_step, reach_column, required, lower, scale, input
         for k in range(8):
             points[j, k] = x[k]
         points[j, j] += step[j]
-    if _values(points, 8, lower, scale, required, inputs, pinned, out, f, c):
+    if _values(points, lower, scale, required, inputs, pinned, out, f, c):
         return -1
     count = 8
     # A step across the edge of the reachable set lands on the "not evaluated" values, a
@@ -118,7 +124,7 @@ def _derivatives(x, f0, c0, fd_step, reach_column, required, lower, scale, input
                 points[flipped, j] += step[j]
                 flipped += 1
         if flipped:
-            if _values(points, flipped, lower, scale, required, inputs, pinned, out, f_flip,
+            if _values(points[:flipped], lower, scale, required, inputs, pinned, out, f_flip,
                        c_flip):
                 return -1
             count += flipped
@@ -199,7 +205,7 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     for j in range(n):
         x[j] = min(1.0, max(0.0, x0[j]))
         points[0, j] = x[j]
-    if _values(points, 1, lower, scale, required, inputs, pinned, out, f_buf, c_buf):
+    if _values(points[:1], lower, scale, required, inputs, pinned, out, f_buf, c_buf):
         return SQP_ZERO_RELEASE_VELOCITY, 0, 1
     f = f_buf[0]
     copy_into(c_buf[0], c)
@@ -296,7 +302,7 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
             for j in range(n):
                 x_trial[j] = min(1.0, max(0.0, x[j] + alpha * d[j]))
                 points[0, j] = x_trial[j]
-            if _values(points, 1, lower, scale, required, inputs, pinned, out, f_buf, c_buf):
+            if _values(points[:1], lower, scale, required, inputs, pinned, out, f_buf, c_buf):
                 return SQP_ZERO_RELEASE_VELOCITY, iteration, evaluations + 1
             evaluations += 1
             f_trial = f_buf[0]
