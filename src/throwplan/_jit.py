@@ -4,8 +4,10 @@ The evaluation kernels take dozens of arrays (the model's constants, a workspace
 outputs). Numba counts a reference to every array argument on entry and releases it on
 exit; its pruning pass removes such pairs only in small functions, so in the kernels they
 stay: about 230 atomic increments and as many decrements per call, a third of the time of
-the optimiser's one-candidate evaluations (counted with a debugger breakpoint on
-``NRT_incref``, and sampled). The kernels allocate nothing (their scratch comes in a
+the optimiser's one-candidate evaluations. (Counted with ``gdb -batch -ex 'break
+NRT_incref' -ex 'ignore 1 100000000' -ex run -ex 'info breakpoints' --args python ...``
+over a script that calls ``run_kernel_in`` on one candidate 1 and 101 times: the
+difference over 100; the share by sampling stacks with gdb while such a loop runs.) The kernels allocate nothing (their scratch comes in a
 workspace), so they can run without Numba's runtime (``_nrt=False``), which has no
 reference counts to keep: ``NO_RUNTIME``. A callee that does not set the option inherits
 it, so everything such a kernel calls must be allocation-free too; Numba refuses to

@@ -13,7 +13,7 @@ import numpy as np
 from throwplan._arrays import as_batch
 from throwplan._lanes import LANES
 from throwplan.errors import InputError
-from throwplan.kinematics._vecmath import sincos_lanes
+from throwplan.kinematics._vecmath import joint_trig_lanes
 from throwplan.kinematics.mdh import mdh_arrays
 from throwplan.robot import Robot
 
@@ -161,10 +161,9 @@ def _rnea_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, iner
         used = min(LANES, q.shape[0] - first)
         for lane in range(used):
             for j in range(6):
-                block[(_THETA + j) * LANES + lane] = q[first + lane, j] + offset[j]
                 block[(_QD + j) * LANES + lane] = qd[first + lane, j]
                 block[(_QDD + j) * LANES + lane] = qdd[first + lane, j]
-        sincos_lanes(block, _THETA, _SIN, _COS, 6)
+        joint_trig_lanes(block, q, first, used, offset, _THETA, _SIN, _COS)
         rnea_lanes(block, _SIN, _COS, _QD, _QDD, _TAU, _WORK, cos_alpha, sin_alpha, a, d, mass,
                    com, inertia, gravity)
         for lane in range(used):

@@ -1,5 +1,6 @@
 """Branch-free math that the compiler can vectorise, for the batched kernels: atan2 and
-sincos (with their passes over lane-block rows, :mod:`throwplan._lanes`) and 3x3 matrix
+sincos (with their passes over lane-block rows, :mod:`throwplan._lanes`, among them the
+joint angles' trigonometry that the Jacobian and RNEA lanes start from) and 3x3 matrix
 algebra on tuples, which a lane loop keeps in registers.
 
 libm's atan2, sin and cos are calls LLVM cannot vectorise (numba's llvmlite has no SVML),
@@ -120,6 +121,17 @@ def sincos_lanes(block, angle_row, sin_row, cos_row, n_rows):
         src, dst_s, dst_c = (angle_row + r) * LANES, (sin_row + r) * LANES, (cos_row + r) * LANES
         for lane in range(LANES):
             block[dst_s + lane], block[dst_c + lane] = sincos_select(block[src + lane])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def joint_trig_lanes(block, q, first, used, offset, angle_row, sin_row, cos_row):
+    """theta_j = q_j + offset_j of configurations q[first:first + used] (N, 6), one per lane,
+    into the 6 rows from ``angle_row`` of a lane block, and their sines and cosines
+    (:func:`sincos_lanes`)."""
+    for lane in range(used):
+        for j in range(6):
+            block[(angle_row + j) * LANES + lane] = q[first + lane, j] + offset[j]
+    sincos_lanes(block, angle_row, sin_row, cos_row, 6)
 
 
 @nb.njit(cache=True, inline="always")

@@ -11,7 +11,7 @@ import numpy as np
 
 from throwplan._arrays import as_batch
 from throwplan._lanes import LANES
-from throwplan.kinematics._vecmath import sincos_lanes
+from throwplan.kinematics._vecmath import joint_trig_lanes
 from throwplan.kinematics.mdh import ball_pose, mdh_arrays
 from throwplan.robot import Robot
 
@@ -118,10 +118,7 @@ def _jacobian_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
     block = np.zeros((_WORK + JACOBIAN_LANE_WORK_ROWS) * LANES)
     for first in range(0, q.shape[0], LANES):
         used = min(LANES, q.shape[0] - first)
-        for lane in range(used):
-            for j in range(6):
-                block[(_THETA + j) * LANES + lane] = q[first + lane, j] + offset[j]
-        sincos_lanes(block, _THETA, _SIN, _COS, 6)
+        joint_trig_lanes(block, q, first, used, offset, _THETA, _SIN, _COS)
         jacobian_lanes(block, _SIN, _COS, _JAC, _WORK, cos_alpha, sin_alpha, a, d, t_ball)
         for lane in range(used):
             for r in range(6):

@@ -186,13 +186,13 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
                 inputs, branch, out, x_out):
     """:func:`_sqp_run` in a workspace of its own."""
     return _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-                    inputs, branch, out, x_out, _sqp_workspace(required.shape[0]),
+                    inputs, out, x_out, _sqp_workspace(required.shape[0]),
                     np.full(8, branch, dtype=np.int64))
 
 
 @nb.njit(cache=True, **NO_RUNTIME)
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-             inputs, branch, out, x_out, workspace, pinned):
+             inputs, out, x_out, workspace, pinned):
     n, n_g = 8, required.shape[0]
     (points, f_buf, c_buf, f_flip, c_flip, c, c_trial, mu, ones, jac, jac_new, hessian,
      chol, qp_c, qp_b, lam, active, el_g, el_a, el_c, el_b, el_x, el_lam, vectors,

@@ -561,13 +561,10 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
         copy_into(q_cand[n, s], q_r_out[n])
         _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
                            h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
-        for g in range(30):
-            margins[n, g] = kin[g]
+        copy_into(kin, margins[n, 0:30])
         if not exact:
-            for j in range(6):
-                peak_current[n, j] = quick_current[n, j]
-            for k in range(n_sup):
-                peak_supply[n, k] = quick_current[n, 6 + k]
+            copy_into(quick_current[n, 0:6], peak_current[n])
+            copy_into(quick_current[n, 6:], peak_supply[n])
             continue
         # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
         # with the next n_samples: a stream of sample lanes, block by block.
