@@ -18,7 +18,10 @@ though not a documented one: where a Numba version lacks it, ``NO_RUNTIME`` is e
 the kernels run with the runtime, as before.
 """
 
+import time
+
 import numba as nb
+from numba.core import event
 from numba.core.options import DefaultOptions
 
 NO_RUNTIME = {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
@@ -31,3 +34,66 @@ def copy_into(source, target):
     Numba has no array-to-array slice assignment (it may need a temporary)."""
     for i in range(source.shape[0]):
         target[i] = source[i]
+
+
+KERNEL_NAMES = {
+    "run_kernel": "throw model",
+    "run_kernel_in": "throw model (batched core)",
+    "_sqp_kernel": "SQP optimiser",
+    "_sweep_kernel": "collision sweep",
+    "_grid_min_separation": "collision pair proofs",
+    "_rnea_kernel": "inverse dynamics",
+    "_sample_kernel": "spline sampling",
+    "_ik_kernel": "inverse kinematics",
+    "solve_qp_in": "QP solver",
+}
+"""The compiled entry points a user waits for on a first run, by what they compute."""
+
+
+class CompileReporter(event.Listener):
+    """Says on a stream when a kernel is compiled rather than loaded from Numba's cache.
+
+    Numba's ``numba:compile`` event fires only on a real compilation (a cache miss), so
+    nothing is printed on later runs. The first line says that this happens once; each
+    entry point of ``KERNEL_NAMES`` then gets a line with its time.
+    """
+
+    def __init__(self, stream):
+        self.stream = stream
+        self.started = None
+        self._open: list[tuple[str, float]] = []
+
+    def _name(self, ev) -> str | None:
+        dispatcher = ev.data["dispatcher"]
+        function = getattr(dispatcher, "py_func", None)
+        if function is None or not function.__module__.startswith("throwplan."):
+            return None
+        return KERNEL_NAMES.get(function.__name__)
+
+    def on_start(self, ev) -> None:
+        if self.started is None:
+            self.started = time.perf_counter()
+            self._write("throwplan: compiling the throw kernels (first run only; cached "
+                        "afterwards)...")
+        name = self._name(ev)
+        if name is not None:
+            self._open.append((name, time.perf_counter()))
+            self._write(f"throwplan:   compiling {name}...")
+
+    def on_end(self, ev) -> None:
+        name = self._name(ev)
+        if name is not None and self._open:
+            name, start = self._open.pop()
+            self._write(f"throwplan:   {name} compiled in {time.perf_counter() - start:.0f} s "
+                        f"({time.perf_counter() - self.started:.0f} s so far)")
+
+    def _write(self, text: str) -> None:
+        try:
+            print(text, file=self.stream, flush=True)
+        except (OSError, ValueError):  # a closed or broken stderr must not stop the plan
+            pass
+
+
+def report_compilation(stream):
+    """Context manager that installs a :class:`CompileReporter` on ``stream``."""
+    return event.install_listener("numba:compile", CompileReporter(stream))

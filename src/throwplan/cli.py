@@ -9,10 +9,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 import numpy as np
 
+from throwplan._jit import report_compilation
 from throwplan.collision import DEFAULT_SCENE, collision_model, load_scene
 from throwplan.collision.scene import scene_from_mapping
 from throwplan.errors import ThrowplanError
@@ -33,6 +35,8 @@ from throwplan.throw import H_NAMES, ObjectiveWeights, ThrowProblem
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
+EXIT_BROKEN_PIPE = 141
+"""What a shell reports for a process ended by SIGPIPE: the reader stopped reading."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -453,10 +457,19 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
-        return args.run(args)
+        with report_compilation(sys.stderr):
+            return args.run(args)
     except ThrowplanError as error:
         print(f"throwplan: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        # The reader closed the pipe (``throwplan info | head``): stop quietly, as Unix
+        # tools do, and keep Python from complaining again when it flushes at exit.
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

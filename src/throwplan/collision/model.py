@@ -41,6 +41,7 @@ from functools import lru_cache
 import numba as nb
 import numpy as np
 
+from throwplan import _cache
 from throwplan.collision.sat import obb_separation, obb_separation_below, sphere_obb_separation
 from throwplan.collision.scene import Scene, load_scene
 from throwplan.errors import InputError
@@ -52,6 +53,11 @@ DEFAULT_PAD_M = 0.005
 PROOF_STEP_RAD = {1: math.radians(1.0), 2: math.radians(2.0), 3: math.radians(5.0)}
 """Grid spacing of the pair proofs by the number of joints between the two links."""
 PROOF_MAX_SPAN = 3
+PROOF_VERSION = 1
+"""Changes whenever the proof's method changes, so that cached proofs of the old one are
+not read."""
+_PROOFS: dict[str, dict[str, str]] = {}
+"""Pair proofs of this process by robot fingerprint (see ``CollisionModel._pair_proofs``)."""
 
 ROBOT_ROBOT, ROBOT_OBSTACLE, BALL_ROBOT, BALL_OBSTACLE = range(4)
 CATEGORY_NAMES = ("robot-robot", "robot-obstacle", "ball-robot", "ball-obstacle")
@@ -110,7 +116,7 @@ def _box_world(frames, link, local, out_c, out_r):
                 out_r[b, i, j] = acc
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _pair_separation(ci, ri, hi, radius_i, cj, rj, hj, radius_j, best):
     """max(SAT separation, bounding-sphere gap) of two boxes where it is below ``best``;
     otherwise a value >= best (+inf when the sphere gap alone shows it).
@@ -259,6 +265,7 @@ class CollisionModel:
         self.ball_radius_m = robot.description.ball_radius_m
         self.axis_distance_bound = self._axis_distance_bounds()
         self.pair_notes: dict[tuple[str, str], str] = {}
+        proofs = self._pair_proofs()
         pairs_rr = []
         for i in range(len(boxes)):
             for j in range(i + 1, len(boxes)):
@@ -267,7 +274,7 @@ class CollisionModel:
                 if lj - li <= 1:
                     self.pair_notes[key] = "adjacent or same link: not checked"
                     continue
-                proof = self._prove_apart(i, j) if lj - li <= PROOF_MAX_SPAN else None
+                proof = proofs.get(f"{i},{j}")
                 if proof is not None:
                     self.pair_notes[key] = proof
                     continue
@@ -290,6 +297,31 @@ class CollisionModel:
                 # From frame k's origin (on axis k) out along the chain to frame `link`.
                 bounds[b, k - 1] = step[k:link].sum() + radius
         return bounds
+
+    def _pair_proofs(self) -> dict[str, str]:
+        """The proofs of the box pairs (i, j) that never meet, keyed "i,j": they depend on
+        the robot alone (not on the scene or the pad), cost about a second, and so are
+        computed once per robot description and kept in the user cache
+        (:mod:`throwplan._cache`)."""
+        key = _cache.fingerprint({"description": self.robot.description.model_dump(mode="json"),
+                                  "steps": sorted(PROOF_STEP_RAD.items()),
+                                  "span": PROOF_MAX_SPAN, "version": PROOF_VERSION})
+        proofs = _PROOFS.get(key)
+        if proofs is None:
+            proofs = _cache.load("pair_proofs", key)
+        if not (isinstance(proofs, dict)
+                and all(isinstance(v, str) for v in proofs.values())):
+            proofs = {}
+            for i in range(len(self.link)):
+                for j in range(i + 1, len(self.link)):
+                    span = abs(int(self.link[i]) - int(self.link[j]))
+                    if 1 < span <= PROOF_MAX_SPAN:
+                        proof = self._prove_apart(i, j)
+                        if proof is not None:
+                            proofs[f"{i},{j}"] = proof
+            _cache.store("pair_proofs", key, proofs)
+        _PROOFS[key] = proofs
+        return proofs
 
     def _prove_apart(self, i: int, j: int) -> str | None:
         if self.link[i] > self.link[j]:

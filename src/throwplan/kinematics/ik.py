@@ -158,7 +158,7 @@ def _elbow_argument(ax, ay, az, px, py, pz, a0, d1, d2, d6, ca0, sa0, ca1, case,
     return x, y, z, (rr - coef_c) / rho if case == 0 else (ca1 * z - d2 - coef_c) / rho
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip_twin):
     """Every lane's elbow/shoulder branch (lane % 4 = 2 i3 + i2) and both of its wrist
     branches, as (sine, cosine) pairs per joint, with flags and reach margins (the
@@ -278,7 +278,7 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
         block[sin_at + 8 * LANES], block[cos_at + 8 * LANES] = s6b, c6b
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _place_lanes(block, offset, lower, upper):
     """Each angle row minus its joint offset, into [lower, lower + 2 pi) (in place), and
     per wrist branch whether a joint of this shift is above its upper limit (_L_OUT)."""
@@ -311,6 +311,12 @@ def _place_lanes(block, offset, lower, upper):
 def _angle_row(joint, wrist):
     """The angle row of a joint on a wrist branch (rows 0-2 are shared)."""
     return _L_ANGLE + (joint if joint < 3 else joint + 3 * wrist)
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _angles_stage(block):
+    """Every branch's nine angles from their (sine, cosine) rows, one vectorised pass."""
+    atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 9)
 
 
 @nb.njit(cache=True)
@@ -405,7 +411,7 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
                         block[(_L_COS + k + 1) * LANES + lane], ca[4], sa[4], ca[5], sa[5])
                 block[(_L_COS + 5 + 3 * wrist) * LANES + lane] = c6
                 block[(_L_SIN + 5 + 3 * wrist) * LANES + lane] = s6
-        atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 9)
+        _angles_stage(block)
         _place_lanes(block, offset, lower, upper)
         for i in range(used):
             n = block_poses[i]

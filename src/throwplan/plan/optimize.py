@@ -39,7 +39,6 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import minimize
 
 from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model
@@ -254,6 +253,10 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
             return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
                                 compiled.evaluations, branch)
         x0, iterations, evaluations = compiled.x, compiled.iterations, compiled.evaluations
+    # Imported here: SciPy's optimisers cost a quarter of a second to import, and most
+    # plans never get here.
+    from scipy.optimize import minimize
+
     with single_threaded_blas():
         result = minimize(
             scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,

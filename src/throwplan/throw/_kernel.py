@@ -38,7 +38,7 @@ NOT_EVALUATED = -1.0
 _PIVOT_TOL = 1e-13
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, **NO_RUNTIME)
 def _lu_solve_with_condition(jac, rhs, x, lu, perm, y):
     """Solve jac x = rhs (6x6) by LU with partial pivoting; return the Frobenius-norm
     condition number ||J||_F ||J^-1||_F.
@@ -248,7 +248,7 @@ CHUNK = 64
 """Poses solved and evaluated together, at most (bounds the scratch)."""
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _violation_lanes(block, lower, upper, vel, acc, jerk):
     """The summed violation of (2)-(6) of every lane of a branch block, the sum of the
     negative margins :func:`_kinematic_margins` gives."""
@@ -297,6 +297,24 @@ def _currents_lanes(block, k_b, k_m, feeds):
             if feeds[k, j]:
                 for lane in range(LANES):
                     block[out + lane] += block[current + j * LANES + lane]
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _release_rates_stage(block, ca, sa, a, d, t_ball):
+    """Step 3 on a branch block: the ball Jacobian J(q_r) of every lane and
+    qd_r = J^-1 [v0; omega z_RF] with its condition number (lanes flagged in _B_LU need
+    the pivoting solve)."""
+    sincos_lanes(block, _B_THETA, _B_SIN, _B_COS, 6)
+    jacobian_lanes(block, _B_SIN, _B_COS, _B_JAC, _B_WORK, ca, sa, a, d, t_ball)
+    _solve_lanes(block, _B_JAC, _B_RHS, _B_QD, _B_KAPPA, _B_LU)
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _release_torques_stage(block, ca, sa, a, d, mass, com, inertia, gravity):
+    """The paper's quick current check on a branch block: the joint torques at h_a, where
+    qdd = 0 exactly (_B_QDD stays zero)."""
+    rnea_lanes(block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca, sa, a, d, mass, com,
+               inertia, gravity)
 
 
 @nb.njit(cache=True, inline="always")
@@ -425,10 +443,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 for i in range(3):
                     branch_block[(_B_RHS + i) * LANES + lane] = v0[n, i]
                     branch_block[(_B_RHS + 3 + i) * LANES + lane] = h[n, 4] * z_rf[n, i]
-            sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
-            jacobian_lanes(branch_block, _B_SIN, _B_COS, _B_JAC, _B_WORK, ca, sa, a, d,
-                           t_ball)
-            _solve_lanes(branch_block, _B_JAC, _B_RHS, _B_QD, _B_KAPPA, _B_LU)
+            _release_rates_stage(branch_block, ca, sa, a, d, t_ball)
             for lane in range(used):
                 if branch_block[_B_LU * LANES + lane] == 0.0:
                     continue
@@ -488,8 +503,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 if compares:
                     # The paper's quick check: the state at h_a, where qdd = 0 exactly
                     # (_B_QDD stays zero).
-                    rnea_lanes(block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca, sa,
-                               a, d, mass, com, inertia, gravity)
+                    _release_torques_stage(block, ca, sa, a, d, mass, com, inertia, gravity)
                 for lane in range(block_used):
                     n, s = poses[lane], slots[lane]
                     kappa = block[_B_KAPPA * LANES + lane]
@@ -538,8 +552,7 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, chosen[n], j] + offset[j]
                 branch_block[(_B_QD + j) * LANES + lane] = qd_r_out[n, j]
         sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
-        rnea_lanes(branch_block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca, sa, a, d,
-                   mass, com, inertia, gravity)
+        _release_torques_stage(branch_block, ca, sa, a, d, mass, com, inertia, gravity)
         for lane in range(used):
             n = lane_pose[block_first + lane]
             for j in range(6):
