@@ -112,7 +112,7 @@ def main() -> None:
                 evaluations, times, objectives = runs[name]
                 evaluations.append(plan.solver.evaluations)
                 times.append(elapsed)
-                objectives.append(plan.objective["total"] if plan.found else np.nan)
+                objectives.append(plan.objective.total if plan.found else np.nan)
     (we, wt, wo), (ce, ct, co) = runs["warm"], runs["cold"]
     print(f"warm start vs cold on {args.warm} targets: evaluations median {np.median(we):.0f} "
           f"vs {np.median(ce):.0f} ({np.median(ce) / np.median(we):.1f}x fewer), wall time "

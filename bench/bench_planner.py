@@ -130,7 +130,7 @@ def main() -> None:
         plan = plan_throw(robot, target, options=PlannerOptions(seed=i))
         times.append(time.perf_counter() - start)
         found.append(plan.found)
-        objectives.append(plan.objective["total"] if plan.found else np.nan)
+        objectives.append(plan.objective.total if plan.found else np.nan)
         if i < nb:
             # Right after ours on the same target, so that both see the same machine (its
             # speed drifts by tens of percent over a run).

@@ -141,7 +141,7 @@ def test_kb_commands(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "repaired from the stored solution" in out or "as warm starts" in out
     assert main(["plan", "--kb", str(kb), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
-    assert "built for another robot" in capsys.readouterr().err
+    assert "built for another weights" in capsys.readouterr().err
     assert main(["kb", "info", str(tmp_path / "none.sqlite")]) == EXIT_BAD_INPUT
     assert main(["kb", "build", str(tmp_path / "far.sqlite"), "--region", "20", "0", "0", "21",
                  "1", "0", "--spacing", "0.5"]) == EXIT_BAD_INPUT

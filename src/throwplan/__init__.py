@@ -1,27 +1,148 @@
-"""throwplan: optimal, verified throwing motions for 6-DOF robot arms.
+"""throwplan: optimal, verified throwing motions for robot arms.
 
 The method follows Lombai & Szederkenyi, "Throwing motion generation using nonlinear
-optimization on a 6-degree-of-freedom robot manipulator". The package tree is a map of
-the method: ``robot`` (descriptions), ``kinematics`` (forward, Jacobian, inverse),
-``dynamics`` (inverse dynamics), ``throw`` (release state, splines, constraints and
-objective), and the ``cli``.
+optimization on a 6-degree-of-freedom robot manipulator". Everything a user needs is
+here, at the top level::
+
+    import throwplan as tp
+
+    robot = tp.load_robot("powercube6")
+    plan = tp.plan_throw(robot, [1.0, 1.0, -1.0])
+    tp.write_plan(plan, "plan.json")
+    print(tp.check_plan(tp.read_plan_json("plan.json")).passed)
+
+The package tree is a map of the method:
+
+* ``robot``: the description schema (YAML), the compiled ``Robot``, built-in arms, the
+  Pinocchio twin used as test oracle;
+* ``kinematics``: forward kinematics, the ball Jacobian, analytic inverse kinematics;
+* ``dynamics``: recursive Newton-Euler inverse dynamics;
+* ``throw``: the release vector h, the release state, the two-segment spline, J(h) and
+  U(h) (``ThrowProblem``), the reach proof;
+* ``collision``: oriented boxes, the separating-axis test, scenes, whole-throw checks;
+* ``plan``: ``plan_throw`` (global stage and compiled SQP), the ``ThrowPlan`` result,
+  plan files, dense verification;
+* ``kb``: the knowledge base of solved throws (SQLite), its parallel build and queries;
+* ``control``: the LMI design of the tracking feedback and the joint simulation;
+* ``viz``: plots of plans, tracking errors and knowledge bases;
+* ``cli``: the ``throwplan`` command, which uses only what is exported here.
+
+``kb``, ``control`` and ``viz`` load on first use (``tp.KnowledgeBase`` imports them), so
+that ``import throwplan`` stays cheap.
 """
 
+from importlib import import_module
+
+from throwplan.collision import DEFAULT_SCENE, CollisionReport, Scene, load_scene
 from throwplan.errors import (
     InputError,
+    KnowledgeBaseError,
+    MissingDependencyError,
     RobotDescriptionError,
     ThrowplanError,
     UnsupportedKinematicsError,
+    UntrackablePlanError,
 )
-from throwplan.robot import Robot, load_robot
+from throwplan.kinematics import AnalyticIK, ball_pose
+from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
+from throwplan.plan.io import (
+    collision_to_dict,
+    plan_to_dict,
+    read_plan,
+    read_plan_json,
+    write_joint_trajectory,
+    write_plan_json,
+    write_trajectory_csv,
+)
+from throwplan.plan.result import RATE_HZ_MAX, RATE_HZ_MIN, ObjectiveTerms, PlanStatus
+from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, PlanCheck, check_plan
+from throwplan.robot import DEFAULT_ROBOT, Robot, builtin_robot_names, load_robot
+from throwplan.throw import (
+    H_NAMES,
+    ObjectiveWeights,
+    ReleaseBounds,
+    ReleaseVector,
+    ThrowEvaluation,
+    ThrowModelOptions,
+    ThrowProblem,
+)
+
+write_plan = write_plan_json
+"""Write a plan file (schema ``throwplan.plan/1``) atomically."""
+
+_LAZY = {
+    "KnowledgeBase": "throwplan.kb",
+    "KnowledgePlanner": "throwplan.kb",
+    "build_knowledge_base": ("throwplan.kb", "build"),
+    "grid_targets": "throwplan.kb",
+    "MAX_GRID_TARGETS": ("throwplan.kb.build", "MAX_GRID_TARGETS"),
+    "design_tracking": "throwplan.control",
+    "DEFAULT_TRACKING_DESIGN": ("throwplan.control.design", "DEFAULT_TRACKING_DESIGN"),
+    "simulate_tracking": "throwplan.control",
+    "SimulationOptions": "throwplan.control",
+    "TrackingDesign": "throwplan.control",
+    "TrackingResult": "throwplan.control",
+    "plot_plan": "throwplan.viz",
+    "plot_tracking": "throwplan.viz",
+    "plot_knowledge_base": "throwplan.viz",
+}
+
+
+def __getattr__(name: str):
+    target = _LAZY.get(name)
+    if target is None:
+        raise AttributeError(f"module 'throwplan' has no attribute {name!r}")
+    module, attribute = target if isinstance(target, tuple) else (target, name)
+    value = getattr(import_module(module), attribute)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
+    "DEFAULT_CHECK_RATE_HZ",
+    "DEFAULT_ROBOT",
+    "DEFAULT_SCENE",
+    "RATE_HZ_MAX",
+    "RATE_HZ_MIN",
+    "H_NAMES",
+    "PAPER_TARGET_M",
+    "AnalyticIK",
+    "CollisionReport",
     "InputError",
+    "KnowledgeBaseError",
+    "MissingDependencyError",
+    "ObjectiveTerms",
+    "ObjectiveWeights",
+    "PlanCheck",
+    "PlanStatus",
+    "PlannerOptions",
+    "ReleaseBounds",
+    "ReleaseVector",
     "Robot",
     "RobotDescriptionError",
+    "Scene",
+    "ThrowEvaluation",
+    "ThrowModelOptions",
+    "ThrowPlan",
+    "ThrowProblem",
     "ThrowplanError",
     "UnsupportedKinematicsError",
+    "UntrackablePlanError",
+    "ball_pose",
+    "builtin_robot_names",
+    "collision_to_dict",
+    "check_plan",
     "load_robot",
+    "load_scene",
+    "plan_throw",
+    "plan_to_dict",
+    "read_plan",
+    "read_plan_json",
+    "write_joint_trajectory",
+    "write_plan",
+    "write_plan_json",
+    "write_trajectory_csv",
+    *_LAZY,
 ]
 
 __version__ = "0.1.0"

@@ -29,3 +29,24 @@ def as_batch(values: object, item_shape: tuple[int, ...], name: str) -> tuple[np
         bad = np.argwhere(~np.isfinite(array))[0]
         raise InputError(f"{name} must be finite, got {array[tuple(bad)]} at index {tuple(bad.tolist())}")
     return np.ascontiguousarray(array), single
+
+
+def as_point(values: object, name: str, size: int = 3) -> np.ndarray:
+    """Return one finite float64 vector of ``size`` components.
+
+    Raises:
+        InputError: naming ``name`` when it is not numeric, not of shape (size,), or not
+            finite.
+    """
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be {size} numbers, got {values!r}", field=name,
+                         value=values) from None
+    if array.shape != (size,):
+        raise InputError(f"{name} must be one point of shape ({size},), got shape "
+                         f"{array.shape}", field=name, value=values, allowed=f"shape ({size},)")
+    if not np.all(np.isfinite(array)):
+        raise InputError(f"{name} must be finite, got {array.tolist()}", field=name,
+                         value=values)
+    return array

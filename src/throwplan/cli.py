@@ -12,25 +12,13 @@ import math
 import os
 import sys
 
+import time
+from dataclasses import replace
+
 import numpy as np
 
+import throwplan as tp
 from throwplan._jit import report_compilation
-from throwplan.collision import DEFAULT_SCENE, collision_model, load_scene
-from throwplan.collision.scene import scene_from_mapping
-from throwplan.errors import ThrowplanError
-from throwplan.kinematics import AnalyticIK, ball_pose
-from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, build_plan, plan_throw
-from throwplan.plan.io import (
-    collision_to_dict,
-    read_plan_json,
-    write_joint_trajectory,
-    write_plan_json,
-    write_trajectory_csv,
-)
-from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, check_plan
-from throwplan.plan.result import SolverStats
-from throwplan.robot import DEFAULT_ROBOT, load_robot, robot_from_mapping
-from throwplan.throw import H_NAMES, ObjectiveWeights, ThrowProblem
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -40,6 +28,10 @@ EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> None:  # argparse's own errors use our exit status
         self.print_usage(sys.stderr)
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
@@ -62,6 +54,27 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _ranged(kind, low, high, unit=""):
+    """An argparse type accepting numbers of ``kind`` in [low, high] (the ranges each
+    option documents in its help, checked before any work starts)."""
+
+    def parse(text: str):
+        value = _finite_float(text) if kind is float else _integer(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"'{text}' is outside [{low:g}, {high:g}]{unit}")
+        return value
+
+    parse.__name__ = f"number in [{low:g}, {high:g}]"
+    return parse
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+
+
 def _seed(text: str) -> int:
     try:
         value = int(text)
@@ -73,11 +86,11 @@ def _seed(text: str) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    robot = load_robot(args.robot)
+    robot = tp.load_robot(args.robot)
     print(robot.summary())
     q_sample = np.radians(args.q_deg)
-    pose = ball_pose(robot, q_sample)
-    solutions = AnalyticIK(robot).solve(pose)
+    pose = tp.ball_pose(robot, q_sample)
+    solutions = tp.AnalyticIK(robot).solve(pose)
     print(f"\nsample ball pose from q = {np.round(args.q_deg, 3).tolist()} deg:")
     print(f" position [m]: {np.round(pose[:3, 3], 4).tolist()}")
     valid = solutions.q_rad[0][solutions.valid[0]]
@@ -87,7 +100,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def plan_summary(plan: ThrowPlan) -> dict:
+def plan_summary(plan: tp.ThrowPlan) -> dict:
     """The human summary's content as data (what ``--json`` prints)."""
     robot = plan.robot
     return {
@@ -96,7 +109,7 @@ def plan_summary(plan: ThrowPlan) -> dict:
         "robot": robot.name,
         "target": plan.target_m.tolist(),
         "h": plan.h.as_dict(),
-        "objective": plan.objective,
+        "objective": plan.objective.as_dict(),
         "release": {
             "t": plan.release.t_s,
             "ball_position": plan.release.ball_position_m.tolist(),
@@ -108,11 +121,11 @@ def plan_summary(plan: ThrowPlan) -> dict:
         "duration": plan.h.duration_s,
         "active": plan.active,
         "failing": plan.failing,
-        "peak_motor_current": plan.peak_motor_current_a().tolist(),
+        "peak_motor_current": plan.peak_motor_current_a.tolist(),
         "motor_current_limit": robot.motor_current_limit_a.tolist(),
-        "peak_supply_current": plan.peak_supply_current_a().tolist(),
+        "peak_supply_current": plan.peak_supply_current_a.tolist(),
         "supply_current_limit": robot.supply_current_limit_a.tolist(),
-        "collision": collision_to_dict(plan.collision),
+        "collision": tp.collision_to_dict(plan.collision),
         "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
                    "starts": plan.solver.starts, "iterations": plan.solver.iterations,
                    "evaluations": plan.solver.evaluations,
@@ -120,14 +133,14 @@ def plan_summary(plan: ThrowPlan) -> dict:
     }
 
 
-def _print_summary(plan: ThrowPlan) -> None:
+def _print_summary(plan: tp.ThrowPlan) -> None:
     s = plan_summary(plan)
     print(f"throw to {np.round(plan.target_m, 4).tolist()} m with {s['robot']}: {plan.status}")
     print(f"  {plan.reason}")
-    print("  h: " + ", ".join(f"{n} {getattr(plan.h, n):.4f}" for n in H_NAMES))
+    print("  h: " + ", ".join(f"{n} {getattr(plan.h, n):.4f}" for n in tp.H_NAMES))
     o = plan.objective
-    print(f"  objective J = {o['total']:.4f} (time {o['time']:.4f}, deceleration "
-          f"{o['deceleration']:.4f}, jerk {o['jerk']:.4f})")
+    print(f"  objective J = {o.total:.4f} (time {o.time:.4f}, deceleration "
+          f"{o.deceleration:.4f}, jerk {o.jerk:.4f})")
     print(f"  release at t = {plan.release.t_s:.4f} s from "
           f"{np.round(plan.release.ball_position_m, 4).tolist()} m at "
           f"{s['release']['ball_speed']:.3f} m/s; flight {plan.h.flight_time_s:.4f} s; "
@@ -161,25 +174,28 @@ def _print_collision(report, scene_name: str) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    robot = load_robot(args.robot)
-    weights = ObjectiveWeights(*args.weights)
-    options = PlannerOptions(seed=args.seed, rate_hz=args.rate,
-                             check_collisions=not args.no_collisions)
-    scene = load_scene(args.scene)
+    robot = tp.load_robot(args.robot)
+    weights = tp.ObjectiveWeights(*args.weights)
+    options = tp.PlannerOptions(seed=args.seed, rate_hz=args.rate,
+                                check_collisions=not args.no_collisions)
+    scene = tp.load_scene(args.scene)
+    # Load (or, on a first run, compile) the kernels with a throw that costs a few
+    # milliseconds, so that the solver time printed is the plan's alone.
+    start = time.perf_counter()
+    tp.plan_throw(robot, args.target, weights=weights, scene=scene,
+                  options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
+                                  collision_fallback_starts=0))
+    kernels_s = time.perf_counter() - start
     if args.kb:
-        from throwplan.kb import KnowledgeBase, KnowledgePlanner, problem_of
-        from throwplan.throw import ReleaseBounds
-
-        with KnowledgeBase(args.kb, problem_of(robot, scene, weights, ReleaseBounds()),
-                           create=False) as kb:
-            planner = KnowledgePlanner(kb, robot, scene, weights)
+        with tp.KnowledgeBase.open(args.kb) as kb:
+            _same_problem(kb, robot, scene, weights, args)
+            planner = tp.KnowledgePlanner(kb, robot, scene, weights)
         plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
     else:
-        plan = plan_throw(robot, np.array(args.target), weights=weights, options=options,
-                          scene=scene)
+        plan = tp.plan_throw(robot, args.target, weights=weights, options=options, scene=scene)
     written = []
-    for path, write in ((args.out, write_plan_json), (args.csv, write_trajectory_csv),
-                        (args.ros, write_joint_trajectory)):
+    for path, write in ((args.out, tp.write_plan_json), (args.csv, tp.write_trajectory_csv),
+                        (args.ros, tp.write_joint_trajectory)):
         if path:
             write(plan, path)
             written.append(path)
@@ -189,22 +205,58 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         plot_plan(plan, args.plot)
         written.append(args.plot)
     if args.json:
-        print(json.dumps({**plan_summary(plan), "written": written}, indent=1))
+        print(json.dumps({**plan_summary(plan), "kernels_load_s": kernels_s,
+                          "written": written}, indent=1))
     else:
         _print_summary(plan)
+        print(f"  kernels loaded in {kernels_s:.3f} s (before the solver's clock)")
         for path in written:
             print(f"  wrote {path}")
     if not plan.found:
-        print(f"throwplan: no feasible throw to {np.round(plan.target_m, 4).tolist()} m; "
-              f"closest partial solution h = {np.round(plan.h.as_array(), 4).tolist()} fails "
-              f"{', '.join(plan.failing) or 'the solver'}", file=sys.stderr)
+        target = np.round(plan.target_m, 4).tolist()
+        if plan.infeasibility_proof is not None:
+            print(f"throwplan: no throw to {target} m: {plan.infeasibility_proof}",
+                  file=sys.stderr)
+        else:
+            print(f"throwplan: no feasible throw to {target} m; closest partial solution "
+                  f"h = {np.round(plan.h.as_array(), 4).tolist()} fails "
+                  f"{', '.join(plan.failing) or 'the solver'}", file=sys.stderr)
         return EXIT_INFEASIBLE
     return EXIT_OK
 
 
+def _same_problem(kb, robot, scene, weights, args: argparse.Namespace) -> None:
+    """Refuse a knowledge base built for another robot, scene or weights than the
+    command line's, naming which differ."""
+    from throwplan.kb import problem_of
+
+    asked = problem_of(robot, scene, weights, kb_bounds(kb))
+    differ = [key for key in ("robot", "scene", "weights")
+              if json.dumps(asked[key], sort_keys=True)
+              != json.dumps(kb.problem[key], sort_keys=True)]
+    if differ:
+        shown = {"robot": args.robot, "scene": args.scene, "weights": args.weights}
+        raise tp.InputError(
+            f"knowledge base '{args.kb}' was built for another "
+            f"{', '.join(differ)} than asked ({', '.join(f'--{k} {shown[k]}' for k in differ)};"
+            f" the file has {', '.join(_problem_name(kb.problem, k) for k in differ)})",
+            field=",".join(differ))
+
+
+def _problem_name(problem: dict, key: str) -> str:
+    value = problem[key]
+    return f"{key} {value.get('name', '?')}" if isinstance(value, dict) else f"{key} {value}"
+
+
+def kb_bounds(kb):
+    from throwplan.kb.query import bounds_of
+
+    return bounds_of(kb.problem)
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
-    data = read_plan_json(args.plan)
-    result = check_plan(data, rate_hz=args.rate)
+    data = tp.read_plan_json(args.plan)
+    result = tp.check_plan(data, rate_hz=args.rate)
     if args.json:
         print(json.dumps({
             "passed": result.passed,
@@ -214,7 +266,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
             "landing_error_m": result.landing_error_m,
             "sample_mismatch": result.sample_mismatch,
             "finite_difference_velocity_error_rad_s": result.finite_difference_velocity_error_rad_s,
-            "collision": collision_to_dict(result.collision),
+            "collision": tp.collision_to_dict(result.collision),
         }, indent=1))
     else:
         print(f"check of {args.plan} at {result.rate_hz:.0f} Hz (margins >= 0 satisfied):")
@@ -235,17 +287,19 @@ def _kb_problem(args: argparse.Namespace):
     from throwplan.kb import problem_of
     from throwplan.throw import ReleaseBounds
 
-    robot = load_robot(args.robot)
-    scene = load_scene(args.scene)
-    weights = ObjectiveWeights(*args.weights)
+    robot = tp.load_robot(args.robot)
+    scene = tp.load_scene(args.scene)
+    weights = tp.ObjectiveWeights(*args.weights)
     return robot, scene, weights, problem_of(robot, scene, weights, ReleaseBounds())
 
 
 def _cmd_kb_build(args: argparse.Namespace) -> int:
     from throwplan.kb import KnowledgeBase, build, grid_targets
+    from throwplan.kb.build import check_region
 
     robot, scene, weights, problem = _kb_problem(args)
     targets = grid_targets(args.region[:3], args.region[3:], args.spacing)
+    check_region(problem, targets)  # before the file exists: a refused build leaves none
     with KnowledgeBase(args.file, problem) as kb:
         kb.set_meta("build", {"region": args.region, "spacing": args.spacing,
                               "seed": args.seed, "targets": len(targets)})
@@ -290,24 +344,10 @@ def _cmd_kb_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _plan_from_file(path: str):
-    """Rebuild the ThrowPlan of a plan file (the plan's h on its embedded robot and scene)."""
-    data = read_plan_json(path)
-    robot = robot_from_mapping(data["robot"].get("description"), source="embedded in the plan")
-    weights = ObjectiveWeights(**data["weights"])
-    problem = ThrowProblem(robot, data["target"], weights=weights, gravity_m_s2=data["gravity"])
-    h = np.array([data["h"][name] for name in H_NAMES])
-    stats = SolverStats(method="from file", seed=0, starts=0, iterations=0, evaluations=1,
-                        wall_time_s=0.0, converged=data["status"] == "optimal")
-    scene = scene_from_mapping(data["scene"], "embedded") if data.get("scene") else None
-    return build_plan(problem, h, data["status"], data["reason"], stats, 1000.0,
-                      collision_model(robot, scene) if scene is not None else None)
-
-
 def _cmd_track(args: argparse.Namespace) -> int:
     from throwplan.control import SimulationOptions, design_tracking, simulate_tracking
 
-    plan = _plan_from_file(args.plan)
+    plan = tp.read_plan(args.plan)
     design = design_tracking(plan, kind=args.design, period_s=args.period,
                              initial_error=tuple(args.initial_error))
     options = SimulationOptions(period_s=args.period,
@@ -364,19 +404,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan an optimal throw (default: the paper's setting)")
     plan.add_argument("--target", nargs=3, type=_finite_float, metavar=("X", "Y", "Z"),
-                      default=PAPER_TARGET_M.tolist(), help="target in the base frame, m")
-    plan.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in robot name or YAML file")
-    plan.add_argument("--weights", nargs=3, type=_finite_float, metavar=("KT", "KB", "KJ"),
+                      default=tp.PAPER_TARGET_M.tolist(), help="target in the base frame, m")
+    plan.add_argument("--robot", default=tp.DEFAULT_ROBOT, help="built-in robot name or YAML file")
+    plan.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6), metavar=("KT", "KB", "KJ"),
                       default=[15.0, 20.0, 0.01], help="objective weights k_T k_B k_J")
     plan.add_argument("--seed", type=_seed, default=0, help="seed of the global stage")
     plan.add_argument("--out", help="write the plan JSON here")
     plan.add_argument("--csv", help="write the sampled trajectory CSV here")
     plan.add_argument("--ros", help="write a trajectory_msgs/JointTrajectory (.yaml or .json)")
-    plan.add_argument("--rate", type=_positive_float, default=1000.0,
-                      help="trajectory sampling rate, Hz")
+    plan.add_argument("--rate", type=_ranged(float, tp.RATE_HZ_MIN, tp.RATE_HZ_MAX, " Hz"),
+                      default=1000.0, help=f"trajectory sampling rate, Hz, in "
+                      f"[{tp.RATE_HZ_MIN:g}, {tp.RATE_HZ_MAX:g}]")
     plan.add_argument("--plot", help="write a Fig.-2-style PNG here")
-    plan.add_argument("--scene", default=DEFAULT_SCENE,
-                      help=f"obstacles: built-in scene name or YAML file (default {DEFAULT_SCENE})")
+    plan.add_argument("--scene", default=tp.DEFAULT_SCENE,
+                      help=f"obstacles: built-in scene name or YAML file (default {tp.DEFAULT_SCENE})")
     plan.add_argument("--no-collisions", action="store_true",
                       help="plan without the collision check (the paper's constraints only)")
     plan.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -393,8 +434,10 @@ def build_parser() -> argparse.ArgumentParser:
     kb_build.add_argument("file", help="SQLite file (created or resumed)")
     kb_build.add_argument("--region", nargs=6, type=_finite_float, required=True,
                           metavar=("X0", "Y0", "Z0", "X1", "Y1", "Z1"), help="target box, m")
-    kb_build.add_argument("--spacing", type=_positive_float, required=True, help="grid step, m")
-    kb_build.add_argument("--workers", type=int, default=1,
+    kb_build.add_argument("--spacing", type=_ranged(float, 1e-3, 10.0, " m"), required=True,
+                          help="grid step, m, in [0.001, 10] (at most "
+                               f"{tp.MAX_GRID_TARGETS} targets)")
+    kb_build.add_argument("--workers", type=_ranged(int, 1, 256), default=1,
                           help="local processes (with --executor ray and no --address: the "
                                "CPUs of the local Ray instance)")
     kb_build.add_argument("--executor", choices=["local", "ray"], default="local",
@@ -403,9 +446,10 @@ def build_parser() -> argparse.ArgumentParser:
                           help="with --executor ray: an existing cluster ('auto', "
                                "'ray://host:10001'); omitted: start a local instance")
     kb_build.add_argument("--seed", type=_seed, default=0)
-    kb_build.add_argument("--robot", default=DEFAULT_ROBOT)
-    kb_build.add_argument("--scene", default=DEFAULT_SCENE)
-    kb_build.add_argument("--weights", nargs=3, type=_finite_float, default=[15.0, 20.0, 0.01],
+    kb_build.add_argument("--robot", default=tp.DEFAULT_ROBOT)
+    kb_build.add_argument("--scene", default=tp.DEFAULT_SCENE)
+    kb_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
+                          default=[15.0, 20.0, 0.01],
                           metavar=("KT", "KB", "KJ"))
     kb_build.set_defaults(run=_cmd_kb_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
@@ -419,24 +463,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     check = sub.add_parser("check", help="re-verify a plan file densely")
     check.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")
-    check.add_argument("--rate", type=_positive_float, default=DEFAULT_CHECK_RATE_HZ,
-                       help="resampling rate, Hz")
+    check.add_argument("--rate", type=_ranged(float, tp.RATE_HZ_MIN, tp.RATE_HZ_MAX, " Hz"),
+                       default=tp.DEFAULT_CHECK_RATE_HZ,
+                       help=f"resampling rate, Hz, in [{tp.RATE_HZ_MIN:g}, {tp.RATE_HZ_MAX:g}]")
     check.add_argument("--json", action="store_true", help="print the result as JSON")
     check.set_defaults(run=_cmd_check)
 
     track = sub.add_parser("track", help="design the tracking feedback and simulate the throw")
     track.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")
-    track.add_argument("--design", choices=["continuous", "discrete"], default="discrete")
-    track.add_argument("--period", type=_positive_float, default=0.017,
-                       help="CAN cycle of the six commands, s")
-    track.add_argument("--initial-error", nargs=2, type=_finite_float, default=[0.01, 0.05],
+    track.add_argument("--design", choices=["continuous", "discrete"],
+                       default=tp.DEFAULT_TRACKING_DESIGN)
+    track.add_argument("--period", type=_ranged(float, 1e-4, 1.0, " s"), default=0.017,
+                       help="CAN cycle of the six commands, s, in [0.0001, 1]")
+    track.add_argument("--initial-error", nargs=2, type=_ranged(float, 0.0, 10.0), default=[0.01, 0.05],
                        metavar=("E1", "E2"), help="initial error box, rad and rad/s")
-    track.add_argument("--friction", nargs=2, type=_finite_float, default=[0.0, 0.0],
+    track.add_argument("--friction", nargs=2, type=_ranged(float, 0.0, 1e3), default=[0.0, 0.0],
                        metavar=("COULOMB", "VISCOUS"), help="rad/s^2 and 1/s")
-    track.add_argument("--noise", type=_finite_float, default=0.0, help="position noise, rad")
-    track.add_argument("--resonance", nargs=2, type=_finite_float, default=[0.0, 0.1],
+    track.add_argument("--noise", type=_ranged(float, 0.0, 1.0, " rad"), default=0.0,
+                       help="position noise, rad, in [0, 1]")
+    track.add_argument("--resonance", nargs=2, type=_ranged(float, 0.0, 1e4), default=[0.0, 0.1],
                        metavar=("HZ", "DAMPING"), help="unmodelled joint mode (0 Hz: none)")
-    track.add_argument("--release-window", type=_finite_float, default=0.0, metavar="S",
+    track.add_argument("--release-window", type=_ranged(float, 0.0, 0.1, " s"), default=0.0,
+                       metavar="S",
                        help="release within +-S of h_a where the predicted landing is best")
     track.add_argument("--seed", type=_seed, default=0)
     track.add_argument("--plot", help="write a Fig.-3-style PNG of the errors here")
@@ -445,7 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     track.set_defaults(run=_cmd_track)
 
     info = sub.add_parser("info", help="print the robot summary and solve IK for a sample pose")
-    info.add_argument("--robot", default=DEFAULT_ROBOT, help="built-in robot name or YAML file")
+    info.add_argument("--robot", default=tp.DEFAULT_ROBOT, help="built-in robot name or YAML file")
     info.add_argument("--q-deg", nargs=6, type=_finite_float, metavar="Q",
                       default=[30.0, -60.0, -80.0, 20.0, 45.0, 10.0],
                       help="joint positions of the sample pose, degrees")
@@ -459,7 +507,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with report_compilation(sys.stderr):
             return args.run(args)
-    except ThrowplanError as error:
+    except tp.ThrowplanError as error:
         print(f"throwplan: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:

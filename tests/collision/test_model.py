@@ -184,7 +184,7 @@ def test_scene_with_a_bin(robot):
 
 
 def test_bad_scene_and_missing_boxes(robot):
-    with pytest.raises(InputError, match="obstacles.0.half_extents_m"):
+    with pytest.raises(InputError, match=r"obstacles\[1\].half_extents_m"):
         scene_from_mapping({"name": "x", "obstacles": [
             {"name": "a", "pose": {"translation_m": [0, 0, 0]}, "half_extents_m": [1, -1, 1]}]})
     with pytest.raises(InputError, match="neither a built-in scene"):

@@ -70,7 +70,7 @@ def test_rebuild_is_a_no_op(built, problem):
 def test_fingerprint_mismatch_is_refused_and_nothing_damaged(built, problem, robot):
     before = _rows(built, problem)
     other = problem_of(robot, load_scene(), ObjectiveWeights(k_time=1.0), ReleaseBounds())
-    with pytest.raises(KnowledgeBaseError, match="built for another robot, scene, weights"):
+    with pytest.raises(KnowledgeBaseError, match="built for another weights"):
         KnowledgeBase(built, other)
     assert _rows(built, problem) == before
 
@@ -197,7 +197,7 @@ def test_warm_start_never_worse_than_its_seed(built, problem, robot):
             plan = warm_plan(kb, robot, seed_row.target_m, neighbours=1, write_back=False)
             nearest = kb.nearest(seed_row.target_m, 1)[0]
             assert plan.found
-            assert plan.objective["total"] <= nearest.objective + 1e-9
+            assert plan.objective.total <= nearest.objective + 1e-9
 
 
 def test_real_time_query_inside_and_outside(built, problem, robot):

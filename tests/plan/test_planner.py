@@ -94,11 +94,11 @@ def test_paper_setting(robot):
     plan = plan_throw(robot)
     assert plan.status == "optimal"
     np.testing.assert_array_equal(plan.target_m, fixtures.PAPER_TARGET_M)
-    assert plan.weights == fixtures.PAPER_WEIGHTS
+    assert tuple(np.asarray(plan.weights)) == fixtures.PAPER_WEIGHTS
     # The optimum improves on the paper's reported h, which violates the limits (55.7).
-    assert plan.objective["total"] < 40.0
-    assert sum(plan.objective[k] for k in ("time", "deceleration", "jerk")) == pytest.approx(
-        plan.objective["total"])
+    assert plan.objective.total < 40.0
+    assert sum(getattr(plan.objective, k) for k in ("time", "deceleration", "jerk")) == pytest.approx(
+        plan.objective.total)
 
 
 def test_deterministic_for_a_seed(robot):
@@ -114,7 +114,7 @@ def test_warm_start_from_a_solution_is_never_worse(robot):
                                                                         local_starts=1),
                       warm_starts=cold.h.as_array()[None])
     assert warm.found and warm.solver.warm_starts == 1
-    assert warm.objective["total"] <= cold.objective["total"] + 1e-6
+    assert warm.objective.total <= cold.objective.total + 1e-6
 
 
 def test_unreachable_target_is_infeasible_with_partial_solution(robot):

@@ -31,39 +31,39 @@ def test_round_trip_through_yaml_text():
 
 def test_missing_field_is_named():
     message = _error_for(lambda d: d["joints"][2].pop("velocity_limit_deg_s"))
-    assert "joints.2.velocity_limit_deg_s" in message
+    assert "joints[3].velocity_limit_deg_s" in message
     assert "Field required" in message
     assert "'test.yaml'" in message
 
 
 def test_wrong_type_is_named_with_value():
     message = _error_for(lambda d: d["joints"][0]["mdh"].__setitem__("d_m", "tall"))
-    assert "joints.0.mdh.d_m" in message and "'tall'" in message
+    assert "joints[1].mdh.d_m" in message and "'tall'" in message
     assert "valid number" in message
 
 
 def test_negative_limit_is_named_with_bound():
     message = _error_for(lambda d: d["joints"][4].__setitem__("acceleration_limit_deg_s2", -5.0))
-    assert "joints.4.acceleration_limit_deg_s2" in message and "-5.0" in message
+    assert "joints[5].acceleration_limit_deg_s2" in message and "-5.0" in message
     assert "greater than 0" in message
 
 
 def test_min_above_max_is_rejected():
     message = _error_for(lambda d: d["joints"][1].__setitem__("position_limits_deg", [60.0, -240.0]))
-    assert "joints.1.position_limits_deg" in message
+    assert "joints[2].position_limits_deg" in message
     assert "min 60.0 must be smaller than max -240.0" in message
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_is_rejected(bad):
     message = _error_for(lambda d: d["joints"][3]["motor"].__setitem__("k_b_a_s_per_rad", bad))
-    assert "joints.3.motor.k_b_a_s_per_rad" in message
+    assert "joints[4].motor.k_b_a_s_per_rad" in message
     assert "finite" in message
 
 
 def test_unknown_field_is_rejected():
     message = _error_for(lambda d: d["joints"][0].__setitem__("velocity_limit_rad_s", 2.0))
-    assert "joints.0.velocity_limit_rad_s" in message and "Extra inputs" in message
+    assert "joints[1].velocity_limit_rad_s" in message and "Extra inputs" in message
 
 
 def test_wrong_joint_count():

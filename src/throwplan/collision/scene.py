@@ -22,6 +22,7 @@ from typing import Annotated, Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from throwplan._files import read_text
 from throwplan.errors import InputError
 from throwplan.robot.description import Pose, PositiveFloat
 from throwplan.robot.io import _format_validation_error
@@ -71,10 +72,11 @@ def load_scene(name_or_path: str | Path = DEFAULT_SCENE) -> Scene:
     if text_name in builtin_scene_names():
         return _builtin_scene(text_name)
     path = Path(name_or_path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"scene '{text_name}' is neither a built-in scene "
-                         f"{builtin_scene_names()} nor an existing YAML file")
-    return _parse_scene(path.read_text(encoding="utf-8"), f"'{path}'")
+                         f"{builtin_scene_names()} nor an existing YAML file", field="scene",
+                         value=text_name)
+    return _parse_scene(read_text(path, "scene file"), f"'{path}'")
 
 
 @cache
@@ -87,6 +89,6 @@ def _builtin_scene(name: str) -> Scene:
 def _parse_scene(text: str, source: str) -> Scene:
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
+    except (yaml.YAMLError, RecursionError, ValueError) as error:
         raise InputError(f"scene {source} is not valid YAML: {error}") from None
     return scene_from_mapping(data, source)

@@ -34,7 +34,12 @@ class TrackingDesign:
         return np.array([joint.gain for joint in self.joints])
 
 
-def design_tracking(plan: ThrowPlan, kind: str = "continuous", period_s: float = 0.017,
+DEFAULT_TRACKING_DESIGN = "discrete"
+"""The design the CLI and :func:`design_tracking` use unless told: the discrete-time one,
+at the 17 ms CAN period the PowerCubes are commanded with (paper Section V)."""
+
+
+def design_tracking(plan: ThrowPlan, kind: str = DEFAULT_TRACKING_DESIGN, period_s: float = 0.017,
                     initial_error: tuple[float, float] = DEFAULT_INITIAL_ERROR) -> TrackingDesign:
     """Design every joint's feedback for the plan (eqs. (10)-(13)).
 

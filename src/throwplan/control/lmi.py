@@ -29,13 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from throwplan.errors import InputError, ThrowplanError
+from throwplan.errors import InputError, UntrackablePlanError, require
 
 CHECK_TOL = 1e-7
-
-
-class UntrackablePlanError(ThrowplanError):
-    """The plan's accelerations leave no room for feedback within eq. (11)'s bounds."""
 
 
 @dataclass(frozen=True)
@@ -79,8 +75,7 @@ class _Feasibility:
     each bisection step only re-solves (cvxpy's parametrised problems skip re-compiling)."""
 
     def __init__(self, kind, a, b, u_max, corners):
-        import cvxpy as cp
-
+        cp = require("cvxpy", "control", "the LMI tracking design")
         self.cp = cp
         self.q = cp.Variable((2, 2), symmetric=True)
         self.y = cp.Variable((1, 2))

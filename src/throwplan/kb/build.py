@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from throwplan.collision import Scene
-from throwplan.errors import InputError
+from throwplan.errors import InputError, require
 from throwplan.kb.store import KnowledgeBase, groups_of
 from throwplan.plan import PlannerOptions, ThrowPlan, plan_throw
 from throwplan.robot import Robot, robot_from_mapping
@@ -41,15 +41,44 @@ def bounds_of(problem: dict[str, Any]) -> ReleaseBounds:
     return ReleaseBounds(np.array(problem["bounds"][0]), np.array(problem["bounds"][1]))
 
 
+MAX_GRID_TARGETS = 1_000_000
+"""Largest grid :func:`grid_targets` makes (about 100 MB of rows once planned)."""
+
+
+def check_region(problem: dict[str, Any], targets: np.ndarray) -> None:
+    """Refuse a set of targets none of which any throw can reach (the reach proof of
+    :mod:`throwplan.throw.reach`), before anything is stored.
+
+    Raises:
+        InputError: naming the region, the robot and the bound that excludes it.
+    """
+    robot = robot_from_mapping(problem["robot"])
+    bounds = bounds_of(problem)
+    if np.all(provably_unreachable(robot, targets, bounds)):
+        low, high = np.min(targets, axis=0), np.max(targets, axis=0)
+        raise InputError(
+            f"region {np.round(low, 3).tolist()}..{np.round(high, 3).tolist()} m is outside "
+            f"the reach of '{robot.name}': no throw within the h bounds (release radius <= "
+            f"{bounds.upper[2]} m, flight time <= {bounds.upper[5]} s, ball speed <= "
+            f"{ball_speed_bound_m_s(robot):.2f} m/s at the joint velocity limits) gets there",
+            field="region")
+
+
 def grid_targets(low_m, high_m, spacing_m: float) -> np.ndarray:
     """Targets on a regular grid covering the box [low, high], array (N, 3)."""
     low, high = np.asarray(low_m, dtype=float), np.asarray(high_m, dtype=float)
     if low.shape != (3,) or high.shape != (3,) or not np.all(low <= high):
         raise InputError(f"region low {low.tolist()} must be <= high {high.tolist()}, 3 each")
     if not (math.isfinite(spacing_m) and spacing_m > 0):
-        raise InputError(f"spacing {spacing_m} must be a finite number > 0")
-    axes = [np.linspace(lo, hi, max(1, int(round((hi - lo) / spacing_m)) + 1))
-            for lo, hi in zip(low, high)]
+        raise InputError(f"spacing {spacing_m} must be a finite number > 0", field="spacing",
+                         value=spacing_m)
+    counts = [max(1, int(round((hi - lo) / spacing_m)) + 1) for lo, hi in zip(low, high)]
+    if math.prod(counts) > MAX_GRID_TARGETS:
+        raise InputError(f"a grid of spacing {spacing_m} m over the region has "
+                         f"{math.prod(counts)} targets; at most {MAX_GRID_TARGETS} are allowed "
+                         "(a larger spacing or a smaller region)", field="spacing",
+                         value=spacing_m, allowed=f"<= {MAX_GRID_TARGETS} targets")
+    axes = [np.linspace(lo, hi, count) for lo, hi, count in zip(low, high, counts)]
     mesh = np.meshgrid(*axes, indexing="ij")
     return np.stack([m.ravel() for m in mesh], axis=1)
 
@@ -59,7 +88,7 @@ def plan_rows(plan: ThrowPlan, source: str) -> list[dict[str, Any]]:
     collision_free = plan.collision.collision_free if plan.collision is not None else None
     return [{"target": plan.target_m, "h": plan.h.as_array().tolist(), "status": plan.status,
              "groups": groups_of(plan.margins, collision_free),
-             "objective": plan.objective["total"], "margins": plan.margins, "source": source,
+             "objective": plan.objective.total, "margins": plan.margins, "source": source,
              "ik_candidate": plan.release.ik_candidate}]
 
 
@@ -85,10 +114,7 @@ def _run_local(jobs: list[tuple], workers: int) -> Iterator[tuple[int, list[dict
 
 def _run_ray(jobs: list[tuple], workers: int | None,
              address: str | None) -> Iterator[tuple[int, list[dict[str, Any]]]]:
-    try:
-        import ray
-    except ImportError:
-        raise InputError("executor 'ray' needs Ray: pip install 'throwplan[distributed]'") from None
+    ray = require("ray", "distributed", "executor 'ray'")
     started_here = not ray.is_initialized()
     if started_here:
         try:
@@ -177,16 +203,7 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
         raise InputError(f"executor = {executor!r}; allowed: {', '.join(EXECUTORS)}")
     if address is not None and executor != "ray":
         raise InputError(f"address = {address!r} needs executor 'ray', not {executor!r}")
-    robot = robot_from_mapping(problem["robot"])
-    bounds = bounds_of(problem)
-    unreachable = provably_unreachable(robot, targets, bounds)
-    if np.all(unreachable):
-        low, high = np.min(targets, axis=0), np.max(targets, axis=0)
-        raise InputError(
-            f"region {np.round(low, 3).tolist()}..{np.round(high, 3).tolist()} m is outside "
-            f"the reach of '{robot.name}': no throw within the h bounds (release radius <= "
-            f"{bounds.upper[2]} m, flight time <= {bounds.upper[5]} s, ball speed <= "
-            f"{ball_speed_bound_m_s(robot):.2f} m/s at the joint velocity limits) gets there")
+    check_region(problem, targets)
     kb.add_tasks(targets, [seed + k for k in range(len(targets))])
     jobs = [(task_id, target, task_seed, problem["robot"], problem["scene"], problem["weights"],
              problem["bounds"]) for task_id, target, task_seed in kb.pending_tasks()]

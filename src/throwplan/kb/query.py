@@ -18,7 +18,6 @@ import time
 from dataclasses import replace
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from throwplan.collision import Scene, collision_model
 from throwplan.errors import InputError
@@ -61,6 +60,8 @@ class KnowledgePlanner:
         self.targets = np.array([row.target_m for row in rows])
         self.h = np.array([row.h for row in rows])
         self.ik_candidate = np.array([row.ik_candidate for row in rows], dtype=np.int64)
+        from scipy.spatial import cKDTree  # here: SciPy's spatial costs 0.5 s to import
+
         self.tree = cKDTree(self.targets)
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from throwplan.errors import InputError, ThrowplanError
+from throwplan.errors import InputError, KnowledgeBaseError
 
 SCHEMA_VERSION = 2
 
@@ -65,10 +65,6 @@ _COLUMNS = ("id, target_x, target_y, target_z, h, status, groups, objective, mar
             "ik_candidate")
 _INSERT = ("INSERT INTO solutions (target_x, target_y, target_z, h, status, groups, objective, "
            "margins, source, created, ik_candidate) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)")
-
-
-class KnowledgeBaseError(ThrowplanError):
-    """A knowledge base file is corrupt, foreign, of another problem, or not writable."""
 
 
 @dataclass(frozen=True)
@@ -157,6 +153,16 @@ class KnowledgeBase:
             raise KnowledgeBaseError(
                 f"'{self.path}' is not a usable throwplan knowledge base: {error}") from None
 
+    @classmethod
+    def open(cls, path: str | Path) -> KnowledgeBase:
+        """Open an existing knowledge base for the problem it was built for (the robot,
+        scene, weights and bounds stored in the file).
+
+        Raises:
+            KnowledgeBaseError: for a missing, corrupt or foreign file.
+        """
+        return cls(path, _read_meta(path)["problem"], create=False)
+
     def _check_or_initialise(self, problem: dict[str, Any], exists: bool) -> None:
         tables = {row[0] for row in self._db.execute(
             "SELECT name FROM sqlite_master WHERE type='table'")}
@@ -181,10 +187,19 @@ class KnowledgeBase:
             raise KnowledgeBaseError(f"'{self.path}' has schema {version}; this throwplan "
                                      f"reads up to {SCHEMA_VERSION}")
         if meta.get("fingerprint") != self.fingerprint:
+            try:
+                stored = json.loads(meta.get("problem", "{}"))
+            except ValueError:
+                stored = {}
+            differ = [key for key in ("robot", "scene", "weights", "bounds")
+                      if not isinstance(stored, dict)
+                      or json.dumps(stored.get(key), sort_keys=True)
+                      != json.dumps(_plain(problem.get(key)), sort_keys=True)] or ["problem"]
             raise KnowledgeBaseError(
-                f"'{self.path}' was built for another robot, scene, weights or bounds "
-                f"(fingerprint {meta.get('fingerprint', '?')[:12]}…, this problem "
-                f"{self.fingerprint[:12]}…); use another file")
+                f"'{self.path}' was built for another {', '.join(differ)} (fingerprint "
+                f"{meta.get('fingerprint', '?')[:12]}…, this problem {self.fingerprint[:12]}…); "
+                "open it with KnowledgeBase.open(path) to use its own, or use another file",
+                field=",".join(differ))
         while version < SCHEMA_VERSION:
             # executescript would commit on its own: statements go one by one, so that an
             # upgrade is one transaction. The version is re-read inside it, because another
@@ -314,6 +329,34 @@ class KnowledgeBase:
                 "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
 
 
+def _read_meta(path: str | Path) -> dict[str, Any]:
+    """The meta table of a knowledge base file, read-only, with its problem parsed.
+
+    Raises:
+        KnowledgeBaseError: for a missing, unreadable, corrupt or foreign file.
+    """
+    file = Path(path)
+    if not file.exists():
+        raise KnowledgeBaseError(f"knowledge base '{file}' does not exist")
+    if not file.is_file():
+        raise KnowledgeBaseError(f"knowledge base '{file}' is not a file")
+    db = None
+    try:
+        db = sqlite3.connect(f"file:{file}?mode=ro", uri=True)
+        meta = dict(db.execute("SELECT key, value FROM meta"))
+        meta["problem"] = json.loads(meta["problem"])
+        if not isinstance(meta["problem"], dict):
+            raise KeyError("problem")
+    except (sqlite3.DatabaseError, KeyError, ValueError, TypeError) as error:
+        raise KnowledgeBaseError(
+            f"'{file}' is not a usable throwplan knowledge base: "
+            f"{type(error).__name__}: {error}") from None
+    finally:
+        if db is not None:
+            db.close()
+    return meta
+
+
 def describe(path: str | Path) -> dict[str, Any]:
     """Counts, region covered, build parameters and the problem (robot description, scene,
     weights, bounds) of a knowledge base file, read from the file itself (for
@@ -323,22 +366,11 @@ def describe(path: str | Path) -> dict[str, Any]:
         KnowledgeBaseError: for a missing, corrupt or foreign file.
     """
     file = Path(path)
-    if not file.is_file():
-        raise KnowledgeBaseError(f"knowledge base '{file}' does not exist")
-    try:
-        db = sqlite3.connect(f"file:{file}?mode=ro", uri=True)
-        meta = dict(db.execute("SELECT key, value FROM meta"))
-        problem = json.loads(meta["problem"])
-    except (sqlite3.DatabaseError, KeyError, json.JSONDecodeError) as error:
-        raise KnowledgeBaseError(
-            f"'{file}' is not a usable throwplan knowledge base: {error}") from None
-    try:
-        kb = KnowledgeBase(file, problem, create=False)
+    meta = _read_meta(file)
+    problem = meta["problem"]
+    with KnowledgeBase(file, problem, create=False) as kb:
         counts = kb.counts()
         targets = np.array([row.target_m for row in kb.solutions()]).reshape(-1, 3)
-        kb.close()
-    finally:
-        db.close()
     return {
         "schema_version": int(meta["schema_version"]), "fingerprint": meta["fingerprint"],
         "robot": problem["robot"]["name"], "scene": problem["scene"]["name"],

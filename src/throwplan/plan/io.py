@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 
 from throwplan._atomic import write_text_atomic
+from throwplan._files import read_text
 from throwplan.collision import CollisionReport
 from throwplan.errors import InputError
 from throwplan.plan.result import ThrowPlan
@@ -39,9 +40,9 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
         "reason": plan.reason,
         "target": _list(plan.target_m),
         "gravity": _list(plan.gravity_m_s2),
-        "weights": dict(zip(("k_time", "k_deceleration", "k_jerk"), plan.weights)),
+        "weights": plan.weights.as_dict(),
         "h": plan.h.as_dict(),
-        "objective": plan.objective,
+        "objective": plan.objective.as_dict(),
         "margins": {k: (float(v) if np.ndim(v) == 0 else _list(v)) for k, v in plan.margins.items()},
         "active": plan.active,
         "failing": plan.failing,
@@ -138,11 +139,9 @@ def read_plan_json(path: str | Path) -> dict[str, Any]:
     """
     file = Path(path)
     try:
-        data = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"plan file '{file}' does not exist") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise InputError(f"plan file '{file}' is not readable JSON: {error}") from None
+        data = json.loads(read_text(file, "plan file"))
+    except (json.JSONDecodeError, RecursionError) as error:
+        raise InputError(f"plan file '{file}' is not valid JSON: {error}") from None
     if not isinstance(data, dict) or data.get("schema") != PLAN_SCHEMA:
         found = data.get("schema") if isinstance(data, dict) else type(data).__name__
         raise InputError(f"plan file '{file}' has schema {found!r}; expected '{PLAN_SCHEMA}'")
@@ -150,6 +149,47 @@ def read_plan_json(path: str | Path) -> dict[str, Any]:
         if key not in data:
             raise InputError(f"plan file '{file}' lacks the field '{key}'")
     return data
+
+
+def read_plan(path: str | Path) -> ThrowPlan:
+    """A plan file back as a :class:`ThrowPlan`: its h re-evaluated on the robot and scene
+    embedded in the file, on the stored IK candidate slot.
+
+    Raises:
+        InputError: naming the file and the field that is missing or malformed.
+    """
+    from throwplan.collision import collision_model
+    from throwplan.collision.scene import scene_from_mapping
+    from throwplan.plan.optimize import build_plan
+    from throwplan.plan.result import PlanStatus, SolverStats
+    from throwplan.robot import robot_from_mapping
+    from throwplan.throw import H_NAMES, ObjectiveWeights, ThrowProblem
+
+    data = read_plan_json(path)
+    try:
+        robot = robot_from_mapping(data["robot"].get("description"),
+                                   source=f"embedded in '{path}'")
+        weights = ObjectiveWeights(**data["weights"])
+        problem = ThrowProblem(robot, data["target"], weights=weights,
+                               gravity_m_s2=data["gravity"])
+        h = np.array([float(data["h"][name]) for name in H_NAMES])
+        status = PlanStatus(data["status"])
+        branch = int(data["release"].get("ik_candidate", -1))
+        scene = (scene_from_mapping(data["scene"], f"embedded in '{path}'")
+                 if data.get("scene") else None)
+    except (KeyError, TypeError, ValueError, AttributeError) as error:
+        if isinstance(error, InputError):
+            raise
+        raise InputError(f"plan file '{path}' has a missing or malformed field: "
+                         f"{type(error).__name__}: {error}") from None
+    if not -1 <= branch < problem.ik.n_candidates:
+        raise InputError(f"plan file '{path}': release.ik_candidate = {branch}; allowed "
+                         f"-1 .. {problem.ik.n_candidates - 1}")
+    stats = SolverStats(method="from file", seed=0, starts=0, iterations=0, evaluations=1,
+                        wall_time_s=0.0, converged=status is PlanStatus.OPTIMAL)
+    return build_plan(problem, h, status, str(data.get("reason", "")), stats, 1000.0,
+                      collision_model(robot, scene) if scene is not None else None,
+                      branch=branch)
 
 
 def trajectory_csv_text(plan: ThrowPlan) -> str:

@@ -36,15 +36,20 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from pathlib import Path
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from throwplan._threads import single_threaded_blas
-from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model
+from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model, load_scene
+from throwplan.collision.sat import sphere_box_separation
 from throwplan.errors import InputError
 from throwplan.plan.result import (
     ACTIVE_MARGIN,
+    ObjectiveTerms,
+    PlanStatus,
+    check_rate,
     ReleaseState,
     SolverStats,
     ThrowPlan,
@@ -52,7 +57,7 @@ from throwplan.plan.result import (
     margins_of,
 )
 from throwplan.plan.sqp import solve_sqp
-from throwplan.robot import Robot
+from throwplan.robot import Robot, load_robot
 from throwplan.throw import (
     H_NAMES,
     ObjectiveWeights,
@@ -63,6 +68,7 @@ from throwplan.throw import (
     ThrowProblem,
 )
 from throwplan.throw.model import PER_JOINT_GROUPS
+from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 
 PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
 """The paper's target (Section VI.A)."""
@@ -113,6 +119,10 @@ class PlannerOptions:
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.generic) and not isinstance(value, np.bool_):
+                object.__setattr__(self, f.name, value.item())  # numpy scalars are numbers
         for name, minimum in (("global_samples", 1), ("local_starts", 1), ("max_iterations", 1)):
             value = getattr(self, name)
             if not isinstance(value, int) or value < minimum:
@@ -123,6 +133,7 @@ class PlannerOptions:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise InputError(f"{name} = {value!r}; it must be a finite number > 0")
+        check_rate(self.rate_hz)
         for name in ("safety_margin", "current_safety_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value < 0.5):
@@ -305,21 +316,113 @@ def _check_collisions(model: CollisionModel, problem: ThrowProblem, evaluation: 
         float(evaluation.h[k, 5]), problem.target_m, problem.gravity_m_s2)
 
 
-def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights | None = None,
+def no_throw_proof(problem: ThrowProblem, collisions: CollisionModel | None) -> str | None:
+    """A reason, proven, why no throw of the problem exists, or None when none is known.
+
+    Two proofs, each exact: the target is beyond the ball speed bound of
+    :mod:`throwplan.throw.reach` for every flight time within the bounds; or (with a
+    collision model) the target lies deeper than two ball radii inside an obstacle, where
+    the ball cannot get without touching it (the flight is checked against obstacles until
+    the ball is within two radii of the target).
+    """
+    robot, target = problem.robot, problem.target_m
+    if provably_unreachable(robot, target, problem.bounds, problem.gravity_m_s2)[0]:
+        return (f"out of reach: no throw within the h bounds (release radius <= "
+                f"{problem.bounds.upper[2]:g} m, flight time <= {problem.bounds.upper[5]:g} s, "
+                f"ball speed <= {ball_speed_bound_m_s(robot):.2f} m/s at the joint velocity "
+                f"limits) gets to {np.round(target, 4).tolist()} m")
+    if collisions is not None and collisions.obstacle_names:
+        n = len(collisions.obstacle_names)
+        depth = sphere_box_separation(np.repeat(target[None], n, axis=0), np.zeros(n),
+                                      collisions.obstacle_centre, collisions.obstacle_rotation,
+                                      collisions.obstacle_half)
+        inside = int(np.argmin(depth))
+        if depth[inside] < -2.0 * collisions.ball_radius_m:
+            return (f"the target {np.round(target, 4).tolist()} m is inside obstacle "
+                    f"'{collisions.obstacle_names[inside]}' of scene '{collisions.scene.name}' "
+                    f"({-depth[inside]:.3f} m deep; the ball, of radius "
+                    f"{collisions.ball_radius_m:g} m, cannot get there)")
+        below = _slab_between(problem, collisions)
+        if below is not None:
+            return (f"the target {np.round(target, 4).tolist()} m is below obstacle "
+                    f"'{below}' of scene '{collisions.scene.name}', every release point "
+                    "above it: the ball would have to pass through it")
+    return None
+
+
+def _slab_between(problem: ThrowProblem, collisions: CollisionModel) -> str | None:
+    """The name of an axis-aligned obstacle that every throw's ball would pass through.
+
+    Under vertical gravity the ball's horizontal path is the straight segment from the
+    release point to the target. When every admissible release point (within r_max of the
+    release centre) lies above the box, the target more than two ball radii below it (the
+    flight is checked until then), and both inside its horizontal footprint (a convex
+    set, so the whole segment is), the ball's centre crosses the box's height inside it.
+    """
+    gravity = problem.gravity_m_s2
+    if not (gravity[0] == 0.0 and gravity[1] == 0.0 and gravity[2] < 0.0):
+        return None
+    radius = collisions.ball_radius_m
+    centre, r_max, target = problem.robot.release_centre_m, problem.bounds.upper[2], problem.target_m
+    for k, name in enumerate(collisions.obstacle_names):
+        if not np.allclose(collisions.obstacle_rotation[k], np.eye(3), rtol=0.0, atol=1e-12):
+            continue
+        c, half = collisions.obstacle_centre[k], collisions.obstacle_half[k]
+        releases_above = (centre[2] - r_max - radius > c[2] + half[2]
+                          and all(abs(centre[i] - c[i]) + r_max <= half[i] for i in (0, 1)))
+        target_below = (target[2] < c[2] - half[2] - 2.0 * radius
+                        and all(abs(target[i] - c[i]) <= half[i] for i in (0, 1)))
+        if releases_above and target_below:
+            return name
+    return None
+
+
+def _coerce_inputs(robot, options, scene) -> tuple[Robot, PlannerOptions, Scene | None]:
+    """The robot, options and scene from the forms a caller naturally has: a Robot or a
+    built-in name or file; PlannerOptions, None or a mapping of its fields; a Scene, None
+    or a built-in name or file."""
+    if isinstance(robot, (str, Path)):
+        robot = load_robot(robot)
+    elif not isinstance(robot, Robot):
+        raise InputError(f"robot must be a Robot, a built-in name or a file, got "
+                         f"{type(robot).__name__}", field="robot", value=robot)
+    if options is None:
+        options = PlannerOptions()
+    elif isinstance(options, dict):
+        known = {f.name for f in fields(PlannerOptions)}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise InputError(f"options has unknown fields {unknown}; allowed: "
+                             f"{', '.join(sorted(known))}", field="options", value=unknown)
+        options = PlannerOptions(**options)
+    elif not isinstance(options, PlannerOptions):
+        raise InputError(f"options must be PlannerOptions or a mapping of its fields, got "
+                         f"{type(options).__name__}", field="options", value=options)
+    if isinstance(scene, (str, Path)):
+        scene = load_scene(scene)
+    elif scene is not None and not isinstance(scene, Scene):
+        raise InputError(f"scene must be a Scene, a built-in name or a file, got "
+                         f"{type(scene).__name__}", field="scene", value=scene)
+    return robot, options, scene
+
+
+def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWeights | None = None,
                options: PlannerOptions | None = None, bounds: ReleaseBounds | None = None,
                warm_starts: np.ndarray | None = None, scene: Scene | None = None,
                warm_branch: np.ndarray | None = None) -> ThrowPlan:
     """Plan an optimal, collision-free throw of the ball to target_m.
 
     Args:
-        robot: The arm.
+        robot: The arm, or a built-in robot name or description file.
         target_m: Target point in the base frame, (3,).
-        weights: Objective weights (paper's defaults).
-        options: Planner options.
+        weights: Objective weights (paper's defaults): ObjectiveWeights, (k_T, k_B, k_J)
+            or a mapping of those names.
+        options: Planner options, or a mapping of their fields.
         bounds: Box bounds on h (paper's defaults).
         warm_starts: Release vectors (M, 8) to rank alongside the global samples, e.g.
             from a knowledge base of earlier solutions.
-        scene: Obstacles (default: the built-in ``floor``); used when
+        scene: Obstacles, or a built-in scene name or file (default: the built-in
+            ``floor``); used when
             ``options.check_collisions``.
         warm_branch: IK candidate slot of each warm start (M,) (-1: choose), as stored
             with them (``ThrowPlan.release.ik_candidate``).
@@ -327,12 +430,21 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
     """
-    options = options or PlannerOptions()
     start_time = time.perf_counter()
+    robot, options, scene = _coerce_inputs(robot, options, scene)
     problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options.model)
+    collisions = collision_model(robot, scene) if options.check_collisions else None
+    proof = no_throw_proof(problem, collisions)
+    if proof is not None:
+        # Nothing to search: the answer is a proof, at the cost of one evaluation.
+        h = (problem.bounds.lower + problem.bounds.upper) / 2.0
+        solver = SolverStats(method="proof", seed=options.seed, starts=0, iterations=0,
+                             evaluations=1, wall_time_s=time.perf_counter() - start_time,
+                             converged=False)
+        return build_plan(problem, h, PlanStatus.INFEASIBLE, proof, solver, options.rate_hz,
+                          None, infeasibility_proof=proof)
     quick = ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
                          options=replace(options.model, current_check="quick"))
-    collisions = collision_model(robot, scene) if options.check_collisions else None
     lower, upper = problem.bounds.lower, problem.bounds.upper
     rng = np.random.default_rng(options.seed)
     samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
@@ -434,14 +546,14 @@ def plan_throw(robot: Robot, target_m=PAPER_TARGET_M, weights: ObjectiveWeights 
             best = polish
     if best is not None:
         h, branch, converged = best.h, best.branch, best.converged
-        status = "optimal" if converged else "feasible"
+        status = PlanStatus.OPTIMAL if converged else PlanStatus.FEASIBLE
         reason = ("SQP converged to a KKT point; every constraint holds over the whole motion"
                   + (" and the throw is collision-free" if collisions is not None else "")
                   if converged else "feasible, but SQP stopped before convergence")
     else:
         converged = False
         branch = -1
-        status = "infeasible"
+        status = PlanStatus.INFEASIBLE
         candidates = np.array(seen)
         sub_order, _ = rank_candidates(problem, candidates)
         h = candidates[sub_order[0]]
@@ -469,22 +581,25 @@ def _active_bounds(problem: ThrowProblem, h: np.ndarray) -> list[str]:
     return names
 
 
-def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
+def build_plan(problem: ThrowProblem, h: np.ndarray, status: PlanStatus | str, reason: str,
                stats: SolverStats, rate_hz: float,
                collisions: CollisionModel | None = None,
                report: CollisionReport | None = None, branch: int = -1,
-               evaluation: ThrowEvaluation | None = None) -> ThrowPlan:
+               evaluation: ThrowEvaluation | None = None,
+               infeasibility_proof: str | None = None) -> ThrowPlan:
     """Assemble the ThrowPlan of one release vector (evaluated with the whole-motion model).
 
     ``report`` is the collision check of h by ``collisions`` and ``evaluation`` the
     one-row evaluation of (h, branch) by ``problem``, when the caller has them already;
-    ``branch`` is the IK candidate slot the plan was optimised on (-1: choose).
+    ``branch`` is the IK candidate slot the plan was optimised on (-1: choose);
+    ``infeasibility_proof`` why no throw exists, when that is proven.
     """
     if evaluation is None:
         evaluation = problem.evaluate(h, branch)
     margins = margins_of(evaluation)
     failing = constraint_names_below(margins, 0.0)
-    if status == "infeasible" and evaluation.status[0] != 0:
+    status = PlanStatus(status)
+    if status is PlanStatus.INFEASIBLE and evaluation.status[0] != 0:
         failing = [evaluation.status_names[0], *failing]
     if report is None and collisions is not None and evaluation.status[0] == 0:
         report = _check_collisions(collisions, problem, evaluation)
@@ -502,13 +617,14 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: str, reason: str,
     return ThrowPlan(
         status=status, reason=reason, robot=problem.robot, target_m=problem.target_m,
         gravity_m_s2=problem.gravity_m_s2,
-        weights=(weights.k_time, weights.k_deceleration, weights.k_jerk),
+        weights=weights,
         h=ReleaseVector.from_array(evaluation.h[0]),
-        objective={"total": float(evaluation.objective[0]),
-                   "time": float(evaluation.objective_time[0]),
-                   "deceleration": float(evaluation.objective_deceleration[0]),
-                   "jerk": float(evaluation.objective_jerk[0])},
+        objective=ObjectiveTerms(total=float(evaluation.objective[0]),
+                                 time=float(evaluation.objective_time[0]),
+                                 deceleration=float(evaluation.objective_deceleration[0]),
+                                 jerk=float(evaluation.objective_jerk[0])),
         margins=margins, active=active, failing=failing,
         release=release, spline=spline, solver=stats, collision=report, rate_hz=rate_hz,
         scene=collisions.scene if collisions is not None else None,
-        acceleration_limit_rad_s2=problem.acceleration_limit_rad_s2)
+        acceleration_limit_rad_s2=problem.acceleration_limit_rad_s2,
+        infeasibility_proof=infeasibility_proof)

@@ -4,17 +4,52 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 from functools import cached_property
 
 import numpy as np
 
 from throwplan.collision import CollisionReport, Scene
 from throwplan.dynamics.rnea import inverse_dynamics
+from throwplan.errors import InputError
 from throwplan.robot import Robot
-from throwplan.throw import ReleaseVector, ThrowEvaluation, TwoSegmentSpline
+from throwplan.throw import ObjectiveWeights, ReleaseVector, ThrowEvaluation, TwoSegmentSpline
+
+RATE_HZ_MIN = 1.0
+RATE_HZ_MAX = 100_000.0
+"""Sampling rates a plan's trajectory and a dense check accept, Hz: 100 kHz samples a
+3 s motion in 300 001 rows (about 100 MB in the plan file)."""
 
 ACTIVE_MARGIN = 1e-3
 """A constraint whose normalised margin is below this is reported as active."""
+
+
+class PlanStatus(StrEnum):
+    """What a plan is: its value is the plan file's ``status`` string."""
+
+    OPTIMAL = "optimal"
+    """SQP converged to a KKT point and every constraint holds."""
+    FEASIBLE = "feasible"
+    """Every constraint holds, but SQP stopped before convergence."""
+    INFEASIBLE = "infeasible"
+    """No feasible throw was found; the plan is the closest partial solution."""
+
+
+@dataclass(frozen=True)
+class ObjectiveTerms:
+    """J(h) of objective (1) and its three terms; ``np.asarray`` gives them in this order."""
+
+    total: float
+    time: float
+    deceleration: float
+    jerk: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {"total": self.total, "time": self.time, "deceleration": self.deceleration,
+                "jerk": self.jerk}
+
+    def __array__(self, dtype=None, copy=None):
+        return np.array([self.total, self.time, self.deceleration, self.jerk], dtype=dtype)
 
 
 @dataclass(frozen=True)
@@ -69,19 +104,20 @@ class SolverStats:
     warm_starts: int = 0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ThrowPlan:
     """An optimised throw and the evidence that it respects every limit.
 
     Attributes:
-        status: "optimal" (KKT point, feasible), "feasible" (feasible, not converged) or
-            "infeasible" (no feasible throw found; the closest partial solution is kept).
+        status: :class:`PlanStatus`: optimal (KKT point, feasible), feasible (feasible, not
+            converged) or infeasible (no feasible throw found; the closest partial solution
+            is kept).
         reason: Human-readable explanation of the status.
         robot: The arm the plan is for.
         target_m: Target point (3,), base frame.
         gravity_m_s2: Gravity vector (3,).
-        weights: (k_T, k_B, k_J).
-        h: The release vector by name.
+        weights: The objective weights k_T, k_B, k_J.
+        h: The release vector by name (``np.asarray(plan.h)`` gives the (8,) array).
         objective: J(h) and its terms: total, time, deceleration, jerk.
         margins: Named normalised margins (>= 0 satisfied): per-joint groups (6,),
             supply_current (n,), conditioning, reach (scalars).
@@ -95,16 +131,18 @@ class ThrowPlan:
         acceleration_limit_rad_s2: The limit of constraint (5) the plan respects (Table II's
             Ac, less the feedback headroom under eq. (11)'s bound), (6,).
         rate_hz: Sampling rate of ``trajectory``.
+        infeasibility_proof: Why no throw exists, when that is proven (status infeasible,
+            found without a search); None otherwise.
     """
 
-    status: str
+    status: PlanStatus
     reason: str
     robot: Robot
     target_m: np.ndarray
     gravity_m_s2: np.ndarray
-    weights: tuple[float, float, float]
+    weights: ObjectiveWeights
     h: ReleaseVector
-    objective: dict[str, float]
+    objective: ObjectiveTerms
     margins: dict[str, np.ndarray | float]
     active: list[str]
     failing: list[str]
@@ -115,6 +153,7 @@ class ThrowPlan:
     scene: Scene | None = None
     acceleration_limit_rad_s2: np.ndarray | None = None
     rate_hz: float = 1000.0
+    infeasibility_proof: str | None = None
 
     @cached_property
     def trajectory(self) -> SampledTrajectory:
@@ -126,18 +165,41 @@ class ThrowPlan:
     @property
     def found(self) -> bool:
         """True when the plan can be executed (status optimal or feasible)."""
-        return self.status in ("optimal", "feasible")
+        return self.status in (PlanStatus.OPTIMAL, PlanStatus.FEASIBLE)
 
+    @property
     def peak_motor_current_a(self) -> np.ndarray:
+        """Peak current of each motor over the sampled motion, (6,)."""
         return self.trajectory.motor_current_a.max(axis=0)
 
+    @property
     def peak_supply_current_a(self) -> np.ndarray:
+        """Peak current of each supply over the sampled motion, (n_supplies,)."""
         return self.trajectory.supply_current_a.max(axis=0)
+
+    def __repr__(self) -> str:
+        target = ", ".join(f"{v:.4g}" for v in self.target_m)
+        return (f"ThrowPlan(status={self.status.value!r}, robot={self.robot.name!r}, "
+                f"target_m=[{target}], objective={self.objective.total:.6g}, "
+                f"duration_s={self.h.duration_s:.4g}, failing={self.failing!r})")
+
+
+def check_rate(rate_hz: float, name: str = "rate_hz") -> None:
+    """Refuse a sampling rate outside [RATE_HZ_MIN, RATE_HZ_MAX].
+
+    Raises:
+        InputError: naming the field and the range.
+    """
+    if not (isinstance(rate_hz, (int, float)) and RATE_HZ_MIN <= rate_hz <= RATE_HZ_MAX):
+        raise InputError(f"{name} = {rate_hz!r}; it must be in [{RATE_HZ_MIN:g}, "
+                         f"{RATE_HZ_MAX:g}] Hz", field=name, value=rate_hz,
+                         allowed=f"[{RATE_HZ_MIN:g}, {RATE_HZ_MAX:g}]")
 
 
 def sample_trajectory(robot: Robot, spline: TwoSegmentSpline, gravity_m_s2: np.ndarray,
                       rate_hz: float) -> SampledTrajectory:
     """Sample one spline uniformly on [0, H_s] inclusive with step <= 1 / rate_hz."""
+    check_rate(rate_hz)
     duration = float(spline.duration_s[0])
     count = int(math.ceil(duration * rate_hz - 1e-9)) + 1
     t = np.linspace(0.0, duration, count)

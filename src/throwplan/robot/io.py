@@ -9,6 +9,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
+from throwplan._files import read_text
 from throwplan.errors import InputError, RobotDescriptionError
 from throwplan.robot.description import RobotDescription
 from throwplan.robot.robot import Robot
@@ -22,17 +23,27 @@ def builtin_robot_names() -> list[str]:
     return sorted(p.name[: -len(".yaml")] for p in data.iterdir() if p.name.endswith(".yaml"))
 
 
+def _location(parts) -> str:
+    """A pydantic error location as a field path, list positions 1-based as joints are
+    numbered everywhere (``joints[3].mdh.a_m`` is joint 3)."""
+    text = ""
+    for part in parts:
+        text += f"[{part + 1}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text or "<root>"
+
+
 def _format_validation_error(error: ValidationError, source: str) -> str:
     parts = []
     for item in error.errors():
-        location = ".".join(str(p) for p in item["loc"]) or "<root>"
+        location = _location(item["loc"])
         value = item.get("input")
         shown = repr(value) if not isinstance(value, dict) else "{...}"
         if len(shown) > 80:
             shown = shown[:77] + "..."
         message = item["msg"].removeprefix("Value error, ")
         parts.append(f"  field '{location}': got {shown}: {message}")
-    return f"invalid robot description {source}:\n" + "\n".join(parts)
+    return (f"invalid robot description {source} (list positions count from 1):\n"
+            + "\n".join(parts))
 
 
 def robot_from_mapping(data: Any, source: str = "<mapping>") -> Robot:
@@ -57,7 +68,7 @@ def robot_from_yaml(text: str, source: str = "<string>") -> Robot:
     """Parse and validate a robot description given as YAML text."""
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
+    except (yaml.YAMLError, RecursionError, ValueError) as error:
         raise RobotDescriptionError(f"robot description {source} is not valid YAML: {error}") from None
     return robot_from_mapping(data, source)
 
@@ -77,9 +88,9 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
         resource = resources.files("throwplan.robot") / "data" / f"{text_name}.yaml"
         return robot_from_yaml(resource.read_text(encoding="utf-8"), source=f"'{text_name}'")
     path = Path(name_or_path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError(
             f"robot '{text_name}' is neither a built-in robot {builtin_robot_names()} "
-            "nor an existing YAML file"
-        )
-    return robot_from_yaml(path.read_text(encoding="utf-8"), source=f"'{path}'")
+            "nor an existing YAML file", field="robot", value=text_name,
+            allowed=f"one of {builtin_robot_names()} or a robot description file")
+    return robot_from_yaml(read_text(path, "robot description"), source=f"'{path}'")

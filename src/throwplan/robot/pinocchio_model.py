@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from throwplan.errors import require
 from throwplan.robot.robot import Robot
 
 BALL_FRAME = "ball"
@@ -35,7 +36,7 @@ def to_pinocchio(robot: Robot, gravity_m_s2: np.ndarray | None = None):
         robot: The arm.
         gravity_m_s2: Gravity vector in the base frame; default [0, 0, -9.81].
     """
-    import pinocchio as pin
+    pin = require("pinocchio", "pinocchio", "the Pinocchio twin")
 
     model = pin.Model()
     model.name = robot.name

@@ -46,7 +46,7 @@ from typing import Literal
 
 import numpy as np
 
-from throwplan._arrays import as_batch
+from throwplan._arrays import as_point
 from throwplan.dynamics.rnea import GRAVITY_M_S2, dynamics_arrays
 from throwplan.errors import InputError
 from throwplan.kinematics.ik import AnalyticIK
@@ -81,8 +81,47 @@ class ObjectiveWeights:
     def __post_init__(self) -> None:
         for name in ("k_time", "k_deceleration", "k_jerk"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-                raise InputError(f"weight {name} = {value!r}; it must be a finite number >= 0")
+            if isinstance(value, np.generic) and not isinstance(value, np.bool_):
+                value = value.item()
+                object.__setattr__(self, name, value)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and math.isfinite(value) and value >= 0.0):
+                raise InputError(f"weight {name} = {value!r}; it must be a finite number >= 0",
+                                 field=name, value=value)
+            object.__setattr__(self, name, float(value))
+
+    @classmethod
+    def coerce(cls, weights) -> ObjectiveWeights:
+        """Weights from what a caller naturally has: ObjectiveWeights, None (the paper's),
+        a sequence (k_T, k_B, k_J) or a mapping with those three names.
+
+        Raises:
+            InputError: for anything else, saying which forms are allowed.
+        """
+        if weights is None:
+            return cls()
+        if isinstance(weights, cls):
+            return weights
+        if isinstance(weights, dict):
+            unknown = set(weights) - {"k_time", "k_deceleration", "k_jerk"}
+            if unknown:
+                raise InputError(f"weights has unknown keys {sorted(unknown)}; allowed: "
+                                 "k_time, k_deceleration, k_jerk", field="weights",
+                                 value=weights)
+            return cls(**weights)
+        values = np.asarray(weights, dtype=object).reshape(-1)
+        if values.shape != (3,):
+            raise InputError(f"weights = {weights!r}; give ObjectiveWeights, (k_T, k_B, k_J) or "
+                             "a mapping with k_time, k_deceleration, k_jerk",
+                             field="weights", value=weights)
+        return cls(*values.tolist())
+
+    def as_dict(self) -> dict[str, float]:
+        return {"k_time": self.k_time, "k_deceleration": self.k_deceleration,
+                "k_jerk": self.k_jerk}
+
+    def __array__(self, dtype=None, copy=None):
+        return np.array([self.k_time, self.k_deceleration, self.k_jerk], dtype=dtype)
 
 
 @dataclass(frozen=True)
@@ -250,14 +289,10 @@ class ThrowProblem:
     def __init__(self, robot: Robot, target_m, weights: ObjectiveWeights | None = None,
                  bounds: ReleaseBounds | None = None, options: ThrowModelOptions | None = None,
                  gravity_m_s2=GRAVITY_M_S2):
-        target, _ = as_batch(target_m, (3,), "target_m")
-        if target.shape[0] != 1:
-            raise InputError(f"target_m must be one point (3,), got shape {np.shape(target_m)}")
-        gravity, _ = as_batch(gravity_m_s2, (3,), "gravity_m_s2")
         self.robot = robot
-        self.target_m = target[0]
-        self.gravity_m_s2 = gravity[0]
-        self.weights = weights or ObjectiveWeights()
+        self.target_m = as_point(target_m, "target_m")
+        self.gravity_m_s2 = as_point(gravity_m_s2, "gravity_m_s2")
+        self.weights = ObjectiveWeights.coerce(weights)
         self.bounds = bounds or ReleaseBounds()
         self.options = options or ThrowModelOptions()
         self.ik = AnalyticIK(robot)
@@ -310,11 +345,8 @@ class ThrowProblem:
     def with_target(self, target_m) -> ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
         the IK solver or the kernel constants: the real-time path's per-query cost)."""
-        target, _ = as_batch(target_m, (3,), "target_m")
-        if target.shape[0] != 1:
-            raise InputError(f"target_m must be one point (3,), got shape {np.shape(target_m)}")
         other = copy.copy(self)
-        other.target_m = target[0]
+        other.target_m = as_point(target_m, "target_m")
         return other
 
     def _pinned(self, branch, n: int) -> np.ndarray:

@@ -72,6 +72,9 @@ class ReleaseVector:
     def as_dict(self) -> dict[str, float]:
         return {name: getattr(self, name) for name in H_NAMES}
 
+    def __array__(self, dtype=None, copy=None):
+        return np.array([getattr(self, name) for name in H_NAMES], dtype=dtype)
+
 
 @dataclass(frozen=True)
 class ReleaseBounds:

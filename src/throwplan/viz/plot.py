@@ -8,8 +8,15 @@ from pathlib import Path
 import numpy as np
 
 from throwplan._atomic import write_bytes_atomic
-from throwplan.errors import InputError
+from throwplan.errors import InputError, require
 from throwplan.plan.result import ThrowPlan
+
+
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (extra ``viz``)."""
+    matplotlib = require("matplotlib", "viz", "plotting")
+    matplotlib.use("Agg")
+    return require("matplotlib.pyplot", "viz", "plotting")
 
 
 def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
@@ -17,13 +24,7 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
 
     Requires matplotlib (extra ``viz``). The PNG is written atomically.
     """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise InputError("plotting needs matplotlib: pip install 'throwplan[viz]'") from None
+    plt = _pyplot()
     tr = plan.trajectory
     robot = plan.robot
     t = tr.t_s
@@ -64,7 +65,7 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
     axes[0].legend(ncol=3, fontsize=8, loc="lower left")
     axes[3].legend(fontsize=8)
     axes[0].set_title(f"{robot.name}: throw to {np.round(plan.target_m, 3).tolist()} m "
-                      f"({plan.status}, J = {plan.objective['total']:.2f})")
+                      f"({plan.status}, J = {plan.objective.total:.2f})")
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110)
     plt.close(fig)
@@ -80,13 +81,7 @@ def plot_knowledge_base(rows, path: str | Path, title: str = "") -> None:
         path: PNG to write (atomically).
         title: Figure title.
     """
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise InputError("plotting needs matplotlib: pip install 'throwplan[viz]'") from None
+    plt = _pyplot()
     if not rows:
         raise InputError("the knowledge base holds no rows to plot")
     targets = np.array([row.target_m for row in rows])
@@ -113,13 +108,7 @@ def plot_knowledge_base(rows, path: str | Path, title: str = "") -> None:
 
 def plot_tracking(result, release_t_s: float, path: str | Path) -> None:
     """Position and velocity tracking errors per joint over time, release marked (Fig. 3)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise InputError("plotting needs matplotlib: pip install 'throwplan[viz]'") from None
+    plt = _pyplot()
     fig, axes = plt.subplots(6, 1, figsize=(8, 11), sharex=True, constrained_layout=True)
     for j, ax in enumerate(axes):
         ax.plot(result.t_s, result.position_error_rad[:, j], label="position error [rad]")
