@@ -256,7 +256,7 @@ def kb_bounds(kb):
 
 def _cmd_check(args: argparse.Namespace) -> int:
     data = tp.read_plan_json(args.plan)
-    result = tp.check_plan(data, rate_hz=args.rate)
+    result = tp.check_plan(data, rate_hz=args.rate, source=f"plan file '{args.plan}'")
     if args.json:
         print(json.dumps({
             "passed": result.passed,
@@ -265,6 +265,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
                               result.worst_margins.items()},
             "landing_error_m": result.landing_error_m,
             "sample_mismatch": result.sample_mismatch,
+            "inconsistencies": list(result.inconsistencies),
             "finite_difference_velocity_error_rad_s": result.finite_difference_velocity_error_rad_s,
             "collision": tp.collision_to_dict(result.collision),
         }, indent=1))
@@ -277,6 +278,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print(f"  landing error: {1000 * result.landing_error_m:.6f} mm")
         print(f"  stored samples vs spline: {result.sample_mismatch:.2e}; finite-difference "
               f"velocity error {result.finite_difference_velocity_error_rad_s:.2e} rad/s")
+        for problem in result.inconsistencies:
+            print(f"  INCONSISTENT {problem}")
         if result.collision is not None:
             _print_collision(result.collision, data["scene"]["name"])
         print(f"  {'PASSED' if result.passed else 'FAILED'}")
@@ -417,7 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
                       f"[{tp.RATE_HZ_MIN:g}, {tp.RATE_HZ_MAX:g}]")
     plan.add_argument("--plot", help="write a Fig.-2-style PNG here")
     plan.add_argument("--scene", default=tp.DEFAULT_SCENE,
-                      help=f"obstacles: built-in scene name or YAML file (default {tp.DEFAULT_SCENE})")
+                      help="obstacles: built-in scene name or YAML file")
     plan.add_argument("--no-collisions", action="store_true",
                       help="plan without the collision check (the paper's constraints only)")
     plan.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -503,10 +506,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as stop:  # --help, or argparse's message for a bad argument
+        return stop.code if isinstance(stop.code, int) else EXIT_BAD_INPUT
     try:
         with report_compilation(sys.stderr):
-            return args.run(args)
+            status = args.run(args)
+        sys.stdout.flush()  # here, so that a closed pipe is met inside this guard
+        return status
     except tp.ThrowplanError as error:
         print(f"throwplan: error: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -297,7 +297,10 @@ def _place_lanes(block, offset, lower, upper):
             span = block[row + lane] - shift
             # atan2 angles minus an offset are within one turn of [0, 2 pi): the first
             # correction; the second only for offsets beyond a turn.
-            span += _TWO_PI * ((span < 0.0) - (span >= _TWO_PI))
+            # (Conditional expressions, not bool arithmetic: numpy refuses to subtract
+            # booleans when the reference path runs this without the compiler.)
+            span += _TWO_PI * ((1.0 if span < 0.0 else 0.0)
+                               - (1.0 if span >= _TWO_PI else 0.0))
             span = (span - _TWO_PI * np.floor(span / _TWO_PI)
                     if span < 0.0 or span >= _TWO_PI else span)
             value = lo + span

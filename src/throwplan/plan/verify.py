@@ -22,11 +22,17 @@ from throwplan.dynamics.rnea import inverse_dynamics
 from throwplan.errors import InputError
 from throwplan.kinematics import ball_pose_and_jacobian
 from throwplan.robot import Robot, robot_from_mapping
-from throwplan.throw import TwoSegmentSpline
+from throwplan.plan.result import check_rate
+from throwplan.throw import H_NAMES, TwoSegmentSpline, release_point, release_velocity
 
 DEFAULT_CHECK_RATE_HZ = 10_000.0
 SAMPLE_AGREEMENT_TOL = 1e-9
 """Largest difference allowed between stored samples and the resampled spline (rad, rad/s)."""
+CONSISTENCY_TOL = 1e-9
+"""Largest relative difference allowed between a stored quantity and the same quantity
+derived from the others (h, release state, spline, samples)."""
+MAX_CHECK_SAMPLES = 20_000_000
+"""Most samples a dense check makes (about 3 GB of intermediate arrays at most)."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +48,10 @@ class PlanCheck:
         rate_hz: The resampling rate.
         collision: The collision check re-run from the embedded robot and scene (None when
             the plan has no scene).
+        inconsistencies: Stored quantities that disagree with the same quantity derived
+            from the others (an edited file): h against the release state and the spline,
+            the release state against forward kinematics, the coefficients and the
+            sample span against the spline. Empty when the file is consistent.
     """
 
     worst_margins: dict[str, tuple[float, int]]
@@ -50,10 +60,12 @@ class PlanCheck:
     finite_difference_velocity_error_rad_s: float
     rate_hz: float
     collision: CollisionReport | None = None
+    inconsistencies: tuple[str, ...] = ()
 
     @property
     def passed(self) -> bool:
         return (all(margin >= 0.0 for margin, _ in self.worst_margins.values())
+                and not self.inconsistencies
                 and self.sample_mismatch <= SAMPLE_AGREEMENT_TOL
                 and (self.collision is None or self.collision.collision_free))
 
@@ -90,8 +102,63 @@ def landing_error(robot: Robot, q_release: np.ndarray, qd_release: np.ndarray,
     return float(min(np.linalg.norm(r + v0 * t + 0.5 * g * t * t) for t in times))
 
 
-def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ) -> PlanCheck:
-    """Re-verify a plan given as the mapping of a plan file (see :mod:`throwplan.plan.io`)."""
+def _inconsistencies(data, robot, q_r, qd_r, h_a, h_b, target, gravity, spline,
+                     stored_t) -> tuple[str, ...]:
+    """What in the file disagrees with the rest (see ``PlanCheck.inconsistencies``)."""
+    h = np.array([float(_array(data, "h", name)) for name in H_NAMES])
+    p0 = _array(data, "release", "ball_position", shape=(3,))
+    v0 = _array(data, "release", "ball_velocity", shape=(3,))
+    pose, jac = ball_pose_and_jacobian(robot, q_r)
+    found = []
+
+    def differs(name: str, stored, derived) -> None:
+        stored, derived = np.asarray(stored, dtype=float), np.asarray(derived, dtype=float)
+        scale = max(1.0, float(np.abs(derived).max()))
+        if stored.shape != derived.shape or np.abs(stored - derived).max() > CONSISTENCY_TOL * scale:
+            found.append(f"{name}: stored {np.round(stored, 9).tolist()}, derived "
+                         f"{np.round(derived, 9).tolist()}")
+
+    h_s, d_r = h[6], h[7]
+    differs("spline durations vs h (H_s (1 - d_r), H_s d_r)", [h_a, h_b],
+            [h_s * (1.0 - d_r), h_s * d_r])
+    differs("release.t vs h_a", float(_array(data, "release", "t")), h_a)
+    differs("release.ball_position vs h", p0, release_point(robot.release_centre_m, h[None])[0])
+    differs("release.ball_velocity vs h", v0,
+            release_velocity(p0[None], target, h[5:6], gravity)[0])
+    differs("release.ball_position vs forward kinematics of release.q", p0, pose[:3, 3])
+    differs("release.ball_velocity vs the Jacobian at release.q times release.qd", v0,
+            (jac @ qd_r)[:3])
+    for name, value in spline.coefficients().items():
+        differs(f"spline.coefficients.{name}", _array(data, "spline", "coefficients", name),
+                value[0])
+    if stored_t.shape[0] >= 2:
+        differs("trajectory.t span vs H_s", [stored_t[0], stored_t[-1]], [0.0, h_a + h_b])
+    return tuple(found)
+
+
+def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ,
+               source: str = "plan") -> PlanCheck:
+    """Re-verify a plan given as the mapping of a plan file (see :mod:`throwplan.plan.io`).
+
+    Args:
+        data: The plan file's mapping (:func:`throwplan.plan.io.read_plan_json`).
+        rate_hz: Resampling rate, in [RATE_HZ_MIN, RATE_HZ_MAX].
+        source: Where the mapping came from, for messages (e.g. "plan file 'p.json'").
+
+    Raises:
+        InputError: naming the source and the field that is missing or malformed.
+    """
+    try:
+        return _check_plan(data, rate_hz)
+    except InputError as error:
+        raise InputError(f"{source}: {error}", field=error.field, value=error.value,
+                         allowed=error.allowed) from None
+    except (KeyError, TypeError, AttributeError, ValueError, IndexError) as error:
+        raise InputError(f"{source} has a missing or malformed field: "
+                         f"{type(error).__name__}: {error}") from None
+
+
+def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
     robot = robot_from_mapping(data["robot"].get("description"), source="embedded in the plan")
     q_r = _array(data, "release", "q", shape=(6,))
     qd_r = _array(data, "release", "qd", shape=(6,))
@@ -101,8 +168,13 @@ def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ) -> 
         raise InputError(f"plan spline durations must be > 0, got {h_a}, {h_b}")
     target = _array(data, "target", shape=(3,))
     gravity = _array(data, "gravity", shape=(3,))
+    check_rate(rate_hz)
     spline = TwoSegmentSpline(q_r[None], qd_r[None], np.array([h_a]), np.array([h_b]))
     count = int(np.ceil((h_a + h_b) * rate_hz)) + 1
+    if count > MAX_CHECK_SAMPLES:
+        raise InputError(f"checking a {h_a + h_b:g} s motion at {rate_hz:g} Hz needs {count} "
+                         f"samples; at most {MAX_CHECK_SAMPLES} are made (a lower --rate)",
+                         field="rate_hz", value=rate_hz)
     t = np.union1d(np.linspace(0.0, h_a + h_b, count), [h_a])
     q, qd, qdd, jerk = (x[0] for x in spline.sample(t))
     tau = inverse_dynamics(robot, q, qd, qdd, gravity)
@@ -136,7 +208,9 @@ def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ) -> 
                                    _array(data, "release", "ball_position", shape=(3,)),
                                    _array(data, "release", "ball_velocity", shape=(3,)),
                                    float(_array(data, "h", "flight_time_s")), target, gravity)
-    return PlanCheck(worst_margins=worst, collision=report,
+    inconsistencies = _inconsistencies(data, robot, q_r, qd_r, h_a, h_b, target, gravity,
+                                       spline, stored_t)
+    return PlanCheck(worst_margins=worst, collision=report, inconsistencies=inconsistencies,
                      landing_error_m=landing_error(robot, q_r, qd_r, target, gravity),
                      sample_mismatch=float(mismatch), finite_difference_velocity_error_rad_s=fd_error,
                      rate_hz=rate_hz)
