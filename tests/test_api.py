@@ -86,13 +86,10 @@ def test_bad_forms_raise_input_error_naming_the_field(kwargs, field):
 
 def test_knowledge_base_open_takes_the_problem_from_the_file(tmp_path):
     path = tmp_path / "kb.sqlite"
-    robot, scene, weights = tp.load_robot(), tp.load_scene(), tp.ObjectiveWeights()
-    from throwplan.kb import problem_of
-
-    problem = problem_of(robot, scene, weights, tp.ReleaseBounds())
-    with tp.KnowledgeBase(path, problem) as kb:
+    with tp.KnowledgeBase.create(path, tp.load_robot()) as kb:
+        problem = kb.problem
         tp.build_knowledge_base(kb, problem, tp.grid_targets([0.9, 0.4, -0.6], [1.0, 0.5, -0.5],
-                                                             0.1), workers=1)
+                                                             0.1), workers=1, progress=None)
     with tp.KnowledgeBase.open(path) as kb:
         found = tp.KnowledgePlanner(kb).plan([0.95, 0.45, -0.55])
     assert found.found

@@ -14,5 +14,13 @@ def test_example_runs(path, capsys):
     assert capsys.readouterr().out.strip()
 
 
-def test_examples_exist():
-    assert EXAMPLES
+def test_examples_are_numbered_short_and_use_only_the_public_api():
+    assert len(EXAMPLES) >= 5
+    for number, path in enumerate(EXAMPLES, start=1):
+        assert path.name.startswith(f"{number:02d}_"), path.name
+        text = path.read_text()
+        assert len(text.splitlines()) < 60, path.name
+        imports = [line for line in text.splitlines() if "throwplan" in line
+                   and line.startswith(("from ", "import "))]
+        assert imports == ["import throwplan as tp"] or imports == [
+            line for line in imports if line.startswith("from throwplan import")], path.name

@@ -154,6 +154,23 @@ class KnowledgeBase:
                 f"'{self.path}' is not a usable throwplan knowledge base: {error}") from None
 
     @classmethod
+    def create(cls, path: str | Path, robot, scene=None, weights=None,
+               bounds=None) -> KnowledgeBase:
+        """Create (or resume) the knowledge base of a robot, scene (default ``floor``),
+        weights and bounds (defaults: the paper's).
+
+        Raises:
+            KnowledgeBaseError: when the file exists for another problem, or cannot be
+                written.
+        """
+        from throwplan.collision import load_scene
+        from throwplan.kb.build import problem_of
+        from throwplan.throw import ObjectiveWeights, ReleaseBounds
+
+        return cls(path, problem_of(robot, scene if scene is not None else load_scene(),
+                                    ObjectiveWeights.coerce(weights), bounds or ReleaseBounds()))
+
+    @classmethod
     def open(cls, path: str | Path) -> KnowledgeBase:
         """Open an existing knowledge base for the problem it was built for (the robot,
         scene, weights and bounds stored in the file).

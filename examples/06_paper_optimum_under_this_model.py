@@ -3,13 +3,12 @@
 Section VI.A of the paper reports h = [0.493, -0.465, 0.858, 0.583, -1.098, 0.586, 0.920,
 0.391] for the target [1, 1, -1] m. Margins are normalised and signed: >= 0 satisfied.
 
-Run:  python examples/paper_optimum.py
+Run:  python examples/06_paper_optimum_under_this_model.py
 """
 
 import numpy as np
 
-from throwplan.robot import load_robot
-from throwplan.throw import H_NAMES, ThrowModelOptions, ThrowProblem
+from throwplan import H_NAMES, ThrowModelOptions, ThrowProblem, load_robot
 
 PAPER_H = np.array([0.493, -0.465, 0.858, 0.583, -1.098, 0.586, 0.920, 0.391])
 TARGET_M = np.array([1.0, 1.0, -1.0])
