@@ -7,6 +7,8 @@ Gravity enters as a base acceleration of -g.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -171,9 +173,24 @@ def _rnea_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, iner
                 out[first + lane, j] = block[(_TAU + j) * LANES + lane]
 
 
-def dynamics_arrays(robot: Robot) -> tuple[np.ndarray, ...]:
-    """The arrays the compiled kernels take: :func:`mdh_arrays`, then mass, com, inertia."""
-    return (*mdh_arrays(robot), robot.link_mass_kg, robot.link_com_m, robot.link_inertia_kg_m2)
+class DynamicsArrays(NamedTuple):
+    """The arrays the compiled kernels take: :func:`mdh_arrays`' five, then the links'
+    masses (6,), centres of mass (6, 3) and inertias (6, 3, 3)."""
+
+    ca: np.ndarray
+    sa: np.ndarray
+    a: np.ndarray
+    d: np.ndarray
+    offset: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+def dynamics_arrays(robot: Robot) -> DynamicsArrays:
+    """The robot's :class:`DynamicsArrays`."""
+    return DynamicsArrays(*mdh_arrays(robot), robot.link_mass_kg, robot.link_com_m,
+                          robot.link_inertia_kg_m2)
 
 
 def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRAVITY_M_S2):

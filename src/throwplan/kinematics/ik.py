@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -322,17 +323,55 @@ def _angles_stage(block):
     atan2_lanes(block, _L_SIN, _L_COS, _L_ANGLE, 9)
 
 
+class IKConstants(NamedTuple):
+    """What the compiled solver reads of the robot (:meth:`AnalyticIK.kernel_arguments`).
+
+    Attributes:
+        t_ball_inv: T_ball^-1, (4, 4).
+        alpha, a, d, offset: MDH rows, (6,).
+        lower, upper: Joint limits, rad, (6,).
+        nrep: 2 pi shifts per joint that fit its range, int64 (6,).
+        case: The shoulder case (a_1 = 0, or axes 1 and 2 parallel).
+        flip_twin: Whether the wrist makes twins (q4 + pi, -q5, q6 + pi).
+    """
+
+    t_ball_inv: np.ndarray
+    alpha: np.ndarray
+    a: np.ndarray
+    d: np.ndarray
+    offset: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    nrep: np.ndarray
+    case: int
+    flip_twin: bool
+
+
+class IKWorkspace(NamedTuple):
+    """The scratch :func:`_ik_kernel` works in (allocate once, reuse across calls).
+
+    Attributes:
+        block: Its lane block.
+        flange: A flange pose, (3, 4).
+        block_poses: The poses of a block, int64 (poses per block,).
+        twist: Cosines (row 0) and sines (row 1) of the twists, (2, 6).
+    """
+
+    block: np.ndarray
+    flange: np.ndarray
+    block_poses: np.ndarray
+    twist: np.ndarray
+
+
 @nb.njit(cache=True)
 def ik_workspace():
-    """The scratch :func:`_ik_kernel` works in (allocate once, reuse across calls): its lane
-    block, a flange pose, the poses of a block and the cosines and sines of the twists."""
-    return (np.zeros(_L_ROWS * LANES), np.empty((3, 4)),
-            np.empty(_POSES_PER_BLOCK, dtype=np.int64), np.empty((2, 6)))
+    """A fresh :class:`IKWorkspace`."""
+    return IKWorkspace(np.zeros(_L_ROWS * LANES), np.empty((3, 4)),
+                       np.empty(_POSES_PER_BLOCK, dtype=np.int64), np.empty((2, 6)))
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nrep, case,
-               flip_twin, q_out, flags_out, reach_out, workspace):
+def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
     # Poses whose elbow can reach go through lane blocks of _POSES_PER_BLOCK: their
@@ -341,7 +380,10 @@ def _ik_kernel(t_ball, pinned, t_ball_inv, alpha, a, d, offset, lower, upper, nr
     # (_place_lanes), then copied out per candidate slot.
     n_poses = t_ball.shape[0]
     n_shift = q_out.shape[1] // 8
-    block, flange, block_poses, twist = workspace
+    t_ball_inv, alpha, a, d, offset = ik.t_ball_inv, ik.alpha, ik.a, ik.d, ik.offset
+    lower, upper, nrep, case, flip_twin = ik.lower, ik.upper, ik.nrep, ik.case, ik.flip_twin
+    block, flange, block_poses, twist = (workspace.block, workspace.flange,
+                                         workspace.block_poses, workspace.twist)
     for j in range(6):
         twist[0, j] = math.cos(alpha[j])
         twist[1, j] = math.sin(alpha[j])
@@ -511,14 +553,14 @@ class AnalyticIK:
         (s // twin_stride) is even; 0 when the wrist has no such twins."""
         self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
 
-    def kernel_arguments(self) -> tuple:
-        """The constant arguments of the compiled solver after the poses and the pinned
-        slots, for callers that fuse it into their own kernel
-        (``_ik_kernel(poses, pinned, *these, q, flags, reach, ik_workspace())``)."""
+    def kernel_arguments(self) -> IKConstants:
+        """The constants of the compiled solver, for callers that fuse it into their own
+        kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``)."""
         r = self.robot
-        return (self._t_ball_inv, r.mdh_alpha_rad, r.mdh_a_m, r.mdh_d_m, r.mdh_theta_offset_rad,
-                r.position_lower_rad, r.position_upper_rad, self._nrep, self._case,
-                self._flip_twin)
+        return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
+                           d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
+                           upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
+                           flip_twin=bool(self._flip_twin))
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
@@ -530,6 +572,6 @@ class AnalyticIK:
         q = np.empty((t.shape[0], self.n_candidates, 6))
         flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
         reach = np.empty(t.shape[0])
-        _ik_kernel(t, np.full(t.shape[0], -1, dtype=np.int64), *self.kernel_arguments(), q,
+        _ik_kernel(t, np.full(t.shape[0], -1, dtype=np.int64), self.kernel_arguments(), q,
                    flags, reach, ik_workspace())
         return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)

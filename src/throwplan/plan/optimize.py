@@ -67,7 +67,6 @@ from throwplan.throw import (
     ThrowModelOptions,
     ThrowProblem,
 )
-from throwplan.throw.model import PER_JOINT_GROUPS
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 
 PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
@@ -168,15 +167,14 @@ class _ScaledProblem:
         self.lower = problem.bounds.lower
         self.scale = problem.bounds.upper - problem.bounds.lower
         self.step = options.finite_difference_step
-        n_sup = problem.n_supplies
-        required = np.full(38 + n_sup, options.safety_margin)
-        current = [PER_JOINT_GROUPS.index("motor_current") * 6 + j for j in range(6)]
-        required[current] = options.current_safety_margin
-        required[36:36 + n_sup] = options.current_safety_margin
+        layout = problem.layout
+        required = np.full(layout.width, options.safety_margin)
+        required[layout.group("motor_current")] = options.current_safety_margin
+        required[layout.supply_current] = options.current_safety_margin
         if collisions is not None:
             required = np.append(required, options.safety_margin)
         self.required = required
-        self.reach_column = 37 + n_sup
+        self.reach_column = layout.reach
         self.evaluations = 0
         self._point_key = self._derivative_key = None
         self._point_value = self._derivative_value = None

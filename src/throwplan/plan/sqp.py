@@ -28,6 +28,7 @@ The planner still runs SciPy's SLSQP from where this one stops without convergin
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -69,32 +70,80 @@ class SqpResult:
         return self.status == "converged"
 
 
+class SqpEvaluation(NamedTuple):
+    """The buffers of the SQP's model evaluations, for up to eight points at once.
+
+    Attributes:
+        h: The points on the h box, (8, 8).
+        workspace: ``ThrowProblem.kernel_workspace(8)``.
+        outputs: ``ThrowProblem.kernel_outputs(8)``.
+    """
+
+    h: np.ndarray
+    workspace: tuple
+    outputs: tuple
+
+
+class SqpWorkspace(NamedTuple):
+    """Scratch of :func:`_sqp_run` (:func:`_sqp_workspace`); G constraints, n = 8.
+
+    Attributes:
+        points, f_buf, c_buf, f_flip, c_flip: Evaluation points and their J and U.
+        c, c_trial: U - required at the iterate and the trial point, (G,).
+        mu, ones: Merit penalties and unit weights, (G,).
+        jac, jac_new: Constraint Jacobians, (G, n).
+        hessian, chol: The BFGS model and its Cholesky factor, (n, n).
+        qp_c, qp_b, lam, active: The QP's rows, right side, multipliers, active set.
+        el_g, el_a, el_c, el_b, el_x, el_lam: The elastic-mode QP's.
+        vectors: x, x_trial, d, step, grad, grad_new, s, y, hs, (9, n).
+        qp: The QP solver's workspace.
+    """
+
+    points: np.ndarray
+    f_buf: np.ndarray
+    c_buf: np.ndarray
+    f_flip: np.ndarray
+    c_flip: np.ndarray
+    c: np.ndarray
+    c_trial: np.ndarray
+    mu: np.ndarray
+    ones: np.ndarray
+    jac: np.ndarray
+    jac_new: np.ndarray
+    hessian: np.ndarray
+    chol: np.ndarray
+    qp_c: np.ndarray
+    qp_b: np.ndarray
+    lam: np.ndarray
+    active: np.ndarray
+    el_g: np.ndarray
+    el_a: np.ndarray
+    el_c: np.ndarray
+    el_b: np.ndarray
+    el_x: np.ndarray
+    el_lam: np.ndarray
+    vectors: np.ndarray
+    qp: tuple
+
+
 @nb.njit(cache=True)
 def _values(points, lower, scale, required, inputs, pinned, out, f, c):
     """J (k,) into f and U - required (k, G) into c at the k unit-box points (k, 8).
 
     Callers pass a slice of their points (not a count), so that Numba compiles this once
-    rather than once per literal count.
-
-    ``out`` is an (8, 8) buffer for h, ``ThrowProblem.kernel_workspace(8)`` and
-    ``ThrowProblem.kernel_outputs(8)``.
+    rather than once per literal count. ``out`` is a :class:`SqpEvaluation`.
     """
-    (centre, target, gravity, ik_args, kernel_args, weights, penalty) = inputs
-    (h, workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick,
-     peak, peak_supply, objective, objective_terms) = out
+    h, outputs = out.h, out.outputs
     k = points.shape[0]
     for i in range(k):
         for j in range(8):
             h[i, j] = lower[j] + min(1.0, max(0.0, points[i, j])) * scale[j]
-    zero = _kernel.run_kernel_in(
-        h[:k], centre, target, gravity, pinned[:k], ik_args, kernel_args,
-        weights, penalty, workspace, p0[:k], v0[:k], rotation[:k], n_valid[:k], status[:k],
-        chosen[:k], q_r[:k], qd_r[:k], kappa[:k], margins[:k], quick[:k], peak[:k],
-        peak_supply[:k], objective[:k], objective_terms[:k])
+    zero = _kernel.run_kernel_in(h[:k], pinned[:k], inputs, out.workspace,
+                                 _kernel.rows_of(outputs, 0, k))
     for i in range(k):
-        f[i] = objective[i]
+        f[i] = outputs.objective[i]
         for g in range(required.shape[0]):
-            c[i, g] = margins[i, g] - required[g]
+            c[i, g] = outputs.margins[i, g] - required[g]
     return zero
 
 
@@ -172,13 +221,13 @@ def _sqp_workspace(n_g):
     n = 8
     m = n_g + 2 * n
     vectors = np.empty((9, n))
-    return (np.empty((8, 8)), np.empty(8), np.empty((8, n_g)), np.empty(8),
-            np.empty((8, n_g)), np.empty(n_g), np.empty(n_g), np.empty(n_g), np.empty(n_g),
-            np.empty((n_g, n)), np.empty((n_g, n)), np.empty((n, n)), np.empty((n, n)),
-            np.empty((m, n)), np.empty(m), np.empty(m), np.empty(m + 1, dtype=np.int64),
-            np.empty((n + 1, n + 1)), np.empty(n + 1), np.empty((m + 1, n + 1)),
-            np.empty(m + 1), np.empty(n + 1), np.empty(m + 1), vectors,
-            qp_workspace(n + 1, m + 1))
+    return SqpWorkspace(
+        np.empty((8, 8)), np.empty(8), np.empty((8, n_g)), np.empty(8), np.empty((8, n_g)),
+        np.empty(n_g), np.empty(n_g), np.empty(n_g), np.empty(n_g), np.empty((n_g, n)),
+        np.empty((n_g, n)), np.empty((n, n)), np.empty((n, n)), np.empty((m, n)), np.empty(m),
+        np.empty(m), np.empty(m + 1, dtype=np.int64), np.empty((n + 1, n + 1)),
+        np.empty(n + 1), np.empty((m + 1, n + 1)), np.empty(m + 1), np.empty(n + 1),
+        np.empty(m + 1), vectors, qp_workspace(n + 1, m + 1))
 
 
 @nb.njit(cache=True)
@@ -194,9 +243,13 @@ def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iteration
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
              inputs, out, x_out, workspace, pinned):
     n, n_g = 8, required.shape[0]
-    (points, f_buf, c_buf, f_flip, c_flip, c, c_trial, mu, ones, jac, jac_new, hessian,
-     chol, qp_c, qp_b, lam, active, el_g, el_a, el_c, el_b, el_x, el_lam, vectors,
-     qp_scratch) = workspace
+    w = workspace
+    points, f_buf, c_buf, f_flip, c_flip = w.points, w.f_buf, w.c_buf, w.f_flip, w.c_flip
+    c, c_trial, mu, ones, jac, jac_new = w.c, w.c_trial, w.mu, w.ones, w.jac, w.jac_new
+    hessian, chol, qp_c, qp_b, lam, active = (w.hessian, w.chol, w.qp_c, w.qp_b, w.lam,
+                                              w.active)
+    el_g, el_a, el_c, el_b, el_x, el_lam = w.el_g, w.el_a, w.el_c, w.el_b, w.el_x, w.el_lam
+    vectors, qp_scratch = w.vectors, w.qp
     x, x_trial, d, step, grad = vectors[0], vectors[1], vectors[2], vectors[3], vectors[4]
     grad_new, s, y, hs = vectors[5], vectors[6], vectors[7], vectors[8]
     for g in range(n_g):
@@ -368,7 +421,7 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
     Args:
         problem: A :class:`throwplan.throw.ThrowProblem`.
         x0: Start on the unit-scaled box, (8,).
-        required: Margin each constraint of U must keep, (38 + n_supplies,).
+        required: Margin each constraint of U must keep, (``problem.layout.width``,).
         branch: IK candidate slot every evaluation is pinned to.
         finite_difference_step: Forward-difference step on the unit box.
         max_iterations: Major iteration limit.
@@ -380,9 +433,10 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
     x = np.empty(8)
     status, iterations, evaluations = _sqp_kernel(
         np.ascontiguousarray(x0, dtype=float), lower, scale,
-        np.ascontiguousarray(required, dtype=float), 37 + problem.n_supplies,
+        np.ascontiguousarray(required, dtype=float), problem.layout.reach,
         float(finite_difference_step), int(max_iterations), float(tolerance),
         problem.kernel_inputs(), int(branch),
-        (np.empty((8, 8)), problem.kernel_workspace(8), *problem.kernel_outputs(8)), x)
+        SqpEvaluation(np.empty((8, 8)), problem.kernel_workspace(8), problem.kernel_outputs(8)),
+        x)
     return SqpResult(x=x, status=_STATUS_NAMES[status], iterations=int(iterations),
                      evaluations=int(evaluations))

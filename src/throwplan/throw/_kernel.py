@@ -7,8 +7,17 @@ branch blocks (one lane per IK branch: Jacobian, release rates and condition num
 wrist twins' from their partners' lanes, then the whole-motion samples of the chosen
 branches in sample blocks (see :mod:`throwplan._lanes`).
 
-Column layout of ``margins`` (G = 38 + n_supply): position upper 0:6, position lower 6:12, velocity 12:18, acceleration 18:24, jerk 24:30,
-motor current 30:36, supply current 36:36+n_s, conditioning, reach.
+The inputs, outputs and scratch are the named structures of :mod:`throwplan.throw.layout`,
+which also defines the columns of ``margins`` (U(h)). ``_evaluate_chunk`` is a driver of
+stages, each compiled once (inlining them made the first compile of this module take
+twice as long, for the same run time):
+
+1. ``_reset_outputs``; per sweep ``_gather_branches`` (a lane per branch, wrist twins
+   paired with their partners);
+2. per branch block ``_release_state_block`` (step 3: Jacobian, release rates and
+   conditioning), ``_twin_block`` and ``_choose_branches`` (the paper's step 3);
+3. ``_quick_currents_of_chosen``, ``_kinematic_margins_and_samples`` and
+   ``_current_margins`` (step 5).
 """
 
 from __future__ import annotations
@@ -24,6 +33,14 @@ from throwplan.dynamics.rnea import RNEA_LANE_WORK_ROWS, rnea_lanes
 from throwplan.kinematics._vecmath import mat3_inverse, mat3_product, mat3_vector, sincos_lanes
 from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel, ik_workspace
 from throwplan.kinematics.jacobian import JACOBIAN_LANE_WORK_ROWS, jacobian_lanes
+from throwplan.throw.layout import (
+    KINEMATIC_COLUMNS,
+    MOTOR_CURRENT,
+    SUPPLY_CURRENT,
+    ChunkWorkspace,
+    KernelWorkspace,
+    ThrowOutputs,
+)
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
 from throwplan.throw.spline import spline_lanes
 
@@ -300,21 +317,21 @@ def _currents_lanes(block, k_b, k_m, feeds):
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _release_rates_stage(block, ca, sa, a, d, t_ball):
+def _release_rates_stage(block, c):
     """Step 3 on a branch block: the ball Jacobian J(q_r) of every lane and
     qd_r = J^-1 [v0; omega z_RF] with its condition number (lanes flagged in _B_LU need
     the pivoting solve)."""
     sincos_lanes(block, _B_THETA, _B_SIN, _B_COS, 6)
-    jacobian_lanes(block, _B_SIN, _B_COS, _B_JAC, _B_WORK, ca, sa, a, d, t_ball)
+    jacobian_lanes(block, _B_SIN, _B_COS, _B_JAC, _B_WORK, c.ca, c.sa, c.a, c.d, c.t_ball)
     _solve_lanes(block, _B_JAC, _B_RHS, _B_QD, _B_KAPPA, _B_LU)
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _release_torques_stage(block, ca, sa, a, d, mass, com, inertia, gravity):
+def _release_torques_stage(block, c):
     """The paper's quick current check on a branch block: the joint torques at h_a, where
     qdd = 0 exactly (_B_QDD stays zero)."""
-    rnea_lanes(block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, ca, sa, a, d, mass, com,
-               inertia, gravity)
+    rnea_lanes(block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, c.ca, c.sa, c.a, c.d,
+               c.mass, c.com, c.inertia, c.gravity)
 
 
 @nb.njit(cache=True, inline="always")
@@ -326,9 +343,20 @@ def _eligible(flag, pinned, slot, sweep):
     return not (flag & UNREACHABLE or (sweep == 0) == bool(flag & OUT_OF_LIMITS))
 
 
+# Tiers of the branch choice's score (lower wins). A regular branch within the limits
+# that satisfies (2)-(6) scores its peak current ratio (quick check), below 1 when the
+# currents hold; the tiers above it order the others.
+_SCORE_VIOLATES = 1e6
+"""+ summed violation: regular, within the limits, violates (2)-(6)."""
+_SCORE_OUTSIDE_LIMITS = 2e6
+"""+ summed violation: regular, outside the joint limits (sweep 1)."""
+_SCORE_SINGULAR = 3e6
+"""+ min(kappa / kappa_max, 1e6): the Jacobian is too badly conditioned."""
+
+
 @nb.njit(cache=True)
-def _evaluate_workspace(n_cand, n_sup, n_samples, chunk):
-    """Scratch of :func:`_evaluate_chunk` for chunks of up to ``chunk`` poses.
+def _chunk_workspace(n_cand, n_sup, n_samples, chunk):
+    """A :class:`~throwplan.throw.layout.ChunkWorkspace` for chunks of up to ``chunk`` poses.
 
     Of the lane blocks only the rows some lanes read before all are written are
     initialised (qdd stays zero: the quick check's state at h_a). Lanes without an
@@ -346,242 +374,250 @@ def _evaluate_workspace(n_cand, n_sup, n_samples, chunk):
     sample_block[_S_HA * LANES:(_S_HB + 1) * LANES] = 1.0
     lanes = np.empty((4, LANES), dtype=np.int64)
     twins = np.empty((3, chunk * n_cand), dtype=np.int64)
-    return (branch_block, twin_block, sample_block, lanes, twins,
-            np.empty(n_cand, dtype=np.int64), np.empty(chunk * n_cand, dtype=np.int64),
-            np.empty(chunk * n_cand, dtype=np.int64), np.empty(chunk),
-            np.empty(chunk, dtype=np.bool_), np.empty((6 + n_sup, chunk * 2 * n_samples)),
-            np.empty(chunk, dtype=np.int64), np.empty((n_sup + 6, n_samples)),
-            (np.empty((6, 6)), np.empty(6), np.empty(6), np.empty(6), np.empty(6 + n_sup),
-             np.empty(30), np.empty((6, 6)), np.empty(6, dtype=np.int64), np.empty(6)))
+    return ChunkWorkspace(
+        branch_block, twin_block, sample_block, lanes[0], lanes[1], lanes[2], lanes[3],
+        twins[0], twins[1], twins[2], np.empty(n_cand, dtype=np.int64),
+        np.empty(chunk * n_cand, dtype=np.int64), np.empty(chunk * n_cand, dtype=np.int64),
+        np.empty(chunk), np.empty(chunk, dtype=np.bool_),
+        np.empty((6 + n_sup, chunk * 2 * n_samples)), np.empty(chunk, dtype=np.int64),
+        np.empty((n_sup + 6, n_samples)), np.empty((6, 6)), np.empty(6), np.empty(6),
+        np.empty(6), np.empty(6 + n_sup), np.empty(KINEMATIC_COLUMNS), np.empty((6, 6)),
+        np.empty(6, dtype=np.int64), np.empty(6))
+
+
+@nb.njit(cache=True, **NO_RUNTIME)
+def _reset_outputs(reach, out, w):
+    """Every output of the chunk as for an unreachable pose, the reach margin the IK's."""
+    n_sup = out.peak_supply_current.shape[1]
+    for n in range(reach.shape[0]):
+        out.margins[n, :] = NOT_EVALUATED
+        out.margins[n, SUPPLY_CURRENT + n_sup + 1] = reach[n]
+        out.quick_currents[n, :] = 0.0
+        out.peak_motor_current[n, :] = 0.0
+        out.peak_supply_current[n, :] = 0.0
+        out.q_release[n, :] = 0.0
+        out.qd_release[n, :] = 0.0
+        out.condition_number[n] = np.inf
+        out.branch[n] = -1
+        out.status[n] = STATUS_UNREACHABLE
+        w.best_score[n] = np.inf
+        w.has_current[n] = False
+
+
+@nb.njit(cache=True, **NO_RUNTIME)
+def _gather_branches(flags, pinned, sweep, twin_stride, w):
+    """The branches a sweep evaluates, each with a lane (``lane_pose``, ``lane_slot``),
+    and the wrist twins that take their partner's lane (``twin_*``); returns
+    count * 2**32 + twins, the two counts in one int64 (Numba passes it unboxed)."""
+    n_poses, n_cand = flags.shape
+    count = 0
+    n_twins = 0
+    for n in range(n_poses):
+        if sweep == 1 and w.best_score[n] < _SCORE_OUTSIDE_LIMITS:
+            continue
+        for s in range(n_cand):
+            if not _eligible(flags[n, s], pinned[n], s, sweep):
+                continue
+            partner = s - twin_stride
+            if (twin_stride > 0 and (s // twin_stride) % 2 == 1
+                    and _eligible(flags[n, partner], pinned[n], partner, sweep)):
+                w.twin_pose[n_twins] = n
+                w.twin_slot[n_twins] = s
+                w.twin_source[n_twins] = w.slot_lane[partner]
+                n_twins += 1
+                continue
+            w.slot_lane[s] = count
+            w.lane_pose[count] = n
+            w.lane_slot[count] = s
+            count += 1
+    return count * _COUNT_SHIFT + n_twins
+
+
+_COUNT_SHIFT = 1 << 32
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
-def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, offset, t_ball,
-                    lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                    inertia, gravity, kappa_max, n_samples, exact, twin_stride, workspace, status,
-                    chosen, q_r_out, qd_r_out, kappa_out, margins, quick_current, peak_current,
-                    peak_supply):
-    """Steps 3-5 of the model for up to ``CHUNK`` poses whose IK is solved (see
-    ``ThrowProblem.evaluate`` for the outputs).
+def _release_state_block(h, v0, z_rf, q_cand, c, w, block_first, used):
+    """Steps 2-3 for one branch block: its lanes' release configurations, the release
+    rates and condition numbers, by 3x3 blocks and, where those are not trusted, by a
+    pivoting LU solve."""
+    block = w.branch_block
+    for lane in range(used):
+        n, s = w.lane_pose[block_first + lane], w.lane_slot[block_first + lane]
+        w.block_pose[lane] = n
+        w.block_slot[lane] = s
+        h_b = h[n, 7] * h[n, 6]
+        block[_B_HA * LANES + lane] = h[n, 6] - h_b
+        block[_B_HB * LANES + lane] = h_b
+        for j in range(6):
+            block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
+            block[(_B_THETA + j) * LANES + lane] = q_cand[n, s, j] + c.offset[j]
+        for i in range(3):
+            block[(_B_RHS + i) * LANES + lane] = v0[n, i]
+            block[(_B_RHS + 3 + i) * LANES + lane] = h[n, 4] * z_rf[n, i]
+    _release_rates_stage(block, c)
+    for lane in range(used):
+        if block[_B_LU * LANES + lane] == 0.0:
+            continue
+        for r in range(6):
+            w.rhs[r] = block[(_B_RHS + r) * LANES + lane]
+            for col in range(6):
+                w.jac[r, col] = block[(_B_JAC + 6 * r + col) * LANES + lane]
+        block[_B_KAPPA * LANES + lane] = _lu_solve_with_condition(w.jac, w.rhs, w.qd, w.lu,
+                                                                  w.perm, w.y)
+        for j in range(6):
+            block[(_B_QD + j) * LANES + lane] = w.qd[j]
 
-    The branches fill branch blocks, one lane each, where the Jacobian, the release
-    rates, the condition number, the summed violation of (2)-(6) and the torques at h_a
-    are computed for all lanes at once; the branch choice then reads them per pose. For
-    the exact check the chosen branches' whole-motion samples fill sample blocks the same
-    way.
-    """
-    n_poses, n_cand = flags.shape
-    n_sup = feeds.shape[0]
-    g_cond = 36 + n_sup
-    g_reach = g_cond + 1
-    (branch_block, twin_block, sample_block, lanes, twins, slot_lane, lane_pose, lane_slot,
-     best_score, has_current, stream, stream_start, samples, scalar_scratch) = workspace
-    block_pose, block_slot, twin_block_pose, twin_block_slot = (lanes[0], lanes[1], lanes[2],
-                                                                lanes[3])
-    twin_pose, twin_slot, twin_source = twins[0], twins[1], twins[2]
-    # The sample block's current rows, (6 + n_sup, LANES).
-    sample_currents = sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
-    jac, rhs, qd_c, tau, current, kin, lu, perm, y = scalar_scratch
-    for n in range(n_poses):
-        margins[n, :] = NOT_EVALUATED
-        margins[n, g_reach] = reach[n]
-        quick_current[n, :] = 0.0
-        peak_current[n, :] = 0.0
-        peak_supply[n, :] = 0.0
-        q_r_out[n, :] = 0.0
-        qd_r_out[n, :] = 0.0
-        kappa_out[n] = np.inf
-        chosen[n] = -1
-        status[n] = STATUS_UNREACHABLE
-        best_score[n] = np.inf
-        has_current[n] = False
-    # Pass 0: branches within the joint limits. Pass 1, only for poses none of whose
-    # branches is regular there: branches outside the limits, so that the margins
-    # still point back. A pinned slot (the IK solved no other) is the only one
-    # considered: slots keep their branch and 2 pi shift as the pose moves, so J and U
-    # stay continuous.
-    # With twin_stride > 0, slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi)
-    # of slot s (when (s // twin_stride) is even): the same hand pose with the joint-5
-    # column of J negated, so its rates are qd with qd_5 negated and its condition number
-    # is the same. A twin whose partner is evaluated gets no Jacobian lane of its own: it
-    # goes to the twin block, with its trigonometry from the partner's.
-    sin_2o, cos_2o = math.sin(2.0 * offset[4]), math.cos(2.0 * offset[4])
-    for sweep in range(2):
-        count = 0
-        n_twins = 0
-        for n in range(n_poses):
-            if sweep == 1 and best_score[n] < 2e6:
-                continue
-            for s in range(n_cand):
-                if not _eligible(flags[n, s], pinned[n], s, sweep):
-                    continue
-                partner = s - twin_stride
-                if (twin_stride > 0 and (s // twin_stride) % 2 == 1
-                        and _eligible(flags[n, partner], pinned[n], partner, sweep)):
-                    twin_pose[n_twins] = n
-                    twin_slot[n_twins] = s
-                    twin_source[n_twins] = slot_lane[partner]
-                    n_twins += 1
-                    continue
-                slot_lane[s] = count
-                lane_pose[count] = n
-                lane_slot[count] = s
-                count += 1
-        next_twin = 0
-        for block_first in range(0, count, LANES):
-            used = min(LANES, count - block_first)
-            for lane in range(used):
-                n, s = lane_pose[block_first + lane], lane_slot[block_first + lane]
-                block_pose[lane] = n
-                block_slot[lane] = s
-                h_b = h[n, 7] * h[n, 6]
-                branch_block[_B_HA * LANES + lane] = h[n, 6] - h_b
-                branch_block[_B_HB * LANES + lane] = h_b
-                for j in range(6):
-                    branch_block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
-                    branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, s, j] + offset[j]
-                for i in range(3):
-                    branch_block[(_B_RHS + i) * LANES + lane] = v0[n, i]
-                    branch_block[(_B_RHS + 3 + i) * LANES + lane] = h[n, 4] * z_rf[n, i]
-            _release_rates_stage(branch_block, ca, sa, a, d, t_ball)
-            for lane in range(used):
-                if branch_block[_B_LU * LANES + lane] == 0.0:
-                    continue
-                for r in range(6):
-                    rhs[r] = branch_block[(_B_RHS + r) * LANES + lane]
-                    for c in range(6):
-                        jac[r, c] = branch_block[(_B_JAC + 6 * r + c) * LANES + lane]
-                branch_block[_B_KAPPA * LANES + lane] = _lu_solve_with_condition(
-                    jac, rhs, qd_c, lu, perm, y)
-                for j in range(6):
-                    branch_block[(_B_QD + j) * LANES + lane] = qd_c[j]
-            # The twins of this block's lanes, from their partners.
-            n_block_twins = 0
-            while next_twin < n_twins and twin_source[next_twin] < block_first + used:
-                lane = n_block_twins
-                source = twin_source[next_twin] - block_first
-                n, s = twin_pose[next_twin], twin_slot[next_twin]
-                twin_block_pose[lane] = n
-                twin_block_slot[lane] = s
-                for row in (_B_HA, _B_HB, _B_KAPPA):
-                    twin_block[row * LANES + lane] = branch_block[row * LANES + source]
-                for j in range(6):
-                    twin_block[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
-                    twin_block[(_B_QD + j) * LANES + lane] = branch_block[(_B_QD + j) * LANES
-                                                                          + source]
-                    twin_block[(_B_SIN + j) * LANES + lane] = branch_block[(_B_SIN + j) * LANES
-                                                                           + source]
-                    twin_block[(_B_COS + j) * LANES + lane] = branch_block[(_B_COS + j) * LANES
-                                                                           + source]
-                # q4 + pi and q6 + pi negate their sine and cosine; theta_5 of the twin is
-                # 2 offset_5 - theta_5, and its rate is -qd_5.
-                for j in (3, 5):
-                    twin_block[(_B_SIN + j) * LANES + lane] *= -1.0
-                    twin_block[(_B_COS + j) * LANES + lane] *= -1.0
-                sin_5 = branch_block[(_B_SIN + 4) * LANES + source]
-                cos_5 = branch_block[(_B_COS + 4) * LANES + source]
-                twin_block[(_B_SIN + 4) * LANES + lane] = sin_2o * cos_5 - cos_2o * sin_5
-                twin_block[(_B_COS + 4) * LANES + lane] = cos_2o * cos_5 + sin_2o * sin_5
-                twin_block[(_B_QD + 4) * LANES + lane] *= -1.0
-                n_block_twins += 1
-                next_twin += 1
-            for which in range(2):
-                block = branch_block if which == 0 else twin_block
-                block_used = used if which == 0 else n_block_twins
-                if block_used == 0:
-                    continue
-                poses = block_pose if which == 0 else twin_block_pose
-                slots = block_slot if which == 0 else twin_block_slot
-                _violation_lanes(block, lower, upper, vel, acc, jerk)
-                # Torques only where the choice compares currents: regular branches
-                # within the limits that satisfy (2)-(6). The chosen branches of the
-                # others get theirs below.
-                compares = False
-                for lane in range(block_used):
-                    compares |= (sweep == 0 and block[_B_KAPPA * LANES + lane] <= kappa_max
-                                 and block[_B_VIOLATION * LANES + lane] <= 0.0)
-                if compares:
-                    # The paper's quick check: the state at h_a, where qdd = 0 exactly
-                    # (_B_QDD stays zero).
-                    _release_torques_stage(block, ca, sa, a, d, mass, com, inertia, gravity)
-                for lane in range(block_used):
-                    n, s = poses[lane], slots[lane]
-                    kappa = block[_B_KAPPA * LANES + lane]
-                    violation = block[_B_VIOLATION * LANES + lane]
-                    for j in range(6):
-                        qd_c[j] = block[(_B_QD + j) * LANES + lane]
-                    feasible = False
-                    if not kappa <= kappa_max:
-                        score = 3e6 + min(kappa / kappa_max, 1e6)
-                    elif sweep == 1:
-                        score = 2e6 + violation
-                    elif violation > 0.0:
-                        score = 1e6 + violation
-                    else:
-                        # The paper's step 3: the lowest current (quick check) among
-                        # branches that satisfy (2)-(6).
-                        feasible = True
-                        for j in range(6):
-                            tau[j] = block[(_B_TAU + j) * LANES + lane]
-                        _currents(qd_c, tau, k_b, k_m, feeds, current)
-                        score = 0.0
-                        for j in range(6):
-                            score = max(score, current[j] / c_max[j])
-                        for k in range(n_sup):
-                            score = max(score, current[6 + k] / c_supply[k])
-                    # Ties go to the lower slot, whatever the order of evaluation.
-                    if score < best_score[n] or (score == best_score[n] and s < chosen[n]):
-                        best_score[n] = score
-                        kappa_out[n] = kappa
-                        chosen[n] = s
-                        copy_into(qd_c, qd_r_out[n])
-                        has_current[n] = feasible
-                        if feasible:
-                            copy_into(current, quick_current[n])
-    # The quick currents of the chosen regular branches that the choice did not compute.
+
+@nb.njit(cache=True, **NO_RUNTIME)
+def _twin_block(q_cand, c, w, next_twin, n_twins, block_first, used):
+    """The wrist twins of a branch block's lanes into the twin block, from their
+    partners' lanes (no Jacobian of their own); returns how many it holds."""
+    branch, twin = w.branch_block, w.twin_block
+    sin_2o, cos_2o = math.sin(2.0 * c.offset[4]), math.cos(2.0 * c.offset[4])
+    n_block_twins = 0
+    while next_twin < n_twins and w.twin_source[next_twin] < block_first + used:
+        lane = n_block_twins
+        source = w.twin_source[next_twin] - block_first
+        n, s = w.twin_pose[next_twin], w.twin_slot[next_twin]
+        w.twin_block_pose[lane] = n
+        w.twin_block_slot[lane] = s
+        for row in (_B_HA, _B_HB, _B_KAPPA):
+            twin[row * LANES + lane] = branch[row * LANES + source]
+        for j in range(6):
+            twin[(_B_Q + j) * LANES + lane] = q_cand[n, s, j]
+            twin[(_B_QD + j) * LANES + lane] = branch[(_B_QD + j) * LANES + source]
+            twin[(_B_SIN + j) * LANES + lane] = branch[(_B_SIN + j) * LANES + source]
+            twin[(_B_COS + j) * LANES + lane] = branch[(_B_COS + j) * LANES + source]
+        # q4 + pi and q6 + pi negate their sine and cosine; theta_5 of the twin is
+        # 2 offset_5 - theta_5, and its rate is -qd_5.
+        for j in (3, 5):
+            twin[(_B_SIN + j) * LANES + lane] *= -1.0
+            twin[(_B_COS + j) * LANES + lane] *= -1.0
+        sin_5 = branch[(_B_SIN + 4) * LANES + source]
+        cos_5 = branch[(_B_COS + 4) * LANES + source]
+        twin[(_B_SIN + 4) * LANES + lane] = sin_2o * cos_5 - cos_2o * sin_5
+        twin[(_B_COS + 4) * LANES + lane] = cos_2o * cos_5 + sin_2o * sin_5
+        twin[(_B_QD + 4) * LANES + lane] *= -1.0
+        n_block_twins += 1
+        next_twin += 1
+    return n_block_twins
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _choose_branches(block, poses, slots, used, sweep, c, w, out):
+    """Step 4 (the paper's step 3) on one block: each lane's score, kept where it beats
+    its pose's best so far. Regular branches within the limits that satisfy (2)-(6)
+    score their peak current ratio at h_a; the others a tier (``_SCORE_*``) plus how
+    badly they fail."""
+    _violation_lanes(block, c.lower, c.upper, c.velocity, c.acceleration, c.jerk)
+    kappa_max = c.kappa_max
+    n_sup = c.feeds.shape[0]
+    # Torques only where the choice compares currents: regular branches within the
+    # limits that satisfy (2)-(6). The chosen branches of the others get theirs later.
+    compares = False
+    for lane in range(used):
+        compares |= (sweep == 0 and block[_B_KAPPA * LANES + lane] <= kappa_max
+                     and block[_B_VIOLATION * LANES + lane] <= 0.0)
+    if compares:
+        _release_torques_stage(block, c)
+    for lane in range(used):
+        n, s = poses[lane], slots[lane]
+        kappa = block[_B_KAPPA * LANES + lane]
+        violation = block[_B_VIOLATION * LANES + lane]
+        for j in range(6):
+            w.qd[j] = block[(_B_QD + j) * LANES + lane]
+        feasible = False
+        if not kappa <= kappa_max:
+            score = _SCORE_SINGULAR + min(kappa / kappa_max, 1e6)
+        elif sweep == 1:
+            score = _SCORE_OUTSIDE_LIMITS + violation
+        elif violation > 0.0:
+            score = _SCORE_VIOLATES + violation
+        else:
+            feasible = True
+            for j in range(6):
+                w.tau[j] = block[(_B_TAU + j) * LANES + lane]
+            _currents(w.qd, w.tau, c.k_b, c.k_m, c.feeds, w.current)
+            score = 0.0
+            for j in range(6):
+                score = max(score, w.current[j] / c.motor_limit[j])
+            for k in range(n_sup):
+                score = max(score, w.current[6 + k] / c.supply_limit[k])
+        # Ties go to the lower slot, whatever the order of evaluation.
+        if score < w.best_score[n] or (score == w.best_score[n] and s < out.branch[n]):
+            w.best_score[n] = score
+            out.condition_number[n] = kappa
+            out.branch[n] = s
+            copy_into(w.qd, out.qd_release[n])
+            w.has_current[n] = feasible
+            if feasible:
+                copy_into(w.current, out.quick_currents[n])
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _quick_currents_of_chosen(q_cand, c, w, out):
+    """The quick currents (at h_a) of the chosen regular branches that the choice did
+    not compute."""
     count = 0
-    for n in range(n_poses):
-        if chosen[n] >= 0 and kappa_out[n] <= kappa_max and not has_current[n]:
-            lane_pose[count] = n
+    for n in range(out.branch.shape[0]):
+        if (out.branch[n] >= 0 and out.condition_number[n] <= c.kappa_max
+                and not w.has_current[n]):
+            w.lane_pose[count] = n
             count += 1
+    block = w.branch_block
     for block_first in range(0, count, LANES):
         used = min(LANES, count - block_first)
         for lane in range(used):
-            n = lane_pose[block_first + lane]
+            n = w.lane_pose[block_first + lane]
             for j in range(6):
-                branch_block[(_B_THETA + j) * LANES + lane] = q_cand[n, chosen[n], j] + offset[j]
-                branch_block[(_B_QD + j) * LANES + lane] = qd_r_out[n, j]
-        sincos_lanes(branch_block, _B_THETA, _B_SIN, _B_COS, 6)
-        _release_torques_stage(branch_block, ca, sa, a, d, mass, com, inertia, gravity)
+                block[(_B_THETA + j) * LANES + lane] = (q_cand[n, out.branch[n], j]
+                                                        + c.offset[j])
+                block[(_B_QD + j) * LANES + lane] = out.qd_release[n, j]
+        sincos_lanes(block, _B_THETA, _B_SIN, _B_COS, 6)
+        _release_torques_stage(block, c)
         for lane in range(used):
-            n = lane_pose[block_first + lane]
+            n = w.lane_pose[block_first + lane]
             for j in range(6):
-                tau[j] = branch_block[(_B_TAU + j) * LANES + lane]
-            _currents(qd_r_out[n], tau, k_b, k_m, feeds, quick_current[n])
+                w.tau[j] = block[(_B_TAU + j) * LANES + lane]
+            _currents(out.qd_release[n], w.tau, c.k_b, c.k_m, c.feeds, out.quick_currents[n])
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _kinematic_margins_and_samples(h, q_cand, flags, c, w, out):
+    """Step 5 for each chosen branch: the status, the margins of (2)-(6) and of the
+    conditioning, and (exact check) its whole-motion samples' currents into the stream,
+    a sample block at a time."""
+    n_sup = c.feeds.shape[0]
+    sample_currents = w.sample_block[_S_CURRENT * LANES:].reshape(6 + n_sup, LANES)
+    n_samples = c.n_samples
+    sample_block = w.sample_block
     n_stream = 0
-    for n in range(n_poses):
-        s = chosen[n]
+    for n in range(out.branch.shape[0]):
+        s = out.branch[n]
         if s < 0:
             continue
-        margins[n, g_cond] = (1.0 - kappa_out[n] / kappa_max if kappa_out[n] < np.inf
-                              else -1e6)
-        if not kappa_out[n] <= kappa_max:
-            status[n] = STATUS_SINGULAR
-            qd_r_out[n, :] = 0.0
-            quick_current[n, :] = 0.0
+        kappa = out.condition_number[n]
+        out.margins[n, SUPPLY_CURRENT + n_sup] = (1.0 - kappa / c.kappa_max if kappa < np.inf
+                                                  else -1e6)
+        if not kappa <= c.kappa_max:
+            out.status[n] = STATUS_SINGULAR
+            out.qd_release[n, :] = 0.0
+            out.quick_currents[n, :] = 0.0
             continue
-        status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
-        copy_into(q_cand[n, s], q_r_out[n])
-        _kinematic_margins(q_r_out[n], qd_r_out[n], h[n, 6] - h[n, 7] * h[n, 6],
-                           h[n, 7] * h[n, 6], lower, upper, vel, acc, jerk, kin)
-        copy_into(kin, margins[n, 0:30])
-        if not exact:
-            copy_into(quick_current[n, 0:6], peak_current[n])
-            copy_into(quick_current[n, 6:], peak_supply[n])
+        out.status[n] = STATUS_NO_IK_WITHIN_LIMITS if flags[n, s] & OUT_OF_LIMITS else STATUS_OK
+        copy_into(q_cand[n, s], out.q_release[n])
+        _kinematic_margins(out.q_release[n], out.qd_release[n], h[n, 6] - h[n, 7] * h[n, 6],
+                           h[n, 7] * h[n, 6], c.lower, c.upper, c.velocity, c.acceleration,
+                           c.jerk, w.kinematic)
+        copy_into(w.kinematic, out.margins[n, 0:KINEMATIC_COLUMNS])
+        if not c.exact:
+            copy_into(out.quick_currents[n, 0:6], out.peak_motor_current[n])
+            copy_into(out.quick_currents[n, 6:], out.peak_supply_current[n])
             continue
         # Segment a covers [0, h_a] with samples 0..n_samples-1, b covers [h_a, H_s]
         # with the next n_samples: a stream of sample lanes, block by block.
-        stream_start[n] = n_stream
+        w.stream_start[n] = n_stream
         h_b = h[n, 7] * h[n, 6]
         h_a = h[n, 6] - h_b
         for segment in range(2):
@@ -592,59 +628,110 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, ca, sa, a, d, off
                 sample_block[_S_HA * LANES + lane] = h_a
                 sample_block[_S_HB * LANES + lane] = h_b
                 for j in range(6):
-                    sample_block[(_S_QR + j) * LANES + lane] = q_r_out[n, j]
-                    sample_block[(_S_QDR + j) * LANES + lane] = qd_r_out[n, j]
+                    sample_block[(_S_QR + j) * LANES + lane] = out.q_release[n, j]
+                    sample_block[(_S_QDR + j) * LANES + lane] = out.qd_release[n, j]
                 n_stream += 1
                 if lane == LANES - 1:
-                    _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia,
-                                     gravity, k_b, k_m, feeds)
+                    _sample_currents(sample_block, c)
                     for row in range(6 + n_sup):
-                        copy_into(sample_currents[row], stream[row, n_stream - LANES:n_stream])
+                        copy_into(sample_currents[row], w.stream[row, n_stream - LANES:n_stream])
     if n_stream % LANES:
-        _sample_currents(sample_block, offset, ca, sa, a, d, mass, com, inertia, gravity,
-                         k_b, k_m, feeds)
+        _sample_currents(sample_block, c)
         done = n_stream - n_stream % LANES
         for row in range(6 + n_sup):
-            copy_into(sample_currents[row, :n_stream - done], stream[row, done:n_stream])
-    for n in range(n_poses):
-        if not exact or chosen[n] < 0 or status[n] == STATUS_SINGULAR:
+            copy_into(sample_currents[row, :n_stream - done], w.stream[row, done:n_stream])
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _current_margins(c, w, out):
+    """Steps 5's currents: the whole-motion peaks (exact check: the largest stream
+    sample of each segment, refined by a parabola) and the margins of (7)-(8)."""
+    n_sup = c.feeds.shape[0]
+    n_samples = c.n_samples
+    samples = w.samples
+    for n in range(out.branch.shape[0]):
+        if not c.exact or out.branch[n] < 0 or out.status[n] == STATUS_SINGULAR:
             continue
         for segment in range(2):
-            base = stream_start[n] + segment * n_samples
+            base = w.stream_start[n] + segment * n_samples
             knot = n_samples - 1 if segment == 0 else 0
             for row in range(6 + n_sup):
-                copy_into(stream[row, base:base + n_samples], samples[row])
+                copy_into(w.stream[row, base:base + n_samples], samples[row])
                 # The segments meet at h_a, where the state is the release state with
                 # qdd = 0: the quick check's.
-                samples[row, knot] = quick_current[n, row]
+                samples[row, knot] = out.quick_currents[n, row]
             for j in range(6):
-                peak_current[n, j] = max(peak_current[n, j], _refined_peak(samples[j], n_samples))
+                out.peak_motor_current[n, j] = max(out.peak_motor_current[n, j],
+                                                   _refined_peak(samples[j], n_samples))
             for k in range(n_sup):
-                peak_supply[n, k] = max(peak_supply[n, k],
-                                        _refined_peak(samples[6 + k], n_samples))
-    for n in range(n_poses):
-        if chosen[n] < 0 or status[n] == STATUS_SINGULAR:
+                out.peak_supply_current[n, k] = max(out.peak_supply_current[n, k],
+                                                    _refined_peak(samples[6 + k], n_samples))
+    for n in range(out.branch.shape[0]):
+        if out.branch[n] < 0 or out.status[n] == STATUS_SINGULAR:
             continue
         for j in range(6):
-            margins[n, 30 + j] = 1.0 - peak_current[n, j] / c_max[j]
+            out.margins[n, MOTOR_CURRENT + j] = (1.0 - out.peak_motor_current[n, j]
+                                                 / c.motor_limit[j])
         for k in range(n_sup):
-            margins[n, 36 + k] = 1.0 - peak_supply[n, k] / c_supply[k]
+            out.margins[n, SUPPLY_CURRENT + k] = (1.0 - out.peak_supply_current[n, k]
+                                                  / c.supply_limit[k])
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _sample_currents(block, offset, ca, sa, a, d, mass, com, inertia, gravity, k_b, k_m, feeds):
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, c, twin_stride, w, out):
+    """Steps 3-5 of the model for up to ``CHUNK`` poses whose IK is solved, into ``out``
+    (a :class:`~throwplan.throw.layout.ThrowOutputs` of the chunk's rows).
+
+    The branches fill branch blocks, one lane each, where the Jacobian, the release
+    rates, the condition number, the summed violation of (2)-(6) and the torques at h_a
+    are computed for all lanes at once; the branch choice then reads them per pose. For
+    the exact check the chosen branches' whole-motion samples fill sample blocks the same
+    way.
+    """
+    _reset_outputs(reach, out, w)
+    # Pass 0: branches within the joint limits. Pass 1, only for poses none of whose
+    # branches is regular there: branches outside the limits, so that the margins
+    # still point back. A pinned slot (the IK solved no other) is the only one
+    # considered: slots keep their branch and 2 pi shift as the pose moves, so J and U
+    # stay continuous.
+    # With twin_stride > 0, slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi)
+    # of slot s (when (s // twin_stride) is even): the same hand pose with the joint-5
+    # column of J negated, so its rates are qd with qd_5 negated and its condition number
+    # is the same. A twin whose partner is evaluated gets no Jacobian lane of its own: it
+    # goes to the twin block, with its trigonometry from the partner's.
+    for sweep in range(2):
+        counts = _gather_branches(flags, pinned, sweep, twin_stride, w)
+        count, n_twins = counts // _COUNT_SHIFT, counts % _COUNT_SHIFT
+        next_twin = 0
+        for block_first in range(0, count, LANES):
+            used = min(LANES, count - block_first)
+            _release_state_block(h, v0, z_rf, q_cand, c, w, block_first, used)
+            n_block_twins = _twin_block(q_cand, c, w, next_twin, n_twins, block_first, used)
+            next_twin += n_block_twins
+            _choose_branches(w.branch_block, w.block_pose, w.block_slot, used, sweep, c, w,
+                             out)
+            if n_block_twins:
+                _choose_branches(w.twin_block, w.twin_block_pose, w.twin_block_slot,
+                                 n_block_twins, sweep, c, w, out)
+    _quick_currents_of_chosen(q_cand, c, w, out)
+    _kinematic_margins_and_samples(h, q_cand, flags, c, w, out)
+    _current_margins(c, w, out)
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _sample_currents(block, c):
     """The motor and supply currents of every lane of a sample block (its states from the
     spline), into the rows from _S_CURRENT."""
     spline_lanes(block, _S_T, _S_HA, _S_HB, _S_QR, _S_QDR, _S_THETA, _S_QD, _S_QDD)
     for j in range(6):
-        offset_j = offset[j]
+        offset_j = c.offset[j]
         row = (_S_THETA + j) * LANES
         for lane in range(LANES):
             block[row + lane] += offset_j
     sincos_lanes(block, _S_THETA, _S_SIN, _S_COS, 6)
-    rnea_lanes(block, _S_SIN, _S_COS, _S_QD, _S_QDD, _S_TAU, _S_WORK, ca, sa, a, d, mass, com,
-               inertia, gravity)
-    _currents_lanes(block, k_b, k_m, feeds)
+    rnea_lanes(block, _S_SIN, _S_COS, _S_QD, _S_QDD, _S_TAU, _S_WORK, c.ca, c.sa, c.a, c.d,
+               c.mass, c.com, c.inertia, c.gravity)
+    _currents_lanes(block, c.k_b, c.k_m, c.feeds)
 
 
 @nb.njit(cache=True)
@@ -662,51 +749,64 @@ def h_valid(h):
 
 @nb.njit(cache=True)
 def kernel_workspace(n_cand, n_sup, n_samples, chunk):
-    """Scratch of :func:`run_kernel_in` for chunks of ``chunk`` poses (at most ``CHUNK``):
-    the IK's (:func:`ik_workspace`), the chunk's poses, release z axes and IK candidates,
-    and that of :func:`_evaluate_chunk`."""
-    return (ik_workspace(), np.empty((chunk, 4, 4)), np.empty((chunk, 3)),
-            np.empty((chunk, n_cand, 6)), np.empty((chunk, n_cand), dtype=np.uint8),
-            np.empty(chunk), _evaluate_workspace(n_cand, n_sup, n_samples, chunk))
+    """A :class:`~throwplan.throw.layout.KernelWorkspace` for chunks of ``chunk`` poses
+    (at most ``CHUNK``)."""
+    return KernelWorkspace(ik_workspace(), np.empty((chunk, 4, 4)), np.empty((chunk, 3)),
+                           np.empty((chunk, n_cand, 6)),
+                           np.empty((chunk, n_cand), dtype=np.uint8), np.empty(chunk),
+                           _chunk_workspace(n_cand, n_sup, n_samples, chunk))
 
 
 @nb.njit(cache=True)
-def run_kernel(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
-               p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
-               peak_supply, objective, objective_terms):
+def run_kernel(h, pinned, inputs, out):
     """:func:`run_kernel_in` with a workspace of its own (for callers from Python, where
     handing a workspace across costs more than allocating it here)."""
-    nrep = ik_args[7]  # 2 pi shifts per joint: 8 prod(nrep) IK candidates
-    (_, _, _, _, _, _, _, _, _, _, _, _, _, _, feeds, _, _, _, _, _, _, n_samples,
-     _) = kernel_args
+    nrep = inputs.ik.nrep  # 2 pi shifts per joint: 8 prod(nrep) IK candidates
     n_cand = 8
     for j in range(6):
         n_cand *= nrep[j]
-    workspace = kernel_workspace(n_cand, feeds.shape[0], n_samples,
-                                 max(1, min(CHUNK, h.shape[0])))
-    return run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weights,
-                         penalty, workspace, p0, v0, rotation, n_valid, status, chosen, q_r,
-                         qd_r, kappa, margins, quick, peak, peak_supply, objective,
-                         objective_terms)
+    workspace = kernel_workspace(n_cand, inputs.constants.feeds.shape[0],
+                                 inputs.constants.n_samples, max(1, min(CHUNK, h.shape[0])))
+    return run_kernel_in(h, pinned, inputs, workspace, out)
 
 
 @nb.njit(cache=True, **NO_RUNTIME)
-def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weights, penalty,
-                  workspace, p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa,
-                  margins, quick, peak, peak_supply, objective, objective_terms):
+def rows_of(out, first, last):
+    """The rows first:last of a ThrowOutputs, as views."""
+    return ThrowOutputs(
+        out.ball_position[first:last], out.ball_velocity[first:last], out.rotation[first:last],
+        out.n_valid_ik[first:last], out.status[first:last], out.branch[first:last],
+        out.q_release[first:last], out.qd_release[first:last],
+        out.condition_number[first:last], out.margins[first:last],
+        out.quick_currents[first:last], out.peak_motor_current[first:last],
+        out.peak_supply_current[first:last], out.objective[first:last],
+        out.objective_terms[first:last])
+
+
+@nb.njit(cache=True, **NO_RUNTIME)
+def run_kernel_in(h, pinned, inputs, workspace, out):
     """The whole evaluation of a batch in one call: release point and velocity (step 1),
     release frame, IK of the ball pose (step 2), :func:`_evaluate_chunk` (steps 3-5) and the
     objective terms k_T H_s, k_B d_r, k_J sum int jerk^2 (step 6) with the failure penalty.
 
-    The IK and steps 3-5 run chunk by chunk in ``workspace`` (:func:`kernel_workspace`),
-    so their scratch (the IK candidates, the lane blocks) stays in the cache whatever the
-    batch size, and a caller that evaluates small batches often allocates it once.
+    Args:
+        h: Release vectors (N, 8).
+        pinned: IK candidate slot per candidate (N,), -1 to choose.
+        inputs: :class:`~throwplan.throw.layout.KernelInputs`.
+        workspace: :class:`~throwplan.throw.layout.KernelWorkspace` (:func:`kernel_workspace`).
+        out: :class:`~throwplan.throw.layout.ThrowOutputs` of N rows.
+
+    The IK and steps 3-5 run chunk by chunk in ``workspace``, so their scratch (the IK
+    candidates, the lane blocks) stays in the cache whatever the batch size, and a caller
+    that evaluates small batches often allocates it once.
 
     Returns:
         The number of h whose release velocity is zero (no release frame; the caller raises).
     """
     n_poses = h.shape[0]
-    _release_point_kernel(centre, h, p0)
+    target, gravity, weights = inputs.target, inputs.gravity, inputs.weights
+    p0, v0, rotation = out.ball_position, out.ball_velocity, out.rotation
+    _release_point_kernel(inputs.centre, h, p0)
     zero = 0
     for n in range(n_poses):
         flight = h[n, 5]
@@ -718,15 +818,13 @@ def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weig
             zero += 1
             v0[n, 2] = 1.0  # any direction: the caller refuses the batch
     _release_frame_kernel(v0, h[:, 3], rotation)
-    (t_ball_inv, alpha, a_ik, d_ik, offset_ik, lower_ik, upper_ik, nrep, case,
-     flip_twin) = ik_args
-    (ca, sa, a, d, offset, t_ball, lower, upper, vel, acc, jerk, k_b, k_m, c_max, feeds,
-     c_supply, mass, com, inertia, gravity_dyn, kappa_max, n_samples, exact) = kernel_args
-    ik_scratch, pose, z_rf, q_cand, flags, reach, evaluate_workspace = workspace
+    pose, z_rf, q_cand, flags, reach = (workspace.pose, workspace.z_rf,
+                                        workspace.q_candidates, workspace.flags,
+                                        workspace.reach)
     n_cand = flags.shape[1]
     chunk = pose.shape[0]
     # Wrist twins exist when the IK makes them (see throwplan.kinematics.ik.AnalyticIK).
-    twin_stride = n_cand // 8 if flip_twin else 0
+    twin_stride = n_cand // 8 if inputs.ik.flip_twin else 0
     for first in range(0, n_poses, chunk):
         last = min(first + chunk, n_poses)
         k = last - first
@@ -738,23 +836,18 @@ def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weig
                 pose[n, 3, i] = 0.0
                 z_rf[n, i] = rotation[first + n, i, 2]
             pose[n, 3, 3] = 1.0
-        _ik_kernel(pose[:k], pinned[first:last], t_ball_inv, alpha, a_ik, d_ik, offset_ik,
-                   lower_ik, upper_ik, nrep, case, flip_twin, q_cand[:k], flags[:k], reach[:k],
-                   ik_scratch)
+        _ik_kernel(pose[:k], pinned[first:last], inputs.ik, q_cand[:k], flags[:k], reach[:k],
+                   workspace.ik)
         for n in range(k):
             valid = 0
             for s in range(n_cand):
                 if flags[n, s] == 0:
                     valid += 1
-            n_valid[first + n] = valid
+            out.n_valid_ik[first + n] = valid
         _evaluate_chunk(h[first:last], v0[first:last], z_rf[:k], q_cand[:k], flags[:k],
-                        reach[:k], pinned[first:last], ca, sa, a, d, offset, t_ball, lower,
-                        upper, vel, acc, jerk, k_b, k_m, c_max, feeds, c_supply, mass, com,
-                        inertia, gravity_dyn, kappa_max, n_samples, exact, twin_stride,
-                        evaluate_workspace,
-                        status[first:last], chosen[first:last], q_r[first:last],
-                        qd_r[first:last], kappa[first:last], margins[first:last],
-                        quick[first:last], peak[first:last], peak_supply[first:last])
+                        reach[:k], pinned[first:last], inputs.constants, twin_stride,
+                        workspace.chunk, rows_of(out, first, last))
+    status, qd_r = out.status, out.qd_release
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s
@@ -762,10 +855,11 @@ def run_kernel_in(h, centre, target, gravity, pinned, ik_args, kernel_args, weig
         rates2 = 0.0
         for j in range(6):
             rates2 += qd_r[n, j] * qd_r[n, j]
-        objective_terms[n, 0] = weights[0] * h_s
-        objective_terms[n, 1] = weights[1] * h[n, 7]
-        objective_terms[n, 2] = weights[2] * 4.0 * rates2 * (1.0 / h_a ** 3 + 1.0 / h_b ** 3)
-        objective[n] = objective_terms[n, 0] + objective_terms[n, 1] + objective_terms[n, 2]
+        out.objective_terms[n, 0] = weights[0] * h_s
+        out.objective_terms[n, 1] = weights[1] * h[n, 7]
+        out.objective_terms[n, 2] = weights[2] * 4.0 * rates2 * (1.0 / h_a ** 3 + 1.0 / h_b ** 3)
+        out.objective[n] = (out.objective_terms[n, 0] + out.objective_terms[n, 1]
+                            + out.objective_terms[n, 2])
         if status[n] == STATUS_UNREACHABLE or status[n] == STATUS_SINGULAR:
-            objective[n] += penalty
+            out.objective[n] += inputs.penalty
     return zero

@@ -52,15 +52,20 @@ from throwplan.errors import InputError
 from throwplan.kinematics.ik import AnalyticIK
 from throwplan.robot import Robot
 from throwplan.throw import _kernel
+from throwplan.throw.layout import (
+    PER_JOINT_GROUPS,
+    KernelInputs,
+    MarginLayout,
+    ThrowConstants,
+    ThrowOutputs,
+    empty_outputs,
+)
 from throwplan.throw.release import ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
 _LEAN_CHUNK = 2048
 """Rows per kernel call in :meth:`ThrowProblem.objective_and_constraints`."""
 
-PER_JOINT_GROUPS = ("position_upper", "position_lower", "velocity", "acceleration", "jerk",
-                    "motor_current")
-"""Margin groups with one column per joint, in the order of U(h)."""
 
 STATUS_NAMES = {
     _kernel.STATUS_OK: "ok",
@@ -221,7 +226,7 @@ class ThrowEvaluation:
 
     @property
     def constraints(self) -> np.ndarray:
-        """U(h): every margin as one row per candidate, array (N, 38 + n_supplies)."""
+        """U(h): every margin as one row per candidate, array (N, ``MarginLayout.width``)."""
         return self.constraint_matrix
 
     @property
@@ -252,28 +257,6 @@ class ThrowEvaluation:
         return {name: float(np.min(values[k])) for name, values in self.margins.items()}
 
 
-@dataclass
-class _RawEvaluation:
-    """Arrays of one batch evaluation, before they are named."""
-
-    batch: np.ndarray
-    p0: np.ndarray
-    v0: np.ndarray
-    rotation: np.ndarray
-    n_valid_ik: np.ndarray
-    status: np.ndarray
-    chosen: np.ndarray
-    q_r: np.ndarray
-    qd_r: np.ndarray
-    kappa: np.ndarray
-    margins: np.ndarray
-    quick: np.ndarray
-    peak: np.ndarray
-    peak_supply: np.ndarray
-    objective: np.ndarray
-    objective_terms: np.ndarray
-
-
 class ThrowProblem:
     """A throw task: robot, target and weights; evaluates J and U on batches of h.
 
@@ -302,51 +285,44 @@ class ThrowProblem:
             robot.acceleration_limit_rad_s2,
             (1.0 - options.feedback_headroom) * robot.acceleration_command_limit_rad_s2)
         """Limit of constraint (5) the plan must respect, (6,) (see ``feedback_headroom``)."""
-        self._kernel_constants = (
-            *dynamics_arrays(robot)[:5], robot.transform_ball_to_flange,
-            robot.position_lower_rad, robot.position_upper_rad, robot.velocity_limit_rad_s,
-            self.acceleration_limit_rad_s2, robot.jerk_limit_rad_s3, robot.k_b_a_s_per_rad,
-            robot.k_m_a_per_nm, robot.motor_current_limit_a, robot.supply_feeds_motor,
-            robot.supply_current_limit_a, *dynamics_arrays(robot)[5:], self.gravity_m_s2,
-            options.condition_number_max, options.current_samples_per_segment,
-            options.current_check == "exact")
-        self._ik_arguments = self.ik.kernel_arguments()
-        self._centre = np.ascontiguousarray(robot.release_centre_m, dtype=float)
-        self._weights = np.array([self.weights.k_time, self.weights.k_deceleration,
-                                  self.weights.k_jerk])
-        self.constraint_names = tuple(
-            [f"{g}[{j + 1}]" for g in PER_JOINT_GROUPS for j in range(6)]
-            + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
-            + ["conditioning", "reach"]
-        )
+        dynamics = dynamics_arrays(robot)
+        self.constants = ThrowConstants(
+            ca=dynamics.ca, sa=dynamics.sa, a=dynamics.a, d=dynamics.d, offset=dynamics.offset,
+            t_ball=robot.transform_ball_to_flange, lower=robot.position_lower_rad,
+            upper=robot.position_upper_rad, velocity=robot.velocity_limit_rad_s,
+            acceleration=self.acceleration_limit_rad_s2, jerk=robot.jerk_limit_rad_s3,
+            k_b=robot.k_b_a_s_per_rad, k_m=robot.k_m_a_per_nm,
+            motor_limit=robot.motor_current_limit_a, feeds=robot.supply_feeds_motor,
+            supply_limit=robot.supply_current_limit_a, mass=dynamics.mass, com=dynamics.com,
+            inertia=dynamics.inertia, gravity=self.gravity_m_s2,
+            kappa_max=float(options.condition_number_max),
+            n_samples=int(options.current_samples_per_segment),
+            exact=options.current_check == "exact")
+        """What the kernel reads of the robot and the options."""
+        self.layout = MarginLayout(self.n_supplies)
+        """The columns of U(h)."""
+        self.constraint_names = self.layout.names()
+        self._inputs = KernelInputs(
+            centre=np.ascontiguousarray(robot.release_centre_m, dtype=float),
+            target=self.target_m, gravity=self.gravity_m_s2, ik=self.ik.kernel_arguments(),
+            constants=self.constants, weights=np.asarray(self.weights, dtype=float),
+            penalty=float(options.failure_penalty))
 
-    def kernel_inputs(self) -> tuple:
-        """The constant arguments of :func:`throwplan.throw._kernel.run_kernel` other than
-        the batch, the pinned slots, the workspace and the outputs, in its order, for
-        compiled callers that evaluate without a Python round trip (the planner's SQP):
-        ``(centre, target, gravity, ik_arguments, kernel_constants, weights,
-        failure_penalty)``."""
-        return (self._centre, np.ascontiguousarray(self.target_m, dtype=float),
-                self.gravity_m_s2, self._ik_arguments,
-                self._kernel_constants, self._weights, float(self.options.failure_penalty))
+    def kernel_inputs(self) -> KernelInputs:
+        """The constant inputs of :func:`throwplan.throw._kernel.run_kernel_in`, for
+        compiled callers that evaluate without a Python round trip (the planner's SQP)."""
+        return self._inputs
 
-    def kernel_outputs(self, n: int) -> tuple[np.ndarray, ...]:
-        """Uninitialised output arrays of :func:`throwplan.throw._kernel.run_kernel` for n
-        rows, in its order: p0, v0, rotation, number of valid IK candidates, status, chosen
-        slot, q_r, qd_r, kappa, margins, quick currents, peak motor and supply currents,
-        objective, objective terms."""
-        n_sup = self.n_supplies
-        return (np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3, 3)),
-                np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int8),
-                np.empty(n, dtype=np.int64), np.empty((n, 6)), np.empty((n, 6)), np.empty(n),
-                np.empty((n, 38 + n_sup)), np.empty((n, 6 + n_sup)), np.empty((n, 6)),
-                np.empty((n, n_sup)), np.empty(n), np.empty((n, 3)))
+    def kernel_outputs(self, n: int) -> ThrowOutputs:
+        """Uninitialised :class:`~throwplan.throw.layout.ThrowOutputs` for n rows."""
+        return empty_outputs(n, self.n_supplies)
 
     def with_target(self, target_m) -> ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
         the IK solver or the kernel constants: the real-time path's per-query cost)."""
         other = copy.copy(self)
         other.target_m = as_point(target_m, "target_m")
+        other._inputs = self._inputs._replace(target=other.target_m)
         return other
 
     def _pinned(self, branch, n: int) -> np.ndarray:
@@ -381,28 +357,20 @@ class ThrowProblem:
                                         self.options.current_samples_per_segment,
                                         max(1, min(n, _kernel.CHUNK)))
 
-    def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: tuple) -> None:
-        zero = _kernel.run_kernel(
-            batch, self._centre, self.target_m, self.gravity_m_s2, pinned, self._ik_arguments,
-            self._kernel_constants, self._weights, self.options.failure_penalty, *outputs)
+    def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: ThrowOutputs) -> None:
+        zero = _kernel.run_kernel(batch, pinned, self._inputs, outputs)
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")
 
-    def _run(self, h, branch=None) -> _RawEvaluation:
+    def _run(self, h, branch=None) -> tuple[np.ndarray, ThrowOutputs]:
         batch, pinned = self._batch(h, branch)
         outputs = self.kernel_outputs(batch.shape[0])
         self._kernel(batch, pinned, outputs)
-        (p0, v0, rotation, n_valid, status, chosen, q_r, qd_r, kappa, margins, quick, peak,
-         peak_supply, objective, objective_terms) = outputs
-        return _RawEvaluation(
-            batch=batch, p0=p0, v0=v0, rotation=rotation, n_valid_ik=n_valid, status=status,
-            chosen=chosen, q_r=q_r, qd_r=qd_r, kappa=kappa, margins=margins, quick=quick,
-            peak=peak, peak_supply=peak_supply, objective=objective,
-            objective_terms=objective_terms)
+        return batch, outputs
 
     def objective_and_constraints(self, h, branch=None) -> tuple[np.ndarray, np.ndarray]:
-        """J(h) (N,) and U(h) (N, 38 + n_supplies) only: the optimisers' lean entry point.
+        """J(h) (N,) and U(h) (N, ``layout.width``) only: the optimisers' lean entry point.
 
         Large batches run in chunks of ``_LEAN_CHUNK`` through one set of the kernel's
         outputs, of which only J and U are kept: the other outputs (release state,
@@ -414,15 +382,15 @@ class ThrowProblem:
         scratch = self.kernel_outputs(chunk)
         if n == chunk:
             self._kernel(batch, pinned, scratch)
-            return scratch[13], scratch[9]
+            return scratch.objective, scratch.margins
         objective = np.empty(n)
-        margins = np.empty((n, scratch[9].shape[1]))
+        margins = np.empty((n, self.layout.width))
         for start in range(0, n, chunk):
             stop = min(start + chunk, n)
-            outputs = tuple(array[:stop - start] for array in scratch)
+            outputs = ThrowOutputs(*(array[:stop - start] for array in scratch))
             self._kernel(batch[start:stop], pinned[start:stop], outputs)
-            objective[start:stop] = outputs[13]
-            margins[start:stop] = outputs[9]
+            objective[start:stop] = outputs.objective
+            margins[start:stop] = outputs.margins
         return objective, margins
 
     def evaluate(self, h, branch=None) -> ThrowEvaluation:
@@ -438,13 +406,13 @@ class ThrowProblem:
                 continuous J and U instead of jumps where the lowest-current choice
                 switches branches, at a quarter of the IK cost.
         """
-        raw = self._run(h, branch)
-        robot, n_sup = self.robot, self.n_supplies
-        margins, quick, status = raw.margins, raw.quick, raw.status
-        groups = {name: margins[:, 6 * i:6 * i + 6] for i, name in enumerate(PER_JOINT_GROUPS)}
-        groups["supply_current"] = margins[:, 36:36 + n_sup]
-        groups["conditioning"] = margins[:, 36 + n_sup]
-        groups["reach"] = margins[:, 37 + n_sup]
+        batch, raw = self._run(h, branch)
+        robot, layout = self.robot, self.layout
+        margins, quick, status = raw.margins, raw.quick_currents, raw.status
+        groups = {name: margins[:, layout.group(name)] for name in PER_JOINT_GROUPS}
+        groups["supply_current"] = margins[:, layout.supply_current]
+        groups["conditioning"] = margins[:, layout.conditioning]
+        groups["reach"] = margins[:, layout.reach]
         quick_margins = {
             "motor_current": 1.0 - quick[:, :6] / robot.motor_current_limit_a,
             "supply_current": 1.0 - quick[:, 6:] / robot.supply_current_limit_a,
@@ -453,14 +421,15 @@ class ThrowProblem:
         for values in quick_margins.values():
             values[not_evaluated] = _kernel.NOT_EVALUATED
         return ThrowEvaluation(
-            h=raw.batch, status=status, objective=raw.objective,
+            h=batch, status=status, objective=raw.objective,
             objective_time=raw.objective_terms[:, 0],
             objective_deceleration=raw.objective_terms[:, 1],
             objective_jerk=raw.objective_terms[:, 2],
-            margins=groups, quick_margins=quick_margins, q_release_rad=raw.q_r,
-            qd_release_rad_s=raw.qd_r, ball_position_m=raw.p0, ball_velocity_m_s=raw.v0,
-            release_rotation=raw.rotation, condition_number=raw.kappa, branch=raw.chosen,
-            n_valid_ik=raw.n_valid_ik, peak_motor_current_a=raw.peak,
-            peak_supply_current_a=raw.peak_supply, quick_motor_current_a=quick[:, :6],
+            margins=groups, quick_margins=quick_margins, q_release_rad=raw.q_release,
+            qd_release_rad_s=raw.qd_release, ball_position_m=raw.ball_position,
+            ball_velocity_m_s=raw.ball_velocity, release_rotation=raw.rotation,
+            condition_number=raw.condition_number, branch=raw.branch,
+            n_valid_ik=raw.n_valid_ik, peak_motor_current_a=raw.peak_motor_current,
+            peak_supply_current_a=raw.peak_supply_current, quick_motor_current_a=quick[:, :6],
             quick_supply_current_a=quick[:, 6:], constraint_matrix=margins,
         )
