@@ -31,14 +31,22 @@ from throwplan._jit import NO_RUNTIME, copy_into
 from throwplan._lanes import LANES
 from throwplan.dynamics.rnea import RNEA_LANE_WORK_ROWS, rnea_lanes
 from throwplan.kinematics._vecmath import mat3_inverse, mat3_product, mat3_vector, sincos_lanes
-from throwplan.kinematics.ik import OUT_OF_LIMITS, UNREACHABLE, _ik_kernel, ik_workspace
+from throwplan.kinematics.ik import (
+    OUT_OF_LIMITS,
+    UNREACHABLE,
+    IKConstants,
+    _ik_kernel,
+    ik_workspace,
+)
 from throwplan.kinematics.jacobian import JACOBIAN_LANE_WORK_ROWS, jacobian_lanes
 from throwplan.throw.layout import (
     KINEMATIC_COLUMNS,
     MOTOR_CURRENT,
     SUPPLY_CURRENT,
     ChunkWorkspace,
+    KernelInputs,
     KernelWorkspace,
+    ThrowConstants,
     ThrowOutputs,
 )
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
@@ -385,7 +393,7 @@ def _chunk_workspace(n_cand, n_sup, n_samples, chunk):
         np.empty(6, dtype=np.int64), np.empty(6))
 
 
-@nb.njit(cache=True, **NO_RUNTIME)
+@nb.njit(cache=True, inline="always", **NO_RUNTIME)
 def _reset_outputs(reach, out, w):
     """Every output of the chunk as for an unreachable pose, the reach margin the IK's."""
     n_sup = out.peak_supply_current.shape[1]
@@ -436,7 +444,7 @@ def _gather_branches(flags, pinned, sweep, twin_stride, w):
 _COUNT_SHIFT = 1 << 32
 
 
-@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+@nb.njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def _release_state_block(h, v0, z_rf, q_cand, c, w, block_first, used):
     """Steps 2-3 for one branch block: its lanes' release configurations, the release
     rates and condition numbers, by 3x3 blocks and, where those are not trusted, by a
@@ -469,7 +477,7 @@ def _release_state_block(h, v0, z_rf, q_cand, c, w, block_first, used):
             block[(_B_QD + j) * LANES + lane] = w.qd[j]
 
 
-@nb.njit(cache=True, **NO_RUNTIME)
+@nb.njit(cache=True, inline="always", **NO_RUNTIME)
 def _twin_block(q_cand, c, w, next_twin, n_twins, block_first, used):
     """The wrist twins of a branch block's lanes into the twin block, from their
     partners' lanes (no Jacobian of their own); returns how many it holds."""
@@ -758,9 +766,14 @@ def kernel_workspace(n_cand, n_sup, n_samples, chunk):
 
 
 @nb.njit(cache=True)
-def run_kernel(h, pinned, inputs, out):
-    """:func:`run_kernel_in` with a workspace of its own (for callers from Python, where
-    handing a workspace across costs more than allocating it here)."""
+def run_kernel(h, pinned, plain_inputs, plain_out):
+    """:func:`run_kernel_in` for callers from Python: the inputs and outputs come as
+    plain tuples (:func:`~throwplan.throw.layout.plain_inputs`, ``tuple(outputs)``) and
+    are named here, and the workspace is allocated here (handing one across costs more)."""
+    inputs = KernelInputs(plain_inputs[0], plain_inputs[1], plain_inputs[2],
+                          IKConstants(*plain_inputs[3]), ThrowConstants(*plain_inputs[4]),
+                          plain_inputs[5], plain_inputs[6])
+    out = ThrowOutputs(*plain_out)
     nrep = inputs.ik.nrep  # 2 pi shifts per joint: 8 prod(nrep) IK candidates
     n_cand = 8
     for j in range(6):
@@ -770,7 +783,7 @@ def run_kernel(h, pinned, inputs, out):
     return run_kernel_in(h, pinned, inputs, workspace, out)
 
 
-@nb.njit(cache=True, **NO_RUNTIME)
+@nb.njit(cache=True, inline="always", **NO_RUNTIME)
 def rows_of(out, first, last):
     """The rows first:last of a ThrowOutputs, as views."""
     return ThrowOutputs(

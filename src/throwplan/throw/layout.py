@@ -7,7 +7,11 @@
 * **The named structures passed between Python and the compiled code**
   (``ThrowConstants``, ``KernelInputs``, ``ThrowOutputs``, ``KernelWorkspace``,
   ``ChunkWorkspace``): named tuples, which Numba types field by field, so that a kernel
-  reads ``constants.mass`` rather than the 17th element of a tuple.
+  reads ``constants.mass`` rather than the 17th element of a tuple. A call from Python
+  hands them over as plain tuples of the same fields (:func:`plain_inputs`,
+  ``tuple(outputs)``), which the Python-facing kernel names again on entry: Numba
+  unboxes nested named tuples at twice the cost of plain ones (12 against 5.5 us a
+  call here), which the optimisers' small batches would feel.
 """
 
 from __future__ import annotations
@@ -165,17 +169,22 @@ class ThrowOutputs(NamedTuple):
     objective_terms: np.ndarray
 
 
+def plain_inputs(inputs: KernelInputs) -> tuple:
+    """KernelInputs as the plain nested tuple the Python-facing kernel takes (the same
+    fields in the same order; see the module docstring for why)."""
+    return (inputs.centre, inputs.target, inputs.gravity, tuple(inputs.ik),
+            tuple(inputs.constants), inputs.weights, inputs.penalty)
+
+
 def empty_outputs(n: int, n_supplies: int) -> ThrowOutputs:
     """Uninitialised :class:`ThrowOutputs` for n candidates."""
-    layout = MarginLayout(n_supplies)
+    # Positional, and no MarginLayout: the optimisers call this for every small batch.
+    empty, int64 = np.empty, np.int64
     return ThrowOutputs(
-        ball_position=np.empty((n, 3)), ball_velocity=np.empty((n, 3)),
-        rotation=np.empty((n, 3, 3)), n_valid_ik=np.empty(n, dtype=np.int64),
-        status=np.empty(n, dtype=np.int8), branch=np.empty(n, dtype=np.int64),
-        q_release=np.empty((n, 6)), qd_release=np.empty((n, 6)), condition_number=np.empty(n),
-        margins=np.empty((n, layout.width)), quick_currents=np.empty((n, 6 + n_supplies)),
-        peak_motor_current=np.empty((n, 6)), peak_supply_current=np.empty((n, n_supplies)),
-        objective=np.empty(n), objective_terms=np.empty((n, 3)))
+        empty((n, 3)), empty((n, 3)), empty((n, 3, 3)), empty(n, dtype=int64),
+        empty(n, dtype=np.int8), empty(n, dtype=int64), empty((n, 6)), empty((n, 6)),
+        empty(n), empty((n, SUPPLY_CURRENT + n_supplies + 2)), empty((n, 6 + n_supplies)),
+        empty((n, 6)), empty((n, n_supplies)), empty(n), empty((n, 3)))
 
 
 class ChunkWorkspace(NamedTuple):

@@ -59,6 +59,7 @@ from throwplan.throw.layout import (
     ThrowConstants,
     ThrowOutputs,
     empty_outputs,
+    plain_inputs,
 )
 from throwplan.throw.release import ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
@@ -307,6 +308,7 @@ class ThrowProblem:
             target=self.target_m, gravity=self.gravity_m_s2, ik=self.ik.kernel_arguments(),
             constants=self.constants, weights=np.asarray(self.weights, dtype=float),
             penalty=float(options.failure_penalty))
+        self._plain_inputs = plain_inputs(self._inputs)
 
     def kernel_inputs(self) -> KernelInputs:
         """The constant inputs of :func:`throwplan.throw._kernel.run_kernel_in`, for
@@ -323,6 +325,7 @@ class ThrowProblem:
         other = copy.copy(self)
         other.target_m = as_point(target_m, "target_m")
         other._inputs = self._inputs._replace(target=other.target_m)
+        other._plain_inputs = plain_inputs(other._inputs)
         return other
 
     def _pinned(self, branch, n: int) -> np.ndarray:
@@ -358,7 +361,7 @@ class ThrowProblem:
                                         max(1, min(n, _kernel.CHUNK)))
 
     def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: ThrowOutputs) -> None:
-        zero = _kernel.run_kernel(batch, pinned, self._inputs, outputs)
+        zero = _kernel.run_kernel(batch, pinned, self._plain_inputs, tuple(outputs))
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")
