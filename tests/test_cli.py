@@ -163,3 +163,15 @@ def test_track_command(tmp_path, capsys):
     assert all(j["worst_position_error_after_0_1_s"] < 0.05 for j in summary["joints"])
     assert json.loads((tmp_path / "g.json").read_text())["design"] == "discrete"
     assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_readme_scene_example_loads(tmp_path):
+    import throwplan as tp
+
+    block = re.search(r"```yaml\n(.*?)```", README.read_text(), flags=re.S).group(1)
+    (tmp_path / "cell.yaml").write_text(block)
+    scene = tp.load_scene(tmp_path / "cell.yaml")
+    assert [o.name for o in scene.obstacles] == ["floor", "table"]
+    (tmp_path / "twice.yaml").write_text(block.replace("name: table", "name: floor"))
+    with pytest.raises(tp.InputError, match="repeated: \\['floor'\\]"):
+        tp.load_scene(tmp_path / "twice.yaml")

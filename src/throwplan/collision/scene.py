@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from throwplan._files import read_text
 from throwplan.errors import InputError
@@ -48,6 +48,16 @@ class Scene(BaseModel):
     schema_version: int = 1
     name: str
     obstacles: list[Obstacle] = Field(default_factory=list)
+
+    @field_validator("obstacles")
+    @classmethod
+    def _unique_names(cls, obstacles: list[Obstacle]) -> list[Obstacle]:
+        # Collision reports name the obstacle: two of one name would be ambiguous.
+        names = [o.name for o in obstacles]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ValueError(f"obstacle names must be unique; repeated: {repeated}")
+        return obstacles
 
 
 def builtin_scene_names() -> list[str]:

@@ -177,7 +177,7 @@ class _Progress:
 
 def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed: int = 0,
           workers: int = 1, executor: str = "local", address: str | None = None,
-          progress=sys.stderr) -> dict[str, float]:
+          progress="stderr") -> dict[str, float]:
     """Plan every target not yet done and store the results.
 
     Args:
@@ -189,7 +189,8 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
         executor: ``"local"`` (process pool) or ``"ray"``.
         address: With ``"ray"``: an existing cluster's address (``"auto"``, ``"ray://…"``);
             None starts a local instance for the build.
-        progress: Stream for the progress report (None for silence).
+        progress: Stream for the progress report (None for silence; default: the
+            sys.stderr of the call).
 
     Returns:
         Statistics: tasks planned now, wall time, targets per second.
@@ -208,7 +209,8 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
     jobs = [(task_id, target, task_seed, problem["robot"], problem["scene"], problem["weights"],
              problem["bounds"]) for task_id, target, task_seed in kb.pending_tasks()]
     start = time.perf_counter()
-    bar = _Progress(progress, len(jobs))
+    # The default is looked up here, not bound at import: sys.stderr may be replaced.
+    bar = _Progress(sys.stderr if progress == "stderr" else progress, len(jobs))
     results = (_run_ray(jobs, workers, address) if executor == "ray"
                else _run_local(jobs, workers))
     if jobs:
