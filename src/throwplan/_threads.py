@@ -20,5 +20,5 @@ def _controller() -> ThreadpoolController:
 
 
 def single_threaded_blas() -> AbstractContextManager:
-    """Context manager limiting every loaded BLAS to one thread (10 µs to enter)."""
+    """Context manager limiting every loaded BLAS to one thread (microseconds to enter)."""
     return _controller().limit(limits=1, user_api="blas")

@@ -10,8 +10,8 @@ gap between the boxes' projections on the unit axis. It is
 
 A sweep that keeps the smallest separation only needs values below it:
 :func:`obb_separation_below` stops at the first axis whose gap reaches that bound, and
-works on scalars, with no temporary arrays (``bench/bench_collision.py``: 0.43 ms for the
-paper's throw, 2.8 ms with the old all-axes test on small arrays; the same reports).
+works on scalars, with no temporary arrays (several times faster than testing every axis
+on small arrays, with the same reports: ``bench/bench_collision.py``, docs/benchmarks.md).
 
 Cross-product axes of (nearly) parallel edges are degenerate: dividing by their tiny
 length amplifies rounding into bogus gaps. They are skipped when the edges are within

@@ -16,15 +16,28 @@ violated constraint can be reached neither by a primal nor by a dual step.
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numba as nb
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME
 
-QP_OPTIMAL = 0
-QP_INFEASIBLE = 1
-QP_ITERATION_LIMIT = 2
-QP_SINGULAR = 3
+class QpStatus(IntEnum):
+    """How a QP solve ended."""
+
+    OPTIMAL = 0
+    INFEASIBLE = 1
+    ITERATION_LIMIT = 2
+    SINGULAR = 3
+    """G is not positive definite."""
+
+
+# QpStatus's codes as plain ints for the compiled solver.
+QP_OPTIMAL = int(QpStatus.OPTIMAL)
+QP_INFEASIBLE = int(QpStatus.INFEASIBLE)
+QP_ITERATION_LIMIT = int(QpStatus.ITERATION_LIMIT)
+QP_SINGULAR = int(QpStatus.SINGULAR)
 
 
 @nb.njit(cache=True)

@@ -18,8 +18,8 @@ accepted one eight more.
 
 Why not SciPy's SLSQP: with the model compiled, SciPy's Python wrapper and our callbacks
 were most of an iteration; here the whole run is one compiled call, and an iteration costs
-its evaluations and a QP (``bench/bench_planner.py --compare-solvers``: 21 against 165 us
-per iteration, same starts). The run allocates its scratch once (:func:`_sqp_workspace`)
+its evaluations and a QP, several times less than SciPy's SLSQP from the same starts
+(``bench/bench_planner.py --compare-solvers``; docs/benchmarks.md). The run allocates its scratch once (:func:`_sqp_workspace`)
 and iterates without Numba's runtime (:mod:`throwplan._jit`), as the model's kernel does.
 The planner still runs SciPy's SLSQP from where this one stops without converging, and
 ``tests/plan/test_sqp.py`` holds its optima against SciPy's.
@@ -28,6 +28,7 @@ The planner still runs SciPy's SLSQP from where this one stops without convergin
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import NamedTuple
 
 import numba as nb
@@ -37,14 +38,24 @@ from throwplan._jit import NO_RUNTIME, copy_into
 from throwplan.plan.qp import QP_OPTIMAL, cholesky, qp_workspace, solve_qp_in
 from throwplan.throw import _kernel
 
-SQP_CONVERGED = 0
-SQP_ITERATION_LIMIT = 1
-SQP_NO_DESCENT = 2
-SQP_QP_FAILED = 3
-SQP_ZERO_RELEASE_VELOCITY = 4
+class SqpStatus(IntEnum):
+    """How an SQP run ended."""
 
-_STATUS_NAMES = ("converged", "iteration limit", "no descent", "QP failed",
-                 "zero release velocity")
+    CONVERGED = 0
+    ITERATION_LIMIT = 1
+    NO_DESCENT = 2
+    """The QP step does not decrease the merit at an infeasible point, even from a fresh
+    Hessian model."""
+    QP_FAILED = 3
+    ZERO_RELEASE_VELOCITY = 4
+
+
+# SqpStatus's codes as plain ints for the compiled run.
+SQP_CONVERGED = int(SqpStatus.CONVERGED)
+SQP_ITERATION_LIMIT = int(SqpStatus.ITERATION_LIMIT)
+SQP_NO_DESCENT = int(SqpStatus.NO_DESCENT)
+SQP_QP_FAILED = int(SqpStatus.QP_FAILED)
+SQP_ZERO_RELEASE_VELOCITY = int(SqpStatus.ZERO_RELEASE_VELOCITY)
 
 
 @dataclass(frozen=True)
@@ -53,21 +64,19 @@ class SqpResult:
 
     Attributes:
         x: Final iterate on the unit box, (8,).
-        status: One of "converged", "iteration limit", "no descent" (the QP step does not
-            decrease the merit at an infeasible point, even from a fresh Hessian model),
-            "QP failed", "zero release velocity".
+        status: How the run ended (:class:`SqpStatus`).
         iterations: Major (QP) iterations.
         evaluations: Model evaluations (points).
     """
 
     x: np.ndarray
-    status: str
+    status: SqpStatus
     iterations: int
     evaluations: int
 
     @property
     def converged(self) -> bool:
-        return self.status == "converged"
+        return self.status is SqpStatus.CONVERGED
 
 
 class SqpEvaluation(NamedTuple):
@@ -438,5 +447,5 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         problem.kernel_inputs(), int(branch),
         SqpEvaluation(np.empty((8, 8)), problem.kernel_workspace(8), problem.kernel_outputs(8)),
         x)
-    return SqpResult(x=x, status=_STATUS_NAMES[status], iterations=int(iterations),
+    return SqpResult(x=x, status=SqpStatus(status), iterations=int(iterations),
                      evaluations=int(evaluations))

@@ -45,6 +45,7 @@ from throwplan.throw.layout import (
     SUPPLY_CURRENT,
     ChunkWorkspace,
     KernelInputs,
+    KernelStatus,
     KernelWorkspace,
     ThrowConstants,
     ThrowOutputs,
@@ -52,10 +53,11 @@ from throwplan.throw.layout import (
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
 from throwplan.throw.spline import spline_lanes
 
-STATUS_OK = 0
-STATUS_UNREACHABLE = 1
-STATUS_NO_IK_WITHIN_LIMITS = 2
-STATUS_SINGULAR = 3
+# KernelStatus's codes as plain ints, the form compiled code compares int8 arrays with.
+STATUS_OK = int(KernelStatus.OK)
+STATUS_UNREACHABLE = int(KernelStatus.UNREACHABLE)
+STATUS_NO_IK_WITHIN_LIMITS = int(KernelStatus.NO_IK_WITHIN_LIMITS)
+STATUS_SINGULAR = int(KernelStatus.SINGULAR)
 
 NOT_EVALUATED = -1.0
 """Margin given to constraints that cannot be evaluated (the paper's 'high predefined value')."""

@@ -10,15 +10,29 @@
   reads ``constants.mass`` rather than the 17th element of a tuple. A call from Python
   hands them over as plain tuples of the same fields (:func:`plain_inputs`,
   ``tuple(outputs)``), which the Python-facing kernel names again on entry: Numba
-  unboxes nested named tuples at twice the cost of plain ones (12 against 5.5 us a
-  call here), which the optimisers' small batches would feel.
+  unboxes nested named tuples at about twice the cost of plain ones, which the
+  optimisers' small batches would feel (docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple
 
 import numpy as np
+
+
+class KernelStatus(IntEnum):
+    """Status of one evaluated candidate (``ThrowEvaluation.status`` holds the codes)."""
+
+    OK = 0
+    """Evaluated on a regular IK branch within the joint limits."""
+    UNREACHABLE = 1
+    """The release pose is outside the workspace: nothing but the reach margin."""
+    NO_IK_WITHIN_LIMITS = 2
+    """Reachable only outside the joint limits: evaluated on the least-violating branch."""
+    SINGULAR = 3
+    """Every reachable branch's Jacobian is too badly conditioned."""
 
 PER_JOINT_GROUPS = ("position_upper", "position_lower", "velocity", "acceleration", "jerk",
                     "motor_current")

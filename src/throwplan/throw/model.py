@@ -28,9 +28,9 @@ velocity and acceleration limits, the only ones whose feasibility the currents c
 ``current_check="quick"`` is asked for.
 
 All of it runs in one compiled call per batch (``_kernel.run_kernel``), whose inner loops
-work on lane blocks (:mod:`throwplan._lanes`): about 0.8 us per candidate with the quick
-check, 3.2-3.4 us with the whole-motion one, and an optimiser's step of nine candidates
-about 20 us from Python (bench/bench_throw_model.py). Failed evaluations never return NaN
+work on lane blocks (:mod:`throwplan._lanes`): about a microsecond per candidate with the
+quick check, a few with the whole-motion one (``bench/bench_throw_model.py``;
+docs/benchmarks.md). Failed evaluations never return NaN
 or inf: an unreachable release pose gets the continuous reach margin (negative), -1 ("not
 evaluated") for every other margin and an objective raised by ``failure_penalty``; a pose
 reachable only outside the joint limits is evaluated on its least-violating branch, so its
@@ -55,6 +55,7 @@ from throwplan.throw import _kernel
 from throwplan.throw.layout import (
     PER_JOINT_GROUPS,
     KernelInputs,
+    KernelStatus,
     MarginLayout,
     ThrowConstants,
     ThrowOutputs,
@@ -68,12 +69,8 @@ _LEAN_CHUNK = 2048
 """Rows per kernel call in :meth:`ThrowProblem.objective_and_constraints`."""
 
 
-STATUS_NAMES = {
-    _kernel.STATUS_OK: "ok",
-    _kernel.STATUS_UNREACHABLE: "unreachable",
-    _kernel.STATUS_NO_IK_WITHIN_LIMITS: "no_ik_within_limits",
-    _kernel.STATUS_SINGULAR: "singular",
-}
+STATUS_NAMES = {status.value: status.name.lower() for status in KernelStatus}
+"""The name of each ``KernelStatus`` code, as plan files and messages spell it."""
 
 
 @dataclass(frozen=True)
@@ -178,7 +175,7 @@ class ThrowEvaluation:
 
     Attributes:
         h: The evaluated release vectors, array (N, 8).
-        status: Per-candidate status code (see ``STATUS_NAMES``), int8 (N,).
+        status: Per-candidate :class:`~throwplan.throw.layout.KernelStatus` code, int8 (N,).
         objective: J(h), array (N,).
         objective_time: k_T H_s, (N,).
         objective_deceleration: k_B d_r, (N,).
