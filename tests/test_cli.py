@@ -160,7 +160,7 @@ def test_track_command(tmp_path, capsys):
     assert code == EXIT_OK
     summary = json.loads(capsys.readouterr().out)
     assert len(summary["joints"]) == 6 and summary["landing_error_m"] < 0.02
-    assert all(j["worst_position_error_after_0_1_s"] < 0.05 for j in summary["joints"])
+    assert all(j["worst_position_error_after_0_1_s_rad"] < 0.05 for j in summary["joints"])
     assert json.loads((tmp_path / "g.json").read_text())["design"] == "discrete"
     assert (tmp_path / "t.png").read_bytes()[:4] == b"\x89PNG"
 
@@ -175,3 +175,20 @@ def test_readme_scene_example_loads(tmp_path):
     (tmp_path / "twice.yaml").write_text(block.replace("name: table", "name: floor"))
     with pytest.raises(tp.InputError, match="repeated: \\['floor'\\]"):
         tp.load_scene(tmp_path / "twice.yaml")
+
+
+def test_track_names_its_rate_and_units_and_says_what_it_wrote(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    assert main(["plan", "--rate", "200", "--out", str(plan)]) == EXIT_OK
+    for design, header, key in (("discrete", "rho/period", "contraction_per_period"),
+                                ("continuous", "alpha [1/s]", "decay_rate_1_s")):
+        capsys.readouterr()
+        png = tmp_path / f"{design}.png"
+        assert main(["track", str(plan), "--design", design, "--plot", str(png)]) == EXIT_OK
+        out = capsys.readouterr().out
+        assert header in out and f"wrote {png}" in out and png.exists()
+        for unit in ("[rad]", "[rad/s]", "[rad/s^2]"):
+            assert unit in out
+        assert main(["track", str(plan), "--design", design, "--json"]) == EXIT_OK
+        joint = json.loads(capsys.readouterr().out)["joints"][0]
+        assert key in joint and "u_max_rad_s2" in joint

@@ -78,6 +78,7 @@ _LAZY = {
     "MAX_GRID_TARGETS": ("throwplan.kb.build", "MAX_GRID_TARGETS"),
     "design_tracking": "throwplan.control",
     "DEFAULT_TRACKING_DESIGN": ("throwplan.control.design", "DEFAULT_TRACKING_DESIGN"),
+    "DEFAULT_INITIAL_ERROR": ("throwplan.control.design", "DEFAULT_INITIAL_ERROR"),
     "simulate_tracking": "throwplan.control",
     "SimulationOptions": "throwplan.control",
     "TrackingDesign": "throwplan.control",

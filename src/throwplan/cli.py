@@ -348,55 +348,62 @@ def _cmd_kb_plot(args: argparse.Namespace) -> int:
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from throwplan.control import SimulationOptions, design_tracking, simulate_tracking
-
     plan = tp.read_plan(args.plan)
-    design = design_tracking(plan, kind=args.design, period_s=args.period,
-                             initial_error=tuple(args.initial_error))
-    options = SimulationOptions(period_s=args.period,
-                                initial_error_rad=(args.initial_error[0],) * 6,
-                                initial_error_rad_s=(args.initial_error[1],) * 6,
-                                coulomb_rad_s2=args.friction[0], viscous_1_s=args.friction[1],
-                                noise_rad=args.noise, resonance_hz=args.resonance[0],
-                                resonance_damping=args.resonance[1],
-                                release_window_s=args.release_window, seed=args.seed)
-    result = simulate_tracking(plan, design, options)
+    design = tp.design_tracking(plan, kind=args.design, period_s=args.period,
+                                initial_error=tuple(args.initial_error))
+    options = tp.SimulationOptions(period_s=args.period,
+                                   initial_error_rad=(args.initial_error[0],) * 6,
+                                   initial_error_rad_s=(args.initial_error[1],) * 6,
+                                   coulomb_rad_s2=args.friction[0],
+                                   viscous_1_s=args.friction[1], noise_rad=args.noise,
+                                   resonance_hz=args.resonance[0],
+                                   resonance_damping=args.resonance[1],
+                                   release_window_s=args.release_window, seed=args.seed)
+    result = tp.simulate_tracking(plan, design, options)
+    # The two designs guarantee different things: a decay rate (1/s) in continuous time,
+    # a contraction per sampling period in discrete time.
+    rate_key = "decay_rate_1_s" if args.design == "continuous" else "contraction_per_period"
+    written = []
     if args.gains:
         from throwplan._atomic import write_text_atomic
 
         write_text_atomic(args.gains, json.dumps({
             "design": args.design, "period_s": args.period,
-            "gains": design.gains.tolist(), "u_max": [j.u_max for j in design.joints],
-            "rate": [j.rate for j in design.joints]}, indent=1) + "\n")
+            "gains": design.gains.tolist(), "u_max_rad_s2": [j.u_max for j in design.joints],
+            rate_key: [j.rate for j in design.joints]}, indent=1) + "\n")
+        written.append(args.gains)
     v_max = plan.robot.acceleration_command_limit_rad_s2
     summary = {
         "design": args.design,
-        "joints": [{"gain": design.gains[j].tolist(), "u_max": design.joints[j].u_max,
-                    "rate": design.joints[j].rate,
-                    "worst_position_error_after_0_1_s": float(result.worst_after_rad[j]),
-                    "worst_velocity_error_after_0_1_s": float(result.worst_after_rad_s[j]),
-                    "peak_command": float(result.peak_command_rad_s2[j]),
-                    "command_limit": float(v_max[j])} for j in range(6)],
+        "joints": [{"gain": design.gains[j].tolist(), "u_max_rad_s2": design.joints[j].u_max,
+                    rate_key: design.joints[j].rate,
+                    "worst_position_error_after_0_1_s_rad": float(result.worst_after_rad[j]),
+                    "worst_velocity_error_after_0_1_s_rad_s": float(result.worst_after_rad_s[j]),
+                    "peak_command_rad_s2": float(result.peak_command_rad_s2[j]),
+                    "command_limit_rad_s2": float(v_max[j])} for j in range(6)],
         "landing_error_m": result.landing_error_m,
-        "release_t": result.release_t_s,
+        "release_t_s": result.release_t_s,
     }
     if args.plot:
-        from throwplan.viz import plot_tracking
-
-        plot_tracking(result, plan.release.t_s, args.plot)
+        tp.plot_tracking(result, plan.release.t_s, args.plot)
+        written.append(args.plot)
     if args.json:
-        print(json.dumps(summary, indent=1))
+        print(json.dumps({**summary, "written": written}, indent=1))
         return EXIT_OK
+    rate_header = "alpha [1/s]" if args.design == "continuous" else "rho/period"
     print(f"tracking {args.plan} with the {args.design} design (period {args.period} s):")
-    print(" j  K = [k1, k2]            u_max   rate    |e1| after 0.1 s  |e2| after 0.1 s  "
-          "peak |v| / limit")
+    print(f" j  K = [k1 1/s^2, k2 1/s]   u_max [rad/s^2]  {rate_header:>11s}  "
+          "|e1| after 0.1 s [rad]  |e2| after 0.1 s [rad/s]  peak |v| / limit [rad/s^2]")
     for j, joint in enumerate(summary["joints"]):
-        print(f" {j + 1}  [{joint['gain'][0]:8.2f}, {joint['gain'][1]:7.2f}]  "
-              f"{joint['u_max']:6.3f}  {joint['rate']:6.3f}  {joint['worst_position_error_after_0_1_s']:10.5f} rad"
-              f"    {joint['worst_velocity_error_after_0_1_s']:10.5f} rad/s  "
-              f"{joint['peak_command']:6.2f} / {joint['command_limit']:.1f}")
+        print(f" {j + 1}  [{joint['gain'][0]:9.2f}, {joint['gain'][1]:7.2f}]  "
+              f"{joint['u_max_rad_s2']:14.3f}  {joint[rate_key]:11.3f}  "
+              f"{joint['worst_position_error_after_0_1_s_rad']:22.5f}  "
+              f"{joint['worst_velocity_error_after_0_1_s_rad_s']:24.5f}  "
+              f"{joint['peak_command_rad_s2']:10.2f} / {joint['command_limit_rad_s2']:.1f}")
     print(f"  landing error after tracking: {1000 * result.landing_error_m:.2f} mm "
           f"(release at t = {result.release_t_s:.4f} s, planned {plan.release.t_s:.4f} s)")
+    for path in written:
+        print(f"  wrote {path}")
     return EXIT_OK
 
 
@@ -409,8 +416,10 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--target", nargs=3, type=_finite_float, metavar=("X", "Y", "Z"),
                       default=tp.PAPER_TARGET_M.tolist(), help="target in the base frame, m")
     plan.add_argument("--robot", default=tp.DEFAULT_ROBOT, help="built-in robot name or YAML file")
-    plan.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6), metavar=("KT", "KB", "KJ"),
-                      default=[15.0, 20.0, 0.01], help="objective weights k_T k_B k_J")
+    plan.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
+                      metavar=("KT", "KB", "KJ"),
+                      default=np.asarray(tp.ObjectiveWeights()).tolist(),
+                      help="objective weights k_T k_B k_J, each in [0, 1e6]")
     plan.add_argument("--seed", type=_seed, default=0, help="seed of the global stage")
     plan.add_argument("--out", help="write the plan JSON here")
     plan.add_argument("--csv", help="write the sampled trajectory CSV here")
@@ -452,7 +461,7 @@ def build_parser() -> argparse.ArgumentParser:
     kb_build.add_argument("--robot", default=tp.DEFAULT_ROBOT)
     kb_build.add_argument("--scene", default=tp.DEFAULT_SCENE)
     kb_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
-                          default=[15.0, 20.0, 0.01],
+                          default=np.asarray(tp.ObjectiveWeights()).tolist(),
                           metavar=("KT", "KB", "KJ"))
     kb_build.set_defaults(run=_cmd_kb_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
@@ -476,16 +485,22 @@ def build_parser() -> argparse.ArgumentParser:
     track.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")
     track.add_argument("--design", choices=["continuous", "discrete"],
                        default=tp.DEFAULT_TRACKING_DESIGN)
-    track.add_argument("--period", type=_ranged(float, 1e-4, 1.0, " s"), default=0.017,
+    track.add_argument("--period", type=_ranged(float, 1e-4, 1.0, " s"),
+                       default=tp.SimulationOptions().period_s,
                        help="CAN cycle of the six commands, s, in [0.0001, 1]")
-    track.add_argument("--initial-error", nargs=2, type=_ranged(float, 0.0, 10.0), default=[0.01, 0.05],
-                       metavar=("E1", "E2"), help="initial error box, rad and rad/s")
-    track.add_argument("--friction", nargs=2, type=_ranged(float, 0.0, 1e3), default=[0.0, 0.0],
-                       metavar=("COULOMB", "VISCOUS"), help="rad/s^2 and 1/s")
+    defaults = tp.SimulationOptions()
+    track.add_argument("--initial-error", nargs=2, type=_ranged(float, 0.0, 10.0),
+                       default=list(tp.DEFAULT_INITIAL_ERROR), metavar=("E1", "E2"),
+                       help="initial error box, rad and rad/s, each in [0, 10]")
+    track.add_argument("--friction", nargs=2, type=_ranged(float, 0.0, 1e3),
+                       default=[defaults.coulomb_rad_s2, defaults.viscous_1_s],
+                       metavar=("COULOMB", "VISCOUS"), help="rad/s^2 and 1/s, each in [0, 1000]")
     track.add_argument("--noise", type=_ranged(float, 0.0, 1.0, " rad"), default=0.0,
                        help="position noise, rad, in [0, 1]")
-    track.add_argument("--resonance", nargs=2, type=_ranged(float, 0.0, 1e4), default=[0.0, 0.1],
-                       metavar=("HZ", "DAMPING"), help="unmodelled joint mode (0 Hz: none)")
+    track.add_argument("--resonance", nargs=2, type=_ranged(float, 0.0, 1e4),
+                       default=[defaults.resonance_hz, defaults.resonance_damping],
+                       metavar=("HZ", "DAMPING"),
+                       help="unmodelled joint mode (0 Hz: none), each in [0, 10000]")
     track.add_argument("--release-window", type=_ranged(float, 0.0, 0.1, " s"), default=0.0,
                        metavar="S",
                        help="release within +-S of h_a where the predicted landing is best")

@@ -58,6 +58,17 @@ class JointDesign:
     peak_input: float
     lmi_min_eigenvalue: float
 
+    @property
+    def decay_rate_1_s(self) -> float | None:
+        """The continuous design's guaranteed decay rate alpha, 1/s (None if discrete)."""
+        return self.rate if self.kind == "continuous" else None
+
+    @property
+    def contraction_per_period(self) -> float | None:
+        """The discrete design's guaranteed contraction rho < 1 per sampling period
+        (None if continuous)."""
+        return self.rate if self.kind == "discrete" else None
+
 
 def symmetric_input_bound(v_max: float, a_min: float, a_max: float) -> float:
     """u_max of eq. (12) made symmetric: min(v_max - a_max, v_max + a_min)."""

@@ -360,7 +360,8 @@ def _slab_between(problem: ThrowProblem, collisions: CollisionModel) -> str | No
     if not (gravity[0] == 0.0 and gravity[1] == 0.0 and gravity[2] < 0.0):
         return None
     radius = collisions.ball_radius_m
-    centre, r_max, target = problem.robot.release_centre_m, problem.bounds.upper[2], problem.target_m
+    centre, target = problem.robot.release_centre_m, problem.target_m
+    r_max = problem.bounds.upper[2]
     for k, name in enumerate(collisions.obstacle_names):
         if not np.allclose(collisions.obstacle_rotation[k], np.eye(3), rtol=0.0, atol=1e-12):
             continue

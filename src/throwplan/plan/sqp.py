@@ -19,10 +19,11 @@ accepted one eight more.
 Why not SciPy's SLSQP: with the model compiled, SciPy's Python wrapper and our callbacks
 were most of an iteration; here the whole run is one compiled call, and an iteration costs
 its evaluations and a QP, several times less than SciPy's SLSQP from the same starts
-(``bench/bench_planner.py --compare-solvers``; docs/benchmarks.md). The run allocates its scratch once (:func:`_sqp_workspace`)
-and iterates without Numba's runtime (:mod:`throwplan._jit`), as the model's kernel does.
-The planner still runs SciPy's SLSQP from where this one stops without converging, and
-``tests/plan/test_sqp.py`` holds its optima against SciPy's.
+(``bench/bench_planner.py --compare-solvers``; docs/benchmarks.md). The run allocates its
+scratch once (:func:`_sqp_workspace`) and iterates without Numba's runtime
+(:mod:`throwplan._jit`), as the model's kernel does. The planner still runs SciPy's SLSQP
+from where this one stops without converging, and ``tests/plan/test_sqp.py`` holds its
+optima against SciPy's.
 """
 
 from __future__ import annotations

@@ -114,7 +114,8 @@ def _inconsistencies(data, robot, q_r, qd_r, h_a, h_b, target, gravity, spline,
     def differs(name: str, stored, derived) -> None:
         stored, derived = np.asarray(stored, dtype=float), np.asarray(derived, dtype=float)
         scale = max(1.0, float(np.abs(derived).max()))
-        if stored.shape != derived.shape or np.abs(stored - derived).max() > CONSISTENCY_TOL * scale:
+        if (stored.shape != derived.shape
+                or np.abs(stored - derived).max() > CONSISTENCY_TOL * scale):
             found.append(f"{name}: stored {np.round(stored, 9).tolist()}, derived "
                          f"{np.round(derived, 9).tolist()}")
 

@@ -19,8 +19,26 @@ def _pyplot():
     return require("matplotlib.pyplot", "viz", "plotting")
 
 
+def _limit_lines(ax, limits, unit: str, symmetric: bool, names: str = "joints") -> None:
+    """One dotted line (two when symmetric) per distinct limit value, its legend entry
+    naming the joints (or supplies) it belongs to: coinciding limits are drawn once."""
+    groups: dict[float, list[int]] = {}
+    for index, value in enumerate(np.asarray(limits, dtype=float)):
+        key = round(float(value), 9)
+        groups.setdefault(key, []).append(index + 1)
+    for style, (value, members) in zip((":", "-.", (0, (1, 3)), (0, (5, 5))) * 4,
+                                       groups.items()):
+        label = f"limit {'±' if symmetric else ''}{value:.4g} {unit} ({names} " \
+                f"{', '.join(map(str, members))})"
+        ax.axhline(value, color="0.35", ls=style, lw=0.9, label=label)
+        if symmetric:
+            ax.axhline(-value, color="0.35", ls=style, lw=0.9)
+
+
 def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
-    """Joint positions and velocities, motor and supply currents with limits; release marked.
+    """Joint positions, velocities and accelerations with their limits, motor and supply
+    currents with theirs (Fig.-2 style); the release instant and the closest approach of
+    the motion are marked and labelled.
 
     Requires matplotlib (extra ``viz``). The PNG is written atomically.
     """
@@ -28,42 +46,60 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
     tr = plan.trajectory
     robot = plan.robot
     t = tr.t_s
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True, constrained_layout=True)
+    fig, axes = plt.subplots(5, 1, figsize=(8.5, 12.5), sharex=True, constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    acceleration_limit = (plan.acceleration_limit_rad_s2
+                          if plan.acceleration_limit_rad_s2 is not None
+                          else robot.acceleration_limit_rad_s2)
     for j in range(6):
         c = colors[j % len(colors)]
         axes[0].plot(t, np.degrees(tr.q_rad[:, j]), color=c, label=f"joint {j + 1}")
         axes[1].plot(t, np.degrees(tr.qd_rad_s[:, j]), color=c)
-        axes[1].axhline(np.degrees(robot.velocity_limit_rad_s[j]), color=c, ls=":", lw=0.8)
-        axes[1].axhline(-np.degrees(robot.velocity_limit_rad_s[j]), color=c, ls=":", lw=0.8)
-        axes[2].plot(t, tr.motor_current_a[:, j], color=c)
-        axes[2].axhline(robot.motor_current_limit_a[j], color=c, ls=":", lw=0.8)
+        axes[2].plot(t, np.degrees(tr.qdd_rad_s2[:, j]), color=c)
+        axes[3].plot(t, tr.motor_current_a[:, j], color=c)
+    # Position limits only of the joints that get within a quarter of their range of one,
+    # so that a wide range does not flatten the motion.
+    lower, upper = np.degrees(robot.position_lower_rad), np.degrees(robot.position_upper_rad)
+    q = np.degrees(tr.q_rad)
+    near = (np.minimum(q.min(axis=0) - lower, upper - q.max(axis=0))
+            < 0.25 * (upper - lower))
+    for j in np.flatnonzero(near):
+        c = colors[j % len(colors)]
+        for value in (lower[j], upper[j]):
+            axes[0].axhline(value, color=c, ls=":", lw=0.9)
+    if near.any():
+        axes[0].plot([], [], color="0.35", ls=":", lw=0.9,
+                     label="position limits (joints " + ", ".join(
+                         str(j + 1) for j in np.flatnonzero(near)) + ")")
+    _limit_lines(axes[1], np.degrees(robot.velocity_limit_rad_s), "deg/s", True)
+    _limit_lines(axes[2], np.degrees(acceleration_limit), "deg/s²", True)
+    _limit_lines(axes[3], robot.motor_current_limit_a, "A", False)
     for k in range(tr.supply_current_a.shape[1]):
         c = colors[(6 + k) % len(colors)]
-        axes[3].plot(t, tr.supply_current_a[:, k], color=c, ls="--", label=f"supply {k + 1}")
-        axes[3].axhline(robot.supply_current_limit_a[k], color=c, ls=":", lw=0.8)
+        axes[4].plot(t, tr.supply_current_a[:, k], color=c, ls="--", label=f"supply {k + 1}")
+    _limit_lines(axes[4], robot.supply_current_limit_a, "A", False, names="supplies")
     for ax in axes:
         ax.axvline(plan.release.t_s, color="k", lw=1.0)
         ax.grid(alpha=0.3)
-    axes[0].text(plan.release.t_s, axes[0].get_ylim()[1], " release", va="top")
+    axes[0].plot([], [], color="k", lw=1.0, label=f"release, t = {plan.release.t_s:.3f} s")
     if plan.collision is not None:
         # Mark the closest approach during the motion (the ball's later flight is off-axis).
         during = [c for c in plan.collision.by_category.values() if c.t_s <= t[-1]]
         if during:
             closest = min(during, key=lambda c: c.separation_m)
-            for ax in axes[:2]:
+            for ax in axes:
                 ax.axvline(closest.t_s, color="r", ls="--", lw=0.8)
-            axes[1].text(closest.t_s, axes[1].get_ylim()[0],
-                         f" closest: {closest.first}/{closest.second} "
-                         f"{1000 * closest.separation_m:.0f} mm", color="r", va="bottom",
-                         fontsize=8, ha="right" if closest.t_s > 0.6 * t[-1] else "left")
+            axes[0].plot([], [], color="r", ls="--", lw=0.8,
+                         label=f"closest approach: {closest.first} / {closest.second}, "
+                               f"{1000 * closest.separation_m:.0f} mm")
     axes[0].set_ylabel("position [deg]")
     axes[1].set_ylabel("velocity [deg/s]")
-    axes[2].set_ylabel("motor current [A]")
-    axes[3].set_ylabel("supply current [A]")
-    axes[3].set_xlabel("time [s]")
-    axes[0].legend(ncol=3, fontsize=8, loc="lower left")
-    axes[3].legend(fontsize=8)
+    axes[2].set_ylabel("acceleration [deg/s²]")
+    axes[3].set_ylabel("motor current [A]")
+    axes[4].set_ylabel("supply current [A]")
+    axes[4].set_xlabel("time [s]")
+    for ax in axes:
+        ax.legend(fontsize=7, loc="best", ncol=2)
     axes[0].set_title(f"{robot.name}: throw to {np.round(plan.target_m, 3).tolist()} m "
                       f"({plan.status}, J = {plan.objective.total:.2f})")
     buffer = io.BytesIO()
