@@ -45,6 +45,12 @@ def test_results_are_array_friendly_with_a_short_repr(plan):
     total, time_term, deceleration, jerk = np.asarray(plan.objective)
     assert total == pytest.approx(time_term + deceleration + jerk)
     assert plan.peak_motor_current_a.shape == (6,)
+    row = np.asarray(plan.margins)
+    problem = tp.ThrowProblem(plan.robot, plan.target_m)
+    assert row.shape == (problem.layout.width,)
+    np.testing.assert_array_equal(row, problem.evaluate(np.asarray(plan.h),
+                                                        plan.release.ik_candidate).constraints[0])
+    np.testing.assert_array_equal(plan.margins.velocity, plan.margins["velocity"])
     assert len(repr(plan)) < 300 and "optimal" in repr(plan)
     assert plan.status is tp.PlanStatus.OPTIMAL and plan.status == "optimal"
 
@@ -76,6 +82,8 @@ def test_natural_input_forms():
     ({"options": 3}, "options"), ({"weights": (1, 2)}, "weights"),
     ({"weights": {"k_t": 1}}, "weights"), ({"robot": 5}, "robot"),
     ({"robot": "no_such_robot"}, "robot"),
+    ({"options": {"global_samples": 10**12}}, "global_samples"),
+    ({"options": {"local_starts": True}}, "local_starts"),
 ])
 def test_bad_forms_raise_input_error_naming_the_field(kwargs, field):
     arguments = {"robot": "powercube6", "target_m": [1.0, 0.5, -0.5], **kwargs}
@@ -147,3 +155,12 @@ def test_no_proof_for_a_target_with_a_plan_and_no_throw_where_proven():
                                                          "check_collisions": False})
             assert plan.infeasibility_proof is None
     assert proven > 100 and unproven == 15
+
+
+def test_plan_margins_survive_pickling(plan):
+    import pickle
+
+    again = pickle.loads(pickle.dumps(plan.margins))
+    np.testing.assert_array_equal(np.asarray(again), np.asarray(plan.margins))
+    with pytest.raises(AttributeError, match="no margin group 'speed'"):
+        _ = again.speed

@@ -80,8 +80,9 @@ def test_bad_knowledge_base_files_exit_2(tmp_path, capsys):
     ["track", "plan.json", "--period", "1e-9"], ["track", "plan.json", "--noise", "-1"],
     ["track", "plan.json", "--release-window", "1e6"], ["plan", "--seed", "-1"],
 ])
-def test_numeric_arguments_out_of_range_exit_2_before_any_work(tmp_path, capsys, argv):
-    os.chdir(tmp_path)
+def test_numeric_arguments_out_of_range_exit_2_before_any_work(tmp_path, capsys, monkeypatch,
+                                                                argv):
+    monkeypatch.chdir(tmp_path)
     assert main(argv) == EXIT_BAD_INPUT
     err = capsys.readouterr().err
     assert "Traceback" not in err and err.strip()

@@ -54,7 +54,13 @@ from throwplan.plan.io import (
     write_plan_json,
     write_trajectory_csv,
 )
-from throwplan.plan.result import RATE_HZ_MAX, RATE_HZ_MIN, ObjectiveTerms, PlanStatus
+from throwplan.plan.result import (
+    RATE_HZ_MAX,
+    RATE_HZ_MIN,
+    ObjectiveTerms,
+    PlanMargins,
+    PlanStatus,
+)
 from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, PlanCheck, check_plan
 from throwplan.robot import DEFAULT_ROBOT, Robot, builtin_robot_names, load_robot
 from throwplan.throw import (
@@ -115,6 +121,7 @@ __all__ = [
     "ObjectiveTerms",
     "ObjectiveWeights",
     "PlanCheck",
+    "PlanMargins",
     "PlanStatus",
     "PlannerOptions",
     "ReleaseBounds",

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 import sqlite3
 import time
 from dataclasses import dataclass
@@ -407,7 +408,7 @@ def _solution(r: tuple) -> StoredSolution:
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
         return value.tolist()

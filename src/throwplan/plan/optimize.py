@@ -121,10 +121,17 @@ class PlannerOptions:
             value = getattr(self, f.name)
             if isinstance(value, np.generic) and not isinstance(value, np.bool_):
                 object.__setattr__(self, f.name, value.item())  # numpy scalars are numbers
-        for name, minimum in (("global_samples", 1), ("local_starts", 1), ("max_iterations", 1)):
+        for name, minimum, maximum in (("global_samples", 1, 10_000_000),
+                                       ("local_starts", 1, 10_000),
+                                       ("max_iterations", 1, 100_000),
+                                       ("collision_fallback_starts", 0, 10_000)):
+            # The maxima bound the memory a plan can take: 10^7 samples of h are 640 MB.
             value = getattr(self, name)
-            if not isinstance(value, int) or value < minimum:
-                raise InputError(f"{name} = {value!r}; it must be an integer >= {minimum}")
+            if not (isinstance(value, int) and not isinstance(value, bool)
+                    and minimum <= value <= maximum):
+                raise InputError(f"{name} = {value!r}; it must be an integer in [{minimum}, "
+                                 f"{maximum}]", field=name, value=value,
+                                 allowed=f"[{minimum}, {maximum}]")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"seed = {self.seed!r}; it must be an integer >= 0")
         for name in ("tolerance", "finite_difference_step", "rate_hz"):

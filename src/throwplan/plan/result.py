@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
@@ -50,6 +51,48 @@ class ObjectiveTerms:
 
     def __array__(self, dtype=None, copy=None):
         return np.array([self.total, self.time, self.deceleration, self.jerk], dtype=dtype)
+
+
+class PlanMargins(Mapping):
+    """The plan's named normalised margins (>= 0 satisfied).
+
+    A read-only mapping from group name to its values: the per-joint groups (6,),
+    ``supply_current`` (n_supplies,), ``conditioning`` and ``reach`` (floats); also by
+    attribute (``plan.margins.velocity``). ``np.asarray(plan.margins)`` is the row of
+    U(h), in :class:`~throwplan.throw.layout.MarginLayout`'s column order.
+    """
+
+    def __init__(self, groups: Mapping[str, np.ndarray | float]):
+        self._groups = dict(groups)
+
+    def __getitem__(self, name: str) -> np.ndarray | float:
+        return self._groups[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._groups)
+
+    def __len__(self) -> int:
+        return len(self._groups)
+
+    def __getattr__(self, name: str) -> np.ndarray | float:
+        # Looked up in __dict__: unpickling asks for attributes before _groups exists.
+        groups = self.__dict__.get("_groups")
+        if groups is None or name not in groups:
+            raise AttributeError(f"no margin group {name!r}; the groups are "
+                                 f"{', '.join(groups or ())}")
+        return groups[name]
+
+    def as_dict(self) -> dict[str, np.ndarray | float]:
+        return dict(self._groups)
+
+    def __array__(self, dtype=None, copy=None):
+        return np.concatenate([np.atleast_1d(np.asarray(v, dtype=float))
+                               for v in self._groups.values()]).astype(dtype or float)
+
+    def __repr__(self) -> str:
+        worst = min(self._groups, key=lambda name: float(np.min(self._groups[name])))
+        return (f"PlanMargins({len(np.asarray(self))} margins, smallest "
+                f"{float(np.min(self._groups[worst])):.4g} in {worst})")
 
 
 @dataclass(frozen=True)
@@ -143,7 +186,7 @@ class ThrowPlan:
     weights: ObjectiveWeights
     h: ReleaseVector
     objective: ObjectiveTerms
-    margins: dict[str, np.ndarray | float]
+    margins: PlanMargins
     active: list[str]
     failing: list[str]
     release: ReleaseState
@@ -210,16 +253,17 @@ def sample_trajectory(robot: Robot, spline: TwoSegmentSpline, gravity_m_s2: np.n
     return SampledTrajectory(t, q, qd, qdd, jerk, current, supply)
 
 
-def margins_of(evaluation: ThrowEvaluation, k: int = 0) -> dict[str, np.ndarray | float]:
+def margins_of(evaluation: ThrowEvaluation, k: int = 0) -> PlanMargins:
     """The named margins of candidate k, scalars for conditioning and reach."""
     out: dict[str, np.ndarray | float] = {}
     for name, values in evaluation.margins.items():
         row = values[k]
         out[name] = float(row) if np.ndim(row) == 0 else np.array(row)
-    return out
+    return PlanMargins(out)
 
 
-def constraint_names_below(margins: dict[str, np.ndarray | float], threshold: float) -> list[str]:
+def constraint_names_below(margins: Mapping[str, np.ndarray | float],
+                           threshold: float) -> list[str]:
     """Names like "velocity[3]" (1-based) of every margin below threshold."""
     names = []
     for group, values in margins.items():
