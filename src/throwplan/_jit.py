@@ -18,7 +18,9 @@ though not a documented one: where a Numba version lacks it, ``NO_RUNTIME`` is e
 the kernels run with the runtime, as before.
 """
 
+import threading
 import time
+from contextlib import contextmanager
 
 import numba as nb
 from numba.core import event
@@ -55,13 +57,19 @@ class CompileReporter(event.Listener):
 
     Numba's ``numba:compile`` event fires only on a real compilation (a cache miss), so
     nothing is printed on later runs. The first line says that this happens once; each
-    entry point of ``KERNEL_NAMES`` then gets a line with its time.
+    entry point of ``KERNEL_NAMES`` then gets a line with its time, and while one takes
+    long a line every ``heartbeat_s`` says it is still going (the largest compiles for
+    half a minute without an event).
     """
 
-    def __init__(self, stream):
+    def __init__(self, stream, heartbeat_s: float = 10.0):
         self.stream = stream
+        self.heartbeat_s = heartbeat_s
         self.started = None
         self._open: list[tuple[str, float]] = []
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._ticker: threading.Thread | None = None
 
     def _name(self, ev) -> str | None:
         dispatcher = ev.data["dispatcher"]
@@ -75,17 +83,33 @@ class CompileReporter(event.Listener):
             self.started = time.perf_counter()
             self._write("throwplan: compiling the throw kernels (first run only; cached "
                         "afterwards)...")
+            self._ticker = threading.Thread(target=self._tick, daemon=True)
+            self._ticker.start()
         name = self._name(ev)
         if name is not None:
-            self._open.append((name, time.perf_counter()))
+            with self._lock:
+                self._open.append((name, time.perf_counter()))
             self._write(f"throwplan:   compiling {name}...")
 
     def on_end(self, ev) -> None:
         name = self._name(ev)
         if name is not None and self._open:
-            name, start = self._open.pop()
+            with self._lock:
+                name, start = self._open.pop()
             self._write(f"throwplan:   {name} compiled in {time.perf_counter() - start:.0f} s "
                         f"({time.perf_counter() - self.started:.0f} s so far)")
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self.heartbeat_s):
+            with self._lock:
+                current = self._open[-1][0] if self._open else None
+            if current is not None:
+                self._write(f"throwplan:   ... still compiling {current} "
+                            f"({time.perf_counter() - self.started:.0f} s so far)")
+
+    def close(self) -> None:
+        """Stop the heartbeat."""
+        self._stop.set()
 
     def _write(self, text: str) -> None:
         try:
@@ -94,6 +118,12 @@ class CompileReporter(event.Listener):
             pass
 
 
-def report_compilation(stream):
+@contextmanager
+def report_compilation(stream, heartbeat_s: float = 10.0):
     """Context manager that installs a :class:`CompileReporter` on ``stream``."""
-    return event.install_listener("numba:compile", CompileReporter(stream))
+    reporter = CompileReporter(stream, heartbeat_s)
+    try:
+        with event.install_listener("numba:compile", reporter):
+            yield reporter
+    finally:
+        reporter.close()
