@@ -41,7 +41,7 @@ def copy_into(source, target):
 KERNEL_NAMES = {
     "run_kernel": "throw model",
     "run_kernel_in": "throw model (batched core)",
-    "_sqp_kernel": "SQP optimiser",
+    "_sqp_run": "SQP optimiser",
     "_sweep_kernel": "collision sweep",
     "_grid_min_separation": "collision pair proofs",
     "_rnea_kernel": "inverse dynamics",

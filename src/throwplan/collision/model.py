@@ -116,7 +116,7 @@ def _box_world(frames, link, local, out_c, out_r):
                 out_r[b, i, j] = acc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _pair_separation(ci, ri, hi, radius_i, cj, rj, hj, radius_j, best):
     """max(SAT separation, bounding-sphere gap) of two boxes where it is below ``best``;
     otherwise a value >= best (+inf when the sphere gap alone shows it).

@@ -28,6 +28,8 @@ optima against SciPy's.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
@@ -36,8 +38,18 @@ import numba as nb
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME, copy_into
+from throwplan.kinematics.ik import IKConstants, IKWorkspace
 from throwplan.plan.qp import QP_OPTIMAL, cholesky, qp_workspace, solve_qp_in
 from throwplan.throw import _kernel
+from throwplan.throw.layout import (
+    ChunkWorkspace,
+    KernelInputs,
+    KernelWorkspace,
+    ThrowConstants,
+    ThrowOutputs,
+    plain_inputs,
+    plain_workspace,
+)
 
 class SqpStatus(IntEnum):
     """How an SQP run ended."""
@@ -240,20 +252,23 @@ def _sqp_workspace(n_g):
         np.empty(m + 1), vectors, qp_workspace(n + 1, m + 1))
 
 
-@nb.njit(cache=True)
-def _sqp_kernel(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-                inputs, branch, out, x_out):
-    """:func:`_sqp_run` in a workspace of its own."""
-    return _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-                    inputs, out, x_out, _sqp_workspace(required.shape[0]),
-                    np.full(8, branch, dtype=np.int64))
-
-
 @nb.njit(cache=True, **NO_RUNTIME)
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-             inputs, out, x_out, workspace, pinned):
+             plain_inputs, plain_out, x_out, plain_workspace, pinned):
+    """The SQP run. Its structures come from Python as plain tuples of their fields
+    (:class:`~throwplan.throw.layout.KernelInputs`, :class:`SqpEvaluation`,
+    :class:`SqpWorkspace`; Numba unboxes those at half the cost of named tuples) and are
+    named here."""
+    inputs = KernelInputs(plain_inputs[0], plain_inputs[1], plain_inputs[2],
+                          IKConstants(*plain_inputs[3]), ThrowConstants(*plain_inputs[4]),
+                          plain_inputs[5], plain_inputs[6])
+    kw = plain_out[1]
+    out = SqpEvaluation(plain_out[0],
+                        KernelWorkspace(IKWorkspace(*kw[0]), kw[1], kw[2], kw[3], kw[4],
+                                        kw[5], ChunkWorkspace(*kw[6])),
+                        ThrowOutputs(*plain_out[2]))
     n, n_g = 8, required.shape[0]
-    w = workspace
+    w = SqpWorkspace(*plain_workspace)
     points, f_buf, c_buf, f_flip, c_flip = w.points, w.f_buf, w.c_buf, w.f_flip, w.c_flip
     c, c_trial, mu, ones, jac, jac_new = w.c, w.c_trial, w.mu, w.ones, w.jac, w.jac_new
     hessian, chol, qp_c, qp_b, lam, active = (w.hessian, w.chol, w.qp_c, w.qp_b, w.lam,
@@ -423,6 +438,25 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     return status, iteration, evaluations
 
 
+_BUFFERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""The SQP's scratch per problem, thread and constraint count (see :func:`_buffers`)."""
+
+
+def _buffers(problem, n_g: int) -> tuple[tuple, tuple]:
+    """The evaluation buffers and workspace of the SQP runs on ``problem`` in this thread,
+    as plain tuples, allocated on the first run and reused by the next (a plan makes
+    several runs on one problem). Allocated by a compiled wrapper instead, they would
+    make that wrapper link in, and generate machine code again for, the whole SQP and
+    throw kernel: seconds of a first run, against microseconds here."""
+    per_problem = _BUFFERS.setdefault(problem, {})
+    key = (threading.get_ident(), n_g)
+    if key not in per_problem:
+        evaluation = (np.empty((8, 8)), plain_workspace(problem.kernel_workspace(8)),
+                      tuple(problem.kernel_outputs(8)))
+        per_problem[key] = (evaluation, tuple(_sqp_workspace(n_g)))
+    return per_problem[key]
+
+
 def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
               finite_difference_step: float, max_iterations: int,
               tolerance: float) -> SqpResult:
@@ -441,12 +475,12 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
     lower = problem.bounds.lower
     scale = problem.bounds.upper - lower
     x = np.empty(8)
-    status, iterations, evaluations = _sqp_kernel(
-        np.ascontiguousarray(x0, dtype=float), lower, scale,
-        np.ascontiguousarray(required, dtype=float), problem.layout.reach,
+    required = np.ascontiguousarray(required, dtype=float)
+    evaluation, workspace = _buffers(problem, required.shape[0])
+    status, iterations, evaluations = _sqp_run(
+        np.ascontiguousarray(x0, dtype=float), lower, scale, required, problem.layout.reach,
         float(finite_difference_step), int(max_iterations), float(tolerance),
-        problem.kernel_inputs(), int(branch),
-        SqpEvaluation(np.empty((8, 8)), problem.kernel_workspace(8), problem.kernel_outputs(8)),
-        x)
+        plain_inputs(problem.kernel_inputs()), evaluation, x, workspace,
+        np.full(8, int(branch), dtype=np.int64))
     return SqpResult(x=x, status=SqpStatus(status), iterations=int(iterations),
                      evaluations=int(evaluations))

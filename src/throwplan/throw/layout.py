@@ -190,6 +190,12 @@ def plain_inputs(inputs: KernelInputs) -> tuple:
             tuple(inputs.constants), inputs.weights, inputs.penalty)
 
 
+def plain_workspace(workspace: KernelWorkspace) -> tuple:
+    """A KernelWorkspace as a plain nested tuple (the same fields in the same order)."""
+    return (tuple(workspace.ik), workspace.pose, workspace.z_rf, workspace.q_candidates,
+            workspace.flags, workspace.reach, tuple(workspace.chunk))
+
+
 def empty_outputs(n: int, n_supplies: int) -> ThrowOutputs:
     """Uninitialised :class:`ThrowOutputs` for n candidates."""
     # Positional, and no MarginLayout: the optimisers call this for every small batch.
