@@ -35,3 +35,23 @@ def test_refused_targets_have_no_kinematically_admissible_throw(robot):
         first = targets[np.argmax(provably_unreachable(robot, targets))]
         e = ThrowProblem(robot, first).evaluate(h)
         assert np.linalg.norm(e.ball_velocity_m_s, axis=1).min() > bound
+
+
+def test_coarse_first_proof_equals_the_whole_grid_on_6000_targets(robot):
+    """The coarse pass only skips work: the answer is the whole 2001-point grid's."""
+    from throwplan.throw.reach import _GRID, ball_speed_bound_m_s, provably_unreachable
+    from throwplan.throw.release import ReleaseBounds
+
+    rng = np.random.default_rng(20261215)
+    targets = np.vstack([rng.uniform(-40, 40, (3000, 3)), rng.uniform(-3, 3, (3000, 3))])
+    bounds, gravity = ReleaseBounds(), np.array([0.0, 0.0, -9.81])
+    speed = ball_speed_bound_m_s(robot)
+    flight = np.linspace(bounds.lower[5], bounds.upper[5], _GRID)
+    tolerance = (9.81 * bounds.upper[5] + speed) * (flight[1] - flight[0]) / 2.0
+    relative = (targets - robot.release_centre_m)[:, None, :] - (
+        gravity[None, None, :] * flight[None, :, None] ** 2 / 2.0)
+    whole = np.all(np.linalg.norm(relative, axis=2) - bounds.upper[2] - speed * flight
+                   > tolerance, axis=1)
+    fast = provably_unreachable(robot, targets, bounds, gravity)
+    assert 1000 < whole.sum() < 5000
+    np.testing.assert_array_equal(fast, whole)

@@ -514,7 +514,7 @@ def _twin_block(q_cand, c, w, next_twin, n_twins, block_first, used):
     return n_block_twins
 
 
-@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+@nb.njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
 def _choose_branches(block, poses, slots, used, sweep, c, w, out):
     """Step 4 (the paper's step 3) on one block: each lane's score, kept where it beats
     its pose's best so far. Regular branches within the limits that satisfy (2)-(6)

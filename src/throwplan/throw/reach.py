@@ -46,7 +46,18 @@ def provably_unreachable(robot: Robot, targets_m, bounds: ReleaseBounds | None =
     flight = np.linspace(f_lo, f_hi, _GRID)
     slope = float(np.linalg.norm(gravity)) * f_hi + speed
     tolerance = slope * (flight[1] - flight[0]) / 2.0
-    relative = (targets - robot.release_centre_m)[:, None, :] - (
-        gravity[None, None, :] * flight[None, :, None] ** 2 / 2.0)
-    excess = np.linalg.norm(relative, axis=2) - r_max - speed * flight[None, :]
-    return np.all(excess > tolerance, axis=1)
+    centre = robot.release_centre_m
+
+    def all_excess_above(points, times):
+        relative = (points - centre)[:, None, :] - (
+            gravity[None, None, :] * times[None, :, None] ** 2 / 2.0)
+        excess = np.linalg.norm(relative, axis=2) - r_max - speed * times[None, :]
+        return np.all(excess > tolerance, axis=1)
+
+    # Every 100th flight time first: a target one of them already fails to exclude (the
+    # common, reachable case) needs no more; the others get the whole grid, so the answer
+    # is the whole grid's either way.
+    proven = all_excess_above(targets, flight[::100])
+    if proven.any():
+        proven[proven] = all_excess_above(targets[proven], flight)
+    return proven
