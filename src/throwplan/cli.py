@@ -11,7 +11,6 @@ import json
 import math
 import os
 import sys
-
 import time
 from dataclasses import replace
 
@@ -44,13 +43,6 @@ def _finite_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"'{text}' is not finite")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = _finite_float(text)
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"'{text}' must be > 0")
     return value
 
 
@@ -187,8 +179,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                                   collision_fallback_starts=0))
     kernels_s = time.perf_counter() - start
     if args.kb:
-        with tp.KnowledgeBase.open(args.kb) as kb:
-            _same_problem(kb, robot, scene, weights, args)
+        # The file must be for this robot, scene and weights; it names what differs.
+        with tp.KnowledgeBase.open(args.kb, robot, scene, weights) as kb:
             planner = tp.KnowledgePlanner(kb, robot, scene, weights)
         plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
     else:
@@ -223,35 +215,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                   f"{', '.join(plan.failing) or 'the solver'}", file=sys.stderr)
         return EXIT_INFEASIBLE
     return EXIT_OK
-
-
-def _same_problem(kb, robot, scene, weights, args: argparse.Namespace) -> None:
-    """Refuse a knowledge base built for another robot, scene or weights than the
-    command line's, naming which differ."""
-    from throwplan.kb import problem_of
-
-    asked = problem_of(robot, scene, weights, kb_bounds(kb))
-    differ = [key for key in ("robot", "scene", "weights")
-              if json.dumps(asked[key], sort_keys=True)
-              != json.dumps(kb.problem[key], sort_keys=True)]
-    if differ:
-        shown = {"robot": args.robot, "scene": args.scene, "weights": args.weights}
-        raise tp.InputError(
-            f"knowledge base '{args.kb}' was built for another "
-            f"{', '.join(differ)} than asked ({', '.join(f'--{k} {shown[k]}' for k in differ)};"
-            f" the file has {', '.join(_problem_name(kb.problem, k) for k in differ)})",
-            field=",".join(differ))
-
-
-def _problem_name(problem: dict, key: str) -> str:
-    value = problem[key]
-    return f"{key} {value.get('name', '?')}" if isinstance(value, dict) else f"{key} {value}"
-
-
-def kb_bounds(kb):
-    from throwplan.kb.query import bounds_of
-
-    return bounds_of(kb.problem)
 
 
 def _cmd_check(args: argparse.Namespace) -> int:

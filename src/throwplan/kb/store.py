@@ -164,22 +164,23 @@ class KnowledgeBase:
             KnowledgeBaseError: when the file exists for another problem, or cannot be
                 written.
         """
-        from throwplan.collision import load_scene
-        from throwplan.kb.build import problem_of
-        from throwplan.throw import ObjectiveWeights, ReleaseBounds
-
-        return cls(path, problem_of(robot, scene if scene is not None else load_scene(),
-                                    ObjectiveWeights.coerce(weights), bounds or ReleaseBounds()))
+        return cls(path, _problem(robot, scene, weights, bounds))
 
     @classmethod
-    def open(cls, path: str | Path) -> KnowledgeBase:
-        """Open an existing knowledge base for the problem it was built for (the robot,
-        scene, weights and bounds stored in the file).
+    def open(cls, path: str | Path, robot=None, scene=None, weights=None,
+             bounds=None) -> KnowledgeBase:
+        """Open an existing knowledge base: for the problem it was built for (the robot,
+        scene, weights and bounds stored in the file), or, given a robot, for that robot
+        with the scene (default ``floor``), weights and bounds (defaults: the paper's).
 
         Raises:
-            KnowledgeBaseError: for a missing, corrupt or foreign file.
+            KnowledgeBaseError: for a missing, corrupt or foreign file, or one built for
+                another problem than the one given (naming what differs).
         """
-        return cls(path, _read_meta(path)["problem"], create=False)
+        if robot is None:
+            return cls(path, _read_meta(path)["problem"], create=False)
+        _read_meta(path)  # a missing, folder or corrupt file is named as such first
+        return cls(path, _problem(robot, scene, weights, bounds), create=False)
 
     def _check_or_initialise(self, problem: dict[str, Any], exists: bool) -> None:
         tables = {row[0] for row in self._db.execute(
@@ -345,6 +346,16 @@ class KnowledgeBase:
         return {"rows": len(masks), "by_status": by_status, "by_group": by_group,
                 "complete": sum(1 for m in masks if m == ALL_GROUPS),
                 "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
+
+
+def _problem(robot, scene, weights, bounds) -> dict[str, Any]:
+    """:func:`throwplan.kb.build.problem_of` with the defaults filled in."""
+    from throwplan.collision import load_scene
+    from throwplan.kb.build import problem_of
+    from throwplan.throw import ObjectiveWeights, ReleaseBounds
+
+    return problem_of(robot, scene if scene is not None else load_scene(),
+                      ObjectiveWeights.coerce(weights), bounds or ReleaseBounds())
 
 
 def _read_meta(path: str | Path) -> dict[str, Any]:

@@ -177,9 +177,9 @@ def read_plan(path: str | Path) -> ThrowPlan:
         branch = int(data["release"].get("ik_candidate", -1))
         scene = (scene_from_mapping(data["scene"], f"embedded in '{path}'")
                  if data.get("scene") else None)
+    except InputError:
+        raise
     except (KeyError, TypeError, ValueError, AttributeError) as error:
-        if isinstance(error, InputError):
-            raise
         raise InputError(f"plan file '{path}' has a missing or malformed field: "
                          f"{type(error).__name__}: {error}") from None
     if not -1 <= branch < problem.ik.n_candidates:

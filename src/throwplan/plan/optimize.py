@@ -35,8 +35,8 @@ from __future__ import annotations
 
 import math
 import time
-from pathlib import Path
 from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -134,7 +134,7 @@ class PlannerOptions:
                                  allowed=f"[{minimum}, {maximum}]")
         if not isinstance(self.seed, int) or self.seed < 0:
             raise InputError(f"seed = {self.seed!r}; it must be an integer >= 0")
-        for name in ("tolerance", "finite_difference_step", "rate_hz"):
+        for name in ("tolerance", "finite_difference_step"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise InputError(f"{name} = {value!r}; it must be a finite number > 0")

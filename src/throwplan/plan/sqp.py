@@ -38,16 +38,13 @@ import numba as nb
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME, copy_into
-from throwplan.kinematics.ik import IKConstants, IKWorkspace
+from throwplan.kinematics.ik import IKWorkspace
 from throwplan.plan.qp import QP_OPTIMAL, cholesky, qp_workspace, solve_qp_in
 from throwplan.throw import _kernel
 from throwplan.throw.layout import (
     ChunkWorkspace,
-    KernelInputs,
     KernelWorkspace,
-    ThrowConstants,
     ThrowOutputs,
-    plain_inputs,
     plain_workspace,
 )
 
@@ -259,9 +256,7 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     (:class:`~throwplan.throw.layout.KernelInputs`, :class:`SqpEvaluation`,
     :class:`SqpWorkspace`; Numba unboxes those at half the cost of named tuples) and are
     named here."""
-    inputs = KernelInputs(plain_inputs[0], plain_inputs[1], plain_inputs[2],
-                          IKConstants(*plain_inputs[3]), ThrowConstants(*plain_inputs[4]),
-                          plain_inputs[5], plain_inputs[6])
+    inputs = _kernel.named_inputs(plain_inputs)
     kw = plain_out[1]
     out = SqpEvaluation(plain_out[0],
                         KernelWorkspace(IKWorkspace(*kw[0]), kw[1], kw[2], kw[3], kw[4],
@@ -480,7 +475,7 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
     status, iterations, evaluations = _sqp_run(
         np.ascontiguousarray(x0, dtype=float), lower, scale, required, problem.layout.reach,
         float(finite_difference_step), int(max_iterations), float(tolerance),
-        plain_inputs(problem.kernel_inputs()), evaluation, x, workspace,
+        problem.kernel_inputs(), evaluation, x, workspace,
         np.full(8, int(branch), dtype=np.int64))
     return SqpResult(x=x, status=SqpStatus(status), iterations=int(iterations),
                      evaluations=int(evaluations))

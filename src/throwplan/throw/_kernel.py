@@ -23,6 +23,7 @@ twice as long, for the same run time):
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -417,8 +418,7 @@ def _reset_outputs(reach, out, w):
 @nb.njit(cache=True, **NO_RUNTIME)
 def _gather_branches(flags, pinned, sweep, twin_stride, w):
     """The branches a sweep evaluates, each with a lane (``lane_pose``, ``lane_slot``),
-    and the wrist twins that take their partner's lane (``twin_*``); returns
-    count * 2**32 + twins, the two counts in one int64 (Numba passes it unboxed)."""
+    and the wrist twins that take their partner's lane (``twin_*``)."""
     n_poses, n_cand = flags.shape
     count = 0
     n_twins = 0
@@ -440,10 +440,16 @@ def _gather_branches(flags, pinned, sweep, twin_stride, w):
             w.lane_pose[count] = n
             w.lane_slot[count] = s
             count += 1
-    return count * _COUNT_SHIFT + n_twins
+    return SweepLanes(count, n_twins)
 
 
-_COUNT_SHIFT = 1 << 32
+class SweepLanes(NamedTuple):
+    """What :func:`_gather_branches` gathered for one sweep."""
+
+    branches: int
+    """Branches with a lane of their own."""
+    twins: int
+    """Wrist twins evaluated from their partner's lane."""
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always", **NO_RUNTIME)
@@ -710,8 +716,8 @@ def _evaluate_chunk(h, v0, z_rf, q_cand, flags, reach, pinned, c, twin_stride, w
     # is the same. A twin whose partner is evaluated gets no Jacobian lane of its own: it
     # goes to the twin block, with its trigonometry from the partner's.
     for sweep in range(2):
-        counts = _gather_branches(flags, pinned, sweep, twin_stride, w)
-        count, n_twins = counts // _COUNT_SHIFT, counts % _COUNT_SHIFT
+        gathered = _gather_branches(flags, pinned, sweep, twin_stride, w)
+        count, n_twins = gathered.branches, gathered.twins
         next_twin = 0
         for block_first in range(0, count, LANES):
             used = min(LANES, count - block_first)
@@ -767,14 +773,19 @@ def kernel_workspace(n_cand, n_sup, n_samples, chunk):
                            _chunk_workspace(n_cand, n_sup, n_samples, chunk))
 
 
+@nb.njit(cache=True, inline="always", **NO_RUNTIME)
+def named_inputs(plain):
+    """The KernelInputs of their plain tuple (:func:`~throwplan.throw.layout.plain_inputs`)."""
+    return KernelInputs(plain[0], plain[1], plain[2], IKConstants(*plain[3]),
+                        ThrowConstants(*plain[4]), plain[5], plain[6])
+
+
 @nb.njit(cache=True)
 def run_kernel(h, pinned, plain_inputs, plain_out):
     """:func:`run_kernel_in` for callers from Python: the inputs and outputs come as
     plain tuples (:func:`~throwplan.throw.layout.plain_inputs`, ``tuple(outputs)``) and
     are named here, and the workspace is allocated here (handing one across costs more)."""
-    inputs = KernelInputs(plain_inputs[0], plain_inputs[1], plain_inputs[2],
-                          IKConstants(*plain_inputs[3]), ThrowConstants(*plain_inputs[4]),
-                          plain_inputs[5], plain_inputs[6])
+    inputs = named_inputs(plain_inputs)
     out = ThrowOutputs(*plain_out)
     nrep = inputs.ik.nrep  # 2 pi shifts per joint: 8 prod(nrep) IK candidates
     n_cand = 8

@@ -45,6 +45,7 @@ KINEMATIC_COLUMNS = 30
 """Constraints (2)-(6), columns 0-29: positions, velocities, accelerations, jerks."""
 SUPPLY_CURRENT = 36
 """First supply-current column (supply k at + k - 1)."""
+_GROUP_COLUMNS = {name: slice(6 * i, 6 * i + 6) for i, name in enumerate(PER_JOINT_GROUPS)}
 
 
 class MarginLayout(NamedTuple):
@@ -71,8 +72,7 @@ class MarginLayout(NamedTuple):
 
     def group(self, name: str) -> slice:
         """The six columns of a per-joint group."""
-        start = 6 * PER_JOINT_GROUPS.index(name)
-        return slice(start, start + 6)
+        return _GROUP_COLUMNS[name]
 
     def names(self) -> tuple[str, ...]:
         """Every column's name, 1-based as joints and supplies are numbered: velocity[3]."""

@@ -307,10 +307,12 @@ class ThrowProblem:
             penalty=float(options.failure_penalty))
         self._plain_inputs = plain_inputs(self._inputs)
 
-    def kernel_inputs(self) -> KernelInputs:
-        """The constant inputs of :func:`throwplan.throw._kernel.run_kernel_in`, for
-        compiled callers that evaluate without a Python round trip (the planner's SQP)."""
-        return self._inputs
+    def kernel_inputs(self) -> tuple:
+        """The constant inputs of the kernel as the plain tuple a compiled caller takes
+        from Python (:func:`~throwplan.throw.layout.plain_inputs` of its
+        :class:`~throwplan.throw.layout.KernelInputs`), for callers that evaluate without
+        a Python round trip (the planner's SQP)."""
+        return self._plain_inputs
 
     def kernel_outputs(self, n: int) -> ThrowOutputs:
         """Uninitialised :class:`~throwplan.throw.layout.ThrowOutputs` for n rows."""
@@ -358,7 +360,7 @@ class ThrowProblem:
                                         max(1, min(n, _kernel.CHUNK)))
 
     def _kernel(self, batch: np.ndarray, pinned: np.ndarray, outputs: ThrowOutputs) -> None:
-        zero = _kernel.run_kernel(batch, pinned, self._plain_inputs, tuple(outputs))
+        zero = _kernel.run_kernel(batch, pinned, self.kernel_inputs(), tuple(outputs))
         if zero:
             raise InputError("release velocity is zero: the release point coincides with the "
                              "target")
