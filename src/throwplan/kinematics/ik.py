@@ -1,4 +1,5 @@
-"""Analytic inverse kinematics for 6R arms with a spherical wrist (Pieper), batched.
+"""Analytic inverse kinematics of 6R arms, batched: the arm families, and the solver for a
+spherical wrist (Pieper).
 
 The wrist axes 4, 5, 6 must meet in one point (MDH: a_4 = d_5 = a_5 = 0), so the wrist
 centre, the origin of frame 4, depends on q1..q3 only. With the shoulder condition
@@ -28,30 +29,27 @@ from throwplan.errors import UnsupportedKinematicsError
 from throwplan._jit import NO_RUNTIME
 from throwplan._lanes import LANES
 from throwplan.kinematics._vecmath import atan2_lanes, mat3_product
+from throwplan.kinematics.ik_common import (
+    ELBOW_SINGULAR,
+    INVALID,
+    KinematicFamily,
+    LIMIT_TOL_RAD,
+    OUT_OF_LIMITS,
+    REACH_TOL,
+    SHOULDER_SINGULAR,
+    SINGULAR_TOL,
+    TWO_PI,
+    UNREACHABLE,
+    WRIST_SINGULAR,
+)
+from throwplan.kinematics.ik_parallel import _ik_parallel_kernel
 from throwplan.robot import Robot
-
-OUT_OF_LIMITS = np.uint8(1)
-"""Flag: the branch exists but a joint angle (this 2*pi shift of it) is outside its limits."""
-UNREACHABLE = np.uint8(2)
-"""Flag: the pose is outside the workspace for this branch; q is zeros."""
-SHOULDER_SINGULAR = np.uint8(4)
-"""Flag: the wrist centre is on joint 1's axis; q1 is arbitrary (one is returned)."""
-ELBOW_SINGULAR = np.uint8(8)
-"""Flag: the two elbow branches coincide (arm stretched or folded)."""
-WRIST_SINGULAR = np.uint8(16)
-"""Flag: axes 4 and 6 are aligned; only q4 + q6 is determined (one split is returned)."""
-
-_INVALID = OUT_OF_LIMITS | UNREACHABLE
-_TWO_PI = 2.0 * math.pi
-_REACH_TOL = 1e-12  # admissible round-off on a cosine or sine argument
-_LIMIT_TOL_RAD = 1e-12
-# Distances (m) and sines below which a branch is flagged singular. Near a singularity
-# the angles that the pose barely determines lose digits, so the flagged candidates
-# reproduce the pose only to about 1e-16 / distance; unflagged ones to 1e-9 or better.
-_SINGULAR_TOL = 1e-6
 
 _CASE_A1_ZERO = 0
 _CASE_PARALLEL_12 = 1
+_GEOMETRY_TOL_M = 1e-12  # an MDH length below this is zero
+_PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
+FAMILY_THREE_PARALLEL = int(KinematicFamily.THREE_PARALLEL)
 
 
 @dataclass(frozen=True)
@@ -73,7 +71,7 @@ class IKSolutions:
     @property
     def valid(self) -> np.ndarray:
         """Candidates that reproduce the pose and lie within the joint limits, bool (N, S)."""
-        return (self.flags & _INVALID) == 0
+        return (self.flags & INVALID) == 0
 
     @property
     def singular(self) -> np.ndarray:
@@ -108,7 +106,7 @@ def _wrist(m, s5, c5, ca4, sa4, ca5, sa5):
     pw = sa5 * s5
     # Rz(th4) [pw, qw] = [M02, M12]
     den = pw * pw + qw * qw
-    wrist_flag = WRIST_SINGULAR if den < _SINGULAR_TOL * _SINGULAR_TOL else np.uint8(0)
+    wrist_flag = WRIST_SINGULAR if den < SINGULAR_TOL * SINGULAR_TOL else np.uint8(0)
     c4 = pw * m[2] + qw * m[5]
     s4 = pw * m[5] - qw * m[2]
     norm4 = math.sqrt(c4 * c4 + s4 * s4)
@@ -117,7 +115,7 @@ def _wrist(m, s5, c5, ca4, sa4, ca5, sa5):
     # Row 2 of M is [p6 c6 + q6 s6, q6 c6 - p6 s6, .], p6 and q6 below.
     p6 = sa4 * s5 / norm5
     q6 = sa4 * c5 / norm5 * ca5 + ca4 * sa5
-    regular6 = p6 * p6 + q6 * q6 > _SINGULAR_TOL * _SINGULAR_TOL
+    regular6 = p6 * p6 + q6 * q6 > SINGULAR_TOL * SINGULAR_TOL
     return c4, s4, p6 * m[6] + q6 * m[7], q6 * m[6] - p6 * m[7], wrist_flag, regular6
 
 
@@ -188,9 +186,9 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
                                          ca1, case, coef_c, rho)
         rr = x * x + y * y + z * z
         rxy = math.sqrt(x * x + y * y)
-        shoulder_flag = SHOULDER_SINGULAR if rxy < _SINGULAR_TOL else np.uint8(0)
+        shoulder_flag = SHOULDER_SINGULAR if rxy < SINGULAR_TOL else np.uint8(0)
         reach0 = 1.0 - abs(c3arg)
-        ok3 = abs(c3arg) <= 1.0 + _REACH_TOL
+        ok3 = abs(c3arg) <= 1.0 + REACH_TOL
         elbow_flag = ELBOW_SINGULAR if abs(c3arg) > 1.0 - 1e-12 else np.uint8(0)
         c3arg = min(1.0, max(-1.0, c3arg))
         # theta3 = phi3 +/- acos(c3arg)
@@ -211,7 +209,7 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
         else:
             arg2 = (rr - a1 * a1 - (f1 * f1 + f2 * f2 + (f3 + d2) * (f3 + d2))) / (2.0 * a1 * rf)
         branch_reach = min(reach0, 1.0 - abs(arg2))
-        ok2 = abs(arg2) <= 1.0 + _REACH_TOL
+        ok2 = abs(arg2) <= 1.0 + REACH_TOL
         arg2 = min(1.0, max(-1.0, arg2))
         other2 = sign2 * math.sqrt(1.0 - arg2 * arg2)
         # beta = theta2 + phi2 with sin(beta) = arg2 (case 0) or cos(beta) = arg2.
@@ -237,7 +235,7 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
              r_b[2] * t[2] + r_b[5] * t[5] + r_b[8] * t[8])
         c5 = (ca4 * ca5 - m[8]) / (sa4 * sa5)
         reach5 = min(branch_reach, 1.0 - abs(c5))
-        ok5 = abs(c5) <= 1.0 + _REACH_TOL
+        ok5 = abs(c5) <= 1.0 + REACH_TOL
         c5 = min(1.0, max(-1.0, c5))
         qw = -ca4 * sa5 * c5 - sa4 * ca5
         # |sin q5| from the first-order components of M (not sqrt(1 - c5^2), which loses
@@ -289,8 +287,8 @@ def _place_lanes(block, offset, lower, upper):
         block[out1 + lane] = 0.0
     for k in range(9):
         j = k if k < 3 else 3 + (k - 3) % 3
-        lo = lower[j] - _LIMIT_TOL_RAD
-        shift, hi = offset[j] + lo, upper[j] + _LIMIT_TOL_RAD
+        lo = lower[j] - LIMIT_TOL_RAD
+        shift, hi = offset[j] + lo, upper[j] + LIMIT_TOL_RAD
         row = (_L_ANGLE + k) * LANES
         # Rows 0-2 belong to both wrist branches, 3-5 to the first, 6-8 to the second.
         first, second = k < 6, k < 3 or k >= 6
@@ -300,10 +298,10 @@ def _place_lanes(block, offset, lower, upper):
             # correction; the second only for offsets beyond a turn.
             # (Conditional expressions, not bool arithmetic: numpy refuses to subtract
             # booleans when the reference path runs this without the compiler.)
-            span += _TWO_PI * ((1.0 if span < 0.0 else 0.0)
-                               - (1.0 if span >= _TWO_PI else 0.0))
-            span = (span - _TWO_PI * np.floor(span / _TWO_PI)
-                    if span < 0.0 or span >= _TWO_PI else span)
+            span += TWO_PI * ((1.0 if span < 0.0 else 0.0)
+                               - (1.0 if span >= TWO_PI else 0.0))
+            span = (span - TWO_PI * np.floor(span / TWO_PI)
+                    if span < 0.0 or span >= TWO_PI else span)
             value = lo + span
             block[row + lane] = value
             above = value > hi
@@ -331,8 +329,9 @@ class IKConstants(NamedTuple):
         alpha, a, d, offset: MDH rows, (6,).
         lower, upper: Joint limits, rad, (6,).
         nrep: 2 pi shifts per joint that fit its range, int64 (6,).
-        case: The shoulder case (a_1 = 0, or axes 1 and 2 parallel).
+        case: The shoulder case of a spherical wrist (a_1 = 0, or axes 1 and 2 parallel).
         flip_twin: Whether the wrist makes twins (q4 + pi, -q5, q6 + pi).
+        family: The solver (``KinematicFamily`` value as an int).
     """
 
     t_ball_inv: np.ndarray
@@ -345,6 +344,7 @@ class IKConstants(NamedTuple):
     nrep: np.ndarray
     case: int
     flip_twin: bool
+    family: int
 
 
 class IKWorkspace(NamedTuple):
@@ -372,6 +372,16 @@ def ik_workspace():
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
+    """All IK candidates of ball poses (N, 4, 4) by the solver of the arm's family (see
+    :class:`AnalyticIK`), into q_out (N, S, 6), flags_out (N, S) and reach_out (N,)."""
+    if ik.family == FAMILY_THREE_PARALLEL:
+        _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
+    else:
+        _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
+
+
+@nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
+def _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
     # pinned[n] >= 0 solves only the elbow/shoulder branch of that candidate slot (both
     # wrist solutions); its reach margin is then that branch's own.
     # Poses whose elbow can reach go through lane blocks of _POSES_PER_BLOCK: their
@@ -416,7 +426,7 @@ def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
             _, _, _, c3arg = _elbow_argument(
                 flange[0, 2], flange[1, 2], flange[2, 2], flange[0, 3], flange[1, 3],
                 flange[2, 3], a[0], d[0], d[1], d[5], ca[0], sa[0], ca[1], case, coef_c, rho)
-            if abs(c3arg) > 1.0 + _REACH_TOL:
+            if abs(c3arg) > 1.0 + REACH_TOL:
                 reach_out[n] = 1.0 - abs(c3arg)
                 for k in range(q_out.shape[1]):
                     flags_out[n, k] = UNREACHABLE
@@ -489,64 +499,107 @@ def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                         shift = rem % nrep[j]
                         rem //= nrep[j]
                         placed = block[_angle_row(j, wrist) * LANES + lane]
-                        value = placed + _TWO_PI * shift
-                        if value > upper[j] + _LIMIT_TOL_RAD:
+                        value = placed + TWO_PI * shift
+                        if value > upper[j] + LIMIT_TOL_RAD:
                             shifted_flag |= OUT_OF_LIMITS
                             value = placed
                         q_out[n, base + k, j] = value
                     flags_out[n, base + k] = shifted_flag
 
 
+def _spherical_wrist_misfit(robot: Robot) -> str | None:
+    """Why the spherical-wrist solver cannot take this arm, or None when it can."""
+    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
+    for label, value in (("a_4 (row 5 a_m)", a[4]), ("d_5 (row 5 d_m)", d[4]),
+                         ("a_5 (row 6 a_m)", a[5])):
+        if abs(value) > _GEOMETRY_TOL_M:
+            return f"{label} = {value} m (a spherical wrist needs a_4 = d_5 = a_5 = 0)"
+    for label, value in (("alpha_4 (row 5)", alpha[4]), ("alpha_5 (row 6)", alpha[5])):
+        if abs(math.sin(value)) < _PARALLEL_TOL:
+            return (f"{label} = {math.degrees(value)} deg makes wrist axes parallel "
+                    "(sin(alpha_4), sin(alpha_5) != 0 needed)")
+    return None
+
+
+def _three_parallel_misfit(robot: Robot) -> str | None:
+    """Why the three-parallel-axes solver cannot take this arm, or None when it can."""
+    alpha, a = robot.mdh_alpha_rad, robot.mdh_a_m
+    for label, value in (("alpha_2 (row 3)", alpha[2]), ("alpha_3 (row 4)", alpha[3])):
+        if abs(math.sin(value)) > _PARALLEL_TOL:
+            return f"{label} = {math.degrees(value)} deg (axes 2, 3, 4 parallel need 0 or 180)"
+    if abs(math.sin(alpha[1])) < _PARALLEL_TOL:
+        return "alpha_1 (row 2) makes axes 1 and 2 parallel"
+    for label, value in (("a_2 (row 3 a_m)", a[2]), ("a_3 (row 4 a_m)", a[3])):
+        if abs(value) <= _GEOMETRY_TOL_M:
+            return f"{label} = {value} m (the two planar links need a_2, a_3 != 0)"
+    for label, value in (("alpha_4 (row 5)", alpha[4]), ("alpha_5 (row 6)", alpha[5])):
+        if abs(math.sin(value)) < _PARALLEL_TOL:
+            return f"{label} = {math.degrees(value)} deg makes wrist axes parallel"
+    if abs(a[5]) > _GEOMETRY_TOL_M:
+        return f"a_5 (row 6 a_m) = {a[5]} m (axis 6 must pass through frame 5's origin)"
+    return None
+
+
+def kinematic_family(robot: Robot) -> KinematicFamily:
+    """The arm's geometry class, from its joint axes (MDH rows): a spherical wrist
+    (Pieper), three parallel axes (the UR family), or a general 6R."""
+    if _spherical_wrist_misfit(robot) is None:
+        return KinematicFamily.SPHERICAL_WRIST
+    if _three_parallel_misfit(robot) is None:
+        return KinematicFamily.THREE_PARALLEL
+    return KinematicFamily.GENERAL
+
+
 class AnalyticIK:
-    """Pieper inverse kinematics of one robot; construct once, solve many batches.
+    """Closed-form inverse kinematics of one robot, all solutions; construct once, solve
+    many batches.
+
+    The solver follows the arm's :func:`kinematic_family`: a spherical wrist (this
+    module's Pieper solver, which also needs a_1 = 0 or sin(alpha_1) = 0), or three
+    parallel axes (:mod:`throwplan.kinematics.ik_parallel`). Both give 8 branches.
 
     Args:
-        robot: A 6R arm whose wrist axes meet (a_4 = d_5 = a_5 = 0, sin(alpha_4),
-            sin(alpha_5) nonzero) and with a_1 = 0 or sin(alpha_1) = 0.
+        robot: A 6R arm of one of those families.
 
     Raises:
-        UnsupportedKinematicsError: naming the MDH parameter that breaks the conditions.
+        UnsupportedKinematicsError: naming the geometry and the MDH parameters that keep
+            the arm out of both families.
     """
 
     def __init__(self, robot: Robot):
         self.robot = robot
+        self.family = kinematic_family(robot)
         alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
-        tol = 1e-12
-        for label, value in (("a_4 (row 5 a_m)", a[4]), ("d_5 (row 5 d_m)", d[4]),
-                             ("a_5 (row 6 a_m)", a[5])):
-            if abs(value) > tol:
-                raise UnsupportedKinematicsError(
-                    f"robot '{robot.name}': {label} = {value} m; the analytic IK needs a "
-                    "spherical wrist (a_4 = d_5 = a_5 = 0)"
-                )
-        for label, value in (("alpha_4 (row 5)", alpha[4]), ("alpha_5 (row 6)", alpha[5])):
-            if abs(math.sin(value)) < 1e-9:
-                raise UnsupportedKinematicsError(
-                    f"robot '{robot.name}': {label} = {math.degrees(value)} deg makes wrist axes "
-                    "parallel; the analytic IK needs sin(alpha_4), sin(alpha_5) != 0"
-                )
-        if abs(a[1]) <= tol and abs(math.sin(alpha[1])) > 1e-9:
-            self._case = _CASE_A1_ZERO
-            u1, u2 = a[3], -math.sin(alpha[3]) * d[3]
-            rho = math.hypot(a[2] * u1 + d[1] * math.sin(alpha[2]) * u2,
-                             d[1] * math.sin(alpha[2]) * u1 - a[2] * u2)
-        elif abs(math.sin(alpha[1])) <= 1e-9 and abs(a[1]) > tol:
-            self._case = _CASE_PARALLEL_12
-            rho = abs(math.sin(alpha[2])) * math.hypot(a[3], math.sin(alpha[3]) * d[3])
-        else:
+        self._case = _CASE_A1_ZERO
+        self._flip_twin = False
+        if self.family is KinematicFamily.GENERAL:
             raise UnsupportedKinematicsError(
-                f"robot '{robot.name}': a_1 = {a[1]} m and alpha_1 = {math.degrees(alpha[1])} deg; "
-                "the analytic IK needs a_1 = 0 or alpha_1 in {0, 180} deg (not both)"
-            )
-        if rho < 1e-9:
-            raise UnsupportedKinematicsError(
-                f"robot '{robot.name}': the elbow (joint 3) does not change the wrist-centre "
-                "distance, so the position sub-problem is degenerate (rank-deficient arm)"
-            )
-        self._flip_twin = bool(abs(abs(math.sin(alpha[4])) - 1.0) < 1e-12
-                               and abs(abs(math.sin(alpha[5])) - 1.0) < 1e-12)
+                f"robot '{robot.name}' is a general 6R arm, which has no closed-form IK here: "
+                f"not a spherical wrist ({_spherical_wrist_misfit(robot)}), not three parallel "
+                f"axes ({_three_parallel_misfit(robot)})")
+        if self.family is KinematicFamily.SPHERICAL_WRIST:
+            if abs(a[1]) <= _GEOMETRY_TOL_M and abs(math.sin(alpha[1])) > _PARALLEL_TOL:
+                u1, u2 = a[3], -math.sin(alpha[3]) * d[3]
+                rho = math.hypot(a[2] * u1 + d[1] * math.sin(alpha[2]) * u2,
+                                 d[1] * math.sin(alpha[2]) * u1 - a[2] * u2)
+            elif abs(math.sin(alpha[1])) <= _PARALLEL_TOL and abs(a[1]) > _GEOMETRY_TOL_M:
+                self._case = _CASE_PARALLEL_12
+                rho = abs(math.sin(alpha[2])) * math.hypot(a[3], math.sin(alpha[3]) * d[3])
+            else:
+                raise UnsupportedKinematicsError(
+                    f"robot '{robot.name}': a_1 = {a[1]} m and alpha_1 = "
+                    f"{math.degrees(alpha[1])} deg; the spherical-wrist IK needs a_1 = 0 or "
+                    "alpha_1 in {0, 180} deg (not both)"
+                )
+            if rho < 1e-9:
+                raise UnsupportedKinematicsError(
+                    f"robot '{robot.name}': the elbow (joint 3) does not change the wrist-centre "
+                    "distance, so the position sub-problem is degenerate (rank-deficient arm)"
+                )
+            self._flip_twin = bool(abs(abs(math.sin(alpha[4])) - 1.0) < 1e-12
+                                   and abs(abs(math.sin(alpha[5])) - 1.0) < 1e-12)
         width = robot.position_upper_rad - robot.position_lower_rad
-        self._nrep = np.maximum(1, np.ceil(width / _TWO_PI - 1e-12)).astype(np.int64)
+        self._nrep = np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
         self.n_candidates = 8 * int(np.prod(self._nrep))
         self.twin_stride = self.n_candidates // 8 if self._flip_twin else 0
         """Slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi) of slot s when
@@ -560,7 +613,7 @@ class AnalyticIK:
         return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
                            d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
                            upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
-                           flip_twin=bool(self._flip_twin))
+                           flip_twin=bool(self._flip_twin), family=int(self.family))
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
