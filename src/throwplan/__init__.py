@@ -43,7 +43,7 @@ from throwplan.errors import (
     UnsupportedKinematicsError,
     UntrackablePlanError,
 )
-from throwplan.kinematics import AnalyticIK, ball_pose
+from throwplan.kinematics import AnalyticIK, KinematicFamily, ball_pose, kinematic_family
 from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
 from throwplan.plan.io import (
     collision_to_dict,
@@ -114,6 +114,8 @@ __all__ = [
     "H_NAMES",
     "PAPER_TARGET_M",
     "AnalyticIK",
+    "KinematicFamily",
+    "kinematic_family",
     "CollisionReport",
     "InputError",
     "KnowledgeBaseError",

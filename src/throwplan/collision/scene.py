@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from throwplan._files import read_text
 from throwplan.errors import InputError
 from throwplan.robot.description import Pose, PositiveFloat
-from throwplan.robot.io import _format_validation_error
+from throwplan.robot.io import format_validation_error
 
 DEFAULT_SCENE = "floor"
 
@@ -72,7 +72,7 @@ def scene_from_mapping(data: Any, source: str = "<mapping>") -> Scene:
     try:
         return Scene.model_validate(data)
     except ValidationError as error:
-        message = _format_validation_error(error, source).replace("robot description", "scene")
+        message = format_validation_error(error, source).replace("robot description", "scene")
         raise InputError(message) from None
 
 

@@ -105,8 +105,10 @@ def groups_of(margins: dict[str, Any], collision_free: bool | None) -> int:
         "velocity": np.min(margins["velocity"]),
         "acceleration": np.min(margins["acceleration"]),
         "jerk": np.min(margins["jerk"]),
-        "motor_current": np.min(margins["motor_current"]),
-        "supply_current": np.min(margins["supply_current"]),
+        # The effort bit: motor currents, or joint torques on an arm without motors.
+        "motor_current": np.min(margins["motor_current"] if "motor_current" in margins
+                                else margins["torque"]),
+        "supply_current": np.min(margins["supply_current"], initial=np.inf),
     }
     mask = 0
     for k, name in enumerate(GROUPS):
@@ -355,7 +357,7 @@ def _problem(robot, scene, weights, bounds) -> dict[str, Any]:
     from throwplan.throw import ObjectiveWeights, ReleaseBounds
 
     return problem_of(robot, scene if scene is not None else load_scene(),
-                      ObjectiveWeights.coerce(weights), bounds or ReleaseBounds())
+                      ObjectiveWeights.coerce(weights), bounds or ReleaseBounds.for_robot(robot))
 
 
 def _read_meta(path: str | Path) -> dict[str, Any]:

@@ -1,14 +1,17 @@
 """Kinematics of MDH chains: forward kinematics, the ball Jacobian, analytic IK."""
 
-from throwplan.kinematics.ik import AnalyticIK, IKSolutions
+from throwplan.kinematics.ik import AnalyticIK, IKSolutions, kinematic_family
+from throwplan.kinematics.ik_common import KinematicFamily
 from throwplan.kinematics.jacobian import ball_jacobian, ball_pose_and_jacobian
 from throwplan.kinematics.mdh import ball_pose, link_frames
 
 __all__ = [
     "AnalyticIK",
     "IKSolutions",
+    "KinematicFamily",
     "ball_jacobian",
     "ball_pose",
+    "kinematic_family",
     "ball_pose_and_jacobian",
     "link_frames",
 ]

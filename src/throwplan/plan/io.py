@@ -72,6 +72,9 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
             "supply": _list(trajectory.supply_current_a),
             "motor_limit": _list(robot.motor_current_limit_a),
             "supply_limit": _list(robot.supply_current_limit_a),
+            "torque": _list(trajectory.joint_torque_nm),
+            "torque_limit": _list(robot.joint_torque_limit_nm),
+            "drive": str(robot.drive),
         },
         "robot": {
             "name": robot.name,
@@ -193,15 +196,16 @@ def read_plan(path: str | Path) -> ThrowPlan:
 
 
 def trajectory_csv_text(plan: ThrowPlan) -> str:
-    """One row per sample: t, q, qd, qdd, jerk per joint, motor and supply currents."""
+    """One row per sample: t, q, qd, qdd, jerk, torque per joint, motor and supply currents."""
     tr = plan.trajectory
     n_sup = tr.supply_current_a.shape[1]
     header = (["t_s"] + [f"q{j}_rad" for j in range(1, 7)] + [f"qd{j}_rad_s" for j in range(1, 7)]
               + [f"qdd{j}_rad_s2" for j in range(1, 7)] + [f"jerk{j}_rad_s3" for j in range(1, 7)]
+              + [f"joint{j}_torque_nm" for j in range(1, 7)]
               + [f"motor{j}_current_a" for j in range(1, 7)]
               + [f"supply{k}_current_a" for k in range(1, n_sup + 1)])
     rows = np.column_stack([tr.t_s, tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2, tr.jerk_rad_s3,
-                            tr.motor_current_a, tr.supply_current_a])
+                            tr.joint_torque_nm, tr.motor_current_a, tr.supply_current_a])
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)

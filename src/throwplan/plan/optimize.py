@@ -175,7 +175,7 @@ class _ScaledProblem:
         self.step = options.finite_difference_step
         layout = problem.layout
         required = np.full(layout.width, options.safety_margin)
-        required[layout.group("motor_current")] = options.current_safety_margin
+        required[layout.group(layout.drive)] = options.current_safety_margin
         required[layout.supply_current] = options.current_safety_margin
         if collisions is not None:
             required = np.append(required, options.safety_margin)

@@ -120,7 +120,8 @@ class SampledTrajectory:
         t_s: Sample times, (K,), step H_s / (K - 1) <= 1 / rate.
         q_rad, qd_rad_s, qdd_rad_s2, jerk_rad_s3: Joint states, each (K, 6). At t = 0 and
             t = H_s the acceleration is the spline's one-sided value (0+ and H_s-).
-        motor_current_a: I_j(t) of eq. (9), (K, 6).
+        joint_torque_nm: tau_j(t), the inverse dynamics of the samples, (K, 6).
+        motor_current_a: I_j(t) of eq. (9), (K, 6); zeros on an arm without motors.
         supply_current_a: Sum of the motor currents per supply, (K, n_supplies).
     """
 
@@ -129,6 +130,7 @@ class SampledTrajectory:
     qd_rad_s: np.ndarray
     qdd_rad_s2: np.ndarray
     jerk_rad_s3: np.ndarray
+    joint_torque_nm: np.ndarray
     motor_current_a: np.ndarray
     supply_current_a: np.ndarray
 
@@ -211,6 +213,13 @@ class ThrowPlan:
         return self.status in (PlanStatus.OPTIMAL, PlanStatus.FEASIBLE)
 
     @property
+    def peak_drive_load(self) -> np.ndarray:
+        """Peak of each joint's effort bound over the sampled motion, (6,): the motor
+        current (A), or |tau| (N m) on an arm without motors (``Robot.drive_load``)."""
+        tr = self.trajectory
+        return self.robot.drive_load_of(tr.qd_rad_s, tr.joint_torque_nm).max(axis=0)
+
+    @property
     def peak_motor_current_a(self) -> np.ndarray:
         """Peak current of each motor over the sampled motion, (6,)."""
         return self.trajectory.motor_current_a.max(axis=0)
@@ -250,7 +259,7 @@ def sample_trajectory(robot: Robot, spline: TwoSegmentSpline, gravity_m_s2: np.n
     tau = inverse_dynamics(robot, q, qd, qdd, gravity_m_s2)
     current = robot.k_b_a_s_per_rad * np.abs(qd) + robot.k_m_a_per_nm * np.abs(tau)
     supply = current @ robot.supply_feeds_motor.T.astype(float)
-    return SampledTrajectory(t, q, qd, qdd, jerk, current, supply)
+    return SampledTrajectory(t, q, qd, qdd, jerk, tau, current, supply)
 
 
 def margins_of(evaluation: ThrowEvaluation, k: int = 0) -> PlanMargins:

@@ -190,10 +190,12 @@ def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
         "velocity": 1.0 - np.abs(qd).max(axis=0) / robot.velocity_limit_rad_s,
         "acceleration": 1.0 - np.abs(qdd).max(axis=0) / acceleration_limit,
         "jerk": 1.0 - np.abs(jerk).max(axis=0) / robot.jerk_limit_rad_s3,
-        "motor_current": 1.0 - current.max(axis=0) / robot.motor_current_limit_a,
+        # The effort bound: motor currents (eq. (7)), or |tau| without motors.
+        str(robot.drive): 1.0 - robot.drive_load_of(qd, tau).max(axis=0) / robot.drive_load.limit,
         "supply_current": 1.0 - supply.max(axis=0) / robot.supply_current_limit_a,
     }
-    worst = {name: (float(v.min()), int(np.argmin(v)) + 1) for name, v in groups.items()}
+    worst = {name: (float(v.min()), int(np.argmin(v)) + 1) for name, v in groups.items()
+             if v.size}
     stored_t = _array(data, "trajectory", "t")
     stored_q = _array(data, "trajectory", "q", shape=(stored_t.shape[0], 6))
     stored_qd = _array(data, "trajectory", "qd", shape=(stored_t.shape[0], 6))

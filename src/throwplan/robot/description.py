@@ -98,8 +98,20 @@ class Joint(_Strict):
     acceleration_command_limit_rad_s2: PositiveFloat = Field(
         description="|v| bound of the tracking controller, eq. (11), rad/s^2"
     )
-    motor: Motor
+    motor: Motor | None = Field(
+        default=None, description="the actuator of eq. (9); absent: a torque-limited joint")
+    torque_limit_nm: PositiveFloat | None = Field(
+        default=None, description="|tau| bound of a joint without a motor model (URDF effort)")
     link: LinkInertia
+
+    @model_validator(mode="after")
+    def _one_drive_model(self) -> Joint:
+        if self.motor is None and self.torque_limit_nm is None:
+            raise ValueError(f"joint '{self.name}' needs a motor (eq. (9)) or a torque_limit_nm")
+        if self.motor is not None and self.torque_limit_nm is not None:
+            raise ValueError(f"joint '{self.name}' has both a motor and a torque_limit_nm; the "
+                             "motor's torque_limit_nm is its rated torque, give one drive model")
+        return self
 
     @field_validator("position_limits_deg")
     @classmethod
@@ -162,14 +174,18 @@ class RobotDescription(_Strict):
     schema_version: int = Field(default=SCHEMA_VERSION)
     name: str
     summary: str = ""
+    sources: list[str] = Field(default_factory=list,
+                               description="where the values come from (files, datasheets)")
     joints: Annotated[list[Joint], Field(min_length=NUM_JOINTS, max_length=NUM_JOINTS)]
-    power_supplies: Annotated[list[PowerSupply], Field(min_length=1)]
+    power_supplies: list[PowerSupply] = Field(
+        default_factory=list, description="the supplies of eq. (8); none without motors")
     transform_ball_to_flange: Pose = Field(
         description="T_ball: the ball (release) frame expressed in the flange (frame 6)"
     )
-    release_centre_m: Vector3 = Field(
-        description="origin of the spherical release coordinates (theta, phi, r), base frame"
-    )
+    release_centre_m: Vector3 | None = Field(
+        default=None,
+        description="origin of the spherical release coordinates (theta, phi, r), base frame; "
+                    "default: the shoulder point (closest point between axes 1 and 2)")
     collision_boxes: list[CollisionBox] = Field(default_factory=list)
     ball_radius_m: PositiveFloat = Field(default=0.03, description="radius of the thrown ball")
 
@@ -182,6 +198,18 @@ class RobotDescription(_Strict):
 
     @model_validator(mode="after")
     def _supplies_cover_motors(self) -> RobotDescription:
+        with_motor = [j.motor is not None for j in self.joints]
+        if any(with_motor) and not all(with_motor):
+            bare = [j.name for j in self.joints if j.motor is None]
+            raise ValueError(f"joints {bare} have no motor while others do; give every joint "
+                             "a motor (current limits, eqs. (7)-(9)) or none (torque limits)")
+        if not any(with_motor):
+            if self.power_supplies:
+                raise ValueError("power_supplies are given but no joint has a motor; supplies "
+                                 "feed motors (eq. (8)), remove them or add the motors")
+            return self
+        if not self.power_supplies:
+            raise ValueError("joints with motors need at least one power supply (eq. (8))")
         seen: dict[int, str] = {}
         for supply in self.power_supplies:
             for motor in supply.motors:

@@ -32,7 +32,7 @@ def _location(parts) -> str:
     return text or "<root>"
 
 
-def _format_validation_error(error: ValidationError, source: str) -> str:
+def format_validation_error(error: ValidationError, source: str) -> str:
     parts = []
     for item in error.errors():
         location = _location(item["loc"])
@@ -60,7 +60,7 @@ def robot_from_mapping(data: Any, source: str = "<mapping>") -> Robot:
     try:
         description = RobotDescription.model_validate(data)
     except ValidationError as error:
-        raise RobotDescriptionError(_format_validation_error(error, source)) from None
+        raise RobotDescriptionError(format_validation_error(error, source)) from None
     return Robot.from_description(description)
 
 
@@ -73,17 +73,34 @@ def robot_from_yaml(text: str, source: str = "<string>") -> Robot:
     return robot_from_mapping(data, source)
 
 
-def load_robot(name_or_path: str | Path = DEFAULT_ROBOT) -> Robot:
-    """Load a built-in robot by name, or a robot description YAML file by path.
+def load_robot(name_or_path: str | Path = DEFAULT_ROBOT,
+               overlay: str | Path | None = None) -> Robot:
+    """Load a built-in robot by name, a robot description YAML file, or a URDF with its
+    overlay (:func:`throwplan.robot.urdf.import_urdf`, base its root, tip its single leaf).
 
     Args:
-        name_or_path: A built-in name (see :func:`builtin_robot_names`) or a file path.
+        name_or_path: A built-in name (see :func:`builtin_robot_names`) or a file path
+            (``.urdf``: a URDF, which needs ``overlay``).
+        overlay: The overlay YAML of a URDF: what URDF lacks.
 
     Raises:
         InputError: when the name is unknown and no such file exists.
-        RobotDescriptionError: when the file does not validate.
+        RobotDescriptionError: when the file does not validate, or a URDF comes without
+            an overlay (or a description with one).
     """
     text_name = str(name_or_path)
+    if text_name.lower().endswith(".urdf"):
+        if overlay is None:
+            raise RobotDescriptionError(
+                f"URDF '{text_name}' needs an overlay YAML with what URDF lacks (acceleration "
+                "and jerk limits, the ball pose)", field="overlay", value=None,
+                allowed="an overlay file (see robot/data/overlays/ur5.yaml)")
+        from throwplan.robot.urdf import import_urdf
+
+        return Robot.from_description(import_urdf(text_name, overlay))
+    if overlay is not None:
+        raise RobotDescriptionError(f"an overlay is only for a URDF, not for '{text_name}'",
+                                    field="overlay", value=str(overlay), allowed="a .urdf robot")
     if text_name in builtin_robot_names():
         resource = resources.files("throwplan.robot") / "data" / f"{text_name}.yaml"
         return robot_from_yaml(resource.read_text(encoding="utf-8"), source=f"'{text_name}'")

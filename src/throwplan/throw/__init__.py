@@ -1,7 +1,7 @@
 """The throw model of Section IV: release vector, release state, splines, J(h) and U(h)."""
 
+from throwplan.throw.layout import PER_JOINT_GROUPS
 from throwplan.throw.model import (
-    PER_JOINT_GROUPS,
     STATUS_NAMES,
     ObjectiveWeights,
     ThrowEvaluation,

@@ -45,13 +45,23 @@ KINEMATIC_COLUMNS = 30
 """Constraints (2)-(6), columns 0-29: positions, velocities, accelerations, jerks."""
 SUPPLY_CURRENT = 36
 """First supply-current column (supply k at + k - 1)."""
-_GROUP_COLUMNS = {name: slice(6 * i, 6 * i + 6) for i, name in enumerate(PER_JOINT_GROUPS)}
 
 
 class MarginLayout(NamedTuple):
-    """The columns of U(h) for a robot with ``n_supplies`` supplies."""
+    """The columns of U(h) for a robot with ``n_supplies`` supplies.
+
+    The sixth per-joint group bounds the joints' effort: ``motor_current`` for motors
+    (eq. (9)), ``torque`` for torque-limited joints (``drive``, a
+    :class:`~throwplan.robot.DriveModel` value); the columns are the same.
+    """
 
     n_supplies: int
+    drive: str = "motor_current"
+
+    @property
+    def per_joint_groups(self) -> tuple[str, ...]:
+        """The six per-joint groups' names, in column order."""
+        return PER_JOINT_GROUPS[:-1] + (self.drive,)
 
     @property
     def supply_current(self) -> slice:
@@ -71,12 +81,19 @@ class MarginLayout(NamedTuple):
         return SUPPLY_CURRENT + self.n_supplies + 2
 
     def group(self, name: str) -> slice:
-        """The six columns of a per-joint group."""
-        return _GROUP_COLUMNS[name]
+        """The six columns of a per-joint group.
+
+        Raises:
+            KeyError: naming the groups of this layout when ``name`` is none of them.
+        """
+        groups = self.per_joint_groups
+        if name not in groups:
+            raise KeyError(f"no per-joint margin group {name!r}; the groups are {groups}")
+        return slice(6 * groups.index(name), 6 * groups.index(name) + 6)
 
     def names(self) -> tuple[str, ...]:
         """Every column's name, 1-based as joints and supplies are numbered: velocity[3]."""
-        return tuple([f"{g}[{j + 1}]" for g in PER_JOINT_GROUPS for j in range(6)]
+        return tuple([f"{g}[{j + 1}]" for g in self.per_joint_groups for j in range(6)]
                      + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
                      + ["conditioning", "reach"])
 

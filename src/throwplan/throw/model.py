@@ -53,7 +53,6 @@ from throwplan.kinematics.ik import AnalyticIK
 from throwplan.robot import Robot
 from throwplan.throw import _kernel
 from throwplan.throw.layout import (
-    PER_JOINT_GROUPS,
     KernelInputs,
     KernelStatus,
     MarginLayout,
@@ -274,7 +273,7 @@ class ThrowProblem:
         self.target_m = as_point(target_m, "target_m")
         self.gravity_m_s2 = as_point(gravity_m_s2, "gravity_m_s2")
         self.weights = ObjectiveWeights.coerce(weights)
-        self.bounds = bounds or ReleaseBounds()
+        self.bounds = bounds or ReleaseBounds.for_robot(robot)
         self.options = options or ThrowModelOptions()
         self.ik = AnalyticIK(robot)
         self.n_supplies = robot.supply_current_limit_a.shape[0]
@@ -284,20 +283,21 @@ class ThrowProblem:
             (1.0 - options.feedback_headroom) * robot.acceleration_command_limit_rad_s2)
         """Limit of constraint (5) the plan must respect, (6,) (see ``feedback_headroom``)."""
         dynamics = dynamics_arrays(robot)
+        drive = robot.drive_load
         self.constants = ThrowConstants(
             ca=dynamics.ca, sa=dynamics.sa, a=dynamics.a, d=dynamics.d, offset=dynamics.offset,
             t_ball=robot.transform_ball_to_flange, lower=robot.position_lower_rad,
             upper=robot.position_upper_rad, velocity=robot.velocity_limit_rad_s,
             acceleration=self.acceleration_limit_rad_s2, jerk=robot.jerk_limit_rad_s3,
-            k_b=robot.k_b_a_s_per_rad, k_m=robot.k_m_a_per_nm,
-            motor_limit=robot.motor_current_limit_a, feeds=robot.supply_feeds_motor,
+            k_b=drive.rate_coefficient, k_m=drive.torque_coefficient,
+            motor_limit=drive.limit, feeds=robot.supply_feeds_motor,
             supply_limit=robot.supply_current_limit_a, mass=dynamics.mass, com=dynamics.com,
             inertia=dynamics.inertia, gravity=self.gravity_m_s2,
             kappa_max=float(options.condition_number_max),
             n_samples=int(options.current_samples_per_segment),
             exact=options.current_check == "exact")
         """What the kernel reads of the robot and the options."""
-        self.layout = MarginLayout(self.n_supplies)
+        self.layout = MarginLayout(self.n_supplies, str(robot.drive))
         """The columns of U(h)."""
         self.constraint_names = self.layout.names()
         self._inputs = KernelInputs(
@@ -411,12 +411,12 @@ class ThrowProblem:
         batch, raw = self._run(h, branch)
         robot, layout = self.robot, self.layout
         margins, quick, status = raw.margins, raw.quick_currents, raw.status
-        groups = {name: margins[:, layout.group(name)] for name in PER_JOINT_GROUPS}
+        groups = {name: margins[:, layout.group(name)] for name in layout.per_joint_groups}
         groups["supply_current"] = margins[:, layout.supply_current]
         groups["conditioning"] = margins[:, layout.conditioning]
         groups["reach"] = margins[:, layout.reach]
         quick_margins = {
-            "motor_current": 1.0 - quick[:, :6] / robot.motor_current_limit_a,
+            layout.drive: 1.0 - quick[:, :6] / robot.drive_load.limit,
             "supply_current": 1.0 - quick[:, 6:] / robot.supply_current_limit_a,
         }
         not_evaluated = (status == _kernel.STATUS_UNREACHABLE) | (status == _kernel.STATUS_SINGULAR)

@@ -38,7 +38,7 @@ def provably_unreachable(robot: Robot, targets_m, bounds: ReleaseBounds | None =
                          gravity_m_s2=GRAVITY_M_S2) -> np.ndarray:
     """True for every target (N, 3) that no throw within the bounds can reach, (N,)."""
     targets, _ = as_batch(targets_m, (3,), "targets_m")
-    bounds = bounds or ReleaseBounds()
+    bounds = bounds or ReleaseBounds.for_robot(robot)
     gravity = np.asarray(gravity_m_s2, dtype=float)
     speed = ball_speed_bound_m_s(robot)
     r_max = float(bounds.upper[2])

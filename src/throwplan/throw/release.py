@@ -24,6 +24,7 @@ import numpy as np
 from throwplan._arrays import as_batch
 from throwplan.errors import InputError
 from throwplan.kinematics._vecmath import sincos
+from throwplan.robot import Robot
 
 H_NAMES = (
     "theta_rad",
@@ -41,6 +42,22 @@ PAPER_H_LOWER = np.array([-math.pi / 2, -math.pi / 2.5, 0.5, -math.pi, -math.pi 
 PAPER_H_UPPER = np.array([math.pi / 2, math.pi / 2, 1.0, math.pi, math.pi / 2, 3.0, 2.0, 0.4])
 for _bound in (PAPER_H_LOWER, PAPER_H_UPPER):
     _bound.setflags(write=False)
+
+PAPER_REACH_M = 1.057
+"""The reach (:func:`arm_reach_m`) of the paper's arm, powercube6: 0.29 + 0.5 + 0.217 m of
+links beyond the shoulder and the ball 0.05 m beyond the flange. The paper's radius bounds
+[0.5, 1.0] m are fractions of it, which the bounds of other arms keep."""
+
+
+def arm_reach_m(robot: Robot) -> float:
+    """A bound on the ball centre's distance from the release centre: the distance of
+    frame 1's origin from it, the lengths |(a_{i-1}, d_i)| of links 2-6 and the ball's
+    offset from the flange."""
+    steps = np.hypot(robot.mdh_a_m[1:], robot.mdh_d_m[1:]).sum()
+    origin1 = np.array([robot.mdh_a_m[0], -math.sin(robot.mdh_alpha_rad[0]) * robot.mdh_d_m[0],
+                        math.cos(robot.mdh_alpha_rad[0]) * robot.mdh_d_m[0]])
+    return float(np.linalg.norm(origin1 - robot.release_centre_m) + steps
+                 + np.linalg.norm(robot.transform_ball_to_flange[:3, 3]))
 
 VERTICAL_TOL = 1e-9
 """|v_hat x e_z| below which the release velocity counts as vertical (fallback z_RF = +y)."""
@@ -78,10 +95,23 @@ class ReleaseVector:
 
 @dataclass(frozen=True)
 class ReleaseBounds:
-    """Box bounds on h; defaults are the paper's (Section VI.A)."""
+    """Box bounds on h; defaults are the paper's (Section VI.A), :meth:`for_robot` scales
+    them to another arm."""
 
     lower: np.ndarray = field(default_factory=lambda: PAPER_H_LOWER.copy())
     upper: np.ndarray = field(default_factory=lambda: PAPER_H_UPPER.copy())
+
+    @classmethod
+    def for_robot(cls, robot: Robot) -> ReleaseBounds:
+        """The paper's bounds with the radius bounds scaled by the arm's reach against the
+        paper's arm (:data:`PAPER_REACH_M`); powercube6 gets the paper's exactly."""
+        scale = arm_reach_m(robot) / PAPER_REACH_M
+        lower, upper = PAPER_H_LOWER.copy(), PAPER_H_UPPER.copy()
+        if abs(scale - 1.0) > 1e-9:
+            i = H_NAMES.index("radius_m")
+            lower[i] *= scale
+            upper[i] *= scale
+        return cls(lower, upper)
 
     def __post_init__(self) -> None:
         lower = np.asarray(self.lower, dtype=float)

@@ -51,12 +51,14 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
     acceleration_limit = (plan.acceleration_limit_rad_s2
                           if plan.acceleration_limit_rad_s2 is not None
                           else robot.acceleration_limit_rad_s2)
+    # The effort bound: motor currents, or |tau| on an arm without motors.
+    load = robot.drive_load_of(tr.qd_rad_s, tr.joint_torque_nm)
     for j in range(6):
         c = colors[j % len(colors)]
         axes[0].plot(t, np.degrees(tr.q_rad[:, j]), color=c, label=f"joint {j + 1}")
         axes[1].plot(t, np.degrees(tr.qd_rad_s[:, j]), color=c)
         axes[2].plot(t, np.degrees(tr.qdd_rad_s2[:, j]), color=c)
-        axes[3].plot(t, tr.motor_current_a[:, j], color=c)
+        axes[3].plot(t, load[:, j], color=c)
     # Position limits only of the joints that get within a quarter of their range of one,
     # so that a wide range does not flatten the motion.
     lower, upper = np.degrees(robot.position_lower_rad), np.degrees(robot.position_upper_rad)
@@ -73,7 +75,7 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
                          str(j + 1) for j in np.flatnonzero(near)) + ")")
     _limit_lines(axes[1], np.degrees(robot.velocity_limit_rad_s), "deg/s", True)
     _limit_lines(axes[2], np.degrees(acceleration_limit), "deg/s²", True)
-    _limit_lines(axes[3], robot.motor_current_limit_a, "A", False)
+    _limit_lines(axes[3], robot.drive_load.limit, robot.drive_load.unit, False)
     for k in range(tr.supply_current_a.shape[1]):
         c = colors[(6 + k) % len(colors)]
         axes[4].plot(t, tr.supply_current_a[:, k], color=c, ls="--", label=f"supply {k + 1}")
@@ -95,7 +97,8 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
     axes[0].set_ylabel("position [deg]")
     axes[1].set_ylabel("velocity [deg/s]")
     axes[2].set_ylabel("acceleration [deg/s²]")
-    axes[3].set_ylabel("motor current [A]")
+    axes[3].set_ylabel("motor current [A]" if robot.drive == "motor_current"
+                       else "|joint torque| [N m]")
     axes[4].set_ylabel("supply current [A]")
     axes[4].set_xlabel("time [s]")
     for ax in axes:

@@ -1,0 +1,462 @@
+"""URDF import: a serial 6R chain of a URDF, plus an overlay of what URDF lacks, turned into
+a robot description (MDH rows, limits, inertias in MDH link frames).
+
+Parsing: the XML is read with the standard library first, to refuse what throwplan cannot
+plan for with a message naming the joint or element (prismatic, continuous, mimic or
+floating joints, a tree without a unique chain, missing inertials, broken XML). The model
+itself (joint placements, axes, the inertias with fixed links merged into their parents)
+comes from Pinocchio's URDF parser, the project's rigid-body oracle: the test compares the
+imported arm's FK, Jacobian and inverse dynamics with Pinocchio's model of the same file.
+
+MDH frames (Craig) are fitted to the joint axes at q = 0: z_i along joint i's axis
+(signed as the URDF's), x_i along the common normal from axis i to axis i + 1 (for
+parallel axes through frame i's origin, for intersecting ones their cross product), the
+origin where that normal leaves axis i. Frame 0 is the URDF's base link, so joint 1's
+axis must be the base's z axis (or its reverse); frame 6's origin is the point of axis 6
+nearest the tip link's origin, its x axis frame 5's. Each link's inertia and each
+collision box is carried from its URDF link frame into its MDH frame; the ball pose of
+the overlay, given in the tip link's frame, into frame 6.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from throwplan._files import read_text
+from throwplan.errors import RobotDescriptionError, require
+from throwplan.robot.io import format_validation_error
+from throwplan.robot.description import (
+    NUM_JOINTS,
+    PositiveFloat,
+    Pose,
+    PowerSupply,
+    RobotDescription,
+    Vector3,
+)
+
+_AXIS_TOL = 1e-9  # |sin| of the angle between two axes below which they are parallel
+_LENGTH_TOL_M = 1e-12
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class JointOverlay(_Strict):
+    """What URDF lacks for one joint (and optional narrower limits)."""
+
+    acceleration_limit_deg_s2: PositiveFloat
+    jerk_limit_deg_s3: PositiveFloat
+    acceleration_command_limit_rad_s2: PositiveFloat
+    position_limits_deg: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
+        default=None, description="replaces the URDF's range (a continuous joint needs one)")
+    velocity_limit_deg_s: PositiveFloat | None = Field(
+        default=None, description="replaces the URDF's velocity limit")
+    torque_limit_nm: PositiveFloat | None = Field(
+        default=None, description="replaces the URDF's effort")
+
+
+class OverlayBox(_Strict):
+    """A collision box fixed to a URDF link, its pose in that link's frame."""
+
+    name: str
+    link: str
+    pose: Pose
+    half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
+
+
+class Overlay(_Strict):
+    """The overlay YAML: the values URDF lacks, each with its source in the file."""
+
+    name: str
+    summary: str = ""
+    sources: list[str] = Field(default_factory=list)
+    joints: dict[str, JointOverlay]
+    transform_ball_to_tip: Pose = Field(description="the ball frame in the tip link's frame")
+    release_centre_m: Vector3 | None = None
+    ball_radius_m: PositiveFloat = 0.03
+    collision_boxes: list[OverlayBox] = Field(default_factory=list)
+    power_supplies: list[PowerSupply] = Field(default_factory=list)
+
+
+def _fail(source: str, message: str, field: str | None = None, value: Any = None,
+          allowed: str | None = None) -> RobotDescriptionError:
+    return RobotDescriptionError(f"URDF {source}: {message}", field=field, value=value,
+                                 allowed=allowed)
+
+
+def _floats(text: str | None, count: int, what: str, source: str) -> np.ndarray:
+    if text is None:
+        return np.zeros(count)
+    try:
+        values = np.array([float(v) for v in text.split()])
+    except ValueError:
+        raise _fail(source, f"{what} = {text!r} is not {count} numbers", field=what,
+                    value=text) from None
+    if values.shape != (count,) or not np.all(np.isfinite(values)):
+        raise _fail(source, f"{what} = {text!r} must be {count} finite numbers", field=what,
+                    value=text)
+    return values
+
+
+def _rpy_deg(rotation: np.ndarray) -> list[float]:
+    """Roll, pitch, yaw (deg) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    pitch = math.atan2(-rotation[2, 0], math.hypot(rotation[0, 0], rotation[1, 0]))
+    if math.cos(pitch) > 1e-12:
+        roll = math.atan2(rotation[2, 1], rotation[2, 2])
+        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    else:  # gimbal lock: yaw absorbs the roll
+        roll, yaw = 0.0, math.atan2(-rotation[0, 1], rotation[1, 1])
+    return [math.degrees(roll), math.degrees(pitch), math.degrees(yaw)]
+
+
+def _pose_of(matrix: np.ndarray) -> Pose:
+    return Pose(translation_m=[float(v) for v in matrix[:3, 3]], rpy_deg=_rpy_deg(matrix[:3, :3]))
+
+
+class _UrdfJoint:
+    def __init__(self, element: ET.Element, source: str):
+        self.name = element.get("name") or ""
+        self.type = element.get("type") or ""
+        parent, child = element.find("parent"), element.find("child")
+        if not self.name or parent is None or child is None:
+            raise _fail(source, f"joint '{self.name}' needs a name, a parent and a child",
+                        field=f"joint {self.name}")
+        self.parent, self.child = parent.get("link") or "", child.get("link") or ""
+        self.mimic = element.find("mimic") is not None
+        self.limit = element.find("limit")
+
+
+def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
+    """The joints from the base link to the tip link, checked."""
+    links = {e.get("name"): e for e in root.findall("link")}
+    joints = [_UrdfJoint(e, source) for e in root.findall("joint")]
+    by_child = {}
+    for joint in joints:
+        for end in (joint.parent, joint.child):
+            if end not in links:
+                raise _fail(source, f"joint '{joint.name}' names link '{end}', which is not "
+                            "defined", field=f"joint {joint.name}", value=end)
+        if joint.child in by_child:
+            raise _fail(source, f"link '{joint.child}' is the child of two joints",
+                        field=f"link {joint.child}")
+        by_child[joint.child] = joint
+    roots = [name for name in links if name not in by_child]
+    if len(roots) != 1:
+        raise _fail(source, f"the links must form one tree; its roots are {roots}")
+    base = base or roots[0]
+    if base not in links:
+        raise _fail(source, f"base link '{base}' is not defined", field="base", value=base,
+                    allowed=f"one of {sorted(links)}")
+    if tip is None:
+        parents = {j.parent for j in joints}
+        leaves = sorted(name for name in links if name not in parents)
+        if len(leaves) != 1:
+            raise _fail(source, f"the URDF has {len(leaves)} leaf links {leaves}, so no single "
+                        "chain; name the tip link (--tip)", field="tip", allowed=str(leaves))
+        tip = leaves[0]
+    if tip not in links:
+        raise _fail(source, f"tip link '{tip}' is not defined", field="tip", value=tip,
+                    allowed=f"one of {sorted(links)}")
+    chain = []
+    link = tip
+    while link != base:
+        if link not in by_child:
+            raise _fail(source, f"tip link '{tip}' does not descend from base link '{base}'",
+                        field="base", value=base)
+        chain.append(by_child[link])
+        link = by_child[link].parent
+    chain.reverse()
+    for joint in chain:
+        if joint.mimic:
+            raise _fail(source, f"joint '{joint.name}' is a mimic joint; throwplan plans for 6 "
+                        "independent revolute joints", field=f"joint {joint.name}",
+                        value="mimic")
+        if joint.type not in ("revolute", "continuous", "fixed"):
+            raise _fail(source, f"joint '{joint.name}' is {joint.type}; the chain may hold only "
+                        "revolute (and fixed) joints", field=f"joint {joint.name}",
+                        value=joint.type, allowed="revolute, continuous with a range, fixed")
+    movable = [j for j in chain if j.type != "fixed"]
+    if len(movable) != NUM_JOINTS:
+        raise _fail(source, f"the chain {base} -> {tip} has {len(movable)} movable joints "
+                    f"{[j.name for j in movable]}; throwplan needs exactly {NUM_JOINTS}",
+                    field="joints", value=len(movable), allowed=str(NUM_JOINTS))
+    on_chain = {j.name for j in chain}
+    off_chain = [j.name for j in joints if j.type != "fixed" and j.name not in on_chain]
+    if off_chain:
+        raise _fail(source, f"movable joints {off_chain} are off the chain {base} -> {tip}; "
+                    "remove them or make them fixed", field="joints", value=off_chain)
+    moved = {j.child for j in chain[chain.index(movable[0]):]}
+    for name in sorted(moved):
+        if links[name].find("inertial") is None:
+            raise _fail(source, f"link '{name}' has no <inertial>; the dynamics need every "
+                        "moving link's mass and inertia", field=f"link {name}",
+                        value="no inertial")
+    return base, tip, movable, links
+
+
+def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) -> list:
+    """Frames 0..6 (4x4, base frame) of the MDH convention fitted to the axis lines."""
+    frames = [np.eye(4)]
+    x_prev = np.array([1.0, 0.0, 0.0])
+    origins = []
+    xs = []
+    for i in range(NUM_JOINTS):
+        z, p = axes[i], points[i]
+        if i == NUM_JOINTS - 1:
+            # Frame 6: origin the point of axis 6 nearest the tip link, x frame 5's x.
+            origin = p + z * float(z @ (tip_origin - p))
+            x = x_prev - z * float(z @ x_prev)
+            norm = np.linalg.norm(x)
+            x = x / norm if norm > 1e-9 else np.cross(z, [1.0, 0.0, 0.0]) / np.linalg.norm(
+                np.cross(z, [1.0, 0.0, 0.0]))
+            origins.append(origin)
+            xs.append(x)
+            break
+        z_next, p_next = axes[i + 1], points[i + 1]
+        cross = np.cross(z, z_next)
+        sin = np.linalg.norm(cross)
+        if sin < _AXIS_TOL:
+            # Parallel: the origin where the previous normal meets this axis (the foot
+            # of the previous origin), x towards the next axis.
+            anchor = origins[-1] if origins else np.zeros(3)
+            origin = p + z * float(z @ (anchor - p))
+            offset = (p_next - origin) - z * float(z @ (p_next - origin))
+            length = np.linalg.norm(offset)
+            x = offset / length if length > _LENGTH_TOL_M else x_prev - z * float(z @ x_prev)
+        else:
+            # The common normal: points of the two lines closest to each other.
+            w = p - p_next
+            b = float(z @ z_next)
+            s_this = (b * float(z_next @ w) - float(z @ w)) / (1.0 - b * b)
+            s_next = (float(z_next @ w) - b * float(z @ w)) / (1.0 - b * b)
+            origin = p + s_this * z
+            offset = (p_next + s_next * z_next) - origin
+            length = np.linalg.norm(offset)
+            x = offset / length if length > 1e-9 else cross / sin
+        x = x / np.linalg.norm(x)
+        origins.append(origin)
+        xs.append(x)
+        x_prev = x
+    for origin, x, z in zip(origins, xs, axes):
+        frame = np.eye(4)
+        frame[:3, 0], frame[:3, 2] = x, z
+        frame[:3, 1] = np.cross(z, x)
+        frame[:3, 3] = origin
+        frames.append(frame)
+    return frames
+
+
+def _mdh_row(previous: np.ndarray, frame: np.ndarray) -> dict[str, float]:
+    """alpha_{i-1}, a_{i-1}, d_i, theta offset of Rx(alpha) Tx(a) Rz(theta) Tz(d) = prev^-1 frame."""
+    local = np.linalg.inv(previous) @ frame
+    r, p = local[:3, :3], local[:3, 3]
+    alpha = math.atan2(-r[1, 2], r[2, 2])
+    theta = math.atan2(-r[0, 1], r[0, 0])
+    d = -math.sin(alpha) * p[1] + math.cos(alpha) * p[2]
+    # Only the MDH form has these zero: the frames were fitted so that they are.
+    if abs(r[0, 2]) > 1e-9 or abs(math.cos(alpha) * p[1] + math.sin(alpha) * p[2]) > 1e-9:
+        raise AssertionError("the fitted frames are not in MDH form")
+    # + 0.0 writes -0.0 as 0.0.
+    return {"alpha_deg": math.degrees(alpha) + 0.0, "a_m": float(p[0]) + 0.0,
+            "d_m": float(d) + 0.0, "theta_offset_deg": math.degrees(theta) + 0.0}
+
+
+def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | None = None,
+                tip: str | None = None) -> RobotDescription:
+    """A robot description of the base -> tip chain of a URDF, completed by an overlay.
+
+    Args:
+        urdf_path: The URDF file.
+        overlay_path: The overlay YAML (:class:`Overlay`): the values URDF lacks.
+        base: Base link; default the URDF's root.
+        tip: Tip link; default the URDF's single leaf.
+
+    Raises:
+        RobotDescriptionError: naming the joint, link or field that is refused.
+        MissingDependencyError: without Pinocchio (the ``pinocchio`` extra).
+    """
+    source = f"'{urdf_path}'"
+    text = read_text(urdf_path, "URDF")
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as error:
+        raise _fail(source, f"is not well-formed XML: {error}", field="urdf") from None
+    if root.tag != "robot":
+        raise _fail(source, f"the root element is <{root.tag}>, not <robot>", field="urdf",
+                    value=root.tag, allowed="<robot>")
+    overlay = _read_overlay(overlay_path)
+    base, tip, movable, links = _chain(root, source, base, tip)
+    names = [j.name for j in movable]
+    unknown = sorted(set(overlay.joints) - set(names))
+    missing = [n for n in names if n not in overlay.joints]
+    if unknown or missing:
+        raise RobotDescriptionError(
+            f"overlay '{overlay_path}': joints must be exactly the chain's {names}; "
+            f"missing {missing}, unknown {unknown}", field="joints", value=unknown or missing,
+            allowed=str(names))
+    pin = require("pinocchio", "pinocchio", "URDF import")
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as error:
+        raise _fail(source, f"Pinocchio cannot build a model: {error}", field="urdf") from None
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    pin.updateFramePlacements(model, data)
+    ids = []
+    for name in names:
+        if not model.existJointName(name):
+            raise _fail(source, f"Pinocchio's model has no joint '{name}'", field=f"joint {name}")
+        ids.append(model.getJointId(name))
+    if model.nq != NUM_JOINTS or model.nv != NUM_JOINTS:
+        raise _fail(source, f"the model has nq = {model.nq}; a continuous joint without a range "
+                    "becomes two coordinates: make it revolute with limits", field="joints")
+    elements = {e.get("name"): e for e in root.findall("joint")}
+    points, axes = np.empty((NUM_JOINTS, 3)), np.empty((NUM_JOINTS, 3))
+    for k, (name, jid) in enumerate(zip(names, ids)):
+        axis = _floats(elements[name].find("axis").get("xyz") if elements[name].find("axis")
+                       is not None else "1 0 0", 3, f"joint {name} axis", source)
+        norm = np.linalg.norm(axis)
+        if norm < 1e-9:
+            raise _fail(source, f"joint '{name}' has a zero axis", field=f"joint {name} axis")
+        placement = data.oMi[jid]
+        axes[k] = placement.rotation @ (axis / norm)
+        points[k] = placement.translation
+    base_frame = data.oMf[model.getFrameId(base)].homogeneous
+    tip_frame = data.oMf[model.getFrameId(tip)].homogeneous
+    # Everything in the base link's frame.
+    to_base = np.linalg.inv(base_frame)
+    points = points @ to_base[:3, :3].T + to_base[:3, 3]
+    axes = axes @ to_base[:3, :3].T
+    tip_in_base = to_base @ tip_frame
+    z1, p1 = axes[0], points[0]
+    if abs(abs(z1[2]) - 1.0) > _AXIS_TOL or math.hypot(p1[0], p1[1]) > 1e-9:
+        raise _fail(source, f"joint '{names[0]}' has axis {np.round(z1, 6).tolist()} through "
+                    f"{np.round(p1, 6).tolist()} in the base link's frame; throwplan needs it "
+                    "on the base's z axis (choose a base link with z along joint 1)",
+                    field="base", value=base)
+    frames = _mdh_frames(points, axes, tip_in_base[:3, 3])
+    joints = []
+    for k, (name, jid) in enumerate(zip(names, ids)):
+        joints.append(_joint(overlay.joints[name], elements[name], name, source,
+                             _mdh_row(frames[k], frames[k + 1]),
+                             np.linalg.inv(frames[k + 1]) @ to_base @ data.oMi[jid].homogeneous,
+                             model.inertias[jid]))
+    link_index = {base: 0}
+    # Each URDF link belongs to the moving body of the last movable joint above it.
+    for link in links:
+        body, cursor = None, link
+        parent_of = {e.find("child").get("link"): e for e in root.findall("joint")}
+        while cursor in parent_of:
+            element = parent_of[cursor]
+            if element.get("name") in names:
+                body = names.index(element.get("name")) + 1
+                break
+            cursor = element.find("parent").get("link")
+        link_index[link] = 0 if body is None else body
+    boxes = []
+    for box in overlay.collision_boxes:
+        if box.link not in links:
+            raise RobotDescriptionError(
+                f"overlay '{overlay_path}': collision box '{box.name}' is on link '{box.link}', "
+                "which the URDF does not define", field=f"collision_boxes.{box.name}.link",
+                value=box.link, allowed=f"one of {sorted(links)}")
+        body = link_index[box.link]
+        link_frame = to_base @ data.oMf[model.getFrameId(box.link)].homogeneous
+        in_body = np.linalg.inv(frames[body]) @ link_frame @ box.pose.matrix()
+        boxes.append({"name": box.name, "link": body, "pose": _pose_of(in_body).model_dump(),
+                      "half_extents_m": list(box.half_extents_m)})
+    ball = np.linalg.inv(frames[NUM_JOINTS]) @ tip_in_base @ overlay.transform_ball_to_tip.matrix()
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    sources = [f"kinematics, inertias, position/velocity/effort limits: URDF {Path(urdf_path).name}"
+               f" (sha256 {digest}...), chain {base} -> {tip}, read by Pinocchio "
+               f"{pin.__version__}"] + list(overlay.sources)
+    mapping = {
+        "name": overlay.name, "summary": overlay.summary, "sources": sources, "joints": joints,
+        "power_supplies": [s.model_dump() for s in overlay.power_supplies],
+        "transform_ball_to_flange": _pose_of(ball).model_dump(),
+        "release_centre_m": overlay.release_centre_m, "collision_boxes": boxes,
+        "ball_radius_m": overlay.ball_radius_m,
+    }
+    try:
+        return RobotDescription.model_validate(mapping)
+    except ValidationError as error:
+        raise RobotDescriptionError(format_validation_error(error, source)) from None
+
+
+def _joint(extra: JointOverlay, element: ET.Element, name: str, source: str,
+           mdh: dict[str, float], mdh_to_joint: np.ndarray, inertia) -> dict[str, Any]:
+    """One joint of the description: URDF limits (the overlay's where it gives them), its
+    MDH row and its link's inertia carried into the MDH frame."""
+    limit = element.find("limit")
+    if extra.position_limits_deg is not None:
+        position = list(extra.position_limits_deg)
+    elif element.get("type") == "continuous":
+        raise _fail(source, f"joint '{name}' is continuous; give its range in the overlay "
+                    f"(joints.{name}.position_limits_deg)", field=f"joint {name}",
+                    value="continuous")
+    elif limit is None or limit.get("lower") is None or limit.get("upper") is None:
+        raise _fail(source, f"joint '{name}' has no <limit lower upper>", field=f"joint {name}")
+    else:
+        position = [math.degrees(float(_floats(limit.get(k), 1, f"joint {name} limit {k}",
+                                               source)[0])) for k in ("lower", "upper")]
+
+    def urdf_limit(key: str) -> float:
+        if limit is None or limit.get(key) is None:
+            raise _fail(source, f"joint '{name}' has no <limit {key}>; give it in the overlay",
+                        field=f"joint {name} limit {key}")
+        value = float(_floats(limit.get(key), 1, f"joint {name} limit {key}", source)[0])
+        if value <= 0.0:
+            raise _fail(source, f"joint '{name}' <limit {key}> = {value} must be > 0",
+                        field=f"joint {name} limit {key}", value=value, allowed="> 0")
+        return value
+
+    velocity = (extra.velocity_limit_deg_s if extra.velocity_limit_deg_s is not None
+                else math.degrees(urdf_limit("velocity")))
+    rotation = mdh_to_joint[:3, :3]
+    com = mdh_to_joint[:3, :3] @ np.asarray(inertia.lever) + mdh_to_joint[:3, 3]
+    about_com = rotation @ np.asarray(inertia.inertia) @ rotation.T
+    components = [about_com[0, 0], about_com[1, 1], about_com[2, 2], about_com[0, 1],
+                  about_com[0, 2], about_com[1, 2]]
+    return {
+        "name": name, "mdh": mdh, "position_limits_deg": position,
+        "velocity_limit_deg_s": velocity,
+        "acceleration_limit_deg_s2": extra.acceleration_limit_deg_s2,
+        "jerk_limit_deg_s3": extra.jerk_limit_deg_s3,
+        "acceleration_command_limit_rad_s2": extra.acceleration_command_limit_rad_s2,
+        "torque_limit_nm": (extra.torque_limit_nm if extra.torque_limit_nm is not None
+                            else urdf_limit("effort")),
+        "link": {"mass_kg": float(inertia.mass), "com_m": [float(v) for v in com],
+                 "inertia_kg_m2": [float(v) for v in components]},
+    }
+
+
+def _read_overlay(path: str | Path) -> Overlay:
+    text = read_text(path, "overlay")
+    try:
+        data = yaml.safe_load(text)
+    except (yaml.YAMLError, RecursionError, ValueError) as error:
+        raise RobotDescriptionError(f"overlay '{path}' is not valid YAML: {error}",
+                                    field="overlay") from None
+    if not isinstance(data, dict):
+        raise RobotDescriptionError(f"overlay '{path}': the top level must be a mapping",
+                                    field="overlay", value=type(data).__name__)
+    try:
+        return Overlay.model_validate(data)
+    except ValidationError as error:
+        raise RobotDescriptionError(format_validation_error(error, f"overlay '{path}'")) from None
+
+
+def description_yaml(description: RobotDescription, header: str) -> str:
+    """The description as YAML text under a comment header (floats written exactly)."""
+    comment = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+    return comment + yaml.safe_dump(description.model_dump(mode="json"), sort_keys=False,
+                                    width=100)
