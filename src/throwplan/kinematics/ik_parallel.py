@@ -54,6 +54,12 @@ from throwplan.kinematics.ik_common import (
 )
 
 
+# Below this (sin theta_5)^2-like denominator theta_6 from the pose's z4 would carry
+# errors of 1e-16 / 1e-10 rad; there the free theta_6 is chosen for the elbow instead
+# (its own error is then about |sin theta_5| < 1e-10).
+_FREE_Q6_DEN = 1e-20
+
+
 @nb.njit(cache=True, inline="always")
 def _mdh(ca, sa, a, ct, st, d):
     """Rx(alpha) Tx(a) Rz(theta) Tz(d) as a 12-tuple: rotation row-major, then position."""
@@ -88,6 +94,39 @@ def _branch_pair(argument):
     argument, and the margin 1 - |argument|."""
     clamped = min(1.0, max(-1.0, argument))
     return clamped, math.sqrt(1.0 - clamped * clamped), 1.0 - abs(argument)
+
+
+@nb.njit(cache=True, inline="always")
+def _planar(b_inv, f, ca, sa, a, d, c5, s5, c6, s6):
+    """Frame 4 in the frame of joint 2 before its rotation, P = B^-1 T06 T46^-1."""
+    t46 = _compose(_mdh(ca[4], sa[4], a[4], c5, s5, d[4]), _mdh(ca[5], sa[5], a[5], c6, s6, d[5]))
+    return _compose(b_inv, _compose(f, _inverse(t46)))
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _elbow_cosine(p, a):
+    return (p[9] * p[9] + p[10] * p[10] - a[2] * a[2] - a[3] * a[3]) / (2.0 * a[2] * a[3])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _singular_q6(b_inv, f, ca, sa, a, d, c5, s5):
+    """(cos, sin) of the theta_6 that puts the elbow deepest inside its range, where the
+    pose leaves theta_6 free (axes 4 and 6 aligned): there cos theta_3 is
+    A + B cos theta_6 + C sin theta_6 (o4 turns on a circle about the aligned axes), known
+    from three theta_6, and theta_6 makes it 0 or as close to 0 as the circle allows."""
+    c_0 = _elbow_cosine(_planar(b_inv, f, ca, sa, a, d, c5, s5, 1.0, 0.0), a)
+    c_90 = _elbow_cosine(_planar(b_inv, f, ca, sa, a, d, c5, s5, 0.0, 1.0), a)
+    c_180 = _elbow_cosine(_planar(b_inv, f, ca, sa, a, d, c5, s5, -1.0, 0.0), a)
+    big_a = (c_0 + c_180) / 2.0
+    big_b = (c_0 - c_180) / 2.0
+    big_c = c_90 - big_a
+    radius = math.sqrt(big_b * big_b + big_c * big_c)
+    phase = math.atan2(big_c, big_b)
+    if radius > abs(big_a):
+        theta6 = phase + math.acos(-big_a / radius)
+    else:
+        theta6 = phase + (math.pi if big_a > 0.0 else 0.0)
+    return math.cos(theta6), math.sin(theta6)
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -170,13 +209,14 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                 c6 = u0 * b0 + u1 * b1
                 s6 = u1 * b0 - u0 * b1
                 norm6 = math.sqrt(c6 * c6 + s6 * s6)
-                c6, s6 = (c6 / norm6, s6 / norm6) if den >= 1e-300 and norm6 >= 1e-300 else (
-                    1.0, 0.0)
-                t46 = _compose(_mdh(ca[4], sa[4], a[4], c5, s5, d[4]),
-                               _mdh(ca[5], sa[5], a[5], c6, s6, d[5]))
-                p = _compose(b_inv, _compose(f, _inverse(t46)))
+                if den >= _FREE_Q6_DEN and norm6 >= 1e-300:
+                    c6, s6 = c6 / norm6, s6 / norm6
+                else:
+                    # theta_6 is (numerically) free: choose it for the elbow.
+                    c6, s6 = _singular_q6(b_inv, f, ca, sa, a, d, c5, s5)
+                p = _planar(b_inv, f, ca, sa, a, d, c5, s5, c6, s6)
                 ox, oy = p[9], p[10]
-                c3 = (ox * ox + oy * oy - a[2] * a[2] - a[3] * a[3]) / (2.0 * a[2] * a[3])
+                c3 = _elbow_cosine(p, a)
                 elbow_flag = ELBOW_SINGULAR if abs(c3) > 1.0 - 1e-12 else np.uint8(0)
                 c3, s3_abs, margin3 = _branch_pair(c3)
                 psi = math.atan2(p[3], p[0])

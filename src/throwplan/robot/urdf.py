@@ -303,9 +303,13 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
             f"overlay '{overlay_path}': joints must be exactly the chain's {names}; "
             f"missing {missing}, unknown {unknown}", field="joints", value=unknown or missing,
             allowed=str(names))
-    pin = require("pinocchio", "pinocchio", "URDF import")
+    elements = {e.get("name"): e for e in root.findall("joint")}
+    for name in names:
+        if elements[name].get("type") == "continuous":
+            _bound_continuous(elements[name], overlay.joints[name], source)
+    pin = require("pinocchio", "urdf", "URDF import")
     try:
-        model = pin.buildModelFromXML(text)
+        model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
     except (RuntimeError, ValueError) as error:
         raise _fail(source, f"Pinocchio cannot build a model: {error}", field="urdf") from None
     data = model.createData()
@@ -319,7 +323,6 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
     if model.nq != NUM_JOINTS or model.nv != NUM_JOINTS:
         raise _fail(source, f"the model has nq = {model.nq}; a continuous joint without a range "
                     "becomes two coordinates: make it revolute with limits", field="joints")
-    elements = {e.get("name"): e for e in root.findall("joint")}
     points, axes = np.empty((NUM_JOINTS, 3)), np.empty((NUM_JOINTS, 3))
     for k, (name, jid) in enumerate(zip(names, ids)):
         axis = _floats(elements[name].find("axis").get("xyz") if elements[name].find("axis")
@@ -392,6 +395,22 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
         raise RobotDescriptionError(format_validation_error(error, source)) from None
 
 
+def _bound_continuous(element: ET.Element, extra: JointOverlay, source: str) -> None:
+    """Make a continuous joint revolute with the overlay's range (Pinocchio would give it
+    two coordinates, cos and sin), or refuse it."""
+    name = element.get("name")
+    if extra.position_limits_deg is None:
+        raise _fail(source, f"joint '{name}' is continuous; give its range in the overlay "
+                    f"(joints.{name}.position_limits_deg)", field=f"joint {name}",
+                    value="continuous", allowed="a revolute joint, or a range in the overlay")
+    element.set("type", "revolute")
+    limit = element.find("limit")
+    if limit is None:
+        limit = ET.SubElement(element, "limit")
+    limit.set("lower", repr(math.radians(extra.position_limits_deg[0])))
+    limit.set("upper", repr(math.radians(extra.position_limits_deg[1])))
+
+
 def _joint(extra: JointOverlay, element: ET.Element, name: str, source: str,
            mdh: dict[str, float], mdh_to_joint: np.ndarray, inertia) -> dict[str, Any]:
     """One joint of the description: URDF limits (the overlay's where it gives them), its
@@ -399,10 +418,6 @@ def _joint(extra: JointOverlay, element: ET.Element, name: str, source: str,
     limit = element.find("limit")
     if extra.position_limits_deg is not None:
         position = list(extra.position_limits_deg)
-    elif element.get("type") == "continuous":
-        raise _fail(source, f"joint '{name}' is continuous; give its range in the overlay "
-                    f"(joints.{name}.position_limits_deg)", field=f"joint {name}",
-                    value="continuous")
     elif limit is None or limit.get("lower") is None or limit.get("upper") is None:
         raise _fail(source, f"joint '{name}' has no <limit lower upper>", field=f"joint {name}")
     else:

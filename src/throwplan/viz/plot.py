@@ -80,6 +80,9 @@ def plot_plan(plan: ThrowPlan, path: str | Path) -> None:
         c = colors[(6 + k) % len(colors)]
         axes[4].plot(t, tr.supply_current_a[:, k], color=c, ls="--", label=f"supply {k + 1}")
     _limit_lines(axes[4], robot.supply_current_limit_a, "A", False, names="supplies")
+    if tr.supply_current_a.shape[1] == 0:
+        axes[4].text(0.5, 0.5, "no power supplies: torque-limited joints", ha="center",
+                     va="center", transform=axes[4].transAxes, color="0.4")
     for ax in axes:
         ax.axvline(plan.release.t_s, color="k", lw=1.0)
         ax.grid(alpha=0.3)

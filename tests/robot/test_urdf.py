@@ -1,0 +1,233 @@
+"""URDF import: the built-in UR arms against Pinocchio's model of the same URDF, and every
+refused URDF or overlay named."""
+
+import math
+import re
+from importlib import metadata, resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from throwplan.cli import main
+from throwplan.dynamics import inverse_dynamics
+from throwplan.errors import RobotDescriptionError
+from throwplan.kinematics import ball_jacobian, ball_pose
+from throwplan.robot import load_robot
+from throwplan.robot.robot import DriveModel, Robot
+from throwplan.robot.urdf import import_urdf
+
+pin = pytest.importorskip("pinocchio")
+
+STATES = 1000
+FK_TOL = 1e-12
+JACOBIAN_TOL = 1e-12
+RNEA_TOL = 1e-9
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+def _ur_urdf(name: str) -> Path:
+    """The URDF of example-robot-data (a test dependency), which the built-ins come from."""
+    return Path(str(metadata.distribution("example-robot-data").locate_file(
+        f"cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/{name}_robot.urdf")))
+
+
+def _overlay(name: str) -> Path:
+    return Path(str(resources.files("throwplan.robot") / "data" / "overlays" / f"{name}.yaml"))
+
+
+def _pinocchio(urdf: Path):
+    model = pin.buildModelFromUrdf(str(urdf))
+    model.gravity.linear = GRAVITY
+    return model, model.createData()
+
+
+@pytest.fixture(scope="module", params=["ur5", "ur10"])
+def arm(request):
+    name = request.param
+    return name, load_robot(name), _pinocchio(_ur_urdf(name))
+
+
+def test_builtin_equals_a_fresh_import_of_the_urdf(arm):
+    name, robot, _ = arm
+    fresh = Robot.from_description(import_urdf(_ur_urdf(name), _overlay(name), base="base_link",
+                                               tip="tool0"))
+    for field in ("mdh_alpha_rad", "mdh_a_m", "mdh_d_m", "mdh_theta_offset_rad",
+                  "link_mass_kg", "link_com_m", "link_inertia_kg_m2", "transform_ball_to_flange",
+                  "joint_torque_limit_nm", "velocity_limit_rad_s"):
+        np.testing.assert_allclose(getattr(robot, field), getattr(fresh, field), rtol=0,
+                                   atol=1e-12, err_msg=field)
+    assert robot.drive is DriveModel.TORQUE
+
+
+def _states(robot, n, seed):
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(n, 6))
+    return q, rng.uniform(-3.0, 3.0, size=(n, 6)), rng.uniform(-10.0, 10.0, size=(n, 6))
+
+
+def test_fk_and_jacobian_equal_pinocchio_on_1000_states(arm):
+    name, robot, (model, data) = arm
+    q, _, _ = _states(robot, STATES, seed=1)
+    base, tip = model.getFrameId("base_link"), model.getFrameId("tool0")
+    ball_in_tip = np.eye(4)
+    ball_in_tip[2, 3] = 0.05  # the overlay's ball pose
+    ours_pose = ball_pose(robot, q)
+    ours_jacobian = ball_jacobian(robot, q)
+    fk_error = jacobian_error = 0.0
+    for k in range(STATES):
+        pin.forwardKinematics(model, data, q[k])
+        pin.updateFramePlacements(model, data)
+        world_base = data.oMf[base].homogeneous
+        expected = np.linalg.inv(world_base) @ data.oMf[tip].homogeneous @ ball_in_tip
+        fk_error = max(fk_error, np.abs(ours_pose[k] - expected).max())
+        # Pinocchio's world-aligned Jacobian of the tip frame, moved to the ball point.
+        pin.computeJointJacobians(model, data, q[k])
+        j_tip = pin.getFrameJacobian(model, data, tip, pin.LOCAL_WORLD_ALIGNED)
+        lever = expected[:3, 3] - (np.linalg.inv(world_base) @ data.oMf[tip].homogeneous)[:3, 3]
+        linear = j_tip[:3] + np.cross(j_tip[3:].T, lever).T
+        rotation = world_base[:3, :3].T
+        expected_j = np.vstack([rotation @ linear, rotation @ j_tip[3:]])
+        jacobian_error = max(jacobian_error, np.abs(ours_jacobian[k] - expected_j).max())
+    assert fk_error < FK_TOL
+    assert jacobian_error < JACOBIAN_TOL
+
+
+def test_inverse_dynamics_equals_pinocchio_rnea_on_1000_states(arm):
+    name, robot, (model, data) = arm
+    q, qd, qdd = _states(robot, STATES, seed=2)
+    ours = inverse_dynamics(robot, q, qd, qdd, GRAVITY)
+    expected = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(STATES)])
+    assert np.abs(ours - expected).max() < RNEA_TOL
+
+
+def test_limits_come_from_the_urdf_and_the_overlay(arm):
+    name, robot, (model, _) = arm
+    np.testing.assert_allclose(robot.joint_torque_limit_nm, model.effortLimit, atol=1e-12)
+    np.testing.assert_allclose(robot.velocity_limit_rad_s, model.velocityLimit, atol=1e-12)
+    overlay = yaml.safe_load(_overlay(name).read_text())
+    for joint, description in zip(robot.joint_names, robot.description.joints):
+        assert description.acceleration_limit_deg_s2 == (
+            overlay["joints"][joint]["acceleration_limit_deg_s2"])
+
+
+# --- refused inputs --------------------------------------------------------------------
+
+def _write(tmp_path, text, name="arm.urdf"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _ur5_text():
+    return _ur_urdf("ur5").read_text()
+
+
+def _joint_block(text, name):
+    start = text.index(f'<joint name="{name}"')
+    return start, text.index("</joint>", start) + len("</joint>")
+
+
+CASES = {
+    "broken XML": (lambda t: t[: len(t) // 2], "not well-formed XML"),
+    "prismatic": (lambda t: t.replace('name="elbow_joint" type="revolute"',
+                                      'name="elbow_joint" type="prismatic"'),
+                  "joint 'elbow_joint' is prismatic"),
+    "continuous without range": (
+        # The overlay gives no range for the elbow (it does for wrist 2: see below).
+        lambda t: t.replace('name="elbow_joint" type="revolute"',
+                            'name="elbow_joint" type="continuous"'),
+        "joint 'elbow_joint' is continuous"),
+    "mimic": (lambda t: t.replace('<child link="forearm_link"/>',
+                                  '<child link="forearm_link"/><mimic joint="shoulder_lift_joint"/>'),
+              "joint 'elbow_joint' is a mimic joint"),
+    "five joints": (lambda t: t.replace('name="wrist_3_joint" type="revolute"',
+                                        'name="wrist_3_joint" type="fixed"'),
+                    "has 5 movable joints"),
+    "missing inertial": (lambda t: re.sub(r'(<link name="forearm_link">.*?)<inertial>.*?</inertial>',
+                                          r"\1", t, count=1, flags=re.S),
+                         "link 'forearm_link' has no <inertial>"),
+    "undefined link": (lambda t: t.replace('<child link="forearm_link"/>',
+                                           '<child link="nowhere_link"/>'),
+                       "names link 'nowhere_link'"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_malformed_urdf_is_refused_naming_the_element(tmp_path, case, capsys):
+    mutate, message = CASES[case]
+    urdf = _write(tmp_path, mutate(_ur5_text()))
+    with pytest.raises(RobotDescriptionError, match=re.escape(message)):
+        import_urdf(urdf, _overlay("ur5"), base="base_link", tip="tool0")
+    code = main(["robot", "import", str(urdf), "--overlay", str(_overlay("ur5")), "--out",
+                 str(tmp_path / "out.yaml"), "--base", "base_link", "--tip", "tool0"])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err and message in err
+    assert not (tmp_path / "out.yaml").exists()
+
+
+def test_a_continuous_joint_takes_the_overlay_range(tmp_path):
+    text = _ur5_text().replace('name="wrist_2_joint" type="revolute"',
+                               'name="wrist_2_joint" type="continuous"')
+    robot = Robot.from_description(import_urdf(_write(tmp_path, text), _overlay("ur5"),
+                                               base="base_link", tip="tool0"))
+    np.testing.assert_allclose(robot.mdh_d_m, load_robot("ur5").mdh_d_m, atol=1e-15)
+    assert math.isclose(robot.position_upper_rad[4], math.pi)
+
+
+def test_seven_joints_are_refused(tmp_path):
+    text = _ur5_text()
+    # A seventh revolute joint between wrist_3_link and tool0.
+    text = text.replace('<joint name="wrist_3_link-tool0_fixed_joint" type="fixed">',
+                        '<joint name="extra_joint" type="revolute"><parent link="wrist_3_link"/>'
+                        '<child link="extra_link"/><axis xyz="0 0 1"/>'
+                        '<limit effort="1" lower="-1" upper="1" velocity="1"/></joint>'
+                        '<link name="extra_link"><inertial><mass value="0.1"/>'
+                        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/>'
+                        '</inertial></link>'
+                        '<joint name="wrist_3_link-tool0_fixed_joint" type="fixed">')
+    text = text.replace('<parent link="wrist_3_link"/>\n    <child link="tool0"/>',
+                        '<parent link="extra_link"/>\n    <child link="tool0"/>')
+    with pytest.raises(RobotDescriptionError, match="has 7 movable joints"):
+        import_urdf(_write(tmp_path, text), _overlay("ur5"), base="base_link", tip="tool0")
+
+
+def test_a_tree_without_a_unique_chain_needs_the_tip(tmp_path):
+    # ur5_robot.urdf has three leaves (base, ee_link, tool0).
+    with pytest.raises(RobotDescriptionError, match=r"leaf links .*name the tip link") as info:
+        import_urdf(_ur_urdf("ur5"), _overlay("ur5"))
+    assert info.value.field == "tip"
+
+
+def test_bad_overlays_are_refused_naming_the_field(tmp_path):
+    overlay = yaml.safe_load(_overlay("ur5").read_text())
+    del overlay["joints"]["elbow_joint"]
+    path = tmp_path / "o.yaml"
+    path.write_text(yaml.safe_dump(overlay))
+    with pytest.raises(RobotDescriptionError, match=r"missing \['elbow_joint'\]"):
+        import_urdf(_ur_urdf("ur5"), path, base="base_link", tip="tool0")
+    overlay = yaml.safe_load(_overlay("ur5").read_text())
+    overlay["joints"]["elbow_joint"]["jerk_limit_deg_s3"] = -1.0
+    path.write_text(yaml.safe_dump(overlay))
+    with pytest.raises(RobotDescriptionError, match="jerk_limit_deg_s3"):
+        import_urdf(_ur_urdf("ur5"), path, base="base_link", tip="tool0")
+    path.write_text("joints: [unclosed")
+    with pytest.raises(RobotDescriptionError, match="not valid YAML"):
+        import_urdf(_ur_urdf("ur5"), path, base="base_link", tip="tool0")
+
+
+def test_urdf_without_overlay_is_refused():
+    with pytest.raises(RobotDescriptionError, match="needs an overlay") as info:
+        load_robot(str(_ur_urdf("ur5")))
+    assert info.value.field == "overlay"
+
+
+def test_import_writes_a_description_that_loads(tmp_path, capsys):
+    out = tmp_path / "ur5.yaml"
+    assert main(["robot", "import", str(_ur_urdf("ur5")), "--overlay", str(_overlay("ur5")),
+                 "--out", str(out), "--base", "base_link", "--tip", "tool0"]) == 0
+    assert "three parallel axes" in capsys.readouterr().out
+    robot = load_robot(out)
+    np.testing.assert_allclose(robot.mdh_d_m, load_robot("ur5").mdh_d_m, atol=1e-15)
+    assert math.isclose(robot.release_centre_m[2], 0.089159, abs_tol=1e-12)
