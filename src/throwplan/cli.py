@@ -179,6 +179,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     options = tp.PlannerOptions(seed=args.seed, rate_hz=args.rate,
                                 check_collisions=not args.no_collisions)
     scene = tp.load_scene(args.scene)
+    urscript_options = None
+    if args.urscript:
+        from throwplan.plan.urscript import URScriptOptions
+
+        # Checked before planning: a bad option costs no planning time.
+        urscript_options = URScriptOptions(rate_hz=args.ur_rate,
+                                           gripper_delay_ms=args.gripper_delay_ms,
+                                           gripper_output=args.gripper_output)
     # Load (or, on a first run, compile) the kernels with a throw that costs a few
     # milliseconds, so that the solver time printed is the plan's alone.
     start = time.perf_counter()
@@ -204,6 +212,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         plot_plan(plan, args.plot)
         written.append(args.plot)
+    if args.urscript and plan.found:
+        from throwplan.plan.urscript import write_urscript
+
+        write_urscript(plan, args.urscript, urscript_options)
+        written.append(args.urscript)
+    elif args.urscript:
+        print(f"throwplan: {args.urscript} not written: the plan is {plan.status}",
+              file=sys.stderr)
     if args.json:
         print(json.dumps({**plan_summary(plan), "kernels_load_s": kernels_s,
                           "written": written}, indent=1))
@@ -418,6 +434,15 @@ def build_parser() -> argparse.ArgumentParser:
                       default=1000.0, help=f"trajectory sampling rate, Hz, in "
                       f"[{tp.RATE_HZ_MIN:g}, {tp.RATE_HZ_MAX:g}]")
     plan.add_argument("--plot", help="write a Fig.-2-style PNG here")
+    plan.add_argument("--urscript", help="write a URScript program that runs the throw "
+                      "(Universal Robots arms)")
+    plan.add_argument("--ur-rate", type=float, choices=[125.0, 500.0], default=125.0,
+                      help="with --urscript: the controller's rate, Hz (125 CB3, 500 e-Series)")
+    plan.add_argument("--gripper-delay-ms", type=_ranged(float, 0.0, 1000.0, " ms"), default=0.0,
+                      help="with --urscript: latency from the output to the ball leaving the "
+                           "gripper, ms, in [0, 1000]")
+    plan.add_argument("--gripper-output", type=_ranged(int, 0, 7), default=0,
+                      help="with --urscript: the standard digital output that opens the gripper")
     plan.add_argument("--scene", default=tp.DEFAULT_SCENE,
                       help="obstacles: built-in scene name or YAML file")
     plan.add_argument("--no-collisions", action="store_true",
