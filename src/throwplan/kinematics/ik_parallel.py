@@ -40,6 +40,7 @@ import numba as nb
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME
+from throwplan.kinematics._vecmath import atan2_select
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
     LIMIT_TOL_RAD,
@@ -173,10 +174,19 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
         best = -np.inf
         pinned_reach = -np.inf
         pinned_group = pinned[n] // n_shift if pinned[n] >= 0 else -1
+        if margin1 < -REACH_TOL:
+            # No shoulder angle: every branch is out of reach by the same margin.
+            for k in range(q_out.shape[1]):
+                flags_out[n, k] = UNREACHABLE
+                for j in range(6):
+                    q_out[n, k, j] = 0.0
+            reach_out[n] = margin1
+            continue
         for i1 in range(2):
             cb = cb_abs if i1 == 0 else -cb_abs
             c1 = cphi * cb - sphi * sb
             s1 = sphi * cb + cphi * sb
+            theta1 = atan2_select(s1, c1)
             # n in the base frame: Rx(alpha_0) (sa1 s1, -sa1 c1, ca1).
             nx = sa[1] * s1
             ny1, nz1 = -sa[1] * c1, ca[1]
@@ -186,6 +196,17 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
             dot46 = z4x * z6x + z4y * z6y + z4z * z6z
             c5 = (ca[4] * ca[5] - dot46) / (sa[4] * sa[5])
             c5, s5_abs, margin5 = _branch_pair(c5)
+            if margin5 < -REACH_TOL:
+                reach = min(margin1, margin5)
+                best = max(best, reach)
+                for g in range(4 * i1, 4 * i1 + 4):
+                    if g == pinned_group:
+                        pinned_reach = reach
+                    for k in range(g * n_shift, (g + 1) * n_shift):
+                        flags_out[n, k] = UNREACHABLE
+                        for j in range(6):
+                            q_out[n, k, j] = 0.0
+                continue
             if abs(ca[4] * ca[5]) < 1e-15:
                 # |sin theta_5| = |z4 x z6| / |sa4 sa5| exactly: sqrt(1 - c5^2) would lose
                 # half the digits next to theta_5 = 0.
@@ -193,6 +214,7 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                 cy = z4z * z6x - z4x * z6z
                 cz = z4x * z6y - z4y * z6x
                 s5_abs = min(1.0, math.sqrt(cx * cx + cy * cy + cz * cz) / abs(sa[4] * sa[5]))
+            theta5_abs = atan2_select(s5_abs, c5)
             # z4 in frame-6 coordinates.
             b0 = f[0] * z4x + f[3] * z4y + f[6] * z4z
             b1 = f[1] * z4x + f[4] * z4y + f[7] * z4z
@@ -219,28 +241,20 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                 c3 = _elbow_cosine(p, a)
                 elbow_flag = ELBOW_SINGULAR if abs(c3) > 1.0 - 1e-12 else np.uint8(0)
                 c3, s3_abs, margin3 = _branch_pair(c3)
-                psi = math.atan2(p[3], p[0])
+                solved = margin3 >= -REACH_TOL
+                reach = min(margin1, min(margin5, margin3))
+                best = max(best, reach)
+                flag = shoulder_flag | wrist_flag | elbow_flag
+                # The two elbow branches: theta_3 = +/-t3, and the sign of s3 flips the
+                # second atan2 of theta_2 (atan2(-y, x) = -atan2(y, x)).
+                t3 = atan2_select(s3_abs, c3)
+                to_o4 = atan2_select(oy, ox)
+                lean = atan2_select(ca[2] * a[3] * s3_abs, a[2] + a[3] * c3)
+                psi = atan2_select(p[3], p[0])
+                theta6 = atan2_select(s6, c6)
+                theta5 = theta5_abs if i5 == 0 else -theta5_abs
                 for i3 in range(2):
-                    s3 = s3_abs if i3 == 0 else -s3_abs
                     g = 4 * i1 + 2 * i5 + i3
-                    theta3 = math.atan2(s3, c3)
-                    theta2 = math.atan2(oy, ox) - math.atan2(ca[2] * a[3] * s3, a[2] + a[3] * c3)
-                    theta4 = sign4 * (psi - theta2 - ca[2] * theta3)
-                    row = 6 * g
-                    angles[row] = math.atan2(s1, c1)
-                    angles[row + 1] = theta2
-                    angles[row + 2] = theta3
-                    angles[row + 3] = theta4
-                    angles[row + 4] = math.atan2(s5, c5)
-                    angles[row + 5] = math.atan2(s6, c6)
-                    if margin1 < -REACH_TOL:
-                        reach, solved = margin1, False
-                    elif margin5 < -REACH_TOL:
-                        reach, solved = min(margin1, margin5), False
-                    else:
-                        reach = min(margin1, min(margin5, margin3))
-                        solved = margin3 >= -REACH_TOL
-                    best = max(best, reach)
                     if g == pinned_group:
                         pinned_reach = reach
                     base = g * n_shift
@@ -250,9 +264,25 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                             for j in range(6):
                                 q_out[n, k, j] = 0.0
                         continue
-                    flag = shoulder_flag | wrist_flag | elbow_flag
-                    for j in range(6):
-                        angles[row + j] = place_angle(angles[row + j], offset[j], lower[j])
+                    theta3 = t3 if i3 == 0 else -t3
+                    theta2 = to_o4 - lean if i3 == 0 else to_o4 + lean
+                    theta4 = sign4 * (psi - theta2 - ca[2] * theta3)
+                    row = 6 * g
+                    angles[row] = place_angle(theta1, offset[0], lower[0])
+                    angles[row + 1] = place_angle(theta2, offset[1], lower[1])
+                    angles[row + 2] = place_angle(theta3, offset[2], lower[2])
+                    angles[row + 3] = place_angle(theta4, offset[3], lower[3])
+                    angles[row + 4] = place_angle(theta5, offset[4], lower[4])
+                    angles[row + 5] = place_angle(theta6, offset[5], lower[5])
+                    if n_shift == 1:
+                        shifted_flag = flag
+                        for j in range(6):
+                            value = angles[row + j]
+                            if value > upper[j] + LIMIT_TOL_RAD:
+                                shifted_flag |= OUT_OF_LIMITS
+                            q_out[n, base, j] = value
+                        flags_out[n, base] = shifted_flag
+                        continue
                     for k in range(n_shift):
                         rem = k
                         shifted_flag = flag
