@@ -189,7 +189,7 @@ transform_ball_to_flange:
   - 180.0
 release_centre_m: null
 collision_boxes:
-- name: pedestal
+- name: pedestal_1
   link: 0
   pose:
     translation_m:
@@ -202,9 +202,54 @@ collision_boxes:
     - 0.0
   half_extents_m:
   - 0.075
-  - 0.075
+  - 0.0398
   - 0.5
-- name: base
+- name: pedestal_2
+  link: 0
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.5
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 45.0
+  half_extents_m:
+  - 0.075
+  - 0.0398
+  - 0.5
+- name: pedestal_3
+  link: 0
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.5
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 90.0
+  half_extents_m:
+  - 0.075
+  - 0.0398
+  - 0.5
+- name: pedestal_4
+  link: 0
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.5
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 135.0
+  half_extents_m:
+  - 0.075
+  - 0.0398
+  - 0.5
+- name: base_1
   link: 0
   pose:
     translation_m:
@@ -217,7 +262,52 @@ collision_boxes:
     - 0.0
   half_extents_m:
   - 0.075
+  - 0.0398
+  - 0.04
+- name: base_2
+  link: 0
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.04
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 45.0
+  half_extents_m:
   - 0.075
+  - 0.0398
+  - 0.04
+- name: base_3
+  link: 0
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.04
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 90.0
+  half_extents_m:
+  - 0.075
+  - 0.0398
+  - 0.04
+- name: base_4
+  link: 0
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.04
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 135.0
+  half_extents_m:
+  - 0.075
+  - 0.0398
   - 0.04
 - name: shoulder
   link: 1

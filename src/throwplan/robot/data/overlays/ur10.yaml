@@ -47,10 +47,20 @@ ball_radius_m: 0.03
 # 90 mm and 75 mm tubes), in each URDF link's frame (z along the upper arm and the
 # forearm). Link base_link carries the base and a 1 m pedestal down to the default
 # scene's floor (z = -1 m), as the paper's arm stands on its support: a column as wide
-# as the base flange.
+# as the base flange. The base and the column are cylinders of the base flange's radius
+# (95 mm); each is covered by a star of four boxes 190 x 101 mm turned by 45 deg
+# (the star covers the disc: every point of it is within 22.5 deg of an arm's axis, so
+# at most 95 sin 22.5 = 36.4 mm from it, inside the arm's half-width), whose corners
+# reach 108 mm from joint 1's axis, 13 mm beyond the cylinder (a single box: 39 mm).
 collision_boxes:
-  - {name: pedestal, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5]}, half_extents_m: [0.095, 0.095, 0.5]}
-  - {name: base, link: base_link, pose: {translation_m: [0.0, 0.0, 0.05]}, half_extents_m: [0.095, 0.095, 0.05]}
+  - {name: pedestal_1, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 0.0]}, half_extents_m: [0.095, 0.0504, 0.5]}
+  - {name: pedestal_2, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 45.0]}, half_extents_m: [0.095, 0.0504, 0.5]}
+  - {name: pedestal_3, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 90.0]}, half_extents_m: [0.095, 0.0504, 0.5]}
+  - {name: pedestal_4, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 135.0]}, half_extents_m: [0.095, 0.0504, 0.5]}
+  - {name: base_1, link: base_link, pose: {translation_m: [0.0, 0.0, 0.05], rpy_deg: [0.0, 0.0, 0.0]}, half_extents_m: [0.095, 0.0504, 0.05]}
+  - {name: base_2, link: base_link, pose: {translation_m: [0.0, 0.0, 0.05], rpy_deg: [0.0, 0.0, 45.0]}, half_extents_m: [0.095, 0.0504, 0.05]}
+  - {name: base_3, link: base_link, pose: {translation_m: [0.0, 0.0, 0.05], rpy_deg: [0.0, 0.0, 90.0]}, half_extents_m: [0.095, 0.0504, 0.05]}
+  - {name: base_4, link: base_link, pose: {translation_m: [0.0, 0.0, 0.05], rpy_deg: [0.0, 0.0, 135.0]}, half_extents_m: [0.095, 0.0504, 0.05]}
   - {name: shoulder, link: shoulder_link, pose: {translation_m: [0.0, 0.11, 0.0]}, half_extents_m: [0.075, 0.11, 0.075]}
   - {name: upper_arm, link: upper_arm_link, pose: {translation_m: [0.0, 0.0, 0.306]}, half_extents_m: [0.055, 0.055, 0.23]}
   - {name: elbow, link: upper_arm_link, pose: {translation_m: [0.0, -0.085, 0.612]}, half_extents_m: [0.075, 0.085, 0.075]}

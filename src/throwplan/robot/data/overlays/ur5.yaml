@@ -46,10 +46,21 @@ ball_radius_m: 0.03
 # 75 mm and 60 mm tubes), in each URDF link's frame (z along the upper arm and the
 # forearm). Link base_link carries the base and a 1 m pedestal down to the default
 # scene's floor (z = -1 m), as the paper's arm stands on its support: a column as wide
-# as the base flange.
+# as the base flange. The base and the column are cylinders of the base flange's radius
+# (75 mm); each is covered by a star of four boxes 150 x 80 mm turned by 45 deg
+# (the star covers the disc: every point of it is within 22.5 deg of an arm's axis, so
+# at most 75 sin 22.5 = 28.7 mm from it, inside the arm's half-width), whose corners
+# reach 85 mm from joint 1's axis: a single box would reach 106 mm and meet the upper
+# arm, which passes the base 91 mm from the axis.
 collision_boxes:
-  - {name: pedestal, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5]}, half_extents_m: [0.075, 0.075, 0.5]}
-  - {name: base, link: base_link, pose: {translation_m: [0.0, 0.0, 0.04]}, half_extents_m: [0.075, 0.075, 0.04]}
+  - {name: pedestal_1, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 0.0]}, half_extents_m: [0.075, 0.0398, 0.5]}
+  - {name: pedestal_2, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 45.0]}, half_extents_m: [0.075, 0.0398, 0.5]}
+  - {name: pedestal_3, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 90.0]}, half_extents_m: [0.075, 0.0398, 0.5]}
+  - {name: pedestal_4, link: base_link, pose: {translation_m: [0.0, 0.0, -0.5], rpy_deg: [0.0, 0.0, 135.0]}, half_extents_m: [0.075, 0.0398, 0.5]}
+  - {name: base_1, link: base_link, pose: {translation_m: [0.0, 0.0, 0.04], rpy_deg: [0.0, 0.0, 0.0]}, half_extents_m: [0.075, 0.0398, 0.04]}
+  - {name: base_2, link: base_link, pose: {translation_m: [0.0, 0.0, 0.04], rpy_deg: [0.0, 0.0, 45.0]}, half_extents_m: [0.075, 0.0398, 0.04]}
+  - {name: base_3, link: base_link, pose: {translation_m: [0.0, 0.0, 0.04], rpy_deg: [0.0, 0.0, 90.0]}, half_extents_m: [0.075, 0.0398, 0.04]}
+  - {name: base_4, link: base_link, pose: {translation_m: [0.0, 0.0, 0.04], rpy_deg: [0.0, 0.0, 135.0]}, half_extents_m: [0.075, 0.0398, 0.04]}
   - {name: shoulder, link: shoulder_link, pose: {translation_m: [0.0, 0.07, 0.0]}, half_extents_m: [0.06, 0.07, 0.06]}
   - {name: upper_arm, link: upper_arm_link, pose: {translation_m: [0.0, 0.0, 0.2125]}, half_extents_m: [0.045, 0.045, 0.16]}
   - {name: elbow, link: upper_arm_link, pose: {translation_m: [0.0, -0.06, 0.425]}, half_extents_m: [0.06, 0.06, 0.06]}
