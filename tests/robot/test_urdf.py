@@ -231,3 +231,21 @@ def test_import_writes_a_description_that_loads(tmp_path, capsys):
     robot = load_robot(out)
     np.testing.assert_allclose(robot.mdh_d_m, load_robot("ur5").mdh_d_m, atol=1e-15)
     assert math.isclose(robot.release_centre_m[2], 0.089159, abs_tol=1e-12)
+
+
+def test_disabled_pairs_are_not_checked_and_must_name_boxes():
+    from throwplan.collision import collision_model
+
+    robot = load_robot("ur5")
+    model = collision_model(robot)
+    for first, second in robot.description.disabled_collision_pairs:
+        note = model.pair_notes.get((first, second)) or model.pair_notes[(second, first)]
+        assert note.startswith("disabled")
+    # The column and the gripper, which no SRDF knows, stay checked.
+    assert model.pair_notes[("pedestal_1", "upper_arm")] == "checked"
+    data = robot.description.model_dump()
+    data["disabled_collision_pairs"] = [["upper_arm", "no_such_box"]]
+    with pytest.raises(RobotDescriptionError, match="no_such_box"):
+        from throwplan.robot import robot_from_mapping
+
+        robot_from_mapping(data)

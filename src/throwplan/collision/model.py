@@ -266,6 +266,7 @@ class CollisionModel:
         self.axis_distance_bound = self._axis_distance_bounds()
         self.pair_notes: dict[tuple[str, str], str] = {}
         proofs = self._pair_proofs()
+        disabled = {frozenset(pair) for pair in robot.description.disabled_collision_pairs}
         pairs_rr = []
         for i in range(len(boxes)):
             for j in range(i + 1, len(boxes)):
@@ -273,6 +274,9 @@ class CollisionModel:
                 key = (self.box_names[i], self.box_names[j])
                 if lj - li <= 1:
                     self.pair_notes[key] = "adjacent or same link: not checked"
+                    continue
+                if frozenset(key) in disabled:
+                    self.pair_notes[key] = "disabled by the robot description: not checked"
                     continue
                 proof = proofs.get(f"{i},{j}")
                 if proof is not None:

@@ -187,6 +187,10 @@ class RobotDescription(_Strict):
         description="origin of the spherical release coordinates (theta, phi, r), base frame; "
                     "default: the shoulder point (closest point between axes 1 and 2)")
     collision_boxes: list[CollisionBox] = Field(default_factory=list)
+    disabled_collision_pairs: list[Annotated[list[str], Field(min_length=2, max_length=2)]] = (
+        Field(default_factory=list,
+              description="pairs of box names never checked against each other (e.g. the "
+                          "link pairs a robot's SRDF disables), with their source in `sources`"))
     ball_radius_m: PositiveFloat = Field(default=0.03, description="radius of the thrown ball")
 
     @field_validator("schema_version")
@@ -195,6 +199,21 @@ class RobotDescription(_Strict):
         if value != SCHEMA_VERSION:
             raise ValueError(f"unsupported schema_version {value}; this throwplan reads {SCHEMA_VERSION}")
         return value
+
+    @model_validator(mode="after")
+    def _disabled_pairs_name_boxes(self) -> RobotDescription:
+        names = [b.name for b in self.collision_boxes]
+        if len(set(names)) != len(names):
+            duplicates = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f"collision box names must be unique; {duplicates} repeat")
+        for first, second in self.disabled_collision_pairs:
+            for name in (first, second):
+                if name not in names:
+                    raise ValueError(f"disabled_collision_pairs names box '{name}', which is not "
+                                     f"one of the collision_boxes {names}")
+            if first == second:
+                raise ValueError(f"disabled_collision_pairs pairs box '{first}' with itself")
+        return self
 
     @model_validator(mode="after")
     def _supplies_cover_motors(self) -> RobotDescription:

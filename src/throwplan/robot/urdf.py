@@ -84,6 +84,8 @@ class Overlay(_Strict):
     release_centre_m: Vector3 | None = None
     ball_radius_m: PositiveFloat = 0.03
     collision_boxes: list[OverlayBox] = Field(default_factory=list)
+    disabled_collision_pairs: list[Annotated[list[str], Field(min_length=2, max_length=2)]] = (
+        Field(default_factory=list, description="box-name pairs never checked"))
     power_supplies: list[PowerSupply] = Field(default_factory=list)
 
 
@@ -387,6 +389,7 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
         "power_supplies": [s.model_dump() for s in overlay.power_supplies],
         "transform_ball_to_flange": _pose_of(ball).model_dump(),
         "release_centre_m": overlay.release_centre_m, "collision_boxes": boxes,
+        "disabled_collision_pairs": [list(p) for p in overlay.disabled_collision_pairs],
         "ball_radius_m": overlay.ball_radius_m,
     }
     try:

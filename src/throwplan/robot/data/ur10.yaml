@@ -8,6 +8,8 @@ sources:
 - 'kinematics, inertias, position/velocity/effort limits: URDF ur10_robot.urdf (sha256 16e4d9c85f01d253...),
   chain base_link -> tool0, read by Pinocchio 4.1.0'
 - '[A] acceleration, jerk, command bounds, one-turn throwing ranges, ball pose, collision boxes: see robot/data/overlays/ur10.yaml'
+- '[S] disabled collision pairs: the link pairs ur_description/srdf/ur5.srdf disables (example-robot-data
+  ships no UR10 SRDF; the UR10 has the same links in the same proportions)'
 joints:
 - name: shoulder_pan_joint
   mdh:
@@ -19,9 +21,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 123.75888374825783
-  acceleration_limit_deg_s2: 340.0
-  jerk_limit_deg_s3: 6800.0
-  acceleration_command_limit_rad_s2: 6.0
+  acceleration_limit_deg_s2: 573.0
+  jerk_limit_deg_s3: 11460.0
+  acceleration_command_limit_rad_s2: 10.0
   motor: null
   torque_limit_nm: 330.0
   link:
@@ -47,9 +49,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 123.75888374825783
-  acceleration_limit_deg_s2: 340.0
-  jerk_limit_deg_s3: 6800.0
-  acceleration_command_limit_rad_s2: 6.0
+  acceleration_limit_deg_s2: 573.0
+  jerk_limit_deg_s3: 11460.0
+  acceleration_command_limit_rad_s2: 10.0
   motor: null
   torque_limit_nm: 330.0
   link:
@@ -75,9 +77,9 @@ joints:
   - -180.00000000001185
   - 180.00000000001185
   velocity_limit_deg_s: 180.48170546620932
-  acceleration_limit_deg_s2: 340.0
-  jerk_limit_deg_s3: 6800.0
-  acceleration_command_limit_rad_s2: 6.0
+  acceleration_limit_deg_s2: 573.0
+  jerk_limit_deg_s3: 11460.0
+  acceleration_command_limit_rad_s2: 10.0
   motor: null
   torque_limit_nm: 150.0
   link:
@@ -103,9 +105,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 183.34649444186346
-  acceleration_limit_deg_s2: 690.0
-  jerk_limit_deg_s3: 13800.0
-  acceleration_command_limit_rad_s2: 12.0
+  acceleration_limit_deg_s2: 1432.0
+  jerk_limit_deg_s3: 28640.0
+  acceleration_command_limit_rad_s2: 25.0
   motor: null
   torque_limit_nm: 54.0
   link:
@@ -131,9 +133,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 183.34649444186346
-  acceleration_limit_deg_s2: 690.0
-  jerk_limit_deg_s3: 13800.0
-  acceleration_command_limit_rad_s2: 12.0
+  acceleration_limit_deg_s2: 1432.0
+  jerk_limit_deg_s3: 28640.0
+  acceleration_command_limit_rad_s2: 25.0
   motor: null
   torque_limit_nm: 54.0
   link:
@@ -159,9 +161,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 183.34649444186346
-  acceleration_limit_deg_s2: 690.0
-  jerk_limit_deg_s3: 13800.0
-  acceleration_command_limit_rad_s2: 12.0
+  acceleration_limit_deg_s2: 1432.0
+  jerk_limit_deg_s3: 28640.0
+  acceleration_command_limit_rad_s2: 25.0
   motor: null
   torque_limit_nm: 54.0
   link:
@@ -338,7 +340,7 @@ collision_boxes:
   half_extents_m:
   - 0.055
   - 0.055
-  - 0.23
+  - 0.22
 - name: elbow
   link: 2
   pose:
@@ -366,16 +368,31 @@ collision_boxes:
     - -0.0
     - 90.0
   half_extents_m:
+  - 0.04
+  - 0.04
+  - 0.21
+- name: wrist_1_housing
+  link: 3
+  pose:
+    translation_m:
+    - 0.5723
+    - -4.607425551640011e-18
+    - 0.049041
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 90.0
+  half_extents_m:
+  - 0.05
   - 0.045
-  - 0.045
-  - 0.22
-- name: wrist_1
+  - 0.05
+- name: wrist_2_housing
   link: 4
   pose:
     translation_m:
     - 0.0
     - 0.0
-    - -0.1149
+    - 0.0
     rpy_deg:
     - 90.0
     - -0.0
@@ -383,37 +400,37 @@ collision_boxes:
   half_extents_m:
   - 0.05
   - 0.05
-  - 0.06
-- name: wrist_2
+  - 0.055
+- name: wrist_3_housing
   link: 5
   pose:
     translation_m:
     - 0.0
-    - 0.0
-    - -0.11570000000000001
+    - -0.025
+    - -1.3877787807814457e-17
     rpy_deg:
     - 0.0
     - -0.0
     - 180.0
   half_extents_m:
   - 0.05
+  - 0.055
   - 0.05
-  - 0.05
-- name: wrist_3
+- name: flange
   link: 6
   pose:
     translation_m:
     - 0.0
     - 0.0
-    - -0.022199999999999998
+    - -0.007199999999999998
     rpy_deg:
     - 90.0
     - -0.0
     - 180.0
   half_extents_m:
-  - 0.045
-  - 0.022
-  - 0.045
+  - 0.035
+  - 0.0075
+  - 0.035
 - name: gripper
   link: 6
   pose:
@@ -429,4 +446,23 @@ collision_boxes:
   - 0.04
   - 0.04
   - 0.02
+disabled_collision_pairs:
+- - base_1
+  - upper_arm
+- - base_2
+  - upper_arm
+- - base_3
+  - upper_arm
+- - base_4
+  - upper_arm
+- - forearm
+  - wrist_3_housing
+- - wrist_1_housing
+  - wrist_3_housing
+- - forearm
+  - flange
+- - wrist_1_housing
+  - flange
+- - wrist_2_housing
+  - flange
 ball_radius_m: 0.03

@@ -8,6 +8,7 @@ sources:
 - 'kinematics, inertias, position/velocity/effort limits: URDF ur5_robot.urdf (sha256 cede880fc2a987ef...),
   chain base_link -> tool0, read by Pinocchio 4.1.0'
 - '[A] acceleration, jerk, command bounds, one-turn throwing ranges, ball pose, collision boxes: see robot/data/overlays/ur5.yaml'
+- '[S] disabled collision pairs: the link pairs ur_description/srdf/ur5.srdf disables (example-robot-data)'
 joints:
 - name: shoulder_pan_joint
   mdh:
@@ -19,9 +20,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 180.48170546620932
-  acceleration_limit_deg_s2: 460.0
-  jerk_limit_deg_s3: 9200.0
-  acceleration_command_limit_rad_s2: 8.0
+  acceleration_limit_deg_s2: 859.0
+  jerk_limit_deg_s3: 17180.0
+  acceleration_command_limit_rad_s2: 15.0
   motor: null
   torque_limit_nm: 150.0
   link:
@@ -47,9 +48,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 180.48170546620932
-  acceleration_limit_deg_s2: 460.0
-  jerk_limit_deg_s3: 9200.0
-  acceleration_command_limit_rad_s2: 8.0
+  acceleration_limit_deg_s2: 859.0
+  jerk_limit_deg_s3: 17180.0
+  acceleration_command_limit_rad_s2: 15.0
   motor: null
   torque_limit_nm: 150.0
   link:
@@ -75,9 +76,9 @@ joints:
   - -180.00000000001185
   - 180.00000000001185
   velocity_limit_deg_s: 180.48170546620932
-  acceleration_limit_deg_s2: 460.0
-  jerk_limit_deg_s3: 9200.0
-  acceleration_command_limit_rad_s2: 8.0
+  acceleration_limit_deg_s2: 859.0
+  jerk_limit_deg_s3: 17180.0
+  acceleration_command_limit_rad_s2: 15.0
   motor: null
   torque_limit_nm: 150.0
   link:
@@ -103,9 +104,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 183.34649444186346
-  acceleration_limit_deg_s2: 690.0
-  jerk_limit_deg_s3: 13800.0
-  acceleration_command_limit_rad_s2: 12.0
+  acceleration_limit_deg_s2: 1432.0
+  jerk_limit_deg_s3: 28640.0
+  acceleration_command_limit_rad_s2: 25.0
   motor: null
   torque_limit_nm: 28.0
   link:
@@ -131,9 +132,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 183.34649444186346
-  acceleration_limit_deg_s2: 690.0
-  jerk_limit_deg_s3: 13800.0
-  acceleration_command_limit_rad_s2: 12.0
+  acceleration_limit_deg_s2: 1432.0
+  jerk_limit_deg_s3: 28640.0
+  acceleration_command_limit_rad_s2: 25.0
   motor: null
   torque_limit_nm: 28.0
   link:
@@ -159,9 +160,9 @@ joints:
   - -180.0
   - 180.0
   velocity_limit_deg_s: 183.34649444186346
-  acceleration_limit_deg_s2: 690.0
-  jerk_limit_deg_s3: 13800.0
-  acceleration_command_limit_rad_s2: 12.0
+  acceleration_limit_deg_s2: 1432.0
+  jerk_limit_deg_s3: 28640.0
+  acceleration_command_limit_rad_s2: 25.0
   motor: null
   torque_limit_nm: 28.0
   link:
@@ -366,16 +367,31 @@ collision_boxes:
     - -0.0
     - 90.0
   half_extents_m:
-  - 0.037
-  - 0.037
+  - 0.032
+  - 0.032
   - 0.15
-- name: wrist_1
+- name: wrist_1_housing
+  link: 3
+  pose:
+    translation_m:
+    - 0.39225
+    - -6.8001160260203285e-18
+    - 0.016149999999999998
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 90.0
+  half_extents_m:
+  - 0.045
+  - 0.04
+  - 0.045
+- name: wrist_2_housing
   link: 4
   pose:
     translation_m:
     - 0.0
     - 0.0
-    - -0.093
+    - 0.0
     rpy_deg:
     - 90.0
     - -0.0
@@ -384,36 +400,36 @@ collision_boxes:
   - 0.045
   - 0.045
   - 0.05
-- name: wrist_2
+- name: wrist_3_housing
   link: 5
   pose:
     translation_m:
     - 0.0
+    - -0.02
     - 0.0
-    - -0.09465
     rpy_deg:
     - 0.0
     - -0.0
     - 180.0
   half_extents_m:
   - 0.045
+  - 0.05
   - 0.045
-  - 0.045
-- name: wrist_3
+- name: flange
   link: 6
   pose:
     translation_m:
     - 0.0
     - 0.0
-    - -0.022300000000000014
+    - -0.007300000000000015
     rpy_deg:
     - 90.0
     - -0.0
     - 180.0
   half_extents_m:
-  - 0.04
-  - 0.022
-  - 0.04
+  - 0.032
+  - 0.0075
+  - 0.032
 - name: gripper
   link: 6
   pose:
@@ -429,4 +445,23 @@ collision_boxes:
   - 0.04
   - 0.04
   - 0.02
+disabled_collision_pairs:
+- - base_1
+  - upper_arm
+- - base_2
+  - upper_arm
+- - base_3
+  - upper_arm
+- - base_4
+  - upper_arm
+- - forearm
+  - wrist_3_housing
+- - wrist_1_housing
+  - wrist_3_housing
+- - forearm
+  - flange
+- - wrist_1_housing
+  - flange
+- - wrist_2_housing
+  - flange
 ball_radius_m: 0.03
