@@ -7,8 +7,12 @@ call), the best feasible and collision-free local result kept (the paper's binar
 collision check of the optima), as the paper's fmincon set-up would do.
 ``--compare-solvers`` runs the compiled SQP, SciPy's SLSQP and trust-constr from the same
 starts, for the choice of local solver.
+``--robot ur5 --reference-starts 60`` plans another arm (targets in the region scaled in x
+and y by its reach against powercube6's) and, right after ours on each target, a run with
+60 local starts: ours is scored on the targets that run solves.
 
 Run:  python bench/bench_planner.py [--n 100] [--n-baseline 20] [--compare-solvers]
+      python bench/bench_planner.py --robot ur5 --n 200 --n-baseline 0 --reference-starts 60
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from throwplan.plan.optimize import _check_collisions, _ScaledProblem, rank_cand
 from throwplan.plan.sqp import solve_sqp  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw import ThrowModelOptions, ThrowProblem  # noqa: E402
+from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
 
 REGION_LOW = np.array([0.6, -1.2, -1.0])
 REGION_HIGH = np.array([1.4, 1.2, 0.0])
@@ -116,21 +121,33 @@ def main() -> None:
     parser.add_argument("--n-baseline", type=int, default=20)
     parser.add_argument("--baseline-starts", type=int, default=10)
     parser.add_argument("--compare-solvers", action="store_true")
+    parser.add_argument("--robot", default="powercube6")
+    parser.add_argument("--reference-starts", type=int, default=0,
+                        help="also plan each target with this many local starts (0: no)")
     args = parser.parse_args()
 
-    robot = load_robot()
+    robot = load_robot(args.robot)
+    scale = np.array([arm_reach_m(robot) / PAPER_REACH_M] * 2 + [1.0])
+    low, high = REGION_LOW * scale, REGION_HIGH * scale
     rng = np.random.default_rng(2026)
-    targets = rng.uniform(REGION_LOW, REGION_HIGH, size=(args.n, 3))
+    targets = rng.uniform(low, high, size=(args.n, 3))
     plan_throw(robot, targets[0])  # compile
     nb = min(args.n_baseline, args.n)
     times, objectives, found = [], [], []
     base_times, base_objectives = [], []
+    reference_found, reference_objectives = [], []
     for i, target in enumerate(targets):
         start = time.perf_counter()
         plan = plan_throw(robot, target, options=PlannerOptions(seed=i))
         times.append(time.perf_counter() - start)
         found.append(plan.found)
         objectives.append(plan.objective.total if plan.found else np.nan)
+        if args.reference_starts:
+            reference = plan_throw(robot, target, options=PlannerOptions(
+                seed=i, local_starts=args.reference_starts))
+            reference_found.append(reference.found)
+            reference_objectives.append(reference.objective.total if reference.found
+                                        else np.nan)
         if i < nb:
             # Right after ours on the same target, so that both see the same machine (its
             # speed drifts by tens of percent over a run).
@@ -139,11 +156,25 @@ def main() -> None:
                                                  starts=args.baseline_starts))
             base_times.append(time.perf_counter() - start)
     times = np.array(times)
-    print(f"{args.n} targets in x {REGION_LOW[0]}..{REGION_HIGH[0]}, y {REGION_LOW[1]}.."
-          f"{REGION_HIGH[1]}, z {REGION_LOW[2]}..{REGION_HIGH[2]} m, one core")
+    print(f"{robot.name}: {args.n} targets in x {low[0]:.2f}..{high[0]:.2f}, y {low[1]:.2f}.."
+          f"{high[1]:.2f}, z {low[2]}..{high[2]} m, one core")
     print(f"ours:     solved {np.sum(found)}/{args.n} ({np.mean(found):.1%}); wall time median "
           f"{np.median(times) * 1e3:.0f} ms, p95 {np.quantile(times, 0.95) * 1e3:.0f} ms; "
           f"median objective {np.nanmedian(objectives):.3f}")
+    if args.reference_starts:
+        solvable = np.array(reference_found)
+        ours_found = np.array(found)
+        gap = np.array(objectives) - np.array(reference_objectives)
+        both = solvable & ours_found
+        print(f"reference: {args.reference_starts} local starts solve {solvable.sum()}/{args.n}; "
+              f"ours solves {np.sum(ours_found & solvable)} of them "
+              f"({np.mean(ours_found[solvable]):.1%}), in median "
+              f"{np.median(times[solvable]) * 1e3:.0f} ms, p95 "
+              f"{np.quantile(times[solvable], 0.95) * 1e3:.0f} ms; objective ours - reference "
+              f"median {np.median(gap[both]):+.4f}, p95 {np.quantile(gap[both], 0.95):+.4f}; "
+              f"ours solves {np.sum(ours_found & ~solvable)} it does not")
+    if nb == 0:
+        return
 
     solved = [o is not None for o in base_objectives]
     ours = np.array(objectives[:nb])
