@@ -24,7 +24,7 @@ import hashlib
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, NamedTuple
 
 import numpy as np
 import yaml
@@ -32,6 +32,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from throwplan._files import read_text
 from throwplan.errors import RobotDescriptionError, require
+from throwplan.robot.box_fit import LinkFit, fit_link
 from throwplan.robot.io import format_validation_error
 from throwplan.robot.description import (
     NUM_JOINTS,
@@ -272,19 +273,41 @@ def _mdh_row(previous: np.ndarray, frame: np.ndarray) -> dict[str, float]:
             "d_m": float(d) + 0.0, "theta_offset_deg": math.degrees(theta) + 0.0}
 
 
+class UrdfImport(NamedTuple):
+    """What :func:`import_urdf_report` made: the description, and the boxes fitted to the
+    URDF's collision geometry per link (empty when the overlay gave the boxes)."""
+
+    description: RobotDescription
+    box_fits: tuple[LinkFit, ...]
+
+
 def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | None = None,
-                tip: str | None = None) -> RobotDescription:
+                tip: str | None = None, package_dirs: tuple[str | Path, ...] = ()
+                ) -> RobotDescription:
+    """A robot description of the base -> tip chain of a URDF, completed by an overlay
+    (:func:`import_urdf_report`'s description)."""
+    return import_urdf_report(urdf_path, overlay_path, base, tip, package_dirs).description
+
+
+def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: str | None = None,
+                       tip: str | None = None, package_dirs: tuple[str | Path, ...] = ()
+                       ) -> UrdfImport:
     """A robot description of the base -> tip chain of a URDF, completed by an overlay.
+
+    Without boxes in the overlay, each link's collision geometry gets 1-3 fitted boxes
+    (:mod:`throwplan.robot.box_fit`).
 
     Args:
         urdf_path: The URDF file.
         overlay_path: The overlay YAML (:class:`Overlay`): the values URDF lacks.
         base: Base link; default the URDF's root.
         tip: Tip link; default the URDF's single leaf.
+        package_dirs: Folders holding the ROS packages ``package://`` mesh paths name
+            (the URDF's ancestor folders are searched too).
 
     Raises:
         RobotDescriptionError: naming the joint, link or field that is refused.
-        MissingDependencyError: without Pinocchio (the ``pinocchio`` extra).
+        MissingDependencyError: without Pinocchio or trimesh (the ``urdf`` extra).
     """
     source = f"'{urdf_path}'"
     text = read_text(urdf_path, "URDF")
@@ -368,6 +391,20 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
             cursor = element.find("parent").get("link")
         link_index[link] = 0 if body is None else body
     boxes = []
+    fits: list[LinkFit] = []
+    if not overlay.collision_boxes:
+        for element in root.findall("link"):
+            fit = fit_link(element, Path(urdf_path), tuple(Path(d) for d in package_dirs))
+            if fit is None:
+                continue
+            fits.append(fit)
+            body = link_index[fit.link]
+            link_frame = to_base @ data.oMf[model.getFrameId(fit.link)].homogeneous
+            for k, fitted in enumerate(fit.boxes):
+                in_body = np.linalg.inv(frames[body]) @ link_frame @ fitted.pose
+                boxes.append({"name": f"{fit.link}_{k + 1}", "link": body,
+                              "pose": _pose_of(in_body).model_dump(),
+                              "half_extents_m": [float(v) for v in fitted.half_extents_m]})
     for box in overlay.collision_boxes:
         if box.link not in links:
             raise RobotDescriptionError(
@@ -393,7 +430,7 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
         "ball_radius_m": overlay.ball_radius_m,
     }
     try:
-        return RobotDescription.model_validate(mapping)
+        return UrdfImport(RobotDescription.model_validate(mapping), tuple(fits))
     except ValidationError as error:
         raise RobotDescriptionError(format_validation_error(error, source)) from None
 
