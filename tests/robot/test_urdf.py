@@ -151,6 +151,12 @@ CASES = {
     "undefined link": (lambda t: t.replace('<child link="forearm_link"/>',
                                            '<child link="nowhere_link"/>'),
                        "names link 'nowhere_link'"),
+    "not a number": (lambda t: t.replace('ixx="0.010267495893"', 'ixx="abc"'),
+                     "link shoulder_link inertia ixx = 'abc' must be a finite number"),
+    "NaN origin": (lambda t: t.replace('xyz="0.0 0.0 0.089159"', 'xyz="0.0 nan 0.089159"'),
+                   "joint shoulder_pan_joint origin xyz = '0.0 nan 0.089159' must be 3 finite"),
+    "short axis": (lambda t: t.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0"/>', 1),
+                   "joint shoulder_pan_joint axis xyz = '0 0' must be 3 finite"),
 }
 
 

@@ -97,16 +97,16 @@ def _fail(source: str, message: str, field: str | None = None, value: Any = None
 
 
 def _floats(text: str | None, count: int, what: str, source: str) -> np.ndarray:
+    expected = "a finite number" if count == 1 else f"{count} finite numbers"
     if text is None:
-        return np.zeros(count)
+        raise _fail(source, f"{what} is missing", field=what, allowed=expected)
     try:
         values = np.array([float(v) for v in text.split()])
     except ValueError:
-        raise _fail(source, f"{what} = {text!r} is not {count} numbers", field=what,
-                    value=text) from None
+        values = np.array([])
     if values.shape != (count,) or not np.all(np.isfinite(values)):
-        raise _fail(source, f"{what} = {text!r} must be {count} finite numbers", field=what,
-                    value=text)
+        raise _fail(source, f"{what} = {text!r} must be {expected}", field=what, value=text,
+                    allowed=expected)
     return values
 
 
@@ -203,7 +203,39 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
             raise _fail(source, f"link '{name}' has no <inertial>; the dynamics need every "
                         "moving link's mass and inertia", field=f"link {name}",
                         value="no inertial")
+    _check_numbers(root, {j.name for j in chain}, moved, source)
     return base, tip, movable, links
+
+
+def _check_numbers(root: ET.Element, joints: set[str], links: set[str], source: str) -> None:
+    """Every number the chain's joints and moving links give is finite and well-formed
+    (Pinocchio's parser reads a malformed number as 0 or refuses the file unnamed)."""
+    for element in root.findall("joint"):
+        name = element.get("name")
+        if name not in joints:
+            continue
+        for tag, key, count in (("origin", "xyz", 3), ("origin", "rpy", 3), ("axis", "xyz", 3),
+                                ("limit", "lower", 1), ("limit", "upper", 1),
+                                ("limit", "effort", 1), ("limit", "velocity", 1)):
+            child = element.find(tag)
+            if child is not None and child.get(key) is not None:
+                _floats(child.get(key), count, f"joint {name} {tag} {key}", source)
+    for element in root.findall("link"):
+        name = element.get("name")
+        if name not in links:
+            continue
+        inertial = element.find("inertial")
+        mass, inertia = inertial.find("mass"), inertial.find("inertia")
+        if mass is None or inertia is None:
+            raise _fail(source, f"link '{name}': <inertial> needs <mass> and <inertia>",
+                        field=f"link {name} inertial")
+        _floats(mass.get("value"), 1, f"link {name} mass", source)
+        for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+            _floats(inertia.get(key), 1, f"link {name} inertia {key}", source)
+        origin = inertial.find("origin")
+        for key in ("xyz", "rpy"):
+            if origin is not None and origin.get(key) is not None:
+                _floats(origin.get(key), 3, f"link {name} inertial origin {key}", source)
 
 
 def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) -> list:
