@@ -192,7 +192,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     tp.plan_throw(robot, args.target, weights=weights, scene=scene,
                   options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
-                                  collision_fallback_starts=0))
+                                  collision_fallback_starts=0, restart_samples=0))
     kernels_s = time.perf_counter() - start
     if args.kb:
         # The file must be for this robot, scene and weights; it names what differs.

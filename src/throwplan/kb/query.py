@@ -126,7 +126,8 @@ class KnowledgePlanner:
             # The neighbours are good starts: a small global stage first (as warm_plan),
             # the full cold one only if that finds nothing.
             plan = self._plan_from(target, index, PlannerOptions(global_samples=500,
-                                                                 local_starts=2))
+                                                                 local_starts=2,
+                                                                 restart_samples=0))
             if not plan.found:
                 plan = self._plan_from(target, index)
             return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "

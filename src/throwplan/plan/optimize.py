@@ -94,6 +94,8 @@ class PlannerOptions:
         check_collisions: Make a collision-free throw (arm, scene and ball) part of
             feasibility.
         collision_fallback_starts: Extra local starts tried when the optima collide.
+        restart_samples: Fresh global samples drawn when every start failed (0: none).
+        restart_starts: Local starts from those, at most.
         start_separation: Smallest max-norm distance, on the unit-scaled h box, between
             two local starts (so that they explore different basins).
         clearance_pad_m: Box padding (sampling step) of the clearance constraint used to
@@ -112,6 +114,8 @@ class PlannerOptions:
     rate_hz: float = 1000.0
     check_collisions: bool = True
     collision_fallback_starts: int = 20
+    restart_samples: int = 4000
+    restart_starts: int = 10
     start_separation: float = 0.25
     clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
@@ -124,7 +128,9 @@ class PlannerOptions:
         for name, minimum, maximum in (("global_samples", 1, 10_000_000),
                                        ("local_starts", 1, 10_000),
                                        ("max_iterations", 1, 100_000),
-                                       ("collision_fallback_starts", 0, 10_000)):
+                                       ("collision_fallback_starts", 0, 10_000),
+                                       ("restart_samples", 0, 10_000_000),
+                                       ("restart_starts", 0, 10_000)):
             # The maxima bound the memory a plan can take: 10^7 samples of h are 640 MB.
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool)
@@ -520,11 +526,10 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
     # collision_fallback_starts extra starts.
     limit = options.local_starts + (options.collision_fallback_starts if collisions else 0)
     starts = []
-    for index in _diverse(order, samples, lower, upper, limit, options.start_separation):
-        if len(starts) >= options.local_starts and best is not None:
-            break
-        starts.append(index)
-        local = _local_solve(quick, samples[index], options)
+
+    def start_from(h0: np.ndarray) -> None:
+        starts.append(h0)
+        local = _local_solve(quick, h0, options)
         evaluation = problem.evaluate(local.h, local.branch)
         if not evaluation.feasible[0]:
             stats["evaluations"] += local.evaluations + 1
@@ -532,6 +537,11 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
             local = _local_solve(problem, local.h, options, branch=local.branch)
             evaluation = None
         consider(local, evaluation)
+
+    for index in _diverse(order, samples, lower, upper, limit, options.start_separation):
+        if len(starts) >= options.local_starts and best is not None:
+            break
+        start_from(samples[index])
     # A warm start that is itself feasible competes too (on the slot it was stored with,
     # when known): a plan is never worse than its seed.
     for index in range(n_warm):
@@ -543,6 +553,20 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
         worst = min(colliding, key=lambda item: item[0])[1]
         consider(_local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
                               branch=worst.branch))
+    if best is None and options.restart_samples > 0:
+        # Beyond the paper: every start failed, so a fresh batch of global samples (the
+        # seeded stream, drawn on) offers the local stage other basins. Plans found before
+        # this point are unchanged by it. (bench_planner.py --robot ur5: 3 of the 200
+        # targets a 60-start run solves were missed without it; all 3 solved with 8000
+        # samples in one batch.)
+        extra = rng.uniform(lower, upper, size=(options.restart_samples, 8))
+        stats["evaluations"] += extra.shape[0]
+        extra_order, _ = rank_candidates(quick, extra)
+        for index in _diverse(extra_order, extra, lower, upper, options.restart_starts,
+                              options.start_separation):
+            start_from(extra[index])
+            if best is not None:
+                break
     if best is not None and not best.converged:
         # The best throw came from a run that stopped early (iteration limit, or a line
         # search at a kink of the reach or conditioning boundary): one more run from it
