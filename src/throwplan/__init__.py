@@ -92,6 +92,10 @@ _LAZY = {
     "plot_plan": "throwplan.viz",
     "plot_tracking": "throwplan.viz",
     "plot_knowledge_base": "throwplan.viz",
+    "import_urdf": "throwplan.robot.urdf",
+    "URScriptOptions": "throwplan.plan.urscript",
+    "urscript_program": "throwplan.plan.urscript",
+    "write_urscript": "throwplan.plan.urscript",
 }
 
 
