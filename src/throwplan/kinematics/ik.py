@@ -32,6 +32,7 @@ from throwplan.kinematics._vecmath import atan2_lanes, mat3_product
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
     INVALID,
+    IKSolver,
     KinematicFamily,
     LIMIT_TOL_RAD,
     OUT_OF_LIMITS,
@@ -42,6 +43,7 @@ from throwplan.kinematics.ik_common import (
     UNREACHABLE,
     WRIST_SINGULAR,
 )
+from throwplan.kinematics.ik_opw import _ik_opw_kernel
 from throwplan.kinematics.ik_parallel import _ik_parallel_kernel
 from throwplan.robot import Robot
 
@@ -49,7 +51,8 @@ _CASE_A1_ZERO = 0
 _CASE_PARALLEL_12 = 1
 _GEOMETRY_TOL_M = 1e-12  # an MDH length below this is zero
 _PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
-FAMILY_THREE_PARALLEL = int(KinematicFamily.THREE_PARALLEL)
+SOLVER_THREE_PARALLEL = int(IKSolver.THREE_PARALLEL)
+SOLVER_OPW = int(IKSolver.OPW)
 
 
 @dataclass(frozen=True)
@@ -331,7 +334,7 @@ class IKConstants(NamedTuple):
         nrep: 2 pi shifts per joint that fit its range, int64 (6,).
         case: The shoulder case of a spherical wrist (a_1 = 0, or axes 1 and 2 parallel).
         flip_twin: Whether the wrist makes twins (q4 + pi, -q5, q6 + pi).
-        family: The solver (``KinematicFamily`` value as an int).
+        solver: Which closed form solves the arm (:class:`IKSolver` value as an int).
     """
 
     t_ball_inv: np.ndarray
@@ -344,7 +347,7 @@ class IKConstants(NamedTuple):
     nrep: np.ndarray
     case: int
     flip_twin: bool
-    family: int
+    solver: int
 
 
 class IKWorkspace(NamedTuple):
@@ -372,10 +375,12 @@ def ik_workspace():
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
-    """All IK candidates of ball poses (N, 4, 4) by the solver of the arm's family (see
+    """All IK candidates of ball poses (N, 4, 4) by the arm's solver (see
     :class:`AnalyticIK`), into q_out (N, S, 6), flags_out (N, S) and reach_out (N,)."""
-    if ik.family == FAMILY_THREE_PARALLEL:
+    if ik.solver == SOLVER_THREE_PARALLEL:
         _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
+    elif ik.solver == SOLVER_OPW:
+        _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
     else:
         _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
 
@@ -572,6 +577,8 @@ class AnalyticIK:
         alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
         self._case = _CASE_A1_ZERO
         self._flip_twin = False
+        self.solver = (IKSolver.THREE_PARALLEL if self.family is KinematicFamily.THREE_PARALLEL
+                       else IKSolver.SPHERICAL_LANES)
         if self.family is KinematicFamily.GENERAL:
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}' is a general 6R arm, which has no closed-form IK here: "
@@ -585,11 +592,16 @@ class AnalyticIK:
             elif abs(math.sin(alpha[1])) <= _PARALLEL_TOL and abs(a[1]) > _GEOMETRY_TOL_M:
                 self._case = _CASE_PARALLEL_12
                 rho = abs(math.sin(alpha[2])) * math.hypot(a[3], math.sin(alpha[3]) * d[3])
+            elif abs(math.sin(alpha[2])) <= _PARALLEL_TOL and abs(math.sin(alpha[1])) > _PARALLEL_TOL:
+                # A shoulder offset with axes 2 and 3 parallel: the OPW-type arms.
+                self.solver = IKSolver.OPW
+                rho = min(abs(a[2]), math.hypot(a[3], math.sin(alpha[3]) * d[3]))
             else:
                 raise UnsupportedKinematicsError(
-                    f"robot '{robot.name}': a_1 = {a[1]} m and alpha_1 = "
-                    f"{math.degrees(alpha[1])} deg; the spherical-wrist IK needs a_1 = 0 or "
-                    "alpha_1 in {0, 180} deg (not both)"
+                    f"robot '{robot.name}': a_1 = {a[1]} m, alpha_1 = {math.degrees(alpha[1])} "
+                    f"deg and alpha_2 = {math.degrees(alpha[2])} deg; the spherical-wrist IK "
+                    "needs a_1 = 0, or alpha_1 in {0, 180} deg, or axes 2 and 3 parallel "
+                    "(alpha_2 in {0, 180} deg)"
                 )
             if rho < 1e-9:
                 raise UnsupportedKinematicsError(
@@ -613,7 +625,7 @@ class AnalyticIK:
         return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
                            d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
                            upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
-                           flip_twin=bool(self._flip_twin), family=int(self.family))
+                           flip_twin=bool(self._flip_twin), solver=int(self.solver))
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).

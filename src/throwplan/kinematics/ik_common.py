@@ -25,6 +25,18 @@ class KinematicFamily(IntEnum):
                 2: "general 6R"}[int(self)]
 
 
+class IKSolver(IntEnum):
+    """The closed forms, by the arm's geometry (:class:`~throwplan.kinematics.AnalyticIK`)."""
+
+    SPHERICAL_LANES = 0
+    """Spherical wrist with a_1 = 0 or axes 1 and 2 parallel (Craig 4.7; lane blocks)."""
+    THREE_PARALLEL = 1
+    """Axes 2, 3, 4 parallel (:mod:`throwplan.kinematics.ik_parallel`)."""
+    OPW = 2
+    """Spherical wrist, axes 2 and 3 parallel, any shoulder offset
+    (:mod:`throwplan.kinematics.ik_opw`)."""
+
+
 OUT_OF_LIMITS = np.uint8(1)
 """Flag: the branch exists but a joint angle (this 2*pi shift of it) is outside its limits."""
 UNREACHABLE = np.uint8(2)
