@@ -255,3 +255,83 @@ def test_disabled_pairs_are_not_checked_and_must_name_boxes():
         from throwplan.robot import robot_from_mapping
 
         robot_from_mapping(data)
+
+
+def _numbers(values) -> str:
+    return " ".join(repr(float(v)) for v in values)
+
+
+def _random_urdf(rng) -> str:
+    """A random serial 6R URDF: joint 1 on the base's z axis, the other joints at random
+    placements with random axes (now and then parallel or meeting ones), random inertias."""
+    links = ['<link name="base"/>']
+    joints = []
+    for k in range(1, 7):
+        if k == 1:
+            xyz, rpy, axis = [0.0, 0.0, rng.uniform(0.05, 0.4)], [0.0, 0.0, rng.uniform(-3, 3)], [
+                0.0, 0.0, rng.choice([-1.0, 1.0])]
+        else:
+            special = rng.random() < 0.4
+            xyz = ([0.0, rng.uniform(-0.2, 0.2), rng.uniform(0.05, 0.5)] if special
+                   else rng.uniform(-0.3, 0.3, 3).tolist())
+            rpy = ([0.0, 0.0, 0.0] if special else rng.uniform(-3, 3, 3).tolist())
+            axis = (np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0]) if special
+                    else rng.normal(size=3))
+            axis = (np.asarray(axis) / np.linalg.norm(axis)).tolist()
+        parent = "base" if k == 1 else f"link{k - 1}"
+        joints.append(
+            f'<joint name="j{k}" type="revolute"><parent link="{parent}"/><child link="link{k}"/>'
+            f'<origin xyz="{_numbers(xyz)}" rpy="{_numbers(rpy)}"/><axis xyz="{_numbers(axis)}"/>'
+            f'<limit lower="-3.1" upper="3.1" effort="{float(rng.uniform(10, 200))!r}" '
+            'velocity="3"/>'
+            "</joint>")
+        # A solid box's moments, which a real body's are (the triangle inequality holds).
+        mass, (w, h, l) = float(rng.uniform(0.2, 5)), rng.uniform(0.05, 0.5, 3)
+        moments = mass / 12.0 * np.array([h * h + l * l, w * w + l * l, w * w + h * h])
+        links.append(
+            f'<link name="link{k}"><inertial><origin xyz="{_numbers(rng.uniform(-0.1, 0.1, 3))}"'
+            f' rpy="{_numbers(rng.uniform(-3, 3, 3))}"/>'
+            f'<mass value="{mass!r}"/><inertia ixx="{float(moments[0])!r}"'
+            f' ixy="0" ixz="0" iyy="{float(moments[1])!r}" iyz="0" izz="{float(moments[2])!r}"/>'
+            "</inertial></link>")
+    return f'<robot name="random">{"".join(links)}{"".join(joints)}</robot>'
+
+
+def test_random_urdf_chains_import_exactly(tmp_path):
+    # The MDH fitting on 30 random chains (general, parallel and meeting axes): FK of the
+    # ball, its Jacobian and RNEA equal Pinocchio's model of the same URDF.
+    rng = np.random.default_rng(20)
+    overlay = {"name": "random", "transform_ball_to_tip": {"translation_m": [0.01, 0.02, 0.05],
+                                                           "rpy_deg": [10.0, 20.0, 30.0]},
+               "joints": {f"j{k}": {"acceleration_limit_deg_s2": 500.0,
+                                    "jerk_limit_deg_s3": 10000.0,
+                                    "acceleration_command_limit_rad_s2": 8.0}
+                          for k in range(1, 7)}}
+    overlay_path = tmp_path / "overlay.yaml"
+    overlay_path.write_text(yaml.safe_dump(overlay))
+    ball_in_tip = np.eye(4)
+    from throwplan.robot.description import Pose
+
+    ball_in_tip = Pose(**overlay["transform_ball_to_tip"]).matrix()
+    for case in range(30):
+        text = _random_urdf(rng)
+        urdf = _write(tmp_path, text, f"random{case}.urdf")
+        robot = Robot.from_description(import_urdf(urdf, overlay_path))
+        model = pin.buildModelFromXML(text)
+        model.gravity.linear = GRAVITY
+        data = model.createData()
+        tip = model.getFrameId("link6")
+        q, qd, qdd = _states(robot, 50, seed=case)
+        tau = inverse_dynamics(robot, q, qd, qdd, GRAVITY)
+        poses, jacobians = ball_pose(robot, q), ball_jacobian(robot, q)
+        for k in range(50):
+            pin.forwardKinematics(model, data, q[k])
+            pin.updateFramePlacements(model, data)
+            expected = data.oMf[tip].homogeneous @ ball_in_tip
+            assert np.abs(poses[k] - expected).max() < FK_TOL, case
+            pin.computeJointJacobians(model, data, q[k])
+            j_tip = pin.getFrameJacobian(model, data, tip, pin.LOCAL_WORLD_ALIGNED)
+            lever = expected[:3, 3] - data.oMf[tip].translation
+            linear = j_tip[:3] + np.cross(j_tip[3:].T, lever).T
+            assert np.abs(jacobians[k] - np.vstack([linear, j_tip[3:]])).max() < JACOBIAN_TOL
+            assert np.abs(tau[k] - pin.rnea(model, data, q[k], qd[k], qdd[k])).max() < RNEA_TOL

@@ -274,9 +274,11 @@ def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) ->
             s_this = (b * float(z_next @ w) - float(z @ w)) / (1.0 - b * b)
             s_next = (float(z_next @ w) - b * float(z @ w)) / (1.0 - b * b)
             origin = p + s_this * z
+            # The common normal is along z x z_next whatever the distance; its sign is the
+            # offset's (a_i >= 0). The offset's own direction would lose digits for axes
+            # that nearly meet.
             offset = (p_next + s_next * z_next) - origin
-            length = np.linalg.norm(offset)
-            x = offset / length if length > 1e-9 else cross / sin
+            x = cross / sin if float(cross @ offset) >= 0.0 else -cross / sin
         x = x / np.linalg.norm(x)
         origins.append(origin)
         xs.append(x)
