@@ -6,13 +6,13 @@ import math
 import numpy as np
 import pytest
 
-from tests.helpers import default_description_mapping
-from throwplan.kinematics import AnalyticIK, KinematicFamily, ball_pose, link_frames
+from tests.helpers import default_description_mapping, eaik_solutions_missing
+from throwplan.kinematics import AnalyticIK, KinematicFamily, ball_pose
 from throwplan.kinematics.ik import UNREACHABLE
 from throwplan.kinematics.ik_common import IKSolver
 from throwplan.robot import robot_from_mapping
 
-hp = pytest.importorskip("eaik.IK_HP")
+pytest.importorskip("eaik.IK_HP")
 
 POSE_TOL = 1e-9
 MATCH_TOL_RAD = 1e-6
@@ -45,11 +45,6 @@ def _random_rows(rng):
 def _compare(robot, n_poses, seed):
     ik = AnalyticIK(robot)
     assert ik.family is KinematicFamily.SPHERICAL_WRIST and ik.solver is IKSolver.OPW
-    frames = link_frames(robot, np.zeros(6))
-    axes = np.array([f[:3, 2] for f in frames])
-    points = np.array([f[:3, 3] for f in frames])
-    twin = hp.HPRobot(axes, np.vstack([points[:1], np.diff(points, axis=0), np.zeros((1, 3))]))
-    fix = np.linalg.inv(twin.fwdKin(np.zeros(6))) @ frames[5]
     q = np.random.default_rng(seed).uniform(-math.pi, math.pi, size=(n_poses, 6))
     poses = ball_pose(robot, q)
     ours = ik.solve(poses)
@@ -58,16 +53,7 @@ def _compare(robot, n_poses, seed):
     reproduced = ball_pose(robot, ours.q_rad.reshape(-1, 6)).reshape(n, s, 4, 4)
     error = np.abs(reproduced - poses[:, None]).max(axis=(2, 3))
     assert error[reached & ~ours.singular].max() < POSE_TOL
-    frame6 = poses @ np.linalg.inv(robot.transform_ball_to_flange)
-    found = missing = 0
-    for k, result in enumerate(twin.IK_batched(frame6 @ np.linalg.inv(fix), 1)):
-        for solution, least_squares in zip(result.Q, result.is_LS):
-            if least_squares:
-                continue
-            found += 1
-            gap = np.abs((ours.q_rad[k] - solution + np.pi) % (2 * np.pi) - np.pi).max(axis=1)
-            gap[~reached[k]] = np.inf
-            missing += gap.min() > MATCH_TOL_RAD
+    found, missing = eaik_solutions_missing(robot, ours, poses, MATCH_TOL_RAD)
     assert found >= n_poses and missing == 0
     return found, int(reached.sum())
 

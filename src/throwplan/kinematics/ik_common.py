@@ -69,3 +69,77 @@ def place_angle(theta, offset, lower):
     # floor's round-off can leave span == 2 pi.
     span = 0.0 if span >= TWO_PI else span
     return lo + span
+
+
+@nb.njit(cache=True, inline="always")
+def flange_of(ball, t_ball_inv, flange):
+    """The flange pose (ball pose @ T_ball^-1) as a 12-tuple, rotation row-major then
+    position; ``flange`` (3, 4) is scratch."""
+    for r in range(3):
+        for c in range(4):
+            flange[r, c] = (ball[r, 0] * t_ball_inv[0, c] + ball[r, 1] * t_ball_inv[1, c]
+                            + ball[r, 2] * t_ball_inv[2, c] + ball[r, 3] * t_ball_inv[3, c])
+    return (flange[0, 0], flange[0, 1], flange[0, 2], flange[1, 0], flange[1, 1],
+            flange[1, 2], flange[2, 0], flange[2, 1], flange[2, 2],
+            flange[0, 3], flange[1, 3], flange[2, 3])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def branch_pair(argument):
+    """The clamped sine or cosine argument, the other of the pair sqrt(1 - argument^2)
+    (either sign gives a branch) and the margin 1 - |argument|."""
+    clamped = min(1.0, max(-1.0, argument))
+    return clamped, math.sqrt(1.0 - clamped * clamped), 1.0 - abs(argument)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def shoulder_pair(point, ca, sa, a, d, c_n):
+    """Joint 1 of an arm whose axis 2 keeps ``point`` (base frame, 3-tuple) at height c_n
+    along its direction n(q1): n . (point - o1) = c_n, i.e. sin(theta_1 - phi) = (c_n -
+    cos(alpha_1) w_z) / (sin(alpha_1) rho) with w the point in frame 1's base-rotated
+    coordinates.
+
+    Returns:
+        (cos phi, sin phi, sin beta, |cos beta|, margin, shoulder flag): theta_1 = phi +
+        beta with cos(beta) = +/-|cos beta|, margin = 1 - |sin beta| (< 0: out of reach).
+    """
+    wx = point[0] - a[0]
+    wy = ca[0] * point[1] + sa[0] * point[2]
+    wz = -sa[0] * point[1] + ca[0] * point[2] - d[0]
+    rho = math.sqrt(wx * wx + wy * wy)
+    flag = SHOULDER_SINGULAR if rho < SINGULAR_TOL else np.uint8(0)
+    cphi, sphi = (wx / rho, wy / rho) if rho >= 1e-300 else (1.0, 0.0)
+    numerator = c_n - ca[1] * wz
+    argument = numerator / (sa[1] * rho) if rho >= 1e-300 else (
+        0.0 if abs(numerator) < 1e-300 else math.copysign(np.inf, numerator))
+    sb, cb_abs, margin = branch_pair(argument)
+    return cphi, sphi, sb, cb_abs, margin, flag
+
+
+@nb.njit(cache=True, inline="always")
+def write_unreachable(q_out, flags_out, n, first, last):
+    """Slots first..last-1 of pose n: unreachable, zeros."""
+    for k in range(first, last):
+        flags_out[n, k] = UNREACHABLE
+        for j in range(6):
+            q_out[n, k, j] = 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def write_branch(angles, row, flag, upper, nrep, q_out, flags_out, n, base):
+    """One branch's placed angles (angles[row:row + 6]) and every combination of 2 pi
+    shifts of them into slots base.. of pose n, flagged out of limits where a joint
+    exceeds its upper limit."""
+    n_shift = q_out.shape[1] // 8
+    for k in range(n_shift):
+        rem = k
+        shifted_flag = flag
+        for j in range(6):
+            shift = rem % nrep[j]
+            rem //= nrep[j]
+            value = angles[row + j] + TWO_PI * shift
+            if value > upper[j] + LIMIT_TOL_RAD:
+                shifted_flag |= OUT_OF_LIMITS
+                value = angles[row + j]
+            q_out[n, base + k, j] = value
+        flags_out[n, base + k] = shifted_flag

@@ -31,17 +31,17 @@ from throwplan._jit import NO_RUNTIME
 from throwplan.kinematics._vecmath import atan2_select, mat3_product
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
-    LIMIT_TOL_RAD,
-    OUT_OF_LIMITS,
     REACH_TOL,
-    SHOULDER_SINGULAR,
     SINGULAR_TOL,
-    TWO_PI,
-    UNREACHABLE,
     WRIST_SINGULAR,
+    branch_pair,
+    flange_of,
     place_angle,
+    shoulder_pair,
+    write_branch,
+    write_unreachable,
 )
-from throwplan.kinematics.ik_parallel import _branch_pair, _compose, _inverse, _mdh
+from throwplan.kinematics.ik_parallel import _compose, _inverse, _mdh
 
 
 @nb.njit(cache=True, inline="always")
@@ -78,27 +78,9 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
     flange = workspace.flange
     angles = workspace.block  # scratch: 8 branches x 6 angles
     for n in range(t_ball.shape[0]):
-        tb = t_ball[n]
-        for r in range(3):
-            for c in range(4):
-                flange[r, c] = (tb[r, 0] * t_ball_inv[0, c] + tb[r, 1] * t_ball_inv[1, c]
-                                + tb[r, 2] * t_ball_inv[2, c] + tb[r, 3] * t_ball_inv[3, c])
-        f = (flange[0, 0], flange[0, 1], flange[0, 2], flange[1, 0], flange[1, 1],
-             flange[1, 2], flange[2, 0], flange[2, 1], flange[2, 2],
-             flange[0, 3], flange[1, 3], flange[2, 3])
-        wx0 = f[9] - d[5] * f[2] - a[0]
-        wy0 = f[10] - d[5] * f[5]
-        wz0 = f[11] - d[5] * f[8]
-        wx = wx0
-        wy = ca[0] * wy0 + sa[0] * wz0
-        wz = -sa[0] * wy0 + ca[0] * wz0 - d[0]
-        rho = math.sqrt(wx * wx + wy * wy)
-        shoulder_flag = SHOULDER_SINGULAR if rho < SINGULAR_TOL else np.uint8(0)
-        cphi, sphi = (wx / rho, wy / rho) if rho >= 1e-300 else (1.0, 0.0)
-        numerator = c_n - ca[1] * wz
-        arg1 = numerator / (sa[1] * rho) if rho >= 1e-300 else (
-            0.0 if abs(numerator) < 1e-300 else math.copysign(np.inf, numerator))
-        sb, cb_abs, margin1 = _branch_pair(arg1)
+        f = flange_of(t_ball[n], t_ball_inv, flange)
+        w = (f[9] - d[5] * f[2], f[10] - d[5] * f[5], f[11] - d[5] * f[8])  # wrist centre
+        cphi, sphi, sb, cb_abs, margin1, shoulder_flag = shoulder_pair(w, ca, sa, a, d, c_n)
         pinned_group = pinned[n] // n_shift if pinned[n] >= 0 else -1
         best = -np.inf
         pinned_reach = -np.inf
@@ -111,11 +93,11 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                                _mdh(ca[1], sa[1], a[1], 1.0, 0.0, 0.0))
             b_inv = _inverse(b_frame)
             # The wrist centre in the frame of joint 2 before its rotation.
-            px = b_inv[0] * (wx0 + a[0]) + b_inv[1] * wy0 + b_inv[2] * wz0 + b_inv[9]
-            py = b_inv[3] * (wx0 + a[0]) + b_inv[4] * wy0 + b_inv[5] * wz0 + b_inv[10]
+            px = b_inv[0] * w[0] + b_inv[1] * w[1] + b_inv[2] * w[2] + b_inv[9]
+            py = b_inv[3] * w[0] + b_inv[4] * w[1] + b_inv[5] * w[2] + b_inv[10]
             c3b = (px * px + py * py - a[2] * a[2] - forearm * forearm) / (2.0 * a[2] * forearm)
             elbow_flag = ELBOW_SINGULAR if abs(c3b) > 1.0 - 1e-12 else np.uint8(0)
-            c3b, s3b_abs, margin3 = _branch_pair(c3b)
+            c3b, s3b_abs, margin3 = branch_pair(c3b)
             to_w = atan2_select(py, px)
             t3b = atan2_select(s3b_abs, c3b)
             lean = atan2_select(ca[2] * forearm * s3b_abs, a[2] + forearm * c3b)
@@ -131,7 +113,7 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                                    _rx_rz(ca[3], sa[3], 1.0, 0.0))
                 m = _transpose_times(r_b, rotation)
                 c5 = (ca[4] * ca[5] - m[8]) / (sa[4] * sa[5])
-                c5, _, margin5 = _branch_pair(c5)
+                c5, _, margin5 = branch_pair(c5)
                 qw = -ca[4] * sa[5] * c5 - sa[4] * ca[5]
                 s5_abs = min(1.0, math.sqrt(max(0.0, m[2] * m[2] + m[5] * m[5] - qw * qw))
                              / abs(sa[5]))
@@ -149,10 +131,7 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                     if g == pinned_group:
                         pinned_reach = reach
                     if not solved:
-                        for k in range(base, base + n_shift):
-                            flags_out[n, k] = UNREACHABLE
-                            for j in range(6):
-                                q_out[n, k, j] = 0.0
+                        write_unreachable(q_out, flags_out, n, base, base + n_shift)
                         continue
                     s5 = s5_abs if i5 == 0 else -s5_abs
                     pw = sa[5] * s5
@@ -178,16 +157,5 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                     angles[row + 5] = place_angle(atan2_select(rest[3], rest[0]), offset[5],
                                                   lower[5])
                     flag = shoulder_flag | elbow_flag | wrist_flag
-                    for k in range(n_shift):
-                        rem = k
-                        shifted_flag = flag
-                        for j in range(6):
-                            shift = rem % nrep[j]
-                            rem //= nrep[j]
-                            value = angles[row + j] + TWO_PI * shift
-                            if value > upper[j] + LIMIT_TOL_RAD:
-                                shifted_flag |= OUT_OF_LIMITS
-                                value = angles[row + j]
-                            q_out[n, base + k, j] = value
-                        flags_out[n, base + k] = shifted_flag
+                    write_branch(angles, row, flag, upper, nrep, q_out, flags_out, n, base)
         reach_out[n] = pinned_reach if pinned_group >= 0 else best

@@ -43,15 +43,15 @@ from throwplan._jit import NO_RUNTIME
 from throwplan.kinematics._vecmath import atan2_select
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
-    LIMIT_TOL_RAD,
-    OUT_OF_LIMITS,
     REACH_TOL,
-    SHOULDER_SINGULAR,
     SINGULAR_TOL,
-    TWO_PI,
-    UNREACHABLE,
     WRIST_SINGULAR,
+    branch_pair,
+    flange_of,
     place_angle,
+    shoulder_pair,
+    write_branch,
+    write_unreachable,
 )
 
 
@@ -87,14 +87,6 @@ def _inverse(x):
             -(x[0] * x[9] + x[3] * x[10] + x[6] * x[11]),
             -(x[1] * x[9] + x[4] * x[10] + x[7] * x[11]),
             -(x[2] * x[9] + x[5] * x[10] + x[8] * x[11]))
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _branch_pair(argument):
-    """The cosine-side values +/- sqrt(1 - argument^2) of a clamped sine or cosine
-    argument, and the margin 1 - |argument|."""
-    clamped = min(1.0, max(-1.0, argument))
-    return clamped, math.sqrt(1.0 - clamped * clamped), 1.0 - abs(argument)
 
 
 @nb.njit(cache=True, inline="always")
@@ -148,38 +140,17 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
     flange = workspace.flange
     angles = workspace.block  # scratch: 8 branches x 6 angles
     for n in range(t_ball.shape[0]):
-        tb = t_ball[n]
-        for r in range(3):
-            for c in range(4):
-                flange[r, c] = (tb[r, 0] * t_ball_inv[0, c] + tb[r, 1] * t_ball_inv[1, c]
-                                + tb[r, 2] * t_ball_inv[2, c] + tb[r, 3] * t_ball_inv[3, c])
-        f = (flange[0, 0], flange[0, 1], flange[0, 2], flange[1, 0], flange[1, 1],
-             flange[1, 2], flange[2, 0], flange[2, 1], flange[2, 2],
-             flange[0, 3], flange[1, 3], flange[2, 3])
+        f = flange_of(t_ball[n], t_ball_inv, flange)
         z6x, z6y, z6z = f[2], f[5], f[8]
-        # o5 in the base-rotated frame-1 coordinates, relative to o1.
-        o5x = f[9] - d[5] * z6x - a[0]
-        o5y = f[10] - d[5] * z6y
-        o5z = f[11] - d[5] * z6z
-        wx = o5x
-        wy = ca[0] * o5y + sa[0] * o5z
-        wz = -sa[0] * o5y + ca[0] * o5z - d[0]
-        rho = math.sqrt(wx * wx + wy * wy)
-        shoulder_flag = SHOULDER_SINGULAR if rho < SINGULAR_TOL else np.uint8(0)
-        cphi, sphi = (wx / rho, wy / rho) if rho >= 1e-300 else (1.0, 0.0)
-        numerator = c_n - ca[1] * wz
-        arg1 = numerator / (sa[1] * rho) if rho >= 1e-300 else (
-            0.0 if abs(numerator) < 1e-300 else math.copysign(np.inf, numerator))
-        sb, cb_abs, margin1 = _branch_pair(arg1)
+        # o5, the origin of frame 5, known from the flange because a_5 = 0.
+        cphi, sphi, sb, cb_abs, margin1, shoulder_flag = shoulder_pair(
+            (f[9] - d[5] * z6x, f[10] - d[5] * z6y, f[11] - d[5] * z6z), ca, sa, a, d, c_n)
         best = -np.inf
         pinned_reach = -np.inf
         pinned_group = pinned[n] // n_shift if pinned[n] >= 0 else -1
         if margin1 < -REACH_TOL:
             # No shoulder angle: every branch is out of reach by the same margin.
-            for k in range(q_out.shape[1]):
-                flags_out[n, k] = UNREACHABLE
-                for j in range(6):
-                    q_out[n, k, j] = 0.0
+            write_unreachable(q_out, flags_out, n, 0, q_out.shape[1])
             reach_out[n] = margin1
             continue
         for i1 in range(2):
@@ -195,17 +166,14 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
             z4x, z4y, z4z = sign4 * nx, sign4 * ny, sign4 * nz
             dot46 = z4x * z6x + z4y * z6y + z4z * z6z
             c5 = (ca[4] * ca[5] - dot46) / (sa[4] * sa[5])
-            c5, s5_abs, margin5 = _branch_pair(c5)
+            c5, s5_abs, margin5 = branch_pair(c5)
             if margin5 < -REACH_TOL:
                 reach = min(margin1, margin5)
                 best = max(best, reach)
                 for g in range(4 * i1, 4 * i1 + 4):
                     if g == pinned_group:
                         pinned_reach = reach
-                    for k in range(g * n_shift, (g + 1) * n_shift):
-                        flags_out[n, k] = UNREACHABLE
-                        for j in range(6):
-                            q_out[n, k, j] = 0.0
+                write_unreachable(q_out, flags_out, n, 4 * i1 * n_shift, (4 * i1 + 4) * n_shift)
                 continue
             if abs(ca[4] * ca[5]) < 1e-15:
                 # |sin theta_5| = |z4 x z6| / |sa4 sa5| exactly: sqrt(1 - c5^2) would lose
@@ -240,7 +208,7 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                 ox, oy = p[9], p[10]
                 c3 = _elbow_cosine(p, a)
                 elbow_flag = ELBOW_SINGULAR if abs(c3) > 1.0 - 1e-12 else np.uint8(0)
-                c3, s3_abs, margin3 = _branch_pair(c3)
+                c3, s3_abs, margin3 = branch_pair(c3)
                 solved = margin3 >= -REACH_TOL
                 reach = min(margin1, min(margin5, margin3))
                 best = max(best, reach)
@@ -259,10 +227,7 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                         pinned_reach = reach
                     base = g * n_shift
                     if not solved:
-                        for k in range(base, base + n_shift):
-                            flags_out[n, k] = UNREACHABLE
-                            for j in range(6):
-                                q_out[n, k, j] = 0.0
+                        write_unreachable(q_out, flags_out, n, base, base + n_shift)
                         continue
                     theta3 = t3 if i3 == 0 else -t3
                     theta2 = to_o4 - lean if i3 == 0 else to_o4 + lean
@@ -274,25 +239,5 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
                     angles[row + 3] = place_angle(theta4, offset[3], lower[3])
                     angles[row + 4] = place_angle(theta5, offset[4], lower[4])
                     angles[row + 5] = place_angle(theta6, offset[5], lower[5])
-                    if n_shift == 1:
-                        shifted_flag = flag
-                        for j in range(6):
-                            value = angles[row + j]
-                            if value > upper[j] + LIMIT_TOL_RAD:
-                                shifted_flag |= OUT_OF_LIMITS
-                            q_out[n, base, j] = value
-                        flags_out[n, base] = shifted_flag
-                        continue
-                    for k in range(n_shift):
-                        rem = k
-                        shifted_flag = flag
-                        for j in range(6):
-                            shift = rem % nrep[j]
-                            rem //= nrep[j]
-                            value = angles[row + j] + TWO_PI * shift
-                            if value > upper[j] + LIMIT_TOL_RAD:
-                                shifted_flag |= OUT_OF_LIMITS
-                                value = angles[row + j]
-                            q_out[n, base + k, j] = value
-                        flags_out[n, base + k] = shifted_flag
+                    write_branch(angles, row, flag, upper, nrep, q_out, flags_out, n, base)
         reach_out[n] = pinned_reach if pinned_group >= 0 else best
