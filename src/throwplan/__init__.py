@@ -13,9 +13,10 @@ here, at the top level::
 
 The package tree is a map of the method:
 
-* ``robot``: the description schema (YAML), the compiled ``Robot``, built-in arms, the
-  Pinocchio twin used as test oracle;
-* ``kinematics``: forward kinematics, the ball Jacobian, analytic inverse kinematics;
+* ``robot``: the description schema (YAML), the compiled ``Robot``, built-in arms, URDF
+  import with its fitted collision boxes, the Pinocchio twin used as test oracle;
+* ``kinematics``: forward kinematics, the ball Jacobian, closed-form inverse kinematics
+  of each arm family;
 * ``dynamics``: recursive Newton-Euler inverse dynamics;
 * ``throw``: the release vector h, the release state, the two-segment spline, J(h) and
   U(h) (``ThrowProblem``), the reach proof;
@@ -25,6 +26,7 @@ The package tree is a map of the method:
 * ``kb``: the knowledge base of solved throws (SQLite), its parallel build and queries;
 * ``control``: the LMI design of the tracking feedback and the joint simulation;
 * ``viz``: plots of plans, tracking errors and knowledge bases;
+* ``sim``: the arm, its scene and the ball as a MuJoCo model (independent physics);
 * ``cli``: the ``throwplan`` command, which uses only what is exported here.
 
 ``kb``, ``control`` and ``viz`` load on first use (``tp.KnowledgeBase`` imports them), so

@@ -595,7 +595,14 @@ class AnalyticIK:
             elif abs(math.sin(alpha[2])) <= _PARALLEL_TOL and abs(math.sin(alpha[1])) > _PARALLEL_TOL:
                 # A shoulder offset with axes 2 and 3 parallel: the OPW-type arms.
                 self.solver = IKSolver.OPW
-                rho = min(abs(a[2]), math.hypot(a[3], math.sin(alpha[3]) * d[3]))
+                forearm = math.hypot(a[3], math.sin(alpha[3]) * d[3])
+                if min(abs(a[2]), forearm) < 1e-9:
+                    raise UnsupportedKinematicsError(
+                        f"robot '{robot.name}': a_1 = {a[1]} m with a_2 = {a[2]} m and a "
+                        f"forearm of {forearm} m: axes 2 and 3 coincide or the elbow does "
+                        "not move the wrist centre, so the position sub-problem is "
+                        "degenerate (rank-deficient arm)")
+                rho = min(abs(a[2]), forearm)
             else:
                 raise UnsupportedKinematicsError(
                     f"robot '{robot.name}': a_1 = {a[1]} m, alpha_1 = {math.degrees(alpha[1])} "
