@@ -283,6 +283,40 @@ def _kb_problem(args: argparse.Namespace):
     return robot, scene, weights, problem_of(robot, scene, weights, ReleaseBounds.for_robot(robot))
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    plan = tp.read_plan(args.plan)
+    result = tp.simulate_in_mujoco(plan, tp.MujocoThrowOptions(
+        gripper_delay_ms=args.gripper_delay_ms))
+    summary = {
+        "landing_point_m": result.landing_point_m.tolist(),
+        "landing_error_m": result.landing_error_m,
+        "release_t_s": result.release_t_s,
+        "planned_release_t_s": plan.release.t_s,
+        "ball_release_velocity_m_s": result.ball_release_velocity_m_s.tolist(),
+        "max_tracking_error_rad": result.max_tracking_error_rad.tolist(),
+        "peak_torque_nm": result.peak_torque_nm.tolist(),
+        "torque_limit_nm": result.torque_limit_nm.tolist(),
+        "contacts_after_release": list(result.contacts_after_release),
+        "obstacle_reached": result.obstacle_reached,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=1))
+        return EXIT_OK
+    print(f"MuJoCo throw of {args.plan} ({plan.robot.name}, ball "
+          f"{1000 * tp.MujocoThrowOptions().ball.mass_kg:.0f} g):")
+    print(f"  released at t = {result.release_t_s:.4f} s (planned {plan.release.t_s:.4f} s, "
+          f"gripper delay {args.gripper_delay_ms:g} ms) at "
+          f"{np.linalg.norm(result.ball_release_velocity_m_s):.3f} m/s")
+    print(f"  landing point {np.round(result.landing_point_m, 4).tolist()} m, error "
+          f"{1000 * result.landing_error_m:.2f} mm")
+    print("  largest tracking error [mrad]: "
+          + ", ".join(f"{1000 * e:.2f}" for e in result.max_tracking_error_rad))
+    print("  peak |tau| / limit [N m]: " + ", ".join(
+        f"{p:.1f}/{lim:.0f}" for p, lim in zip(result.peak_torque_nm, result.torque_limit_nm)))
+    print(f"  ball touched after release: {', '.join(result.contacts_after_release) or 'nothing'}")
+    return EXIT_OK
+
+
 def _cmd_robot_import(args: argparse.Namespace) -> int:
     from throwplan._atomic import write_text_atomic
     from throwplan.robot.urdf import description_yaml, import_urdf_report
@@ -531,6 +565,14 @@ def build_parser() -> argparse.ArgumentParser:
     track.add_argument("--gains", help="write the gains JSON here")
     track.add_argument("--json", action="store_true")
     track.set_defaults(run=_cmd_track)
+
+    simulate = sub.add_parser("simulate", help="throw a plan in MuJoCo (the sim extra)")
+    simulate.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")
+    simulate.add_argument("--gripper-delay-ms", type=_ranged(float, 0.0, 1000.0, " ms"),
+                          default=0.0, help="from the release command to the ball's release, "
+                          "ms, in [0, 1000]")
+    simulate.add_argument("--json", action="store_true", help="print the result as JSON")
+    simulate.set_defaults(run=_cmd_simulate)
 
     robot = sub.add_parser("robot", help="robot descriptions")
     robot_sub = robot.add_subparsers(dest="robot_command", required=True, parser_class=_Parser)

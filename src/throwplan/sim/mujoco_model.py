@@ -26,6 +26,11 @@ from throwplan.errors import InputError, require
 from throwplan.robot import Robot
 
 BALL_BODY = "ball"
+# Contact bits: the robot's boxes meet the ball and the scene, not each other (the planner
+# keeps them apart, and overlapping neighbours would push); the scene meets the robot and
+# the ball.
+_ROBOT_CONTACT = ' contype="1" conaffinity="0"'
+_SCENE_CONTACT = ' contype="0" conaffinity="1"'
 BALL_WELD = "ball_in_hand"
 FLANGE_SITE = "flange"
 
@@ -107,10 +112,10 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: BallSpec | None
     for box in boxes:
         if box.link == 0:
             worldbody.append(_box_geom(f"robot_{box.name}", box.pose.matrix(),
-                                       np.array(box.half_extents_m)))
+                                       np.array(box.half_extents_m), _ROBOT_CONTACT))
     for obstacle in (scene.obstacles if scene is not None else []):
         worldbody.append(_box_geom(f"scene_{obstacle.name}", obstacle.pose.matrix(),
-                                   np.array(obstacle.half_extents_m)))
+                                   np.array(obstacle.half_extents_m), _SCENE_CONTACT))
     # The chain, innermost last.
     chain = ""
     for i in reversed(range(6)):
@@ -123,8 +128,8 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: BallSpec | None
                     inertia[1, 2]]
             inertial = (f'<inertial pos="{_vector(robot.link_com_m[i])}" mass="{mass!r}" '
                         f'fullinertia="{_vector(full)}"/>')
-        geoms = "".join(_box_geom(f"robot_{b.name}", b.pose.matrix(), np.array(b.half_extents_m))
-                        for b in boxes if b.link == i + 1)
+        geoms = "".join(_box_geom(f"robot_{b.name}", b.pose.matrix(), np.array(b.half_extents_m),
+                                  _ROBOT_CONTACT) for b in boxes if b.link == i + 1)
         site = ""
         if i == 5:
             t_ball = robot.transform_ball_to_flange
@@ -144,9 +149,10 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: BallSpec | None
         ball_xml = (f'<body name="{BALL_BODY}" pos="{_vector(start[:3, 3])}" '
                     f'quat="{_quat(start[:3, :3])}"><freejoint/>'
                     f'<geom name="ball" type="sphere" size="{ball.radius_m!r}" '
-                    f'mass="{ball.mass_kg!r}"/></body>')
+                    f'mass="{ball.mass_kg!r}" contype="1" conaffinity="1"/></body>')
         equality = (f'<equality><weld name="{BALL_WELD}" body1="link6" body2="{BALL_BODY}" '
-                    f'solref="0.002 1"/></equality>')
+                    f'solref="0.002 1"/></equality>'
+                    f'<contact><exclude body1="link6" body2="{BALL_BODY}"/></contact>')
     mjcf = (f'<mujoco model="{robot.name}"><compiler angle="radian" autolimits="true"/>'
             f'<option timestep="{timestep_s!r}" gravity="{_vector(gravity_m_s2)}" '
             'integrator="RK4"/>'

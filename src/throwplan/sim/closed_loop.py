@@ -1,0 +1,204 @@
+"""A plan thrown in MuJoCo: the arm driven by torques, the ball released by switching its
+weld off, its flight integrated until it comes down through the target's height.
+
+The torque of joint j at time t is the plan's inverse-dynamics feedforward (throwplan's
+RNEA of the reference, which neglects the ball as the paper does) plus a stiff
+computed-torque feedback shaped by MuJoCo's own mass matrix,
+M(q) (Kp e + Kd de/dt) with e = q_ref - q, Kp = w^2, Kd = 2 zeta w (w = 2 pi 15 Hz,
+zeta = 1): it corrects what the feedforward leaves out (the welded ball's mass) the same
+way on every joint. After the motion the arm holds its final configuration. Contacts:
+the ball meets the robot's boxes (but not the hand it is welded to) and the scene; the
+robot's boxes do not meet each other (the planner's swept-volume checks keep them apart).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from throwplan.dynamics import inverse_dynamics
+from throwplan.errors import InputError, require
+from throwplan.plan.result import ThrowPlan
+from throwplan.sim.mujoco_model import BallSpec, mujoco_model
+
+TENNIS = BallSpec(mass_kg=0.057, radius_m=0.033)
+"""A tennis ball (ITF: 56.0-59.4 g, 65.4-68.6 mm diameter)."""
+_FEEDBACK_HZ = 15.0
+_MAX_FLIGHT_S = 10.0
+
+
+@dataclass(frozen=True)
+class MujocoThrowOptions:
+    """How the throw is simulated.
+
+    Attributes:
+        gripper_delay_ms: From the release command (the plan's release instant) to the
+            weld's switching off, ms, in [0, 1000].
+        timestep_s: MuJoCo's step, s, in (0, 0.001].
+        ball: The ball's mass and radius.
+    """
+
+    gripper_delay_ms: float = 0.0
+    timestep_s: float = 1e-3
+    ball: BallSpec = TENNIS
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.gripper_delay_ms) and 0.0 <= self.gripper_delay_ms <= 1000.0):
+            raise InputError(f"gripper_delay_ms = {self.gripper_delay_ms} is outside [0, 1000]",
+                             field="gripper_delay_ms", value=self.gripper_delay_ms,
+                             allowed="[0, 1000]")
+        if not (math.isfinite(self.timestep_s) and 0.0 < self.timestep_s <= 1e-3):
+            raise InputError(f"timestep_s = {self.timestep_s} is outside (0, 0.001]",
+                             field="timestep_s", value=self.timestep_s, allowed="(0, 0.001]")
+
+
+@dataclass(frozen=True)
+class MujocoThrowResult:
+    """What MuJoCo made of the plan.
+
+    Attributes:
+        landing_point_m: Where the ball came down through the target's height, (3,).
+        landing_error_m: Its distance from the target.
+        release_t_s: When the weld was switched off (a whole step).
+        ball_release_velocity_m_s: The ball's velocity then, (3,).
+        max_tracking_error_rad: Largest |q_ref - q| per joint over the motion, (6,).
+        peak_torque_nm: Largest |tau| applied per joint over the motion, (6,).
+        torque_limit_nm: The joints' torque limits, (6,).
+        contacts_after_release: Names of the robot boxes the ball touched after release
+            (empty: a clean flight).
+        obstacle_reached: The obstacle the ball's surface met before its centre came down
+            to the target's height (a target on the floor), or None; the landing point is
+            then the flight continued from the last free state.
+    """
+
+    landing_point_m: np.ndarray
+    landing_error_m: float
+    release_t_s: float
+    ball_release_velocity_m_s: np.ndarray
+    max_tracking_error_rad: np.ndarray
+    peak_torque_nm: np.ndarray
+    torque_limit_nm: np.ndarray
+    contacts_after_release: tuple[str, ...]
+    obstacle_reached: str | None = None
+
+
+def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = None
+                       ) -> MujocoThrowResult:
+    """Throw ``plan`` in MuJoCo (:mod:`throwplan.sim.closed_loop`).
+
+    Raises:
+        InputError: for a plan that was not found.
+        MissingDependencyError: without MuJoCo (the ``sim`` extra).
+    """
+    mujoco = require("mujoco", "sim", "MuJoCo simulation")
+    options = options or MujocoThrowOptions()
+    if not plan.found:
+        raise InputError(f"the plan is {plan.status}; only a found plan can be simulated",
+                         field="plan", value=str(plan.status))
+    robot = plan.robot
+    arm = mujoco_model(robot, plan.scene, options.ball, timestep_s=options.timestep_s,
+                       gravity_m_s2=plan.gravity_m_s2)
+    model, data = arm.model, mujoco.MjData(arm.model)
+    dt = options.timestep_s
+    duration = float(plan.spline.duration_s[0])
+    steps = int(math.ceil(duration / dt)) + 1
+    t = np.minimum(np.arange(steps) * dt, duration)
+    q_ref, qd_ref, qdd_ref, _ = (x[0] for x in plan.spline.sample(t))
+    tau_ff = inverse_dynamics(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
+    omega = 2.0 * math.pi * _FEEDBACK_HZ
+    kp, kd = omega * omega, 2.0 * omega
+    # Start at rest on the reference, the ball in the hand.
+    data.qpos[arm.joint_qpos] = q_ref[0]
+    from throwplan.kinematics import ball_pose
+
+    start_ball = ball_pose(robot, q_ref[0])
+    ball_qpos = model.jnt_qposadr[model.body(arm.ball_body).jntadr[0]]
+    ball_dof = model.jnt_dofadr[model.body(arm.ball_body).jntadr[0]]
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, start_ball[:3, :3].reshape(-1).copy())
+    data.qpos[ball_qpos:ball_qpos + 3] = start_ball[:3, 3]
+    data.qpos[ball_qpos + 3:ball_qpos + 7] = quat
+    mujoco.mj_forward(model, data)
+    release_step = int(round((plan.release.t_s + options.gripper_delay_ms / 1000.0) / dt))
+    shaped, demand = np.zeros(model.nv), np.zeros(model.nv)
+    dof = arm.joint_dof
+    tracking = np.zeros(6)
+    peak = np.zeros(6)
+    target = plan.target_m
+    released_at, release_velocity = math.nan, np.zeros(3)
+    touched: set[str] = set()
+    ball_geom = model.geom("ball").id
+    previous = data.xpos[arm.ball_body].copy()
+    previous_velocity = np.zeros(3)
+    landing, obstacle_reached = None, None
+    step = 0
+    max_steps = steps + int(_MAX_FLIGHT_S / dt)
+    while step < max_steps:
+        k = min(step, steps - 1)
+        q, qd = data.qpos[arm.joint_qpos], data.qvel[dof]
+        error, rate_error = q_ref[k] - q, (qd_ref[k] if step < steps else 0.0) - qd
+        if step < steps:
+            tracking = np.maximum(tracking, np.abs(error))
+        # M(q) times the demanded acceleration, the ball's coordinates left at zero: the
+        # arm's block of the mass matrix applied to it (mj_mulM uses the last step's M).
+        demand[dof] = kp * error + kd * rate_error
+        mujoco.mj_mulM(model, data, shaped, demand)
+        feedback = shaped[dof]
+        # The feedforward of the reference; after the motion, gravity at the final pose.
+        tau = (tau_ff[k] if step < steps else tau_ff[-1]) + feedback
+        data.qfrc_applied[:] = 0.0
+        data.qfrc_applied[dof] = tau
+        if step < steps:
+            peak = np.maximum(peak, np.abs(tau))
+        if step == release_step:
+            data.eq_active[arm.ball_weld] = 0
+            released_at = data.time
+            release_velocity = data.qvel[ball_dof:ball_dof + 3].copy()
+        mujoco.mj_step(model, data)
+        step += 1
+        position = data.xpos[arm.ball_body].copy()
+        velocity = data.qvel[ball_dof:ball_dof + 3].copy()
+        if not math.isnan(released_at):
+            obstacle = None
+            for contact in data.contact[:data.ncon]:
+                if ball_geom in (contact.geom1, contact.geom2):
+                    other = model.geom(contact.geom2 if contact.geom1 == ball_geom
+                                       else contact.geom1).name
+                    if other.startswith("robot_"):
+                        touched.add(other)
+                    else:
+                        obstacle = other
+            if obstacle is not None:
+                # The ball's surface reached an obstacle (a target on the floor is one
+                # radius below where the ball can go): on from the last free state, by the
+                # flight it was flying.
+                landing, obstacle_reached = _ballistic_crossing(
+                    previous, previous_velocity, plan.gravity_m_s2, target[2]), obstacle
+                break
+            if previous[2] >= target[2] > position[2] and velocity[2] < 0.0:
+                s = (previous[2] - target[2]) / (previous[2] - position[2])
+                landing = previous + s * (position - previous)
+                break
+        previous_velocity = velocity
+        previous = position
+    if landing is None:
+        raise InputError("the ball did not come down through the target's height within "
+                         f"{_MAX_FLIGHT_S:g} s of simulated flight", field="plan")
+    return MujocoThrowResult(
+        landing_point_m=landing, landing_error_m=float(np.linalg.norm(landing - target)),
+        release_t_s=float(released_at), ball_release_velocity_m_s=release_velocity,
+        max_tracking_error_rad=tracking, peak_torque_nm=peak,
+        torque_limit_nm=robot.joint_torque_limit_nm,
+        contacts_after_release=tuple(sorted(touched)), obstacle_reached=obstacle_reached)
+
+
+def _ballistic_crossing(position: np.ndarray, velocity: np.ndarray, gravity: np.ndarray,
+                        height: float) -> np.ndarray:
+    """Where a drag-free flight from (position, velocity) comes down through ``height``."""
+    a, b, c = gravity[2] / 2.0, velocity[2], position[2] - height
+    disc = max(0.0, b * b - 4.0 * a * c)
+    roots = [(-b - math.sqrt(disc)) / (2.0 * a), (-b + math.sqrt(disc)) / (2.0 * a)]
+    t = max(roots)
+    return position + velocity * t + gravity * t * t / 2.0
