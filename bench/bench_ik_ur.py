@@ -7,6 +7,8 @@ C++): its batched call ``IK_batched`` on the same flange poses with one thread, 
 one-pose call ``IK`` from a Python loop. Completeness on the same poses: every exact
 solution eaik returns is among ours (1e-6 rad), and our count of solutions.
 
+Then the OPW-type solver's rate on a KUKA KR 6-like arm.
+
 Run:  python bench/bench_ik_ur.py [--n 1000000] [--n-baseline 100000] [--repeats 5]
 """
 
@@ -22,7 +24,7 @@ from _timing import median_seconds  # noqa: E402
 from eaik.IK_DH import DhRobot  # noqa: E402
 
 from throwplan.kinematics import AnalyticIK, ball_pose  # noqa: E402
-from throwplan.robot import load_robot  # noqa: E402
+from throwplan.robot import load_robot, robot_from_mapping  # noqa: E402
 
 # The UR5's published standard DH rows (Universal Robots), the arm of ur5_robot.urdf.
 UR5_DH_ALPHA = np.array([np.pi / 2, 0, 0, np.pi / 2, -np.pi / 2, 0])
@@ -84,6 +86,29 @@ def main() -> None:
           f"ratio {rate_ours / rate_loop:.1f}x")
     print(f"  completeness: eaik found {found} exact solutions, {missing} missing from ours; "
           f"ours {int(ours.n_valid.sum())}")
+
+    # The OPW-type solver on a KUKA KR 6 R900-like arm (MDH rows), the same N.
+    kuka = _kuka_like(robot)
+    opw = AnalyticIK(kuka)
+    q = rng.uniform(-np.pi, np.pi, size=(args.n, 6))
+    poses = ball_pose(kuka, q)
+    t_opw = median_seconds(lambda: opw.solve(poses), args.repeats)
+    print(f"OPW-type IK ({opw.solver.name}, KUKA KR 6-like), all branches, one core: "
+          f"{args.n / t_opw:12.0f} poses/s ({1e9 * t_opw / args.n:.0f} ns/pose)")
+
+
+def _kuka_like(template):
+    """A KUKA KR 6 R900-like arm (OPW a1 = 0.025, a2 = -0.035, c1 = 0.4, c2 = 0.455,
+    c3 = 0.42, c4 = 0.08) with the template's other data, one-turn joints."""
+    data = template.description.model_dump()
+    rows = [(0, 0, 0.4), (-90, 0.025, 0), (0, 0.455, 0), (-90, 0.035, 0.42), (90, 0, 0),
+            (-90, 0, 0.08)]
+    for joint, (alpha, a, d) in zip(data["joints"], rows):
+        joint["mdh"] = {"alpha_deg": alpha, "a_m": a, "d_m": d, "theta_offset_deg": 0.0}
+        joint["position_limits_deg"] = [-180.0, 180.0]
+    data["name"], data["collision_boxes"], data["disabled_collision_pairs"] = "kuka_like", [], []
+    data["release_centre_m"] = None
+    return robot_from_mapping(data)
 
 
 if __name__ == "__main__":

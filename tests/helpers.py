@@ -53,3 +53,16 @@ def eaik_solutions_missing(robot, solutions, poses, tol_rad=1e-6):
             gap[~reached[k]] = np.inf
             missing += gap.min() > tol_rad
     return found, missing
+
+
+def reached_candidates_reproduce(robot, solutions, poses, tol=1e-9):
+    """Every candidate not flagged unreachable (nor singular) reproduces its ball pose
+    to ``tol``: the largest error, and the candidates within reach, bool (N, S)."""
+    from throwplan.kinematics import ball_pose
+    from throwplan.kinematics.ik import UNREACHABLE
+
+    reached = (solutions.flags & UNREACHABLE) == 0
+    n, s, _ = solutions.q_rad.shape
+    reproduced = ball_pose(robot, solutions.q_rad.reshape(-1, 6)).reshape(n, s, 4, 4)
+    error = np.abs(reproduced - poses[:, None]).max(axis=(2, 3))
+    return float(error[reached & ~solutions.singular].max()), reached

@@ -6,9 +6,8 @@ and offsets at q = 0 (its H-P form), so it shares no code or convention with our
 import numpy as np
 import pytest
 
-from tests.helpers import eaik_solutions_missing, eaik_twin
+from tests.helpers import eaik_solutions_missing, eaik_twin, reached_candidates_reproduce
 from throwplan.kinematics import AnalyticIK, ball_pose
-from throwplan.kinematics.ik import UNREACHABLE
 from throwplan.robot import load_robot
 
 pytest.importorskip("eaik.IK_HP")
@@ -29,11 +28,8 @@ def test_every_eaik_solution_is_found_on_1e5_poses(name):
     frame6 = poses @ np.linalg.inv(robot.transform_ball_to_flange)
     assert np.abs(twin.fwdKin(q[0]) @ fix - frame6[0]).max() < 1e-12  # the same arm
     ours = AnalyticIK(robot).solve(poses)
-    reached = (ours.flags & UNREACHABLE) == 0
-    n, s, _ = ours.q_rad.shape
-    reproduced = ball_pose(robot, ours.q_rad.reshape(-1, 6)).reshape(n, s, 4, 4)
-    error = np.abs(reproduced - poses[:, None]).max(axis=(2, 3))
-    assert error[reached & ~ours.singular].max() < POSE_TOL
+    worst, _ = reached_candidates_reproduce(robot, ours, poses)
+    assert worst < POSE_TOL
     found, missing = eaik_solutions_missing(robot, ours, poses, MATCH_TOL_RAD)
     assert found >= POSES  # at least the configuration each pose came from
     assert missing == 0

@@ -6,9 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from tests.helpers import default_description_mapping, eaik_solutions_missing
+from tests.helpers import (
+    default_description_mapping,
+    eaik_solutions_missing,
+    reached_candidates_reproduce,
+)
 from throwplan.kinematics import AnalyticIK, KinematicFamily, ball_pose
-from throwplan.kinematics.ik import UNREACHABLE
 from throwplan.kinematics.ik_common import IKSolver
 from throwplan.robot import robot_from_mapping
 
@@ -48,11 +51,8 @@ def _compare(robot, n_poses, seed):
     q = np.random.default_rng(seed).uniform(-math.pi, math.pi, size=(n_poses, 6))
     poses = ball_pose(robot, q)
     ours = ik.solve(poses)
-    reached = (ours.flags & UNREACHABLE) == 0
-    n, s, _ = ours.q_rad.shape
-    reproduced = ball_pose(robot, ours.q_rad.reshape(-1, 6)).reshape(n, s, 4, 4)
-    error = np.abs(reproduced - poses[:, None]).max(axis=(2, 3))
-    assert error[reached & ~ours.singular].max() < POSE_TOL
+    worst, reached = reached_candidates_reproduce(robot, ours, poses)
+    assert worst < POSE_TOL
     found, missing = eaik_solutions_missing(robot, ours, poses, MATCH_TOL_RAD)
     assert found >= n_poses and missing == 0
     return found, int(reached.sum())

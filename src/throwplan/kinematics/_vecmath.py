@@ -135,6 +135,22 @@ def joint_trig_lanes(block, q, first, used, offset, angle_row, sin_row, cos_row)
 
 
 @nb.njit(cache=True, inline="always")
+def rx_rz(ca, sa, ct, st):
+    """Rx(alpha) @ Rz(theta) as a row-major 9-tuple, from the cosines and sines."""
+    return (ct, -st, 0.0, st * ca, ct * ca, -sa, st * sa, ct * sa, ca)
+
+
+@nb.njit(cache=True, inline="always")
+def mat3_transpose_product(x, y):
+    """x^T y of row-major 3x3 tuples."""
+    return (x[0] * y[0] + x[3] * y[3] + x[6] * y[6], x[0] * y[1] + x[3] * y[4] + x[6] * y[7],
+            x[0] * y[2] + x[3] * y[5] + x[6] * y[8], x[1] * y[0] + x[4] * y[3] + x[7] * y[6],
+            x[1] * y[1] + x[4] * y[4] + x[7] * y[7], x[1] * y[2] + x[4] * y[5] + x[7] * y[8],
+            x[2] * y[0] + x[5] * y[3] + x[8] * y[6], x[2] * y[1] + x[5] * y[4] + x[8] * y[7],
+            x[2] * y[2] + x[5] * y[5] + x[8] * y[8])
+
+
+@nb.njit(cache=True, inline="always")
 def mat3_product(x, y):
     """x @ y for 3x3 matrices given as row-major 9-tuples (values, not arrays, so that a
     lane loop keeps them in registers)."""

@@ -28,7 +28,7 @@ from throwplan._arrays import as_batch
 from throwplan.errors import UnsupportedKinematicsError
 from throwplan._jit import NO_RUNTIME
 from throwplan._lanes import LANES
-from throwplan.kinematics._vecmath import atan2_lanes, mat3_product
+from throwplan.kinematics._vecmath import atan2_lanes, mat3_product, rx_rz
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
     INVALID,
@@ -42,6 +42,7 @@ from throwplan.kinematics.ik_common import (
     TWO_PI,
     UNREACHABLE,
     WRIST_SINGULAR,
+    twist_table,
 )
 from throwplan.kinematics.ik_opw import _ik_opw_kernel
 from throwplan.kinematics.ik_parallel import _ik_parallel_kernel
@@ -93,12 +94,6 @@ class IKSolutions:
         return self.valid.sum(axis=1)
 
 
-@nb.njit(cache=True, inline="always")
-def _rx_rz(ca, sa, ct, st):
-    """Rx(alpha) @ Rz(theta) as a row-major 9-tuple, from the cosines and sines."""
-    return (ct, -st, 0.0, st * ca, ct * ca, -sa, st * sa, ct * sa, ca)
-
-
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _wrist(m, s5, c5, ca4, sa4, ca5, sa5):
     """(c4, s4, c6, s6, wrist flag, regular) of one wrist branch (the sign of s5 picks it)
@@ -128,9 +123,9 @@ def _residual_q6(m00, m10, m20, c4, s4, s5, c5, ca4, sa4, ca5, sa5):
     keeps FK exact whatever q4 was picked: column 0 of M against
     Rz(th4) Rx(a4) Rz(th5) Rx(a5)."""
     norm5 = math.sqrt(s5 * s5 + c5 * c5)
-    r_a = mat3_product(mat3_product(_rx_rz(1.0, 0.0, c4, s4),
-                                    _rx_rz(ca4, sa4, c5 / norm5, s5 / norm5)),
-                       _rx_rz(ca5, sa5, 1.0, 0.0))
+    r_a = mat3_product(mat3_product(rx_rz(1.0, 0.0, c4, s4),
+                                    rx_rz(ca4, sa4, c5 / norm5, s5 / norm5)),
+                       rx_rz(ca5, sa5, 1.0, 0.0))
     return r_a[0] * m00 + r_a[3] * m10 + r_a[6] * m20, r_a[1] * m00 + r_a[4] * m10 + r_a[7] * m20
 
 
@@ -227,9 +222,9 @@ def _arm_branch_lanes(block, ca, sa, a, d, case, coef_c, rho, cphi3, sphi3, flip
         norm1 = math.sqrt(c1 * c1 + s1 * s1)
         c1, s1 = (c1 / norm1, s1 / norm1) if rxy >= 1e-300 else (1.0, 0.0)
         # P = R03 Rx(alpha3); M = P^T R_target = Rz(th4) Rx(a4) Rz(th5) Rx(a5) Rz(th6).
-        r_b = mat3_product(mat3_product(mat3_product(_rx_rz(ca0, sa0, c1, s1),
-                                                     _rx_rz(ca1, sa1, c2, s2)),
-                                        _rx_rz(ca2, sa2, c3, s3)), _rx_rz(ca3, sa3, 1.0, 0.0))
+        r_b = mat3_product(mat3_product(mat3_product(rx_rz(ca0, sa0, c1, s1),
+                                                     rx_rz(ca1, sa1, c2, s2)),
+                                        rx_rz(ca2, sa2, c3, s3)), rx_rz(ca3, sa3, 1.0, 0.0))
         # Only column 2 and row 2 of M are needed off the wrist singularity.
         m = (0.0, 0.0, r_b[0] * t[2] + r_b[3] * t[5] + r_b[6] * t[8],
              0.0, 0.0, r_b[1] * t[2] + r_b[4] * t[5] + r_b[7] * t[8],
@@ -399,10 +394,7 @@ def _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, worksp
     lower, upper, nrep, case, flip_twin = ik.lower, ik.upper, ik.nrep, ik.case, ik.flip_twin
     block, flange, block_poses, twist = (workspace.block, workspace.flange,
                                          workspace.block_poses, workspace.twist)
-    for j in range(6):
-        twist[0, j] = math.cos(alpha[j])
-        twist[1, j] = math.sin(alpha[j])
-    ca, sa = twist[0], twist[1]
+    ca, sa = twist_table(alpha, twist)
     u1, u2, w3 = a[3], -sa[3] * d[3], ca[3] * d[3] + d[2]
     if case == 0:
         coef_a = 2.0 * (a[2] * u1 + d[1] * sa[2] * u2)

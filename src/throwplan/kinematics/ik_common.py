@@ -72,6 +72,15 @@ def place_angle(theta, offset, lower):
 
 
 @nb.njit(cache=True, inline="always")
+def twist_table(alpha, twist):
+    """cos and sin of the MDH twists into ``twist`` (2, 6); returns its two rows."""
+    for j in range(6):
+        twist[0, j] = math.cos(alpha[j])
+        twist[1, j] = math.sin(alpha[j])
+    return twist[0], twist[1]
+
+
+@nb.njit(cache=True, inline="always")
 def flange_of(ball, t_ball_inv, flange):
     """The flange pose (ball pose @ T_ball^-1) as a 12-tuple, rotation row-major then
     position; ``flange`` (3, 4) is scratch."""
@@ -131,6 +140,15 @@ def write_branch(angles, row, flag, upper, nrep, q_out, flags_out, n, base):
     shifts of them into slots base.. of pose n, flagged out of limits where a joint
     exceeds its upper limit."""
     n_shift = q_out.shape[1] // 8
+    if n_shift == 1:
+        # One-turn joints (the usual case): no shift combinations to enumerate.
+        for j in range(6):
+            value = angles[row + j]
+            if value > upper[j] + LIMIT_TOL_RAD:
+                flag |= OUT_OF_LIMITS
+            q_out[n, base, j] = value
+        flags_out[n, base] = flag
+        return
     for k in range(n_shift):
         rem = k
         shifted_flag = flag

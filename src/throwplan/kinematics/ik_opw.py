@@ -28,7 +28,12 @@ import numba as nb
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME
-from throwplan.kinematics._vecmath import atan2_select, mat3_product
+from throwplan.kinematics._vecmath import (
+    atan2_select,
+    mat3_product,
+    mat3_transpose_product,
+    rx_rz,
+)
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
     REACH_TOL,
@@ -38,26 +43,11 @@ from throwplan.kinematics.ik_common import (
     flange_of,
     place_angle,
     shoulder_pair,
+    twist_table,
     write_branch,
     write_unreachable,
 )
 from throwplan.kinematics.ik_parallel import _compose, _inverse, _mdh
-
-
-@nb.njit(cache=True, inline="always")
-def _rx_rz(ca, sa, ct, st):
-    """Rx(alpha) Rz(theta) as a row-major 9-tuple."""
-    return (ct, -st, 0.0, st * ca, ct * ca, -sa, st * sa, ct * sa, ca)
-
-
-@nb.njit(cache=True, inline="always")
-def _transpose_times(x, y):
-    """x^T y of row-major 3x3 tuples."""
-    return (x[0] * y[0] + x[3] * y[3] + x[6] * y[6], x[0] * y[1] + x[3] * y[4] + x[6] * y[7],
-            x[0] * y[2] + x[3] * y[5] + x[6] * y[8], x[1] * y[0] + x[4] * y[3] + x[7] * y[6],
-            x[1] * y[1] + x[4] * y[4] + x[7] * y[7], x[1] * y[2] + x[4] * y[5] + x[7] * y[8],
-            x[2] * y[0] + x[5] * y[3] + x[8] * y[6], x[2] * y[1] + x[5] * y[4] + x[8] * y[7],
-            x[2] * y[2] + x[5] * y[5] + x[8] * y[8])
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -67,11 +57,7 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
     n_shift = q_out.shape[1] // 8
     t_ball_inv, alpha, a, d, offset = ik.t_ball_inv, ik.alpha, ik.a, ik.d, ik.offset
     lower, upper, nrep = ik.lower, ik.upper, ik.nrep
-    twist = workspace.twist
-    for j in range(6):
-        twist[0, j] = math.cos(alpha[j])
-        twist[1, j] = math.sin(alpha[j])
-    ca, sa = twist[0], twist[1]
+    ca, sa = twist_table(alpha, workspace.twist)
     c_n = d[1] + ca[2] * (d[2] + ca[3] * d[3])
     forearm = math.hypot(a[3], sa[3] * d[3])
     beta3 = math.atan2(-sa[3] * d[3], a[3])
@@ -107,11 +93,11 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                 theta2 = to_w - lean if i3 == 0 else to_w + lean
                 c2, s2 = math.cos(theta2), math.sin(theta2)
                 c3, s3 = math.cos(t3), math.sin(t3)
-                r_b = mat3_product(mat3_product(mat3_product(_rx_rz(ca[0], sa[0], c1, s1),
-                                                             _rx_rz(ca[1], sa[1], c2, s2)),
-                                                _rx_rz(ca[2], sa[2], c3, s3)),
-                                   _rx_rz(ca[3], sa[3], 1.0, 0.0))
-                m = _transpose_times(r_b, rotation)
+                r_b = mat3_product(mat3_product(mat3_product(rx_rz(ca[0], sa[0], c1, s1),
+                                                             rx_rz(ca[1], sa[1], c2, s2)),
+                                                rx_rz(ca[2], sa[2], c3, s3)),
+                                   rx_rz(ca[3], sa[3], 1.0, 0.0))
+                m = mat3_transpose_product(r_b, rotation)
                 c5 = (ca[4] * ca[5] - m[8]) / (sa[4] * sa[5])
                 c5, _, margin5 = branch_pair(c5)
                 qw = -ca[4] * sa[5] * c5 - sa[4] * ca[5]
@@ -144,10 +130,10 @@ def _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
                     c4, s4 = (c4 / norm4, s4 / norm4) if den >= 1e-300 and norm4 >= 1e-300 else (
                         1.0, 0.0)
                     # theta_6 from the rotation left after theta_4 and theta_5.
-                    r_a = mat3_product(mat3_product(_rx_rz(1.0, 0.0, c4, s4),
-                                                    _rx_rz(ca[4], sa[4], c5, s5)),
-                                       _rx_rz(ca[5], sa[5], 1.0, 0.0))
-                    rest = _transpose_times(r_a, m)
+                    r_a = mat3_product(mat3_product(rx_rz(1.0, 0.0, c4, s4),
+                                                    rx_rz(ca[4], sa[4], c5, s5)),
+                                       rx_rz(ca[5], sa[5], 1.0, 0.0))
+                    rest = mat3_transpose_product(r_a, m)
                     row = 6 * g
                     angles[row] = place_angle(theta1, offset[0], lower[0])
                     angles[row + 1] = place_angle(theta2, offset[1], lower[1])

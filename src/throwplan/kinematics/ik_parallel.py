@@ -50,6 +50,7 @@ from throwplan.kinematics.ik_common import (
     flange_of,
     place_angle,
     shoulder_pair,
+    twist_table,
     write_branch,
     write_unreachable,
 )
@@ -129,11 +130,7 @@ def _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspa
     n_shift = q_out.shape[1] // 8
     t_ball_inv, alpha, a, d, offset = ik.t_ball_inv, ik.alpha, ik.a, ik.d, ik.offset
     lower, upper, nrep = ik.lower, ik.upper, ik.nrep
-    twist = workspace.twist
-    for j in range(6):
-        twist[0, j] = math.cos(alpha[j])
-        twist[1, j] = math.sin(alpha[j])
-    ca, sa = twist[0], twist[1]
+    ca, sa = twist_table(alpha, workspace.twist)
     # Height of o5 along the parallel axes, and the sign of z4 along n.
     sign4 = ca[2] * ca[3]
     c_n = d[1] + ca[2] * d[2] + sign4 * (d[3] + ca[4] * d[4])

@@ -412,18 +412,18 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
                              _mdh_row(frames[k], frames[k + 1]),
                              np.linalg.inv(frames[k + 1]) @ to_base @ data.oMi[jid].homogeneous,
                              model.inertias[jid]))
-    link_index = {base: 0}
     # Each URDF link belongs to the moving body of the last movable joint above it.
+    parent_of = {e.find("child").get("link"): e for e in root.findall("joint")}
+    link_index = {}
     for link in links:
-        body, cursor = None, link
-        parent_of = {e.find("child").get("link"): e for e in root.findall("joint")}
+        body, cursor = 0, link
         while cursor in parent_of:
-            element = parent_of[cursor]
-            if element.get("name") in names:
-                body = names.index(element.get("name")) + 1
+            name = parent_of[cursor].get("name")
+            if name in names:
+                body = names.index(name) + 1
                 break
-            cursor = element.find("parent").get("link")
-        link_index[link] = 0 if body is None else body
+            cursor = parent_of[cursor].find("parent").get("link")
+        link_index[link] = body
     boxes = []
     fits: list[LinkFit] = []
     if not overlay.collision_boxes:

@@ -20,6 +20,7 @@ import numpy as np
 
 from throwplan.dynamics import inverse_dynamics
 from throwplan.errors import InputError, require
+from throwplan.kinematics import ball_pose
 from throwplan.plan.result import ThrowPlan
 from throwplan.sim.mujoco_model import BallSpec, mujoco_model
 
@@ -111,8 +112,6 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
     kp, kd = omega * omega, 2.0 * omega
     # Start at rest on the reference, the ball in the hand.
     data.qpos[arm.joint_qpos] = q_ref[0]
-    from throwplan.kinematics import ball_pose
-
     start_ball = ball_pose(robot, q_ref[0])
     ball_qpos = model.jnt_qposadr[model.body(arm.ball_body).jntadr[0]]
     ball_dof = model.jnt_dofadr[model.body(arm.ball_body).jntadr[0]]

@@ -23,6 +23,7 @@ import numpy as np
 
 from throwplan.collision.scene import Scene
 from throwplan.errors import InputError, require
+from throwplan.kinematics import ball_pose
 from throwplan.robot import Robot
 
 BALL_BODY = "ball"
@@ -143,8 +144,6 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: BallSpec | None
     ball_xml, equality = "", ""
     if ball is not None:
         # At q = 0 the ball frame; the weld keeps that relative pose.
-        from throwplan.kinematics import ball_pose
-
         start = ball_pose(robot, np.zeros(6))
         ball_xml = (f'<body name="{BALL_BODY}" pos="{_vector(start[:3, 3])}" '
                     f'quat="{_quat(start[:3, :3])}"><freejoint/>'
