@@ -102,6 +102,8 @@ _LAZY = {
     "plot_knowledge_base": "throwplan.viz",
     "plot_simulation": "throwplan.viz",
     "plot_reach_map": "throwplan.viz",
+    "view": "throwplan.viz",
+    "view_knowledge_base": "throwplan.viz",
     "import_urdf": "throwplan.robot.urdf",
     "mujoco_model": "throwplan.sim",
     "simulate_in_mujoco": "throwplan.sim",

@@ -237,6 +237,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         plot_plan(plan, args.plot)
         written.append(args.plot)
+    if args.view and plan.found:
+        from throwplan.viz import view
+
+        view(plan, args.view)
+        written.append(args.view)
+    elif args.view:
+        print(f"throwplan: {args.view} not written: the plan is {plan.status}",
+              file=sys.stderr)
     if args.urscript and plan.found:
         from throwplan.plan.urscript import write_urscript
 
@@ -500,6 +508,49 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from throwplan.viz import viewer
+
+    source = Path(args.file)
+    if not source.is_file():
+        raise tp.InputError(f"'{source}' is not a file; view takes a plan JSON "
+                            "('throwplan plan --out') or a knowledge base ('kb build')",
+                            field="file", value=str(source))
+    with open(source, "rb") as handle:
+        is_kb = handle.read(len(SQLITE_MAGIC)) == SQLITE_MAGIC
+    if not is_kb and args.color_by is not None:
+        raise tp.InputError("--color-by colours a knowledge base's targets; "
+                            f"'{source}' is not a knowledge base", field="--color-by",
+                            value=args.color_by)
+    plan = None if is_kb else tp.read_plan(source)
+    color_by = args.color_by or "duration"
+    if args.serve:
+        def ready(url: str) -> None:
+            print(f"serving the 3D view of {source} at {url} (Ctrl-C stops)", flush=True)
+
+        try:
+            if is_kb:
+                viewer.serve_knowledge_base(source, color_by, args.host, args.port,
+                                            ready=ready)
+            else:
+                viewer.serve_plan(plan, args.host, args.port, args.rate, ready=ready)
+        except KeyboardInterrupt:
+            print("stopped")
+        return EXIT_OK
+    out = Path(args.html) if args.html else source.with_suffix(".html")
+    start = time.perf_counter()
+    if is_kb:
+        viewer.view_knowledge_base(source, out, color_by)
+    else:
+        viewer.view(plan, out, args.rate)
+    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB in "
+          f"{time.perf_counter() - start:.2f} s); open it in a browser (no network needed)")
+    return EXIT_OK
+
+
 def _cmd_track(args: argparse.Namespace) -> int:
     plan = tp.read_plan(args.plan)
     design = tp.design_tracking(plan, kind=args.design, period_s=args.period,
@@ -586,6 +637,7 @@ def build_parser() -> argparse.ArgumentParser:
                       default=1000.0, help=f"trajectory sampling rate, Hz, in "
                       f"[{tp.RATE_HZ_MIN:g}, {tp.RATE_HZ_MAX:g}]")
     plan.add_argument("--plot", help="write a Fig.-2-style PNG here")
+    plan.add_argument("--view", help="write the plan's 3D view (HTML, the view extra) here")
     plan.add_argument("--urscript", help="write a URScript program that runs the throw "
                       "(Universal Robots arms)")
     plan.add_argument("--ur-rate", type=float, choices=[125.0, 500.0], default=125.0,
@@ -732,6 +784,24 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--token-file", help="file holding the API token (or set "
                        "THROWPLAN_API_TOKEN); without one, no authentication")
     serve.set_defaults(run=_cmd_serve)
+
+    view = sub.add_parser("view", help="3D view of a plan or a knowledge base in the "
+                          "browser (the view extra)")
+    view.add_argument("file", help="plan JSON ('throwplan plan --out') or knowledge base")
+    view.add_argument("--html", help="HTML file to write (default: FILE with .html)")
+    view.add_argument("--serve", action="store_true",
+                      help="serve the view live instead of writing a file")
+    view.add_argument("--host", default="127.0.0.1",
+                      help="with --serve: address to bind (default: this machine only)")
+    view.add_argument("--port", type=_ranged(int, 0, 65535), default=8080,
+                      help="with --serve: port (default 8080; the next free one is taken)")
+    view.add_argument("--rate", type=_ranged(float, 1.0, 1000.0, " Hz"),
+                      default=100.0, help="display frames per second of plan time, in "
+                      "[1, 1000] (default 100)")
+    view.add_argument("--color-by", default=None,
+                      choices=["duration", "objective", "peak_current_ratio"],
+                      help="a knowledge base's targets coloured by this (default duration)")
+    view.set_defaults(run=_cmd_view)
 
     robot = sub.add_parser("robot", help="robot descriptions")
     robot_sub = robot.add_subparsers(dest="robot_command", required=True, parser_class=_Parser)

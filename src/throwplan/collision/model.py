@@ -45,7 +45,7 @@ from throwplan import _cache
 from throwplan.collision.sat import obb_separation, obb_separation_below, sphere_obb_separation
 from throwplan.collision.scene import Scene, load_scene
 from throwplan.errors import InputError
-from throwplan.kinematics.mdh import _chain_frames, mdh_arrays
+from throwplan.kinematics.mdh import _chain_frames, link_frames, mdh_arrays
 from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw.flight import DRAG_FREE, FlightDrag, _advance
 from throwplan.throw.spline import spline_state
@@ -316,6 +316,19 @@ class CollisionModel:
             [(i, o) for i in range(len(boxes)) if self.link[i] > 0
              for o in range(len(self.obstacle_names))], dtype=np.int64).reshape(-1, 2)
         self.ball_skip = self.link == 6
+
+    def box_poses(self, q_rad) -> np.ndarray:
+        """World poses of the robot's boxes at q, (B, 4, 4) in ``box_names`` order (the
+        base's boxes, link 0, at their fixed poses)."""
+        frames = np.concatenate([np.eye(4)[None], link_frames(self.robot, q_rad)])
+        return frames[self.link] @ self.local
+
+    def obstacle_poses(self) -> np.ndarray:
+        """World poses of the scene's obstacles, (O, 4, 4) in ``obstacle_names`` order."""
+        poses = np.tile(np.eye(4), (len(self.obstacle_names), 1, 1))
+        poses[:, :3, :3] = self.obstacle_rotation
+        poses[:, :3, 3] = self.obstacle_centre
+        return poses
 
     def _axis_distance_bounds(self) -> np.ndarray:
         """R[b, k]: bound on the distance from joint k+1's axis to any point of box b."""

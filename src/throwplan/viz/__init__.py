@@ -1,4 +1,4 @@
-"""Plots of plans."""
+"""Plots of plans (matplotlib) and their 3D views in the browser (viser)."""
 
 from throwplan.viz.plot import (
     plot_knowledge_base,
@@ -7,5 +7,25 @@ from throwplan.viz.plot import (
     plot_simulation,
     plot_tracking,
 )
+from throwplan.viz.viewer import (
+    knowledge_base_html,
+    plan_html,
+    serve_knowledge_base,
+    serve_plan,
+    view,
+    view_knowledge_base,
+)
 
-__all__ = ["plot_knowledge_base", "plot_plan", "plot_reach_map", "plot_simulation", "plot_tracking"]
+__all__ = [
+    "knowledge_base_html",
+    "plan_html",
+    "plot_knowledge_base",
+    "plot_plan",
+    "plot_reach_map",
+    "plot_simulation",
+    "plot_tracking",
+    "serve_knowledge_base",
+    "serve_plan",
+    "view",
+    "view_knowledge_base",
+]

@@ -1,0 +1,372 @@
+"""3D views of plans and knowledge bases in the browser, built on viser.
+
+Why viser: it is a maintained 3D viewer for robotics made for exactly this (a scene tree of
+frames, boxes, meshes, lines and labels driven from Python), and it writes a recorded
+scene as one self-contained HTML file: its own compiled client with the recording
+embedded, no CDN and no server, which opens from disk and plays with play/pause, a time
+slider and a speed control. The same scene code also serves live (``serve``), with the
+time, speed and play controls as GUI widgets.
+
+viser's scene API lives on its server, whose messages the recorder stores. Writing a file
+therefore starts a server on a free loopback port for the duration of the recording,
+with its console banner silenced, and stops it.
+
+The scene, in the base frame (z up): the arm's collision boxes in ``ARM_RGB``, one scene
+frame per link moved at every display frame (:mod:`throwplan.viz.frames`); the scene's
+obstacles; the target; the ball, in the hand and then in flight, with its whole path
+drawn; the release point; and each collision category's closest approach as a segment
+labelled with its clearance.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import threading
+import time
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from throwplan._atomic import write_text_atomic
+from throwplan.collision.model import collision_model
+from throwplan.errors import InputError, require
+from throwplan.kinematics.mdh import link_frames
+from throwplan.plan.result import ThrowPlan
+from throwplan.viz.frames import (
+    DEFAULT_FRAME_RATE_HZ,
+    PlanFrames,
+    ball_radius_m,
+    contact_segments,
+    plan_frames,
+)
+
+ARM_RGB = (235, 120, 20)
+"""The arm's colour (the browser test looks for it)."""
+BASE_RGB = (120, 120, 130)
+OBSTACLE_RGB = (170, 175, 185)
+BALL_RGB = (40, 160, 60)
+TARGET_RGB = (220, 30, 30)
+FLIGHT_RGB = (30, 90, 220)
+CONTACT_RGB = {"robot-robot": (200, 0, 200), "robot-obstacle": (120, 60, 0),
+               "ball-robot": (0, 150, 150), "ball-obstacle": (90, 90, 90)}
+INFEASIBLE_RGB = (150, 150, 150)
+SPEEDS = ("0.1x", "0.25x", "0.5x", "1x", "2x")
+DEFAULT_PORT = 8080
+COLOR_QUANTITIES = ("duration", "objective", "peak_current_ratio")
+"""What a knowledge base's targets can be coloured by: the optimal duration H_s, the
+objective J, or the peak effort (motor current, supply current or torque) over its limit."""
+
+
+def _viser():
+    return require("viser", "view", "the 3D viewer")
+
+
+@contextlib.contextmanager
+def _quiet_server(host: str = "127.0.0.1", port: int = 0):
+    """A viser server whose console banner is silenced (it prints unconditionally)."""
+    viser = _viser()
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host=host, port=port, verbose=False)
+    try:
+        yield server
+    finally:
+        with contextlib.redirect_stdout(io.StringIO()):
+            server.stop()
+
+
+def _wxyz(rotations: np.ndarray) -> np.ndarray:
+    """Unit quaternions (w, x, y, z) of rotation matrices (..., 3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    shape = rotations.shape[:-2]
+    xyzw = Rotation.from_matrix(rotations.reshape(-1, 3, 3)).as_quat()
+    return np.roll(xyzw, 1, axis=-1).reshape(*shape, 4)
+
+
+class _PlanHandles(NamedTuple):
+    links: list[Any]
+    ball: Any
+
+
+def _add_boxes(scene, root: str, model, links: range, rgb) -> None:
+    """The robot's boxes on ``links`` as children of ``root/link{j}``."""
+    wxyz = _wxyz(model.local[:, :3, :3])
+    for b, name in enumerate(model.box_names):
+        if int(model.link[b]) not in links:
+            continue
+        scene.add_box(f"{root}/link{int(model.link[b])}/{name}", color=rgb,
+                      dimensions=tuple(2.0 * model.half[b]), wxyz=tuple(wxyz[b]),
+                      position=tuple(model.local[b, :3, 3]))
+
+
+def _add_obstacles(scene, model) -> None:
+    poses = model.obstacle_poses()
+    wxyz = _wxyz(poses[:, :3, :3])
+    for o, name in enumerate(model.obstacle_names):
+        scene.add_box(f"/scene/{name}", color=OBSTACLE_RGB,
+                      dimensions=tuple(2.0 * model.obstacle_half[o]), wxyz=tuple(wxyz[o]),
+                      position=tuple(poses[o, :3, 3]), opacity=0.6)
+
+
+def _frame_camera(server, points: np.ndarray) -> None:
+    """Look at the middle of ``points`` (N, 3) from a distance that shows them all."""
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre = (low + high) / 2.0
+    extent = max(float(np.linalg.norm(high - low)), 0.5)
+    direction = np.array([1.0, -1.4, 0.8]) / np.linalg.norm([1.0, -1.4, 0.8])
+    server.initial_camera.look_at = tuple(centre)
+    server.initial_camera.position = tuple(centre + 1.3 * extent * direction)
+
+
+def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames) -> _PlanHandles:
+    """The static scene and the moving nodes of a plan (at frame 0)."""
+    scene = server.scene
+    scene.set_up_direction("+z")
+    model = collision_model(plan.robot, plan.scene)
+    links = [scene.add_frame(f"/robot/link{j}", show_axes=False) for j in range(7)]
+    _add_boxes(scene, "/robot", model, range(0, 1), BASE_RGB)
+    _add_boxes(scene, "/robot", model, range(1, 7), ARM_RGB)
+    if plan.scene is not None:
+        _add_obstacles(scene, model)
+    radius = ball_radius_m(plan)
+    target = np.asarray(plan.target_m, dtype=float)
+    scene.add_icosphere("/target/marker", radius=max(radius, 0.02), color=TARGET_RGB,
+                        position=tuple(target), opacity=0.5)
+    scene.add_label("/target/label", f"target ({target[0]:.2f}, {target[1]:.2f}, "
+                    f"{target[2]:.2f}) m", position=tuple(target + [0.0, 0.0, 0.08]))
+    ball = scene.add_icosphere("/ball", radius=radius, color=BALL_RGB,
+                               position=tuple(frames.ball_m[0]))
+    flying = frames.ball_m[frames.released]
+    if len(flying) >= 2:
+        scene.add_spline_catmull_rom("/flight/path", flying, color=FLIGHT_RGB,
+                                     thickness=0.006)
+    release = plan.release
+    scene.add_icosphere("/release/point", radius=0.6 * radius, color=FLIGHT_RGB,
+                        position=tuple(release.ball_position_m))
+    speed = float(np.linalg.norm(release.ball_velocity_m_s))
+    scene.add_label("/release/label", f"release t = {release.t_s:.3f} s, {speed:.2f} m/s",
+                    position=tuple(release.ball_position_m + [0.0, 0.0, 0.08]))
+    for segment in contact_segments(plan):
+        points = np.array([[segment.points.first_m, segment.points.second_m]])
+        rgb = CONTACT_RGB.get(segment.category, (0, 0, 0))
+        path = "/closest/" + segment.category
+        scene.add_line_segments(f"{path}/segment", points, colors=rgb, thickness=0.004)
+        scene.add_label(f"{path}/label", f"{segment.category}: {segment.first} / "
+                        f"{segment.second} {1000 * segment.clearance_m:.1f} mm at "
+                        f"t = {segment.t_s:.3f} s",
+                        position=tuple(points[0].mean(axis=0)), font_screen_scale=0.8)
+    bodies = frames.link_poses[:, :, :3, 3].reshape(-1, 3)
+    _frame_camera(server, np.vstack([bodies, frames.ball_m, target[None]]))
+    handles = _PlanHandles(links, ball)
+    _show_frame(handles, frames, 0, _wxyz(frames.link_poses[:, :, :3, :3]))
+    return handles
+
+
+def _show_frame(handles: _PlanHandles, frames: PlanFrames, k: int, wxyz: np.ndarray) -> None:
+    for j in range(1, 7):
+        handles.links[j].position = tuple(frames.link_poses[k, j, :3, 3])
+        handles.links[j].wxyz = tuple(wxyz[k, j])
+    handles.ball.position = tuple(frames.ball_m[k])
+
+
+def plan_html(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+              dark_mode: bool = False) -> str:
+    """The plan's animated 3D view as one self-contained HTML document (module docstring).
+
+    Args:
+        plan: A plan that found a throw.
+        rate_hz: Display frames per second of plan time (:mod:`throwplan.viz.frames`).
+        dark_mode: The viewer's dark colour scheme.
+
+    Raises:
+        InputError: for a plan without a throw, or a bad rate.
+        MissingDependencyError: without viser (``pip install "throwplan[view]"``).
+    """
+    frames = plan_frames(plan, rate_hz)
+    wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
+    with _quiet_server() as server:
+        handles = _build_plan_scene(server, plan, frames)
+        recorder = server.get_scene_serializer()
+        for k in range(1, frames.t_s.size):
+            recorder.insert_sleep(float(frames.t_s[k] - frames.t_s[k - 1]))
+            _show_frame(handles, frames, k, wxyz)
+        return recorder.as_html(dark_mode=dark_mode)
+
+
+def view(plan: ThrowPlan, path: str | Path, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
+         dark_mode: bool = False) -> Path:
+    """Write the plan's 3D view (:func:`plan_html`) to ``path``, atomically.
+
+    Returns:
+        The path written.
+    """
+    html = plan_html(plan, rate_hz, dark_mode)
+    write_text_atomic(path, html)
+    return Path(path)
+
+
+def serve_plan(plan: ThrowPlan, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
+               rate_hz: float = DEFAULT_FRAME_RATE_HZ, stop: threading.Event | None = None,
+               ready=None) -> None:
+    """Serve the plan's 3D view live until ``stop`` is set (or the process is
+    interrupted), with play/pause, a time slider and a speed control as GUI widgets.
+
+    Args:
+        plan: A plan that found a throw.
+        host, port: Where to listen (loopback by default).
+        rate_hz: Display frames per second of plan time.
+        stop: Ends the loop when set; None: run until interrupted.
+        ready: Called with the server's URL once it listens.
+    """
+    frames = plan_frames(plan, rate_hz)
+    wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
+    stop = stop if stop is not None else threading.Event()
+    with _quiet_server(host, port) as server:
+        handles = _build_plan_scene(server, plan, frames)
+        end = float(frames.t_s[-1])
+        playing = server.gui.add_checkbox("play", initial_value=True)
+        slider = server.gui.add_slider("time [s]", min=0.0, max=end, step=0.001,
+                                       initial_value=0.0)
+        speed = server.gui.add_dropdown("speed", SPEEDS, initial_value="1x")
+        if ready is not None:
+            ready(f"http://{host}:{server.get_port()}")
+        clock = time.monotonic()
+        shown = 0
+        while not stop.is_set():
+            now = time.monotonic()
+            if playing.value:
+                t = (slider.value + (now - clock) * float(speed.value[:-1])) % max(end, 1e-9)
+                slider.value = t
+            clock = now
+            k = int(np.clip(np.searchsorted(frames.t_s, slider.value, side="right") - 1,
+                            0, frames.t_s.size - 1))
+            if k != shown:
+                _show_frame(handles, frames, k, wxyz)
+                shown = k
+            stop.wait(1.0 / 60.0)
+
+
+def _home_q(robot) -> np.ndarray:
+    """A pose to show the arm in for scale: q = 0 where it is within the joint limits,
+    else the middle of the joint's range."""
+    low, high = robot.position_lower_rad, robot.position_upper_rad
+    return np.where((low <= 0.0) & (0.0 <= high), 0.0, (low + high) / 2.0)
+
+
+def _check_color_by(color_by: str) -> None:
+    if color_by not in COLOR_QUANTITIES:
+        raise InputError(f"color_by = {color_by!r}; allowed: {', '.join(COLOR_QUANTITIES)}",
+                         field="color_by", value=color_by, allowed=", ".join(COLOR_QUANTITIES))
+
+
+def _quantity(row, name: str) -> float:
+    if name == "duration":
+        return float(row.h[6])
+    if name == "objective":
+        return float(row.objective)
+    effort = [np.min(np.asarray(row.margins[g], dtype=float))
+              for g in ("motor_current", "torque", "supply_current") if g in row.margins]
+    return 1.0 - min(effort) if effort else math.nan
+
+
+def knowledge_base_html(kb_path: str | Path, color_by: str = "duration",
+                        dark_mode: bool = False) -> str:
+    """A knowledge base's stored targets as a 3D point cloud coloured by ``color_by``
+    (one of ``COLOR_QUANTITIES``), targets without a complete solution in grey, and the
+    arm at its home pose for scale, as one self-contained HTML document.
+
+    Raises:
+        InputError: for an unknown quantity or an empty base.
+        KnowledgeBaseError: for a missing, corrupt or foreign file.
+    """
+    _check_color_by(color_by)
+    with _quiet_server() as server:
+        _build_knowledge_base_scene(server, kb_path, color_by)
+        return server.get_scene_serializer().as_html(dark_mode=dark_mode)
+
+
+def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> None:
+    colormaps = require("matplotlib", "view", "colouring a knowledge base's view").colormaps
+
+    from throwplan.collision.scene import scene_from_mapping
+    from throwplan.kb import KnowledgeBase
+    from throwplan.kb.store import describe
+    from throwplan.robot import robot_from_mapping
+
+    info = describe(kb_path)
+    with KnowledgeBase(kb_path, info["problem"], create=False) as kb:
+        rows = kb.solutions()
+    if not rows:
+        raise InputError(f"knowledge base '{kb_path}' holds no rows to show")
+    problem = info["problem"]
+    robot = robot_from_mapping(problem["robot"], source=f"embedded in '{kb_path}'")
+    scene_description = scene_from_mapping(problem["scene"], f"embedded in '{kb_path}'")
+    targets = np.array([row.target_m for row in rows])
+    complete = np.array([row.complete for row in rows])
+    values = np.array([_quantity(row, color_by) for row in rows])
+    scene = server.scene
+    scene.set_up_direction("+z")
+    model = collision_model(robot, scene_description)
+    poses = np.concatenate([np.eye(4)[None], link_frames(robot, _home_q(robot))])
+    wxyz = _wxyz(poses[:, :3, :3])
+    for j in range(7):
+        scene.add_frame(f"/robot/link{j}", show_axes=False, position=tuple(poses[j, :3, 3]),
+                        wxyz=tuple(wxyz[j]))
+    _add_boxes(scene, "/robot", model, range(0, 1), BASE_RGB)
+    _add_boxes(scene, "/robot", model, range(1, 7), ARM_RGB)
+    shown = complete & np.isfinite(values)
+    size = 0.35 * _spacing(targets)
+    if shown.any():
+        low, high = float(values[shown].min()), float(values[shown].max())
+        scale = (values[shown] - low) / (high - low) if high > low else np.zeros(shown.sum())
+        rgb = (255 * colormaps["viridis"](scale)[:, :3]).astype(np.uint8)
+        scene.add_point_cloud("/targets/complete", targets[shown], colors=rgb,
+                              point_size=size, point_shape="circle")
+        unit = {"duration": "s", "objective": "", "peak_current_ratio": ""}[color_by]
+        top = targets.max(axis=0)
+        scene.add_label("/targets/legend", f"{color_by}: {low:.3g} {unit} (dark) to "
+                        f"{high:.3g} {unit} (yellow); grey: no complete solution",
+                        position=tuple(top + [0.0, 0.0, 0.15]))
+    if (~shown).any():
+        scene.add_point_cloud("/targets/incomplete", targets[~shown],
+                              colors=INFEASIBLE_RGB, point_size=0.6 * size,
+                              point_shape="diamond")
+    _frame_camera(server, np.vstack([targets, poses[:, :3, 3]]))
+
+
+def _spacing(points: np.ndarray) -> float:
+    """A typical distance between neighbouring points (for the point size)."""
+    if len(points) < 2:
+        return 0.1
+    extent = np.ptp(points, axis=0)
+    volume = float(np.prod(np.maximum(extent, 1e-3)))
+    return float(np.clip((volume / len(points)) ** (1.0 / 3.0), 0.01, 0.3))
+
+
+def view_knowledge_base(kb_path: str | Path, path: str | Path, color_by: str = "duration",
+                        dark_mode: bool = False) -> Path:
+    """Write :func:`knowledge_base_html` to ``path``, atomically.
+
+    Returns:
+        The path written.
+    """
+    html = knowledge_base_html(kb_path, color_by, dark_mode)
+    write_text_atomic(path, html)
+    return Path(path)
+
+
+def serve_knowledge_base(kb_path: str | Path, color_by: str = "duration",
+                         host: str = "127.0.0.1", port: int = DEFAULT_PORT,
+                         stop: threading.Event | None = None, ready=None) -> None:
+    """Serve :func:`knowledge_base_html`'s scene live until ``stop`` is set."""
+    _check_color_by(color_by)
+    stop = stop if stop is not None else threading.Event()
+    with _quiet_server(host, port) as server:
+        _build_knowledge_base_scene(server, kb_path, color_by)
+        if ready is not None:
+            ready(f"http://{host}:{server.get_port()}")
+        while not stop.is_set():
+            stop.wait(0.5)
