@@ -240,7 +240,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.view and plan.found:
         from throwplan.viz import view
 
-        view(plan, args.view)
+        _warn_missing_meshes(view(plan, args.view))
         written.append(args.view)
     elif args.view:
         print(f"throwplan: {args.view} not written: the plan is {plan.status}",
@@ -527,6 +527,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
                             value=args.color_by)
     plan = None if is_kb else tp.read_plan(source)
     color_by = args.color_by or "duration"
+    geometry = "boxes" if args.boxes else "auto"
+    package_dirs = tuple(args.package_dir or ())
     if args.serve:
         def ready(url: str) -> None:
             print(f"serving the 3D view of {source} at {url} (Ctrl-C stops)", flush=True)
@@ -536,19 +538,37 @@ def _cmd_view(args: argparse.Namespace) -> int:
                 viewer.serve_knowledge_base(source, color_by, args.host, args.port,
                                             ready=ready)
             else:
-                viewer.serve_plan(plan, args.host, args.port, args.rate, ready=ready)
+                viewer.serve_plan(plan, args.host, args.port, args.rate, ready=ready,
+                                  geometry=geometry, package_dirs=package_dirs)
         except KeyboardInterrupt:
             print("stopped")
         return EXIT_OK
     out = Path(args.html) if args.html else source.with_suffix(".html")
     start = time.perf_counter()
     if is_kb:
-        viewer.view_knowledge_base(source, out, color_by)
+        written = viewer.view_knowledge_base(source, out, color_by)
     else:
-        viewer.view(plan, out, args.rate)
-    print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB in "
-          f"{time.perf_counter() - start:.2f} s); open it in a browser (no network needed)")
+        written = viewer.view(plan, out, args.rate, geometry=geometry,
+                              package_dirs=package_dirs)
+    _print_view(written, time.perf_counter() - start)
     return EXIT_OK
+
+
+def _print_view(written, seconds: float) -> None:
+    frames = f", {written.frames} frames" if written.frames else ""
+    print(f"wrote {written.path} ({written.size_bytes / 1e6:.2f} MB{frames}, in "
+          f"{seconds:.2f} s); open it in a browser (no network needed)")
+    if written.mesh_links:
+        others = ("" if len(written.mesh_links) == 7 else
+                  ", the others with their collision boxes")
+        print(f"  links {list(written.mesh_links)} drawn with the URDF's visual meshes{others}")
+    _warn_missing_meshes(written)
+
+
+def _warn_missing_meshes(written) -> None:
+    for reference in written.missing_meshes:
+        print(f"  mesh not drawn (its link shows its collision boxes): {reference}; "
+              "give --package-dir", file=sys.stderr)
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
@@ -798,6 +818,11 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--rate", type=_ranged(float, 1.0, 1000.0, " Hz"),
                       default=100.0, help="display frames per second of plan time, in "
                       "[1, 1000] (default 100)")
+    view.add_argument("--boxes", action="store_true",
+                      help="draw the arm as its collision boxes even where it has meshes")
+    view.add_argument("--package-dir", action="append",
+                      help="a folder holding the packages of package:// mesh references "
+                           "(repeatable; ROS_PACKAGE_PATH and installed share/ are searched)")
     view.add_argument("--color-by", default=None,
                       choices=["duration", "objective", "peak_current_ratio"],
                       help="a knowledge base's targets coloured by this (default duration)")

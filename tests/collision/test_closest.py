@@ -37,7 +37,7 @@ def test_box_box_distance_and_points_agree_with_coal_on_500_random_pairs():
     for _ in range(500):
         (a, pose_a), (b, pose_b) = _random_box(rng), _random_box(rng)
         ours = box_box_closest_points(a, b)
-        distance, result = _coal_distance(coal.Box(*(2 * a.half_extents_m)), pose_a,
+        distance, _ = _coal_distance(coal.Box(*(2 * a.half_extents_m)), pose_a,
                                           coal.Box(*(2 * b.half_extents_m)), pose_b)
         if distance <= 0.0:
             assert ours.distance_m <= DISTANCE_TOL_M

@@ -14,6 +14,7 @@ from throwplan.cli import main
 from throwplan.dynamics import inverse_dynamics
 from throwplan.errors import RobotDescriptionError
 from throwplan.kinematics import ball_jacobian, ball_pose
+from throwplan.kinematics.mdh import link_frames
 from throwplan.robot import load_robot
 from throwplan.robot.robot import DriveModel, Robot
 from throwplan.robot.urdf import import_urdf
@@ -335,3 +336,28 @@ def test_random_urdf_chains_import_exactly(tmp_path):
             linear = j_tip[:3] + np.cross(j_tip[3:].T, lever).T
             assert np.abs(jacobians[k] - np.vstack([linear, j_tip[3:]])).max() < JACOBIAN_TOL
             assert np.abs(tau[k] - pin.rnea(model, data, q[k], qd[k], qdd[k])).max() < RNEA_TOL
+
+
+def test_visual_meshes_sit_where_pinocchios_visual_model_puts_them_on_100_states(arm):
+    name, robot, (model, data) = arm
+    share = Path(str(metadata.distribution("example-robot-data").locate_file(
+        "cmeel.prefix/share")))
+    geometry = pin.buildGeomFromUrdf(model, str(_ur_urdf(name)), pin.GeometryType.VISUAL,
+                                     package_dirs=[str(share)])
+    geometry_data = geometry.createData()
+    visuals = robot.description.visual_meshes
+    assert [Path(v.mesh).name for v in visuals] == [
+        Path(g.meshPath).name for g in geometry.geometryObjects]
+    q, _, _ = _states(robot, 100, seed=4)
+    frames = np.concatenate([np.broadcast_to(np.eye(4), (100, 1, 4, 4)),
+                             link_frames(robot, q)], axis=1)
+    worst = 0.0
+    for k in range(100):
+        pin.forwardKinematics(model, data, q[k])
+        pin.updateFramePlacements(model, data)
+        pin.updateGeometryPlacements(model, data, geometry, geometry_data)
+        to_base = np.linalg.inv(data.oMf[model.getFrameId("base_link")].homogeneous)
+        for visual, placement in zip(visuals, geometry_data.oMg):
+            ours = frames[k, visual.link] @ visual.pose.matrix()
+            worst = max(worst, np.abs(ours - to_base @ placement.homogeneous).max())
+    assert worst < FK_TOL

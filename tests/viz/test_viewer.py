@@ -69,9 +69,13 @@ def browser():
         instance.close()
 
 
+TARGETS = {"powercube6": [1.0, 1.0, -1.0], "ur5": [1.2, 0.4, -0.2]}
+"""A throw per arm: the paper's, and one the UR5 (drawn with its URDF's meshes) reaches."""
+
+
 @pytest.fixture(scope="module")
 def plan():
-    return tp.plan_throw(tp.load_robot("powercube6"), [1.0, 1.0, -1.0])
+    return tp.plan_throw(tp.load_robot("powercube6"), TARGETS["powercube6"])
 
 
 @pytest.fixture(scope="module")
@@ -79,6 +83,15 @@ def plan_html_file(plan, tmp_path_factory):
     path = tmp_path_factory.mktemp("view") / "plan.html"
     tp.viz.view(plan, path)
     return path
+
+
+@pytest.fixture(scope="module", params=sorted(TARGETS))
+def arm_view(request, tmp_path_factory):
+    plan = tp.plan_throw(tp.load_robot(request.param), TARGETS[request.param])
+    assert plan.found
+    path = tmp_path_factory.mktemp("view") / f"{request.param}.html"
+    written = tp.viz.view(plan, path)
+    return plan, written
 
 
 def _open(browser, url: str):
@@ -98,8 +111,9 @@ def _open_recording(browser, url: str):
 
 
 def _pixels(page) -> np.ndarray:
-    from PIL import Image
     import io
+
+    from PIL import Image
 
     image = Image.open(io.BytesIO(page.screenshot())).convert("RGB")
     return np.asarray(image).astype(int)
@@ -136,7 +150,9 @@ def _camera(plan, frames):
 
 
 def _arm_region(plan, t_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Pixel box (low, high) where the arm's boxes (links 1-6) project at plan time t."""
+    """Pixel box (low, high) where the arm's boxes (links 1-6) project at plan time t
+    (a URDF's visual meshes lie within the boxes fitted to its collision meshes, up to
+    the margin)."""
     frames = plan_frames(plan)
     eye, look = _camera(plan, frames)
     model = collision_model(plan.robot, plan.scene)
@@ -188,7 +204,12 @@ def _arm_inside(mask: np.ndarray, region) -> float:
 
 
 def test_plan_view_shows_the_arm_where_it_is_at_two_seeked_times_and_it_moved(
-        browser, plan, plan_html_file):
+        browser, arm_view):
+    plan, written = arm_view
+    assert written.size_bytes < 5e6
+    # powercube6 has no meshes (boxes); the UR5 is drawn with its URDF's, all links.
+    assert written.mesh_links == (() if plan.robot.name == "powercube6" else tuple(range(7)))
+    plan_html_file = written.path
     page, requests = _open_recording(browser, plan_html_file.as_uri())
     duration = float(plan.spline.duration_s[0])
     masks = []
@@ -244,7 +265,7 @@ def test_knowledge_base_view_shows_points_and_the_arm(browser, tmp_path):
     assert _not_blank(pixels)
     assert _arm_mask(pixels).sum() > 150
     # viridis points: blue-green or yellow, neither background nor arm.
-    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    r, g = pixels[..., 0], pixels[..., 1]
     assert ((g > r + 30) & (g > 80)).sum() > 50
     page.close()
     assert [url for url in requests if not url.startswith((html.as_uri(), "data:", "blob:"))] == []

@@ -347,7 +347,8 @@ class CollisionModel:
         the robot alone (not on the scene or the pad), cost about a second, and so are
         computed once per robot description and kept in the user cache
         (:mod:`throwplan._cache`)."""
-        key = _cache.fingerprint({"description": self.robot.description.model_dump(mode="json"),
+        key = _cache.fingerprint({"description": self.robot.description.model_dump(
+            mode="json", exclude={"visual_meshes"}),
                                   "steps": sorted(PROOF_STEP_RAD.items()),
                                   "span": PROOF_MAX_SPAN, "version": PROOF_VERSION})
         proofs = _PROOFS.get(key)
@@ -468,4 +469,6 @@ def collision_model(robot: Robot, scene: Scene | None = None,
     """A CollisionModel, reused across calls for the same robot description and scene
     (the pair proofs are computed once)."""
     scene = scene if scene is not None else load_scene()
-    return _cached_model(robot.description.model_dump_json(), scene.model_dump_json(), pad_m)
+    # Visual meshes mean nothing to collisions: robots that differ only in them share one.
+    return _cached_model(robot.description.model_dump_json(exclude={"visual_meshes"}),
+                         scene.model_dump_json(), pad_m)

@@ -61,7 +61,8 @@ class LinkFit:
         return self.box_volume_m3 / self.geometry_volume_m3 - 1.0
 
 
-def _origin(element: ET.Element | None) -> np.ndarray:
+def origin_matrix(element: ET.Element | None) -> np.ndarray:
+    """The 4x4 transform of a URDF ``<origin xyz rpy>`` (identity when absent)."""
     from throwplan.robot.description import Pose
 
     if element is None:
@@ -71,29 +72,38 @@ def _origin(element: ET.Element | None) -> np.ndarray:
     return Pose(translation_m=xyz, rpy_deg=rpy).matrix()
 
 
-def resolve_mesh(filename: str, urdf_path: Path, package_dirs: tuple[Path, ...] = ()) -> Path:
+def resolve_mesh(filename: str, urdf_path: Path | None,
+                 package_dirs: tuple[Path, ...] = ()) -> Path:
     """The file a URDF mesh reference names: ``package://NAME/REST`` (searched in
     ``package_dirs`` and the URDF's ancestor folders named NAME), ``file://PATH``, or a
-    path relative to the URDF.
+    path relative to the URDF (``urdf_path`` None: a robot description's reference, with
+    no URDF to search from; relative paths are then refused).
 
     Raises:
         RobotDescriptionError: naming the reference when no such file exists.
     """
+    where = f"URDF '{urdf_path}'" if urdf_path is not None else "robot description"
     if filename.startswith("package://"):
         name, _, rest = filename[len("package://"):].partition("/")
-        roots = [d / name for d in package_dirs] + [p for p in urdf_path.resolve().parents
-                                                    if p.name == name]
+        ancestors = ([p for p in urdf_path.resolve().parents if p.name == name]
+                     if urdf_path is not None else [])
+        roots = [d / name for d in package_dirs] + ancestors
         for root in roots:
             if (root / rest).is_file():
                 return root / rest
         raise RobotDescriptionError(
-            f"URDF '{urdf_path}': mesh '{filename}' not found (package '{name}' searched in "
+            f"{where}: mesh '{filename}' not found (package '{name}' searched in "
             f"{[str(r) for r in roots] or 'no folder'}; give --package-dir)",
             field="mesh", value=filename)
     path = Path(filename[len("file://"):]) if filename.startswith("file://") else Path(filename)
-    path = path if path.is_absolute() else urdf_path.parent / path
+    if not path.is_absolute():
+        if urdf_path is None:
+            raise RobotDescriptionError(f"{where}: mesh '{filename}' is a relative path; "
+                                        "only package:// and absolute references resolve "
+                                        "without the URDF", field="mesh", value=filename)
+        path = urdf_path.parent / path
     if not path.is_file():
-        raise RobotDescriptionError(f"URDF '{urdf_path}': mesh '{filename}' not found",
+        raise RobotDescriptionError(f"{where}: mesh '{filename}' not found",
                                     field="mesh", value=filename)
     return path
 
@@ -180,7 +190,7 @@ def fit_link(link: ET.Element, urdf_path: Path, package_dirs: tuple[Path, ...] =
     meshes = []
     volume = 0.0
     for collision in collisions:
-        origin = _origin(collision.find("origin"))
+        origin = origin_matrix(collision.find("origin"))
         geometry = collision.find("geometry")
         if geometry is None:
             raise RobotDescriptionError(f"link '{name}': <collision> without <geometry>",

@@ -168,6 +168,21 @@ class CollisionBox(_Strict):
     half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
 
 
+class VisualMesh(_Strict):
+    """A mesh that draws a link in the viewer (a URDF's ``<visual>``); planning ignores it.
+
+    ``mesh`` is the reference as the URDF wrote it (``package://NAME/REST``, ``file://``
+    or a path), resolved when the robot is viewed; ``pose`` places the mesh's frame in
+    the link's (MDH) frame, ``scale`` its coordinates.
+    """
+
+    link: Annotated[int, Field(ge=0, le=NUM_JOINTS)]
+    mesh: Annotated[str, Field(min_length=1, max_length=4096)]
+    pose: Pose
+    scale: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [1.0, 1.0, 1.0])
+
+
 class RobotDescription(_Strict):
     """The whole robot description file."""
 
@@ -192,6 +207,9 @@ class RobotDescription(_Strict):
               description="pairs of box names never checked against each other (e.g. the "
                           "link pairs a robot's SRDF disables), with their source in `sources`"))
     ball_radius_m: PositiveFloat = Field(default=0.03, description="radius of the thrown ball")
+    visual_meshes: list[VisualMesh] = Field(
+        default_factory=list, description="meshes the viewer draws the links with (from a "
+        "URDF's visuals); links without one are drawn as their collision boxes")
 
     @field_validator("schema_version")
     @classmethod

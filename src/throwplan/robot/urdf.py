@@ -32,16 +32,16 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from throwplan._files import read_text
 from throwplan.errors import RobotDescriptionError, require
-from throwplan.robot.box_fit import LinkFit, fit_link
-from throwplan.robot.io import format_validation_error
+from throwplan.robot.box_fit import LinkFit, fit_link, origin_matrix
 from throwplan.robot.description import (
     NUM_JOINTS,
-    PositiveFloat,
     Pose,
+    PositiveFloat,
     PowerSupply,
     RobotDescription,
     Vector3,
 )
+from throwplan.robot.io import format_validation_error
 
 _AXIS_TOL = 1e-9  # |sin| of the angle between two axes below which they are parallel
 _LENGTH_TOL_M = 1e-12
@@ -450,6 +450,29 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         in_body = np.linalg.inv(frames[body]) @ link_frame @ box.pose.matrix()
         boxes.append({"name": box.name, "link": body, "pose": _pose_of(in_body).model_dump(),
                       "half_extents_m": list(box.half_extents_m)})
+    visuals = []
+    for element in root.findall("link"):
+        name = element.get("name")
+        if name not in link_index:
+            continue
+        body = link_index[name]
+        link_frame = to_base @ data.oMf[model.getFrameId(name)].homogeneous
+        for visual in element.findall("visual"):
+            mesh = visual.find("geometry/mesh")
+            if mesh is None or not mesh.get("filename"):
+                continue  # primitives: the link's collision boxes draw it
+            scale = (_floats(mesh.get("scale"), 3, f"link {name} visual mesh scale", source)
+                     if mesh.get("scale") else np.ones(3))
+            origin = origin_matrix(visual.find("origin"))
+            in_body = np.linalg.inv(frames[body]) @ link_frame @ origin
+            reference = mesh.get("filename")
+            if not reference.startswith(("package://", "file://")) and not Path(
+                    reference).is_absolute():
+                # Relative to the URDF: kept findable once the description leaves it.
+                reference = str((Path(urdf_path).parent / reference).resolve())
+            visuals.append({"link": body, "mesh": reference,
+                            "pose": _pose_of(in_body).model_dump(),
+                            "scale": [float(v) for v in scale]})
     ball = np.linalg.inv(frames[NUM_JOINTS]) @ tip_in_base @ overlay.transform_ball_to_tip.matrix()
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
     sources = [f"kinematics, inertias, position/velocity/effort limits: URDF {Path(urdf_path).name}"
@@ -462,6 +485,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         "release_centre_m": overlay.release_centre_m, "collision_boxes": boxes,
         "disabled_collision_pairs": [list(p) for p in overlay.disabled_collision_pairs],
         "ball_radius_m": overlay.ball_radius_m,
+        "visual_meshes": visuals,
     }
     try:
         return UrdfImport(RobotDescription.model_validate(mapping), tuple(fits))

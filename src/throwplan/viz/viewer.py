@@ -11,8 +11,10 @@ viser's scene API lives on its server, whose messages the recorder stores. Writi
 therefore starts a server on a free loopback port for the duration of the recording,
 with its console banner silenced, and stops it.
 
-The scene, in the base frame (z up): the arm's collision boxes in ``ARM_RGB``, one scene
-frame per link moved at every display frame (:mod:`throwplan.viz.frames`); the scene's
+The scene, in the base frame (z up): the arm in ``ARM_RGB``, drawn with its URDF's visual
+meshes where it has them (:mod:`throwplan.viz.meshes`) and its collision boxes elsewhere,
+one scene frame per link moved at every display frame (:mod:`throwplan.viz.frames`); the
+scene's
 obstacles; the target; the ball, in the hand and then in flight, with its whole path
 drawn; the release point; and each collision category's closest approach as a segment
 labelled with its clearance.
@@ -25,13 +27,13 @@ import io
 import math
 import threading
 import time
+from enum import StrEnum
 from pathlib import Path
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from throwplan._atomic import write_text_atomic
-from throwplan.collision.model import collision_model
 from throwplan.errors import InputError, require
 from throwplan.kinematics.mdh import link_frames
 from throwplan.plan.result import ThrowPlan
@@ -42,6 +44,7 @@ from throwplan.viz.frames import (
     contact_segments,
     plan_frames,
 )
+from throwplan.viz.meshes import LinkGeometry, link_geometry
 
 ARM_RGB = (235, 120, 20)
 """The arm's colour (the browser test looks for it)."""
@@ -89,26 +92,83 @@ def _wxyz(rotations: np.ndarray) -> np.ndarray:
 class _PlanHandles(NamedTuple):
     links: list[Any]
     ball: Any
+    drawing: Any
 
 
-def _add_boxes(scene, root: str, model, links: range, rgb) -> None:
-    """The robot's boxes on ``links`` as children of ``root/link{j}``."""
-    wxyz = _wxyz(model.local[:, :3, :3])
-    for b, name in enumerate(model.box_names):
-        if int(model.link[b]) not in links:
-            continue
-        scene.add_box(f"{root}/link{int(model.link[b])}/{name}", color=rgb,
-                      dimensions=tuple(2.0 * model.half[b]), wxyz=tuple(wxyz[b]),
-                      position=tuple(model.local[b, :3, 3]))
+class Geometry(StrEnum):
+    """What draws the arm."""
+
+    AUTO = "auto"
+    """The URDF's visual meshes where the robot has them, the collision boxes elsewhere."""
+    BOXES = "boxes"
+    """The collision boxes only (what the collision check sees)."""
 
 
-def _add_obstacles(scene, model) -> None:
-    poses = model.obstacle_poses()
-    wxyz = _wxyz(poses[:, :3, :3])
-    for o, name in enumerate(model.obstacle_names):
-        scene.add_box(f"/scene/{name}", color=OBSTACLE_RGB,
-                      dimensions=tuple(2.0 * model.obstacle_half[o]), wxyz=tuple(wxyz[o]),
-                      position=tuple(poses[o, :3, 3]), opacity=0.6)
+class ViewFile(NamedTuple):
+    """A view written to disk.
+
+    Attributes:
+        path: The HTML file.
+        size_bytes: Its size.
+        frames: Display frames recorded (0 for a knowledge base's still scene).
+        mesh_links: The links drawn by visual meshes (the others by their boxes).
+        missing_meshes: Mesh references that could not be found or read.
+    """
+
+    path: Path
+    size_bytes: int
+    frames: int
+    mesh_links: tuple[int, ...]
+    missing_meshes: tuple[str, ...]
+
+
+class _ArmDrawing(NamedTuple):
+    mesh_links: tuple[int, ...]
+    missing_meshes: tuple[str, ...]
+
+
+def _add_arm(scene, robot, geometry: Geometry, package_dirs: tuple) -> _ArmDrawing:
+    """The arm's geometry as children of ``/robot/link{j}`` (which the caller poses)."""
+    if not isinstance(geometry, Geometry):
+        try:
+            geometry = Geometry(geometry)
+        except ValueError:
+            allowed = ", ".join(g.value for g in Geometry)
+            raise InputError(f"geometry = {geometry!r}; allowed: {allowed}", field="geometry",
+                             value=geometry, allowed=allowed) from None
+    drawn = LinkGeometry([], [])
+    if geometry is Geometry.AUTO:
+        drawn = link_geometry(robot, package_dirs)
+    mesh_links = drawn.links()
+    for k, mesh in enumerate(drawn.meshes):
+        scene.add_mesh_simple(f"/robot/link{mesh.link}/mesh{k}", mesh.vertices, mesh.faces,
+                              color=BASE_RGB if mesh.link == 0 else ARM_RGB,
+                              wxyz=tuple(_wxyz(mesh.pose[:3, :3])),
+                              position=tuple(mesh.pose[:3, 3]))
+    # The base's boxes stay: they include the stand the arm is mounted on, which a URDF's
+    # base mesh does not show but the collision check does.
+    boxes = [b for b in robot.description.collision_boxes
+             if b.link == 0 or b.link not in mesh_links]
+    for box in boxes:
+        pose = box.pose.matrix()
+        scene.add_box(f"/robot/link{box.link}/{box.name}",
+                      color=BASE_RGB if box.link == 0 else ARM_RGB,
+                      dimensions=tuple(2.0 * np.asarray(box.half_extents_m)),
+                      wxyz=tuple(_wxyz(pose[:3, :3])), position=tuple(pose[:3, 3]))
+    drawn_links = mesh_links | {b.link for b in boxes}
+    for j in sorted(set(range(1, 7)) - drawn_links):
+        # A link with neither meshes nor boxes: a small cube at its joint, so it shows.
+        scene.add_box(f"/robot/link{j}/joint", color=ARM_RGB, dimensions=(0.05, 0.05, 0.05))
+    return _ArmDrawing(tuple(sorted(mesh_links)), tuple(drawn.missing))
+
+
+def _add_obstacles(scene, obstacles) -> None:
+    for obstacle in obstacles:
+        pose = obstacle.pose.matrix()
+        scene.add_box(f"/scene/{obstacle.name}", color=OBSTACLE_RGB,
+                      dimensions=tuple(2.0 * np.asarray(obstacle.half_extents_m)),
+                      wxyz=tuple(_wxyz(pose[:3, :3])), position=tuple(pose[:3, 3]),
+                      opacity=0.6)
 
 
 def _frame_camera(server, points: np.ndarray) -> None:
@@ -121,16 +181,15 @@ def _frame_camera(server, points: np.ndarray) -> None:
     server.initial_camera.position = tuple(centre + 1.3 * extent * direction)
 
 
-def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames) -> _PlanHandles:
+def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames, geometry: Geometry,
+                      package_dirs: tuple) -> _PlanHandles:
     """The static scene and the moving nodes of a plan (at frame 0)."""
     scene = server.scene
     scene.set_up_direction("+z")
-    model = collision_model(plan.robot, plan.scene)
     links = [scene.add_frame(f"/robot/link{j}", show_axes=False) for j in range(7)]
-    _add_boxes(scene, "/robot", model, range(0, 1), BASE_RGB)
-    _add_boxes(scene, "/robot", model, range(1, 7), ARM_RGB)
+    drawing = _add_arm(scene, plan.robot, geometry, package_dirs)
     if plan.scene is not None:
-        _add_obstacles(scene, model)
+        _add_obstacles(scene, plan.scene.obstacles)
     radius = ball_radius_m(plan)
     target = np.asarray(plan.target_m, dtype=float)
     scene.add_icosphere("/target/marker", radius=max(radius, 0.02), color=TARGET_RGB,
@@ -160,7 +219,7 @@ def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames) -> _PlanHandl
                         position=tuple(points[0].mean(axis=0)), font_screen_scale=0.8)
     bodies = frames.link_poses[:, :, :3, 3].reshape(-1, 3)
     _frame_camera(server, np.vstack([bodies, frames.ball_m, target[None]]))
-    handles = _PlanHandles(links, ball)
+    handles = _PlanHandles(links, ball, drawing)
     _show_frame(handles, frames, 0, _wxyz(frames.link_poses[:, :, :3, :3]))
     return handles
 
@@ -172,45 +231,68 @@ def _show_frame(handles: _PlanHandles, frames: PlanFrames, k: int, wxyz: np.ndar
     handles.ball.position = tuple(frames.ball_m[k])
 
 
+class _Document(NamedTuple):
+    html: str
+    frames: int
+    drawing: _ArmDrawing
+
+
+def _plan_document(plan: ThrowPlan, rate_hz: float, dark_mode: bool, geometry: Geometry,
+                   package_dirs: tuple) -> _Document:
+    frames = plan_frames(plan, rate_hz)
+    wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
+    with _quiet_server() as server:
+        handles = _build_plan_scene(server, plan, frames, geometry, package_dirs)
+        recorder = server.get_scene_serializer()
+        for k in range(1, frames.t_s.size):
+            recorder.insert_sleep(float(frames.t_s[k] - frames.t_s[k - 1]))
+            _show_frame(handles, frames, k, wxyz)
+        return _Document(recorder.as_html(dark_mode=dark_mode), int(frames.t_s.size),
+                         handles.drawing)
+
+
 def plan_html(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
-              dark_mode: bool = False) -> str:
+              dark_mode: bool = False, geometry: Geometry | str = Geometry.AUTO,
+              package_dirs: tuple[str | Path, ...] = ()) -> str:
     """The plan's animated 3D view as one self-contained HTML document (module docstring).
 
     Args:
         plan: A plan that found a throw.
         rate_hz: Display frames per second of plan time (:mod:`throwplan.viz.frames`).
         dark_mode: The viewer's dark colour scheme.
+        geometry: What draws the arm (:class:`Geometry`).
+        package_dirs: Folders holding the ROS packages of ``package://`` mesh references.
 
     Raises:
-        InputError: for a plan without a throw, or a bad rate.
+        InputError: for a plan without a throw, a bad rate or geometry.
         MissingDependencyError: without viser (``pip install "throwplan[view]"``).
     """
-    frames = plan_frames(plan, rate_hz)
-    wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
-    with _quiet_server() as server:
-        handles = _build_plan_scene(server, plan, frames)
-        recorder = server.get_scene_serializer()
-        for k in range(1, frames.t_s.size):
-            recorder.insert_sleep(float(frames.t_s[k] - frames.t_s[k - 1]))
-            _show_frame(handles, frames, k, wxyz)
-        return recorder.as_html(dark_mode=dark_mode)
+    return _plan_document(plan, rate_hz, dark_mode, geometry, tuple(package_dirs)).html
 
 
 def view(plan: ThrowPlan, path: str | Path, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
-         dark_mode: bool = False) -> Path:
-    """Write the plan's 3D view (:func:`plan_html`) to ``path``, atomically.
+         dark_mode: bool = False, geometry: Geometry | str = Geometry.AUTO,
+         package_dirs: tuple[str | Path, ...] = ()) -> ViewFile:
+    """Write the plan's 3D view (:func:`plan_html`, same arguments) to ``path``, atomically.
 
     Returns:
-        The path written.
+        What was written (:class:`ViewFile`).
     """
-    html = plan_html(plan, rate_hz, dark_mode)
-    write_text_atomic(path, html)
-    return Path(path)
+    document = _plan_document(plan, rate_hz, dark_mode, geometry, tuple(package_dirs))
+    return _write(path, document)
+
+
+def _write(path: str | Path, document: _Document) -> ViewFile:
+    write_text_atomic(path, document.html)
+    target = Path(path)
+    return ViewFile(target, target.stat().st_size, document.frames,
+                    document.drawing.mesh_links, document.drawing.missing_meshes)
 
 
 def serve_plan(plan: ThrowPlan, host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                rate_hz: float = DEFAULT_FRAME_RATE_HZ, stop: threading.Event | None = None,
-               ready=None) -> None:
+               ready=None, geometry: Geometry | str = Geometry.AUTO,
+               package_dirs: tuple[str | Path, ...] = ()) -> None:
     """Serve the plan's 3D view live until ``stop`` is set (or the process is
     interrupted), with play/pause, a time slider and a speed control as GUI widgets.
 
@@ -220,12 +302,13 @@ def serve_plan(plan: ThrowPlan, host: str = "127.0.0.1", port: int = DEFAULT_POR
         rate_hz: Display frames per second of plan time.
         stop: Ends the loop when set; None: run until interrupted.
         ready: Called with the server's URL once it listens.
+        geometry, package_dirs: As for :func:`plan_html`.
     """
     frames = plan_frames(plan, rate_hz)
     wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
     stop = stop if stop is not None else threading.Event()
     with _quiet_server(host, port) as server:
-        handles = _build_plan_scene(server, plan, frames)
+        handles = _build_plan_scene(server, plan, frames, geometry, tuple(package_dirs))
         end = float(frames.t_s[-1])
         playing = server.gui.add_checkbox("play", initial_value=True)
         slider = server.gui.add_slider("time [s]", min=0.0, max=end, step=0.001,
@@ -282,13 +365,18 @@ def knowledge_base_html(kb_path: str | Path, color_by: str = "duration",
         InputError: for an unknown quantity or an empty base.
         KnowledgeBaseError: for a missing, corrupt or foreign file.
     """
+    return _knowledge_base_document(kb_path, color_by, dark_mode).html
+
+
+def _knowledge_base_document(kb_path: str | Path, color_by: str, dark_mode: bool) -> _Document:
     _check_color_by(color_by)
     with _quiet_server() as server:
-        _build_knowledge_base_scene(server, kb_path, color_by)
-        return server.get_scene_serializer().as_html(dark_mode=dark_mode)
+        drawing = _build_knowledge_base_scene(server, kb_path, color_by)
+        return _Document(server.get_scene_serializer().as_html(dark_mode=dark_mode), 0,
+                         drawing)
 
 
-def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> None:
+def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> _ArmDrawing:
     colormaps = require("matplotlib", "view", "colouring a knowledge base's view").colormaps
 
     from throwplan.collision.scene import scene_from_mapping
@@ -309,14 +397,14 @@ def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> N
     values = np.array([_quantity(row, color_by) for row in rows])
     scene = server.scene
     scene.set_up_direction("+z")
-    model = collision_model(robot, scene_description)
     poses = np.concatenate([np.eye(4)[None], link_frames(robot, _home_q(robot))])
     wxyz = _wxyz(poses[:, :3, :3])
     for j in range(7):
         scene.add_frame(f"/robot/link{j}", show_axes=False, position=tuple(poses[j, :3, 3]),
                         wxyz=tuple(wxyz[j]))
-    _add_boxes(scene, "/robot", model, range(0, 1), BASE_RGB)
-    _add_boxes(scene, "/robot", model, range(1, 7), ARM_RGB)
+    # A base's robot holds no visual meshes (they are not part of its problem).
+    drawing = _add_arm(scene, robot, Geometry.BOXES, ())
+    _add_obstacles(scene, scene_description.obstacles)
     shown = complete & np.isfinite(values)
     size = 0.35 * _spacing(targets)
     if shown.any():
@@ -335,6 +423,7 @@ def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> N
                               colors=INFEASIBLE_RGB, point_size=0.6 * size,
                               point_shape="diamond")
     _frame_camera(server, np.vstack([targets, poses[:, :3, 3]]))
+    return drawing
 
 
 def _spacing(points: np.ndarray) -> float:
@@ -347,15 +436,13 @@ def _spacing(points: np.ndarray) -> float:
 
 
 def view_knowledge_base(kb_path: str | Path, path: str | Path, color_by: str = "duration",
-                        dark_mode: bool = False) -> Path:
+                        dark_mode: bool = False) -> ViewFile:
     """Write :func:`knowledge_base_html` to ``path``, atomically.
 
     Returns:
-        The path written.
+        What was written (:class:`ViewFile`).
     """
-    html = knowledge_base_html(kb_path, color_by, dark_mode)
-    write_text_atomic(path, html)
-    return Path(path)
+    return _write(path, _knowledge_base_document(kb_path, color_by, dark_mode))
 
 
 def serve_knowledge_base(kb_path: str | Path, color_by: str = "duration",

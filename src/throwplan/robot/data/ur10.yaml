@@ -466,3 +466,109 @@ disabled_collision_pairs:
 - - wrist_2_housing
   - flange
 ball_radius_m: 0.03
+visual_meshes:
+- link: 0
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/base.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.0
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 0.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 1
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/shoulder.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.0
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 180.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 2
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/upperarm.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.220941
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 90.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 3
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/forearm.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.049041
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 90.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 4
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/wrist1.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.1149
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 0.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 5
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/wrist2.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.11570000000000001
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 180.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 6
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur10/visual/wrist3.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.0922
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 180.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0

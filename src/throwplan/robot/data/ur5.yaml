@@ -465,3 +465,109 @@ disabled_collision_pairs:
 - - wrist_2_housing
   - flange
 ball_radius_m: 0.03
+visual_meshes:
+- link: 0
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/base.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.0
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 0.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 1
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/shoulder.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.0
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 180.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 2
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/upperarm.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.13585
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 90.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 3
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/forearm.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - 0.016149999999999998
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 90.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 4
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/wrist1.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.093
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 0.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 5
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/wrist2.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.09465
+    rpy_deg:
+    - 0.0
+    - -0.0
+    - 180.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
+- link: 6
+  mesh: package://example-robot-data/robots/ur_description/meshes/ur5/visual/wrist3.dae
+  pose:
+    translation_m:
+    - 0.0
+    - 0.0
+    - -0.08230000000000001
+    rpy_deg:
+    - 90.0
+    - -0.0
+    - 180.0
+  scale:
+  - 1.0
+  - 1.0
+  - 1.0
