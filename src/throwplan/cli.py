@@ -127,6 +127,8 @@ def plan_summary(plan: tp.ThrowPlan) -> dict:
         "ball": plan.ball.as_dict() if plan.ball is not None else None,
         "landing": {"miss_m": plan.landing_miss_m, "drag_free_miss_m": plan.drag_free_miss_m},
         "robustness": plan.robustness.as_dict() if plan.found else None,
+        "release_window": (plan.release_window.as_dict() if plan.release_window is not None
+                           else None),
         "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
                    "starts": plan.solver.starts, "iterations": plan.solver.iterations,
                    "evaluations": plan.solver.evaluations,
@@ -160,6 +162,12 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
               f"per mrad of joint error (worst mostly joint {joint}), "
               f"{r.tracking_mm_per_mrad_s:.2f} mm per mrad/s; {r.height_mm_per_mm:.2f} mm per "
               "mm of target height")
+    if plan.release_window is not None:
+        w = plan.release_window
+        verdict = "met" if w.met else "NOT MET"
+        print(f"  release window ±{1000 * w.jitter_s:g} ms: worst landing error "
+              f"{1000 * w.worst_error_m:.2f} mm (at {1000 * w.worst_offset_s:+.2f} ms) for a "
+              f"tolerance of {1000 * w.tolerance_m:g} mm: {verdict}")
     print(f"  active constraints: {', '.join(plan.active) or 'none'}")
     if plan.failing:
         print(f"  failing constraints: {', '.join(plan.failing)}")
@@ -193,8 +201,19 @@ def _print_collision(report, scene_name: str) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     robot = tp.load_robot(args.robot, args.overlay)
     weights = tp.ObjectiveWeights(*args.weights)
+    if (args.release_jitter_ms is None) != (args.landing_tolerance_mm is None):
+        given = "--release-jitter-ms" if args.release_jitter_ms is not None else \
+            "--landing-tolerance-mm"
+        raise tp.InputError(f"{given} needs its partner: a release window is "
+                            "--release-jitter-ms J with --landing-tolerance-mm E", field=given)
+    window = (tp.ReleaseWindow(args.release_jitter_ms / 1000.0, args.landing_tolerance_mm / 1000.0)
+              if args.release_jitter_ms is not None else None)
+    if window is not None and (args.kb or args.ball):
+        raise tp.InputError("a release window is planned drag-free and without a knowledge "
+                            "base: drop --kb and --ball", field="--release-jitter-ms",
+                            value=args.release_jitter_ms)
     options = tp.PlannerOptions(seed=args.seed, rate_hz=args.rate,
-                                check_collisions=not args.no_collisions)
+                                check_collisions=not args.no_collisions, release_window=window)
     scene = tp.load_scene(args.scene)
     ball = tp.load_ball(args.ball) if args.ball else None
     if ball is not None and args.kb:
@@ -261,6 +280,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(f"  kernels loaded in {kernels_s:.3f} s (before the solver's clock)")
         for path in written:
             print(f"  wrote {path}")
+    if plan.release_window is not None and not plan.release_window.met:
+        print(f"throwplan: no throw lands within {args.landing_tolerance_mm:g} mm for every "
+              f"release within ±{args.release_jitter_ms:g} ms; the plan is the best nominal "
+              "throw", file=sys.stderr)
+        return EXIT_INFEASIBLE
     if not plan.found:
         target = np.round(plan.target_m, 4).tolist()
         if plan.infeasibility_proof is not None:
@@ -484,6 +508,44 @@ def _cmd_reach(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from throwplan.plan.tradeoff import robustness_tradeoff
+
+    robot = tp.load_robot(args.robot, args.overlay)
+    tolerances = ([t / 1000.0 for t in args.tolerance_mm] if args.tolerance_mm else None)
+    tradeoff = robustness_tradeoff(robot, args.target, [j / 1000.0 for j in args.jitter_ms],
+                                   tolerances, scene=tp.load_scene(args.scene),
+                                   options=tp.PlannerOptions(seed=args.seed))
+    if not tradeoff.nominal_found:
+        print(f"throwplan: no throw to {np.round(tradeoff.target_m, 4).tolist()} m at all "
+              f"({tradeoff.reason}): nothing to trade off", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    if args.plot:
+        from throwplan.viz import plot_tradeoff
+
+        plot_tradeoff(tradeoff, args.plot)
+    if args.json:
+        print(json.dumps({"target": tradeoff.target_m.tolist(),
+                          "nominal_objective": tradeoff.nominal_objective,
+                          "nominal_worst_m": {str(k): v for k, v in
+                                              tradeoff.nominal_worst_m.items()},
+                          "points": [p._asdict() for p in tradeoff.points]}, indent=1))
+        return EXIT_OK
+    print(f"the price of robustness for {np.round(tradeoff.target_m, 4).tolist()} m with "
+          f"{robot.name}: nominal J = {tradeoff.nominal_objective:.4f}")
+    for jitter, worst in tradeoff.nominal_worst_m.items():
+        print(f"  release within ±{1000 * jitter:g} ms: the nominal throw lands within "
+              f"{1000 * worst:.2f} mm")
+        for p in (p for p in tradeoff.points if p.jitter_s == jitter):
+            change = 100 * (p.objective / tradeoff.nominal_objective - 1)
+            state = (f"J = {p.objective:.4f} ({change:+.1f} %), "
+                     f"worst {1000 * p.worst_error_m:.2f} mm" if p.met else "no throw meets it")
+            print(f"    E = {1000 * p.tolerance_m:7.3f} mm: {state}  [{1000 * p.wall_time_s:.0f} ms]")
+    if args.plot:
+        print(f"  wrote {args.plot}")
+    return EXIT_OK
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     from throwplan.serve import ServeConfig, serve
 
@@ -666,6 +728,14 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the gripper's known delay from the release command to the ball "
                            "leaving it, ms, in [0, 1000]: the plan (file, URScript) issues "
                            "the command that much before the release instant")
+    plan.add_argument("--release-jitter-ms", type=_ranged(float, 0.01, 50.0, " ms"),
+                      default=None, metavar="J",
+                      help="plan a throw robust to the release instant: every release within "
+                           "±J ms of h_a lands within --landing-tolerance-mm (J in [0.01, 50])")
+    plan.add_argument("--landing-tolerance-mm", type=_ranged(float, 0.01, 1000.0, " mm"),
+                      default=None, metavar="E",
+                      help="with --release-jitter-ms: the landing tolerance E, mm, in "
+                           "[0.01, 1000]")
     plan.add_argument("--gripper-output", type=_ranged(int, 0, 7), default=0,
                       help="with --urscript: the standard digital output that opens the gripper")
     plan.add_argument("--ball", help="the thrown ball, for drag-aware planning: "
@@ -787,6 +857,24 @@ def build_parser() -> argparse.ArgumentParser:
     reach.add_argument("--plot", help="write a PNG of horizontal slices here")
     reach.add_argument("--json", action="store_true", help="print the counts as JSON")
     reach.set_defaults(run=_cmd_reach)
+
+    robustness = sub.add_parser("robustness", help="the objective against the landing "
+                                "tolerance guaranteed over release windows, for one target")
+    robustness.add_argument("--target", nargs=3, type=_finite_float, metavar=("X", "Y", "Z"),
+                            default=tp.PAPER_TARGET_M.tolist(), help="target, m")
+    robustness.add_argument("--robot", default=tp.DEFAULT_ROBOT)
+    robustness.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
+    robustness.add_argument("--scene", default=tp.DEFAULT_SCENE)
+    robustness.add_argument("--seed", type=_seed, default=0)
+    robustness.add_argument("--jitter-ms", nargs="+", type=_ranged(float, 0.01, 50.0, " ms"),
+                            default=[2.0, 5.0, 10.0], help="release jitters J, ms")
+    robustness.add_argument("--tolerance-mm", nargs="+",
+                            type=_ranged(float, 0.01, 1000.0, " mm"), default=None,
+                            help="tolerances E, mm (default: fractions of the nominal "
+                                 "throw's own worst error over each window)")
+    robustness.add_argument("--plot", help="write the trade-off PNG here")
+    robustness.add_argument("--json", action="store_true")
+    robustness.set_defaults(run=_cmd_robustness)
 
     serve = sub.add_parser("serve", help="run the HTTP/JSON planning service (the serve extra)")
     serve.add_argument("--host", default="127.0.0.1",

@@ -104,6 +104,8 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
                 "viscosity_pa_s": plan.air.viscosity_pa_s},
         "landing": {"miss_m": plan.landing_miss_m, "drag_free_miss_m": plan.drag_free_miss_m},
         "robustness": plan.robustness.as_dict() if plan.found else None,
+        "release_window": (plan.release_window.as_dict() if plan.release_window is not None
+                           else None),
         "solver": {
             "method": plan.solver.method,
             "seed": plan.solver.seed,
@@ -176,6 +178,7 @@ def read_plan(path: str | Path) -> ThrowPlan:
     from throwplan.robot import robot_from_mapping
     from throwplan.throw import H_NAMES, ObjectiveWeights, ThrowProblem
     from throwplan.throw.ball import Air, ball_from_mapping
+    from throwplan.throw.release_window import ReleaseWindow
 
     data = read_plan_json(path)
     try:
@@ -185,8 +188,13 @@ def read_plan(path: str | Path) -> ThrowPlan:
         ball = (ball_from_mapping(data["ball"], f"the ball embedded in '{path}'")
                 if data.get("ball") is not None else None)
         air = Air(**data["air"]) if data.get("air") is not None else Air()
+        stored_window = data.get("release_window")
+        window = (ReleaseWindow(float(stored_window["jitter_s"]),
+                                float(stored_window["tolerance_m"]))
+                  if stored_window is not None else None)
         problem = ThrowProblem(robot, data["target"], weights=weights,
-                               gravity_m_s2=data["gravity"], ball=ball, air=air)
+                               gravity_m_s2=data["gravity"], ball=ball, air=air,
+                               window=window)
         h = np.array([float(data["h"][name]) for name in H_NAMES])
         status = PlanStatus(data["status"])
         branch = int(data["release"].get("ik_candidate", -1))

@@ -68,6 +68,7 @@ from throwplan.throw import (
 )
 from throwplan.throw.ball import Air, Ball
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
+from throwplan.throw.release_window import ReleaseWindow, check_window
 
 PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
 """The paper's target (Section VI.A)."""
@@ -109,6 +110,10 @@ class PlannerOptions:
             limit). The limit is checked between starts, so a plan may overrun it by one
             local run; the best throw found by then is returned, or, without one, the
             closest partial solution with ``solver.time_limit_reached``.
+        release_window: Plan a throw robust to the release instant
+            (:class:`~throwplan.throw.release_window.ReleaseWindow`: every release within
+            +-J of h_a lands within E of the target). Without such a throw the plan is the
+            best nominal one, with its window checked (``plan.release_window.met`` False).
     """
 
     seed: int = 0
@@ -129,6 +134,7 @@ class PlannerOptions:
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
     mirror_branches: bool = False
     time_limit_s: float | None = None
+    release_window: ReleaseWindow | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -164,6 +170,11 @@ class PlannerOptions:
                                       and math.isfinite(limit) and 0.0 < limit <= 3600.0):
             raise InputError(f"time_limit_s = {limit!r}; it must be None or in (0, 3600] s",
                              field="time_limit_s", value=limit, allowed="None or (0, 3600]")
+        if self.release_window is not None and not isinstance(self.release_window,
+                                                              ReleaseWindow):
+            raise InputError(f"release_window = {self.release_window!r}; allowed: None or a "
+                             "ReleaseWindow(jitter_s, tolerance_m)", field="release_window",
+                             value=self.release_window)
         for name in ("safety_margin", "current_safety_margin"):
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value < 0.5):
@@ -499,11 +510,60 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
     """
-    start_time = time.perf_counter()
     robot, options, scene = _coerce_inputs(robot, options, scene)
+    if options.release_window is None:
+        return _search(robot, target_m, weights, options, bounds, warm_starts, scene,
+                       warm_branch, ball, air)
+    return _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, scene,
+                             warm_branch, ball, air)
+
+
+def _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, scene,
+                      warm_branch, ball, air) -> ThrowPlan:
+    """A throw meeting ``options.release_window``: the nominal plan first, then the search
+    with the window's columns in U, the nominal optimum among its warm starts (the window
+    tightens a feasible set the nominal search has already found the best of; from random
+    starts alone the tighter windows were missed: on the paper's target, windows its own
+    optimum meets). Without a throw meeting the window: the nominal plan, its window
+    checked, its reason saying so. The solver statistics count both searches."""
+    window = options.release_window
+    nominal = _search(robot, target_m, weights, replace(options, release_window=None), bounds,
+                      warm_starts, scene, warm_branch, ball, air)
+    if not nominal.found:
+        return nominal
+    warm = np.asarray(nominal.h)[None]
+    branches = np.array([nominal.release.ik_candidate], dtype=np.int64)
+    if warm_starts is not None:
+        given = np.atleast_2d(np.asarray(warm_starts, dtype=float))
+        warm = np.vstack([warm, given])
+        branches = np.concatenate([branches, np.broadcast_to(
+            np.asarray(warm_branch if warm_branch is not None else -1, dtype=np.int64),
+            (given.shape[0],))])
+    robust = _search(robot, target_m, weights, options, bounds, warm, scene, branches, ball, air)
+    both = nominal.solver
+    solver = replace(robust.solver, starts=robust.solver.starts + both.starts,
+                     iterations=robust.solver.iterations + both.iterations,
+                     evaluations=robust.solver.evaluations + both.evaluations,
+                     wall_time_s=robust.solver.wall_time_s + both.wall_time_s)
+    if robust.found:
+        return replace(robust, solver=solver)
+    check = check_window(nominal.robot, nominal.spline, nominal.target_m, nominal.gravity_m_s2,
+                         window)
+    reason = (f"no throw found that lands within {1000 * window.tolerance_m:g} mm for every "
+              f"release within +-{1000 * window.jitter_s:g} ms; this nominal throw lands "
+              f"within {1000 * check.worst_error_m:.2f} mm over the window; {nominal.reason}")
+    return replace(nominal, reason=reason, solver=solver, release_window=check)
+
+
+def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_branch, ball,
+            air) -> ThrowPlan:
+    """The planner of :func:`plan_throw` on coerced inputs, with ``options.release_window``
+    (if any) as constraints of U."""
+    start_time = time.perf_counter()
     air = air if air is not None else Air()
+    window = options.release_window
     problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options.model,
-                           ball=ball, air=air)
+                           ball=ball, air=air, window=window)
     collisions = collision_model(robot, scene) if options.check_collisions else None
     proof = no_throw_proof(problem, collisions)
     if proof is not None:
@@ -516,7 +576,7 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
                           None, infeasibility_proof=proof)
     quick = ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
                          options=replace(options.model, current_check="quick"),
-                         ball=problem.ball, air=air)
+                         ball=problem.ball, air=air, window=window)
     # The global samples are ranked drag-free even for a ball with drag: they only order
     # the local starts, which then run on the drag model. On 30 seeded powercube6
     # targets this halved the planning time of ranking through the drag flight's Newton
@@ -771,4 +831,7 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: PlanStatus | str, r
         release=release, spline=spline, solver=stats, collision=report, rate_hz=rate_hz,
         scene=collisions.scene if collisions is not None else None,
         acceleration_limit_rad_s2=problem.acceleration_limit_rad_s2,
-        infeasibility_proof=infeasibility_proof, ball=problem.ball, air=problem.air)
+        infeasibility_proof=infeasibility_proof, ball=problem.ball, air=problem.air,
+        release_window=(check_window(problem.robot, spline, problem.target_m,
+                                     problem.gravity_m_s2, problem.window)
+                        if problem.window is not None and evaluation.status[0] == 0 else None))

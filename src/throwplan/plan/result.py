@@ -17,6 +17,7 @@ from throwplan.robot import Robot
 from throwplan.throw import ObjectiveWeights, ReleaseVector, ThrowEvaluation, TwoSegmentSpline
 from throwplan.throw.ball import Air, Ball
 from throwplan.throw.flight import closest_approach
+from throwplan.throw.release_window import WindowCheck
 
 RATE_HZ_MIN = 1.0
 RATE_HZ_MAX = 100_000.0
@@ -188,6 +189,8 @@ class ThrowPlan:
             fingers; the command is issued that much before the release instant
             (``release_command_t_s``), so that the ball leaves at h_a
             (:meth:`with_gripper_delay`).
+        release_window: The release window the plan was asked to meet, checked densely
+            (:class:`~throwplan.throw.release_window.WindowCheck`; None: none asked).
     """
 
     status: PlanStatus
@@ -212,6 +215,7 @@ class ThrowPlan:
     ball: Ball | None = None
     air: Air = Air()
     gripper_delay_s: float = 0.0
+    release_window: WindowCheck | None = None
 
     @property
     def release_command_t_s(self) -> float:

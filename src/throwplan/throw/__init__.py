@@ -23,6 +23,7 @@ from throwplan.throw.release import (
     release_velocity,
     translated_release,
 )
+from throwplan.throw.release_window import ReleaseWindow, WindowCheck
 from throwplan.throw.spline import TwoSegmentSpline
 
 __all__ = [
@@ -42,6 +43,8 @@ __all__ = [
     "ObjectiveWeights",
     "ReleaseBounds",
     "ReleaseVector",
+    "ReleaseWindow",
+    "WindowCheck",
     "ThrowEvaluation",
     "ThrowModelOptions",
     "ThrowProblem",

@@ -53,6 +53,7 @@ from throwplan.throw.layout import (
 )
 from throwplan.throw.flight import FLIGHT_LANE_ROWS, FlightDrag, solve_release_velocities
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
+from throwplan.throw.release_window import window_margins
 from throwplan.throw.spline import spline_lanes
 
 # KernelStatus's codes as plain ints, the form compiled code compares int8 arrays with.
@@ -773,14 +774,17 @@ def kernel_workspace(n_cand, n_sup, n_samples, chunk):
                            np.empty((chunk, n_cand, 6)),
                            np.empty((chunk, n_cand), dtype=np.uint8), np.empty(chunk),
                            _chunk_workspace(n_cand, n_sup, n_samples, chunk),
-                           np.zeros(FLIGHT_LANE_ROWS * LANES), np.empty(chunk, dtype=np.int8))
+                           np.zeros(FLIGHT_LANE_ROWS * LANES), np.empty(chunk, dtype=np.int8),
+                           (np.empty((6, 4, 4)), np.empty(6), np.empty(6), np.empty(3),
+                            np.empty(3)))
 
 
 @nb.njit(cache=True, inline="always", **NO_RUNTIME)
 def named_inputs(plain):
     """The KernelInputs of their plain tuple (:func:`~throwplan.throw.layout.plain_inputs`)."""
     return KernelInputs(plain[0], plain[1], plain[2], IKConstants(*plain[3]),
-                        ThrowConstants(*plain[4]), plain[5], plain[6], FlightDrag(*plain[7]))
+                        ThrowConstants(*plain[4]), plain[5], plain[6], FlightDrag(*plain[7]),
+                        plain[8])
 
 
 @nb.njit(cache=True)
@@ -887,6 +891,10 @@ def run_kernel_in(h, pinned, inputs, workspace, out):
                     out.status[first + n] = STATUS_NO_FLIGHT
                     out.margins[first + n, :] = NOT_EVALUATED
     status, qd_r = out.status, out.qd_release
+    if inputs.window[0] > 0.0:
+        window_margins(h, out.q_release, qd_r, status, inputs.window, inputs.constants,
+                       target, gravity, workspace.window, out.margins,
+                       SUPPLY_CURRENT + out.peak_supply_current.shape[1] + 2)
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s

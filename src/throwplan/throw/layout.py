@@ -21,6 +21,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+WINDOW_COLUMNS = 2
+"""Columns a release window adds to U(h) (:mod:`throwplan.throw.release_window`)."""
+WINDOW_NAMES = ("release_window_late", "release_window_early")
+
 
 class KernelStatus(IntEnum):
     """Status of one evaluated candidate (``ThrowEvaluation.status`` holds the codes)."""
@@ -60,6 +64,9 @@ class MarginLayout(NamedTuple):
 
     n_supplies: int
     drive: str = "motor_current"
+    window: bool = False
+    """Whether a release window adds its two columns after the reach margin
+    (:mod:`throwplan.throw.release_window`)."""
 
     @property
     def per_joint_groups(self) -> tuple[str, ...]:
@@ -79,9 +86,15 @@ class MarginLayout(NamedTuple):
         return SUPPLY_CURRENT + self.n_supplies + 1
 
     @property
+    def release_window(self) -> slice:
+        """The window's columns, late then early (empty without a window)."""
+        first = SUPPLY_CURRENT + self.n_supplies + 2
+        return slice(first, first + (WINDOW_COLUMNS if self.window else 0))
+
+    @property
     def width(self) -> int:
         """Number of columns of U(h)."""
-        return SUPPLY_CURRENT + self.n_supplies + 2
+        return SUPPLY_CURRENT + self.n_supplies + 2 + (WINDOW_COLUMNS if self.window else 0)
 
     def group(self, name: str) -> slice:
         """The six columns of a per-joint group.
@@ -98,7 +111,8 @@ class MarginLayout(NamedTuple):
         """Every column's name, 1-based as joints and supplies are numbered: velocity[3]."""
         return tuple([f"{g}[{j + 1}]" for g in self.per_joint_groups for j in range(6)]
                      + [f"supply_current[{k + 1}]" for k in range(self.n_supplies)]
-                     + ["conditioning", "reach"])
+                     + ["conditioning", "reach"]
+                     + (list(WINDOW_NAMES) if self.window else []))
 
 
 class ThrowConstants(NamedTuple):
@@ -159,6 +173,8 @@ class KernelInputs(NamedTuple):
         penalty: Added to J where the release state cannot be evaluated.
         drag: The ball's drag (:class:`throwplan.throw.flight.FlightDrag`; steps = 0:
             the drag-free closed form).
+        window: The release window (J s, E m), (0, 0) for none
+            (:mod:`throwplan.throw.release_window`).
     """
 
     centre: np.ndarray
@@ -169,6 +185,7 @@ class KernelInputs(NamedTuple):
     weights: np.ndarray
     penalty: float
     drag: tuple
+    window: tuple
 
 
 class ThrowOutputs(NamedTuple):
@@ -210,24 +227,27 @@ def plain_inputs(inputs: KernelInputs) -> tuple:
     """KernelInputs as the plain nested tuple the Python-facing kernel takes (the same
     fields in the same order; see the module docstring for why)."""
     return (inputs.centre, inputs.target, inputs.gravity, tuple(inputs.ik),
-            tuple(inputs.constants), inputs.weights, inputs.penalty, tuple(inputs.drag))
+            tuple(inputs.constants), inputs.weights, inputs.penalty, tuple(inputs.drag),
+            tuple(inputs.window))
 
 
 def plain_workspace(workspace: KernelWorkspace) -> tuple:
     """A KernelWorkspace as a plain nested tuple (the same fields in the same order)."""
     return (tuple(workspace.ik), workspace.pose, workspace.z_rf, workspace.q_candidates,
             workspace.flags, workspace.reach, tuple(workspace.chunk), workspace.flight_block,
-            workspace.flight_solved)
+            workspace.flight_solved, tuple(workspace.window))
 
 
-def empty_outputs(n: int, n_supplies: int) -> ThrowOutputs:
-    """Uninitialised :class:`ThrowOutputs` for n candidates."""
+def empty_outputs(n: int, n_supplies: int, window_columns: int = 0) -> ThrowOutputs:
+    """Uninitialised :class:`ThrowOutputs` for n candidates (U with ``window_columns``
+    more columns for a release window)."""
     # Positional, and no MarginLayout: the optimisers call this for every small batch.
     empty, int64 = np.empty, np.int64
     return ThrowOutputs(
         empty((n, 3)), empty((n, 3)), empty((n, 3, 3)), empty(n, dtype=int64),
         empty(n, dtype=np.int8), empty(n, dtype=int64), empty((n, 6)), empty((n, 6)),
-        empty(n), empty((n, SUPPLY_CURRENT + n_supplies + 2)), empty((n, 6 + n_supplies)),
+        empty(n), empty((n, SUPPLY_CURRENT + n_supplies + 2 + window_columns)),
+        empty((n, 6 + n_supplies)),
         empty((n, 6)), empty((n, n_supplies)), empty(n), empty((n, 3)))
 
 
@@ -293,6 +313,8 @@ class KernelWorkspace(NamedTuple):
         chunk: :class:`ChunkWorkspace`.
         flight_block, flight_solved: Scratch of the drag flight's release velocities
             (:func:`throwplan.throw.flight.solve_release_velocities`).
+        window: Scratch of the release window's margins
+            (:func:`throwplan.throw.release_window.window_scratch`).
     """
 
     ik: tuple
@@ -304,3 +326,4 @@ class KernelWorkspace(NamedTuple):
     chunk: ChunkWorkspace
     flight_block: np.ndarray
     flight_solved: np.ndarray
+    window: tuple

@@ -65,6 +65,7 @@ from throwplan.throw.layout import (
 from throwplan.throw.ball import Air, Ball, coerce_ball
 from throwplan.throw.flight import flight_drag
 from throwplan.throw.reach import ball_speed_bound_m_s
+from throwplan.throw.release_window import NO_WINDOW, ReleaseWindow
 from throwplan.throw.release import ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
@@ -272,14 +273,25 @@ class ThrowProblem:
             velocity solves the drag flight's two-point problem (None: the paper's
             drag-free flight).
         air: The air the ball flies through.
+        window: A release window (:class:`~throwplan.throw.release_window.ReleaseWindow`):
+            U(h) gains its two columns, the ball landing within its tolerance for every
+            release instant of the window (drag-free flights only).
     """
 
     def __init__(self, robot: Robot, target_m, weights: ObjectiveWeights | None = None,
                  bounds: ReleaseBounds | None = None, options: ThrowModelOptions | None = None,
-                 gravity_m_s2=GRAVITY_M_S2, ball: Ball | str | None = None, air: Air = Air()):
+                 gravity_m_s2=GRAVITY_M_S2, ball: Ball | str | None = None, air: Air = Air(),
+                 window: ReleaseWindow | None = None):
         self.robot = robot
         self.ball = coerce_ball(ball)
         self.air = air
+        if window is not None and not isinstance(window, ReleaseWindow):
+            raise InputError(f"window = {window!r}; allowed: a ReleaseWindow or None",
+                             field="window", value=window)
+        if window is not None and self.ball is not None and self.ball.has_drag:
+            raise InputError("a release window is checked on drag-free flights; plan it "
+                             "without a ball that has drag", field="window", value=window)
+        self.window = window
         self.target_m = as_point(target_m, "target_m")
         self.gravity_m_s2 = as_point(gravity_m_s2, "gravity_m_s2")
         self.weights = ObjectiveWeights.coerce(weights)
@@ -307,7 +319,7 @@ class ThrowProblem:
             n_samples=int(options.current_samples_per_segment),
             exact=options.current_check == "exact")
         """What the kernel reads of the robot and the options."""
-        self.layout = MarginLayout(self.n_supplies, str(robot.drive))
+        self.layout = MarginLayout(self.n_supplies, str(robot.drive), window is not None)
         """The columns of U(h)."""
         self.constraint_names = self.layout.names()
         self.drag = flight_drag(self.ball, float(self.bounds.upper[5]),
@@ -317,7 +329,8 @@ class ThrowProblem:
             centre=np.ascontiguousarray(robot.release_centre_m, dtype=float),
             target=self.target_m, gravity=self.gravity_m_s2, ik=self.ik.kernel_arguments(),
             constants=self.constants, weights=np.asarray(self.weights, dtype=float),
-            penalty=float(options.failure_penalty), drag=self.drag)
+            penalty=float(options.failure_penalty), drag=self.drag,
+            window=window.kernel_argument() if window is not None else NO_WINDOW)
         self._plain_inputs = plain_inputs(self._inputs)
 
     def kernel_inputs(self) -> tuple:
@@ -329,7 +342,7 @@ class ThrowProblem:
 
     def kernel_outputs(self, n: int) -> ThrowOutputs:
         """Uninitialised :class:`~throwplan.throw.layout.ThrowOutputs` for n rows."""
-        return empty_outputs(n, self.n_supplies)
+        return empty_outputs(n, self.n_supplies, self.layout.width - self.layout.reach - 1)
 
     def with_target(self, target_m) -> ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
@@ -428,6 +441,8 @@ class ThrowProblem:
         groups["supply_current"] = margins[:, layout.supply_current]
         groups["conditioning"] = margins[:, layout.conditioning]
         groups["reach"] = margins[:, layout.reach]
+        if layout.window:
+            groups["release_window"] = margins[:, layout.release_window]
         quick_margins = {
             layout.drive: 1.0 - quick[:, :6] / robot.drive_load.limit,
             "supply_current": 1.0 - quick[:, 6:] / robot.supply_current_limit_a,

@@ -6,6 +6,7 @@ from throwplan.viz.plot import (
     plot_reach_map,
     plot_simulation,
     plot_tracking,
+    plot_tradeoff,
 )
 from throwplan.viz.viewer import (
     knowledge_base_html,
@@ -24,6 +25,7 @@ __all__ = [
     "plot_reach_map",
     "plot_simulation",
     "plot_tracking",
+    "plot_tradeoff",
     "serve_knowledge_base",
     "serve_plan",
     "view",

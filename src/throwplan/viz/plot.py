@@ -256,3 +256,39 @@ def plot_reach_map(reach_map, path: str | Path, slices: int = 3) -> None:
     fig.savefig(buffer, format="png", dpi=100)
     plt.close(fig)
     write_bytes_atomic(path, buffer.getvalue())
+
+
+def plot_tradeoff(tradeoff, path: str | Path) -> None:
+    """The objective of the best throw against the landing tolerance it guarantees, one
+    curve per release jitter (``throwplan.plan.tradeoff``): filled points are met, hollow
+    ones not (the best nominal throw's objective, for reference), the star is the nominal
+    plan at its own worst error.
+
+    Args:
+        tradeoff: A :class:`~throwplan.plan.tradeoff.Tradeoff`.
+        path: PNG to write (atomically).
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for k, jitter in enumerate(sorted(tradeoff.nominal_worst_m)):
+        colour = f"C{k}"
+        points = [p for p in tradeoff.points if p.jitter_s == jitter]
+        met = [p for p in points if p.met]
+        xs = [1000 * tradeoff.nominal_worst_m[jitter]] + [1000 * p.tolerance_m for p in met]
+        ys = [tradeoff.nominal_objective] + [p.objective for p in met]
+        ax.plot(xs, ys, "-o", color=colour, label=f"release within ±{1000 * jitter:g} ms")
+        ax.plot(xs[:1], ys[:1], "*", color=colour, markersize=14)
+        unmet = [p for p in points if not p.met]
+        ax.plot([1000 * p.tolerance_m for p in unmet], [p.objective for p in unmet], "o",
+                color=colour, markerfacecolor="none")
+    ax.set_xscale("log")
+    ax.set_xlabel("guaranteed landing tolerance E [mm]")
+    ax.set_ylabel("objective J")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    target = np.round(tradeoff.target_m, 3).tolist()
+    ax.set_title(f"the price of robustness, target {target} m (hollow: no throw meets E)")
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    plt.close(fig)
+    write_bytes_atomic(path, buffer.getvalue())
