@@ -64,7 +64,7 @@ from throwplan.plan.result import (
     PlanMargins,
     PlanStatus,
 )
-from throwplan.plan.reach_map import Reach, ReachMap, reach_map
+from throwplan.plan.reach_map import REACH_MAP_SCHEMA, Reach, ReachMap, reach_map
 from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, PlanCheck, check_plan
 from throwplan.robot import DEFAULT_ROBOT, Robot, builtin_robot_names, load_robot
 from throwplan.throw import (
@@ -150,6 +150,7 @@ __all__ = [
     "PlanStatus",
     "PlannerOptions",
     "Reach",
+    "REACH_MAP_SCHEMA",
     "ReachMap",
     "ReleaseBounds",
     "ReleaseVector",

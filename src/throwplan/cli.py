@@ -583,6 +583,15 @@ def _cmd_view(args: argparse.Namespace) -> int:
                             field="file", value=str(source))
     with open(source, "rb") as handle:
         is_kb = handle.read(len(SQLITE_MAGIC)) == SQLITE_MAGIC
+    if not is_kb and _json_schema(source) == tp.REACH_MAP_SCHEMA:
+        if args.serve:
+            raise tp.InputError("--serve shows plans and knowledge bases; write a reach "
+                                "map's view as a file", field="--serve")
+        start = time.perf_counter()
+        out = Path(args.html) if args.html else source.with_suffix(".html")
+        _print_view(viewer.view_reach_map(tp.ReachMap.read(source), out),
+                    time.perf_counter() - start)
+        return EXIT_OK
     if not is_kb and args.color_by is not None:
         raise tp.InputError("--color-by colours a knowledge base's targets; "
                             f"'{source}' is not a knowledge base", field="--color-by",
@@ -614,6 +623,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
                               package_dirs=package_dirs)
     _print_view(written, time.perf_counter() - start)
     return EXIT_OK
+
+
+def _json_schema(path: Path) -> str | None:
+    """The ``schema`` of a JSON file, or None for any file that is not a JSON object."""
+    from throwplan._files import read_text
+
+    try:
+        data = json.loads(read_text(path, "view file"))
+    except (tp.InputError, ValueError, RecursionError):
+        return None
+    return data.get("schema") if isinstance(data, dict) else None
 
 
 def _print_view(written, seconds: float) -> None:
@@ -895,7 +915,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = sub.add_parser("view", help="3D view of a plan or a knowledge base in the "
                           "browser (the view extra)")
-    view.add_argument("file", help="plan JSON ('throwplan plan --out') or knowledge base")
+    view.add_argument("file", help="plan JSON ('throwplan plan --out'), knowledge base, or "
+                      "reach map ('throwplan reach --out')")
     view.add_argument("--html", help="HTML file to write (default: FILE with .html)")
     view.add_argument("--serve", action="store_true",
                       help="serve the view live instead of writing a file")

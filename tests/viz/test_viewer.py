@@ -326,3 +326,18 @@ def test_plan_view_flag_writes_both_plots(tmp_path):
                            "--view", str(html)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert png.stat().st_size > 0 and Path(html).read_text().startswith("<!doctype html>")
+
+
+def test_reach_map_view_shows_planned_targets_and_the_arm(browser, tmp_path):
+    targets = tp.grid_targets([0.8, -0.4, -1.0], [1.2, 0.4, -0.6], 0.2)
+    path = tmp_path / "reach.json"
+    tp.reach_map(tp.load_robot("powercube6"), targets).write(path)
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "view", str(path)],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    page, requests = _open(browser, path.with_suffix(".html").as_uri())
+    pixels = _settled_pixels(page)
+    page.close()
+    assert _arm_mask(pixels).sum() > 150
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    assert ((g > r + 60) & (g > b + 60)).sum() > 50  # the planned targets' green

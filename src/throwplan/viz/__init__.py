@@ -15,6 +15,7 @@ from throwplan.viz.viewer import (
     serve_plan,
     view,
     view_knowledge_base,
+    view_reach_map,
 )
 
 __all__ = [
@@ -30,4 +31,5 @@ __all__ = [
     "serve_plan",
     "view",
     "view_knowledge_base",
+    "view_reach_map",
 ]

@@ -445,6 +445,61 @@ def view_knowledge_base(kb_path: str | Path, path: str | Path, color_by: str = "
     return _write(path, _knowledge_base_document(kb_path, color_by, dark_mode))
 
 
+REACH_RGB = {0: (30, 160, 60), 1: (160, 160, 160), 2: (240, 140, 20)}
+"""Planned (green), proven out of reach (grey), not found (orange), by ``Reach`` code."""
+
+
+def _reach_map_document(reach_map, dark_mode: bool) -> _Document:
+    from throwplan.collision.scene import builtin_scene_names, load_scene
+    from throwplan.plan.reach_map import Reach
+    from throwplan.robot import builtin_robot_names, load_robot
+
+    with _quiet_server() as server:
+        scene = server.scene
+        scene.set_up_direction("+z")
+        drawing = _ArmDrawing((), ())
+        points = [reach_map.targets_m]
+        if reach_map.robot in builtin_robot_names():
+            # The map names its robot; a built-in one is drawn at home for scale.
+            robot = load_robot(reach_map.robot)
+            poses = np.concatenate([np.eye(4)[None], link_frames(robot, _home_q(robot))])
+            wxyz = _wxyz(poses[:, :3, :3])
+            for j in range(7):
+                scene.add_frame(f"/robot/link{j}", show_axes=False,
+                                position=tuple(poses[j, :3, 3]), wxyz=tuple(wxyz[j]))
+            drawing = _add_arm(scene, robot, Geometry.AUTO, ())
+            points.append(poses[:, :3, 3])
+        if reach_map.scene in builtin_scene_names():
+            _add_obstacles(scene, load_scene(reach_map.scene).obstacles)
+        size = 0.35 * _spacing(reach_map.targets_m)
+        for status in Reach:
+            chosen = reach_map.reach == status
+            if chosen.any():
+                scene.add_point_cloud(f"/reach/{status.name.lower()}",
+                                      reach_map.targets_m[chosen],
+                                      colors=REACH_RGB[int(status)], point_size=size,
+                                      point_shape="circle")
+        counts = ", ".join(f"{name.replace('_', ' ')} {count}"
+                           for name, count in reach_map.counts().items())
+        top = reach_map.targets_m.max(axis=0)
+        scene.add_label("/reach/legend", f"green: planned, grey: proven out of reach, "
+                        f"orange: not found ({counts})", position=tuple(top + [0, 0, 0.15]))
+        _frame_camera(server, np.vstack(points))
+        return _Document(server.get_scene_serializer().as_html(dark_mode=dark_mode), 0,
+                         drawing)
+
+
+def view_reach_map(reach_map, path: str | Path, dark_mode: bool = False) -> ViewFile:
+    """Write a reach map's 3D view (:class:`~throwplan.plan.reach_map.ReachMap`): its
+    targets as points coloured by what the map says of them (``REACH_RGB``), the robot
+    at home for scale when it is a built-in one, and its built-in scene.
+
+    Returns:
+        What was written (:class:`ViewFile`).
+    """
+    return _write(path, _reach_map_document(reach_map, dark_mode))
+
+
 def serve_knowledge_base(kb_path: str | Path, color_by: str = "duration",
                          host: str = "127.0.0.1", port: int = DEFAULT_PORT,
                          stop: threading.Event | None = None, ready=None) -> None:
