@@ -234,6 +234,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                   options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
                                   collision_fallback_starts=0, restart_samples=0))
     kernels_s = time.perf_counter() - start
+    if args.start_q is not None:
+        return _plan_cycle(args, robot, weights, options, scene, kernels_s)
+    if args.return_q is not None or args.start_qd is not None:
+        raise tp.InputError("--return-q and --start-qd need --start-q (the cycle's start)",
+                            field="--start-q")
     if args.kb:
         # The file must be for this robot, scene and weights; it names what differs.
         with tp.KnowledgeBase.open(args.kb, robot, scene, weights) as kb:
@@ -294,6 +299,52 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             print(f"throwplan: no feasible throw to {target} m; closest partial solution "
                   f"h = {np.round(plan.h.as_array(), 4).tolist()} fails "
                   f"{', '.join(plan.failing) or 'the solver'}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    return EXIT_OK
+
+
+def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
+    from throwplan._atomic import write_text_atomic
+    from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
+
+    if args.kb or args.ball or args.release_jitter_ms is not None:
+        raise tp.InputError("--start-q plans drag-free, without a knowledge base or a "
+                            "release window: drop --kb, --ball, --release-jitter-ms",
+                            field="--start-q")
+    start = JointState(np.radians(args.start_q),
+                       np.radians(args.start_qd) if args.start_qd else np.zeros(6))
+    end = JointState(np.radians(args.return_q)) if args.return_q is not None else None
+    cycle = plan_cycle(robot, args.target, start, end, objective=args.objective,
+                       weights=weights, options=options, scene=scene)
+    plan = cycle.throw
+    if args.out and plan.found:
+        data = tp.plan_to_dict(plan)
+        data["cycle"] = cycle_to_dict(cycle)
+        write_text_atomic(args.out, json.dumps(data, indent=1) + "\n")
+    if args.json:
+        print(json.dumps({**plan_summary(plan), "kernels_load_s": kernels_s,
+                          "cycle": {k: v for k, v in cycle_to_dict(cycle).items()
+                                    if k != "samples"}}, indent=1))
+    else:
+        _print_summary(plan)
+        if plan.found:
+            parts = ", ".join(f"{s.name} {s.t_end_s - s.t_start_s:.3f} s" for s in cycle.segments)
+            print(f"  cycle from the start state ({cycle.objective} objective): {parts}; "
+                  f"{cycle.cycle_time_s:.3f} s in all, cycle objective "
+                  f"{cycle.cycle_objective:.4f}")
+            print("  cycle margins: " + ", ".join(f"{k} {v:+.4f}" for k, v in
+                                                  cycle.margins.items())
+                  + f"; approach limits x{cycle.approach_limit_scale:.3f}")
+            if cycle.collision is not None:
+                _print_collision(cycle.collision, plan.scene.name)
+        print(f"  planned in {cycle.wall_time_s:.3f} s; kernels loaded in {kernels_s:.3f} s")
+        if args.out and plan.found:
+            print(f"  wrote {args.out}")
+    if not cycle.found:
+        why = ("no throw" if not plan.found else "the approach or return collides"
+               if cycle.collision is not None and not cycle.collision.collision_free
+               else "a limit is exceeded along the approach or return")
+        print(f"throwplan: no cycle from the start state: {why}", file=sys.stderr)
         return EXIT_INFEASIBLE
     return EXIT_OK
 
@@ -748,6 +799,16 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the gripper's known delay from the release command to the ball "
                            "leaving it, ms, in [0, 1000]: the plan (file, URScript) issues "
                            "the command that much before the release instant")
+    plan.add_argument("--start-q", nargs=6, type=_finite_float, metavar="Q",
+                      help="plan the cycle from this joint state (deg): approach (Ruckig), "
+                           "throw, and with --return-q a return")
+    plan.add_argument("--start-qd", nargs=6, type=_finite_float, metavar="QD",
+                      help="with --start-q: the start's joint velocities, deg/s (default 0)")
+    plan.add_argument("--return-q", nargs=6, type=_finite_float, metavar="Q",
+                      help="with --start-q: return to this joint state (deg) after the throw")
+    plan.add_argument("--objective", choices=["cycle", "throw"], default="cycle",
+                      help="with --start-q: minimise the whole cycle (default) or the "
+                           "paper's J with the approach fitted afterwards")
     plan.add_argument("--release-jitter-ms", type=_ranged(float, 0.01, 50.0, " ms"),
                       default=None, metavar="J",
                       help="plan a throw robust to the release instant: every release within "

@@ -318,10 +318,91 @@ class CollisionModel:
         self.ball_skip = self.link == 6
 
     def box_poses(self, q_rad) -> np.ndarray:
-        """World poses of the robot's boxes at q, (B, 4, 4) in ``box_names`` order (the
-        base's boxes, link 0, at their fixed poses)."""
-        frames = np.concatenate([np.eye(4)[None], link_frames(self.robot, q_rad)])
-        return frames[self.link] @ self.local
+        """World poses of the robot's boxes at q (6,) or (K, 6): (B, 4, 4) or (K, B, 4, 4)
+        in ``box_names`` order (the base's boxes, link 0, at their fixed poses)."""
+        links = link_frames(self.robot, q_rad)
+        base = np.broadcast_to(np.eye(4), links.shape[:-3] + (1, 4, 4))
+        frames = np.concatenate([base, links], axis=-3)
+        return frames[..., self.link, :, :] @ self.local
+
+    def check_path(self, t_s, q_rad, qd_bound_rad_s, ball_radius_m: float | None = None
+                   ) -> CollisionReport:
+        """Check a sampled joint motion with the ball in the hand (an approach, a return).
+
+        The arm against itself and the scene, and the ball in the hand against the scene,
+        at every sample. Each box is inflated by the distance its points can move in half
+        a sample step at the joint-rate bound ``qd_bound_rad_s`` (as the throw's sweep
+        does), so that no overlap of the inflated boxes at the samples proves none in
+        between.
+
+        Args:
+            t_s: Sample instants, ascending, (K,).
+            q_rad: Joint positions at them, (K, 6).
+            qd_bound_rad_s: A bound on |qd| over the motion, (6,).
+            ball_radius_m: The ball's radius (default: the robot's).
+        """
+        from throwplan.collision.sat import box_separation, sphere_box_separation
+        from throwplan.kinematics.mdh import ball_pose
+
+        t = np.asarray(t_s, dtype=float)
+        q = np.asarray(q_rad, dtype=float).reshape(-1, 6)
+        step = float(np.max(np.diff(t))) if t.size > 1 else 0.0
+        speed = (self.axis_distance_bound * np.abs(np.asarray(qd_bound_rad_s))[None, :]
+                 ).sum(axis=1)
+        pad = speed * step / 2.0
+        poses = self.box_poses(q)  # (K, B, 4, 4)
+        centre, rotation = poses[..., :3, 3], poses[..., :3, :3]  # (K, B, 3), (K, B, 3, 3)
+        half = self.half + pad[:, None]
+        radius = self.ball_radius_m if ball_radius_m is None else float(ball_radius_m)
+        contacts = {}
+
+        def record(category, separation, first, second):
+            k = int(np.argmin(separation))
+            contacts[category] = Contact(category, float(separation[k]), str(first[k]),
+                                         str(second[k]),
+                                         float(t[k // max(len(first) // t.size, 1)]))
+
+        k_count = q.shape[0]
+        if len(self.pairs_robot):
+            i, j = self.pairs_robot[:, 0], self.pairs_robot[:, 1]
+            sep = box_separation(centre[:, i].reshape(-1, 3),
+                                 rotation[:, i].reshape(-1, 3, 3),
+                                 np.broadcast_to(half[i], (k_count, len(i), 3)).reshape(-1, 3),
+                                 centre[:, j].reshape(-1, 3),
+                                 rotation[:, j].reshape(-1, 3, 3),
+                                 np.broadcast_to(half[j], (k_count, len(j), 3)).reshape(-1, 3))
+            names = np.array(self.box_names)
+            record("robot-robot", sep, np.tile(names[i], k_count), np.tile(names[j], k_count))
+        obstacles = len(self.obstacle_names)
+        if len(self.pairs_obstacle):
+            i, o = self.pairs_obstacle[:, 0], self.pairs_obstacle[:, 1]
+            sep = box_separation(centre[:, i].reshape(-1, 3),
+                                 rotation[:, i].reshape(-1, 3, 3),
+                                 np.broadcast_to(half[i], (k_count, len(i), 3)).reshape(-1, 3),
+                                 np.broadcast_to(self.obstacle_centre[o], (k_count, len(o), 3)
+                                                 ).reshape(-1, 3),
+                                 np.broadcast_to(self.obstacle_rotation[o],
+                                                 (k_count, len(o), 3, 3)).reshape(-1, 3, 3),
+                                 np.broadcast_to(self.obstacle_half[o], (k_count, len(o), 3)
+                                                 ).reshape(-1, 3))
+            record("robot-obstacle", sep, np.tile(np.array(self.box_names)[i], k_count),
+                   np.tile(np.array(self.obstacle_names)[o], k_count))
+        if obstacles:
+            ball = ball_pose(self.robot, q)[:, :3, 3]
+            ball_speed = float(speed[self.link == 6].max()) if np.any(self.link == 6) else 0.0
+            sep = sphere_box_separation(
+                np.repeat(ball, obstacles, axis=0),
+                np.full(k_count * obstacles, radius + ball_speed * step / 2.0),
+                np.tile(self.obstacle_centre, (k_count, 1)),
+                np.tile(self.obstacle_rotation, (k_count, 1, 1)),
+                np.tile(self.obstacle_half, (k_count, 1)))
+            record("ball-obstacle", sep, ["ball"] * (k_count * obstacles),
+                   list(self.obstacle_names) * k_count)
+        closest = min(contacts.values(), key=lambda c: c.separation_m, default=None)
+        clearance = closest.separation_m if closest is not None else math.inf
+        return CollisionReport(collision_free=clearance > 0.0, min_clearance_m=clearance,
+                               closest=closest, by_category=contacts, samples=int(t.size),
+                               pad_m=float(pad.max()) if pad.size else 0.0)
 
     def obstacle_poses(self) -> np.ndarray:
         """World poses of the scene's obstacles, (O, 4, 4) in ``obstacle_names`` order."""

@@ -1,0 +1,587 @@
+"""Throws from where the robot is: approach, throw, return (issue 20, items 1 and 2).
+
+The paper's throw starts at rest at q(0) = q_r - (2/3) h_a qd_r, which the optimiser
+chooses freely. In a cell the arm stands at some ``start`` (just after a pick): the cycle
+is an **approach** from there to the throw's start, the **throw**, and an optional
+**return** to ``end``.
+
+**Approach and return: Ruckig.** Time-optimal, jerk-limited motions between two states
+under the joints' velocity, acceleration (the throw's, less the feedback headroom) and
+jerk limits, computed in microseconds (pip ``ruckig``, the reference implementation of
+Berscheid & Kröger 2021). The approach ends in the throw's first state: q(0), zero
+velocity, and the spline's acceleration q''(0) = 2 qd_r / h_a, so that position, velocity
+and acceleration are continuous at the joint; the return starts from q(H_s), zero
+velocity and q''(H_s). Ruckig keeps the kinematic limits; the currents (or torques) are
+checked along the samples by the same inverse dynamics as the throw's, and where they are
+exceeded the approach's limits are scaled down (bisection) until they hold.
+
+**The objective sees the approach.** ``objective="cycle"`` minimises
+k_T (T_approach + H_s + T_return) + k_B d_r + k_J jerk, T_approach and T_return being
+Ruckig's exact times for each candidate h. The free-start optimum and the best of the
+planner's global samples under the cycle objective start SciPy's SLSQP on it, with U(h)
+from the throw kernel as the constraints; so the throw's start moves towards ``start``
+instead of an approach being fitted to the free-start optimum afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import minimize
+
+from throwplan.collision import CollisionReport, collision_model
+from throwplan.dynamics.rnea import inverse_dynamics
+from throwplan.errors import InputError, require
+from throwplan.plan.optimize import PlannerOptions, _coerce_inputs, plan_throw
+from throwplan.plan.result import ThrowPlan
+from throwplan.robot import Robot
+from throwplan.throw import ThrowModelOptions, ThrowProblem
+
+SCALE_BISECTIONS = 10
+"""Bisection steps on the approach's limit scale when its currents exceed their limits."""
+MIN_SCALE = 0.05
+SEGMENT_RATE_HZ = 1000.0
+LIMIT_ROUND_OFF = 1e-9
+"""Ruckig's time-optimal profiles ride their limits exactly; sampled, round-off leaves a
+margin of -1e-16 or so, which is not a violation."""
+CYCLE_CANDIDATES = 50
+FD_STEP = 1e-7
+"""Forward-difference step on the unit box (the planner's)."""
+SLSQP_ITERATIONS = 15
+SCREENED_CANDIDATES = 12
+"""Candidates, cheapest first, whose paths are checked for collisions before giving up."""
+SCREEN_RATE_HZ = 250.0
+"""Sampling of the candidates' approach and return for the collision screen (the chosen
+cycle is then checked at ``rate_hz``)."""
+"""Feasible global samples (by J) whose cycle cost ranks the cycle objective's starts."""
+
+
+class Objective(StrEnum):
+    """What the cycle minimises."""
+
+    THROW = "throw"
+    """The paper's J; the approach and return are fitted to its optimum."""
+    CYCLE = "cycle"
+    """k_T (T_approach + H_s + T_return) + k_B d_r + k_J jerk."""
+
+
+@dataclass(frozen=True)
+class JointState:
+    """A robot state: joint positions (6,), rad, and velocities (6,), rad/s (default 0).
+
+    Raises:
+        InputError: for a state that is not six finite numbers each.
+    """
+
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    def __post_init__(self) -> None:
+        for name in ("q_rad", "qd_rad_s"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.shape != (6,) or not np.all(np.isfinite(value)):
+                raise InputError(f"{name} = {getattr(self, name)!r}; allowed: six finite "
+                                 "numbers", field=name, value=getattr(self, name))
+            object.__setattr__(self, name, value)
+
+    def check(self, robot: Robot, what: str) -> None:
+        """Refuse a state outside the robot's position or velocity limits, naming the
+        joint (1-based), its value and the limit."""
+        for j in range(6):
+            low, high = robot.position_lower_rad[j], robot.position_upper_rad[j]
+            if not low <= self.q_rad[j] <= high:
+                raise InputError(
+                    f"{what} joint {j + 1} = {math.degrees(self.q_rad[j]):.3f} deg is outside "
+                    f"its limits [{math.degrees(low):.3f}, {math.degrees(high):.3f}] deg",
+                    field=f"{what}.q[{j + 1}]", value=float(self.q_rad[j]),
+                    allowed=f"[{low}, {high}] rad")
+            limit = robot.velocity_limit_rad_s[j]
+            if abs(self.qd_rad_s[j]) > limit:
+                raise InputError(
+                    f"{what} joint {j + 1} velocity {self.qd_rad_s[j]:.4f} rad/s exceeds its "
+                    f"limit {limit:.4f} rad/s", field=f"{what}.qd[{j + 1}]",
+                    value=float(self.qd_rad_s[j]), allowed=f"|qd| <= {limit}")
+
+
+class Segment(NamedTuple):
+    """A named part of the cycle, in cycle time."""
+
+    name: str
+    t_start_s: float
+    t_end_s: float
+
+
+class CycleSamples(NamedTuple):
+    """The whole cycle sampled: times (K,), q, qd, qdd (K, 6), and the drive load (K, 6)
+    (currents or torques, ``Robot.drive_load``)."""
+
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray
+    qdd_rad_s2: np.ndarray
+    drive_load: np.ndarray
+
+
+@dataclass(frozen=True)
+class CyclePlan:
+    """A throw from ``start``: approach, throw, optional return.
+
+    Attributes:
+        throw: The throw (its times start at its own 0).
+        start, end: The states the cycle starts from and returns to (end None: none).
+        segments: approach, throw, return (if any), in cycle time.
+        approach_limit_scale, return_limit_scale: The factor the segment's velocity,
+            acceleration and jerk limits were scaled by for its currents to hold (1: none).
+        objective: What was minimised, and ``cycle_objective`` its value
+            k_T (cycle time) + k_B d_r + k_J jerk.
+        samples: The whole cycle at ``rate_hz``.
+        margins: The whole cycle's worst normalised margins (>= 0 holds), by group:
+            ``position`` (Ruckig does not bound positions: an approach may overshoot),
+            ``velocity``, ``acceleration`` and ``drive`` (currents or torques), on the
+            samples.
+        drive_margin: ``margins["drive"]``.
+        collision: The approach's and return's path check (None when not checked).
+        wall_time_s: Planning time, the throw's included.
+    """
+
+    throw: ThrowPlan
+    start: JointState
+    end: JointState | None
+    segments: tuple[Segment, ...]
+    approach_limit_scale: float
+    return_limit_scale: float
+    objective: Objective
+    cycle_objective: float
+    samples: CycleSamples
+    margins: dict[str, float]
+    collision: CollisionReport | None
+    wall_time_s: float
+
+    @property
+    def drive_margin(self) -> float:
+        """min over the cycle of 1 - load / limit."""
+        return self.margins["drive"]
+
+    @property
+    def cycle_time_s(self) -> float:
+        """Approach + throw + return."""
+        return self.segments[-1].t_end_s
+
+    @property
+    def found(self) -> bool:
+        """The throw was found, the currents hold over the cycle and it is collision-free."""
+        return (self.throw.found and min(self.margins.values()) >= -LIMIT_ROUND_OFF
+                and (self.collision is None or self.collision.collision_free))
+
+
+def _ruckig():
+    return require("ruckig", "cycle", "approach and return motions")
+
+
+class _Limits(NamedTuple):
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+def _limits(robot: Robot, acceleration: np.ndarray) -> _Limits:
+    return _Limits(robot.velocity_limit_rad_s, np.asarray(acceleration), robot.jerk_limit_rad_s3)
+
+
+class _Motions:
+    """Ruckig's time-optimal trajectories between two states under ``limits`` scaled by
+    ``scale``; one Ruckig instance, input and trajectory reused across calls (the cycle
+    objective asks thousands of times per plan)."""
+
+    def __init__(self, limits: _Limits, scale: float = 1.0):
+        ruckig = _ruckig()
+        self._ruckig = ruckig
+        self._otg = ruckig.Ruckig(6)
+        self._input = ruckig.InputParameter(6)
+        self._input.max_velocity = list(scale * limits.velocity)
+        self._input.max_acceleration = list(scale * limits.acceleration)
+        self._input.max_jerk = list(scale * limits.jerk)
+
+    def between(self, q0, qd0, qdd0, q1, qd1, qdd1, keep: bool = False):
+        """The trajectory (None where Ruckig finds none); a fresh object with ``keep``."""
+        inp = self._input
+        inp.current_position, inp.current_velocity = q0.tolist(), qd0.tolist()
+        inp.current_acceleration = qdd0.tolist()
+        inp.target_position, inp.target_velocity = q1.tolist(), qd1.tolist()
+        inp.target_acceleration = qdd1.tolist()
+        trajectory = self._ruckig.Trajectory(6)
+        try:
+            result = self._otg.calculate(inp, trajectory)
+        except self._ruckig.RuckigError:
+            return None  # a state outside the limits (an infeasible throw's)
+        if result not in (self._ruckig.Result.Working, self._ruckig.Result.Finished):
+            return None
+        return trajectory
+
+
+def _motion(limits: _Limits, scale: float, q0, qd0, qdd0, q1, qd1, qdd1):
+    """Ruckig's time-optimal trajectory between two states (None where it fails)."""
+    return _Motions(limits, scale).between(*(np.asarray(x, dtype=float) for x in
+                                             (q0, qd0, qdd0, q1, qd1, qdd1)))
+
+
+def _sample(trajectory, rate_hz: float) -> tuple[np.ndarray, ...]:
+    duration = float(trajectory.duration)
+    count = max(int(math.ceil(duration * rate_hz - 1e-9)) + 1, 2)
+    t = np.linspace(0.0, duration, count)
+    states = [trajectory.at_time(float(x)) for x in t]
+    q, qd, qdd = (np.array([s[i] for s in states]) for i in range(3))
+    return t, q, qd, qdd
+
+
+def _segment_with_load(robot, limits, gravity, states, rate_hz):
+    """Ruckig's motion between ``states`` whose drive load holds, scaling its limits down
+    by bisection where the full limits overload a joint; (trajectory, scale, samples)."""
+    def load_margin(trajectory):
+        t, q, qd, qdd = _sample(trajectory, rate_hz)
+        load = robot.drive_load_of(qd, inverse_dynamics(robot, q, qd, qdd, gravity))
+        return float(np.min(1.0 - load / robot.drive_load.limit)), (t, q, qd, qdd, load)
+
+    trajectory = _motion(limits, 1.0, *states)
+    if trajectory is None:
+        return None, 0.0, None
+    margin, samples = load_margin(trajectory)
+    if margin >= 0.0:
+        return trajectory, 1.0, samples
+    low, high, best = MIN_SCALE, 1.0, None
+    for _ in range(SCALE_BISECTIONS):
+        scale = (low + high) / 2.0
+        candidate = _motion(limits, scale, *states)
+        if candidate is None:
+            low = scale
+            continue
+        margin, candidate_samples = load_margin(candidate)
+        if margin >= 0.0:
+            best, low = (candidate, scale, candidate_samples), scale
+        else:
+            high = scale
+    if best is None:
+        return trajectory, 1.0, samples  # overloaded: reported by the drive margin
+    return best
+
+
+def _throw_states(q_r, qd_r, h_a, h_b):
+    """(q, qdd) at the throw's start and end (zero velocity at both)."""
+    q0 = q_r - 2.0 * qd_r * h_a / 3.0
+    q1 = q_r + 2.0 * qd_r * h_b / 3.0
+    qdd0 = 2.0 * qd_r / h_a
+    # Deceleration segment: qdd(H_s) = 6 a_b H_s + 2 b_b with a_b = -qd/(3 hb^2),
+    # b_b = qd h_a / hb^2.
+    h_s = h_a + h_b
+    qdd1 = 6.0 * (-qd_r / (3.0 * h_b ** 2)) * h_s + 2.0 * qd_r * h_a / h_b ** 2
+    return q0, qdd0, q1, qdd1
+
+
+def segment_times(motions: _Motions, limits: _Limits, start: JointState,
+                  end: JointState | None, q_r, qd_r, h_a, h_b) -> tuple[float, float]:
+    """Ruckig's approach and return times for one throw at full limits (inf: none). The
+    throw's end accelerations are clipped into the limits: an infeasible candidate (which
+    the constraints refuse) still gets a finite, continuous time for the optimiser."""
+    q0, qdd0, q1, qdd1 = _throw_states(q_r, qd_r, h_a, h_b)
+    bound = 0.999 * limits.acceleration
+    qdd0, qdd1 = np.clip(qdd0, -bound, bound), np.clip(qdd1, -bound, bound)
+    zero = np.zeros(6)
+    approach = motions.between(start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0)
+    t_approach = float(approach.duration) if approach is not None else math.inf
+    t_return = 0.0
+    if end is not None:
+        back = motions.between(q1, zero, qdd1, end.q_rad, end.qd_rad_s, zero)
+        t_return = float(back.duration) if back is not None else math.inf
+    return t_approach, t_return
+
+
+def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState | None = None,
+               objective: Objective | str = Objective.CYCLE, weights=None,
+               options: PlannerOptions | None = None, scene=None,
+               cycle_starts: int = 2, rate_hz: float = SEGMENT_RATE_HZ) -> CyclePlan:
+    """Plan a throw from ``start`` (module docstring): approach, throw, return to ``end``.
+
+    Args:
+        robot: The arm.
+        target_m: The target (3,).
+        start: Where the arm is (positions within limits, velocities within limits).
+        end: Where it returns to (None: it stays at the throw's end).
+        objective: ``cycle`` (default) or ``throw`` (:class:`Objective`).
+        weights, options, scene: As for :func:`~throwplan.plan.optimize.plan_throw`.
+        cycle_starts: Local SLSQP runs on the cycle objective.
+        rate_hz: Sampling rate of the approach and return for their load and collision
+            checks.
+
+    Raises:
+        InputError: for a start or end outside the limits or in collision, an unknown
+            objective.
+    """
+    began = time.perf_counter()
+    robot, options, scene = _coerce_inputs(robot, options, scene)
+    try:
+        objective = Objective(objective)
+    except ValueError:
+        allowed = ", ".join(o.value for o in Objective)
+        raise InputError(f"objective = {objective!r}; allowed: {allowed}", field="objective",
+                         value=objective, allowed=allowed) from None
+    if not isinstance(start, JointState) or (end is not None and not isinstance(end, JointState)):
+        raise InputError("start and end must be JointState(q_rad, qd_rad_s)", field="start")
+    start.check(robot, "start")
+    if end is not None:
+        end.check(robot, "end")
+    collisions = collision_model(robot, scene) if options.check_collisions else None
+    if collisions is not None:
+        for what, state in (("start", start), ("end", end)):
+            if state is None:
+                continue
+            report = collisions.check_path(np.zeros(1), state.q_rad[None], np.zeros(6))
+            if not report.collision_free:
+                c = report.closest
+                raise InputError(f"the {what} state is in collision: {c.first} / {c.second} "
+                                 f"overlap by {-1000 * c.separation_m:.1f} mm",
+                                 field=f"{what}.q", value=state.q_rad.tolist())
+    throw = plan_throw(robot, target_m, weights=weights, options=options, scene=scene)
+    if throw.found and objective is Objective.CYCLE:
+        limits = _limits(robot, throw.acceleration_limit_rad_s2)
+        throw = _optimise_cycle(robot, throw, start, end, limits, options, cycle_starts,
+                                collisions)
+    return _assemble(robot, throw, start, end, objective, collisions, rate_hz, began)
+
+
+def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
+                    cycle_starts: int, collisions) -> ThrowPlan:
+    """SLSQP on the cycle objective from the free-start optimum and the best global
+    samples under it; the best feasible, collision-free result as a ThrowPlan."""
+    from throwplan.plan.optimize import build_plan, rank_candidates
+    from throwplan.plan.result import PlanStatus, SolverStats
+
+    problem = ThrowProblem(robot, throw.target_m, weights=throw.weights,
+                           options=replace_model(options.model))
+    full = ThrowProblem(robot, throw.target_m, weights=throw.weights, options=options.model)
+    lower, upper = problem.bounds.lower, problem.bounds.upper
+    scale = upper - lower
+    k_t = throw.weights.k_time
+    required = options.safety_margin
+    motions = _Motions(limits)
+
+    def cycle_cost(h_batch, branch):
+        """J + k_T (T_approach + T_return) of a batch (segment_times, vectorised but for
+        Ruckig's calls)."""
+        evaluation = problem.evaluate(h_batch, branch)
+        spline = evaluation.spline()
+        h_a, h_b = spline.accel_duration_s[:, None], spline.decel_duration_s[:, None]
+        q0, qdd0, q1, qdd1 = _throw_states(evaluation.q_release_rad,
+                                           evaluation.qd_release_rad_s, h_a, h_b)
+        bound = 0.999 * limits.acceleration
+        qdd0, qdd1 = np.clip(qdd0, -bound, bound), np.clip(qdd1, -bound, bound)
+        zero = np.zeros(6)
+        costs = evaluation.objective + 1e3
+        for n in np.flatnonzero(evaluation.status == 0):
+            approach = motions.between(start.q_rad, start.qd_rad_s, zero, q0[n], zero, qdd0[n])
+            total = float(approach.duration) if approach is not None else 100.0
+            if end is not None:
+                back = motions.between(q1[n], zero, qdd1[n], end.q_rad, end.qd_rad_s, zero)
+                total += float(back.duration) if back is not None else 100.0
+            costs[n] = evaluation.objective[n] + k_t * min(total, 100.0)
+        return costs
+
+    rng = np.random.default_rng(options.seed + 1)
+    samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
+    order, violation = rank_candidates(problem, samples)
+    feasible = order[violation[order] == 0.0][:CYCLE_CANDIDATES]
+    # Every IK slot of each candidate (branches and 2 pi shifts): the slot nearest the
+    # start shortens the approach most, and the free-start plan's slot is the one with
+    # the lowest currents, not that one.
+    pool = np.vstack([np.asarray(throw.h)[None], samples[feasible]])
+    n_slots = problem.ik.n_candidates
+    h_all = np.repeat(pool, n_slots, axis=0)
+    slots = np.tile(np.arange(n_slots), len(pool))
+    evaluation = problem.evaluate(h_all, slots)
+    usable = np.flatnonzero(evaluation.feasible)
+    costs = cycle_cost(h_all[usable], slots[usable]) if usable.size else np.zeros(0)
+    starts = []
+    for k in usable[np.argsort(costs)][:max(cycle_starts, 1)]:
+        starts.append((h_all[k], int(slots[k])))
+    candidates = [(float(cycle_cost(np.asarray(throw.h)[None], throw.release.ik_candidate)[0]),
+                   np.asarray(throw.h), throw.release.ik_candidate)]
+    candidates += [(float(c), h_all[k], int(slots[k])) for c, k in zip(costs, usable)]
+    evaluations = 0
+    for h0, branch in starts:
+        x0 = (h0 - lower) / scale
+        cache: dict[bytes, tuple] = {}
+
+        def point(x, branch=branch, cache=cache):
+            """Cost, its gradient, U - required and its Jacobian at x, by forward
+            differences in one batch of nine (backward on the box's upper face)."""
+            key = np.asarray(x, dtype=float).tobytes()
+            if key not in cache:
+                x = np.clip(x, 0.0, 1.0)
+                step = np.where(x + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
+                batch = np.vstack([x, x + np.diag(step)])
+                h = lower + batch * scale
+                costs = cycle_cost(h, branch)
+                constraints = problem.objective_and_constraints(h, branch)[1] - required
+                cache.clear()
+                cache[key] = (costs[0], (costs[1:] - costs[0]) / step, constraints[0],
+                              ((constraints[1:] - constraints[0]) / step[:, None]).T)
+            return cache[key]
+
+        result = minimize(lambda x: point(x)[0], x0, jac=lambda x: point(x)[1],
+                          bounds=[(0.0, 1.0)] * 8, method="SLSQP",
+                          constraints=[{"type": "ineq", "fun": lambda x: point(x)[2],
+                                        "jac": lambda x: point(x)[3]}],
+                          options={"maxiter": SLSQP_ITERATIONS, "ftol": 1e-7})
+        evaluations += 9 * int(result.nfev)
+        h = lower + np.clip(result.x, 0, 1) * scale
+        if full.evaluate(h, branch).feasible[0]:
+            candidates.append((float(cycle_cost(h[None], branch)[0]), h, branch))
+    # The cheapest candidate whose throw, approach and return are collision-free (Ruckig's
+    # motions are not collision-aware: another throw start often clears what one hits).
+    candidates.sort(key=lambda item: item[0])
+    chosen = candidates[0]
+    for cost, h, branch in candidates[:SCREENED_CANDIDATES]:
+        evaluation = full.evaluate(h, branch)
+        if not evaluation.feasible[0]:
+            continue
+        if collisions is None:
+            chosen = (cost, h, branch)
+            break
+        plan = build_plan(full, h, PlanStatus.FEASIBLE, "", throw.solver, throw.rate_hz,
+                          collisions, branch=branch, evaluation=evaluation)
+        if plan.collision is not None and not plan.collision.collision_free:
+            continue
+        if _paths_clear(plan, start, end, limits, motions, collisions):
+            chosen = (cost, h, branch)
+            break
+    _, best_h, best_branch = chosen
+    if np.array_equal(best_h, np.asarray(throw.h)) and best_branch == throw.release.ik_candidate:
+        return throw
+    stats = SolverStats(method="SQP + cycle SLSQP", seed=options.seed,
+                        starts=throw.solver.starts + len(starts),
+                        iterations=throw.solver.iterations,
+                        evaluations=throw.solver.evaluations + evaluations,
+                        wall_time_s=throw.solver.wall_time_s, converged=False)
+    return build_plan(full, best_h, PlanStatus.FEASIBLE,
+                      "feasible: the cycle objective's best from the free-start throw, the "
+                      "best global samples on every IK slot and SLSQP on them", stats,
+                      throw.rate_hz, collisions, branch=best_branch)
+
+
+def _paths_clear(plan: ThrowPlan, start, end, limits, motions, collisions) -> bool:
+    """Whether the approach to ``plan`` and its return clear the scene and the arm,
+    screened at ``SCREEN_RATE_HZ`` (boxes padded for that step)."""
+    h_a = float(plan.spline.accel_duration_s[0])
+    h_b = float(plan.spline.decel_duration_s[0])
+    q0, qdd0, q1, qdd1 = _throw_states(plan.release.q_rad, plan.release.qd_rad_s, h_a, h_b)
+    zero = np.zeros(6)
+    legs = [(start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0)]
+    if end is not None:
+        legs.append((q1, zero, qdd1, end.q_rad, end.qd_rad_s, zero))
+    for leg in legs:
+        trajectory = motions.between(*leg)
+        if trajectory is None:
+            return False
+        t, q, _, _ = _sample(trajectory, SCREEN_RATE_HZ)
+        if not collisions.check_path(t, q, limits.velocity).collision_free:
+            return False
+    return True
+
+
+def replace_model(model: ThrowModelOptions) -> ThrowModelOptions:
+    """The quick-current model of the local stage (as the planner's)."""
+    from dataclasses import replace
+
+    return replace(model, current_check="quick")
+
+
+def _assemble(robot, throw, start, end, objective, collisions, rate_hz, began):
+    gravity = throw.gravity_m_s2
+    if not throw.found:
+        empty = CycleSamples(np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6)), np.zeros((0, 6)),
+                             np.zeros((0, 6)))
+        return CyclePlan(throw, start, end, (), 0.0, 0.0, objective, math.inf, empty,
+                         {"drive": -math.inf}, None, time.perf_counter() - began)
+    limits = _limits(robot, throw.acceleration_limit_rad_s2)
+    h_a = float(throw.spline.accel_duration_s[0])
+    h_b = float(throw.spline.decel_duration_s[0])
+    q0, qdd0, q1, qdd1 = _throw_states(throw.release.q_rad, throw.release.qd_rad_s, h_a, h_b)
+    zero = np.zeros(6)
+    approach, approach_scale, a_samples = _segment_with_load(
+        robot, limits, gravity, (start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0), rate_hz)
+    if approach is None:
+        raise InputError("Ruckig finds no approach from the start state to the throw",
+                         field="start", value=start.q_rad.tolist())
+    parts = [a_samples]
+    t_a = float(approach.duration)
+    traj = throw.trajectory
+    throw_load = robot.drive_load_of(traj.qd_rad_s, traj.joint_torque_nm)
+    parts.append((traj.t_s + t_a, traj.q_rad, traj.qd_rad_s, traj.qdd_rad_s2, throw_load))
+    segments = [Segment("approach", 0.0, t_a), Segment("throw", t_a, t_a + h_a + h_b)]
+    return_scale = 1.0
+    if end is not None:
+        back, return_scale, r_samples = _segment_with_load(
+            robot, limits, gravity, (q1, zero, qdd1, end.q_rad, end.qd_rad_s, zero), rate_hz)
+        if back is None:
+            raise InputError("Ruckig finds no return from the throw to the end state",
+                             field="end", value=end.q_rad.tolist())
+        t0 = t_a + h_a + h_b
+        t, q, qd, qdd, load = r_samples
+        parts.append((t + t0, q, qd, qdd, load))
+        segments.append(Segment("return", t0, t0 + float(back.duration)))
+    # Joints appear twice (end of one part, start of the next): keep the later part's.
+    pieces = [[], [], [], [], []]
+    for k, part in enumerate(parts):
+        cut = 1 if k < len(parts) - 1 else 0
+        for i in range(5):
+            pieces[i].append(part[i][:len(part[i]) - cut])
+    samples = CycleSamples(*(np.concatenate(p) for p in pieces))
+    low, high = robot.position_lower_rad, robot.position_upper_rad
+    margins = {
+        "position": float(np.min(np.minimum(samples.q_rad - low, high - samples.q_rad)
+                                 / (high - low))),
+        "velocity": float(np.min(1.0 - np.abs(samples.qd_rad_s) / robot.velocity_limit_rad_s)),
+        "acceleration": float(np.min(1.0 - np.abs(samples.qdd_rad_s2)
+                                     / throw.acceleration_limit_rad_s2)),
+        "drive": float(np.min(1.0 - samples.drive_load / robot.drive_load.limit)),
+    }
+    collision = None
+    if collisions is not None:
+        bound = robot.velocity_limit_rad_s
+        reports = [collisions.check_path(a_samples[0], a_samples[1], bound)]
+        if end is not None:
+            reports.append(collisions.check_path(r_samples[0], r_samples[1], bound))
+        collision = min(reports, key=lambda r: r.min_clearance_m)
+    k_t = throw.weights.k_time
+    cycle_value = throw.objective.total + k_t * (segments[-1].t_end_s - (h_a + h_b))
+    return CyclePlan(throw, start, end, tuple(segments), approach_scale, return_scale,
+                     objective, cycle_value, samples, margins, collision,
+                     time.perf_counter() - began)
+
+
+def cycle_to_dict(cycle: CyclePlan) -> dict:
+    """The cycle as the plan file's ``cycle`` section (SI units, radians)."""
+    samples = cycle.samples
+    collision = None
+    if cycle.collision is not None:
+        from throwplan.plan.io import collision_to_dict
+
+        collision = collision_to_dict(cycle.collision)
+    return {
+        "start": {"q": cycle.start.q_rad.tolist(), "qd": cycle.start.qd_rad_s.tolist()},
+        "end": ({"q": cycle.end.q_rad.tolist(), "qd": cycle.end.qd_rad_s.tolist()}
+                if cycle.end is not None else None),
+        "objective": str(cycle.objective), "cycle_objective": cycle.cycle_objective,
+        "cycle_time_s": cycle.cycle_time_s,
+        "segments": [s._asdict() for s in cycle.segments],
+        "limit_scales": {"approach": cycle.approach_limit_scale,
+                         "return": cycle.return_limit_scale},
+        "margins": cycle.margins, "found": cycle.found, "collision": collision,
+        "samples": {"t": samples.t_s.tolist(), "q": samples.q_rad.tolist(),
+                    "qd": samples.qd_rad_s.tolist(), "qdd": samples.qdd_rad_s2.tolist(),
+                    "drive_load": samples.drive_load.tolist()},
+    }
