@@ -49,7 +49,7 @@ SEGMENT_RATE_HZ = 1000.0
 LIMIT_ROUND_OFF = 1e-9
 """Ruckig's time-optimal profiles ride their limits exactly; sampled, round-off leaves a
 margin of -1e-16 or so, which is not a violation."""
-CYCLE_CANDIDATES = 50
+CYCLE_CANDIDATES = 100
 FD_STEP = 1e-7
 """Forward-difference step on the unit box (the planner's)."""
 SLSQP_ITERATIONS = 15
@@ -391,7 +391,7 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
         return costs
 
     rng = np.random.default_rng(options.seed + 1)
-    samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
+    samples = rng.uniform(lower, upper, size=(max(options.global_samples // 4, 250), 8))
     order, violation = rank_candidates(problem, samples)
     feasible = order[violation[order] == 0.0][:CYCLE_CANDIDATES]
     # Every IK slot of each candidate (branches and 2 pi shifts): the slot nearest the
@@ -551,10 +551,19 @@ def _assemble(robot, throw, start, end, objective, collisions, rate_hz, began):
     }
     collision = None
     if collisions is not None:
+        # Every ``stride``-th sample: boxes padded for that step prove the path between
+        # them as well (the sampling argument of the throw's sweep), at a quarter the cost.
         bound = robot.velocity_limit_rad_s
-        reports = [collisions.check_path(a_samples[0], a_samples[1], bound)]
+        stride = max(int(round(rate_hz / SCREEN_RATE_HZ)), 1)
+
+        def check(samples):
+            t, q = samples[0], samples[1]
+            keep = np.unique(np.r_[np.arange(0, len(t), stride), len(t) - 1])
+            return collisions.check_path(t[keep], q[keep], bound)
+
+        reports = [check(a_samples)]
         if end is not None:
-            reports.append(collisions.check_path(r_samples[0], r_samples[1], bound))
+            reports.append(check(r_samples))
         collision = min(reports, key=lambda r: r.min_clearance_m)
     k_t = throw.weights.k_time
     cycle_value = throw.objective.total + k_t * (segments[-1].t_end_s - (h_a + h_b))
