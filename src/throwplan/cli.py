@@ -311,6 +311,10 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         raise tp.InputError("--start-q plans drag-free, without a knowledge base or a "
                             "release window: drop --kb, --ball, --release-jitter-ms",
                             field="--start-q")
+    if args.plot or args.view or args.urscript:
+        raise tp.InputError("--plot, --view and --urscript show the throw alone; with "
+                            "--start-q they are not written yet (the cycle's samples are in "
+                            "--out, --csv and --ros)", field="--start-q")
     start = JointState(np.radians(args.start_q),
                        np.radians(args.start_qd) if args.start_qd else np.zeros(6))
     end = JointState(np.radians(args.return_q)) if args.return_q is not None else None
@@ -321,6 +325,16 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         data = tp.plan_to_dict(plan)
         data["cycle"] = cycle_to_dict(cycle)
         write_text_atomic(args.out, json.dumps(data, indent=1) + "\n")
+    if plan.found and args.csv:
+        from throwplan.plan.cycle import cycle_csv_text
+
+        write_text_atomic(args.csv, cycle_csv_text(cycle))
+    if plan.found and args.ros:
+        from throwplan.plan.io import joint_trajectory_of, write_joint_trajectory_mapping
+
+        s = cycle.samples
+        write_joint_trajectory_mapping(joint_trajectory_of(robot.joint_names, s.t_s, s.q_rad,
+                                                           s.qd_rad_s, s.qdd_rad_s2), args.ros)
     if args.json:
         print(json.dumps({**plan_summary(plan), "kernels_load_s": kernels_s,
                           "cycle": {k: v for k, v in cycle_to_dict(cycle).items()
@@ -363,6 +377,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
             "inconsistencies": list(result.inconsistencies),
             "finite_difference_velocity_error_rad_s": result.finite_difference_velocity_error_rad_s,
             "collision": tp.collision_to_dict(result.collision),
+            "cycle_collision": tp.collision_to_dict(result.cycle_collision),
         }, indent=1))
     else:
         print(f"check of {args.plan} at {result.rate_hz:.0f} Hz (margins >= 0 satisfied):")
@@ -377,6 +392,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
             print(f"  INCONSISTENT {problem}")
         if result.collision is not None:
             _print_collision(result.collision, data["scene"]["name"])
+        if result.cycle_collision is not None:
+            print("  the cycle's approach and return:")
+            _print_collision(result.cycle_collision, data["scene"]["name"])
         print(f"  {'PASSED' if result.passed else 'FAILED'}")
     return EXIT_OK if result.passed else EXIT_INFEASIBLE
 

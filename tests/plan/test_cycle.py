@@ -141,17 +141,29 @@ def test_start_states_outside_the_limits_or_colliding_are_refused_naming_the_joi
     assert done.returncode == 2 and "joint 3" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_cli_writes_the_cycle_into_the_plan_file(tmp_path):
-    out = tmp_path / "cycle.json"
-    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", "30",
-                           "-100", "-70", "0", "40", "0", "--return-q", "30", "-100", "-70",
-                           "0", "40", "0", "--out", str(out)], capture_output=True, text=True,
-                          check=False)
-    assert done.returncode in (0, 3), done.stderr
-    if done.returncode == 0:
-        import json
+def test_cli_writes_the_cycle_and_check_verifies_it_and_catches_an_edit(tmp_path):
+    import json
 
-        data = json.loads(out.read_text())
-        names = [s["name"] for s in data["cycle"]["segments"]]
-        assert names == ["approach", "throw", "return"]
-        assert tp.check_plan(data).passed
+    out, csv, ros = tmp_path / "cycle.json", tmp_path / "cycle.csv", tmp_path / "cycle.yaml"
+    state = ["30", "-100", "-70", "0", "40", "0"]
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *state,
+                           "--return-q", *state, "--out", str(out), "--csv", str(csv),
+                           "--ros", str(ros)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(out.read_text())
+    names = [s["name"] for s in data["cycle"]["segments"]]
+    assert names == ["approach", "throw", "return"]
+    check = tp.check_plan(data)
+    assert check.passed and check.cycle_collision is not None
+    assert {"cycle_velocity", "cycle_jerk", "cycle_motor_current"} <= set(check.worst_margins)
+    rows = csv.read_text().splitlines()
+    assert len(rows) == len(data["cycle"]["samples"]["t"]) + 1
+    assert rows[1].split(",")[1] == "approach" and rows[-1].split(",")[1] == "return"
+    assert ros.read_text().count("positions") == len(data["cycle"]["samples"]["t"])
+    data["cycle"]["samples"]["q"][100][0] += 0.01
+    edited = tp.check_plan(data)
+    assert not edited.passed and any("cycle" in p for p in edited.inconsistencies)
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *state,
+                           "--plot", str(tmp_path / "p.png")], capture_output=True, text=True,
+                          check=False)
+    assert done.returncode == 2 and "--plot" in done.stderr

@@ -594,3 +594,27 @@ def cycle_to_dict(cycle: CyclePlan) -> dict:
                     "qd": samples.qd_rad_s.tolist(), "qdd": samples.qdd_rad_s2.tolist(),
                     "drive_load": samples.drive_load.tolist()},
     }
+
+
+def cycle_csv_text(cycle: CyclePlan) -> str:
+    """One row per cycle sample: t, the segment's name, q, qd, qdd and the drive load."""
+    import csv
+    import io
+
+    samples = cycle.samples
+    unit = "a" if cycle.throw.robot.drive_load.unit == "A" else "nm"
+    header = (["t_s", "segment"] + [f"q{j}_rad" for j in range(1, 7)]
+              + [f"qd{j}_rad_s" for j in range(1, 7)]
+              + [f"qdd{j}_rad_s2" for j in range(1, 7)]
+              + [f"drive{j}_load_{unit}" for j in range(1, 7)])
+    names = np.empty(samples.t_s.size, dtype=object)
+    for segment in cycle.segments:
+        names[(samples.t_s >= segment.t_start_s - 1e-12)] = segment.name
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    values = np.column_stack([samples.q_rad, samples.qd_rad_s, samples.qdd_rad_s2,
+                              samples.drive_load])
+    for t, name, row in zip(samples.t_s, names, values):
+        writer.writerow([repr(float(t)), name] + [repr(float(v)) for v in row])
+    return buffer.getvalue()

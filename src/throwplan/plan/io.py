@@ -246,23 +246,33 @@ def write_trajectory_csv(plan: ThrowPlan, path: str | Path) -> None:
 def joint_trajectory_dict(plan: ThrowPlan) -> dict[str, Any]:
     """A ``trajectory_msgs/JointTrajectory``-shaped mapping of the sampled motion."""
     tr = plan.trajectory
+    return joint_trajectory_of(plan.robot.joint_names, tr.t_s, tr.q_rad, tr.qd_rad_s,
+                               tr.qdd_rad_s2)
+
+
+def joint_trajectory_of(joint_names, t_s, q_rad, qd_rad_s, qdd_rad_s2) -> dict[str, Any]:
+    """A ``trajectory_msgs/JointTrajectory``-shaped mapping of samples (K,), (K, 6) x 3."""
     points = []
-    for k, t in enumerate(tr.t_s):
+    for k, t in enumerate(t_s):
         seconds, nanoseconds = divmod(int(round(float(t) * 1e9)), 1_000_000_000)
         points.append({
-            "positions": _list(tr.q_rad[k]),
-            "velocities": _list(tr.qd_rad_s[k]),
-            "accelerations": _list(tr.qdd_rad_s2[k]),
+            "positions": _list(q_rad[k]),
+            "velocities": _list(qd_rad_s[k]),
+            "accelerations": _list(qdd_rad_s2[k]),
             "effort": [],
             "time_from_start": {"sec": seconds, "nanosec": nanoseconds},
         })
-    return {"header": {"frame_id": "base"}, "joint_names": list(plan.robot.joint_names),
+    return {"header": {"frame_id": "base"}, "joint_names": list(joint_names),
             "points": points}
 
 
 def write_joint_trajectory(plan: ThrowPlan, path: str | Path) -> None:
     """Write the ROS-shaped trajectory as YAML (.yaml/.yml) or JSON (anything else)."""
-    data = joint_trajectory_dict(plan)
+    write_joint_trajectory_mapping(joint_trajectory_dict(plan), path)
+
+
+def write_joint_trajectory_mapping(data: dict[str, Any], path: str | Path) -> None:
+    """Write a JointTrajectory mapping as YAML (.yaml/.yml) or JSON (anything else)."""
     if str(path).endswith((".yaml", ".yml")):
         text = yaml.safe_dump(data, sort_keys=False)
     else:

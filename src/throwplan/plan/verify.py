@@ -69,13 +69,15 @@ class PlanCheck:
     rate_hz: float
     collision: CollisionReport | None = None
     inconsistencies: tuple[str, ...] = ()
+    cycle_collision: CollisionReport | None = None
 
     @property
     def passed(self) -> bool:
         return (all(margin >= 0.0 for margin, _ in self.worst_margins.values())
                 and not self.inconsistencies
                 and self.sample_mismatch <= SAMPLE_AGREEMENT_TOL
-                and (self.collision is None or self.collision.collision_free))
+                and (self.collision is None or self.collision.collision_free)
+                and (self.cycle_collision is None or self.cycle_collision.collision_free))
 
 
 def _array(data: dict[str, Any], *keys: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
@@ -211,6 +213,83 @@ def _inconsistencies(data, robot, q_r, qd_r, h_a, h_b, target, gravity, spline,
     return tuple(found)
 
 
+CYCLE_LIMIT_TOL = 1e-6
+"""Relative slack on the limits for a cycle's samples: its approach and return ride their
+velocity, acceleration and jerk limits exactly (Ruckig's time-optimal profiles)."""
+CYCLE_CONTINUITY_TOL = 5e-3
+"""Largest |finite difference of the stored q - the mean of the stored qd| over a step,
+rad/s (the trapezoid rule's error at 1 kHz is far below it; a jump is not)."""
+
+
+def _check_cycle(cycle: dict[str, Any], robot, spline, acceleration_limit, gravity, model):
+    """The cycle section (approach, throw, return) re-checked from its stored samples
+    alone: the limits on them and on their finite differences (jerk), the drive load by
+    inverse dynamics, the start and end states, the throw part against the spline, the
+    derivatives' consistency, and the approach's and return's paths for collisions."""
+    samples = cycle["samples"]
+    t = np.asarray(samples["t"], dtype=float)
+    q = np.asarray(samples["q"], dtype=float).reshape(t.size, 6)
+    qd = np.asarray(samples["qd"], dtype=float).reshape(t.size, 6)
+    qdd = np.asarray(samples["qdd"], dtype=float).reshape(t.size, 6)
+    problems = []
+    if not np.all(np.diff(t) > 0.0):
+        problems.append("cycle: sample times are not increasing")
+    tol = 1.0 + CYCLE_LIMIT_TOL
+    span = robot.position_upper_rad - robot.position_lower_rad
+    dt = np.diff(t)[:, None]
+    jerk = np.diff(qdd, axis=0) / dt
+    tau = inverse_dynamics(robot, q, qd, qdd, gravity)
+    groups = {
+        "cycle_position_upper": (robot.position_upper_rad * tol - q.max(axis=0)) / span,
+        "cycle_position_lower": (q.min(axis=0) - robot.position_lower_rad * tol) / span,
+        "cycle_velocity": tol - np.abs(qd).max(axis=0) / robot.velocity_limit_rad_s,
+        "cycle_acceleration": tol - np.abs(qdd).max(axis=0) / acceleration_limit,
+        "cycle_jerk": tol - np.abs(jerk).max(axis=0) / robot.jerk_limit_rad_s3,
+        f"cycle_{robot.drive}": tol - robot.drive_load_of(qd, tau).max(axis=0)
+        / robot.drive_load.limit,
+    }
+    worst = {name: (float(v.min()), int(np.argmin(v)) + 1) for name, v in groups.items()}
+    # The trapezoid rule is exact for a derivative linear over the step; a jerk that
+    # switches inside a step (by at most twice its limit) leaves at most j dt / 4 between
+    # the difference of qd and the mean of qdd, and far less between q and qd.
+    jerk_slack = float(np.max(robot.jerk_limit_rad_s3)) * float(dt.max()) / 2.0
+    for name, derivative, value, slack in (("q", qd, q, CYCLE_CONTINUITY_TOL),
+                                           ("qd", qdd, qd, jerk_slack)):
+        mid = (derivative[1:] + derivative[:-1]) / 2.0
+        error = float(np.max(np.abs(np.diff(value, axis=0) / dt - mid)))
+        if error > slack:
+            problems.append(f"cycle: the stored {name} and its derivative disagree by {error:.3g}"
+                            " (a jump at a segment's joint, or an edited file)")
+    start = np.asarray(cycle["start"]["q"], dtype=float)
+    if np.abs(q[0] - start).max() > 1e-9:
+        problems.append("cycle: the samples do not begin at the start state")
+    if cycle.get("end") is not None and np.abs(q[-1] - np.asarray(cycle["end"]["q"])).max() > 1e-9:
+        problems.append("cycle: the samples do not end at the end state")
+    segments = {segment["name"]: segment for segment in cycle["segments"]}
+    throw = segments.get("throw")
+    report = None
+    if throw is None:
+        problems.append("cycle: no throw segment")
+    else:
+        inside = (t >= throw["t_start_s"] - 1e-12) & (t <= throw["t_end_s"] + 1e-12)
+        local = np.clip(t[inside] - throw["t_start_s"], 0.0, float(spline.duration_s[0]))
+        resampled = spline.sample(local)[0][0]
+        if inside.any() and np.abs(resampled - q[inside]).max() > SAMPLE_AGREEMENT_TOL:
+            problems.append("cycle: the throw segment's samples differ from the spline")
+        if model is not None:
+            bound = np.abs(qd).max(axis=0)
+            reports = []
+            for name in ("approach", "return"):
+                if name in segments:
+                    part = ((t >= segments[name]["t_start_s"] - 1e-12)
+                            & (t <= segments[name]["t_end_s"] + 1e-12))
+                    if part.sum() >= 2:
+                        reports.append(model.check_path(t[part], q[part], bound))
+            if reports:
+                report = min(reports, key=lambda r: r.min_clearance_m)
+    return worst, tuple(problems), report
+
+
 def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ,
                source: str = "plan") -> PlanCheck:
     """Re-verify a plan given as the mapping of a plan file (see :mod:`throwplan.plan.io`).
@@ -291,7 +370,15 @@ def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
                                    ball.radius_m if ball is not None else None)
     inconsistencies = _inconsistencies(data, robot, q_r, qd_r, h_a, h_b, target, gravity,
                                        spline, stored_t)
+    cycle_report = None
+    if data.get("cycle") is not None:
+        cycle_worst, cycle_problems, cycle_report = _check_cycle(
+            data["cycle"], robot, spline, acceleration_limit, gravity,
+            model if data.get("scene") is not None else None)
+        worst.update(cycle_worst)
+        inconsistencies = (*inconsistencies, *cycle_problems)
     return PlanCheck(worst_margins=worst, collision=report, inconsistencies=inconsistencies,
+                     cycle_collision=cycle_report,
                      landing_error_m=landing_error(robot, q_r, qd_r, target, gravity, ball,
                                                    air, float(_array(data, "h",
                                                                      "flight_time_s"))),
