@@ -68,7 +68,7 @@ def test_200_cycles_respect_every_limit_when_resampled_and_join_continuously(rob
         load = robot.drive_load_of(qd, tau)
         assert np.all(load <= robot.drive_load.limit * (1 + LIMIT_TOL))
         # Position, velocity and acceleration are continuous where the segments meet.
-        approach, throw = cycle.segments[0], cycle.segments[1]
+        approach = cycle.segments[0]
         q0, qd0, qdd0 = _state(cycle, approach.t_end_s)
         spline = cycle.throw.spline
         start = spline.sample(np.array([1e-12]))

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -282,7 +282,7 @@ def _throw_states(q_r, qd_r, h_a, h_b):
     return q0, qdd0, q1, qdd1
 
 
-def segment_times(motions: _Motions, limits: _Limits, start: JointState,
+def _segment_times(motions: _Motions, limits: _Limits, start: JointState,
                   end: JointState | None, q_r, qd_r, h_a, h_b) -> tuple[float, float]:
     """Ruckig's approach and return times for one throw at full limits (inf: none). The
     throw's end accelerations are clipped into the limits: an infeasible candidate (which
@@ -361,7 +361,7 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     from throwplan.plan.result import PlanStatus, SolverStats
 
     problem = ThrowProblem(robot, throw.target_m, weights=throw.weights,
-                           options=replace_model(options.model))
+                           options=_quick_model(options.model))
     full = ThrowProblem(robot, throw.target_m, weights=throw.weights, options=options.model)
     lower, upper = problem.bounds.lower, problem.bounds.upper
     scale = upper - lower
@@ -370,7 +370,7 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     motions = _Motions(limits)
 
     def cycle_cost(h_batch, branch):
-        """J + k_T (T_approach + T_return) of a batch (segment_times, vectorised but for
+        """J + k_T (T_approach + T_return) of a batch (_segment_times, vectorised but for
         Ruckig's calls)."""
         evaluation = problem.evaluate(h_batch, branch)
         spline = evaluation.spline()
@@ -492,10 +492,8 @@ def _paths_clear(plan: ThrowPlan, start, end, limits, motions, collisions) -> bo
     return True
 
 
-def replace_model(model: ThrowModelOptions) -> ThrowModelOptions:
+def _quick_model(model: ThrowModelOptions) -> ThrowModelOptions:
     """The quick-current model of the local stage (as the planner's)."""
-    from dataclasses import replace
-
     return replace(model, current_check="quick")
 
 
