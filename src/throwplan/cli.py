@@ -666,6 +666,18 @@ def _cmd_view(args: argparse.Namespace) -> int:
                             f"'{source}' is not a knowledge base", field="--color-by",
                             value=args.color_by)
     plan = None if is_kb else tp.read_plan(source)
+    cycle = None
+    if not is_kb:
+        from throwplan.viz.frames import CycleMotion
+
+        data = tp.read_plan_json(source)
+        if data.get("cycle") is not None:
+            try:
+                cycle = CycleMotion.from_plan_file(data["cycle"])
+            except (KeyError, TypeError, ValueError, StopIteration) as error:
+                raise tp.InputError(f"plan file '{source}' has a malformed cycle section: "
+                                    f"{type(error).__name__}: {error}",
+                                    field="cycle") from None
     color_by = args.color_by or "duration"
     geometry = "boxes" if args.boxes else "auto"
     package_dirs = tuple(args.package_dir or ())
@@ -689,7 +701,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         written = viewer.view_knowledge_base(source, out, color_by)
     else:
         written = viewer.view(plan, out, args.rate, geometry=geometry,
-                              package_dirs=package_dirs)
+                              package_dirs=package_dirs, cycle=cycle)
     _print_view(written, time.perf_counter() - start)
     return EXIT_OK
 

@@ -85,3 +85,27 @@ def test_a_plan_without_a_throw_or_with_a_bad_rate_is_refused(plan):
     assert not none.found
     with pytest.raises(InputError, match="no throw to show"):
         plan_frames(none)
+
+
+def test_a_cycle_plays_from_its_start_state_and_releases_at_its_throws_instant():
+    pytest.importorskip("ruckig")
+    from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
+    from throwplan.viz.frames import CycleMotion
+
+    robot = tp.load_robot("powercube6")
+    start = JointState(np.radians([30.0, -100.0, -70.0, 0.0, 40.0, 0.0]))
+    cycle = plan_cycle(robot, [1.0, 1.0, -1.0], start, start)
+    motion = CycleMotion.from_plan_file(cycle_to_dict(cycle))
+    frames = plan_frames(cycle.throw, 100.0, cycle=motion)
+    np.testing.assert_allclose(frames.link_poses[0, 1:], link_frames(robot, start.q_rad),
+                               atol=1e-12)
+    release = cycle.segments[1].t_start_s + cycle.throw.release.t_s
+    assert frames.release_t_s == pytest.approx(release)
+    assert np.any(frames.t_s == frames.release_t_s)
+    assert frames.t_s[-2] == pytest.approx(max(cycle.cycle_time_s,
+                                               release + cycle.throw.h.flight_time_s))
+    # In the hand until the release, on the target when the flight ends.
+    k = int(np.searchsorted(frames.t_s, release)) - 1
+    q = np.array([np.interp(frames.t_s[k], motion.t_s, motion.q_rad[:, j]) for j in range(6)])
+    np.testing.assert_allclose(frames.ball_m[k], ball_pose(robot, q)[:3, 3], atol=1e-12)
+    assert np.linalg.norm(frames.ball_m[-1] - cycle.throw.target_m) < 1e-6

@@ -62,8 +62,29 @@ class PlanFrames(NamedTuple):
     arrival_t_s: float
 
 
+class CycleMotion(NamedTuple):
+    """A cycle's joint samples (``throwplan.plan.cycle``) for the view: times (K,),
+    positions (K, 6), and when its throw starts; the view then shows the approach, the
+    throw and the return instead of the throw alone."""
+
+    t_s: np.ndarray
+    q_rad: np.ndarray
+    throw_start_s: float
+
+    @classmethod
+    def from_plan_file(cls, cycle: dict) -> CycleMotion:
+        """From a plan file's ``cycle`` section."""
+        t = np.asarray(cycle["samples"]["t"], dtype=float)
+        q = np.asarray(cycle["samples"]["q"], dtype=float).reshape(t.size, 6)
+        throw = next(s for s in cycle["segments"] if s["name"] == "throw")
+        if t.size < 2 or not np.all(np.diff(t) > 0.0) or not np.all(np.isfinite(q)):
+            raise InputError("the plan file's cycle samples are not increasing finite times "
+                             "and positions", field="cycle.samples")
+        return cls(t, q, float(throw["t_start_s"]))
+
+
 def frame_times(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
-                hold_s: float = DEFAULT_HOLD_S) -> np.ndarray:
+                hold_s: float = DEFAULT_HOLD_S, cycle: CycleMotion | None = None) -> np.ndarray:
     """The display instants: a uniform grid at ``rate_hz`` over the motion and the flight,
     with the release instant inserted, then the hold.
 
@@ -77,8 +98,10 @@ def frame_times(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
     if not (math.isfinite(hold_s) and hold_s >= 0.0):
         raise InputError(f"hold_s = {hold_s}; it must be a finite number >= 0",
                          field="hold_s", value=hold_s, allowed=">= 0")
-    release = plan.release.t_s
-    end = max(float(plan.spline.duration_s[0]), release + plan.h.flight_time_s)
+    shift = cycle.throw_start_s if cycle is not None else 0.0
+    release = shift + plan.release.t_s
+    motion_end = float(cycle.t_s[-1]) if cycle is not None else float(plan.spline.duration_s[0])
+    end = max(motion_end, release + plan.h.flight_time_s)
     count = math.ceil(end * rate_hz) + 1
     if count > MAX_FRAMES:
         raise InputError(f"a view of {end:.2f} s at {rate_hz:g} Hz needs {count} frames; "
@@ -91,8 +114,9 @@ def frame_times(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
 
 
 def plan_frames(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
-                hold_s: float = DEFAULT_HOLD_S) -> PlanFrames:
-    """The plan's links and ball at :func:`frame_times`.
+                hold_s: float = DEFAULT_HOLD_S, cycle: CycleMotion | None = None) -> PlanFrames:
+    """The plan's links and ball at :func:`frame_times` (with ``cycle``: the whole cycle,
+    its positions interpolated linearly between its samples, times from its start).
 
     Raises:
         InputError: for a plan without a throw (nothing moves), or a bad rate or hold.
@@ -100,14 +124,17 @@ def plan_frames(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
     if not plan.found:
         raise InputError(f"the plan has status '{plan.status}': there is no throw to show "
                          f"({plan.reason})", field="status", value=str(plan.status))
-    t = frame_times(plan, rate_hz, hold_s)
-    duration = float(plan.spline.duration_s[0])
-    # After H_s the arm rests at q(H_s): the spline's closed form would extrapolate.
-    q = plan.spline.sample(np.minimum(t, duration))[0][0]
+    t = frame_times(plan, rate_hz, hold_s, cycle)
+    if cycle is None:
+        duration = float(plan.spline.duration_s[0])
+        # After H_s the arm rests at q(H_s): the spline's closed form would extrapolate.
+        q = plan.spline.sample(np.minimum(t, duration))[0][0]
+    else:
+        q = np.column_stack([np.interp(t, cycle.t_s, cycle.q_rad[:, j]) for j in range(6)])
     poses = np.empty((t.size, 7, 4, 4))
     poses[:, 0] = np.eye(4)
     poses[:, 1:] = link_frames(plan.robot, q)
-    release = plan.release.t_s
+    release = plan.release.t_s + (cycle.throw_start_s if cycle is not None else 0.0)
     arrival = release + plan.h.flight_time_s
     released = t >= release
     ball = ball_pose(plan.robot, q)[:, :3, 3]

@@ -39,6 +39,7 @@ from throwplan.kinematics.mdh import link_frames
 from throwplan.plan.result import ThrowPlan
 from throwplan.viz.frames import (
     DEFAULT_FRAME_RATE_HZ,
+    CycleMotion,
     PlanFrames,
     ball_radius_m,
     contact_segments,
@@ -238,8 +239,8 @@ class _Document(NamedTuple):
 
 
 def _plan_document(plan: ThrowPlan, rate_hz: float, dark_mode: bool, geometry: Geometry,
-                   package_dirs: tuple) -> _Document:
-    frames = plan_frames(plan, rate_hz)
+                   package_dirs: tuple, cycle: CycleMotion | None = None) -> _Document:
+    frames = plan_frames(plan, rate_hz, cycle=cycle)
     wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
     with _quiet_server() as server:
         handles = _build_plan_scene(server, plan, frames, geometry, package_dirs)
@@ -272,13 +273,15 @@ def plan_html(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
 
 def view(plan: ThrowPlan, path: str | Path, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
          dark_mode: bool = False, geometry: Geometry | str = Geometry.AUTO,
-         package_dirs: tuple[str | Path, ...] = ()) -> ViewFile:
-    """Write the plan's 3D view (:func:`plan_html`, same arguments) to ``path``, atomically.
+         package_dirs: tuple[str | Path, ...] = (), cycle: CycleMotion | None = None
+         ) -> ViewFile:
+    """Write the plan's 3D view (:func:`plan_html`, same arguments) to ``path``, atomically;
+    with ``cycle`` (:class:`~throwplan.viz.frames.CycleMotion`) the whole cycle plays.
 
     Returns:
         What was written (:class:`ViewFile`).
     """
-    document = _plan_document(plan, rate_hz, dark_mode, geometry, tuple(package_dirs))
+    document = _plan_document(plan, rate_hz, dark_mode, geometry, tuple(package_dirs), cycle)
     return _write(path, document)
 
 
