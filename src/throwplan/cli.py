@@ -311,10 +311,10 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         raise tp.InputError("--start-q plans drag-free, without a knowledge base or a "
                             "release window: drop --kb, --ball, --release-jitter-ms",
                             field="--start-q")
-    if args.plot or args.view or args.urscript:
-        raise tp.InputError("--plot, --view and --urscript show the throw alone; with "
-                            "--start-q they are not written yet (the cycle's samples are in "
-                            "--out, --csv and --ros)", field="--start-q")
+    if args.view or args.urscript:
+        raise tp.InputError("--view and --urscript show the throw alone; with --start-q they "
+                            "are not written (view the plan file: 'throwplan view "
+                            "plan.json' plays the cycle)", field="--start-q")
     start = JointState(np.radians(args.start_q),
                        np.radians(args.start_qd) if args.start_qd else np.zeros(6))
     end = JointState(np.radians(args.return_q)) if args.return_q is not None else None
@@ -325,6 +325,10 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         data = tp.plan_to_dict(plan)
         data["cycle"] = cycle_to_dict(cycle)
         write_text_atomic(args.out, json.dumps(data, indent=1) + "\n")
+    if plan.found and args.plot:
+        from throwplan.viz import plot_cycle
+
+        plot_cycle(cycle, args.plot)
     if plan.found and args.csv:
         from throwplan.plan.cycle import cycle_csv_text
 

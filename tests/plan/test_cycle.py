@@ -163,7 +163,11 @@ def test_cli_writes_the_cycle_and_check_verifies_it_and_catches_an_edit(tmp_path
     data["cycle"]["samples"]["q"][100][0] += 0.01
     edited = tp.check_plan(data)
     assert not edited.passed and any("cycle" in p for p in edited.inconsistencies)
+    png = tmp_path / "p.png"
     done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *state,
-                           "--plot", str(tmp_path / "p.png")], capture_output=True, text=True,
+                           "--plot", str(png)], capture_output=True, text=True, check=False)
+    assert done.returncode == 0 and png.read_bytes()[:4] == b"\x89PNG"
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *state,
+                           "--view", str(tmp_path / "p.html")], capture_output=True, text=True,
                           check=False)
-    assert done.returncode == 2 and "--plot" in done.stderr
+    assert done.returncode == 2 and "--view" in done.stderr

@@ -1,6 +1,7 @@
 """Plots of plans (matplotlib) and their 3D views in the browser (viser)."""
 
 from throwplan.viz.plot import (
+    plot_cycle,
     plot_knowledge_base,
     plot_plan,
     plot_reach_map,
@@ -20,6 +21,7 @@ from throwplan.viz.viewer import (
 
 __all__ = [
     "knowledge_base_html",
+    "plot_cycle",
     "plan_html",
     "plot_knowledge_base",
     "plot_plan",

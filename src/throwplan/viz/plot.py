@@ -292,3 +292,55 @@ def plot_tradeoff(tradeoff, path: str | Path) -> None:
     fig.savefig(buffer, format="png", dpi=100)
     plt.close(fig)
     write_bytes_atomic(path, buffer.getvalue())
+
+
+def plot_cycle(cycle, path: str | Path) -> None:
+    """A cycle from a start state (``throwplan.plan.cycle``): joint positions, velocities,
+    accelerations and the drive load (currents or torques) over its whole time, against
+    their limits, with its segments (approach, throw, return) shaded and named and the
+    release instant marked.
+
+    Args:
+        cycle: A :class:`~throwplan.plan.cycle.CyclePlan` with a throw.
+        path: PNG to write (atomically).
+    """
+    plt = _pyplot()
+    if not cycle.segments:
+        raise InputError("the cycle has no throw to plot", field="cycle")
+    robot, samples = cycle.throw.robot, cycle.samples
+    t = samples.t_s
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10.5), sharex=True, constrained_layout=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    series = ((np.degrees(samples.q_rad), "q [deg]", None),
+              (np.degrees(samples.qd_rad_s), "qd [deg/s]", np.degrees(robot.velocity_limit_rad_s)),
+              (np.degrees(samples.qdd_rad_s2), "qdd [deg/s^2]",
+               np.degrees(cycle.throw.acceleration_limit_rad_s2)),
+              (samples.drive_load, f"drive load [{robot.drive_load.unit}]",
+               robot.drive_load.limit))
+    for ax, (values, label, limits) in zip(axes, series):
+        for j in range(6):
+            ax.plot(t, values[:, j], color=colors[j % len(colors)], lw=1.0,
+                    label=f"joint {j + 1}")
+        if limits is not None:
+            _limit_lines(ax, limits, "", symmetric=ax is not axes[-1])
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    shades = {"approach": "0.85", "throw": "#fde9c9", "return": "0.92"}
+    release = cycle.segments[1].t_start_s + cycle.throw.release.t_s
+    for ax in axes:
+        for segment in cycle.segments:
+            ax.axvspan(segment.t_start_s, segment.t_end_s, color=shades.get(segment.name, "0.9"),
+                       alpha=0.6, lw=0)
+        ax.axvline(release, color="k", ls="--", lw=0.8)
+    for segment in cycle.segments:
+        axes[0].annotate(segment.name, ((segment.t_start_s + segment.t_end_s) / 2, 1.01),
+                         xycoords=("data", "axes fraction"), ha="center", va="bottom",
+                         fontsize=8)
+    axes[-1].set_xlabel("cycle time [s] (dashed: release)")
+    axes[0].legend(fontsize=7, ncol=6, loc="lower left")
+    fig.suptitle(f"cycle of {cycle.cycle_time_s:.3f} s ({cycle.objective} objective)",
+                 fontsize=10)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=90)
+    plt.close(fig)
+    write_bytes_atomic(path, buffer.getvalue())
