@@ -17,10 +17,12 @@ exceeded the approach's limits are scaled down (bisection) until they hold.
 
 **The objective sees the approach.** ``objective="cycle"`` minimises
 k_T (T_approach + H_s + T_return) + k_B d_r + k_J jerk, T_approach and T_return being
-Ruckig's exact times for each candidate h. The free-start optimum and the best of the
-planner's global samples under the cycle objective start SciPy's SLSQP on it, with U(h)
-from the throw kernel as the constraints; so the throw's start moves towards ``start``
-instead of an approach being fitted to the free-start optimum afterwards.
+Ruckig's exact times for each candidate h. The free-start optimum and the best global
+samples, each on every IK slot (branches and 2 pi shifts), are ranked by it; SciPy's
+SLSQP runs on it from the best two, with U(h) from the throw kernel as the constraints;
+and the cheapest candidate whose throw, approach and return are collision-free is kept.
+So the throw's start moves towards ``start`` instead of an approach being fitted to the
+free-start optimum afterwards.
 """
 
 from __future__ import annotations
@@ -207,8 +209,8 @@ class _Motions:
         self._input.max_acceleration = list(scale * limits.acceleration)
         self._input.max_jerk = list(scale * limits.jerk)
 
-    def between(self, q0, qd0, qdd0, q1, qd1, qdd1, keep: bool = False):
-        """The trajectory (None where Ruckig finds none); a fresh object with ``keep``."""
+    def between(self, q0, qd0, qdd0, q1, qd1, qdd1):
+        """The trajectory between the two states (None where Ruckig finds none)."""
         inp = self._input
         inp.current_position, inp.current_velocity = q0.tolist(), qd0.tolist()
         inp.current_acceleration = qdd0.tolist()
@@ -282,24 +284,6 @@ def _throw_states(q_r, qd_r, h_a, h_b):
     return q0, qdd0, q1, qdd1
 
 
-def _segment_times(motions: _Motions, limits: _Limits, start: JointState,
-                  end: JointState | None, q_r, qd_r, h_a, h_b) -> tuple[float, float]:
-    """Ruckig's approach and return times for one throw at full limits (inf: none). The
-    throw's end accelerations are clipped into the limits: an infeasible candidate (which
-    the constraints refuse) still gets a finite, continuous time for the optimiser."""
-    q0, qdd0, q1, qdd1 = _throw_states(q_r, qd_r, h_a, h_b)
-    bound = 0.999 * limits.acceleration
-    qdd0, qdd1 = np.clip(qdd0, -bound, bound), np.clip(qdd1, -bound, bound)
-    zero = np.zeros(6)
-    approach = motions.between(start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0)
-    t_approach = float(approach.duration) if approach is not None else math.inf
-    t_return = 0.0
-    if end is not None:
-        back = motions.between(q1, zero, qdd1, end.q_rad, end.qd_rad_s, zero)
-        t_return = float(back.duration) if back is not None else math.inf
-    return t_approach, t_return
-
-
 def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState | None = None,
                objective: Objective | str = Objective.CYCLE, weights=None,
                options: PlannerOptions | None = None, scene=None,
@@ -370,8 +354,9 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     motions = _Motions(limits)
 
     def cycle_cost(h_batch, branch):
-        """J + k_T (T_approach + T_return) of a batch (_segment_times, vectorised but for
-        Ruckig's calls)."""
+        """J + k_T (T_approach + T_return) of a batch, Ruckig's times at full limits (the
+        throw's end accelerations clipped into the limits: an infeasible candidate, which
+        the constraints refuse, still gets a finite, continuous time)."""
         evaluation = problem.evaluate(h_batch, branch)
         spline = evaluation.spline()
         h_a, h_b = spline.accel_duration_s[:, None], spline.decel_duration_s[:, None]
