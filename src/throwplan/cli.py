@@ -669,12 +669,13 @@ def _cmd_view(args: argparse.Namespace) -> int:
         raise tp.InputError("--color-by colours a knowledge base's targets; "
                             f"'{source}' is not a knowledge base", field="--color-by",
                             value=args.color_by)
-    plan = None if is_kb else tp.read_plan(source)
-    cycle = None
+    plan = cycle = None
     if not is_kb:
+        from throwplan.plan.io import plan_from_data
         from throwplan.viz.frames import CycleMotion
 
         data = tp.read_plan_json(source)
+        plan = plan_from_data(data, source)
         if data.get("cycle") is not None:
             try:
                 cycle = CycleMotion.from_plan_file(data["cycle"])

@@ -70,3 +70,16 @@ def require(module: str, extra: str, purpose: str):
         return importlib.import_module(module)
     except ImportError:
         raise MissingDependencyError(module.split(".")[0], extra, purpose) from None
+
+
+def enum_member(kind, value, field: str):
+    """``value`` as a member of the enum ``kind`` (a member or its value), or
+    :class:`InputError` naming ``field`` and listing the allowed values."""
+    if isinstance(value, kind):
+        return value
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = ", ".join(str(member.value) for member in kind)
+        raise InputError(f"{field} = {value!r}; allowed: {allowed}", field=field, value=value,
+                         allowed=allowed) from None

@@ -42,10 +42,16 @@ import numba as nb
 import numpy as np
 
 from throwplan import _cache
-from throwplan.collision.sat import obb_separation, obb_separation_below, sphere_obb_separation
+from throwplan.collision.sat import (
+    box_separation,
+    obb_separation,
+    obb_separation_below,
+    sphere_box_separation,
+    sphere_obb_separation,
+)
 from throwplan.collision.scene import Scene, load_scene
 from throwplan.errors import InputError
-from throwplan.kinematics.mdh import _chain_frames, link_frames, mdh_arrays
+from throwplan.kinematics.mdh import _chain_frames, ball_pose, link_frames, mdh_arrays
 from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw.flight import DRAG_FREE, FlightDrag, _advance
 from throwplan.throw.spline import spline_state
@@ -341,9 +347,6 @@ class CollisionModel:
             qd_bound_rad_s: A bound on |qd| over the motion, (6,).
             ball_radius_m: The ball's radius (default: the robot's).
         """
-        from throwplan.collision.sat import box_separation, sphere_box_separation
-        from throwplan.kinematics.mdh import ball_pose
-
         t = np.asarray(t_s, dtype=float)
         q = np.asarray(q_rad, dtype=float).reshape(-1, 6)
         step = float(np.max(np.diff(t))) if t.size > 1 else 0.0
@@ -357,10 +360,10 @@ class CollisionModel:
         contacts = {}
 
         def record(category, separation, first, second):
+            # Rows are sample-major: row k is of sample k // (rows per sample).
             k = int(np.argmin(separation))
             contacts[category] = Contact(category, float(separation[k]), str(first[k]),
-                                         str(second[k]),
-                                         float(t[k // max(len(first) // t.size, 1)]))
+                                         str(second[k]), float(t[k // (separation.size // t.size)]))
 
         k_count = q.shape[0]
         if len(self.pairs_robot):

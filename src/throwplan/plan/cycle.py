@@ -38,7 +38,7 @@ from scipy.optimize import minimize
 
 from throwplan.collision import CollisionReport, collision_model
 from throwplan.dynamics.rnea import inverse_dynamics
-from throwplan.errors import InputError, require
+from throwplan.errors import InputError, enum_member, require
 from throwplan.plan.optimize import PlannerOptions, _coerce_inputs, plan_throw
 from throwplan.plan.result import ThrowPlan
 from throwplan.robot import Robot
@@ -307,12 +307,7 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
     """
     began = time.perf_counter()
     robot, options, scene = _coerce_inputs(robot, options, scene)
-    try:
-        objective = Objective(objective)
-    except ValueError:
-        allowed = ", ".join(o.value for o in Objective)
-        raise InputError(f"objective = {objective!r}; allowed: {allowed}", field="objective",
-                         value=objective, allowed=allowed) from None
+    objective = enum_member(Objective, objective, "objective")
     if not isinstance(start, JointState) or (end is not None and not isinstance(end, JointState)):
         raise InputError("start and end must be JointState(q_rad, qd_rad_s)", field="start")
     start.check(robot, "start")

@@ -171,6 +171,12 @@ def read_plan(path: str | Path) -> ThrowPlan:
     Raises:
         InputError: naming the file and the field that is missing or malformed.
     """
+    return plan_from_data(read_plan_json(path), path)
+
+
+def plan_from_data(data: dict[str, Any], path: str | Path) -> ThrowPlan:
+    """:func:`read_plan` of a plan file's mapping already read (by :func:`read_plan_json`)
+    from ``path`` (named in messages)."""
     from throwplan.collision import collision_model
     from throwplan.collision.scene import scene_from_mapping
     from throwplan.plan.optimize import build_plan
@@ -180,7 +186,6 @@ def read_plan(path: str | Path) -> ThrowPlan:
     from throwplan.throw.ball import Air, ball_from_mapping
     from throwplan.throw.release_window import ReleaseWindow
 
-    data = read_plan_json(path)
     try:
         robot = robot_from_mapping(data["robot"].get("description"),
                                    source=f"embedded in '{path}'")

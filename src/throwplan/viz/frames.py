@@ -135,17 +135,24 @@ def plan_frames(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
     poses[:, 0] = np.eye(4)
     poses[:, 1:] = link_frames(plan.robot, q)
     release = plan.release.t_s + (cycle.throw_start_s if cycle is not None else 0.0)
-    arrival = release + plan.h.flight_time_s
-    released = t >= release
-    ball = ball_pose(plan.robot, q)[:, :3, 3]
-    after = np.flatnonzero(released)
+    ball = _ball_centres(plan, t, q, release)
+    return PlanFrames(t, poses, ball, t >= release, float(release),
+                      float(release + plan.h.flight_time_s))
+
+
+def _ball_centres(plan: ThrowPlan, t_s: np.ndarray, q_rad: np.ndarray,
+                  release_t_s: float) -> np.ndarray:
+    """The ball's centre (K, 3) at t (K,) with the arm at q (K, 6): in the hand before
+    ``release_t_s``, then on the plan's flight, at the target once the flight time ends."""
+    ball = ball_pose(plan.robot, q_rad)[:, :3, 3]
+    after = np.flatnonzero(t_s >= release_t_s)
     if after.size:
-        flight_t = np.minimum(t[after], arrival) - release
+        flight_t = np.minimum(t_s[after] - release_t_s, plan.h.flight_time_s)
         p0 = np.broadcast_to(plan.release.ball_position_m, (after.size, 3))
         v0 = np.broadcast_to(plan.release.ball_velocity_m_s, (after.size, 3))
         ball[after] = flight_states(p0, v0, flight_t, plan.ball, plan.gravity_m_s2,
                                     plan.air)[:, :3]
-    return PlanFrames(t, poses, ball, released, float(release), float(arrival))
+    return ball
 
 
 class ContactSegment(NamedTuple):
@@ -192,7 +199,7 @@ def contact_segments(plan: ThrowPlan) -> list[ContactSegment]:
             shapes[name] = oriented_box(pose, half)
         if "ball" in (contact.first, contact.second):
             other = contact.second if contact.first == "ball" else contact.first
-            centre = _ball_at(plan, q, t)
+            centre = _ball_centres(plan, np.array([t]), q[None], plan.release.t_s)[0]
             points = sphere_box_closest_points(centre, ball_radius_m(plan), shapes[other])
             first, second = "ball", other
         else:
@@ -201,13 +208,3 @@ def contact_segments(plan: ThrowPlan) -> list[ContactSegment]:
         segments.append(ContactSegment(contact.category, first, second, t,
                                        float(contact.separation_m), points))
     return segments
-
-
-def _ball_at(plan: ThrowPlan, q_rad: np.ndarray, t_s: float) -> np.ndarray:
-    """The ball's centre at t: in the hand before release, on its flight after."""
-    release = plan.release.t_s
-    if t_s < release:
-        return ball_pose(plan.robot, q_rad)[:3, 3]
-    flight_t = min(t_s, release + plan.h.flight_time_s) - release
-    return flight_states(plan.release.ball_position_m, plan.release.ball_velocity_m_s,
-                         np.array([flight_t]), plan.ball, plan.gravity_m_s2, plan.air)[0, :3]

@@ -34,7 +34,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from throwplan._atomic import write_text_atomic
-from throwplan.errors import InputError, require
+from throwplan.errors import InputError, enum_member, require
 from throwplan.kinematics.mdh import link_frames
 from throwplan.plan.result import ThrowPlan
 from throwplan.viz.frames import (
@@ -130,13 +130,7 @@ class _ArmDrawing(NamedTuple):
 
 def _add_arm(scene, robot, geometry: Geometry, package_dirs: tuple) -> _ArmDrawing:
     """The arm's geometry as children of ``/robot/link{j}`` (which the caller poses)."""
-    if not isinstance(geometry, Geometry):
-        try:
-            geometry = Geometry(geometry)
-        except ValueError:
-            allowed = ", ".join(g.value for g in Geometry)
-            raise InputError(f"geometry = {geometry!r}; allowed: {allowed}", field="geometry",
-                             value=geometry, allowed=allowed) from None
+    geometry = enum_member(Geometry, geometry, "geometry")
     drawn = LinkGeometry([], [])
     if geometry is Geometry.AUTO:
         drawn = link_geometry(robot, package_dirs)
@@ -161,6 +155,16 @@ def _add_arm(scene, robot, geometry: Geometry, package_dirs: tuple) -> _ArmDrawi
         # A link with neither meshes nor boxes: a small cube at its joint, so it shows.
         scene.add_box(f"/robot/link{j}/joint", color=ARM_RGB, dimensions=(0.05, 0.05, 0.05))
     return _ArmDrawing(tuple(sorted(mesh_links)), tuple(drawn.missing))
+
+
+def _add_arm_at_home(scene, robot, geometry: Geometry) -> tuple[_ArmDrawing, np.ndarray]:
+    """The arm posed at :func:`_home_q` for scale; also its frames' origins (7, 3)."""
+    poses = np.concatenate([np.eye(4)[None], link_frames(robot, _home_q(robot))])
+    wxyz = _wxyz(poses[:, :3, :3])
+    for j in range(7):
+        scene.add_frame(f"/robot/link{j}", show_axes=False, position=tuple(poses[j, :3, 3]),
+                        wxyz=tuple(wxyz[j]))
+    return _add_arm(scene, robot, geometry, ()), poses[:, :3, 3]
 
 
 def _add_obstacles(scene, obstacles) -> None:
@@ -400,13 +404,8 @@ def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> _
     values = np.array([_quantity(row, color_by) for row in rows])
     scene = server.scene
     scene.set_up_direction("+z")
-    poses = np.concatenate([np.eye(4)[None], link_frames(robot, _home_q(robot))])
-    wxyz = _wxyz(poses[:, :3, :3])
-    for j in range(7):
-        scene.add_frame(f"/robot/link{j}", show_axes=False, position=tuple(poses[j, :3, 3]),
-                        wxyz=tuple(wxyz[j]))
     # A base's robot holds no visual meshes (they are not part of its problem).
-    drawing = _add_arm(scene, robot, Geometry.BOXES, ())
+    drawing, origins = _add_arm_at_home(scene, robot, Geometry.BOXES)
     _add_obstacles(scene, scene_description.obstacles)
     shown = complete & np.isfinite(values)
     size = 0.35 * _spacing(targets)
@@ -425,7 +424,7 @@ def _build_knowledge_base_scene(server, kb_path: str | Path, color_by: str) -> _
         scene.add_point_cloud("/targets/incomplete", targets[~shown],
                               colors=INFEASIBLE_RGB, point_size=0.6 * size,
                               point_shape="diamond")
-    _frame_camera(server, np.vstack([targets, poses[:, :3, 3]]))
+    _frame_camera(server, np.vstack([targets, origins]))
     return drawing
 
 
@@ -464,14 +463,9 @@ def _reach_map_document(reach_map, dark_mode: bool) -> _Document:
         points = [reach_map.targets_m]
         if reach_map.robot in builtin_robot_names():
             # The map names its robot; a built-in one is drawn at home for scale.
-            robot = load_robot(reach_map.robot)
-            poses = np.concatenate([np.eye(4)[None], link_frames(robot, _home_q(robot))])
-            wxyz = _wxyz(poses[:, :3, :3])
-            for j in range(7):
-                scene.add_frame(f"/robot/link{j}", show_axes=False,
-                                position=tuple(poses[j, :3, 3]), wxyz=tuple(wxyz[j]))
-            drawing = _add_arm(scene, robot, Geometry.AUTO, ())
-            points.append(poses[:, :3, 3])
+            drawing, origins = _add_arm_at_home(scene, load_robot(reach_map.robot),
+                                                Geometry.AUTO)
+            points.append(origins)
         if reach_map.scene in builtin_scene_names():
             _add_obstacles(scene, load_scene(reach_map.scene).obstacles)
         size = 0.35 * _spacing(reach_map.targets_m)
