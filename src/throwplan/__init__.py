@@ -81,6 +81,7 @@ from throwplan.throw import (
     ThrowProblem,
     load_ball,
 )
+from throwplan.throw.target import MAX_TARGET_SPEED_M_S, TargetMotion
 
 write_plan = write_plan_json
 """Write a plan file (schema ``throwplan.plan/1``) atomically."""
@@ -158,6 +159,8 @@ __all__ = [
     "ReleaseBounds",
     "ReleaseVector",
     "ReleaseWindow",
+    "MAX_TARGET_SPEED_M_S",
+    "TargetMotion",
     "Robot",
     "RobotDescriptionError",
     "Scene",

@@ -19,6 +19,7 @@ import numpy as np
 
 import throwplan as tp
 from throwplan._jit import report_compilation
+from throwplan.plan.io import target_motion_to_dict
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -129,6 +130,7 @@ def plan_summary(plan: tp.ThrowPlan) -> dict:
         "robustness": plan.robustness.as_dict() if plan.found else None,
         "release_window": (plan.release_window.as_dict() if plan.release_window is not None
                            else None),
+        "target_motion": target_motion_to_dict(plan),
         "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
                    "starts": plan.solver.starts, "iterations": plan.solver.iterations,
                    "evaluations": plan.solver.evaluations,
@@ -148,6 +150,11 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
           f"{np.round(plan.release.ball_position_m, 4).tolist()} m at "
           f"{s['release']['ball_speed']:.3f} m/s; flight {plan.h.flight_time_s:.4f} s; "
           f"motion {plan.h.duration_s:.4f} s")
+    if plan.target_motion is not None:
+        m = plan.target_motion
+        print(f"  moving target: at {np.round(plan.target_at_start_m, 4).tolist()} m at t = 0, "
+              f"{np.round(m.velocity_m_s, 4).tolist()} m/s; caught at t = "
+              f"{plan.catch_time_s:.4f} s (throw starts at {m.delay_s:.4f} s)")
     if plan.ball is not None:
         ball = plan.ball
         print(f"  ball '{ball.name}' ({1000 * ball.mass_kg:.1f} g, radius "
@@ -239,6 +246,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.return_q is not None or args.start_qd is not None:
         raise tp.InputError("--return-q and --start-qd need --start-q (the cycle's start)",
                             field="--start-q")
+    if args.kb and args.target_velocity is not None:
+        raise tp.InputError("--target-velocity with --kb: knowledge bases hold throws to "
+                            "still targets; plan the moving target without --kb",
+                            field="--target-velocity", value=args.target_velocity)
     if args.kb:
         # The file must be for this robot, scene and weights; it names what differs.
         with tp.KnowledgeBase.open(args.kb, robot, scene, weights) as kb:
@@ -246,7 +257,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
     else:
         plan = tp.plan_throw(robot, args.target, weights=weights, options=options, scene=scene,
-                             ball=ball)
+                             ball=ball, target_velocity_m_s=args.target_velocity)
     if args.gripper_delay_ms and plan.found:
         # The release command comes that much earlier: the ball leaves at h_a.
         plan = plan.with_gripper_delay(args.gripper_delay_ms / 1000.0)
@@ -303,6 +314,28 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _joint_angles(robot, values: list[str], flag: str) -> np.ndarray:
+    """Six angles in degrees, or a pose the robot file names, as radians (6,)."""
+    if len(values) == 1:
+        try:
+            return robot.named_pose_rad(values[0])
+        except tp.InputError as error:
+            raise tp.InputError(f"{flag} {values[0]}: {error}", field=flag,
+                                value=values[0]) from None
+    if len(values) != 6:
+        raise tp.InputError(f"{flag} takes six joint angles (deg) or one pose name, got "
+                            f"{len(values)} values", field=flag, value=values)
+    try:
+        angles = np.array([float(v) for v in values])
+    except ValueError:
+        raise tp.InputError(f"{flag} {' '.join(values)}: not six numbers", field=flag,
+                            value=values) from None
+    if not np.all(np.isfinite(angles)):
+        raise tp.InputError(f"{flag} {' '.join(values)}: angles must be finite", field=flag,
+                            value=values)
+    return np.radians(angles)
+
+
 def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
     from throwplan._atomic import write_text_atomic
     from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
@@ -315,11 +348,13 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         raise tp.InputError("--view and --urscript show the throw alone; with --start-q they "
                             "are not written (view the plan file: 'throwplan view "
                             "plan.json' plays the cycle)", field="--start-q")
-    start = JointState(np.radians(args.start_q),
+    start = JointState(_joint_angles(robot, args.start_q, "--start-q"),
                        np.radians(args.start_qd) if args.start_qd else np.zeros(6))
-    end = JointState(np.radians(args.return_q)) if args.return_q is not None else None
+    end = (JointState(_joint_angles(robot, args.return_q, "--return-q"))
+           if args.return_q is not None else None)
     cycle = plan_cycle(robot, args.target, start, end, objective=args.objective,
-                       weights=weights, options=options, scene=scene)
+                       weights=weights, options=options, scene=scene,
+                       target_velocity_m_s=args.target_velocity)
     plan = cycle.throw
     if args.out and plan.found:
         data = tp.plan_to_dict(plan)
@@ -834,13 +869,21 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the gripper's known delay from the release command to the ball "
                            "leaving it, ms, in [0, 1000]: the plan (file, URScript) issues "
                            "the command that much before the release instant")
-    plan.add_argument("--start-q", nargs=6, type=_finite_float, metavar="Q",
-                      help="plan the cycle from this joint state (deg): approach (Ruckig), "
-                           "throw, and with --return-q a return")
+    plan.add_argument("--start-q", nargs="+", metavar="Q",
+                      help="plan the cycle from this joint state: six angles, deg, or a pose "
+                           "the robot file names (e.g. home): approach (Ruckig), throw, and "
+                           "with --return-q a return")
     plan.add_argument("--start-qd", nargs=6, type=_finite_float, metavar="QD",
                       help="with --start-q: the start's joint velocities, deg/s (default 0)")
-    plan.add_argument("--return-q", nargs=6, type=_finite_float, metavar="Q",
-                      help="with --start-q: return to this joint state (deg) after the throw")
+    plan.add_argument("--return-q", nargs="+", metavar="Q",
+                      help="with --start-q: return to this joint state after the throw (six "
+                           "angles, deg, or a named pose)")
+    plan.add_argument("--target-velocity", nargs=3, type=_finite_float,
+                      metavar=("VX", "VY", "VZ"),
+                      help="the target moves at this velocity, m/s (a conveyor; speed <= "
+                           f"{tp.MAX_TARGET_SPEED_M_S:g}): --target is where it is when the "
+                           "throw (or with --start-q the cycle) starts, and the ball is "
+                           "caught where it is when the ball gets there")
     plan.add_argument("--objective", choices=["cycle", "throw"], default="cycle",
                       help="with --start-q: minimise the whole cycle (default) or the "
                            "paper's J with the approach fitted afterwards")

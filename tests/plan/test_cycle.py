@@ -171,3 +171,64 @@ def test_cli_writes_the_cycle_and_check_verifies_it_and_catches_an_edit(tmp_path
                            "--view", str(tmp_path / "p.html")], capture_output=True, text=True,
                           check=False)
     assert done.returncode == 2 and "--view" in done.stderr
+
+
+MOVING_PAIRS = 20
+
+
+def test_moving_targets_are_caught_where_they_are_when_the_ball_arrives(robot):
+    """The cycle to a conveyor's target: the throw starts when the approach ends, and the
+    ball, flown from the FK of the release state, reaches the target's position at the
+    catch instant computed from the cycle's own segment times; check passes it."""
+    import json
+
+    from throwplan.plan.cycle import cycle_to_dict
+    from throwplan.plan.verify import landing_error
+
+    rng = np.random.default_rng(11)
+    caught = 0
+    for q_pick, target in _pairs(robot, MOVING_PAIRS, seed=12):
+        velocity = np.r_[rng.uniform(-0.4, 0.4, 2), 0.0]
+        cycle = plan_cycle(robot, target, JointState(q_pick), target_velocity_m_s=velocity)
+        if not cycle.found:
+            continue
+        caught += 1
+        throw = cycle.throw
+        approach = cycle.segments[0]
+        assert approach.name == "approach"
+        assert abs(approach.t_end_s - throw.target_motion.delay_s) <= 1e-9
+        t_catch = approach.t_end_s + throw.release.t_s + throw.h.flight_time_s
+        where = target + velocity * t_catch
+        miss = landing_error(robot, throw.release.q_rad, throw.release.qd_rad_s, where,
+                             throw.gravity_m_s2)
+        assert miss < 1e-3
+        data = tp.plan_to_dict(throw)
+        data["cycle"] = cycle_to_dict(cycle)
+        data = json.loads(json.dumps(data))
+        check = tp.check_plan(data)
+        assert check.passed, check.inconsistencies
+        data["target_motion"]["delay_s"] += 0.05  # the throw no longer starts at the delay
+        assert not tp.check_plan(data).passed
+    assert caught >= MOVING_PAIRS // 4
+
+
+def test_home_is_a_start_the_cli_names_and_unknown_names_are_refused(tmp_path):
+    out = tmp_path / "home.json"
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", "home",
+                           "--return-q", "home", "--out", str(out)], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    import json
+
+    data = json.loads(out.read_text())
+    np.testing.assert_allclose(data["cycle"]["start"]["q"], np.zeros(6), atol=0)
+    for bad, said in ((["nope"], "no named pose 'nope'; it names: home"),
+                      (["1", "2", "3"], "six joint angles"), (["1", "2", "3", "4", "5", "x"],
+                                                              "not six numbers")):
+        done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *bad],
+                              capture_output=True, text=True, check=False)
+        assert done.returncode == 2 and said in done.stderr and "Traceback" not in done.stderr
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--target-velocity",
+                           "0.1", "0", "0", "--kb", str(out)], capture_output=True, text=True,
+                          check=False)
+    assert done.returncode == 2 and "--target-velocity" in done.stderr

@@ -60,6 +60,7 @@ def test_builtin_equals_a_fresh_import_of_the_urdf(arm):
         np.testing.assert_allclose(getattr(robot, field), getattr(fresh, field), rtol=0,
                                    atol=1e-12, err_msg=field)
     assert robot.drive is DriveModel.TORQUE
+    assert robot.description.named_poses_deg == fresh.description.named_poses_deg
 
 
 def _states(robot, n, seed):

@@ -432,7 +432,7 @@ class CollisionModel:
         computed once per robot description and kept in the user cache
         (:mod:`throwplan._cache`)."""
         key = _cache.fingerprint({"description": self.robot.description.model_dump(
-            mode="json", exclude={"visual_meshes"}),
+            mode="json", exclude={"visual_meshes", "named_poses_deg"}),
                                   "steps": sorted(PROOF_STEP_RAD.items()),
                                   "span": PROOF_MAX_SPAN, "version": PROOF_VERSION})
         proofs = _PROOFS.get(key)
@@ -553,6 +553,8 @@ def collision_model(robot: Robot, scene: Scene | None = None,
     """A CollisionModel, reused across calls for the same robot description and scene
     (the pair proofs are computed once)."""
     scene = scene if scene is not None else load_scene()
-    # Visual meshes mean nothing to collisions: robots that differ only in them share one.
-    return _cached_model(robot.description.model_dump_json(exclude={"visual_meshes"}),
+    # Visual meshes and named poses mean nothing to collisions: robots that differ only in
+    # them share one.
+    return _cached_model(robot.description.model_dump_json(
+                             exclude={"visual_meshes", "named_poses_deg"}),
                          scene.model_dump_json(), pad_m)

@@ -31,8 +31,9 @@ from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
                bounds: ReleaseBounds) -> dict[str, Any]:
     """What a knowledge base's rows mean, as plain data (its fingerprint's input). The
-    robot's visual meshes draw it and mean nothing to a throw: they are left out."""
-    return {"robot": robot.description.model_dump(exclude={"visual_meshes"}),
+    robot's visual meshes and named poses mean nothing to a throw: they are left out."""
+    return {"robot": robot.description.model_dump(
+                exclude={"visual_meshes", "named_poses_deg"}),
             "scene": scene.model_dump(),
             "weights": [weights.k_time, weights.k_deceleration, weights.k_jerk],
             "bounds": [bounds.lower.tolist(), bounds.upper.tolist()]}

@@ -43,6 +43,7 @@ from throwplan.plan.optimize import PlannerOptions, _coerce_inputs, plan_throw
 from throwplan.plan.result import ThrowPlan
 from throwplan.robot import Robot
 from throwplan.throw import ThrowModelOptions, ThrowProblem
+from throwplan.throw.target import MAX_DELAY_S, TargetMotion
 
 SCALE_BISECTIONS = 10
 """Bisection steps on the approach's limit scale when its currents exceed their limits."""
@@ -52,15 +53,35 @@ LIMIT_ROUND_OFF = 1e-9
 """Ruckig's time-optimal profiles ride their limits exactly; sampled, round-off leaves a
 margin of -1e-16 or so, which is not a violation."""
 CYCLE_CANDIDATES = 100
+"""Feasible global samples (by J) whose cycle cost ranks the cycle objective's starts."""
 FD_STEP = 1e-7
 """Forward-difference step on the unit box (the planner's)."""
 SLSQP_ITERATIONS = 15
+MOVING_SLSQP_ITERATIONS = 50
+"""A moving target's SLSQP: its timing constraint, a fixed point of the approach's
+duration, takes longer to meet than the still target's bounds (15 iterations left it
+0.2 ms short on seeded cases)."""
 SCREENED_CANDIDATES = 12
 """Candidates, cheapest first, whose paths are checked for collisions before giving up."""
+WAIT_GRID_STEP_S = 0.1
+WAIT_GRID_MAX_S = 4.0
+"""The delays a moving target's throw is tried at when the timed search finds none."""
+PRE_TIMING_ROUNDS = 2
+"""Re-plans of a moving target's free-start throw with its approach's duration as the
+delay, before the cycle's SLSQP (which then times the throw exactly)."""
+TIMING_POLISH = 8
+"""Raises of a candidate's delay to its approach's duration before it is given up."""
+UNTIMED_S = 100.0
+"""The approach or return time of a candidate Ruckig finds no motion for (a finite cost)."""
+DELAY_SCALE_S = 5.0
+"""A moving target's delay tau enters the cycle's SLSQP as tau / DELAY_SCALE_S (the other
+variables are h on the unit box; a delay of seconds then takes steps like theirs)."""
+TIMING_SLACK_S = 1e-4
+"""Added to a sample's approach time to make its delay: the approach, stretched to it,
+then fits (its aim, and so its approach, moves a little with the delay)."""
 SCREEN_RATE_HZ = 250.0
 """Sampling of the candidates' approach and return for the collision screen (the chosen
 cycle is then checked at ``rate_hz``)."""
-"""Feasible global samples (by J) whose cycle cost ranks the cycle objective's starts."""
 
 
 class Objective(StrEnum):
@@ -209,9 +230,11 @@ class _Motions:
         self._input.max_acceleration = list(scale * limits.acceleration)
         self._input.max_jerk = list(scale * limits.jerk)
 
-    def between(self, q0, qd0, qdd0, q1, qd1, qdd1):
-        """The trajectory between the two states (None where Ruckig finds none)."""
+    def between(self, q0, qd0, qdd0, q1, qd1, qdd1, minimum_duration_s=None):
+        """The trajectory between the two states, lasting at least ``minimum_duration_s``
+        (None where Ruckig finds none)."""
         inp = self._input
+        inp.minimum_duration = minimum_duration_s
         inp.current_position, inp.current_velocity = q0.tolist(), qd0.tolist()
         inp.current_acceleration = qdd0.tolist()
         inp.target_position, inp.target_velocity = q1.tolist(), qd1.tolist()
@@ -226,10 +249,13 @@ class _Motions:
         return trajectory
 
 
-def _motion(limits: _Limits, scale: float, q0, qd0, qdd0, q1, qd1, qdd1):
-    """Ruckig's time-optimal trajectory between two states (None where it fails)."""
+def _motion(limits: _Limits, scale: float, q0, qd0, qdd0, q1, qd1, qdd1,
+            minimum_duration_s=None):
+    """Ruckig's time-optimal trajectory between two states, at least
+    ``minimum_duration_s`` long (None where it fails)."""
     return _Motions(limits, scale).between(*(np.asarray(x, dtype=float) for x in
-                                             (q0, qd0, qdd0, q1, qd1, qdd1)))
+                                             (q0, qd0, qdd0, q1, qd1, qdd1)),
+                                           minimum_duration_s=minimum_duration_s)
 
 
 def _sample(trajectory, rate_hz: float) -> tuple[np.ndarray, ...]:
@@ -241,15 +267,19 @@ def _sample(trajectory, rate_hz: float) -> tuple[np.ndarray, ...]:
     return t, q, qd, qdd
 
 
-def _segment_with_load(robot, limits, gravity, states, rate_hz):
-    """Ruckig's motion between ``states`` whose drive load holds, scaling its limits down
-    by bisection where the full limits overload a joint; (trajectory, scale, samples)."""
+def _segment_with_load(robot, limits, gravity, states, rate_hz, minimum_duration_s=None):
+    """Ruckig's motion between ``states``, at least ``minimum_duration_s`` long, whose
+    drive load holds, scaling its limits down by bisection where the full limits overload
+    a joint; (trajectory, scale, samples)."""
     def load_margin(trajectory):
         t, q, qd, qdd = _sample(trajectory, rate_hz)
         load = robot.drive_load_of(qd, inverse_dynamics(robot, q, qd, qdd, gravity))
         return float(np.min(1.0 - load / robot.drive_load.limit)), (t, q, qd, qdd, load)
 
-    trajectory = _motion(limits, 1.0, *states)
+    def motion(scale):
+        return _motion(limits, scale, *states, minimum_duration_s=minimum_duration_s)
+
+    trajectory = motion(1.0)
     if trajectory is None:
         return None, 0.0, None
     margin, samples = load_margin(trajectory)
@@ -258,7 +288,7 @@ def _segment_with_load(robot, limits, gravity, states, rate_hz):
     low, high, best = MIN_SCALE, 1.0, None
     for _ in range(SCALE_BISECTIONS):
         scale = (low + high) / 2.0
-        candidate = _motion(limits, scale, *states)
+        candidate = motion(scale)
         if candidate is None:
             low = scale
             continue
@@ -287,12 +317,13 @@ def _throw_states(q_r, qd_r, h_a, h_b):
 def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState | None = None,
                objective: Objective | str = Objective.CYCLE, weights=None,
                options: PlannerOptions | None = None, scene=None,
-               cycle_starts: int = 2, rate_hz: float = SEGMENT_RATE_HZ) -> CyclePlan:
+               cycle_starts: int = 2, rate_hz: float = SEGMENT_RATE_HZ,
+               target_velocity_m_s=None) -> CyclePlan:
     """Plan a throw from ``start`` (module docstring): approach, throw, return to ``end``.
 
     Args:
         robot: The arm.
-        target_m: The target (3,).
+        target_m: The target (3,); where it is at the cycle's start when it moves.
         start: Where the arm is (positions within limits, velocities within limits).
         end: Where it returns to (None: it stays at the throw's end).
         objective: ``cycle`` (default) or ``throw`` (:class:`Objective`).
@@ -300,6 +331,9 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
         cycle_starts: Local SLSQP runs on the cycle objective.
         rate_hz: Sampling rate of the approach and return for their load and collision
             checks.
+        target_velocity_m_s: The target's velocity (3,) m/s (a conveyor; None: still):
+            the ball is caught where the target is when it gets there, the approach's
+            duration included (module docstring).
 
     Raises:
         InputError: for a start or end outside the limits or in collision, an unknown
@@ -324,35 +358,91 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                 raise InputError(f"the {what} state is in collision: {c.first} / {c.second} "
                                  f"overlap by {-1000 * c.separation_m:.1f} mm",
                                  field=f"{what}.q", value=state.q_rad.tolist())
-    throw = plan_throw(robot, target_m, weights=weights, options=options, scene=scene)
-    if throw.found and objective is Objective.CYCLE:
+    motion = TargetMotion.coerce(target_velocity_m_s)
+    throw = plan_throw(robot, target_m, weights=weights, options=options, scene=scene,
+                       target_velocity_m_s=motion)
+    if throw.found and (objective is Objective.CYCLE or motion.moving):
+        # A moving target's throw is timed by its approach whatever the objective.
         limits = _limits(robot, throw.acceleration_limit_rad_s2)
-        throw = _optimise_cycle(robot, throw, start, end, limits, options, cycle_starts,
-                                collisions)
+        for _ in range(PRE_TIMING_ROUNDS if motion.moving else 0):
+            # The free-start throw for the delay its approach takes, as the cycle's
+            # SLSQP's first start (the throw for no delay aims where the target was).
+            duration = _approach_duration_s(robot, throw, start, limits, SCREEN_RATE_HZ)
+            if not math.isfinite(duration):
+                break
+            retimed = plan_throw(robot, target_m, weights=weights, options=options, scene=scene,
+                                 target_velocity_m_s=motion.with_delay(min(duration, MAX_DELAY_S)),
+                                 warm_starts=np.asarray(throw.h)[None],
+                                 warm_branch=np.array([throw.release.ik_candidate]))
+            if not retimed.found:
+                break
+            throw = retimed
+        optimised = _optimise_cycle(robot, throw, start, end, limits, options, cycle_starts,
+                                    collisions, objective)
+        if motion.moving and not optimised.found:
+            # The target may first have to come within reach: the first delay on a grid
+            # whose free-start throw the approach gets to in time (stretched to it).
+            for delay in np.arange(1, int(WAIT_GRID_MAX_S / WAIT_GRID_STEP_S) + 1) * WAIT_GRID_STEP_S:
+                waiting = plan_throw(robot, target_m, weights=weights, options=options,
+                                     scene=scene, target_velocity_m_s=motion.with_delay(delay))
+                if (waiting.found and _approach_duration_s(robot, waiting, start, limits,
+                                                           SCREEN_RATE_HZ) <= delay):
+                    optimised = _optimise_cycle(robot, waiting, start, end, limits, options,
+                                                cycle_starts, collisions, objective)
+                    break
+        throw = optimised
     return _assemble(robot, throw, start, end, objective, collisions, rate_hz, began)
 
 
+def _approach_duration_s(robot, throw: ThrowPlan, start, limits, rate_hz) -> float:
+    """How long the approach to ``throw`` takes, its drive load held (inf: none found)."""
+    h_a = float(throw.spline.accel_duration_s[0])
+    h_b = float(throw.spline.decel_duration_s[0])
+    q0, qdd0, _, _ = _throw_states(throw.release.q_rad, throw.release.qd_rad_s, h_a, h_b)
+    trajectory, _, _ = _segment_with_load(robot, limits, throw.gravity_m_s2,
+                                          (start.q_rad, start.qd_rad_s, np.zeros(6), q0,
+                                           np.zeros(6), qdd0), rate_hz)
+    return float(trajectory.duration) if trajectory is not None else math.inf
+
+
+def _problem_of(robot, throw: ThrowPlan, model: ThrowModelOptions) -> ThrowProblem:
+    """The throw problem ``throw`` was planned on (its target's motion included)."""
+    if throw.target_motion is None:
+        return ThrowProblem(robot, throw.target_m, weights=throw.weights, options=model)
+    return ThrowProblem(robot, throw.target_at_start_m, weights=throw.weights, options=model,
+                        target_motion=throw.target_motion)
+
+
 def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
-                    cycle_starts: int, collisions) -> ThrowPlan:
+                    cycle_starts: int, collisions, objective: Objective = Objective.CYCLE
+                    ) -> ThrowPlan:
     """SLSQP on the cycle objective from the free-start optimum and the best global
-    samples under it; the best feasible, collision-free result as a ThrowPlan."""
+    samples under it; the best feasible, collision-free result as a ThrowPlan.
+
+    For a moving target the throw's delay tau (the approach's duration) is a ninth
+    variable, with the constraint that the approach fits in it, tau >= T_approach(h, tau):
+    each candidate aims where the target is at its own catch instant, the approach
+    stretched to tau (Ruckig's minimum duration). The objective is then J +
+    k_T (tau + T_return) for ``cycle``, J for ``throw``.
+    """
     from throwplan.plan.optimize import build_plan, rank_candidates
     from throwplan.plan.result import PlanStatus, SolverStats
 
-    problem = ThrowProblem(robot, throw.target_m, weights=throw.weights,
-                           options=_quick_model(options.model))
-    full = ThrowProblem(robot, throw.target_m, weights=throw.weights, options=options.model)
+    problem = _problem_of(robot, throw, _quick_model(options.model))
+    full = _problem_of(robot, throw, options.model)
+    motion = throw.target_motion
+    moving = motion is not None
     lower, upper = problem.bounds.lower, problem.bounds.upper
     scale = upper - lower
-    k_t = throw.weights.k_time
+    k_t = throw.weights.k_time if objective is Objective.CYCLE else 0.0
     required = options.safety_margin
     motions = _Motions(limits)
 
-    def cycle_cost(h_batch, branch):
-        """J + k_T (T_approach + T_return) of a batch, Ruckig's times at full limits (the
+    def times(evaluation):
+        """T_approach and T_return (N,) of an evaluated batch, Ruckig's at full limits (the
         throw's end accelerations clipped into the limits: an infeasible candidate, which
-        the constraints refuse, still gets a finite, continuous time)."""
-        evaluation = problem.evaluate(h_batch, branch)
+        the constraints refuse, still gets a finite, continuous time); 100 s where the
+        candidate cannot be evaluated or Ruckig finds no motion."""
         spline = evaluation.spline()
         h_a, h_b = spline.accel_duration_s[:, None], spline.decel_duration_s[:, None]
         q0, qdd0, q1, qdd1 = _throw_states(evaluation.q_release_rad,
@@ -360,19 +450,38 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
         bound = 0.999 * limits.acceleration
         qdd0, qdd1 = np.clip(qdd0, -bound, bound), np.clip(qdd1, -bound, bound)
         zero = np.zeros(6)
-        costs = evaluation.objective + 1e3
+        approach = np.full(len(q0), UNTIMED_S)
+        back = np.zeros(len(q0)) if end is None else np.full(len(q0), UNTIMED_S)
         for n in np.flatnonzero(evaluation.status == 0):
-            approach = motions.between(start.q_rad, start.qd_rad_s, zero, q0[n], zero, qdd0[n])
-            total = float(approach.duration) if approach is not None else 100.0
+            motion_n = motions.between(start.q_rad, start.qd_rad_s, zero, q0[n], zero,
+                                       qdd0[n])
+            if motion_n is not None:
+                approach[n] = min(float(motion_n.duration), UNTIMED_S)
             if end is not None:
-                back = motions.between(q1[n], zero, qdd1[n], end.q_rad, end.qd_rad_s, zero)
-                total += float(back.duration) if back is not None else 100.0
-            costs[n] = evaluation.objective[n] + k_t * min(total, 100.0)
-        return costs
+                motion_n = motions.between(q1[n], zero, qdd1[n], end.q_rad, end.qd_rad_s, zero)
+                if motion_n is not None:
+                    back[n] = min(float(motion_n.duration), UNTIMED_S)
+        return approach, back
+
+    def at_delay(prob, tau):
+        return prob.with_target_motion(motion.with_delay(tau)) if moving else prob
+
+    def cycle_cost(prob, h_batch, branch, tau=None):
+        """The objective of a batch, with its U(h) and the approach's slack tau - T_a
+        (moving targets; 0 otherwise)."""
+        evaluation = at_delay(prob, tau).evaluate(h_batch, branch)
+        approach, back = times(evaluation)
+        ok = evaluation.status == 0
+        waited = np.full(len(approach), tau) if moving else approach
+        costs = np.where(ok, evaluation.objective + k_t * (waited + back),
+                         evaluation.objective + 1e3)
+        slack = (tau - approach - TIMING_SLACK_S) if moving else np.zeros(len(approach))
+        return costs, evaluation, slack, approach
 
     rng = np.random.default_rng(options.seed + 1)
     samples = rng.uniform(lower, upper, size=(max(options.global_samples // 4, 250), 8))
-    order, violation = rank_candidates(problem, samples)
+    tau0 = motion.delay_s if moving else None
+    order, violation = rank_candidates(at_delay(problem, tau0), samples)
     feasible = order[violation[order] == 0.0][:CYCLE_CANDIDATES]
     # Every IK slot of each candidate (branches and 2 pi shifts): the slot nearest the
     # start shortens the approach most, and the free-start plan's slot is the one with
@@ -381,75 +490,120 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     n_slots = problem.ik.n_candidates
     h_all = np.repeat(pool, n_slots, axis=0)
     slots = np.tile(np.arange(n_slots), len(pool))
-    evaluation = problem.evaluate(h_all, slots)
-    usable = np.flatnonzero(evaluation.feasible)
-    costs = cycle_cost(h_all[usable], slots[usable]) if usable.size else np.zeros(0)
-    starts = []
-    for k in usable[np.argsort(costs)][:max(cycle_starts, 1)]:
-        starts.append((h_all[k], int(slots[k])))
-    candidates = [(float(cycle_cost(np.asarray(throw.h)[None], throw.release.ik_candidate)[0]),
-                   np.asarray(throw.h), throw.release.ik_candidate)]
-    candidates += [(float(c), h_all[k], int(slots[k])) for c, k in zip(costs, usable)]
+    usable = np.flatnonzero(at_delay(problem, tau0).evaluate(h_all, slots).feasible)
+    candidates = []  # (cost, h, branch, tau)
+    if usable.size:
+        costs, evaluation, _, approach = cycle_cost(problem, h_all[usable], slots[usable], tau0)
+        if moving:
+            # Ranked as if each waited its own approach (the delay it will be given).
+            costs = np.where(evaluation.status == 0, costs + k_t * (approach - tau0), costs)
+        for c, k, t_a in zip(costs, usable, approach):
+            candidates.append((float(c), h_all[k], int(slots[k]),
+                               min(float(t_a) + TIMING_SLACK_S, MAX_DELAY_S) if moving else None))
+    starts = [item for item in sorted(candidates, key=lambda item: item[0])
+              ][:max(cycle_starts, 1)]
+    own_tau = motion.delay_s if moving else None
+    candidates.append((float(cycle_cost(problem, np.asarray(throw.h)[None],
+                                        throw.release.ik_candidate, own_tau)[0][0]),
+                       np.asarray(throw.h), throw.release.ik_candidate, own_tau))
+    n_x = 9 if moving else 8
     evaluations = 0
-    for h0, branch in starts:
+    for _, h0, branch, tau_start in starts:
         x0 = (h0 - lower) / scale
+        if moving:
+            x0 = np.r_[x0, tau_start / DELAY_SCALE_S]
         cache: dict[bytes, tuple] = {}
 
         def point(x, branch=branch, cache=cache):
-            """Cost, its gradient, U - required and its Jacobian at x, by forward
-            differences in one batch of nine (backward on the box's upper face)."""
+            """Cost, its gradient, the constraints (U - required, and the approach's slack
+            for a moving target) and their Jacobian at x, by forward differences (backward
+            on the box's upper face)."""
             key = np.asarray(x, dtype=float).tobytes()
             if key not in cache:
-                x = np.clip(x, 0.0, 1.0)
-                step = np.where(x + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
-                batch = np.vstack([x, x + np.diag(step)])
-                h = lower + batch * scale
-                costs = cycle_cost(h, branch)
-                constraints = problem.objective_and_constraints(h, branch)[1] - required
+                x = np.clip(x, 0.0, x_upper)
+                step = np.where(x + FD_STEP <= x_upper, FD_STEP, -FD_STEP)
+                h = lower + np.vstack([x[:8], x[:8] + np.diag(step[:8])]) * scale
+                tau = x[8] * DELAY_SCALE_S if moving else None
+                costs, evaluation, slack, _ = cycle_cost(problem, h, branch, tau)
+                constraints = evaluation.constraints - required
+                if moving:
+                    # The ninth derivative: the same h at tau + step.
+                    c9, e9, s9, _ = cycle_cost(problem, h[:1], branch,
+                                               tau + step[8] * DELAY_SCALE_S)
+                    costs = np.r_[costs, c9]
+                    constraints = np.vstack([constraints, e9.constraints - required])
+                    slack = np.r_[slack, s9]
+                    constraints = np.column_stack([constraints, slack])
                 cache.clear()
                 cache[key] = (costs[0], (costs[1:] - costs[0]) / step, constraints[0],
                               ((constraints[1:] - constraints[0]) / step[:, None]).T)
             return cache[key]
 
+        x_upper = np.r_[np.ones(8), MAX_DELAY_S / DELAY_SCALE_S] if moving else np.ones(8)
         result = minimize(lambda x: point(x)[0], x0, jac=lambda x: point(x)[1],
-                          bounds=[(0.0, 1.0)] * 8, method="SLSQP",
+                          bounds=list(zip(np.zeros(n_x), x_upper)), method="SLSQP",
                           constraints=[{"type": "ineq", "fun": lambda x: point(x)[2],
                                         "jac": lambda x: point(x)[3]}],
-                          options={"maxiter": SLSQP_ITERATIONS, "ftol": 1e-7})
-        evaluations += 9 * int(result.nfev)
-        h = lower + np.clip(result.x, 0, 1) * scale
-        if full.evaluate(h, branch).feasible[0]:
-            candidates.append((float(cycle_cost(h[None], branch)[0]), h, branch))
+                          options={"maxiter": MOVING_SLSQP_ITERATIONS if moving
+                                   else SLSQP_ITERATIONS, "ftol": 1e-7})
+        evaluations += (n_x + 1) * int(result.nfev)
+        x = np.clip(result.x, 0.0, x_upper)
+        h = lower + x[:8] * scale
+        tau = float(x[8] * DELAY_SCALE_S) if moving else None
+        if at_delay(full, tau).evaluate(h, branch).feasible[0]:
+            candidates.append((float(cycle_cost(problem, h[None], branch, tau)[0][0]), h,
+                               branch, tau))
     # The cheapest candidate whose throw, approach and return are collision-free (Ruckig's
-    # motions are not collision-aware: another throw start often clears what one hits).
+    # motions are not collision-aware: another throw start often clears what one hits),
+    # and, for a moving target, whose approach fits in its delay.
     candidates.sort(key=lambda item: item[0])
-    chosen = candidates[0]
-    for cost, h, branch in candidates[:SCREENED_CANDIDATES]:
-        evaluation = full.evaluate(h, branch)
-        if not evaluation.feasible[0]:
+    chosen = None
+    for cost, h, branch, tau in candidates[:SCREENED_CANDIDATES]:
+        plan = None
+        for _ in range(TIMING_POLISH if moving else 1):
+            # A delay the approach overruns (by the SLSQP's tolerance) is raised to it: the
+            # aim moves a little, and so does the approach; repeated until it fits.
+            problem_at = at_delay(full, tau)
+            evaluation = problem_at.evaluate(h, branch)
+            if not evaluation.feasible[0]:
+                plan = None
+                break
+            plan = build_plan(problem_at, h, PlanStatus.FEASIBLE, "", throw.solver,
+                              throw.rate_hz, collisions, branch=branch, evaluation=evaluation)
+            if not moving:
+                break
+            duration = _approach_duration_s(robot, plan, start, limits, SCREEN_RATE_HZ)
+            if duration <= tau:
+                break
+            plan = None
+            if not math.isfinite(duration) or duration > MAX_DELAY_S:
+                break
+            tau = min(duration + TIMING_SLACK_S, MAX_DELAY_S)
+        if plan is None:
             continue
-        if collisions is None:
-            chosen = (cost, h, branch)
+        if collisions is None or (plan.collision.collision_free and _paths_clear(
+                plan, start, end, limits, motions, collisions)):
+            chosen = (cost, h, branch, plan)
             break
-        plan = build_plan(full, h, PlanStatus.FEASIBLE, "", throw.solver, throw.rate_hz,
-                          collisions, branch=branch, evaluation=evaluation)
-        if plan.collision is not None and not plan.collision.collision_free:
-            continue
-        if _paths_clear(plan, start, end, limits, motions, collisions):
-            chosen = (cost, h, branch)
-            break
-    _, best_h, best_branch = chosen
-    if np.array_equal(best_h, np.asarray(throw.h)) and best_branch == throw.release.ik_candidate:
+    if chosen is None:
+        if not moving:
+            return throw
+        return replace(throw, status=PlanStatus.INFEASIBLE,
+                       reason="no throw found whose approach from the start state gets the "
+                              "ball to the moving target in time, within every limit and "
+                              "collision-free")
+    _, best_h, best_branch, plan = chosen
+    if (not moving and np.array_equal(best_h, np.asarray(throw.h))
+            and best_branch == throw.release.ik_candidate):
         return throw
     stats = SolverStats(method="SQP + cycle SLSQP", seed=options.seed,
                         starts=throw.solver.starts + len(starts),
                         iterations=throw.solver.iterations,
                         evaluations=throw.solver.evaluations + evaluations,
                         wall_time_s=throw.solver.wall_time_s, converged=False)
-    return build_plan(full, best_h, PlanStatus.FEASIBLE,
-                      "feasible: the cycle objective's best from the free-start throw, the "
-                      "best global samples on every IK slot and SLSQP on them", stats,
-                      throw.rate_hz, collisions, branch=best_branch)
+    return replace(plan, solver=stats,
+                   reason="feasible: the cycle objective's best from the free-start throw, the "
+                          "best global samples on every IK slot and SLSQP on them")
 
 
 def _paths_clear(plan: ThrowPlan, start, end, limits, motions, collisions) -> bool:
@@ -489,8 +643,11 @@ def _assemble(robot, throw, start, end, objective, collisions, rate_hz, began):
     h_b = float(throw.spline.decel_duration_s[0])
     q0, qdd0, q1, qdd1 = _throw_states(throw.release.q_rad, throw.release.qd_rad_s, h_a, h_b)
     zero = np.zeros(6)
+    # A moving target's throw starts at its delay: the approach is stretched to it.
+    delay = throw.target_motion.delay_s if throw.target_motion is not None else None
     approach, approach_scale, a_samples = _segment_with_load(
-        robot, limits, gravity, (start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0), rate_hz)
+        robot, limits, gravity, (start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0), rate_hz,
+        minimum_duration_s=delay)
     if approach is None:
         raise InputError("Ruckig finds no approach from the start state to the throw",
                          field="start", value=start.q_rad.tolist())
@@ -527,6 +684,10 @@ def _assemble(robot, throw, start, end, objective, collisions, rate_hz, began):
                                      / throw.acceleration_limit_rad_s2)),
         "drive": float(np.min(1.0 - samples.drive_load / robot.drive_load.limit)),
     }
+    if delay is not None:
+        # The throw was aimed for a start at ``delay``: an approach that takes longer
+        # (not expected after the re-timing) would have the target gone by, s.
+        margins["catch_timing_s"] = -abs(t_a - delay) if abs(t_a - delay) > 1e-9 else 0.0
     collision = None
     if collisions is not None:
         # Every ``stride``-th sample: boxes padded for that step prove the path between

@@ -106,6 +106,7 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
         "robustness": plan.robustness.as_dict() if plan.found else None,
         "release_window": (plan.release_window.as_dict() if plan.release_window is not None
                            else None),
+        "target_motion": target_motion_to_dict(plan),
         "solver": {
             "method": plan.solver.method,
             "seed": plan.solver.seed,
@@ -118,6 +119,16 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
             "time_limit_reached": plan.solver.time_limit_reached,
         },
     }
+
+
+def target_motion_to_dict(plan: ThrowPlan) -> dict[str, Any] | None:
+    """A moving target's section of the plan file (None for a still target): where it is at
+    t = 0, its velocity, the throw's delay and the catch instant (``target`` is the catch
+    point)."""
+    if plan.target_motion is None:
+        return None
+    return {"position_m": _list(plan.target_at_start_m), **plan.target_motion.as_dict(),
+            "catch_time_s": plan.catch_time_s}
 
 
 def collision_to_dict(report: CollisionReport | None) -> dict[str, Any] | None:
@@ -185,6 +196,7 @@ def plan_from_data(data: dict[str, Any], path: str | Path) -> ThrowPlan:
     from throwplan.throw import H_NAMES, ObjectiveWeights, ThrowProblem
     from throwplan.throw.ball import Air, ball_from_mapping
     from throwplan.throw.release_window import ReleaseWindow
+    from throwplan.throw.target import TargetMotion
 
     try:
         robot = robot_from_mapping(data["robot"].get("description"),
@@ -197,9 +209,12 @@ def plan_from_data(data: dict[str, Any], path: str | Path) -> ThrowPlan:
         window = (ReleaseWindow(float(stored_window["jitter_s"]),
                                 float(stored_window["tolerance_m"]))
                   if stored_window is not None else None)
-        problem = ThrowProblem(robot, data["target"], weights=weights,
-                               gravity_m_s2=data["gravity"], ball=ball, air=air,
-                               window=window)
+        motion = data.get("target_motion")
+        problem = ThrowProblem(
+            robot, data["target"] if motion is None else motion["position_m"],
+            weights=weights, gravity_m_s2=data["gravity"], ball=ball, air=air, window=window,
+            target_motion=(None if motion is None else
+                           TargetMotion(motion["velocity_m_s"], float(motion["delay_s"]))))
         h = np.array([float(data["h"][name]) for name in H_NAMES])
         status = PlanStatus(data["status"])
         branch = int(data["release"].get("ik_candidate", -1))

@@ -69,6 +69,7 @@ from throwplan.throw import (
 from throwplan.throw.ball import Air, Ball
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 from throwplan.throw.release_window import ReleaseWindow, check_window
+from throwplan.throw.target import STILL, TargetMotion
 
 PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
 """The paper's target (Section VI.A)."""
@@ -383,7 +384,8 @@ def _check_collisions(model: CollisionModel, problem: ThrowProblem, evaluation: 
         evaluation.q_release_rad[k], evaluation.qd_release_rad_s[k],
         float(spline.accel_duration_s[k]), float(spline.decel_duration_s[k]),
         evaluation.ball_position_m[k], evaluation.ball_velocity_m_s[k],
-        float(evaluation.h[k, 5]), problem.target_m, problem.gravity_m_s2, problem.drag,
+        float(evaluation.h[k, 5]), problem.catch_point_m(evaluation.h[k]),
+        problem.gravity_m_s2, problem.drag,
         problem.ball.radius_m if problem.ball is not None else None)
 
 
@@ -394,8 +396,11 @@ def no_throw_proof(problem: ThrowProblem, collisions: CollisionModel | None) -> 
     :mod:`throwplan.throw.reach` for every flight time within the bounds; or (with a
     collision model) the target lies deeper than two ball radii inside an obstacle, where
     the ball cannot get without touching it (the flight is checked against obstacles until
-    the ball is within two radii of the target).
+    the ball is within two radii of the target). Both are of a still target: for a moving
+    one (whose catch point depends on the throw) none is made.
     """
+    if problem.target_motion.moving:
+        return None
     robot, target = problem.robot, problem.target_m
     # The speed bound's proof is of the drag-free flight; with drag it is not made.
     if problem.drag.steps == 0 and provably_unreachable(robot, target, problem.bounds,
@@ -484,7 +489,7 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
                options: PlannerOptions | None = None, bounds: ReleaseBounds | None = None,
                warm_starts: np.ndarray | None = None, scene: Scene | None = None,
                warm_branch: np.ndarray | None = None, ball: Ball | str | None = None,
-               air: Air | None = None) -> ThrowPlan:
+               air: Air | None = None, target_velocity_m_s=None) -> ThrowPlan:
     """Plan an optimal, collision-free throw of the ball to target_m.
 
     Args:
@@ -506,14 +511,23 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
             the air, and the collision checks give it its radius. None: the paper's
             drag-free point ball.
         air: The air of the ball's drag (default: 20 degC at sea level).
+        target_velocity_m_s: The target's velocity (3,) m/s (a conveyor), or a
+            :class:`~throwplan.throw.target.TargetMotion`: ``target_m`` is where it is
+            when the throw starts, and the ball is caught where it is when the ball gets
+            there (``plan.target_m``). None: a still target.
 
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
     """
     robot, options, scene = _coerce_inputs(robot, options, scene)
+    motion = TargetMotion.coerce(target_velocity_m_s)
     if options.release_window is None:
         return _search(robot, target_m, weights, options, bounds, warm_starts, scene,
-                       warm_branch, ball, air)
+                       warm_branch, ball, air, motion)
+    if motion.moving:
+        raise InputError("a release window is checked for a still target; plan the moving "
+                         "target without one", field="release_window",
+                         value=options.release_window)
     return _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, scene,
                              warm_branch, ball, air)
 
@@ -556,14 +570,14 @@ def _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, sc
 
 
 def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_branch, ball,
-            air) -> ThrowPlan:
+            air, motion: TargetMotion = STILL) -> ThrowPlan:
     """The planner of :func:`plan_throw` on coerced inputs, with ``options.release_window``
     (if any) as constraints of U."""
     start_time = time.perf_counter()
     air = air if air is not None else Air()
     window = options.release_window
     problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options.model,
-                           ball=ball, air=air, window=window)
+                           ball=ball, air=air, window=window, target_motion=motion)
     collisions = collision_model(robot, scene) if options.check_collisions else None
     proof = no_throw_proof(problem, collisions)
     if proof is not None:
@@ -576,14 +590,14 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                           None, infeasibility_proof=proof)
     quick = ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
                          options=replace(options.model, current_check="quick"),
-                         ball=problem.ball, air=air, window=window)
+                         ball=problem.ball, air=air, window=window, target_motion=motion)
     # The global samples are ranked drag-free even for a ball with drag: they only order
     # the local starts, which then run on the drag model. On 30 seeded powercube6
     # targets this halved the planning time of ranking through the drag flight's Newton
     # solves for as good objectives (pingpong: 4 plans worse by > 0.1 %, 3 better).
     ranking = quick if problem.drag.steps == 0 else ThrowProblem(
         robot, target_m, weights=weights, bounds=bounds,
-        options=replace(options.model, current_check="quick"))
+        options=replace(options.model, current_check="quick"), target_motion=motion)
     lower, upper = problem.bounds.lower, problem.bounds.upper
     rng = np.random.default_rng(options.seed)
     samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
@@ -819,7 +833,8 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: PlanStatus | str, r
         qd_rad_s=evaluation.qd_release_rad_s[0], ball_position_m=evaluation.ball_position_m[0],
         ball_velocity_m_s=evaluation.ball_velocity_m_s[0], ik_candidate=int(evaluation.branch[0]))
     return ThrowPlan(
-        status=status, reason=reason, robot=problem.robot, target_m=problem.target_m,
+        status=status, reason=reason, robot=problem.robot,
+        target_m=problem.catch_point_m(evaluation.h[0]),
         gravity_m_s2=problem.gravity_m_s2,
         weights=weights,
         h=ReleaseVector.from_array(evaluation.h[0]),
@@ -832,6 +847,8 @@ def build_plan(problem: ThrowProblem, h: np.ndarray, status: PlanStatus | str, r
         scene=collisions.scene if collisions is not None else None,
         acceleration_limit_rad_s2=problem.acceleration_limit_rad_s2,
         infeasibility_proof=infeasibility_proof, ball=problem.ball, air=problem.air,
+        target_motion=problem.target_motion if problem.target_motion.moving else None,
+        target_at_start_m=problem.target_m if problem.target_motion.moving else None,
         release_window=(check_window(problem.robot, spline, problem.target_m,
                                      problem.gravity_m_s2, problem.window)
                         if problem.window is not None and evaluation.status[0] == 0 else None))

@@ -18,6 +18,7 @@ from throwplan.throw import ObjectiveWeights, ReleaseVector, ThrowEvaluation, Tw
 from throwplan.throw.ball import Air, Ball
 from throwplan.throw.flight import closest_approach
 from throwplan.throw.release_window import WindowCheck
+from throwplan.throw.target import TargetMotion
 
 RATE_HZ_MIN = 1.0
 RATE_HZ_MAX = 100_000.0
@@ -191,6 +192,10 @@ class ThrowPlan:
             (:meth:`with_gripper_delay`).
         release_window: The release window the plan was asked to meet, checked densely
             (:class:`~throwplan.throw.release_window.WindowCheck`; None: none asked).
+        target_motion: How the target moves (:class:`~throwplan.throw.target.TargetMotion`;
+            None: still). ``target_m`` is then the catch point, where the target is at
+            ``catch_time_s``.
+        target_at_start_m: Where the moving target is at the plan's t = 0 (None: still).
     """
 
     status: PlanStatus
@@ -216,6 +221,15 @@ class ThrowPlan:
     air: Air = Air()
     gripper_delay_s: float = 0.0
     release_window: WindowCheck | None = None
+    target_motion: TargetMotion | None = None
+    target_at_start_m: np.ndarray | None = None
+
+    @property
+    def catch_time_s(self) -> float:
+        """From the plan's t = 0 to the ball's catch: the delay before the throw (a moving
+        target's), h_a and the flight time."""
+        delay = self.target_motion.delay_s if self.target_motion is not None else 0.0
+        return float(delay + self.release.t_s + self.h.flight_time_s)
 
     @property
     def release_command_t_s(self) -> float:

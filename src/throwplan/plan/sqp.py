@@ -261,7 +261,7 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     out = SqpEvaluation(plain_out[0],
                         KernelWorkspace(IKWorkspace(*kw[0]), kw[1], kw[2], kw[3], kw[4],
                                         kw[5], ChunkWorkspace(*kw[6]), kw[7], kw[8],
-                                        kw[9]),
+                                        kw[9], kw[10]),
                         ThrowOutputs(*plain_out[2]))
     n, n_g = 8, required.shape[0]
     w = SqpWorkspace(*plain_workspace)

@@ -190,6 +190,22 @@ def _inconsistencies(data, robot, q_r, qd_r, h_a, h_b, target, gravity, spline,
                 float(_array(data, "release", "command_t")),
                 h_a - float(_array(data, "release", "gripper_delay_s")))
     differs("release.ball_position vs h", p0, release_point(robot.release_centre_m, h[None])[0])
+    motion = data.get("target_motion")
+    if motion is not None:
+        # A moving target is caught where it is when the ball gets there.
+        delay = float(_array(data, "target_motion", "delay_s"))
+        catch_time = delay + h_a + float(h[5])
+        differs("target_motion.catch_time_s vs delay_s + h_a + F_l",
+                float(_array(data, "target_motion", "catch_time_s")), catch_time)
+        differs("target vs target_motion (position_m + velocity_m_s catch_time_s)", target,
+                _array(data, "target_motion", "position_m", shape=(3,))
+                + _array(data, "target_motion", "velocity_m_s", shape=(3,)) * catch_time)
+        cycle = data.get("cycle")
+        if cycle is not None:
+            throw = [s for s in cycle.get("segments", ()) if s.get("name") == "throw"]
+            if throw:
+                differs("target_motion.delay_s vs the cycle's throw start", delay,
+                        float(throw[0]["t_start_s"]))
     ball, air = _ball_of(data)
     if ball is not None and ball.has_drag:
         # The planner's fixed-step flight against SciPy's: they agree to its step's error.

@@ -25,6 +25,7 @@ NUM_JOINTS = 6
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegativeFloat = Annotated[float, Field(ge=0.0)]
 Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Vector6 = Annotated[list[float], Field(min_length=6, max_length=6)]
 
 
 class _Strict(BaseModel):
@@ -210,6 +211,17 @@ class RobotDescription(_Strict):
     visual_meshes: list[VisualMesh] = Field(
         default_factory=list, description="meshes the viewer draws the links with (from a "
         "URDF's visuals); links without one are drawn as their collision boxes")
+    named_poses_deg: dict[Annotated[str, Field(min_length=1, max_length=64)], Vector6] = Field(
+        default_factory=dict, description="named joint configurations, deg (e.g. 'home', "
+        "which `plan --start-q home` starts the cycle from), each with its source in `sources`")
+
+    @field_validator("named_poses_deg")
+    @classmethod
+    def _poses_finite(cls, value: dict[str, list[float]]) -> dict[str, list[float]]:
+        for name, pose in value.items():
+            if not all(math.isfinite(v) for v in pose):
+                raise ValueError(f"named pose '{name}' holds a value that is not finite")
+        return value
 
     @field_validator("schema_version")
     @classmethod

@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from throwplan.errors import InputError
 from throwplan.robot.description import NUM_JOINTS, RobotDescription, inertia_matrix
 
 
@@ -168,6 +169,19 @@ class Robot:
                                      else shoulder_point_m(description)),
             description=description,
         )
+
+    def named_pose_rad(self, name: str) -> np.ndarray:
+        """The joint configuration the robot file names ``name`` (e.g. ``home``), rad (6,).
+
+        Raises:
+            InputError: for a name the file does not define, listing those it does.
+        """
+        poses = self.description.named_poses_deg
+        if name not in poses:
+            raise InputError(f"robot '{self.name}' has no named pose '{name}'; it names: "
+                             f"{', '.join(sorted(poses)) or 'none (add named_poses_deg)'}",
+                             field="named_poses_deg", value=name, allowed=sorted(poses))
+        return np.radians(np.asarray(poses[name], dtype=float))
 
     @property
     def drive_load(self) -> DriveLoad:

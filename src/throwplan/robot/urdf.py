@@ -88,6 +88,8 @@ class Overlay(_Strict):
     disabled_collision_pairs: list[Annotated[list[str], Field(min_length=2, max_length=2)]] = (
         Field(default_factory=list, description="box-name pairs never checked"))
     power_supplies: list[PowerSupply] = Field(default_factory=list)
+    named_poses_deg: dict[str, Annotated[list[float], Field(min_length=6, max_length=6)]] = (
+        Field(default_factory=dict, description="named joint configurations, deg"))
 
 
 def _fail(source: str, message: str, field: str | None = None, value: Any = None,
@@ -486,6 +488,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         "disabled_collision_pairs": [list(p) for p in overlay.disabled_collision_pairs],
         "ball_radius_m": overlay.ball_radius_m,
         "visual_meshes": visuals,
+        "named_poses_deg": dict(overlay.named_poses_deg),
     }
     try:
         return UrdfImport(RobotDescription.model_validate(mapping), tuple(fits))

@@ -25,6 +25,7 @@ from throwplan.throw.release import (
 )
 from throwplan.throw.release_window import ReleaseWindow, WindowCheck
 from throwplan.throw.spline import TwoSegmentSpline
+from throwplan.throw.target import TargetMotion
 
 __all__ = [
     "BUILTIN_BALLS",
@@ -49,6 +50,7 @@ __all__ = [
     "ThrowModelOptions",
     "ThrowProblem",
     "TwoSegmentSpline",
+    "TargetMotion",
     "ballistic_position",
     "release_frame",
     "release_point",

@@ -776,7 +776,7 @@ def kernel_workspace(n_cand, n_sup, n_samples, chunk):
                            _chunk_workspace(n_cand, n_sup, n_samples, chunk),
                            np.zeros(FLIGHT_LANE_ROWS * LANES), np.empty(chunk, dtype=np.int8),
                            (np.empty((6, 4, 4)), np.empty(6), np.empty(6), np.empty(3),
-                            np.empty(3)))
+                            np.empty(3)), np.empty((chunk, 3)))
 
 
 @nb.njit(cache=True, inline="always", **NO_RUNTIME)
@@ -784,7 +784,7 @@ def named_inputs(plain):
     """The KernelInputs of their plain tuple (:func:`~throwplan.throw.layout.plain_inputs`)."""
     return KernelInputs(plain[0], plain[1], plain[2], IKConstants(*plain[3]),
                         ThrowConstants(*plain[4]), plain[5], plain[6], FlightDrag(*plain[7]),
-                        plain[8])
+                        plain[8], plain[9])
 
 
 @nb.njit(cache=True)
@@ -848,19 +848,28 @@ def run_kernel_in(h, pinned, inputs, workspace, out):
     chunk = pose.shape[0]
     # Wrist twins exist when the IK makes them (see throwplan.kinematics.ik.AnalyticIK).
     twin_stride = n_cand // 8 if inputs.ik.flip_twin else 0
+    velocity, delay = inputs.motion[0], inputs.motion[1]
+    aim = workspace.aim
     zero = 0
     for first in range(0, n_poses, chunk):
         last = min(first + chunk, n_poses)
         k = last - first
+        for n in range(k):
+            # The catch point of throwplan.throw.target: the target where it is when the
+            # ball gets there (a still target: exactly the target).
+            catch = delay + (1.0 - h[first + n, 7]) * h[first + n, 6] + h[first + n, 5]
+            for i in range(3):
+                aim[n, i] = target[i] + velocity[i] * catch
         if drag.steps > 0:
-            solve_release_velocities(p0[first:last], target, h[first:last, 5], gravity, drag,
+            solve_release_velocities(p0[first:last], aim[:k], h[first:last, 5], gravity, drag,
                                      v0[first:last], solved[:k], workspace.flight_block)
         for n in range(first, last):
             flight = h[n, 5]
             speed2 = 0.0
             for i in range(3):
                 if drag.steps == 0:
-                    v0[n, i] = (target[i] - p0[n, i]) / flight - gravity[i] * flight / 2.0
+                    v0[n, i] = ((aim[n - first, i] - p0[n, i]) / flight
+                                - gravity[i] * flight / 2.0)
                 speed2 += v0[n, i] * v0[n, i]
             if speed2 <= 0.0:
                 zero += 1

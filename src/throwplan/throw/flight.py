@@ -245,7 +245,7 @@ def solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved,
 
     Args:
         p0: Release points, (N, 3).
-        target: Target, (3,).
+        target: The point each candidate lands on, (N, 3).
         flight_time: F_l of each candidate, (N,).
         gravity: (3,).
         drag: :class:`FlightDrag` with steps > 0.
@@ -270,7 +270,7 @@ def solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved,
             block[_STEP * LANES + lane] = fl / steps
             for i in range(3):
                 block[(_P0 + i) * LANES + lane] = p0[k, i]
-                block[(_V0 + i) * LANES + lane] = ((target[i] - p0[k, i]) / fl
+                block[(_V0 + i) * LANES + lane] = ((target[k, i] - p0[k, i]) / fl
                                                    - gravity[i] * fl / 2.0)
                 block[(_ACC + i) * LANES + lane] = 0.0
             for i in range(9):
@@ -284,9 +284,10 @@ def solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved,
             for lane in range(used):
                 if block[_ACTIVE * LANES + lane] == 0.0:
                     continue
-                r0 = block[_P * LANES + lane] - target[0]
-                r1 = block[(_P + 1) * LANES + lane] - target[1]
-                r2 = block[(_P + 2) * LANES + lane] - target[2]
+                k = first + lane
+                r0 = block[_P * LANES + lane] - target[k, 0]
+                r1 = block[(_P + 1) * LANES + lane] - target[k, 1]
+                r2 = block[(_P + 2) * LANES + lane] - target[k, 2]
                 residual = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
                 if residual <= RESIDUAL_TOL_M:
                     block[_ACTIVE * LANES + lane] = 0.0
@@ -301,9 +302,10 @@ def solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved,
             for lane in range(used):
                 if block[_ACTIVE * LANES + lane] == 0.0:
                     continue
-                d0, d1, d2 = _solve3(block, lane, block[_P * LANES + lane] - target[0],
-                                     block[(_P + 1) * LANES + lane] - target[1],
-                                     block[(_P + 2) * LANES + lane] - target[2])
+                k = first + lane
+                d0, d1, d2 = _solve3(block, lane, block[_P * LANES + lane] - target[k, 0],
+                                     block[(_P + 1) * LANES + lane] - target[k, 1],
+                                     block[(_P + 2) * LANES + lane] - target[k, 2])
                 speed2 = 0.0
                 for i, d in enumerate((d0, d1, d2)):
                     value = block[(_V0 + i) * LANES + lane] - d
@@ -321,7 +323,7 @@ def solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved,
                 if solved[k]:
                     v0[k, i] = block[(_V0 + i) * LANES + lane]
                 else:
-                    v0[k, i] = (target[i] - p0[k, i]) / fl - gravity[i] * fl / 2.0
+                    v0[k, i] = (target[k, i] - p0[k, i]) / fl - gravity[i] * fl / 2.0
             if not solved[k]:
                 unsolved += 1
     return unsolved
@@ -405,8 +407,9 @@ def release_velocities(p0_m, target_m, flight_time_s, ball: Ball | None,
     if drag.steps == 0:
         return FlightSolution(v0, np.ones(p0.shape[0], dtype=bool))
     solved = np.zeros(p0.shape[0], dtype=np.int8)
-    solve_release_velocities(np.ascontiguousarray(p0), target, flight, gravity, drag, v0,
-                             solved, np.zeros(FLIGHT_LANE_ROWS * LANES))
+    solve_release_velocities(np.ascontiguousarray(p0),
+                             np.ascontiguousarray(np.broadcast_to(target, p0.shape)), flight,
+                             gravity, drag, v0, solved, np.zeros(FLIGHT_LANE_ROWS * LANES))
     return FlightSolution(v0, solved.astype(bool))
 
 

@@ -175,6 +175,8 @@ class KernelInputs(NamedTuple):
             the drag-free closed form).
         window: The release window (J s, E m), (0, 0) for none
             (:mod:`throwplan.throw.release_window`).
+        motion: The target's motion (v m/s (3,), delay s): each candidate aims at the
+            target's point at its catch instant (:mod:`throwplan.throw.target`).
     """
 
     centre: np.ndarray
@@ -186,6 +188,7 @@ class KernelInputs(NamedTuple):
     penalty: float
     drag: tuple
     window: tuple
+    motion: tuple
 
 
 class ThrowOutputs(NamedTuple):
@@ -228,14 +231,14 @@ def plain_inputs(inputs: KernelInputs) -> tuple:
     fields in the same order; see the module docstring for why)."""
     return (inputs.centre, inputs.target, inputs.gravity, tuple(inputs.ik),
             tuple(inputs.constants), inputs.weights, inputs.penalty, tuple(inputs.drag),
-            tuple(inputs.window))
+            tuple(inputs.window), tuple(inputs.motion))
 
 
 def plain_workspace(workspace: KernelWorkspace) -> tuple:
     """A KernelWorkspace as a plain nested tuple (the same fields in the same order)."""
     return (tuple(workspace.ik), workspace.pose, workspace.z_rf, workspace.q_candidates,
             workspace.flags, workspace.reach, tuple(workspace.chunk), workspace.flight_block,
-            workspace.flight_solved, tuple(workspace.window))
+            workspace.flight_solved, tuple(workspace.window), workspace.aim)
 
 
 def empty_outputs(n: int, n_supplies: int, window_columns: int = 0) -> ThrowOutputs:
@@ -315,6 +318,7 @@ class KernelWorkspace(NamedTuple):
             (:func:`throwplan.throw.flight.solve_release_velocities`).
         window: Scratch of the release window's margins
             (:func:`throwplan.throw.release_window.window_scratch`).
+        aim: The catch point each candidate of a chunk aims at, (chunk, 3).
     """
 
     ik: tuple
@@ -327,3 +331,4 @@ class KernelWorkspace(NamedTuple):
     flight_block: np.ndarray
     flight_solved: np.ndarray
     window: tuple
+    aim: np.ndarray

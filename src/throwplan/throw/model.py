@@ -66,6 +66,7 @@ from throwplan.throw.ball import Air, Ball, coerce_ball
 from throwplan.throw.flight import flight_drag
 from throwplan.throw.reach import ball_speed_bound_m_s
 from throwplan.throw.release_window import NO_WINDOW, ReleaseWindow
+from throwplan.throw.target import TargetMotion
 from throwplan.throw.release import ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
@@ -276,12 +277,15 @@ class ThrowProblem:
         window: A release window (:class:`~throwplan.throw.release_window.ReleaseWindow`):
             U(h) gains its two columns, the ball landing within its tolerance for every
             release instant of the window (drag-free flights only).
+        target_motion: How the target moves (:class:`~throwplan.throw.target.TargetMotion`
+            or its velocity (3,) m/s; None: still): each h aims at the target's point at
+            its catch instant, ``target_m`` being where the target is at t = 0.
     """
 
     def __init__(self, robot: Robot, target_m, weights: ObjectiveWeights | None = None,
                  bounds: ReleaseBounds | None = None, options: ThrowModelOptions | None = None,
                  gravity_m_s2=GRAVITY_M_S2, ball: Ball | str | None = None, air: Air = Air(),
-                 window: ReleaseWindow | None = None):
+                 window: ReleaseWindow | None = None, target_motion=None):
         self.robot = robot
         self.ball = coerce_ball(ball)
         self.air = air
@@ -293,6 +297,10 @@ class ThrowProblem:
                              "without a ball that has drag", field="window", value=window)
         self.window = window
         self.target_m = as_point(target_m, "target_m")
+        self.target_motion = TargetMotion.coerce(target_motion)
+        if window is not None and self.target_motion.moving:
+            raise InputError("a release window is checked for a still target; plan the "
+                             "moving target without one", field="window", value=window)
         self.gravity_m_s2 = as_point(gravity_m_s2, "gravity_m_s2")
         self.weights = ObjectiveWeights.coerce(weights)
         self.bounds = bounds or ReleaseBounds.for_robot(robot)
@@ -330,7 +338,8 @@ class ThrowProblem:
             target=self.target_m, gravity=self.gravity_m_s2, ik=self.ik.kernel_arguments(),
             constants=self.constants, weights=np.asarray(self.weights, dtype=float),
             penalty=float(options.failure_penalty), drag=self.drag,
-            window=window.kernel_argument() if window is not None else NO_WINDOW)
+            window=window.kernel_argument() if window is not None else NO_WINDOW,
+            motion=self.target_motion.kernel_argument())
         self._plain_inputs = plain_inputs(self._inputs)
 
     def kernel_inputs(self) -> tuple:
@@ -352,6 +361,24 @@ class ThrowProblem:
         other._inputs = self._inputs._replace(target=other.target_m)
         other._plain_inputs = plain_inputs(other._inputs)
         return other
+
+    def with_target_motion(self, target_motion) -> ThrowProblem:
+        """The same problem for another motion of the target (e.g. another delay before
+        the throw), sharing everything else."""
+        motion = TargetMotion.coerce(target_motion)
+        if self.window is not None and motion.moving:
+            raise InputError("a release window is checked for a still target",
+                             field="window", value=self.window)
+        other = copy.copy(self)
+        other.target_motion = motion
+        other._inputs = self._inputs._replace(motion=motion.kernel_argument())
+        other._plain_inputs = plain_inputs(other._inputs)
+        return other
+
+    def catch_point_m(self, h) -> np.ndarray:
+        """Where the ball of release vectors h (N, 8) or (8,) must land: the target's
+        point at the catch instant (``target_m`` for a still target)."""
+        return self.target_motion.catch_point_m(self.target_m, h)
 
     def _pinned(self, branch, n: int) -> np.ndarray:
         n_cand = self.ik.n_candidates

@@ -148,3 +148,8 @@ collision_boxes:
 
 # [A] A tennis-ball-sized ball.
 ball_radius_m: 0.03
+
+# [A] home: the zero configuration of Table I's MDH frames (within every joint's limits,
+# clear of the support tube and the floor); the pose `plan --start-q home` starts from.
+named_poses_deg:
+  home: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

@@ -7,7 +7,7 @@ summary: Universal Robots UR10 (CB3), joint torques from the URDF efforts
 sources:
 - 'kinematics, inertias, position/velocity/effort limits: URDF ur10_robot.urdf (sha256 16e4d9c85f01d253...),
   chain base_link -> tool0, read by Pinocchio 4.1.0'
-- '[A] acceleration, jerk, command bounds, one-turn throwing ranges, ball pose, collision boxes: see robot/data/overlays/ur10.yaml'
+- '[A] acceleration, jerk, command bounds, one-turn throwing ranges, ball pose, collision boxes, the home pose: see robot/data/overlays/ur10.yaml'
 - '[S] disabled collision pairs: the link pairs ur_description/srdf/ur5.srdf disables (example-robot-data
   ships no UR10 SRDF; the UR10 has the same links in the same proportions)'
 joints:
@@ -572,3 +572,5 @@ visual_meshes:
   - 1.0
   - 1.0
   - 1.0
+named_poses_deg:
+  home: [0.0, -90.0, 0.0, -90.0, 0.0, 0.0]

@@ -7,7 +7,7 @@ summary: Universal Robots UR5 (CB3), joint torques from the URDF efforts
 sources:
 - 'kinematics, inertias, position/velocity/effort limits: URDF ur5_robot.urdf (sha256 cede880fc2a987ef...),
   chain base_link -> tool0, read by Pinocchio 4.1.0'
-- '[A] acceleration, jerk, command bounds, one-turn throwing ranges, ball pose, collision boxes: see robot/data/overlays/ur5.yaml'
+- '[A] acceleration, jerk, command bounds, one-turn throwing ranges, ball pose, collision boxes, the home pose: see robot/data/overlays/ur5.yaml'
 - '[S] disabled collision pairs: the link pairs ur_description/srdf/ur5.srdf disables (example-robot-data)'
 joints:
 - name: shoulder_pan_joint
@@ -571,3 +571,5 @@ visual_meshes:
   - 1.0
   - 1.0
   - 1.0
+named_poses_deg:
+  home: [0.0, -90.0, 0.0, -90.0, 0.0, 0.0]

@@ -96,3 +96,8 @@ collision_boxes:
   - {name: wrist_3_housing, link: wrist_2_link, pose: {translation_m: [0.0, 0.025, 0.1157]}, half_extents_m: [0.05, 0.055, 0.05]}
   - {name: flange, link: wrist_3_link, pose: {translation_m: [0.0, 0.085, 0.0]}, half_extents_m: [0.035, 0.0075, 0.035]}
   - {name: gripper, link: tool0, pose: {translation_m: [0.0, 0.0, 0.02]}, half_extents_m: [0.04, 0.04, 0.02]}
+
+# [A] home: the arm upright (shoulder lift and wrist 1 at -90 deg), the "straight up" pose
+# of ur_description's zero convention; within every limit and collision-free.
+named_poses_deg:
+  home: [0.0, -90.0, 0.0, -90.0, 0.0, 0.0]

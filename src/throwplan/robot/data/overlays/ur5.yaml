@@ -95,3 +95,8 @@ collision_boxes:
   - {name: wrist_3_housing, link: wrist_2_link, pose: {translation_m: [0.0, 0.02, 0.09465]}, half_extents_m: [0.045, 0.05, 0.045]}
   - {name: flange, link: wrist_3_link, pose: {translation_m: [0.0, 0.075, 0.0]}, half_extents_m: [0.032, 0.0075, 0.032]}
   - {name: gripper, link: tool0, pose: {translation_m: [0.0, 0.0, 0.02]}, half_extents_m: [0.04, 0.04, 0.02]}
+
+# [A] home: the arm upright (shoulder lift and wrist 1 at -90 deg), the "straight up" pose
+# of ur_description's zero convention; within every limit and collision-free.
+named_poses_deg:
+  home: [0.0, -90.0, 0.0, -90.0, 0.0, 0.0]
