@@ -53,6 +53,7 @@ from throwplan.plan.io import (
     plan_to_dict,
     read_plan,
     read_plan_json,
+    target_motion_to_dict,
     write_joint_trajectory,
     write_plan_json,
     write_trajectory_csv,
@@ -64,6 +65,7 @@ from throwplan.plan.result import (
     PlanMargins,
     PlanStatus,
 )
+from throwplan.plan.motion import JointMotion
 from throwplan.plan.reach_map import REACH_MAP_SCHEMA, Reach, ReachMap, reach_map
 from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, PlanCheck, check_plan
 from throwplan.robot import DEFAULT_ROBOT, Robot, builtin_robot_names, load_robot
@@ -145,6 +147,7 @@ __all__ = [
     "kinematic_family",
     "CollisionReport",
     "InputError",
+    "JointMotion",
     "KnowledgeBaseError",
     "MissingDependencyError",
     "ObjectiveTerms",
@@ -174,6 +177,7 @@ __all__ = [
     "ball_pose",
     "builtin_robot_names",
     "collision_to_dict",
+    "target_motion_to_dict",
     "check_plan",
     "load_ball",
     "load_robot",

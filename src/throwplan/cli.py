@@ -19,7 +19,6 @@ import numpy as np
 
 import throwplan as tp
 from throwplan._jit import report_compilation
-from throwplan.plan.io import target_motion_to_dict
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -130,7 +129,7 @@ def plan_summary(plan: tp.ThrowPlan) -> dict:
         "robustness": plan.robustness.as_dict() if plan.found else None,
         "release_window": (plan.release_window.as_dict() if plan.release_window is not None
                            else None),
-        "target_motion": target_motion_to_dict(plan),
+        "target_motion": tp.target_motion_to_dict(plan),
         "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
                    "starts": plan.solver.starts, "iterations": plan.solver.iterations,
                    "evaluations": plan.solver.evaluations,
@@ -242,7 +241,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                                   collision_fallback_starts=0, restart_samples=0))
     kernels_s = time.perf_counter() - start
     if args.start_q is not None:
-        return _plan_cycle(args, robot, weights, options, scene, kernels_s)
+        return _plan_cycle(args, robot, weights, options, scene, kernels_s, urscript_options)
     if args.return_q is not None or args.start_qd is not None:
         raise tp.InputError("--return-q and --start-qd need --start-q (the cycle's start)",
                             field="--start-q")
@@ -314,6 +313,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cycle_motion(data: dict, source: str) -> tp.JointMotion | None:
+    """The whole cycle's motion of a plan file with a cycle section (None without)."""
+    if data.get("cycle") is None:
+        return None
+    try:
+        return tp.JointMotion.from_plan_file(data["cycle"])
+    except tp.InputError as error:
+        raise tp.InputError(f"plan file '{source}': {error}", field="cycle") from None
+
+
 def _joint_angles(robot, values: list[str], flag: str) -> np.ndarray:
     """Six angles in degrees, or a pose the robot file names, as radians (6,)."""
     if len(values) == 1:
@@ -336,7 +345,8 @@ def _joint_angles(robot, values: list[str], flag: str) -> np.ndarray:
     return np.radians(angles)
 
 
-def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
+def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
+                urscript_options) -> int:
     from throwplan._atomic import write_text_atomic
     from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
 
@@ -344,10 +354,6 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         raise tp.InputError("--start-q plans drag-free, without a knowledge base or a "
                             "release window: drop --kb, --ball, --release-jitter-ms",
                             field="--start-q")
-    if args.view or args.urscript:
-        raise tp.InputError("--view and --urscript show the throw alone; with --start-q they "
-                            "are not written (view the plan file: 'throwplan view "
-                            "plan.json' plays the cycle)", field="--start-q")
     start = JointState(_joint_angles(robot, args.start_q, "--start-q"),
                        np.radians(args.start_qd) if args.start_qd else np.zeros(6))
     end = (JointState(_joint_angles(robot, args.return_q, "--return-q"))
@@ -374,10 +380,22 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
         s = cycle.samples
         write_joint_trajectory_mapping(joint_trajectory_of(robot.joint_names, s.t_s, s.q_rad,
                                                            s.qd_rad_s, s.qdd_rad_s2), args.ros)
+    written = [path for path in (args.out, args.plot, args.csv, args.ros)
+               if path and plan.found]
+    if plan.found and args.view:
+        from throwplan.viz import view
+
+        _warn_missing_meshes(view(plan, args.view, cycle=tp.JointMotion.of_cycle(cycle)))
+        written.append(args.view)
+    if plan.found and args.urscript:
+        from throwplan.plan.urscript import write_urscript
+
+        write_urscript(plan, args.urscript, urscript_options, tp.JointMotion.of_cycle(cycle))
+        written.append(args.urscript)
     if args.json:
         print(json.dumps({**plan_summary(plan), "kernels_load_s": kernels_s,
                           "cycle": {k: v for k, v in cycle_to_dict(cycle).items()
-                                    if k != "samples"}}, indent=1))
+                                    if k != "samples"}, "written": written}, indent=1))
     else:
         _print_summary(plan)
         if plan.found:
@@ -391,8 +409,8 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float) -> int:
             if cycle.collision is not None:
                 _print_collision(cycle.collision, plan.scene.name)
         print(f"  planned in {cycle.wall_time_s:.3f} s; kernels loaded in {kernels_s:.3f} s")
-        if args.out and plan.found:
-            print(f"  wrote {args.out}")
+        for path in written:
+            print(f"  wrote {path}")
     if not cycle.found:
         why = ("no throw" if not plan.found else "the approach or return collides"
                if cycle.collision is not None and not cycle.collision.collision_free
@@ -451,14 +469,15 @@ def _kb_problem(args: argparse.Namespace):
 def _cmd_simulate(args: argparse.Namespace) -> int:
     options = tp.MujocoThrowOptions(gripper_delay_ms=args.gripper_delay_ms, drag=args.drag,
                                     ball=args.ball)  # a bad ball fails before the plan loads
-    plan = tp.read_plan(args.plan)
+    plan, motion = _plan_and_motion(args.plan)
     if args.robot is not None:
         robot = tp.load_robot(args.robot, args.overlay)
         if robot.description.model_dump() != plan.robot.description.model_dump():
             raise tp.InputError(f"plan file '{args.plan}' is for robot '{plan.robot.name}', "
                                 f"not the --robot given ('{robot.name}' of {args.robot})",
                                 field="--robot", value=args.robot)
-    result = tp.simulate_in_mujoco(plan, options)
+    result = tp.simulate_in_mujoco(plan, options, motion)
+    shift = motion.throw_start_s if motion is not None else 0.0
     summary = {
         "ball": result.ball.as_dict(),
         "drag": result.drag,
@@ -467,8 +486,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "landing_point_m": result.landing_point_m.tolist(),
         "landing_error_m": result.landing_error_m,
         "release_t_s": result.release_t_s,
-        "planned_release_t_s": plan.release.t_s,
-        "release_command_t_s": plan.release_command_t_s,
+        "planned_release_t_s": shift + plan.release.t_s,
+        "release_command_t_s": shift + plan.release_command_t_s,
+        "cycle": motion is not None,
         "ball_release_velocity_m_s": result.ball_release_velocity_m_s.tolist(),
         "max_tracking_error_rad": result.max_tracking_error_rad.tolist(),
         "peak_torque_nm": result.peak_torque_nm.tolist(),
@@ -484,10 +504,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=1))
         return EXIT_OK
     ball = result.ball
-    print(f"MuJoCo throw of {args.plan} ({plan.robot.name}, ball '{ball.name}' "
+    what = "cycle" if motion is not None else "throw"
+    print(f"MuJoCo {what} of {args.plan} ({plan.robot.name}, ball '{ball.name}' "
           f"{1000 * ball.mass_kg:.1f} g, {'through the air' if result.drag else 'in a vacuum'}):")
-    print(f"  released at t = {result.release_t_s:.4f} s (planned {plan.release.t_s:.4f} s, "
-          f"command at {plan.release_command_t_s:.4f} s, gripper delay "
+    print(f"  released at t = {result.release_t_s:.4f} s (planned "
+          f"{shift + plan.release.t_s:.4f} s, "
+          f"command at {shift + plan.release_command_t_s:.4f} s, gripper delay "
           f"{args.gripper_delay_ms if args.gripper_delay_ms is not None else 1000 * plan.gripper_delay_s:g} ms) at "
           f"{np.linalg.norm(result.ball_release_velocity_m_s):.3f} m/s")
     print(f"  landing point {np.round(result.landing_point_m, 4).tolist()} m, error "
@@ -707,17 +729,10 @@ def _cmd_view(args: argparse.Namespace) -> int:
     plan = cycle = None
     if not is_kb:
         from throwplan.plan.io import plan_from_data
-        from throwplan.viz.frames import CycleMotion
 
         data = tp.read_plan_json(source)
         plan = plan_from_data(data, source)
-        if data.get("cycle") is not None:
-            try:
-                cycle = CycleMotion.from_plan_file(data["cycle"])
-            except (KeyError, TypeError, ValueError, StopIteration) as error:
-                raise tp.InputError(f"plan file '{source}' has a malformed cycle section: "
-                                    f"{type(error).__name__}: {error}",
-                                    field="cycle") from None
+        cycle = _cycle_motion(data, source)
     color_by = args.color_by or "duration"
     geometry = "boxes" if args.boxes else "auto"
     package_dirs = tuple(args.package_dir or ())
@@ -774,8 +789,16 @@ def _warn_missing_meshes(written) -> None:
               "give --package-dir", file=sys.stderr)
 
 
+def _plan_and_motion(path: str) -> tuple[tp.ThrowPlan, tp.JointMotion | None]:
+    """A plan file's throw and, with a cycle section, the whole cycle's motion."""
+    from throwplan.plan.io import plan_from_data
+
+    data = tp.read_plan_json(path)
+    return plan_from_data(data, path), _cycle_motion(data, path)
+
+
 def _cmd_track(args: argparse.Namespace) -> int:
-    plan = tp.read_plan(args.plan)
+    plan, motion = _plan_and_motion(args.plan)
     design = tp.design_tracking(plan, kind=args.design, period_s=args.period,
                                 initial_error=tuple(args.initial_error))
     options = tp.SimulationOptions(period_s=args.period,
@@ -786,7 +809,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
                                    resonance_hz=args.resonance[0],
                                    resonance_damping=args.resonance[1],
                                    release_window_s=args.release_window, seed=args.seed)
-    result = tp.simulate_tracking(plan, design, options)
+    result = tp.simulate_tracking(plan, design, options, motion)
     # The two designs guarantee different things: a decay rate (1/s) in continuous time,
     # a contraction per sampling period in discrete time.
     rate_key = "decay_rate_1_s" if args.design == "continuous" else "contraction_per_period"
@@ -813,8 +836,12 @@ def _cmd_track(args: argparse.Namespace) -> int:
         # The gripper's known delay: the command comes that much before the release.
         "release_command_t_s": result.release_t_s - plan.gripper_delay_s,
     }
+    # In a cycle the release comes after the approach.
+    planned_release = plan.release.t_s + (motion.throw_start_s if motion is not None else 0.0)
+    summary["planned_release_t_s"] = planned_release
+    summary["cycle"] = motion is not None
     if args.plot:
-        tp.plot_tracking(result, plan.release.t_s, args.plot)
+        tp.plot_tracking(result, planned_release, args.plot)
         written.append(args.plot)
     if args.json:
         print(json.dumps({**summary, "written": written}, indent=1))
@@ -830,7 +857,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
               f"{joint['worst_velocity_error_after_0_1_s_rad_s']:24.5f}  "
               f"{joint['peak_command_rad_s2']:10.2f} / {joint['command_limit_rad_s2']:.1f}")
     print(f"  landing error after tracking: {1000 * result.landing_error_m:.2f} mm "
-          f"(release at t = {result.release_t_s:.4f} s, planned {plan.release.t_s:.4f} s; "
+          f"(release at t = {result.release_t_s:.4f} s, planned {planned_release:.4f} s; "
           f"command at {summary['release_command_t_s']:.4f} s)")
     for path in written:
         print(f"  wrote {path}")

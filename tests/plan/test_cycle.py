@@ -167,10 +167,20 @@ def test_cli_writes_the_cycle_and_check_verifies_it_and_catches_an_edit(tmp_path
     done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *state,
                            "--plot", str(png)], capture_output=True, text=True, check=False)
     assert done.returncode == 0 and png.read_bytes()[:4] == b"\x89PNG"
+    html = tmp_path / "p.html"
     done = subprocess.run([sys.executable, "-m", "throwplan.cli", "plan", "--start-q", *state,
-                           "--view", str(tmp_path / "p.html")], capture_output=True, text=True,
-                          check=False)
-    assert done.returncode == 2 and "--view" in done.stderr
+                           "--view", str(html)], capture_output=True, text=True, check=False)
+    if __import__("importlib").util.find_spec("viser") is not None:
+        assert done.returncode == 0 and html.read_bytes().startswith(b"<!")
+    # track and simulate run the whole cycle from the file.
+    done = subprocess.run([sys.executable, "-m", "throwplan.cli", "track", str(out), "--json"],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    tracked = json.loads(done.stdout)
+    throw = data["cycle"]["segments"][1]
+    assert tracked["cycle"] and tracked["planned_release_t_s"] == pytest.approx(
+        throw["t_start_s"] + data["release"]["t"])
+    assert tracked["landing_error_m"] < 0.01
 
 
 MOVING_PAIRS = 20

@@ -105,3 +105,33 @@ def test_cli_writes_the_program(tmp_path, capsys):
     assert outputs and outputs[0][1] == 2
     assert main(["plan", "--robot", "ur5", "--urscript", str(out), "--ur-rate", "250"]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_cycle_streams_from_its_start_and_releases_after_the_approach():
+    pytest.importorskip("ruckig")
+    from throwplan import JointMotion
+    from throwplan.plan.cycle import JointState, plan_cycle
+
+    robot = load_robot("ur5")
+    start = JointState(np.radians([20.0, -100.0, 60.0, -90.0, 0.0, 0.0]))
+    cycle = plan_cycle(robot, TARGET, start, start)
+    assert cycle.found
+    motion = JointMotion.of_cycle(cycle)
+    program = urscript_program(cycle.throw, URScriptOptions(gripper_delay_ms=16.0), motion)
+    times, q, outputs = _replay(program.text)
+    dt = 1.0 / 125.0
+    assert abs(times[-1] - cycle.cycle_time_s) <= dt  # the last, shorter cycle: the rest
+    np.testing.assert_allclose(q[0], start.q_rad, atol=1e-12)
+    # The setpoints against the cycle's own 1 kHz samples, interpolated.
+    s = cycle.samples
+    exact = program.t_s  # the instants each setpoint is for
+    for j in range(6):
+        assert np.abs(np.interp(exact, s.t_s, s.q_rad[:, j]) - q[:, j]).max() < 1e-5
+    release = cycle.segments[1].t_start_s + cycle.throw.release.t_s
+    fire_s = (program.release_sample + 1) * dt
+    assert outputs == [(program.release_sample, 0, False)]
+    assert abs(fire_s - dt - (release - 0.016)) <= dt / 2 + 1e-12
+    moving = JointMotion(motion.t_s, motion.q_rad, motion.qd_rad_s + 0.1, motion.qdd_rad_s2,
+                         motion.throw_start_s)
+    with pytest.raises(InputError, match="from rest"):
+        urscript_program(cycle.throw, None, moving)

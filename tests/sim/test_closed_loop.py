@@ -181,3 +181,34 @@ def test_a_known_gripper_delay_is_compensated_by_an_earlier_command(plans, tmp_p
         with pytest.raises(InputError) as info:
             plans["powercube6"].with_gripper_delay(bad)
         assert info.value.field == "gripper_delay_s"
+
+
+@pytest.mark.parametrize("name, target, start_deg", [
+    ("powercube6", [1.0, 1.0, -1.0], [30.0, -100.0, -70.0, 0.0, 40.0, 0.0]),
+    ("ur5", [0.6, 0.2, -0.2], [20.0, -100.0, 60.0, -90.0, 0.0, 0.0]),
+])
+def test_a_whole_cycle_tracked_in_mujoco_releases_after_the_approach_and_lands(
+        tmp_path, name, target, start_deg):
+    """The cycle (approach from the start state, throw, return) in MuJoCo from the plan
+    file, as `throwplan simulate` runs it: the weld lets go at the throw's start + h_a,
+    the ball lands within a few mm, and a moving target is caught where it then is."""
+    pytest.importorskip("ruckig")
+    from throwplan import JointMotion
+    from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
+
+    robot = load_robot(name)
+    start = JointState(np.radians(start_deg))
+    for velocity in (None, [0.1, -0.1, 0.0]):
+        cycle = plan_cycle(robot, target, start, start, target_velocity_m_s=velocity)
+        assert cycle.found, cycle.throw.reason
+        result = simulate_in_mujoco(cycle.throw, motion=JointMotion.of_cycle(cycle))
+        release = cycle.segments[1].t_start_s + cycle.throw.release.t_s
+        assert abs(result.release_t_s - release) <= 1e-3 / 2 + 1e-9
+        assert result.landing_error_m < 5e-3
+        assert result.contacts_after_release == ()
+        assert np.all(result.peak_torque_nm <= result.torque_limit_nm)
+    path = tmp_path / "cycle.json"
+    data = __import__("throwplan").plan_to_dict(cycle.throw)
+    data["cycle"] = cycle_to_dict(cycle)
+    path.write_text(json.dumps(data))
+    assert main(["simulate", str(path), "--json"]) == 0

@@ -90,12 +90,11 @@ def test_a_plan_without_a_throw_or_with_a_bad_rate_is_refused(plan):
 def test_a_cycle_plays_from_its_start_state_and_releases_at_its_throws_instant():
     pytest.importorskip("ruckig")
     from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
-    from throwplan.viz.frames import CycleMotion
 
     robot = tp.load_robot("powercube6")
     start = JointState(np.radians([30.0, -100.0, -70.0, 0.0, 40.0, 0.0]))
     cycle = plan_cycle(robot, [1.0, 1.0, -1.0], start, start)
-    motion = CycleMotion.from_plan_file(cycle_to_dict(cycle))
+    motion = tp.JointMotion.from_plan_file(cycle_to_dict(cycle))
     frames = plan_frames(cycle.throw, 100.0, cycle=motion)
     np.testing.assert_allclose(frames.link_poses[0, 1:], link_frames(robot, start.q_rad),
                                atol=1e-12)

@@ -19,6 +19,7 @@ import numpy as np
 
 from throwplan.control.design import TrackingDesign
 from throwplan.errors import InputError
+from throwplan.plan.motion import JointMotion
 from throwplan.plan.result import ThrowPlan
 from throwplan.plan.verify import landing_error
 
@@ -73,7 +74,8 @@ class TrackingResult:
         worst_after_rad, worst_after_rad_s: Largest |error| per joint after the first 0.1 s.
         peak_command_rad_s2: Largest |command| per joint (<= the eq. (11) bound).
         landing_error_m: The ball's miss, launched from the simulated state at release.
-        release_t_s: The release instant used (h_a unless a release window was given).
+        release_t_s: The release instant used (h_a, in a cycle its throw's start + h_a,
+            unless a release window was given).
     """
 
     t_s: np.ndarray
@@ -88,18 +90,24 @@ class TrackingResult:
 
 
 def simulate_tracking(plan: ThrowPlan, design: TrackingDesign,
-                      options: SimulationOptions | None = None) -> TrackingResult:
-    """Track the plan's spline with the designed feedback on simulated PowerCube joints."""
+                      options: SimulationOptions | None = None,
+                      motion: JointMotion | None = None) -> TrackingResult:
+    """Track the plan's spline (or ``motion``: a whole cycle's,
+    :class:`~throwplan.plan.motion.JointMotion`, the throw released at its start + h_a)
+    with the designed feedback on simulated PowerCube joints."""
     options = options or SimulationOptions()
     rng = np.random.default_rng(options.seed)
     spline = plan.spline
-    duration = float(spline.duration_s[0])
+    duration = float(spline.duration_s[0]) if motion is None else motion.duration_s
     period = options.period_s
     # 1 kHz grid that contains every joint's command instants.
     commands = {j: np.arange(j * period / 6, duration, period) for j in range(6)}
     grid = np.union1d(np.linspace(0.0, duration, int(duration * 1000) + 1),
                       np.concatenate(list(commands.values())))
-    ref_q, ref_qd, ref_qdd, _ = (x[0] for x in spline.sample(grid))
+    if motion is None:
+        ref_q, ref_qd, ref_qdd, _ = (x[0] for x in spline.sample(grid))
+    else:
+        ref_q, ref_qd, ref_qdd = motion.sample(grid)
     gains = design.gains
     v_max = plan.robot.acceleration_command_limit_rad_s2
     q = ref_q[0] + np.array(options.initial_error_rad)
@@ -149,7 +157,7 @@ def simulate_tracking(plan: ThrowPlan, design: TrackingDesign,
     position_error = positions - ref_q
     velocity_error = velocities - ref_qd
     after = grid >= 0.1
-    h_a = plan.release.t_s
+    h_a = plan.release.t_s + (motion.throw_start_s if motion is not None else 0.0)
     if options.release_window_s > 0.0:
         candidates = np.flatnonzero(np.abs(grid - h_a) <= options.release_window_s)
     else:

@@ -381,7 +381,8 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                                     collisions, objective)
         if motion.moving and not optimised.found:
             # The target may first have to come within reach: the first delay on a grid
-            # whose free-start throw the approach gets to in time (stretched to it).
+            # whose free-start throw the approach gets to in time (stretched to it) and
+            # whose cycle clears the scene.
             for delay in np.arange(1, int(WAIT_GRID_MAX_S / WAIT_GRID_STEP_S) + 1) * WAIT_GRID_STEP_S:
                 waiting = plan_throw(robot, target_m, weights=weights, options=options,
                                      scene=scene, target_velocity_m_s=motion.with_delay(delay))
@@ -389,7 +390,8 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                                                            SCREEN_RATE_HZ) <= delay):
                     optimised = _optimise_cycle(robot, waiting, start, end, limits, options,
                                                 cycle_starts, collisions, objective)
-                    break
+                    if optimised.found:
+                        break
         throw = optimised
     return _assemble(robot, throw, start, end, objective, collisions, rate_hz, began)
 

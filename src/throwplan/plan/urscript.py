@@ -29,6 +29,7 @@ import numpy as np
 
 from throwplan._atomic import write_text_atomic
 from throwplan.errors import InputError, UnsupportedKinematicsError
+from throwplan.plan.motion import JointMotion
 from throwplan.plan.result import ThrowPlan
 
 CONTROLLER_RATES_HZ = (125.0, 500.0)
@@ -100,8 +101,11 @@ def _joints(q: np.ndarray) -> str:
     return "[" + ", ".join(repr(float(v)) for v in q) + "]"
 
 
-def urscript_program(plan: ThrowPlan, options: URScriptOptions | None = None) -> URScriptProgram:
-    """The URScript program that runs ``plan`` on a UR arm.
+def urscript_program(plan: ThrowPlan, options: URScriptOptions | None = None,
+                     motion: JointMotion | None = None) -> URScriptProgram:
+    """The URScript program that runs ``plan`` on a UR arm; with ``motion`` (a whole
+    cycle's :class:`~throwplan.plan.motion.JointMotion`) it streams the whole cycle from
+    its start state, the release at the throw's start + h_a.
 
     Raises:
         UnsupportedKinematicsError: when the plan's arm is not of the UR family.
@@ -119,7 +123,11 @@ def urscript_program(plan: ThrowPlan, options: URScriptOptions | None = None) ->
     if not plan.found:
         raise InputError(f"the plan is {plan.status}; only a found plan can be run",
                          field="plan", value=str(plan.status))
-    release_s = plan.release.t_s
+    if motion is not None and np.any(motion.qd_rad_s[0] != 0.0):
+        raise InputError("the cycle starts moving; the program streams from rest (movej to "
+                         "the start, then servoj): plan the cycle from a start at rest",
+                         field="start.qd", value=motion.qd_rad_s[0].tolist())
+    release_s = plan.release.t_s + (motion.throw_start_s if motion is not None else 0.0)
     delay_s = options.gripper_delay_ms / 1000.0
     if delay_s > release_s:
         raise InputError(f"gripper_delay_ms = {options.gripper_delay_ms} exceeds the release "
@@ -127,12 +135,12 @@ def urscript_program(plan: ThrowPlan, options: URScriptOptions | None = None) ->
                          value=options.gripper_delay_ms,
                          allowed=f"[0, {1000 * release_s:.1f}]")
     dt = 1.0 / options.rate_hz
-    duration = float(plan.spline.duration_s[0])
+    duration = float(plan.spline.duration_s[0]) if motion is None else motion.duration_s
     count = int(math.floor(duration / dt + 1e-9)) + 1
     t = np.arange(count) * dt
     if duration - t[-1] > 1e-9:
         t = np.append(t, duration)  # the rest state, one last (shorter) cycle later
-    q = plan.spline.sample(t)[0][0]
+    q = plan.spline.sample(t)[0][0] if motion is None else motion.sample(t)[0]
     release_sample = int(round((release_s - delay_s) / dt))
     name = robot.name.replace('"', "'")
     lines = [
@@ -144,7 +152,7 @@ def urscript_program(plan: ThrowPlan, options: URScriptOptions | None = None) ->
         f"  # Release at t = {release_s:.6f} s; gripper delay {options.gripper_delay_ms:g} ms: "
         f"output {options.gripper_output} set to {options.open_level} after sample "
         f"{release_sample} (t = {release_sample * dt:.6f} s).",
-        '  textmsg("throwplan: moving to the start of the throw")',
+        '  textmsg("throwplan: moving to the start of the motion")',
         f"  movej({_joints(q[0])}, a=1.0, v={options.approach_speed_rad_s!r})",
         "  sleep(0.5)",
         '  textmsg("throwplan: throwing")',
@@ -160,9 +168,9 @@ def urscript_program(plan: ThrowPlan, options: URScriptOptions | None = None) ->
     return URScriptProgram(text="\n".join(lines), t_s=t, q_rad=q, release_sample=release_sample)
 
 
-def write_urscript(plan: ThrowPlan, path: str | Path, options: URScriptOptions | None = None
-                   ) -> URScriptProgram:
+def write_urscript(plan: ThrowPlan, path: str | Path, options: URScriptOptions | None = None,
+                   motion: JointMotion | None = None) -> URScriptProgram:
     """Write :func:`urscript_program` to a file atomically."""
-    program = urscript_program(plan, options)
+    program = urscript_program(plan, options, motion)
     write_text_atomic(path, program.text)
     return program

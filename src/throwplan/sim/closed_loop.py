@@ -33,6 +33,7 @@ import numpy as np
 from throwplan.dynamics import inverse_dynamics
 from throwplan.errors import InputError, require
 from throwplan.kinematics import ball_pose
+from throwplan.plan.motion import JointMotion
 from throwplan.plan.result import ThrowPlan
 from throwplan.sim.mujoco_model import mujoco_model
 from throwplan.throw.ball import BUILTIN_BALLS, Air, Ball, coerce_ball
@@ -127,9 +128,12 @@ class MujocoThrowResult:
     ball_path_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
 
-def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = None
-                       ) -> MujocoThrowResult:
-    """Throw ``plan`` in MuJoCo (:mod:`throwplan.sim.closed_loop`).
+def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = None,
+                       motion: JointMotion | None = None) -> MujocoThrowResult:
+    """Throw ``plan`` in MuJoCo (:mod:`throwplan.sim.closed_loop`); with ``motion`` (a
+    whole cycle's :class:`~throwplan.plan.motion.JointMotion`) the arm tracks the whole
+    cycle from its start state and lets the ball go at its throw's start + the release
+    command instant + the gripper's delay.
 
     Raises:
         InputError: for a plan that was not found.
@@ -147,15 +151,19 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
                        gravity_m_s2=plan.gravity_m_s2, air=air)
     model, data = arm.model, mujoco.MjData(arm.model)
     dt = options.timestep_s
-    duration = float(plan.spline.duration_s[0])
+    duration = float(plan.spline.duration_s[0]) if motion is None else motion.duration_s
     steps = int(math.ceil(duration / dt)) + 1
     t = np.minimum(np.arange(steps) * dt, duration)
-    q_ref, qd_ref, qdd_ref, _ = (x[0] for x in plan.spline.sample(t))
+    if motion is None:
+        q_ref, qd_ref, qdd_ref, _ = (x[0] for x in plan.spline.sample(t))
+    else:
+        q_ref, qd_ref, qdd_ref = motion.sample(t)
     tau_ff = inverse_dynamics(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
     omega = 2.0 * math.pi * _FEEDBACK_HZ
     kp, kd = omega * omega, 2.0 * omega
-    # Start at rest on the reference, the ball in the hand.
+    # Start on the reference (at rest for a throw alone), the ball in the hand.
     data.qpos[arm.joint_qpos] = q_ref[0]
+    data.qvel[arm.joint_dof] = qd_ref[0]
     start_ball = ball_pose(robot, q_ref[0])
     ball_qpos = model.jnt_qposadr[model.body(arm.ball_body).jntadr[0]]
     ball_dof = model.jnt_dofadr[model.body(arm.ball_body).jntadr[0]]
@@ -166,7 +174,8 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
     mujoco.mj_forward(model, data)
     delay_s = (plan.gripper_delay_s if options.gripper_delay_ms is None
                else options.gripper_delay_ms / 1000.0)
-    release_step = int(round((plan.release_command_t_s + delay_s) / dt))
+    throw_start = motion.throw_start_s if motion is not None else 0.0
+    release_step = int(round((throw_start + plan.release_command_t_s + delay_s) / dt))
     shaped, demand = np.zeros(model.nv), np.zeros(model.nv)
     dof = arm.joint_dof
     tracking = np.zeros(6)

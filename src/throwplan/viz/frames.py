@@ -32,6 +32,7 @@ from throwplan.collision.closest import (
 from throwplan.collision.model import collision_model
 from throwplan.errors import InputError
 from throwplan.kinematics.mdh import ball_pose, link_frames
+from throwplan.plan.motion import JointMotion
 from throwplan.plan.result import ThrowPlan
 from throwplan.throw.flight import flight_states
 
@@ -62,29 +63,8 @@ class PlanFrames(NamedTuple):
     arrival_t_s: float
 
 
-class CycleMotion(NamedTuple):
-    """A cycle's joint samples (``throwplan.plan.cycle``) for the view: times (K,),
-    positions (K, 6), and when its throw starts; the view then shows the approach, the
-    throw and the return instead of the throw alone."""
-
-    t_s: np.ndarray
-    q_rad: np.ndarray
-    throw_start_s: float
-
-    @classmethod
-    def from_plan_file(cls, cycle: dict) -> CycleMotion:
-        """From a plan file's ``cycle`` section."""
-        t = np.asarray(cycle["samples"]["t"], dtype=float)
-        q = np.asarray(cycle["samples"]["q"], dtype=float).reshape(t.size, 6)
-        throw = next(s for s in cycle["segments"] if s["name"] == "throw")
-        if t.size < 2 or not np.all(np.diff(t) > 0.0) or not np.all(np.isfinite(q)):
-            raise InputError("the plan file's cycle samples are not increasing finite times "
-                             "and positions", field="cycle.samples")
-        return cls(t, q, float(throw["t_start_s"]))
-
-
 def frame_times(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
-                hold_s: float = DEFAULT_HOLD_S, cycle: CycleMotion | None = None) -> np.ndarray:
+                hold_s: float = DEFAULT_HOLD_S, cycle: JointMotion | None = None) -> np.ndarray:
     """The display instants: a uniform grid at ``rate_hz`` over the motion and the flight,
     with the release instant inserted, then the hold.
 
@@ -114,9 +94,9 @@ def frame_times(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
 
 
 def plan_frames(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
-                hold_s: float = DEFAULT_HOLD_S, cycle: CycleMotion | None = None) -> PlanFrames:
-    """The plan's links and ball at :func:`frame_times` (with ``cycle``: the whole cycle,
-    its positions interpolated linearly between its samples, times from its start).
+                hold_s: float = DEFAULT_HOLD_S, cycle: JointMotion | None = None) -> PlanFrames:
+    """The plan's links and ball at :func:`frame_times` (with ``cycle``: the whole cycle's
+    :class:`~throwplan.plan.motion.JointMotion`, times from its start).
 
     Raises:
         InputError: for a plan without a throw (nothing moves), or a bad rate or hold.
@@ -130,7 +110,7 @@ def plan_frames(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
         # After H_s the arm rests at q(H_s): the spline's closed form would extrapolate.
         q = plan.spline.sample(np.minimum(t, duration))[0][0]
     else:
-        q = np.column_stack([np.interp(t, cycle.t_s, cycle.q_rad[:, j]) for j in range(6)])
+        q = cycle.sample(t)[0]
     poses = np.empty((t.size, 7, 4, 4))
     poses[:, 0] = np.eye(4)
     poses[:, 1:] = link_frames(plan.robot, q)

@@ -36,10 +36,10 @@ import numpy as np
 from throwplan._atomic import write_text_atomic
 from throwplan.errors import InputError, enum_member, require
 from throwplan.kinematics.mdh import link_frames
+from throwplan.plan.motion import JointMotion
 from throwplan.plan.result import ThrowPlan
 from throwplan.viz.frames import (
     DEFAULT_FRAME_RATE_HZ,
-    CycleMotion,
     PlanFrames,
     ball_radius_m,
     contact_segments,
@@ -243,7 +243,7 @@ class _Document(NamedTuple):
 
 
 def _plan_document(plan: ThrowPlan, rate_hz: float, dark_mode: bool, geometry: Geometry,
-                   package_dirs: tuple, cycle: CycleMotion | None = None) -> _Document:
+                   package_dirs: tuple, cycle: JointMotion | None = None) -> _Document:
     frames = plan_frames(plan, rate_hz, cycle=cycle)
     wxyz = _wxyz(frames.link_poses[:, :, :3, :3])
     with _quiet_server() as server:
@@ -277,10 +277,10 @@ def plan_html(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
 
 def view(plan: ThrowPlan, path: str | Path, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
          dark_mode: bool = False, geometry: Geometry | str = Geometry.AUTO,
-         package_dirs: tuple[str | Path, ...] = (), cycle: CycleMotion | None = None
+         package_dirs: tuple[str | Path, ...] = (), cycle: JointMotion | None = None
          ) -> ViewFile:
     """Write the plan's 3D view (:func:`plan_html`, same arguments) to ``path``, atomically;
-    with ``cycle`` (:class:`~throwplan.viz.frames.CycleMotion`) the whole cycle plays.
+    with ``cycle`` (:class:`~throwplan.plan.motion.JointMotion`) the whole cycle plays.
 
     Returns:
         What was written (:class:`ViewFile`).
