@@ -240,11 +240,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                   options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
                                   collision_fallback_starts=0, restart_samples=0))
     kernels_s = time.perf_counter() - start
-    if args.start_q is not None:
+    if args.start_q is not None or (args.kb and _is_cycle_base(args.kb)):
         return _plan_cycle(args, robot, weights, options, scene, kernels_s, urscript_options)
-    if args.return_q is not None or args.start_qd is not None:
-        raise tp.InputError("--return-q and --start-qd need --start-q (the cycle's start)",
-                            field="--start-q")
+    _cycle_states(args, robot)  # --return-q or --start-qd alone: refused
     if args.kb and args.target_velocity is not None:
         raise tp.InputError("--target-velocity with --kb: knowledge bases hold throws to "
                             "still targets; plan the moving target without --kb",
@@ -348,19 +346,31 @@ def _joint_angles(robot, values: list[str], flag: str) -> np.ndarray:
 def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
                 urscript_options) -> int:
     from throwplan._atomic import write_text_atomic
-    from throwplan.plan.cycle import JointState, cycle_to_dict, plan_cycle
+    from throwplan.plan.cycle import cycle_to_dict, plan_cycle
 
-    if args.kb or args.ball or args.release_jitter_ms is not None:
-        raise tp.InputError("--start-q plans drag-free, without a knowledge base or a "
-                            "release window: drop --kb, --ball, --release-jitter-ms",
-                            field="--start-q")
-    start = JointState(_joint_angles(robot, args.start_q, "--start-q"),
-                       np.radians(args.start_qd) if args.start_qd else np.zeros(6))
-    end = (JointState(_joint_angles(robot, args.return_q, "--return-q"))
-           if args.return_q is not None else None)
-    cycle = plan_cycle(robot, args.target, start, end, objective=args.objective,
-                       weights=weights, options=options, scene=scene,
-                       target_velocity_m_s=args.target_velocity)
+    if args.ball or args.release_jitter_ms is not None:
+        raise tp.InputError("a cycle is planned drag-free and without a release window: "
+                            "drop --ball, --release-jitter-ms", field="--start-q")
+    start, end = _cycle_states(args, robot)
+    if args.kb:
+        if args.target_velocity is not None or args.objective != "cycle":
+            raise tp.InputError("a knowledge base of cycles holds cycle-optimal throws to "
+                                "still targets: drop --target-velocity and --objective",
+                                field="--kb", value=args.kb)
+        if start is None:
+            start, end = _base_cycle(args.kb)  # the base's own start and end
+        # A --start-q given must be the base's: the fingerprint check names the cycle.
+        with tp.KnowledgeBase.open(args.kb, robot, scene, weights, start=start, end=end) as kb:
+            planner = tp.KnowledgePlanner(kb, robot, scene, weights)
+        if planner.start is None:
+            raise tp.InputError(f"knowledge base '{args.kb}' holds free-start throws; plan "
+                                "the cycle without --kb, or build a base with --start-q",
+                                field="--kb", value=args.kb)
+        cycle = planner.plan_cycle(np.array(args.target), rate_hz=args.rate, options=options)
+    else:
+        cycle = plan_cycle(robot, args.target, start, end, objective=args.objective,
+                           weights=weights, options=options, scene=scene,
+                           target_velocity_m_s=args.target_velocity)
     plan = cycle.throw
     if args.out and plan.found:
         data = tp.plan_to_dict(plan)
@@ -463,7 +473,37 @@ def _kb_problem(args: argparse.Namespace):
     robot = tp.load_robot(args.robot, args.overlay)
     scene = tp.load_scene(args.scene)
     weights = tp.ObjectiveWeights(*args.weights)
-    return robot, scene, weights, problem_of(robot, scene, weights, ReleaseBounds.for_robot(robot))
+    start, end = _cycle_states(args, robot)
+    return robot, scene, weights, problem_of(robot, scene, weights,
+                                             ReleaseBounds.for_robot(robot), start, end)
+
+
+def _base_cycle(path: str):
+    """The start and end states a knowledge base file's cycles were built for ((None,
+    None) for a base of free-start throws)."""
+    from throwplan.kb.build import cycle_states
+    from throwplan.kb.store import describe
+
+    return cycle_states(describe(path)["problem"])
+
+
+def _is_cycle_base(path: str) -> bool:
+    return _base_cycle(path)[0] is not None
+
+
+def _cycle_states(args, robot):
+    """The start and end JointState of --start-q, --start-qd and --return-q (None, None
+    without --start-q)."""
+    if args.start_q is None:
+        if args.return_q is not None or args.start_qd is not None:
+            raise tp.InputError("--return-q and --start-qd need --start-q (the cycle's "
+                                "start)", field="--start-q")
+        return None, None
+    start = tp.JointState(_joint_angles(robot, args.start_q, "--start-q"),
+                          np.radians(args.start_qd) if args.start_qd else np.zeros(6))
+    end = (tp.JointState(_joint_angles(robot, args.return_q, "--return-q"))
+           if args.return_q is not None else None)
+    return start, end
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -582,6 +622,13 @@ def _cmd_kb_info(args: argparse.Namespace) -> int:
     print(f"  rows satisfying each group: {counts['by_group']}")
     print(f"  tasks done {counts['tasks_done']}, pending {counts['tasks_pending']}")
     print(f"  region covered: {info['region']}; build {info['build']}")
+    cycle = info["problem"].get("cycle")
+    if cycle is not None:
+        end = (np.round(np.degrees(cycle["end_q"]), 3).tolist()
+               if cycle.get("end_q") is not None else "none")
+        print(f"  cycles from q = {np.round(np.degrees(cycle['start_q']), 3).tolist()} deg "
+              f"(qd {np.round(np.degrees(cycle['start_qd']), 3).tolist()} deg/s), return to "
+              f"{end}")
     return EXIT_OK
 
 
@@ -964,6 +1011,14 @@ def build_parser() -> argparse.ArgumentParser:
     kb_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
                           default=np.asarray(tp.ObjectiveWeights()).tolist(),
                           metavar=("KT", "KB", "KJ"))
+    kb_build.add_argument("--start-q", nargs="+", metavar="Q",
+                          help="a base of pick-and-throw cycles from this joint state (six "
+                               "angles, deg, or a named pose such as home): each target's "
+                               "cycle-optimal throw is stored; the fingerprint includes it")
+    kb_build.add_argument("--start-qd", nargs=6, type=_finite_float, metavar="QD",
+                          help="with --start-q: the start's joint velocities, deg/s")
+    kb_build.add_argument("--return-q", nargs="+", metavar="Q",
+                          help="with --start-q: the cycles return here (angles or a name)")
     kb_build.set_defaults(run=_cmd_kb_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
     kb_info.add_argument("file")

@@ -29,14 +29,44 @@ from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 
 
 def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
-               bounds: ReleaseBounds) -> dict[str, Any]:
+               bounds: ReleaseBounds, start=None, end=None) -> dict[str, Any]:
     """What a knowledge base's rows mean, as plain data (its fingerprint's input). The
-    robot's visual meshes and named poses mean nothing to a throw: they are left out."""
-    return {"robot": robot.description.model_dump(
-                exclude={"visual_meshes", "named_poses_deg"}),
-            "scene": scene.model_dump(),
-            "weights": [weights.k_time, weights.k_deceleration, weights.k_jerk],
-            "bounds": [bounds.lower.tolist(), bounds.upper.tolist()]}
+    robot's visual meshes and named poses mean nothing to a throw: they are left out.
+
+    With a ``start`` (:class:`~throwplan.plan.cycle.JointState`) the base holds the
+    throws of pick-and-throw cycles from it (returning to ``end`` if given), optimised for
+    the cycle objective: the problem gains their ``cycle`` (bases without one keep their
+    fingerprints)."""
+    problem = {"robot": robot.description.model_dump(
+                   exclude={"visual_meshes", "named_poses_deg"}),
+               "scene": scene.model_dump(),
+               "weights": [weights.k_time, weights.k_deceleration, weights.k_jerk],
+               "bounds": [bounds.lower.tolist(), bounds.upper.tolist()]}
+    if start is not None:
+        start.check(robot, "start")
+        if end is not None:
+            end.check(robot, "end")
+        problem["cycle"] = {
+            "start_q": start.q_rad.tolist(), "start_qd": start.qd_rad_s.tolist(),
+            "end_q": end.q_rad.tolist() if end is not None else None,
+            "end_qd": end.qd_rad_s.tolist() if end is not None else None}
+    elif end is not None:
+        raise InputError("a knowledge base's end state needs its start state", field="end")
+    return problem
+
+
+def cycle_states(problem: dict[str, Any]):
+    """The start and end :class:`~throwplan.plan.cycle.JointState` of a cycle base's
+    problem ((None, None) for a base of free-start throws)."""
+    cycle = problem.get("cycle")
+    if cycle is None:
+        return None, None
+    from throwplan.plan.cycle import JointState
+
+    start = JointState(np.array(cycle["start_q"]), np.array(cycle["start_qd"]))
+    end = (JointState(np.array(cycle["end_q"]), np.array(cycle["end_qd"]))
+           if cycle.get("end_q") is not None else None)
+    return start, end
 
 
 def bounds_of(problem: dict[str, Any]) -> ReleaseBounds:
@@ -86,18 +116,35 @@ def grid_targets(low_m, high_m, spacing_m: float) -> np.ndarray:
     return np.stack([m.ravel() for m in mesh], axis=1)
 
 
-def plan_rows(plan: ThrowPlan, source: str) -> list[dict[str, Any]]:
-    """The rows a plan contributes: its release vector, how complete, its objective."""
+def plan_rows(plan: ThrowPlan, source: str, cycle=None) -> list[dict[str, Any]]:
+    """The rows a plan contributes: its release vector, how complete, its objective. For a
+    cycle base the plan is ``cycle``'s throw: the row's objective is the cycle's, and it is
+    collision-free and feasible only when the whole cycle is."""
     collision_free = plan.collision.collision_free if plan.collision is not None else None
-    return [{"target": plan.target_m, "h": plan.h.as_array().tolist(), "status": plan.status,
+    status, objective = plan.status, plan.objective.total
+    if cycle is not None:
+        objective = cycle.cycle_objective
+        if not cycle.found:
+            status = "infeasible"
+            collision_free = collision_free and (cycle.collision is None
+                                                 or cycle.collision.collision_free)
+    return [{"target": plan.target_m, "h": plan.h.as_array().tolist(), "status": status,
              "groups": groups_of(plan.margins, collision_free),
-             "objective": plan.objective.total, "margins": plan.margins, "source": source,
+             "objective": objective, "margins": plan.margins, "source": source,
              "ik_candidate": plan.release.ik_candidate}]
 
 
 def _plan_task(args: tuple) -> tuple[int, list[dict[str, Any]]]:
-    task_id, target, seed, description, scene, weights, bounds = args
+    task_id, target, seed, description, scene, weights, bounds, cycle = args
     robot = robot_from_mapping(description)
+    if cycle is not None:
+        from throwplan.plan.cycle import plan_cycle
+
+        start, end = cycle_states({"cycle": cycle})
+        planned = plan_cycle(robot, target, start, end, weights=ObjectiveWeights(*weights),
+                             options=PlannerOptions(seed=seed),
+                             scene=Scene.model_validate(scene))
+        return task_id, plan_rows(planned.throw, "build", planned)
     plan = plan_throw(robot, target, weights=ObjectiveWeights(*weights),
                       options=PlannerOptions(seed=seed), scene=Scene.model_validate(scene),
                       bounds=ReleaseBounds(np.array(bounds[0]), np.array(bounds[1])))
@@ -210,7 +257,8 @@ def build(kb: KnowledgeBase, problem: dict[str, Any], targets: np.ndarray, seed:
     check_region(problem, targets)
     kb.add_tasks(targets, [seed + k for k in range(len(targets))])
     jobs = [(task_id, target, task_seed, problem["robot"], problem["scene"], problem["weights"],
-             problem["bounds"]) for task_id, target, task_seed in kb.pending_tasks()]
+             problem["bounds"], problem.get("cycle"))
+            for task_id, target, task_seed in kb.pending_tasks()]
     start = time.perf_counter()
     # The default is looked up here, not bound at import: sys.stderr may be replaced.
     bar = _Progress(sys.stderr if progress == "stderr" else progress, len(jobs))

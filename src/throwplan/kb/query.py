@@ -21,7 +21,7 @@ import numpy as np
 
 from throwplan.collision import Scene, collision_model
 from throwplan.errors import InputError
-from throwplan.kb.build import bounds_of
+from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import _check_collisions, _local_solve
@@ -53,6 +53,8 @@ class KnowledgePlanner:
         self.scene = scene if scene is not None else Scene.model_validate(problem["scene"])
         self.weights = weights or ObjectiveWeights(*problem["weights"])
         self.bounds = bounds_of(problem)
+        self.start, self.end = cycle_states(problem)
+        """The cycles' start and end states of a cycle base (None: free-start throws)."""
         robot = self.robot
         rows = kb.solutions(complete_only=True)
         if not rows:
@@ -100,6 +102,29 @@ class KnowledgePlanner:
                 if report.collision_free:
                     return evaluation.take(k), report, distance[inside][k], evaluations
         return None
+
+    def plan_cycle(self, target_m, rate_hz: float = 1000.0,
+                   options: PlannerOptions | None = None):
+        """The pick-and-throw cycle to target_m from the base's start state (a base built
+        with one, :func:`~throwplan.kb.build.problem_of`), its stored cycles for the
+        nearest targets as warm starts (:func:`~throwplan.plan.cycle.plan_cycle`).
+
+        Raises:
+            InputError: for a base of free-start throws (no start state).
+        """
+        from throwplan.plan.cycle import plan_cycle
+
+        if self.start is None:
+            raise InputError("this knowledge base holds free-start throws (built without a "
+                             "start state): plan_cycle needs a base built with one",
+                             field="start")
+        target = self.problem.with_target(target_m).target_m
+        _, index = self.tree.query(target, k=self.neighbours)
+        index = np.atleast_1d(index)
+        options = replace(options or PlannerOptions(), rate_hz=rate_hz)
+        return plan_cycle(self.robot, target, self.start, self.end, weights=self.weights,
+                          options=options, scene=self.scene, warm_starts=self.h[index],
+                          warm_branch=self.ik_candidate[index])
 
     def _plan_from(self, target: np.ndarray, index: np.ndarray,
                    options: PlannerOptions | None = None) -> ThrowPlan:

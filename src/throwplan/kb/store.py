@@ -158,19 +158,20 @@ class KnowledgeBase:
 
     @classmethod
     def create(cls, path: str | Path, robot, scene=None, weights=None,
-               bounds=None) -> KnowledgeBase:
+               bounds=None, start=None, end=None) -> KnowledgeBase:
         """Create (or resume) the knowledge base of a robot, scene (default ``floor``),
-        weights and bounds (defaults: the paper's).
+        weights and bounds (defaults: the paper's); with ``start`` (and ``end``) of the
+        pick-and-throw cycles from that state (:func:`~throwplan.kb.build.problem_of`).
 
         Raises:
             KnowledgeBaseError: when the file exists for another problem, or cannot be
                 written.
         """
-        return cls(path, _problem(robot, scene, weights, bounds))
+        return cls(path, _problem(robot, scene, weights, bounds, start, end))
 
     @classmethod
     def open(cls, path: str | Path, robot=None, scene=None, weights=None,
-             bounds=None) -> KnowledgeBase:
+             bounds=None, start=None, end=None) -> KnowledgeBase:
         """Open an existing knowledge base: for the problem it was built for (the robot,
         scene, weights and bounds stored in the file), or, given a robot, for that robot
         with the scene (default ``floor``), weights and bounds (defaults: the paper's).
@@ -182,7 +183,7 @@ class KnowledgeBase:
         if robot is None:
             return cls(path, _read_meta(path)["problem"], create=False)
         _read_meta(path)  # a missing, folder or corrupt file is named as such first
-        return cls(path, _problem(robot, scene, weights, bounds), create=False)
+        return cls(path, _problem(robot, scene, weights, bounds, start, end), create=False)
 
     def _check_or_initialise(self, problem: dict[str, Any], exists: bool) -> None:
         tables = {row[0] for row in self._db.execute(
@@ -212,7 +213,7 @@ class KnowledgeBase:
                 stored = json.loads(meta.get("problem", "{}"))
             except ValueError:
                 stored = {}
-            differ = [key for key in ("robot", "scene", "weights", "bounds")
+            differ = [key for key in ("robot", "scene", "weights", "bounds", "cycle")
                       if not isinstance(stored, dict)
                       or json.dumps(stored.get(key), sort_keys=True)
                       != json.dumps(_plain(problem.get(key)), sort_keys=True)] or ["problem"]
@@ -350,14 +351,15 @@ class KnowledgeBase:
                 "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
 
 
-def _problem(robot, scene, weights, bounds) -> dict[str, Any]:
+def _problem(robot, scene, weights, bounds, start=None, end=None) -> dict[str, Any]:
     """:func:`throwplan.kb.build.problem_of` with the defaults filled in."""
     from throwplan.collision import load_scene
     from throwplan.kb.build import problem_of
     from throwplan.throw import ObjectiveWeights, ReleaseBounds
 
     return problem_of(robot, scene if scene is not None else load_scene(),
-                      ObjectiveWeights.coerce(weights), bounds or ReleaseBounds.for_robot(robot))
+                      ObjectiveWeights.coerce(weights), bounds or ReleaseBounds.for_robot(robot),
+                      start, end)
 
 
 def _read_meta(path: str | Path) -> dict[str, Any]:

@@ -318,7 +318,7 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                objective: Objective | str = Objective.CYCLE, weights=None,
                options: PlannerOptions | None = None, scene=None,
                cycle_starts: int = 2, rate_hz: float = SEGMENT_RATE_HZ,
-               target_velocity_m_s=None) -> CyclePlan:
+               target_velocity_m_s=None, warm_starts=None, warm_branch=None) -> CyclePlan:
     """Plan a throw from ``start`` (module docstring): approach, throw, return to ``end``.
 
     Args:
@@ -334,6 +334,9 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
         target_velocity_m_s: The target's velocity (3,) m/s (a conveyor; None: still):
             the ball is caught where the target is when it gets there, the approach's
             duration included (module docstring).
+        warm_starts, warm_branch: Release vectors (M, 8) and their IK slots (M,) to start
+            from besides the global samples (a knowledge base's cycles for nearby targets):
+            the free-start throw's warm starts, and candidates of the cycle objective.
 
     Raises:
         InputError: for a start or end outside the limits or in collision, an unknown
@@ -360,7 +363,9 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                                  field=f"{what}.q", value=state.q_rad.tolist())
     motion = TargetMotion.coerce(target_velocity_m_s)
     throw = plan_throw(robot, target_m, weights=weights, options=options, scene=scene,
-                       target_velocity_m_s=motion)
+                       target_velocity_m_s=motion, warm_starts=warm_starts,
+                       warm_branch=warm_branch)
+    warm = _warm_pairs(warm_starts, warm_branch)
     if throw.found and (objective is Objective.CYCLE or motion.moving):
         # A moving target's throw is timed by its approach whatever the objective.
         limits = _limits(robot, throw.acceleration_limit_rad_s2)
@@ -378,7 +383,7 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                 break
             throw = retimed
         optimised = _optimise_cycle(robot, throw, start, end, limits, options, cycle_starts,
-                                    collisions, objective)
+                                    collisions, objective, warm)
         if motion.moving and not optimised.found:
             # The target may first have to come within reach: the first delay on a grid
             # whose free-start throw the approach gets to in time (stretched to it) and
@@ -389,11 +394,21 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
                 if (waiting.found and _approach_duration_s(robot, waiting, start, limits,
                                                            SCREEN_RATE_HZ) <= delay):
                     optimised = _optimise_cycle(robot, waiting, start, end, limits, options,
-                                                cycle_starts, collisions, objective)
+                                                cycle_starts, collisions, objective, warm)
                     if optimised.found:
                         break
         throw = optimised
     return _assemble(robot, throw, start, end, objective, collisions, rate_hz, began)
+
+
+def _warm_pairs(warm_starts, warm_branch) -> list[tuple[np.ndarray, int]]:
+    """(h, slot) of each warm start (slot -1: choose)."""
+    if warm_starts is None:
+        return []
+    h = np.atleast_2d(np.asarray(warm_starts, dtype=float))
+    slots = np.broadcast_to(np.asarray(-1 if warm_branch is None else warm_branch,
+                                       dtype=np.int64), (h.shape[0],))
+    return [(h[k], int(slots[k])) for k in range(h.shape[0])]
 
 
 def _approach_duration_s(robot, throw: ThrowPlan, start, limits, rate_hz) -> float:
@@ -416,8 +431,8 @@ def _problem_of(robot, throw: ThrowPlan, model: ThrowModelOptions) -> ThrowProbl
 
 
 def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
-                    cycle_starts: int, collisions, objective: Objective = Objective.CYCLE
-                    ) -> ThrowPlan:
+                    cycle_starts: int, collisions, objective: Objective = Objective.CYCLE,
+                    warm=()) -> ThrowPlan:
     """SLSQP on the cycle objective from the free-start optimum and the best global
     samples under it; the best feasible, collision-free result as a ThrowPlan.
 
@@ -488,7 +503,9 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     # Every IK slot of each candidate (branches and 2 pi shifts): the slot nearest the
     # start shortens the approach most, and the free-start plan's slot is the one with
     # the lowest currents, not that one.
-    pool = np.vstack([np.asarray(throw.h)[None], samples[feasible]])
+    # Warm starts clipped into the box (their slots are tried with every other).
+    pool = np.vstack([np.asarray(throw.h)[None],
+                      *(np.clip(h, lower, upper)[None] for h, _ in warm), samples[feasible]])
     n_slots = problem.ik.n_candidates
     h_all = np.repeat(pool, n_slots, axis=0)
     slots = np.tile(np.arange(n_slots), len(pool))
