@@ -13,7 +13,7 @@ held) reaches the throw's start in time and whose cycle holds every limit and cl
 scene: a case the oracle solves and the planner does not is a miss. Reported: cycles found, oracle-only cases, misses over 1 mm, and the
 planner's wall time (median, p95).
 
-Run:  python bench/bench_moving.py [--n 30] [--speed 0.5]
+Run:  python bench/bench_moving.py [--n 30] [--speed 0.5] [--seed 41]
 """
 
 from __future__ import annotations
@@ -71,12 +71,13 @@ def main() -> None:
     parser.add_argument("--robot", default="powercube6")
     parser.add_argument("--n", type=int, default=30, help="cases")
     parser.add_argument("--speed", type=float, default=0.5, help="V, m/s per axis")
+    parser.add_argument("--seed", type=int, default=41)
     args = parser.parse_args()
     robot = tp.load_robot(args.robot)
     home = JointState(np.zeros(6))
     plan_cycle(robot, [1.0, 1.0, -1.0], home, target_velocity_m_s=[0.1, 0.0, 0.0])
     collisions = collision_model(robot, tp.load_scene())
-    rng = np.random.default_rng(41)
+    rng = np.random.default_rng(args.seed)
     found, oracle_only, bad, times = 0, 0, 0, []
     for _ in range(args.n):
         q_pick = rng.uniform(0.5 * robot.position_lower_rad, 0.5 * robot.position_upper_rad)

@@ -63,7 +63,7 @@ duration, takes longer to meet than the still target's bounds (15 iterations lef
 0.2 ms short on seeded cases)."""
 SCREENED_CANDIDATES = 12
 """Candidates, cheapest first, whose paths are checked for collisions before giving up."""
-WAIT_GRID_STEP_S = 0.1
+WAIT_GRID_STEP_S = 0.2
 WAIT_GRID_MAX_S = 4.0
 """The delays a moving target's throw is tried at when the timed search finds none."""
 PRE_TIMING_ROUNDS = 2
@@ -385,20 +385,36 @@ def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState 
         optimised = _optimise_cycle(robot, throw, start, end, limits, options, cycle_starts,
                                     collisions, objective, warm)
         if motion.moving and not optimised.found:
-            # The target may first have to come within reach: the first delay on a grid
-            # whose free-start throw the approach gets to in time (stretched to it) and
-            # whose cycle clears the scene.
-            for delay in np.arange(1, int(WAIT_GRID_MAX_S / WAIT_GRID_STEP_S) + 1) * WAIT_GRID_STEP_S:
-                waiting = plan_throw(robot, target_m, weights=weights, options=options,
-                                     scene=scene, target_velocity_m_s=motion.with_delay(delay))
-                if (waiting.found and _approach_duration_s(robot, waiting, start, limits,
-                                                           SCREEN_RATE_HZ) <= delay):
-                    optimised = _optimise_cycle(robot, waiting, start, end, limits, options,
-                                                cycle_starts, collisions, objective, warm)
-                    if optimised.found:
-                        break
+            optimised = _wait_for_target(robot, target_m, weights, options, scene, motion,
+                                         start, end, limits, cycle_starts, collisions,
+                                         objective, warm, optimised)
         throw = optimised
     return _assemble(robot, throw, start, end, objective, collisions, rate_hz, began)
+
+
+def _wait_for_target(robot, target_m, weights, options, scene, motion, start, end, limits,
+                     cycle_starts, collisions, objective, warm, fallback) -> ThrowPlan:
+    """A moving target that may first have to come within reach: the delays of a grid,
+    shortest first, each with its free-start throw; where the approach reaches that throw
+    in time (stretched to it), or overruns it by less than a grid step (which the cycle's
+    SLSQP, timing the throw itself, then closes), the cycle objective's search runs from
+    it, and its first cycle found is the answer (``fallback`` where none is)."""
+    count = int(round(WAIT_GRID_MAX_S / WAIT_GRID_STEP_S))
+    for delay in np.arange(1, count + 1) * WAIT_GRID_STEP_S:
+        # No restart of plan_throw's search: a delay that needs one is one of many tried.
+        # (Its collision fallback stays: the cycles of seeded cases that only it found
+        # were lost without it.)
+        waiting = plan_throw(robot, target_m, weights=weights,
+                             options=replace(options, restart_samples=0),
+                             scene=scene, target_velocity_m_s=motion.with_delay(delay))
+        if not waiting.found or _approach_duration_s(
+                robot, waiting, start, limits, SCREEN_RATE_HZ) > delay + WAIT_GRID_STEP_S:
+            continue
+        optimised = _optimise_cycle(robot, waiting, start, end, limits, options, cycle_starts,
+                                    collisions, objective, warm)
+        if optimised.found:
+            return optimised
+    return fallback
 
 
 def _warm_pairs(warm_starts, warm_branch) -> list[tuple[np.ndarray, int]]:
@@ -522,9 +538,10 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     starts = [item for item in sorted(candidates, key=lambda item: item[0])
               ][:max(cycle_starts, 1)]
     own_tau = motion.delay_s if moving else None
-    candidates.append((float(cycle_cost(problem, np.asarray(throw.h)[None],
-                                        throw.release.ik_candidate, own_tau)[0][0]),
-                       np.asarray(throw.h), throw.release.ik_candidate, own_tau))
+    own = (float(cycle_cost(problem, np.asarray(throw.h)[None], throw.release.ik_candidate,
+                            own_tau)[0][0]), np.asarray(throw.h), throw.release.ik_candidate,
+           own_tau)
+    candidates.append(own)
     n_x = 9 if moving else 8
     evaluations = 0
     for _, h0, branch, tau_start in starts:
@@ -576,8 +593,11 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
     # motions are not collision-aware: another throw start often clears what one hits),
     # and, for a moving target, whose approach fits in its delay.
     candidates.sort(key=lambda item: item[0])
+    screened = candidates[:SCREENED_CANDIDATES]
+    if not any(item is own for item in screened):
+        screened.append(own)  # the throw it started from, whose cycle may be the one clear
     chosen = None
-    for cost, h, branch, tau in candidates[:SCREENED_CANDIDATES]:
+    for cost, h, branch, tau in screened:
         plan = None
         for _ in range(TIMING_POLISH if moving else 1):
             # A delay the approach overruns (by the SLSQP's tolerance) is raised to it: the
