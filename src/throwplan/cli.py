@@ -240,13 +240,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                   options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
                                   collision_fallback_starts=0, restart_samples=0))
     kernels_s = time.perf_counter() - start
-    if args.start_q is not None or (args.kb and _is_cycle_base(args.kb)):
-        return _plan_cycle(args, robot, weights, options, scene, kernels_s, urscript_options)
-    _cycle_states(args, robot)  # --return-q or --start-qd alone: refused
     if args.kb and args.target_velocity is not None:
         raise tp.InputError("--target-velocity with --kb: knowledge bases hold throws to "
                             "still targets; plan the moving target without --kb",
                             field="--target-velocity", value=args.target_velocity)
+    if args.start_q is not None or (args.kb and _is_cycle_base(args.kb)):
+        return _plan_cycle(args, robot, weights, options, scene, kernels_s, urscript_options)
+    _cycle_states(args, robot)  # --return-q or --start-qd alone: refused
     if args.kb:
         # The file must be for this robot, scene and weights; it names what differs.
         with tp.KnowledgeBase.open(args.kb, robot, scene, weights) as kb:
@@ -353,10 +353,9 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
                             "drop --ball, --release-jitter-ms", field="--start-q")
     start, end = _cycle_states(args, robot)
     if args.kb:
-        if args.target_velocity is not None or args.objective != "cycle":
-            raise tp.InputError("a knowledge base of cycles holds cycle-optimal throws to "
-                                "still targets: drop --target-velocity and --objective",
-                                field="--kb", value=args.kb)
+        if args.objective != "cycle":
+            raise tp.InputError("a knowledge base of cycles holds cycle-optimal throws: "
+                                "drop --objective", field="--kb", value=args.kb)
         if start is None:
             start, end = _base_cycle(args.kb)  # the base's own start and end
         # A --start-q given must be the base's: the fingerprint check names the cycle.
