@@ -108,3 +108,22 @@ def test_a_cycle_plays_from_its_start_state_and_releases_at_its_throws_instant()
     q = np.array([np.interp(frames.t_s[k], motion.t_s, motion.q_rad[:, j]) for j in range(6)])
     np.testing.assert_allclose(frames.ball_m[k], ball_pose(robot, q)[:3, 3], atol=1e-12)
     assert np.linalg.norm(frames.ball_m[-1] - cycle.throw.target_m) < 1e-6
+
+
+def test_a_moving_target_travels_in_the_view_and_meets_the_ball_at_the_catch():
+    velocity = np.array([0.3, -0.2, 0.0])
+    plan = tp.plan_throw(tp.load_robot("powercube6"), [1.0, 1.0, -1.0],
+                         target_velocity_m_s=velocity)
+    assert plan.found
+    frames = plan_frames(plan, 200.0)
+    np.testing.assert_allclose(frames.target_m[0], plan.target_at_start_m, atol=1e-12)
+    k = int(np.argmin(np.abs(frames.t_s - frames.arrival_t_s)))
+    # The frame nearest the catch: the target has moved v t there, and the flying ball
+    # (integrated by the view) is where the target is.
+    np.testing.assert_allclose(frames.target_m[k], plan.target_at_start_m
+                               + velocity * min(frames.t_s[k], frames.arrival_t_s),
+                               atol=1e-12)
+    gap = abs(frames.t_s[k] - frames.arrival_t_s)
+    speed = np.linalg.norm(plan.release.ball_velocity_m_s) + 10.0 * plan.h.flight_time_s
+    assert np.linalg.norm(frames.ball_m[k] - frames.target_m[k]) <= speed * gap + 1e-6
+    np.testing.assert_allclose(frames.target_m[-1], plan.target_m, atol=1e-12)

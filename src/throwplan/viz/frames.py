@@ -53,6 +53,8 @@ class PlanFrames(NamedTuple):
         released: Whether the ball has left the hand, (K,).
         release_t_s: The release instant (one of ``t_s``).
         arrival_t_s: When the ball reaches the target (release + flight time).
+        target_m: The target, (K, 3): a moving one where it is at each frame until the
+            catch, then at the catch point (``plan.target_m``); a still one everywhere there.
     """
 
     t_s: np.ndarray
@@ -61,6 +63,7 @@ class PlanFrames(NamedTuple):
     released: np.ndarray
     release_t_s: float
     arrival_t_s: float
+    target_m: np.ndarray
 
 
 def frame_times(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
@@ -116,8 +119,14 @@ def plan_frames(plan: ThrowPlan, rate_hz: float = DEFAULT_FRAME_RATE_HZ,
     poses[:, 1:] = link_frames(plan.robot, q)
     release = plan.release.t_s + (cycle.throw_start_s if cycle is not None else 0.0)
     ball = _ball_centres(plan, t, q, release)
-    return PlanFrames(t, poses, ball, t >= release, float(release),
-                      float(release + plan.h.flight_time_s))
+    arrival = float(release + plan.h.flight_time_s)
+    if plan.target_motion is None:
+        target = np.broadcast_to(plan.target_m, (t.size, 3))
+    else:
+        # The plan's clock is the view's: t = 0 where the target is at target_at_start_m.
+        target = (plan.target_at_start_m
+                  + plan.target_motion.velocity_m_s * np.minimum(t, arrival)[:, None])
+    return PlanFrames(t, poses, ball, t >= release, float(release), arrival, target)
 
 
 def _ball_centres(plan: ThrowPlan, t_s: np.ndarray, q_rad: np.ndarray,

@@ -94,6 +94,7 @@ class _PlanHandles(NamedTuple):
     links: list[Any]
     ball: Any
     drawing: Any
+    target: Any
 
 
 class Geometry(StrEnum):
@@ -197,10 +198,13 @@ def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames, geometry: Geo
         _add_obstacles(scene, plan.scene.obstacles)
     radius = ball_radius_m(plan)
     target = np.asarray(plan.target_m, dtype=float)
-    scene.add_icosphere("/target/marker", radius=max(radius, 0.02), color=TARGET_RGB,
-                        position=tuple(target), opacity=0.5)
+    marker = scene.add_icosphere("/target/marker", radius=max(radius, 0.02), color=TARGET_RGB,
+                                 position=tuple(frames.target_m[0]), opacity=0.5)
+    moving = "" if plan.target_motion is None else (
+        f", caught moving at {np.linalg.norm(plan.target_motion.velocity_m_s):.2f} m/s, "
+        f"t = {plan.catch_time_s:.3f} s")
     scene.add_label("/target/label", f"target ({target[0]:.2f}, {target[1]:.2f}, "
-                    f"{target[2]:.2f}) m", position=tuple(target + [0.0, 0.0, 0.08]))
+                    f"{target[2]:.2f}) m{moving}", position=tuple(target + [0.0, 0.0, 0.08]))
     ball = scene.add_icosphere("/ball", radius=radius, color=BALL_RGB,
                                position=tuple(frames.ball_m[0]))
     flying = frames.ball_m[frames.released]
@@ -223,8 +227,8 @@ def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames, geometry: Geo
                         f"t = {segment.t_s:.3f} s",
                         position=tuple(points[0].mean(axis=0)), font_screen_scale=0.8)
     bodies = frames.link_poses[:, :, :3, 3].reshape(-1, 3)
-    _frame_camera(server, np.vstack([bodies, frames.ball_m, target[None]]))
-    handles = _PlanHandles(links, ball, drawing)
+    _frame_camera(server, np.vstack([bodies, frames.ball_m, frames.target_m]))
+    handles = _PlanHandles(links, ball, drawing, marker)
     _show_frame(handles, frames, 0, _wxyz(frames.link_poses[:, :, :3, :3]))
     return handles
 
@@ -234,6 +238,7 @@ def _show_frame(handles: _PlanHandles, frames: PlanFrames, k: int, wxyz: np.ndar
         handles.links[j].position = tuple(frames.link_poses[k, j, :3, 3])
         handles.links[j].wxyz = tuple(wxyz[k, j])
     handles.ball.position = tuple(frames.ball_m[k])
+    handles.target.position = tuple(frames.target_m[k])
 
 
 class _Document(NamedTuple):
