@@ -23,6 +23,16 @@ SLSQP runs on it from the best two, with U(h) from the throw kernel as the const
 and the cheapest candidate whose throw, approach and return are collision-free is kept.
 So the throw's start moves towards ``start`` instead of an approach being fitted to the
 free-start optimum afterwards.
+
+**Moving targets** (:mod:`throwplan.throw.target`). The target moves at a constant
+velocity from where it is at the cycle's start; the throw is aimed at where it will be
+when the ball gets there, which depends on the approach's duration. The throw's delay tau
+(the target's travel before the throw starts) is then a ninth variable of the SLSQP, with
+tau >= T_approach(h, tau) as a constraint, and the approach is stretched to tau (Ruckig's
+minimum duration), so that each solution is exact rather than a converged iteration; the
+starts are the free-start throw re-planned for the delay its approach takes, and the
+samples. Where that finds no cycle, the target may first have to come within reach: a
+grid of delays (:data:`WAIT_GRID_STEP_S` up to :data:`WAIT_GRID_MAX_S`) is tried in turn.
 """
 
 from __future__ import annotations
@@ -449,8 +459,9 @@ def _problem_of(robot, throw: ThrowPlan, model: ThrowModelOptions) -> ThrowProbl
 def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
                     cycle_starts: int, collisions, objective: Objective = Objective.CYCLE,
                     warm=()) -> ThrowPlan:
-    """SLSQP on the cycle objective from the free-start optimum and the best global
-    samples under it; the best feasible, collision-free result as a ThrowPlan.
+    """SLSQP on the cycle objective from the free-start optimum, the warm starts ``warm``
+    ((h, slot) pairs) and the best global samples; the best feasible, collision-free
+    result as a ThrowPlan.
 
     For a moving target the throw's delay tau (the approach's duration) is a ninth
     variable, with the constraint that the approach fits in it, tau >= T_approach(h, tau):
