@@ -242,3 +242,15 @@ def test_home_is_a_start_the_cli_names_and_unknown_names_are_refused(tmp_path):
                            "0.1", "0", "0", "--kb", str(out)], capture_output=True, text=True,
                           check=False)
     assert done.returncode == 2 and "--target-velocity" in done.stderr
+
+
+def test_plan_throw_with_a_start_state_plans_the_same_cycle(robot):
+    start = JointState(np.radians([30.0, -100.0, -70.0, 0.0, 40.0, 0.0]))
+    via_throw = tp.plan_throw(robot, [1.0, 1.0, -1.0], start=start, end=start)
+    direct = plan_cycle(robot, [1.0, 1.0, -1.0], start, start)
+    assert via_throw.found and via_throw.cycle_time_s == direct.cycle_time_s
+    assert np.asarray(via_throw.throw.h).tobytes() == np.asarray(direct.throw.h).tobytes()
+    with pytest.raises(InputError, match="drop ball"):
+        tp.plan_throw(robot, start=start, ball="tennis")
+    with pytest.raises(InputError, match="needs start"):
+        tp.plan_throw(robot, end=start)

@@ -489,7 +489,8 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
                options: PlannerOptions | None = None, bounds: ReleaseBounds | None = None,
                warm_starts: np.ndarray | None = None, scene: Scene | None = None,
                warm_branch: np.ndarray | None = None, ball: Ball | str | None = None,
-               air: Air | None = None, target_velocity_m_s=None) -> ThrowPlan:
+               air: Air | None = None, target_velocity_m_s=None, start=None,
+               end=None):
     """Plan an optimal, collision-free throw of the ball to target_m.
 
     Args:
@@ -515,10 +516,29 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
             :class:`~throwplan.throw.target.TargetMotion`: ``target_m`` is where it is
             when the throw starts, and the ball is caught where it is when the ball gets
             there (``plan.target_m``). None: a still target.
+        start, end: Where the arm is and where it returns to
+            (:class:`~throwplan.plan.cycle.JointState`): the plan is then the whole
+            pick-and-throw cycle, approach, throw and return, on the cycle objective
+            (:func:`~throwplan.plan.cycle.plan_cycle`, which takes its further options;
+            drag-free, without bounds, warm starts or a release window).
 
     Returns:
-        A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible").
+        A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible"). With
+        ``start``: a :class:`~throwplan.plan.cycle.CyclePlan` (its ``throw`` the ThrowPlan,
+        ``found`` whether the whole cycle holds).
     """
+    if start is not None or end is not None:
+        from throwplan.plan.cycle import plan_cycle
+
+        given = [name for name, value in (("bounds", bounds), ("warm_starts", warm_starts),
+                                          ("ball", ball), ("air", air)) if value is not None]
+        if given or start is None:
+            raise InputError(f"a cycle (start= given) is planned drag-free with the default "
+                             f"bounds and without warm starts; drop {', '.join(given)}"
+                             if given else "end= needs start= (the cycle's start state)",
+                             field="start", value=given or None)
+        return plan_cycle(robot, target_m, start, end, weights=weights, options=options,
+                          scene=scene, target_velocity_m_s=target_velocity_m_s)
     robot, options, scene = _coerce_inputs(robot, options, scene)
     motion = TargetMotion.coerce(target_velocity_m_s)
     if options.release_window is None:
