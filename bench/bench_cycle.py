@@ -8,7 +8,7 @@ where either has no cycle are counted apart. Reported: the median of the integra
 time over the fitted one, both medians, and the integrated planner's wall time (median,
 p95).
 
-Run:  python bench/bench_cycle.py [--n 100] [--robot powercube6]
+Run:  python bench/bench_cycle.py [--n 100] [--robot powercube6] [--seed 31]
 """
 
 from __future__ import annotations
@@ -33,11 +33,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="powercube6")
     parser.add_argument("--n", type=int, default=100, help="pairs with both cycles")
+    parser.add_argument("--seed", type=int, default=31)
     args = parser.parse_args()
     robot = load_robot(args.robot)
     home = JointState(np.zeros(6))
     plan_cycle(robot, [1.0, 1.0, -1.0], home, home)  # compiled kernels loaded
-    rng = np.random.default_rng(31)
+    rng = np.random.default_rng(args.seed)
     rows, tried, missing = [], 0, 0
     while len(rows) < args.n and tried < 10 * args.n:
         tried += 1
