@@ -28,30 +28,40 @@ def _list(array) -> Any:
     return np.asarray(array, dtype=float).tolist()
 
 
-def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
-    """The plan as plain JSON-ready data (schema ``throwplan.plan/1``, see the README)."""
+def _array(array) -> np.ndarray:
+    return np.ascontiguousarray(array, dtype=float)
+
+
+def plan_to_dict(plan: ThrowPlan, arrays: bool = False) -> dict[str, Any]:
+    """The plan as plain JSON-ready data (schema ``throwplan.plan/1``, see the README).
+
+    ``arrays=True`` leaves the numeric arrays as float64 numpy arrays instead of lists,
+    for a serialiser that writes them itself (orjson's ``OPT_SERIALIZE_NUMPY``, as the
+    planning service does): the same JSON without a Python float per number.
+    """
+    out = _array if arrays else _list
     robot = plan.robot
     description = robot.description
     trajectory = plan.trajectory
-    coefficients = {k: _list(v[0]) for k, v in plan.spline.coefficients().items()}
+    coefficients = {k: out(v[0]) for k, v in plan.spline.coefficients().items()}
     return {
         "schema": PLAN_SCHEMA,
         "status": plan.status,
         "reason": plan.reason,
-        "target": _list(plan.target_m),
-        "gravity": _list(plan.gravity_m_s2),
+        "target": out(plan.target_m),
+        "gravity": out(plan.gravity_m_s2),
         "weights": plan.weights.as_dict(),
         "h": plan.h.as_dict(),
         "objective": plan.objective.as_dict(),
-        "margins": {k: (float(v) if np.ndim(v) == 0 else _list(v)) for k, v in plan.margins.items()},
+        "margins": {k: (float(v) if np.ndim(v) == 0 else out(v)) for k, v in plan.margins.items()},
         "active": plan.active,
         "failing": plan.failing,
         "release": {
             "t": plan.release.t_s,
-            "q": _list(plan.release.q_rad),
-            "qd": _list(plan.release.qd_rad_s),
-            "ball_position": _list(plan.release.ball_position_m),
-            "ball_velocity": _list(plan.release.ball_velocity_m_s),
+            "q": out(plan.release.q_rad),
+            "qd": out(plan.release.qd_rad_s),
+            "ball_position": out(plan.release.ball_position_m),
+            "ball_velocity": out(plan.release.ball_velocity_m_s),
             "ik_candidate": plan.release.ik_candidate,
             "gripper_delay_s": plan.gripper_delay_s,
             "command_t": plan.release_command_t_s,
@@ -62,38 +72,38 @@ def plan_to_dict(plan: ThrowPlan) -> dict[str, Any]:
             "coefficients": coefficients,
         },
         "trajectory": {
-            "t": _list(trajectory.t_s),
-            "q": _list(trajectory.q_rad),
-            "qd": _list(trajectory.qd_rad_s),
-            "qdd": _list(trajectory.qdd_rad_s2),
-            "jerk": _list(trajectory.jerk_rad_s3),
+            "t": out(trajectory.t_s),
+            "q": out(trajectory.q_rad),
+            "qd": out(trajectory.qd_rad_s),
+            "qdd": out(trajectory.qdd_rad_s2),
+            "jerk": out(trajectory.jerk_rad_s3),
         },
         "currents": {
-            "t": _list(trajectory.t_s),
-            "motor": _list(trajectory.motor_current_a),
-            "supply": _list(trajectory.supply_current_a),
-            "motor_limit": _list(robot.motor_current_limit_a),
-            "supply_limit": _list(robot.supply_current_limit_a),
-            "torque": _list(trajectory.joint_torque_nm),
-            "torque_limit": _list(robot.joint_torque_limit_nm),
+            "t": out(trajectory.t_s),
+            "motor": out(trajectory.motor_current_a),
+            "supply": out(trajectory.supply_current_a),
+            "motor_limit": out(robot.motor_current_limit_a),
+            "supply_limit": out(robot.supply_current_limit_a),
+            "torque": out(trajectory.joint_torque_nm),
+            "torque_limit": out(robot.joint_torque_limit_nm),
             "drive": str(robot.drive),
         },
         "robot": {
             "name": robot.name,
             "joint_names": list(robot.joint_names),
             "mdh": [joint.mdh.model_dump() for joint in description.joints],
-            "transform_ball_to_flange": _list(robot.transform_ball_to_flange),
+            "transform_ball_to_flange": out(robot.transform_ball_to_flange),
             "limits": {
-                "position_lower_rad": _list(robot.position_lower_rad),
-                "position_upper_rad": _list(robot.position_upper_rad),
-                "velocity_rad_s": _list(robot.velocity_limit_rad_s),
-                "acceleration_rad_s2": _list(plan.acceleration_limit_rad_s2
+                "position_lower_rad": out(robot.position_lower_rad),
+                "position_upper_rad": out(robot.position_upper_rad),
+                "velocity_rad_s": out(robot.velocity_limit_rad_s),
+                "acceleration_rad_s2": out(plan.acceleration_limit_rad_s2
                                              if plan.acceleration_limit_rad_s2 is not None
                                              else robot.acceleration_limit_rad_s2),
-                "acceleration_command_rad_s2": _list(robot.acceleration_command_limit_rad_s2),
-                "jerk_rad_s3": _list(robot.jerk_limit_rad_s3),
-                "motor_current_a": _list(robot.motor_current_limit_a),
-                "supply_current_a": _list(robot.supply_current_limit_a),
+                "acceleration_command_rad_s2": out(robot.acceleration_command_limit_rad_s2),
+                "jerk_rad_s3": out(robot.jerk_limit_rad_s3),
+                "motor_current_a": out(robot.motor_current_limit_a),
+                "supply_current_a": out(robot.supply_current_limit_a),
             },
             "description": description.model_dump(),
         },

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from throwplan.kinematics import ball_pose_and_jacobian
-from throwplan.throw.flight import landing_points, landing_states
+from throwplan.throw.flight import landing_states
 
 TIMING_SWEEP_MS = (-10.0, -5.0, -2.0, 2.0, 5.0, 10.0)
 """The release-time offsets of the sweep, ms."""
@@ -78,32 +78,30 @@ def robustness(plan) -> Robustness:
     robot, target = plan.robot, plan.target_m
     h_a = plan.release.t_s
     duration = float(plan.spline.duration_s[0])
-
-    def land(p0, v0):
-        return landing_points(p0, v0, target, plan.ball, plan.gravity_m_s2, plan.air)
-
     # Release timing: the ball in the hand's state at h_a + delta.
     offsets = np.concatenate(([-_TIMING_STEP_S, _TIMING_STEP_S],
                               np.array(TIMING_SWEEP_MS) / 1000.0))
     times = np.clip(h_a + offsets, 0.0, duration)
     q, qd, _, _ = (x[0] for x in plan.spline.sample(times))
     qd = np.where((h_a + offsets)[:, None] > duration, 0.0, qd)
-    landing = land(*_ball_states(robot, q, qd))
-    rate = (landing[1] - landing[0]) / (2.0 * _TIMING_STEP_S)
-    sweep = np.linalg.norm(landing[2:] - target, axis=1)
     # Tracking errors: central differences over q and qd at the release state.
     q_r, qd_r = plan.release.q_rad, plan.release.qd_rad_s
     steps = np.eye(12) * _STATE_STEP
     states = np.concatenate((steps, -steps))
-    q_batch = q_r + states[:, :6]
-    qd_batch = qd_r + states[:, 6:]
-    moved = land(*_ball_states(robot, q_batch, qd_batch))
+    # Every flight at once: the timing's, the differences', and the planned release's
+    # (whose landing velocity gives the target height's slope).
+    k = len(offsets)
+    p0, v0 = _ball_states(robot, np.vstack([q, q_r + states[:, :6]]),
+                          np.vstack([qd, qd_r + states[:, 6:]]))
+    landed = landing_states(np.vstack([p0, plan.release.ball_position_m]),
+                            np.vstack([v0, plan.release.ball_velocity_m_s]), target, plan.ball,
+                            plan.gravity_m_s2, plan.air)
+    landing, moved, velocity = landed[:k, :3], landed[k:-1, :3], landed[-1, 3:]
+    rate = (landing[1] - landing[0]) / (2.0 * _TIMING_STEP_S)
+    sweep = np.linalg.norm(landing[2:] - target, axis=1)
     jacobian = ((moved[:12] - moved[12:]) / (2.0 * _STATE_STEP)).T  # (3, 12)
     position_u, position_s, position_v = np.linalg.svd(jacobian[:, :6])
     rate_u, rate_s, rate_v = np.linalg.svd(jacobian[:, 6:])
-    # The target's height: the landing velocity's slope.
-    velocity = landing_states(plan.release.ball_position_m, plan.release.ball_velocity_m_s,
-                              target, plan.ball, plan.gravity_m_s2, plan.air)[0, 3:]
     up = -plan.gravity_m_s2 / np.linalg.norm(plan.gravity_m_s2)
     vertical = abs(float(velocity @ up))
     horizontal = float(np.linalg.norm(velocity - (velocity @ up) * up))
