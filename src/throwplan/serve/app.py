@@ -197,7 +197,27 @@ def create_app(config: ServeConfig | None = None):
                   "value": _jsonable(error.value), "allowed": error.allowed}
         return JSONResponse(status_code=422, content={"detail": [detail]})
 
-    app.add_middleware(_Guard, token=config.token)
+    @app.middleware("http")
+    async def authenticate(request, call_next):
+        # Bodies are bounded before they are read: a declared length within the
+        # endpoint's limit, or no body at all.
+        if request.method == "POST":
+            limit = MAX_CHECK_BYTES if request.url.path == "/check" else MAX_PLAN_REQUEST_BYTES
+            declared = request.headers.get("content-length")
+            if declared is None or not declared.isdigit():
+                return JSONResponse(status_code=411, content={
+                    "detail": "a Content-Length header is required"})
+            if int(declared) > limit:
+                return JSONResponse(status_code=413, content={
+                    "detail": f"the body of {declared} bytes exceeds {limit} bytes"})
+        if config.token is not None and request.url.path != "/health":
+            header = request.headers.get("authorization", "")
+            given = header[len("Bearer "):] if header.startswith("Bearer ") else ""
+            if not hmac.compare_digest(given.encode(), config.token.encode()):
+                return JSONResponse(status_code=401,
+                                    content={"detail": "a valid 'Authorization: Bearer "
+                                                       "<token>' header is required"})
+        return await call_next(request)
 
     @app.get("/health")
     async def health() -> dict:
@@ -268,46 +288,6 @@ def create_app(config: ServeConfig | None = None):
                 "rate_hz": result.rate_hz}
 
     return app
-
-
-class _Guard:
-    """The ASGI layer in front of the endpoints: request bodies bounded before they are
-    read (a declared length within the endpoint's limit, or no body at all) and the API
-    token checked. A plain ASGI class rather than Starlette's ``BaseHTTPMiddleware``,
-    whose stream wrapping cost about 1 ms a request (bench/bench_serve.py)."""
-
-    def __init__(self, app, token: str | None):
-        self.app = app
-        self.token = token
-
-    async def __call__(self, scope, receive, send):
-        if scope["type"] != "http":
-            return await self.app(scope, receive, send)
-        refusal = self._refusal(scope)
-        if refusal is not None:
-            from fastapi.responses import JSONResponse
-
-            status, detail = refusal
-            return await JSONResponse(status_code=status, content={"detail": detail})(
-                scope, receive, send)
-        return await self.app(scope, receive, send)
-
-    def _refusal(self, scope) -> tuple[int, str] | None:
-        headers = {name.lower(): value for name, value in scope["headers"]}
-        path = scope["path"]
-        if scope["method"] == "POST":
-            limit = MAX_CHECK_BYTES if path == "/check" else MAX_PLAN_REQUEST_BYTES
-            declared = headers.get(b"content-length", b"").decode("latin-1")
-            if not declared.isdigit():
-                return 411, "a Content-Length header is required"
-            if int(declared) > limit:
-                return 413, f"the body of {declared} bytes exceeds {limit} bytes"
-        if self.token is not None and path != "/health":
-            header = headers.get(b"authorization", b"").decode("latin-1")
-            given = header[len("Bearer "):] if header.startswith("Bearer ") else ""
-            if not hmac.compare_digest(given.encode(), self.token.encode()):
-                return 401, "a valid 'Authorization: Bearer <token>' header is required"
-        return None
 
 
 def _orjson():
