@@ -910,6 +910,18 @@ def _cmd_track(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_cycle_states(parser: argparse.ArgumentParser, start_help: str) -> None:
+    """--start-q, --start-qd and --return-q (read by :func:`_cycle_states`)."""
+    parser.add_argument("--start-q", nargs="+", metavar="Q",
+                        help=f"{start_help} (six angles, deg, or a pose the robot file "
+                             "names, e.g. home)")
+    parser.add_argument("--start-qd", nargs=6, type=_finite_float, metavar="QD",
+                        help="with --start-q: the start's joint velocities, deg/s (default 0)")
+    parser.add_argument("--return-q", nargs="+", metavar="Q",
+                        help="with --start-q: return to this joint state after the throw "
+                             "(six angles, deg, or a named pose)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``throwplan`` command."""
     parser = _Parser(prog="throwplan", description="Plan and verify optimal robot throws.")
@@ -942,15 +954,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the gripper's known delay from the release command to the ball "
                            "leaving it, ms, in [0, 1000]: the plan (file, URScript) issues "
                            "the command that much before the release instant")
-    plan.add_argument("--start-q", nargs="+", metavar="Q",
-                      help="plan the cycle from this joint state: six angles, deg, or a pose "
-                           "the robot file names (e.g. home): approach (Ruckig), throw, and "
-                           "with --return-q a return")
-    plan.add_argument("--start-qd", nargs=6, type=_finite_float, metavar="QD",
-                      help="with --start-q: the start's joint velocities, deg/s (default 0)")
-    plan.add_argument("--return-q", nargs="+", metavar="Q",
-                      help="with --start-q: return to this joint state after the throw (six "
-                           "angles, deg, or a named pose)")
+    _add_cycle_states(plan, "plan the cycle from this joint state: approach (Ruckig), throw, "
+                            "and with --return-q a return")
     plan.add_argument("--target-velocity", nargs=3, type=_finite_float,
                       metavar=("VX", "VY", "VZ"),
                       help="the target moves at this velocity, m/s (a conveyor; speed <= "
@@ -1010,14 +1015,9 @@ def build_parser() -> argparse.ArgumentParser:
     kb_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
                           default=np.asarray(tp.ObjectiveWeights()).tolist(),
                           metavar=("KT", "KB", "KJ"))
-    kb_build.add_argument("--start-q", nargs="+", metavar="Q",
-                          help="a base of pick-and-throw cycles from this joint state (six "
-                               "angles, deg, or a named pose such as home): each target's "
-                               "cycle-optimal throw is stored; the fingerprint includes it")
-    kb_build.add_argument("--start-qd", nargs=6, type=_finite_float, metavar="QD",
-                          help="with --start-q: the start's joint velocities, deg/s")
-    kb_build.add_argument("--return-q", nargs="+", metavar="Q",
-                          help="with --start-q: the cycles return here (angles or a name)")
+    _add_cycle_states(kb_build, "a base of pick-and-throw cycles from this joint state: each "
+                                "target's cycle-optimal throw is stored; the fingerprint "
+                                "includes it")
     kb_build.set_defaults(run=_cmd_kb_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
     kb_info.add_argument("file")
