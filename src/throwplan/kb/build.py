@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from throwplan.collision import Scene
-from throwplan.errors import InputError, require
+from throwplan.errors import InputError, KnowledgeBaseError, require
 from throwplan.kb.store import KnowledgeBase, groups_of
 from throwplan.plan import PlannerOptions, ThrowPlan, plan_throw
 from throwplan.robot import Robot, robot_from_mapping
@@ -63,9 +63,15 @@ def cycle_states(problem: dict[str, Any]):
         return None, None
     from throwplan.plan.cycle import JointState
 
-    start = JointState(np.array(cycle["start_q"]), np.array(cycle["start_qd"]))
-    end = (JointState(np.array(cycle["end_q"]), np.array(cycle["end_qd"]))
-           if cycle.get("end_q") is not None else None)
+    try:
+        start = JointState(np.array(cycle["start_q"], dtype=float),
+                           np.array(cycle["start_qd"], dtype=float))
+        end = (JointState(np.array(cycle["end_q"], dtype=float),
+                          np.array(cycle["end_qd"], dtype=float))
+               if cycle.get("end_q") is not None else None)
+    except (KeyError, TypeError, ValueError, AttributeError, InputError) as error:
+        raise KnowledgeBaseError(f"the knowledge base's cycle states are malformed: "
+                                 f"{type(error).__name__}: {error}", field="cycle") from None
     return start, end
 
 
