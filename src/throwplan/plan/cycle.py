@@ -554,6 +554,7 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
            own_tau)
     candidates.append(own)
     n_x = 9 if moving else 8
+    x_upper = np.r_[np.ones(8), MAX_DELAY_S / DELAY_SCALE_S] if moving else np.ones(8)
     evaluations = 0
     for _, h0, branch, tau_start in starts:
         x0 = (h0 - lower) / scale
@@ -586,7 +587,6 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
                               ((constraints[1:] - constraints[0]) / step[:, None]).T)
             return cache[key]
 
-        x_upper = np.r_[np.ones(8), MAX_DELAY_S / DELAY_SCALE_S] if moving else np.ones(8)
         result = minimize(lambda x: point(x)[0], x0, jac=lambda x: point(x)[1],
                           bounds=list(zip(np.zeros(n_x), x_upper)), method="SLSQP",
                           constraints=[{"type": "ineq", "fun": lambda x: point(x)[2],
