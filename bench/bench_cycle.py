@@ -1,14 +1,16 @@
 """Benchmark: throws from a start state (issue 20): the integrated cycle against "plan the
 free-start throw, then approach it with Ruckig", in the same run.
 
-Seeded (q_pick, target) pairs: q_pick uniform in the middle half of every joint's range,
-the target in bench_sim.py's region; the cycle returns to q_pick. For each pair both
+Seeded (q_pick, target) pairs: q_pick uniform in [S lower, S upper] for every joint (S =
+``--spread``, 0.5 by default), the target in bench_sim.py's region (or ``--region``); the
+cycle returns to q_pick. For each pair both
 plans are made with collision checks (the approach and return paths included); pairs
 where either has no cycle are counted apart. Reported: the median of the integrated cycle
 time over the fitted one, both medians, and the integrated planner's wall time (median,
 p95).
 
 Run:  python bench/bench_cycle.py [--n 100] [--robot powercube6] [--seed 31]
+      [--region X0 Y0 Z0 X1 Y1 Z1] [--spread 0.5]
 """
 
 from __future__ import annotations
@@ -34,7 +36,14 @@ def main() -> None:
     parser.add_argument("--robot", default="powercube6")
     parser.add_argument("--n", type=int, default=100, help="pairs with both cycles")
     parser.add_argument("--seed", type=int, default=31)
+    parser.add_argument("--region", nargs=6, type=float, metavar=("X0", "Y0", "Z0", "X1",
+                                                                   "Y1", "Z1"),
+                        default=[*REGION_LOW, *REGION_HIGH], help="target box, m")
+    parser.add_argument("--spread", type=float, default=0.5,
+                        help="q_pick uniform in [S lower, S upper] for every joint "
+                             "(limits scaled towards q = 0)")
     args = parser.parse_args()
+    low, high = np.array(args.region[:3]), np.array(args.region[3:])
     robot = load_robot(args.robot)
     home = JointState(np.zeros(6))
     plan_cycle(robot, [1.0, 1.0, -1.0], home, home)  # compiled kernels loaded
@@ -42,8 +51,9 @@ def main() -> None:
     rows, tried, missing = [], 0, 0
     while len(rows) < args.n and tried < 10 * args.n:
         tried += 1
-        q = rng.uniform(0.5 * robot.position_lower_rad, 0.5 * robot.position_upper_rad)
-        target = rng.uniform(REGION_LOW, REGION_HIGH)
+        q = rng.uniform(args.spread * robot.position_lower_rad,
+                        args.spread * robot.position_upper_rad)
+        target = rng.uniform(low, high)
         state = JointState(q)
         try:
             fitted = plan_cycle(robot, target, state, state, objective="throw")
