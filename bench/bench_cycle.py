@@ -3,11 +3,10 @@ free-start throw, then approach it with Ruckig", in the same run.
 
 Seeded (q_pick, target) pairs: q_pick uniform in [S lower, S upper] for every joint (S =
 ``--spread``, 0.5 by default), the target in bench_sim.py's region (or ``--region``); the
-cycle returns to q_pick. For each pair both
-plans are made with collision checks (the approach and return paths included); pairs
-where either has no cycle are counted apart. Reported: the median of the integrated cycle
-time over the fitted one, both medians, and the integrated planner's wall time (median,
-p95).
+cycle returns to q_pick. For each pair both plans are made with collision checks (the
+approach and return paths included); pairs where either has no cycle are counted apart,
+by which of the two was found. Reported: the median of the integrated cycle time over the
+fitted one, both medians, and the integrated planner's wall time (median, p95).
 
 Run:  python bench/bench_cycle.py [--n 100] [--robot powercube6] [--seed 31]
       [--region X0 Y0 Z0 X1 Y1 Z1] [--spread 0.5]
@@ -48,7 +47,8 @@ def main() -> None:
     home = JointState(np.zeros(6))
     plan_cycle(robot, [1.0, 1.0, -1.0], home, home)  # compiled kernels loaded
     rng = np.random.default_rng(args.seed)
-    rows, tried, missing = [], 0, 0
+    rows, tried = [], 0
+    missing = {(True, False): 0, (False, True): 0, (False, False): 0}
     while len(rows) < args.n and tried < 10 * args.n:
         tried += 1
         q = rng.uniform(args.spread * robot.position_lower_rad,
@@ -65,12 +65,14 @@ def main() -> None:
         integrated = plan_cycle(robot, target, state, state)
         elapsed = time.perf_counter() - start
         if not (fitted.found and integrated.found):
-            missing += 1
+            missing[(fitted.found, integrated.found)] += 1
             continue
         rows.append((fitted.cycle_time_s, integrated.cycle_time_s, elapsed))
     a = np.array(rows)
-    print(f"robot {args.robot}: {len(a)} pairs with both cycles ({missing} pairs where a "
-          f"cycle collided or overran a limit, of {tried} tried)")
+    print(f"robot {args.robot}: {len(a)} pairs with both cycles, of {tried} tried; where a "
+          f"cycle collided or overran a limit: only the fitted one found "
+          f"{missing[True, False]}, only the integrated one {missing[False, True]}, neither "
+          f"{missing[False, False]}")
     print(f"  cycle time: fitted median {np.median(a[:, 0]):.3f} s, integrated "
           f"{np.median(a[:, 1]):.3f} s; integrated / fitted median "
           f"{np.median(a[:, 1] / a[:, 0]):.3f} (p90 {np.percentile(a[:, 1] / a[:, 0], 90):.3f})")

@@ -10,7 +10,9 @@ kept-alive connection per client):
 3. 8 concurrent clients for ``--duration`` s: requests, errors, throughput;
 4. the same load against 1 and 2 worker processes: throughput per worker count.
 
-Run:  python bench/bench_serve.py [--n 300] [--n-cold 60] [--duration 30]
+Before them, ``--in-process`` repaired answers are timed step by step without HTTP.
+
+Run:  python bench/bench_serve.py [--n 300] [--n-cold 60] [--duration 30] [--in-process 60]
 """
 
 from __future__ import annotations
@@ -89,6 +91,40 @@ def _load(url: str, clients: int, duration_s: float) -> tuple[int, int, float]:
     return sum(done), sum(errors), sum(done) / (time.monotonic() - start)
 
 
+def _in_process(kb: Path, n: int) -> None:
+    """Where a repaired answer's time goes without HTTP: the repair, the plan's robustness
+    and samples, its mapping as lists (the plan file's) and as arrays (the service's), and
+    orjson; medians over the repaired ones of ``n`` answers."""
+    import throwplan as tp
+    from throwplan.serve.app import _dumps
+
+    robot, scene = tp.load_robot(tp.DEFAULT_ROBOT), tp.load_scene()
+    with tp.KnowledgeBase.open(kb, robot, scene) as base:
+        planner = tp.KnowledgePlanner(base, robot, scene)
+    rng = np.random.default_rng(5)
+    steps = {"repair": [], "robustness and samples": [], "mapping as lists": [],
+             "mapping as arrays": [], "orjson": []}
+    for target in _inside(rng, n):
+        began = time.perf_counter()
+        plan = planner.plan(target, rate_hz=100.0)
+        repaired = time.perf_counter()
+        if not plan.solver.method.startswith("kb-repair"):
+            continue
+        plan.robustness, plan.trajectory  # noqa: B018 (computed on first use: timed here)
+        derived = time.perf_counter()
+        tp.plan_to_dict(plan)
+        listed = time.perf_counter()
+        body = tp.plan_to_dict(plan, arrays=True)
+        arrayed = time.perf_counter()
+        _dumps(body)
+        done = time.perf_counter()
+        for name, seconds in zip(steps, (repaired - began, derived - repaired,
+                                         listed - derived, arrayed - listed, done - arrayed)):
+            steps[name].append(seconds)
+    print(f"in process, {len(steps['repair'])} repaired answers of {n}: " + ", ".join(
+        f"{name} {1000 * np.median(values):.2f} ms" for name, values in steps.items()))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--kb", help="knowledge base of powercube6 in 'floor' (default: "
@@ -96,6 +132,8 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=300)
     parser.add_argument("--n-cold", type=int, default=60)
     parser.add_argument("--duration", type=float, default=30.0)
+    parser.add_argument("--in-process", type=int, default=60,
+                        help="repaired answers timed in this process, step by step (0: none)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         kb = Path(args.kb) if args.kb else Path(folder) / "kb.sqlite"
@@ -105,6 +143,8 @@ def main() -> None:
                             "--region", *map(str, low + high), "--spacing", "0.05"],
                            check=True, stderr=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                            env={**os.environ, "NUMBA_NUM_THREADS": "1"})
+        if args.in_process:
+            _in_process(kb, args.in_process)
         process, url = _start(kb, 1)
         try:
             client = PlanClient(url)

@@ -244,8 +244,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         raise tp.InputError("--target-velocity with --kb: knowledge bases hold throws to "
                             "still targets; plan the moving target without --kb",
                             field="--target-velocity", value=args.target_velocity)
-    if args.start_q is not None or (args.kb and _is_cycle_base(args.kb)):
-        return _plan_cycle(args, robot, weights, options, scene, kernels_s, urscript_options)
+    # A base of cycles names its start and end (read once, here).
+    base_cycle = _base_cycle(args.kb) if args.kb else (None, None)
+    if args.start_q is not None or base_cycle[0] is not None:
+        return _plan_cycle(args, robot, weights, options, scene, kernels_s, urscript_options,
+                           base_cycle)
     _cycle_states(args, robot)  # --return-q or --start-qd alone: refused
     if args.kb:
         # The file must be for this robot, scene and weights; it names what differs.
@@ -344,7 +347,7 @@ def _joint_angles(robot, values: list[str], flag: str) -> np.ndarray:
 
 
 def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
-                urscript_options) -> int:
+                urscript_options, base_cycle) -> int:
     from throwplan._atomic import write_text_atomic
     from throwplan.plan.cycle import cycle_to_dict, plan_cycle
 
@@ -357,7 +360,7 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
             raise tp.InputError("a knowledge base of cycles holds cycle-optimal throws: "
                                 "drop --objective", field="--kb", value=args.kb)
         if start is None:
-            start, end = _base_cycle(args.kb)  # the base's own start and end
+            start, end = base_cycle  # the base's own start and end
         # A --start-q given must be the base's: the fingerprint check names the cycle.
         with tp.KnowledgeBase.open(args.kb, robot, scene, weights, start=start, end=end) as kb:
             planner = tp.KnowledgePlanner(kb, robot, scene, weights)
@@ -484,10 +487,6 @@ def _base_cycle(path: str):
     from throwplan.kb.store import describe
 
     return cycle_states(describe(path)["problem"])
-
-
-def _is_cycle_base(path: str) -> bool:
-    return _base_cycle(path)[0] is not None
 
 
 def _cycle_states(args, robot):

@@ -191,8 +191,15 @@ def _settled_pixels(page, timeout_s: float = 30.0) -> np.ndarray:
 def _seek(page, t_s: float) -> np.ndarray:
     """Type a plan time into the player's time field (it seeks there and pauses), and
     return the settled screenshot."""
-    page.locator("input").first.fill(f"{t_s:.2f}")
-    return _settled_pixels(page)
+    field, typed = page.locator("input").first, f"{t_s:.2f}"
+    for _ in range(3):
+        # The player may still be running when the field is typed into: the clock can
+        # overwrite it before it pauses. Seek again until the field holds the time.
+        field.fill(typed)
+        pixels = _settled_pixels(page)
+        if field.input_value() == typed:
+            return pixels
+    return pixels
 
 
 def _arm_inside(mask: np.ndarray, region) -> float:

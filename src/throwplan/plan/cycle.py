@@ -52,7 +52,7 @@ from throwplan.errors import InputError, enum_member, require
 from throwplan.plan.optimize import PlannerOptions, _coerce_inputs, plan_throw
 from throwplan.plan.result import ThrowPlan
 from throwplan.robot import Robot
-from throwplan.throw import ThrowModelOptions, ThrowProblem
+from throwplan.throw import ThrowModelOptions, ThrowProblem, TwoSegmentSpline
 from throwplan.throw.target import MAX_DELAY_S, TargetMotion
 
 SCALE_BISECTIONS = 10
@@ -312,16 +312,24 @@ def _segment_with_load(robot, limits, gravity, states, rate_hz, minimum_duration
     return best
 
 
-def _throw_states(q_r, qd_r, h_a, h_b):
-    """(q, qdd) at the throw's start and end (zero velocity at both)."""
-    q0 = q_r - 2.0 * qd_r * h_a / 3.0
-    q1 = q_r + 2.0 * qd_r * h_b / 3.0
-    qdd0 = 2.0 * qd_r / h_a
-    # Deceleration segment: qdd(H_s) = 6 a_b H_s + 2 b_b with a_b = -qd/(3 hb^2),
-    # b_b = qd h_a / hb^2.
-    h_s = h_a + h_b
-    qdd1 = 6.0 * (-qd_r / (3.0 * h_b ** 2)) * h_s + 2.0 * qd_r * h_a / h_b ** 2
-    return q0, qdd0, q1, qdd1
+def _legs(spline: TwoSegmentSpline, start: JointState, end: JointState | None):
+    """The approach's and the return's (from, to) states for the throws of ``spline`` (N of
+    them): (q, qd, qdd) of ``start`` to (q(0), 0, qdd(0+)) of each throw, and (q(H_s), 0,
+    qdd(H_s-)) to ``end`` (None without one); each state's arrays (N, 6)."""
+    zero = np.zeros_like(spline.q_release_rad)
+    approach = (np.broadcast_to(start.q_rad, zero.shape), np.broadcast_to(start.qd_rad_s,
+                                                                         zero.shape), zero,
+                spline.start_position_rad(), zero, spline.start_acceleration_rad_s2())
+    back = None if end is None else (
+        spline.end_position_rad(), zero, spline.end_acceleration_rad_s2(),
+        np.broadcast_to(end.q_rad, zero.shape), np.broadcast_to(end.qd_rad_s, zero.shape),
+        zero)
+    return approach, back
+
+
+def _row(leg, n: int = 0):
+    """The n-th motion of a leg of :func:`_legs`: its six state vectors."""
+    return tuple(state[n] for state in leg)
 
 
 def plan_cycle(robot: Robot | str, target_m, start: JointState, end: JointState | None = None,
@@ -439,12 +447,9 @@ def _warm_pairs(warm_starts, warm_branch) -> list[tuple[np.ndarray, int]]:
 
 def _approach_duration_s(robot, throw: ThrowPlan, start, limits, rate_hz) -> float:
     """How long the approach to ``throw`` takes, its drive load held (inf: none found)."""
-    h_a = float(throw.spline.accel_duration_s[0])
-    h_b = float(throw.spline.decel_duration_s[0])
-    q0, qdd0, _, _ = _throw_states(throw.release.q_rad, throw.release.qd_rad_s, h_a, h_b)
-    trajectory, _, _ = _segment_with_load(robot, limits, throw.gravity_m_s2,
-                                          (start.q_rad, start.qd_rad_s, np.zeros(6), q0,
-                                           np.zeros(6), qdd0), rate_hz)
+    approach, _ = _legs(throw.spline, start, None)
+    trajectory, _, _ = _segment_with_load(robot, limits, throw.gravity_m_s2, _row(approach),
+                                          rate_hz)
     return float(trajectory.duration) if trajectory is not None else math.inf
 
 
@@ -487,22 +492,20 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
         throw's end accelerations clipped into the limits: an infeasible candidate, which
         the constraints refuse, still gets a finite, continuous time); 100 s where the
         candidate cannot be evaluated or Ruckig finds no motion."""
-        spline = evaluation.spline()
-        h_a, h_b = spline.accel_duration_s[:, None], spline.decel_duration_s[:, None]
-        q0, qdd0, q1, qdd1 = _throw_states(evaluation.q_release_rad,
-                                           evaluation.qd_release_rad_s, h_a, h_b)
+        there, back_legs = _legs(evaluation.spline(), start, end)
         bound = 0.999 * limits.acceleration
-        qdd0, qdd1 = np.clip(qdd0, -bound, bound), np.clip(qdd1, -bound, bound)
-        zero = np.zeros(6)
-        approach = np.full(len(q0), UNTIMED_S)
-        back = np.zeros(len(q0)) if end is None else np.full(len(q0), UNTIMED_S)
+        there = (*there[:5], np.clip(there[5], -bound, bound))
+        if back_legs is not None:
+            back_legs = (*back_legs[:2], np.clip(back_legs[2], -bound, bound), *back_legs[3:])
+        n_rows = len(evaluation.status)
+        approach = np.full(n_rows, UNTIMED_S)
+        back = np.zeros(n_rows) if end is None else np.full(n_rows, UNTIMED_S)
         for n in np.flatnonzero(evaluation.status == 0):
-            motion_n = motions.between(start.q_rad, start.qd_rad_s, zero, q0[n], zero,
-                                       qdd0[n])
+            motion_n = motions.between(*_row(there, n))
             if motion_n is not None:
                 approach[n] = min(float(motion_n.duration), UNTIMED_S)
-            if end is not None:
-                motion_n = motions.between(q1[n], zero, qdd1[n], end.q_rad, end.qd_rad_s, zero)
+            if back_legs is not None:
+                motion_n = motions.between(*_row(back_legs, n))
                 if motion_n is not None:
                     back[n] = min(float(motion_n.duration), UNTIMED_S)
         return approach, back
@@ -659,13 +662,7 @@ def _optimise_cycle(robot, throw: ThrowPlan, start, end, limits, options,
 def _paths_clear(plan: ThrowPlan, start, end, limits, motions, collisions) -> bool:
     """Whether the approach to ``plan`` and its return clear the scene and the arm,
     screened at ``SCREEN_RATE_HZ`` (boxes padded for that step)."""
-    h_a = float(plan.spline.accel_duration_s[0])
-    h_b = float(plan.spline.decel_duration_s[0])
-    q0, qdd0, q1, qdd1 = _throw_states(plan.release.q_rad, plan.release.qd_rad_s, h_a, h_b)
-    zero = np.zeros(6)
-    legs = [(start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0)]
-    if end is not None:
-        legs.append((q1, zero, qdd1, end.q_rad, end.qd_rad_s, zero))
+    legs = [_row(leg) for leg in _legs(plan.spline, start, end) if leg is not None]
     for leg in legs:
         trajectory = motions.between(*leg)
         if trajectory is None:
@@ -691,13 +688,11 @@ def _assemble(robot, throw, start, end, objective, collisions, rate_hz, began):
     limits = _limits(robot, throw.acceleration_limit_rad_s2)
     h_a = float(throw.spline.accel_duration_s[0])
     h_b = float(throw.spline.decel_duration_s[0])
-    q0, qdd0, q1, qdd1 = _throw_states(throw.release.q_rad, throw.release.qd_rad_s, h_a, h_b)
-    zero = np.zeros(6)
+    there, back_leg = _legs(throw.spline, start, end)
     # A moving target's throw starts at its delay: the approach is stretched to it.
     delay = throw.target_motion.delay_s if throw.target_motion is not None else None
     approach, approach_scale, a_samples = _segment_with_load(
-        robot, limits, gravity, (start.q_rad, start.qd_rad_s, zero, q0, zero, qdd0), rate_hz,
-        minimum_duration_s=delay)
+        robot, limits, gravity, _row(there), rate_hz, minimum_duration_s=delay)
     if approach is None:
         raise InputError("Ruckig finds no approach from the start state to the throw",
                          field="start", value=start.q_rad.tolist())
@@ -710,7 +705,7 @@ def _assemble(robot, throw, start, end, objective, collisions, rate_hz, began):
     return_scale = 1.0
     if end is not None:
         back, return_scale, r_samples = _segment_with_load(
-            robot, limits, gravity, (q1, zero, qdd1, end.q_rad, end.qd_rad_s, zero), rate_hz)
+            robot, limits, gravity, _row(back_leg), rate_hz)
         if back is None:
             raise InputError("Ruckig finds no return from the throw to the end state",
                              field="end", value=end.q_rad.tolist())

@@ -128,6 +128,14 @@ class TwoSegmentSpline:
         """q(H_s), array (N, 6)."""
         return self.q_release_rad + 2.0 * self.qd_release_rad_s * self.decel_duration_s[:, None] / 3.0
 
+    def start_acceleration_rad_s2(self) -> np.ndarray:
+        """qdd(0+) = 2 qd_r / h_a, array (N, 6): the step the motion starts with."""
+        return 2.0 * self.qd_release_rad_s / self.accel_duration_s[:, None]
+
+    def end_acceleration_rad_s2(self) -> np.ndarray:
+        """qdd(H_s-) = -2 qd_r / h_b, array (N, 6): the step the motion ends with."""
+        return -2.0 * self.qd_release_rad_s / self.decel_duration_s[:, None]
+
     def squared_jerk_integral(self) -> np.ndarray:
         """Sum over joints of the integral of jerk^2 over [0, H_s], array (N,)."""
         ha, hb = self.accel_duration_s, self.decel_duration_s

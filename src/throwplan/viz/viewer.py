@@ -94,7 +94,7 @@ class _PlanHandles(NamedTuple):
     links: list[Any]
     ball: Any
     drawing: Any
-    target: Any
+    target: Any  # the moving target's marker (None for a still target)
 
 
 class Geometry(StrEnum):
@@ -228,7 +228,9 @@ def _build_plan_scene(server, plan: ThrowPlan, frames: PlanFrames, geometry: Geo
                         position=tuple(points[0].mean(axis=0)), font_screen_scale=0.8)
     bodies = frames.link_poses[:, :, :3, 3].reshape(-1, 3)
     _frame_camera(server, np.vstack([bodies, frames.ball_m, frames.target_m]))
-    handles = _PlanHandles(links, ball, drawing, marker)
+    # Only a moving target's marker is updated frame by frame (a still one never moves).
+    handles = _PlanHandles(links, ball, drawing,
+                           marker if plan.target_motion is not None else None)
     _show_frame(handles, frames, 0, _wxyz(frames.link_poses[:, :, :3, :3]))
     return handles
 
@@ -238,7 +240,8 @@ def _show_frame(handles: _PlanHandles, frames: PlanFrames, k: int, wxyz: np.ndar
         handles.links[j].position = tuple(frames.link_poses[k, j, :3, 3])
         handles.links[j].wxyz = tuple(wxyz[k, j])
     handles.ball.position = tuple(frames.ball_m[k])
-    handles.target.position = tuple(frames.target_m[k])
+    if handles.target is not None:
+        handles.target.position = tuple(frames.target_m[k])
 
 
 class _Document(NamedTuple):
