@@ -46,7 +46,13 @@ from throwplan.errors import (
     UnsupportedKinematicsError,
     UntrackablePlanError,
 )
-from throwplan.kinematics import AnalyticIK, KinematicFamily, ball_pose, kinematic_family
+from throwplan.kinematics import (
+    AnalyticIK,
+    KinematicFamily,
+    RedundantIK,
+    ball_pose,
+    kinematic_family,
+)
 from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
 from throwplan.plan.io import (
     collision_to_dict,
@@ -141,6 +147,7 @@ __all__ = [
     "PAPER_TARGET_M",
     "Air",
     "AnalyticIK",
+    "RedundantIK",
     "BUILTIN_BALLS",
     "Ball",
     "KinematicFamily",

@@ -78,15 +78,41 @@ def _seed(text: str) -> int:
     return value
 
 
+_INFO_SAMPLE_Q_DEG = (30.0, -60.0, -80.0, 20.0, 45.0, 10.0)
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     robot = tp.load_robot(args.robot, args.overlay)
     print(robot.summary())
     print(f" kinematics: {tp.kinematic_family(robot).describe()}")
-    q_sample = np.radians(args.q_deg)
+    if args.q_deg is not None:
+        q_deg = np.asarray(args.q_deg, dtype=float)
+        if len(q_deg) != robot.n_joints:
+            raise tp.InputError(f"--q-deg has {len(q_deg)} angles; robot '{robot.name}' has "
+                                f"{robot.n_joints} joints", field="--q-deg", value=len(q_deg),
+                                allowed=str(robot.n_joints))
+    elif robot.redundant:
+        home = robot.description.named_poses_deg.get("home")
+        q_deg = np.asarray(home if home is not None else np.degrees(
+            (robot.position_lower_rad + robot.position_upper_rad) / 2.0), dtype=float)
+    else:
+        q_deg = np.asarray(_INFO_SAMPLE_Q_DEG)
+    q_sample = np.radians(q_deg)
     pose = tp.ball_pose(robot, q_sample)
-    solutions = tp.AnalyticIK(robot).solve(pose)
-    print(f"\nsample ball pose from q = {np.round(args.q_deg, 3).tolist()} deg:")
+    if robot.redundant:
+        ik = tp.RedundantIK(robot)
+        parameter = ik.parameter_of(q_sample)
+        solutions = ik.solve(pose, parameter)
+        low, high = np.degrees(ik.parameter_bounds_rad)
+        print(f" redundancy parameter: {ik.parameter_name} in [{low:.1f}, {high:.1f}] deg")
+        print(" planning: 6R arms only so far (issue 21); a 7R arm has its description, "
+              "forward kinematics and IK")
+    else:
+        solutions = tp.AnalyticIK(robot).solve(pose)
+    print(f"\nsample ball pose from q = {np.round(q_deg, 3).tolist()} deg:")
     print(f" position [m]: {np.round(pose[:3, 3], 4).tolist()}")
+    if robot.redundant:
+        print(f" at {ik.parameter_name} = {math.degrees(parameter):.3f} deg")
     valid = solutions.q_rad[0][solutions.valid[0]]
     print(f" {len(valid)} IK solutions within limits [deg]:")
     for q in valid:
@@ -735,6 +761,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
                          token=token, max_time_limit_s=args.time_limit)
     # Checked here, not in every worker: a bad robot, scene or base fails before binding.
     robot, scene = tp.load_robot(args.robot), tp.load_scene(args.scene)
+    robot.require_six_joints("the planning service")
     if args.kb:
         tp.KnowledgeBase.open(args.kb, robot, scene).close()
     print(f"throwplan: serving {robot.name} in scene '{scene.name}' on "
@@ -1175,9 +1202,9 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--robot", default=tp.DEFAULT_ROBOT,
                       help="built-in robot name, YAML file or URDF (with --overlay)")
     info.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
-    info.add_argument("--q-deg", nargs=6, type=_finite_float, metavar="Q",
-                      default=[30.0, -60.0, -80.0, 20.0, 45.0, 10.0],
-                      help="joint positions of the sample pose, degrees")
+    info.add_argument("--q-deg", nargs="+", type=_finite_float, metavar="Q", default=None,
+                      help="joint positions of the sample pose, degrees, one per joint "
+                           "(default 30 -60 -80 20 45 10 for a 6R arm, a 7R arm's home pose)")
     info.set_defaults(run=_cmd_info)
     return parser
 

@@ -12,7 +12,8 @@ import yaml
 
 from throwplan.cli import main
 from throwplan.dynamics import inverse_dynamics
-from throwplan.errors import RobotDescriptionError
+from throwplan.errors import RobotDescriptionError, UnsupportedKinematicsError
+from throwplan.kinematics import AnalyticIK
 from throwplan.kinematics import ball_jacobian, ball_pose
 from throwplan.kinematics.mdh import link_frames
 from throwplan.robot import load_robot
@@ -184,9 +185,10 @@ def test_a_continuous_joint_takes_the_overlay_range(tmp_path):
     assert math.isclose(robot.position_upper_rad[4], math.pi)
 
 
-def test_seven_joints_are_refused(tmp_path):
+def test_a_seventh_joint_makes_a_7r_arm(tmp_path):
+    # A seventh revolute joint between wrist_3_link and tool0: imported as a 7R arm, which
+    # the 6R throw model refuses by name (tests/robot/test_seven_joint_arms.py).
     text = _ur5_text()
-    # A seventh revolute joint between wrist_3_link and tool0.
     text = text.replace('<joint name="wrist_3_link-tool0_fixed_joint" type="fixed">',
                         '<joint name="extra_joint" type="revolute"><parent link="wrist_3_link"/>'
                         '<child link="extra_link"/><axis xyz="0 0 1"/>'
@@ -197,8 +199,17 @@ def test_seven_joints_are_refused(tmp_path):
                         '<joint name="wrist_3_link-tool0_fixed_joint" type="fixed">')
     text = text.replace('<parent link="wrist_3_link"/>\n    <child link="tool0"/>',
                         '<parent link="extra_link"/>\n    <child link="tool0"/>')
-    with pytest.raises(RobotDescriptionError, match="has 7 movable joints"):
-        import_urdf(_write(tmp_path, text), _overlay("ur5"), base="base_link", tip="tool0")
+    overlay = yaml.safe_load(_overlay("ur5").read_text())
+    overlay["joints"]["extra_joint"] = dict(overlay["joints"]["wrist_3_joint"])
+    overlay["named_poses_deg"] = {"home": [0.0, -90.0, 0.0, -90.0, 0.0, 0.0, 0.0]}
+    overlay_path = tmp_path / "overlay.yaml"
+    overlay_path.write_text(yaml.safe_dump(overlay))
+    robot = Robot.from_description(import_urdf(_write(tmp_path, text), overlay_path,
+                                               base="base_link", tip="tool0"))
+    assert robot.n_joints == 7
+    assert robot.joint_names[-1] == "extra_joint"
+    with pytest.raises(UnsupportedKinematicsError, match="has 7 joints"):
+        AnalyticIK(robot)
 
 
 def test_a_tree_without_a_unique_chain_needs_the_tip(tmp_path):

@@ -277,6 +277,7 @@ class CollisionModel:
     """
 
     def __init__(self, robot: Robot, scene: Scene | None = None, pad_m: float = DEFAULT_PAD_M):
+        robot.require_six_joints("the collision model")
         if not (math.isfinite(pad_m) and pad_m > 0.0):
             raise InputError(f"pad_m = {pad_m}; it must be a finite number > 0")
         self.robot = robot

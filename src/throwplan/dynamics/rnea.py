@@ -206,6 +206,7 @@ def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRA
     Returns:
         Torques in N*m, array (N, 6) (or (6,) for single states).
     """
+    robot.require_six_joints("the compiled inverse dynamics")
     q, single = as_batch(q_rad, (6,), "q_rad")
     qd, _ = as_batch(qd_rad_s, (6,), "qd_rad_s")
     qdd, _ = as_batch(qdd_rad_s2, (6,), "qdd_rad_s2")

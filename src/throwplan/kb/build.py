@@ -37,6 +37,7 @@ def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
     throws of pick-and-throw cycles from it (returning to ``end`` if given), optimised for
     the cycle objective: the problem gains their ``cycle`` (bases without one keep their
     fingerprints)."""
+    robot.require_six_joints("a knowledge base")
     problem = {"robot": robot.description.model_dump(
                    exclude={"visual_meshes", "named_poses_deg"}),
                "scene": scene.model_dump(),

@@ -1,7 +1,9 @@
-"""Kinematics of MDH chains: forward kinematics, the ball Jacobian, analytic IK."""
+"""Kinematics of MDH chains: forward kinematics, the ball Jacobian, analytic IK (6R, and
+7R given the redundancy parameter)."""
 
 from throwplan.kinematics.ik import AnalyticIK, IKSolutions, kinematic_family
 from throwplan.kinematics.ik_common import KinematicFamily
+from throwplan.kinematics.ik_redundant import RedundantIK, redundant_family
 from throwplan.kinematics.jacobian import ball_jacobian, ball_pose_and_jacobian
 from throwplan.kinematics.mdh import ball_pose, link_frames
 
@@ -9,9 +11,11 @@ __all__ = [
     "AnalyticIK",
     "IKSolutions",
     "KinematicFamily",
+    "RedundantIK",
     "ball_jacobian",
     "ball_pose",
     "kinematic_family",
     "ball_pose_and_jacobian",
     "link_frames",
+    "redundant_family",
 ]

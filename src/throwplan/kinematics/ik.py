@@ -31,6 +31,7 @@ from throwplan._lanes import LANES
 from throwplan.kinematics._vecmath import atan2_lanes, mat3_product, rx_rz
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
+    IKSolutions,
     INVALID,
     IKSolver,
     KinematicFamily,
@@ -46,6 +47,7 @@ from throwplan.kinematics.ik_common import (
 )
 from throwplan.kinematics.ik_opw import _ik_opw_kernel
 from throwplan.kinematics.ik_parallel import _ik_parallel_kernel
+from throwplan.kinematics.ik_redundant import redundant_family
 from throwplan.robot import Robot
 
 _CASE_A1_ZERO = 0
@@ -54,44 +56,6 @@ _GEOMETRY_TOL_M = 1e-12  # an MDH length below this is zero
 _PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
 SOLVER_THREE_PARALLEL = int(IKSolver.THREE_PARALLEL)
 SOLVER_OPW = int(IKSolver.OPW)
-
-
-@dataclass(frozen=True)
-class IKSolutions:
-    """All IK branches of a batch of poses.
-
-    Attributes:
-        q_rad: Joint positions of every candidate, array (N, S, 6); zeros where unreachable.
-        flags: Bit flags per candidate (OUT_OF_LIMITS, UNREACHABLE, *_SINGULAR), (N, S) uint8.
-        reach_margin: How far inside the workspace each pose is, array (N,): the smallest
-            of 1 - |cos| / 1 - |sin| over the sub-problems' arguments on the best branch.
-            >= 0 exactly when reachable, negative (and continuous) outside.
-    """
-
-    q_rad: np.ndarray
-    flags: np.ndarray
-    reach_margin: np.ndarray
-
-    @property
-    def valid(self) -> np.ndarray:
-        """Candidates that reproduce the pose and lie within the joint limits, bool (N, S)."""
-        return (self.flags & INVALID) == 0
-
-    @property
-    def singular(self) -> np.ndarray:
-        """Valid candidates at a shoulder, elbow or wrist singularity, bool (N, S)."""
-        sing = SHOULDER_SINGULAR | ELBOW_SINGULAR | WRIST_SINGULAR
-        return self.valid & ((self.flags & sing) != 0)
-
-    @property
-    def reachable(self) -> np.ndarray:
-        """Poses with at least one branch inside the workspace (limits ignored), bool (N,)."""
-        return np.any((self.flags & UNREACHABLE) == 0, axis=1)
-
-    @property
-    def n_valid(self) -> np.ndarray:
-        """Number of valid candidates per pose, int (N,)."""
-        return self.valid.sum(axis=1)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -539,7 +503,10 @@ def _three_parallel_misfit(robot: Robot) -> str | None:
 
 def kinematic_family(robot: Robot) -> KinematicFamily:
     """The arm's geometry class, from its joint axes (MDH rows): a spherical wrist
-    (Pieper), three parallel axes (the UR family), or a general 6R."""
+    (Pieper), three parallel axes (the UR family), or a general 6R; for a 7R arm
+    :func:`~throwplan.kinematics.ik_redundant.redundant_family`'s."""
+    if robot.redundant:
+        return redundant_family(robot)
     if _spherical_wrist_misfit(robot) is None:
         return KinematicFamily.SPHERICAL_WRIST
     if _three_parallel_misfit(robot) is None:
@@ -564,6 +531,7 @@ class AnalyticIK:
     """
 
     def __init__(self, robot: Robot):
+        robot.require_six_joints("the 6R analytic IK (AnalyticIK)")
         self.robot = robot
         self.family = kinematic_family(robot)
         alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m

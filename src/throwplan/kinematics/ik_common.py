@@ -4,13 +4,14 @@ tolerances and the placement of an angle into a joint's range."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from enum import IntEnum
 
 import numba as nb
 import numpy as np
 
 class KinematicFamily(IntEnum):
-    """The geometry classes of 6R arms, by their joint axes."""
+    """The geometry classes of 6R and 7R arms, by their joint axes."""
 
     SPHERICAL_WRIST = 0
     """Axes 4, 5, 6 meet in one point (Pieper; OPW-type industrial arms, the PowerCube)."""
@@ -18,11 +19,21 @@ class KinematicFamily(IntEnum):
     """Axes 2, 3, 4 are parallel (the UR family)."""
     GENERAL = 2
     """Neither: no closed form here."""
+    SPHERICAL_SHOULDER = 3
+    """7R: axes 1, 2, 3 meet, axes 5 and 6 meet (the Franka Panda); redundancy q7."""
+    SRS = 4
+    """7R: spherical shoulder and wrist, a revolute elbow (the KUKA LBR iiwa); redundancy
+    the arm angle."""
+    GENERAL_7R = 5
+    """A 7R arm of neither 7R class: no closed form here."""
 
     def describe(self) -> str:
         """A human-readable name."""
         return {0: "spherical wrist (Pieper)", 1: "three parallel axes (UR family)",
-                2: "general 6R"}[int(self)]
+                2: "general 6R",
+                3: "7R, spherical shoulder, axes 5 and 6 meet (Panda type; redundancy q7)",
+                4: "7R, S-R-S (iiwa type; redundancy the arm angle)",
+                5: "general 7R"}[int(self)]
 
 
 class IKSolver(IntEnum):
@@ -57,6 +68,45 @@ LIMIT_TOL_RAD = 1e-12
 # the angles that the pose barely determines lose digits, so the flagged candidates
 # reproduce the pose only to about 1e-16 / distance; unflagged ones to 1e-9 or better.
 SINGULAR_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class IKSolutions:
+    """All IK branches of a batch of poses.
+
+    Attributes:
+        q_rad: Joint positions of every candidate, array (N, S, n) (n joints); zeros where
+            unreachable.
+        flags: Bit flags per candidate (OUT_OF_LIMITS, UNREACHABLE, *_SINGULAR), (N, S) uint8.
+        reach_margin: How far inside the workspace each pose is, array (N,): the smallest
+            of 1 - |cos| / 1 - |sin| over the sub-problems' arguments on the best branch.
+            >= 0 exactly when reachable, negative (and continuous) outside.
+    """
+
+    q_rad: np.ndarray
+    flags: np.ndarray
+    reach_margin: np.ndarray
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Candidates that reproduce the pose and lie within the joint limits, bool (N, S)."""
+        return (self.flags & INVALID) == 0
+
+    @property
+    def singular(self) -> np.ndarray:
+        """Valid candidates at a shoulder, elbow or wrist singularity, bool (N, S)."""
+        sing = SHOULDER_SINGULAR | ELBOW_SINGULAR | WRIST_SINGULAR
+        return self.valid & ((self.flags & sing) != 0)
+
+    @property
+    def reachable(self) -> np.ndarray:
+        """Poses with at least one branch inside the workspace (limits ignored), bool (N,)."""
+        return np.any((self.flags & UNREACHABLE) == 0, axis=1)
+
+    @property
+    def n_valid(self) -> np.ndarray:
+        """Number of valid candidates per pose, int (N,)."""
+        return self.valid.sum(axis=1)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

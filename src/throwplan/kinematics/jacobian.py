@@ -136,6 +136,7 @@ def ball_jacobian(robot: Robot, q_rad: np.ndarray) -> np.ndarray:
     Returns:
         Array (N, 6, 6), or (6, 6) for a single configuration.
     """
+    robot.require_six_joints("the 6x6 ball Jacobian")
     q, single = as_batch(q_rad, (6,), "q_rad")
     out = np.empty((q.shape[0], 6, 6))
     _jacobian_kernel(q, *mdh_arrays(robot), robot.transform_ball_to_flange, out)

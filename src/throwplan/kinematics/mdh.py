@@ -2,8 +2,8 @@
 
 Frame i is attached to link i with z_i along joint i's axis; the link transform is
 T_{i-1,i} = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i) with theta_i = q_i + offset_i.
-The world frame is the robot base frame (frame 0). Frame 6 is the flange; the ball frame
-is flange @ T_ball.
+The world frame is the robot base frame (frame 0). The last joint's frame (6, or 7 on a
+7R arm) is the flange; the ball frame is flange @ T_ball.
 """
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ from throwplan.robot import Robot
 
 @nb.njit(cache=True, inline="always")
 def _chain_frames(q, cos_alpha, sin_alpha, a, d, offset, out):
-    """Write frames 1..6 in the base frame for one configuration into out (6, 4, 4)."""
+    """Write frames 1..n in the base frame for one configuration into out (n, 4, 4)."""
     r00, r01, r02 = 1.0, 0.0, 0.0
     r10, r11, r12 = 0.0, 1.0, 0.0
     r20, r21, r22 = 0.0, 0.0, 1.0
     px, py, pz = 0.0, 0.0, 0.0
-    for i in range(6):
+    for i in range(out.shape[0]):
         ct = np.cos(q[i] + offset[i])
         st = np.sin(q[i] + offset[i])
         ca = cos_alpha[i]
@@ -61,10 +61,10 @@ def _fk_kernel(q, cos_alpha, sin_alpha, a, d, offset, frames):
 
 @nb.njit(cache=True)
 def _ball_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
-    frames = np.empty((6, 4, 4))
+    frames = np.empty((a.shape[0], 4, 4))
     for n in range(q.shape[0]):
         _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
-        out[n] = frames[5] @ t_ball
+        out[n] = frames[a.shape[0] - 1] @ t_ball
 
 
 def mdh_arrays(robot: Robot) -> tuple[np.ndarray, ...]:
@@ -78,24 +78,25 @@ def mdh_arrays(robot: Robot) -> tuple[np.ndarray, ...]:
 
 
 def link_frames(robot: Robot, q_rad: np.ndarray) -> np.ndarray:
-    """Frames 1..6 (6 = flange) in the base frame.
+    """Frames 1..n (n = the flange: 6, or 7 on a 7R arm) in the base frame.
 
     Args:
         robot: The arm.
-        q_rad: Joint positions, array (6,) or (N, 6).
+        q_rad: Joint positions, array (n,) or (N, n).
 
     Returns:
-        Homogeneous transforms, array (N, 6, 4, 4) (or (6, 4, 4) for a single q).
+        Homogeneous transforms, array (N, n, 4, 4) (or (n, 4, 4) for a single q).
     """
-    q, single = as_batch(q_rad, (6,), "q_rad")
-    frames = np.empty((q.shape[0], 6, 4, 4))
+    n = robot.n_joints
+    q, single = as_batch(q_rad, (n,), "q_rad")
+    frames = np.empty((q.shape[0], n, 4, 4))
     _fk_kernel(q, *mdh_arrays(robot), frames)
     return frames[0] if single else frames
 
 
 def ball_pose(robot: Robot, q_rad: np.ndarray) -> np.ndarray:
     """Ball frame (flange @ T_ball) in the base frame, array (N, 4, 4) (or (4, 4))."""
-    q, single = as_batch(q_rad, (6,), "q_rad")
+    q, single = as_batch(q_rad, (robot.n_joints,), "q_rad")
     out = np.empty((q.shape[0], 4, 4))
     _ball_kernel(q, *mdh_arrays(robot), robot.transform_ball_to_flange, out)
     return out[0] if single else out

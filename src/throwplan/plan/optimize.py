@@ -465,6 +465,7 @@ def _coerce_inputs(robot, options, scene) -> tuple[Robot, PlannerOptions, Scene 
     elif not isinstance(robot, Robot):
         raise InputError(f"robot must be a Robot, a built-in name or a file, got "
                          f"{type(robot).__name__}", field="robot", value=robot)
+    robot.require_six_joints("the throw planner")
     if options is None:
         options = PlannerOptions()
     elif isinstance(options, dict):

@@ -1,4 +1,4 @@
-"""The robot description file format: a validated schema for a serial 6R arm.
+"""The robot description file format: a validated schema for a serial 6R or 7R arm.
 
 The schema mirrors what the paper's algorithm needs (Section IV, "predefined robot
 specific constraints") and keeps the units in the field names. Angles are in degrees
@@ -21,11 +21,15 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 SCHEMA_VERSION = 1
 NUM_JOINTS = 6
+"""Joints of the arms the throw planner takes (6R)."""
+MAX_JOINTS = 7
+"""Joints a description may have: 7R arms (one redundant joint) are described, imported
+and solved by :class:`throwplan.kinematics.RedundantIK`; planning needs 6R."""
 
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegativeFloat = Annotated[float, Field(ge=0.0)]
 Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
-Vector6 = Annotated[list[float], Field(min_length=6, max_length=6)]
+JointVector = Annotated[list[float], Field(min_length=NUM_JOINTS, max_length=MAX_JOINTS)]
 
 
 class _Strict(BaseModel):
@@ -164,7 +168,7 @@ class CollisionBox(_Strict):
     """An oriented bounding box fixed to a link (0 = base/support), pose in that link's frame."""
 
     name: str
-    link: Annotated[int, Field(ge=0, le=NUM_JOINTS)]
+    link: Annotated[int, Field(ge=0, le=MAX_JOINTS)]
     pose: Pose
     half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
 
@@ -177,7 +181,7 @@ class VisualMesh(_Strict):
     the link's (MDH) frame, ``scale`` its coordinates.
     """
 
-    link: Annotated[int, Field(ge=0, le=NUM_JOINTS)]
+    link: Annotated[int, Field(ge=0, le=MAX_JOINTS)]
     mesh: Annotated[str, Field(min_length=1, max_length=4096)]
     pose: Pose
     scale: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)] = Field(
@@ -192,11 +196,12 @@ class RobotDescription(_Strict):
     summary: str = ""
     sources: list[str] = Field(default_factory=list,
                                description="where the values come from (files, datasheets)")
-    joints: Annotated[list[Joint], Field(min_length=NUM_JOINTS, max_length=NUM_JOINTS)]
+    joints: Annotated[list[Joint], Field(min_length=NUM_JOINTS, max_length=MAX_JOINTS)]
     power_supplies: list[PowerSupply] = Field(
         default_factory=list, description="the supplies of eq. (8); none without motors")
     transform_ball_to_flange: Pose = Field(
-        description="T_ball: the ball (release) frame expressed in the flange (frame 6)"
+        description="T_ball: the ball (release) frame expressed in the flange (the last "
+                    "joint's frame, 6 or 7)"
     )
     release_centre_m: Vector3 | None = Field(
         default=None,
@@ -211,7 +216,7 @@ class RobotDescription(_Strict):
     visual_meshes: list[VisualMesh] = Field(
         default_factory=list, description="meshes the viewer draws the links with (from a "
         "URDF's visuals); links without one are drawn as their collision boxes")
-    named_poses_deg: dict[Annotated[str, Field(min_length=1, max_length=64)], Vector6] = Field(
+    named_poses_deg: dict[Annotated[str, Field(min_length=1, max_length=64)], JointVector] = Field(
         default_factory=dict, description="named joint configurations, deg (e.g. 'home', "
         "which `plan --start-q home` starts the cycle from), each with its source in `sources`")
 
@@ -229,6 +234,21 @@ class RobotDescription(_Strict):
         if value != SCHEMA_VERSION:
             raise ValueError(f"unsupported schema_version {value}; this throwplan reads {SCHEMA_VERSION}")
         return value
+
+    @model_validator(mode="after")
+    def _sizes_match_the_joints(self) -> RobotDescription:
+        n = len(self.joints)
+        for name, pose in self.named_poses_deg.items():
+            if len(pose) != n:
+                raise ValueError(f"named pose '{name}' has {len(pose)} angles; the arm has {n} "
+                                 "joints")
+        for kind, items in (("collision box", self.collision_boxes),
+                            ("visual mesh", self.visual_meshes)):
+            for item in items:
+                if item.link > n:
+                    raise ValueError(f"{kind} {getattr(item, 'name', item.link)!r} is on link "
+                                     f"{item.link}; links are 0..{n}")
+        return self
 
     @model_validator(mode="after")
     def _disabled_pairs_name_boxes(self) -> RobotDescription:
@@ -262,17 +282,16 @@ class RobotDescription(_Strict):
         seen: dict[int, str] = {}
         for supply in self.power_supplies:
             for motor in supply.motors:
-                if not 1 <= motor <= NUM_JOINTS:
-                    raise ValueError(
-                        f"power supply '{supply.name}' lists motor {motor}; motors are 1..{NUM_JOINTS}"
-                    )
+                if not 1 <= motor <= len(self.joints):
+                    raise ValueError(f"power supply '{supply.name}' lists motor {motor}; motors "
+                                     f"are 1..{len(self.joints)}")
                 if motor in seen:
                     raise ValueError(
                         f"motor {motor} is fed by both '{seen[motor]}' and '{supply.name}'; "
                         "each motor must be on exactly one supply"
                     )
                 seen[motor] = supply.name
-        missing = sorted(set(range(1, NUM_JOINTS + 1)) - set(seen))
+        missing = sorted(set(range(1, len(self.joints) + 1)) - set(seen))
         if missing:
             raise ValueError(f"motors {missing} are fed by no power supply; each motor needs one")
         return self

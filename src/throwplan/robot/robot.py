@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from throwplan.errors import InputError
+from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.robot.description import NUM_JOINTS, RobotDescription, inertia_matrix
 
 
@@ -67,32 +67,32 @@ def _frozen(array: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Robot:
-    """A serial 6R arm in SI units and radians.
+    """A serial 6R (or 7R) arm in SI units and radians.
 
     Attributes:
         name: Robot name from the description.
-        joint_names: Joint names, 6 entries.
-        mdh_alpha_rad: alpha_{i-1} of each MDH row, array (6,).
-        mdh_a_m: a_{i-1} of each MDH row, array (6,).
-        mdh_d_m: d_i of each MDH row, array (6,).
-        mdh_theta_offset_rad: theta_i - q_i, array (6,).
-        position_lower_rad: Pc_min, array (6,).
-        position_upper_rad: Pc_max, array (6,).
-        velocity_limit_rad_s: Vc, array (6,).
-        acceleration_limit_rad_s2: Ac, array (6,).
-        jerk_limit_rad_s3: Jc, array (6,).
-        acceleration_command_limit_rad_s2: eq. (11) bound on the commanded acceleration, (6,).
+        joint_names: Joint names, n entries (n = 6, or 7 on a redundant arm).
+        mdh_alpha_rad: alpha_{i-1} of each MDH row, array (n,).
+        mdh_a_m: a_{i-1} of each MDH row, array (n,).
+        mdh_d_m: d_i of each MDH row, array (n,).
+        mdh_theta_offset_rad: theta_i - q_i, array (n,).
+        position_lower_rad: Pc_min, array (n,).
+        position_upper_rad: Pc_max, array (n,).
+        velocity_limit_rad_s: Vc, array (n,).
+        acceleration_limit_rad_s2: Ac, array (n,).
+        jerk_limit_rad_s3: Jc, array (n,).
+        acceleration_command_limit_rad_s2: eq. (11) bound on the commanded acceleration, (n,).
         drive: Whether motors (eq. (9)) or joint torques limit the effort.
-        motor_current_limit_a: C_max, array (6,); zeros without motors.
-        k_b_a_s_per_rad: K_B of eq. (9), array (6,); zeros without motors.
-        k_m_a_per_nm: K_M of eq. (9), array (6,); zeros without motors.
+        motor_current_limit_a: C_max, array (n,); zeros without motors.
+        k_b_a_s_per_rad: K_B of eq. (9), array (n,); zeros without motors.
+        k_m_a_per_nm: K_M of eq. (9), array (n,); zeros without motors.
         joint_torque_limit_nm: tau_max: the rated torque of each motor, or the URDF
-            effort of a torque-limited joint, array (6,).
+            effort of a torque-limited joint, array (n,).
         supply_current_limit_a: Cc_k, array (n_supplies,) (no supplies without motors).
-        supply_feeds_motor: True where supply k feeds motor j, bool array (n_supplies, 6).
-        link_mass_kg: array (6,).
-        link_com_m: centre of mass of link i in frame i, array (6, 3).
-        link_inertia_kg_m2: inertia about the centre of mass, frame-i axes, array (6, 3, 3).
+        supply_feeds_motor: True where supply k feeds motor j, bool array (n_supplies, n).
+        link_mass_kg: array (n,).
+        link_com_m: centre of mass of link i in frame i, array (n, 3).
+        link_inertia_kg_m2: inertia about the centre of mass, frame-i axes, array (n, 3, 3).
         transform_ball_to_flange: T_ball, the ball frame in the flange frame, array (4, 4).
         release_centre_m: origin of the spherical release coordinates, base frame, (3,).
         description: The validated description this robot was built from.
@@ -129,7 +129,7 @@ class Robot:
         """Compile a validated description into arrays."""
         joints = description.joints
         deg = math.radians
-        feeds = np.zeros((len(description.power_supplies), NUM_JOINTS), dtype=bool)
+        feeds = np.zeros((len(description.power_supplies), len(joints)), dtype=bool)
         for k, supply in enumerate(description.power_supplies):
             for motor in supply.motors:
                 feeds[k, motor - 1] = True
@@ -170,8 +170,31 @@ class Robot:
             description=description,
         )
 
+    @property
+    def n_joints(self) -> int:
+        """The number of joints: 6, or 7 on a redundant arm."""
+        return len(self.joint_names)
+
+    @property
+    def redundant(self) -> bool:
+        """Whether the arm has a redundant (seventh) joint."""
+        return self.n_joints > NUM_JOINTS
+
+    def require_six_joints(self, purpose: str) -> None:
+        """Refuse a 7R arm where only 6R arms are handled.
+
+        Raises:
+            UnsupportedKinematicsError: naming the arm, its joint count and ``purpose``.
+        """
+        if self.n_joints != NUM_JOINTS:
+            raise UnsupportedKinematicsError(
+                f"robot '{self.name}' has {self.n_joints} joints; {purpose} takes 6R arms only "
+                f"(7R arms so far: the description, forward kinematics and the IK given the "
+                "redundancy parameter, throwplan.RedundantIK)",
+                field="joints", value=self.n_joints, allowed=str(NUM_JOINTS))
+
     def named_pose_rad(self, name: str) -> np.ndarray:
-        """The joint configuration the robot file names ``name`` (e.g. ``home``), rad (6,).
+        """The joint configuration the robot file names ``name`` (e.g. ``home``), rad (n,).
 
         Raises:
             InputError: for a name the file does not define, listing those it does.
@@ -189,7 +212,8 @@ class Robot:
         if self.drive is DriveModel.MOTOR_CURRENT:
             return DriveLoad(self.k_b_a_s_per_rad, self.k_m_a_per_nm,
                              self.motor_current_limit_a, "A")
-        return DriveLoad(np.zeros(6), np.ones(6), self.joint_torque_limit_nm, "N m")
+        return DriveLoad(np.zeros(self.n_joints), np.ones(self.n_joints),
+                         self.joint_torque_limit_nm, "N m")
 
     def drive_load_of(self, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """L_j(t) of :attr:`drive_load` for joint rates and torques (..., 6)."""
@@ -204,7 +228,7 @@ class Robot:
             " j  alpha[deg]  a[m]    d[m]    off[deg]  q range [deg]      "
             "v[deg/s]  a[deg/s2]  " + ("Cmax[A]  KB     KM" if motors else "tau_max[N m]")
         )
-        for i in range(NUM_JOINTS):
+        for i in range(self.n_joints):
             drive = (f"{self.motor_current_limit_a[i]:7.1f}  {self.k_b_a_s_per_rad[i]:.4f} "
                      f"{self.k_m_a_per_nm[i]:.4f}" if motors
                      else f"{self.joint_torque_limit_nm[i]:12.1f}")

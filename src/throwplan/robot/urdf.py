@@ -1,4 +1,4 @@
-"""URDF import: a serial 6R chain of a URDF, plus an overlay of what URDF lacks, turned into
+"""URDF import: a serial 6R (or 7R) chain of a URDF, plus an overlay of what URDF lacks, turned into
 a robot description (MDH rows, limits, inertias in MDH link frames).
 
 Parsing: the XML is read with the standard library first, to refuse what throwplan cannot
@@ -12,10 +12,10 @@ MDH frames (Craig) are fitted to the joint axes at q = 0: z_i along joint i's ax
 (signed as the URDF's), x_i along the common normal from axis i to axis i + 1 (for
 parallel axes through frame i's origin, for intersecting ones their cross product), the
 origin where that normal leaves axis i. Frame 0 is the URDF's base link, so joint 1's
-axis must be the base's z axis (or its reverse); frame 6's origin is the point of axis 6
-nearest the tip link's origin, its x axis frame 5's. Each link's inertia and each
+axis must be the base's z axis (or its reverse); the flange frame's (6, or 7) origin is the
+point of the last axis nearest the tip link's origin, its x axis the previous frame's. Each link's inertia and each
 collision box is carried from its URDF link frame into its MDH frame; the ball pose of
-the overlay, given in the tip link's frame, into frame 6.
+the overlay, given in the tip link's frame, into the flange frame.
 """
 
 from __future__ import annotations
@@ -34,7 +34,9 @@ from throwplan._files import read_text
 from throwplan.errors import RobotDescriptionError, require
 from throwplan.robot.box_fit import LinkFit, fit_link, origin_matrix
 from throwplan.robot.description import (
+    MAX_JOINTS,
     NUM_JOINTS,
+    JointVector,
     Pose,
     PositiveFloat,
     PowerSupply,
@@ -88,8 +90,11 @@ class Overlay(_Strict):
     disabled_collision_pairs: list[Annotated[list[str], Field(min_length=2, max_length=2)]] = (
         Field(default_factory=list, description="box-name pairs never checked"))
     power_supplies: list[PowerSupply] = Field(default_factory=list)
-    named_poses_deg: dict[str, Annotated[list[float], Field(min_length=6, max_length=6)]] = (
+    named_poses_deg: dict[str, JointVector] = (
         Field(default_factory=dict, description="named joint configurations, deg"))
+    locked_joints: dict[str, float] = Field(
+        default_factory=dict, description="joints held at a position (rad, or m for a "
+        "prismatic joint) and made fixed before the chain is read: a gripper's fingers")
 
 
 def _fail(source: str, message: str, field: str | None = None, value: Any = None,
@@ -183,17 +188,18 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
     for joint in chain:
         if joint.mimic:
             raise _fail(source, f"joint '{joint.name}' is a mimic joint; throwplan plans for 6 "
-                        "independent revolute joints", field=f"joint {joint.name}",
+                        "(or 7) independent revolute joints", field=f"joint {joint.name}",
                         value="mimic")
         if joint.type not in ("revolute", "continuous", "fixed"):
             raise _fail(source, f"joint '{joint.name}' is {joint.type}; the chain may hold only "
                         "revolute (and fixed) joints", field=f"joint {joint.name}",
                         value=joint.type, allowed="revolute, continuous with a range, fixed")
     movable = [j for j in chain if j.type != "fixed"]
-    if len(movable) != NUM_JOINTS:
+    if not NUM_JOINTS <= len(movable) <= MAX_JOINTS:
         raise _fail(source, f"the chain {base} -> {tip} has {len(movable)} movable joints "
-                    f"{[j.name for j in movable]}; throwplan needs exactly {NUM_JOINTS}",
-                    field="joints", value=len(movable), allowed=str(NUM_JOINTS))
+                    f"{[j.name for j in movable]}; throwplan takes {NUM_JOINTS} (or "
+                    f"{MAX_JOINTS}, a redundant arm)", field="joints", value=len(movable),
+                    allowed=f"{NUM_JOINTS} or {MAX_JOINTS}")
     on_chain = {j.name for j in chain}
     off_chain = [j.name for j in joints if j.type != "fixed" and j.name not in on_chain]
     if off_chain:
@@ -207,6 +213,56 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
                         value="no inertial")
     _check_numbers(root, {j.name for j in chain}, moved, source)
     return base, tip, movable, links
+
+
+def _lock_joints(root: ET.Element, locked: dict[str, float], source: str) -> None:
+    """Make each locked joint fixed at its position: its origin becomes origin @ motion
+    (a rotation about, or a translation along, its axis), so the links beyond it sit where
+    the URDF puts them at that position."""
+    elements = {e.get("name"): e for e in root.findall("joint")}
+    for name, position in locked.items():
+        element = elements.get(name)
+        if element is None:
+            raise _fail(source, f"locked joint '{name}' is not a joint of the URDF",
+                        field="locked_joints", value=name, allowed=f"one of {sorted(elements)}")
+        kind = element.get("type")
+        if kind not in ("revolute", "continuous", "prismatic"):
+            raise _fail(source, f"locked joint '{name}' is {kind}; only revolute, continuous "
+                        "and prismatic joints can be locked", field="locked_joints",
+                        value=kind)
+        limit = element.find("limit")
+        if kind != "continuous" and limit is not None:
+            lower = _floats(limit.get("lower", "0"), 1, f"joint {name} lower", source)[0]
+            upper = _floats(limit.get("upper", "0"), 1, f"joint {name} upper", source)[0]
+            if not lower <= position <= upper:
+                raise _fail(source, f"locked joint '{name}' at {position} is outside its "
+                            f"limits [{lower}, {upper}]", field=f"locked_joints.{name}",
+                            value=position, allowed=f"[{lower}, {upper}]")
+        axis_element = element.find("axis")
+        axis = _floats(axis_element.get("xyz") if axis_element is not None else "1 0 0", 3,
+                       f"joint {name} axis", source)
+        norm = np.linalg.norm(axis)
+        if norm < 1e-9:
+            raise _fail(source, f"joint '{name}' has a zero axis", field=f"joint {name} axis")
+        axis = axis / norm
+        motion = np.eye(4)
+        if kind == "prismatic":
+            motion[:3, 3] = axis * position
+        else:
+            skew = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]],
+                             [-axis[1], axis[0], 0.0]])
+            motion[:3, :3] = (np.eye(3) + math.sin(position) * skew
+                              + (1.0 - math.cos(position)) * skew @ skew)
+        placed = origin_matrix(element.find("origin")) @ motion
+        origin = element.find("origin")
+        if origin is None:
+            origin = ET.SubElement(element, "origin")
+        origin.set("xyz", " ".join(repr(float(v)) for v in placed[:3, 3]))
+        origin.set("rpy", " ".join(repr(math.radians(v)) for v in _rpy_deg(placed[:3, :3])))
+        element.set("type", "fixed")
+        for child in ("limit", "mimic", "dynamics", "safety_controller", "calibration"):
+            for found in element.findall(child):
+                element.remove(found)
 
 
 def _check_numbers(root: ET.Element, joints: set[str], links: set[str], source: str) -> None:
@@ -241,15 +297,17 @@ def _check_numbers(root: ET.Element, joints: set[str], links: set[str], source: 
 
 
 def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) -> list:
-    """Frames 0..6 (4x4, base frame) of the MDH convention fitted to the axis lines."""
+    """Frames 0..n (4x4, base frame) of the MDH convention fitted to the n axis lines."""
     frames = [np.eye(4)]
     x_prev = np.array([1.0, 0.0, 0.0])
     origins = []
     xs = []
-    for i in range(NUM_JOINTS):
+    n = len(axes)
+    for i in range(n):
         z, p = axes[i], points[i]
-        if i == NUM_JOINTS - 1:
-            # Frame 6: origin the point of axis 6 nearest the tip link, x frame 5's x.
+        if i == n - 1:
+            # The flange frame n: origin the point of axis n nearest the tip link, x frame
+            # n - 1's x.
             origin = p + z * float(z @ (tip_origin - p))
             x = x_prev - z * float(z @ x_prev)
             norm = np.linalg.norm(x)
@@ -355,6 +413,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         raise _fail(source, f"the root element is <{root.tag}>, not <robot>", field="urdf",
                     value=root.tag, allowed="<robot>")
     overlay = _read_overlay(overlay_path)
+    _lock_joints(root, overlay.locked_joints, source)
     base, tip, movable, links = _chain(root, source, base, tip)
     names = [j.name for j in movable]
     unknown = sorted(set(overlay.joints) - set(names))
@@ -381,10 +440,11 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         if not model.existJointName(name):
             raise _fail(source, f"Pinocchio's model has no joint '{name}'", field=f"joint {name}")
         ids.append(model.getJointId(name))
-    if model.nq != NUM_JOINTS or model.nv != NUM_JOINTS:
+    n = len(names)
+    if model.nq != n or model.nv != n:
         raise _fail(source, f"the model has nq = {model.nq}; a continuous joint without a range "
                     "becomes two coordinates: make it revolute with limits", field="joints")
-    points, axes = np.empty((NUM_JOINTS, 3)), np.empty((NUM_JOINTS, 3))
+    points, axes = np.empty((n, 3)), np.empty((n, 3))
     for k, (name, jid) in enumerate(zip(names, ids)):
         axis = _floats(elements[name].find("axis").get("xyz") if elements[name].find("axis")
                        is not None else "1 0 0", 3, f"joint {name} axis", source)
@@ -475,7 +535,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
             visuals.append({"link": body, "mesh": reference,
                             "pose": _pose_of(in_body).model_dump(),
                             "scale": [float(v) for v in scale]})
-    ball = np.linalg.inv(frames[NUM_JOINTS]) @ tip_in_base @ overlay.transform_ball_to_tip.matrix()
+    ball = np.linalg.inv(frames[n]) @ tip_in_base @ overlay.transform_ball_to_tip.matrix()
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
     sources = [f"kinematics, inertias, position/velocity/effort limits: URDF {Path(urdf_path).name}"
                f" (sha256 {digest}...), chain {base} -> {tip}, read by Pinocchio "

@@ -107,6 +107,7 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = N
         InputError: for a timestep outside (0, 0.01] s or a ball that is not a Ball.
         MissingDependencyError: without MuJoCo (the ``sim`` extra).
     """
+    robot.require_six_joints("the MuJoCo model")
     mujoco = require("mujoco", "sim", "MuJoCo models")
     if not (math.isfinite(timestep_s) and 0.0 < timestep_s <= 0.01):
         raise InputError(f"timestep_s = {timestep_s}; it must be in (0, 0.01] s",

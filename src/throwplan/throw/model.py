@@ -286,6 +286,7 @@ class ThrowProblem:
                  bounds: ReleaseBounds | None = None, options: ThrowModelOptions | None = None,
                  gravity_m_s2=GRAVITY_M_S2, ball: Ball | str | None = None, air: Air = Air(),
                  window: ReleaseWindow | None = None, target_motion=None):
+        robot.require_six_joints("the throw model (ThrowProblem)")
         self.robot = robot
         self.ball = coerce_ball(ball)
         self.air = air

@@ -28,9 +28,9 @@ _GRID = 2001
 
 def ball_speed_bound_m_s(robot: Robot) -> float:
     """V = sum_k |qd_k|max R_k: no configuration moves the ball centre faster."""
-    step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_(m-1)|, m = 1..6
+    step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_(m-1)|, m = 1..n
     offset = float(np.linalg.norm(robot.transform_ball_to_flange[:3, 3]))
-    radius = np.array([step[k:].sum() for k in range(1, 7)]) + offset
+    radius = np.array([step[k:].sum() for k in range(1, robot.n_joints + 1)]) + offset
     return float(np.sum(robot.velocity_limit_rad_s * radius))
 
 
