@@ -74,7 +74,7 @@ from throwplan.plan.result import (
 from throwplan.plan.motion import JointMotion
 from throwplan.plan.reach_map import REACH_MAP_SCHEMA, Reach, ReachMap, reach_map
 from throwplan.plan.verify import DEFAULT_CHECK_RATE_HZ, PlanCheck, check_plan
-from throwplan.robot import DEFAULT_ROBOT, Robot, builtin_robot_names, load_robot
+from throwplan.robot import DEFAULT_ROBOT, Robot, builtin_robot_names, load_robot, lock_joint
 from throwplan.throw import (
     BUILTIN_BALLS,
     H_NAMES,
@@ -124,6 +124,8 @@ _LAZY = {
     "URScriptOptions": "throwplan.plan.urscript",
     "urscript_program": "throwplan.plan.urscript",
     "write_urscript": "throwplan.plan.urscript",
+    "HeldJoint": "throwplan.plan.redundant",
+    "plan_held": "throwplan.plan.redundant",
 }
 
 
@@ -188,6 +190,7 @@ __all__ = [
     "check_plan",
     "load_ball",
     "load_robot",
+    "lock_joint",
     "load_scene",
     "plan_throw",
     "plan_to_dict",

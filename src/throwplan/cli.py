@@ -156,6 +156,8 @@ def plan_summary(plan: tp.ThrowPlan) -> dict:
         "release_window": (plan.release_window.as_dict() if plan.release_window is not None
                            else None),
         "target_motion": tp.target_motion_to_dict(plan),
+        "held_joint": ({k: v for k, v in plan.held_joint.as_dict().items() if k != "description"}
+                       if plan.held_joint is not None else None),
         "solver": {"method": plan.solver.method, "seed": plan.solver.seed,
                    "starts": plan.solver.starts, "iterations": plan.solver.iterations,
                    "evaluations": plan.solver.evaluations,
@@ -180,6 +182,12 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
         print(f"  moving target: at {np.round(plan.target_at_start_m, 4).tolist()} m at t = 0, "
               f"{np.round(m.velocity_m_s, 4).tolist()} m/s; caught at t = "
               f"{plan.catch_time_s:.4f} s (throw starts at {m.delay_s:.4f} s)")
+    if plan.held_joint is not None:
+        held = plan.held_joint
+        print(f"  held joint: {held.joint_name} (joint {held.joint} of {held.robot.name}) at "
+              f"{math.degrees(held.position_rad):.2f} deg, the best of {len(held.tried_rad)} "
+              f"values tried in {held.search_wall_time_s:.2f} s; peak |torque| "
+              f"{held.peak_torque_nm:.1f}/{held.robot.joint_torque_limit_nm[held.joint - 1]:.0f} N m")
     if plan.ball is not None:
         ball = plan.ball
         print(f"  ball '{ball.name}' ({1000 * ball.mass_kg:.1f} g, radius "
@@ -523,6 +531,7 @@ def _cycle_states(args, robot):
             raise tp.InputError("--return-q and --start-qd need --start-q (the cycle's "
                                 "start)", field="--start-q")
         return None, None
+    robot.require_six_joints("--start-q (a pick-and-throw cycle)")
     start = tp.JointState(_joint_angles(robot, args.start_q, "--start-q"),
                           np.radians(args.start_qd) if args.start_qd else np.zeros(6))
     end = (tp.JointState(_joint_angles(robot, args.return_q, "--return-q"))

@@ -226,7 +226,7 @@ def test_eaik_with_q7_locked_finds_no_panda_solution_we_miss():
     found = missing = 0
     for q7 in np.linspace(robot.position_lower_rad[6] + 0.1, robot.position_upper_rad[6] - 0.1, 8):
         twin = HPRobot(axes, offsets, fixed_axes=[(6, float(q7))])
-        end = np.linalg.inv(twin.fwdKin(np.zeros(6))) @ link_frames(
+        end = np.linalg.inv(twin.fwdKin(np.r_[np.zeros(6), q7])) @ link_frames(
             robot, np.r_[np.zeros(6), q7])[6]
         q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(300, 7))
         q[:, 6] = q7

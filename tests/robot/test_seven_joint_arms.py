@@ -149,7 +149,6 @@ def test_home_poses_are_within_limits(arm):
 
 SIX_R_ONLY = {
     "the throw model": lambda r: tp.ThrowProblem(r, tp.PAPER_TARGET_M),
-    "the throw planner": lambda r: tp.plan_throw(r, [1.0, 0.0, 0.0]),
     "the 6R analytic IK": lambda r: tp.AnalyticIK(r),
     "the 6x6 ball Jacobian": lambda r: tp.kinematics.ball_jacobian(r, np.zeros(7)),
     "the compiled inverse dynamics": lambda r: tp.dynamics.inverse_dynamics(
@@ -167,7 +166,6 @@ def test_6r_only_paths_refuse_a_7r_arm_by_name(path):
 
 
 @pytest.mark.parametrize("argv", [
-    ["plan", "--robot", "panda"],
     ["plan", "--robot", "iiwa14", "--start-q", "home"],
     ["serve", "--robot", "panda"],
     ["kb", "build", "--robot", "iiwa14", "--region", "0.5", "-0.5", "0", "1", "0.5", "0.5",
@@ -179,6 +177,27 @@ def test_cli_refuses_a_7r_arm_with_exit_2_and_no_traceback(argv, capsys, tmp_pat
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "has 7 joints" in err and "Traceback" not in err
+
+
+def test_chain_torques_of_the_7r_arms_equal_pinocchio_rnea_on_1000_states(arm):
+    name, robot, model = arm
+    model.gravity.linear = np.array([0.0, 0.0, -9.81])
+    data = model.createData()
+    rng = np.random.default_rng(31)
+    q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(STATES, 7))
+    qd, qdd = rng.uniform(-3, 3, size=(STATES, 7)), rng.uniform(-10, 10, size=(STATES, 7))
+    ours = tp.dynamics.chain_torques(robot, q, qd, qdd, model.gravity.linear)
+    expected = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(STATES)])
+    assert np.abs(ours - expected).max() < 1e-9
+
+
+def test_chain_torques_equal_the_compiled_rnea_on_a_6r_arm():
+    robot = tp.load_robot("powercube6")
+    rng = np.random.default_rng(32)
+    q, qd, qdd = (rng.uniform(-3, 3, size=(500, 6)) for _ in range(3))
+    np.testing.assert_allclose(tp.dynamics.chain_torques(robot, q, qd, qdd),
+                               tp.dynamics.inverse_dynamics(robot, q, qd, qdd), rtol=0,
+                               atol=1e-10)
 
 
 def test_info_solves_a_7r_arm_at_its_home_parameter(capsys):

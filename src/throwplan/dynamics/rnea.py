@@ -7,6 +7,7 @@ Gravity enters as a base acceleration of -g.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numba as nb
@@ -219,3 +220,70 @@ def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRA
     out = np.empty_like(q)
     _rnea_kernel(q, qd, qdd, *dynamics_arrays(robot), gravity[0], out)
     return out[0] if single else out
+
+
+def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
+                  gravity_m_s2=GRAVITY_M_S2) -> np.ndarray:
+    """Joint torques of an arm of any joint count (6 or 7), by the same recursion as
+    :func:`inverse_dynamics` in numpy over the batch: the reference path for 7R arms,
+    where the compiled lanes take 6 joints.
+
+    Args:
+        robot: The arm.
+        q_rad, qd_rad_s, qdd_rad_s2: States, arrays (N, n) (or (n,)).
+        gravity_m_s2: Gravity in the base frame, (3,).
+
+    Returns:
+        Torques in N*m, array (N, n) (or (n,)).
+    """
+    n = robot.n_joints
+    q, single = as_batch(q_rad, (n,), "q_rad")
+    qd, _ = as_batch(qd_rad_s, (n,), "qd_rad_s")
+    qdd, _ = as_batch(qdd_rad_s2, (n,), "qdd_rad_s2")
+    gravity, _ = as_batch(gravity_m_s2, (3,), "gravity_m_s2")
+    if not (q.shape == qd.shape == qdd.shape):
+        raise InputError("q_rad, qd_rad_s and qdd_rad_s2 must have the same shape, got "
+                         f"{q.shape}, {qd.shape}, {qdd.shape}")
+    count = q.shape[0]
+    z = np.array([0.0, 0.0, 1.0])
+    theta = q + robot.mdh_theta_offset_rad
+    w = np.zeros((count, 3))
+    wd = np.zeros((count, 3))
+    vd = np.broadcast_to(-gravity[0], (count, 3)).copy()
+    rotations, offsets, forces, moments = [], [], [], []
+    for i in range(n):
+        ca, sa = math.cos(robot.mdh_alpha_rad[i]), math.sin(robot.mdh_alpha_rad[i])
+        ct, st = np.cos(theta[:, i]), np.sin(theta[:, i])
+        # R_{i-1,i} = Rx(alpha) Rz(theta); p = frame i's origin in frame i-1.
+        r = np.zeros((count, 3, 3))
+        r[:, 0, 0], r[:, 0, 1] = ct, -st
+        r[:, 1, 0], r[:, 1, 1], r[:, 1, 2] = st * ca, ct * ca, -sa
+        r[:, 2, 0], r[:, 2, 1], r[:, 2, 2] = st * sa, ct * sa, ca
+        p = np.array([robot.mdh_a_m[i], -sa * robot.mdh_d_m[i], ca * robot.mdh_d_m[i]])
+        rt = np.swapaxes(r, 1, 2)
+        vd = np.einsum("nij,nj->ni", rt, np.cross(wd, p) + np.cross(w, np.cross(w, p)) + vd)
+        w_prev = np.einsum("nij,nj->ni", rt, w)
+        w = w_prev + qd[:, i, None] * z
+        wd = (np.einsum("nij,nj->ni", rt, wd) + np.cross(w_prev, qd[:, i, None] * z)
+              + qdd[:, i, None] * z)
+        c, inertia = robot.link_com_m[i], robot.link_inertia_kg_m2[i]
+        vc = np.cross(wd, c) + np.cross(w, np.cross(w, c)) + vd
+        forces.append(robot.link_mass_kg[i] * vc)
+        moments.append(wd @ inertia.T + np.cross(w, w @ inertia.T))
+        rotations.append(r)
+        offsets.append(p)
+    tau = np.empty((count, n))
+    f = np.zeros((count, 3))
+    m = np.zeros((count, 3))
+    for i in range(n - 1, -1, -1):
+        c = robot.link_com_m[i]
+        if i + 1 < n:
+            f_child = np.einsum("nij,nj->ni", rotations[i + 1], f)
+            m = (moments[i] + np.einsum("nij,nj->ni", rotations[i + 1], m)
+                 + np.cross(c, forces[i]) + np.cross(offsets[i + 1], f_child))
+            f = f_child + forces[i]
+        else:
+            m = moments[i] + np.cross(c, forces[i])
+            f = forces[i].copy()
+        tau[:, i] = m[:, 2]
+    return tau[0] if single else tau

@@ -7,8 +7,10 @@ robot description keeps its own units (degrees where the paper's tables use them
 from __future__ import annotations
 
 import csv
+import math
 import io
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -117,6 +119,7 @@ def plan_to_dict(plan: ThrowPlan, arrays: bool = False) -> dict[str, Any]:
         "release_window": (plan.release_window.as_dict() if plan.release_window is not None
                            else None),
         "target_motion": target_motion_to_dict(plan),
+        "held_joint": plan.held_joint.as_dict() if plan.held_joint is not None else None,
         "solver": {
             "method": plan.solver.method,
             "seed": plan.solver.seed,
@@ -243,6 +246,8 @@ def plan_from_data(data: dict[str, Any], path: str | Path) -> ThrowPlan:
     plan = build_plan(problem, h, status, str(data.get("reason", "")), stats, 1000.0,
                       collision_model(robot, scene) if scene is not None else None,
                       branch=branch)
+    if data.get("held_joint") is not None:
+        plan = replace(plan, held_joint=held_joint_from_data(data["held_joint"], plan, path))
     delay = data["release"].get("gripper_delay_s", 0.0)
     try:
         return plan.with_gripper_delay(float(delay)) if delay else plan
@@ -251,17 +256,65 @@ def plan_from_data(data: dict[str, Any], path: str | Path) -> ThrowPlan:
                          "number", field="release.gripper_delay_s", value=delay) from None
 
 
+def held_joint_from_data(section: dict[str, Any], plan: ThrowPlan, path: str | Path):
+    """A plan file's ``held_joint`` section as a HeldJoint, its load recomputed from the
+    embedded 7R arm; the embedded (held) arm must be that arm with the joint held.
+
+    Raises:
+        InputError: naming the file for a malformed section or a held arm that is not the
+            7R arm's.
+    """
+    from throwplan.plan.redundant import HeldJoint, held_arm_mismatch, held_peak_torque_nm
+    from throwplan.robot import robot_from_mapping
+
+    try:
+        robot = robot_from_mapping(section["description"],
+                                   source=f"held_joint embedded in '{path}'")
+        joint, position = int(section["joint"]), float(section["position_rad"])
+        tried = tuple(float(v) for v in section.get("tried_rad", ()))
+        wall = float(section.get("search_wall_time_s", 0.0))
+    except InputError:
+        raise
+    except (KeyError, TypeError, ValueError) as error:
+        raise InputError(f"plan file '{path}': held_joint is malformed: "
+                         f"{type(error).__name__}: {error}", field="held_joint") from None
+    mismatch = held_arm_mismatch(robot, joint, position, plan.robot)
+    if mismatch is not None:
+        raise InputError(f"plan file '{path}': the embedded robot is not '{robot.name}' with "
+                         f"joint {joint} held at {position} rad ({mismatch} differs)",
+                         field="held_joint", value=mismatch)
+    tr = plan.trajectory
+    peak = held_peak_torque_nm(robot, joint, position, tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2,
+                               plan.gravity_m_s2) if plan.found else math.inf
+    return HeldJoint(robot, joint, position, peak, tried, wall)
+
+
 def trajectory_csv_text(plan: ThrowPlan) -> str:
-    """One row per sample: t, q, qd, qdd, jerk, torque per joint, motor and supply currents."""
+    """One row per sample: t, q, qd, qdd, jerk, torque per joint, motor and supply currents.
+
+    A 7R arm's plan has a column per joint of the 7R arm: the held joint's position
+    constant, its rates zero, its torque from the 7R arm's inverse dynamics.
+    """
     tr = plan.trajectory
     n_sup = tr.supply_current_a.shape[1]
-    header = (["t_s"] + [f"q{j}_rad" for j in range(1, 7)] + [f"qd{j}_rad_s" for j in range(1, 7)]
-              + [f"qdd{j}_rad_s2" for j in range(1, 7)] + [f"jerk{j}_rad_s3" for j in range(1, 7)]
-              + [f"joint{j}_torque_nm" for j in range(1, 7)]
-              + [f"motor{j}_current_a" for j in range(1, 7)]
+    q, qd, qdd, jerk = tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2, tr.jerk_rad_s3
+    torque, current = tr.joint_torque_nm, tr.motor_current_a
+    if plan.held_joint is not None:
+        from throwplan.dynamics.rnea import chain_torques
+        from throwplan.plan.redundant import full_states
+
+        held = plan.held_joint
+        q, qd, qdd = full_states(held, q, qd, qdd)
+        jerk = np.insert(jerk, held.joint - 1, 0.0, axis=1)
+        torque = chain_torques(held.robot, q, qd, qdd, plan.gravity_m_s2)
+        current = np.zeros_like(torque)  # torque-limited arms: no motor model
+    joints = range(1, q.shape[1] + 1)
+    header = (["t_s"] + [f"q{j}_rad" for j in joints] + [f"qd{j}_rad_s" for j in joints]
+              + [f"qdd{j}_rad_s2" for j in joints] + [f"jerk{j}_rad_s3" for j in joints]
+              + [f"joint{j}_torque_nm" for j in joints]
+              + [f"motor{j}_current_a" for j in joints]
               + [f"supply{k}_current_a" for k in range(1, n_sup + 1)])
-    rows = np.column_stack([tr.t_s, tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2, tr.jerk_rad_s3,
-                            tr.joint_torque_nm, tr.motor_current_a, tr.supply_current_a])
+    rows = np.column_stack([tr.t_s, q, qd, qdd, jerk, torque, current, tr.supply_current_a])
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
@@ -274,8 +327,14 @@ def write_trajectory_csv(plan: ThrowPlan, path: str | Path) -> None:
 
 
 def joint_trajectory_dict(plan: ThrowPlan) -> dict[str, Any]:
-    """A ``trajectory_msgs/JointTrajectory``-shaped mapping of the sampled motion."""
+    """A ``trajectory_msgs/JointTrajectory``-shaped mapping of the sampled motion (a 7R
+    arm's with its held joint in place: every joint the controller commands)."""
     tr = plan.trajectory
+    if plan.held_joint is not None:
+        from throwplan.plan.redundant import full_states
+
+        q, qd, qdd = full_states(plan.held_joint, tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2)
+        return joint_trajectory_of(plan.held_joint.robot.joint_names, tr.t_s, q, qd, qdd)
     return joint_trajectory_of(plan.robot.joint_names, tr.t_s, tr.q_rad, tr.qd_rad_s,
                                tr.qdd_rad_s2)
 

@@ -43,7 +43,7 @@ import numpy as np
 from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model, load_scene
 from throwplan.collision.sat import sphere_box_separation
-from throwplan.errors import InputError
+from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.plan.result import (
     ACTIVE_MARGIN,
     ObjectiveTerms,
@@ -465,7 +465,6 @@ def _coerce_inputs(robot, options, scene) -> tuple[Robot, PlannerOptions, Scene 
     elif not isinstance(robot, Robot):
         raise InputError(f"robot must be a Robot, a built-in name or a file, got "
                          f"{type(robot).__name__}", field="robot", value=robot)
-    robot.require_six_joints("the throw planner")
     if options is None:
         options = PlannerOptions()
     elif isinstance(options, dict):
@@ -528,6 +527,26 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
         ``start``: a :class:`~throwplan.plan.cycle.CyclePlan` (its ``throw`` the ThrowPlan,
         ``found`` whether the whole cycle holds).
     """
+    if isinstance(robot, (str, Path)):
+        robot = load_robot(robot)
+    if isinstance(robot, Robot) and robot.redundant:
+        if start is not None or end is not None or warm_branch is not None:
+            raise UnsupportedKinematicsError(
+                f"robot '{robot.name}' has 7 joints; its throws are planned from rest, "
+                "without start=, end= or warm_branch= (cycles take 6R arms only)",
+                field="start", value=robot.n_joints, allowed="6R arms")
+        from throwplan.plan.redundant import plan_held
+
+        _, held_options, held_scene = _coerce_inputs(robot, options, scene)
+
+        def plan_6r(arm, warm, time_limit_s):
+            warm = (warm if warm_starts is None else
+                    np.asarray(warm_starts) if warm is None else np.vstack([warm_starts, warm]))
+            limit = min(time_limit_s, held_options.time_limit_s or math.inf)
+            return plan_throw(arm, target_m, weights, replace(held_options, time_limit_s=limit),
+                              bounds, warm, held_scene, None, ball, air, target_velocity_m_s)
+
+        return plan_held(robot, target_m, plan_6r)
     if start is not None or end is not None:
         from throwplan.plan.cycle import plan_cycle
 

@@ -7,6 +7,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from throwplan.throw.ball import Air, Ball
 from throwplan.throw.flight import closest_approach
 from throwplan.throw.release_window import WindowCheck
 from throwplan.throw.target import TargetMotion
+
+if TYPE_CHECKING:
+    from throwplan.plan.redundant import HeldJoint
 
 RATE_HZ_MIN = 1.0
 RATE_HZ_MAX = 100_000.0
@@ -196,6 +200,9 @@ class ThrowPlan:
             None: still). ``target_m`` is then the catch point, where the target is at
             ``catch_time_s``.
         target_at_start_m: Where the moving target is at the plan's t = 0 (None: still).
+        held_joint: For a 7R arm's throw, the joint held still and its load
+            (:class:`~throwplan.plan.redundant.HeldJoint`); ``robot`` is then the 6R arm
+            of the other joints. None for a 6R arm.
     """
 
     status: PlanStatus
@@ -223,6 +230,7 @@ class ThrowPlan:
     release_window: WindowCheck | None = None
     target_motion: TargetMotion | None = None
     target_at_start_m: np.ndarray | None = None
+    held_joint: HeldJoint | None = None
 
     @property
     def catch_time_s(self) -> float:

@@ -328,6 +328,25 @@ def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ,
                          f"{type(error).__name__}: {error}") from None
 
 
+def _held_joint_margin(section: dict[str, Any], robot, q, qd, qdd, gravity):
+    """A 7R arm's held joint: 1 - max |tau| / limit over the dense samples, by the 7R arm's
+    own inverse dynamics, and the joint (1-based, of the 7R arm)."""
+    from throwplan.dynamics.rnea import chain_torques
+    from throwplan.plan.redundant import held_arm_mismatch
+
+    arm = robot_from_mapping(section["description"], source="held_joint embedded in the plan")
+    joint, position = int(section["joint"]), float(section["position_rad"])
+    mismatch = held_arm_mismatch(arm, joint, position, robot)
+    if mismatch is not None:
+        raise InputError(f"the embedded robot is not '{arm.name}' with joint {joint} held at "
+                         f"{position} rad ({mismatch} differs)", field="held_joint",
+                         value=mismatch)
+    j = joint - 1
+    tau = chain_torques(arm, np.insert(q, j, position, axis=1), np.insert(qd, j, 0.0, axis=1),
+                        np.insert(qdd, j, 0.0, axis=1), gravity)
+    return (float(1.0 - np.abs(tau[:, j]).max() / arm.joint_torque_limit_nm[j]), joint)
+
+
 def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
     robot = robot_from_mapping(data["robot"].get("description"), source="embedded in the plan")
     ball, air = _ball_of(data)
@@ -366,6 +385,9 @@ def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
     }
     worst = {name: (float(v.min()), int(np.argmin(v)) + 1) for name, v in groups.items()
              if v.size}
+    if data.get("held_joint") is not None:
+        worst["held_joint_torque"] = _held_joint_margin(data["held_joint"], robot, q, qd, qdd,
+                                                        gravity)
     stored_t = _array(data, "trajectory", "t")
     stored_q = _array(data, "trajectory", "q", shape=(stored_t.shape[0], 6))
     stored_qd = _array(data, "trajectory", "qd", shape=(stored_t.shape[0], 6))

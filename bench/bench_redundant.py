@@ -1,0 +1,88 @@
+"""Benchmark: 7R throws with the held joint optimised against the common practice of
+holding it at mid-range, on seeded random targets (the iiwa14, default options).
+
+For each target: ``plan_throw(iiwa14, target)`` (joint 3 searched, ``plan.held_joint``)
+and the same arm with joint 3 held at the middle of its range (0 deg) planned by the
+same 6R planner without a time limit. Every found redundant plan is re-checked densely
+and independently (``check_plan`` on its plan file: the limits of every joint, the held
+joint's torque by the 7R arm's own inverse dynamics, collisions, the landing point).
+Reported: how many targets each solves, the median objective improvement where both
+solve, the fraction only the redundant formulation solves, the planning times (median,
+p95), the re-check's pass count and the worst landing error.
+
+Run:  python bench/bench_redundant.py [--n 200] [--seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import throwplan as tp
+from throwplan.plan.io import plan_to_dict
+from throwplan.plan.redundant import plan_held
+from throwplan.robot import lock_joint
+
+
+def _targets(n, seed):
+    rng = np.random.default_rng(seed)
+    radius, azimuth = rng.uniform(0.5, 1.4, n), rng.uniform(-1.5, 1.5, n)
+    return np.column_stack([radius * np.cos(azimuth), radius * np.sin(azimuth),
+                            rng.uniform(-1.0, 0.3, n)])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    robot = tp.load_robot("iiwa14")
+    tp.plan_throw(lock_joint(robot, 3, 0.0), tp.PAPER_TARGET_M)  # kernels loaded
+    rows = []
+    for k, target in enumerate(_targets(args.n, args.seed)):
+        start = time.perf_counter()
+        plan = tp.plan_throw(robot, target)
+        t_redundant = time.perf_counter() - start
+        start = time.perf_counter()
+        baseline = plan_held(robot, target,
+                             lambda arm, warm, limit: tp.plan_throw(arm, target), held_at_rad=0.0)
+        t_baseline = time.perf_counter() - start
+        passed, landing = None, None
+        if plan.found:
+            check = tp.check_plan(plan_to_dict(plan))
+            passed, landing = check.passed, check.landing_error_m
+        rows.append((plan.found, plan.objective.total, t_redundant, baseline.found,
+                     baseline.objective.total, t_baseline, passed, landing))
+        print(f"{k:4d} {np.round(target, 3).tolist()} redundant {plan.found!s:5} "
+              f"{plan.objective.total:8.4f} ({t_redundant * 1e3:6.0f} ms)  mid-range "
+              f"{baseline.found!s:5} {baseline.objective.total:8.4f} ({t_baseline * 1e3:6.0f} ms)",
+              flush=True)
+    found = np.array([r[0] for r in rows])
+    base_found = np.array([r[3] for r in rows])
+    both = found & base_found
+    gain = np.array([(r[4] - r[1]) / r[4] for r, b in zip(rows, both) if b])
+    times = np.array([r[2] for r in rows])
+    base_times = np.array([r[5] for r in rows])
+    checks = [r[6] for r in rows if r[0]]
+    landing = [r[7] for r in rows if r[0]]
+    print(f"\n{args.n} targets (seed {args.seed}): redundant solves {found.sum()}, mid-range "
+          f"{base_found.sum()}, both {both.sum()}; only redundant {np.sum(found & ~base_found)} "
+          f"({np.mean(found & ~base_found):.1%} of targets, "
+          f"{np.sum(found & ~base_found) / max(1, found.sum()):.1%} of those it solves); "
+          f"only mid-range {np.sum(~found & base_found)}")
+    if gain.size:
+        print(f"objective improvement where both solve: median {np.median(gain):.2%}, "
+              f"mean {gain.mean():.2%}, max {gain.max():.2%}, min {gain.min():.2%}")
+    print(f"planning time: redundant median {np.median(times) * 1e3:.0f} ms, p95 "
+          f"{np.quantile(times, 0.95) * 1e3:.0f} ms; mid-range median "
+          f"{np.median(base_times) * 1e3:.0f} ms, p95 {np.quantile(base_times, 0.95) * 1e3:.0f} ms "
+          f"(ratio of medians {np.median(times) / np.median(base_times):.1f})")
+    if checks:
+        print(f"dense re-check of the {len(checks)} redundant plans: {sum(checks)} passed; worst "
+              f"landing error {1e3 * max(landing):.4f} mm")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,44 @@
+"""Throw with a 7-joint arm: the KUKA LBR iiwa 14 (`iiwa14`), whose elbow can swing about
+the shoulder-wrist line. Its throws hold joint 3 still and choose where, against holding
+it at mid-range as is common; then the IK of the Franka Panda (`panda`) given q7.
+
+Run:  python examples/12_throw_with_a_7_joint_arm.py
+"""
+
+import math
+
+import numpy as np
+
+import throwplan as tp
+
+
+def main() -> None:
+    iiwa = tp.load_robot("iiwa14")
+    print(f"{iiwa.name}: {tp.kinematic_family(iiwa).describe()}")
+    target = [1.0, 1.0, -1.0]
+    plan = tp.plan_throw(iiwa, target)
+    held = plan.held_joint
+    print(f"optimised: {plan.status}, J = {plan.objective.total:.4f}, joint 3 held at "
+          f"{math.degrees(held.position_rad):.1f} deg (best of {len(held.tried_rad)} tried), "
+          f"its peak torque {held.peak_torque_nm:.1f} N m")
+    mid = tp.plan_held(iiwa, target, lambda arm, warm, limit: tp.plan_throw(arm, target),
+                       held_at_rad=0.0)
+    print(f"joint 3 held at mid-range (0 deg): {mid.status}"
+          + (f", J = {mid.objective.total:.4f}" if mid.found else
+             f", failing {', '.join(mid.failing[:3])}"))
+    check = tp.check_plan(tp.plan_to_dict(plan))
+    print(f"dense re-check: {'PASSED' if check.passed else 'VIOLATED'}, landing error "
+          f"{1e3 * check.landing_error_m:.4f} mm, held joint torque margin "
+          f"{check.worst_margins['held_joint_torque'][0]:.3f}")
+
+    panda = tp.load_robot("panda")
+    ik = tp.RedundantIK(panda)
+    pose = tp.ball_pose(panda, np.radians([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]))
+    for q7_deg in (-90.0, 45.0, 120.0):
+        solutions = ik.solve(pose, math.radians(q7_deg))
+        print(f"panda, same ball pose at q7 = {q7_deg:6.1f} deg: "
+              f"{int(solutions.n_valid[0])} IK solutions within limits")
+
+
+if __name__ == "__main__":
+    main()

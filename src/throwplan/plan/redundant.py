@@ -1,0 +1,231 @@
+"""Throws of 7R arms: the redundancy as a decision variable, by a held joint.
+
+A 7R arm throws with one joint held still over the whole motion; its angle is the ninth
+component of the release vector. For each value the arm is exactly a 6R arm
+(:func:`~throwplan.robot.lock_joint`), on which the paper's method runs unchanged: the
+release joint rates are that arm's J^-1 [v0; omega z_RF], i.e. on the 7R arm the
+velocity J+ [v0; omega z_RF] + N zeta whose null-space part zeta makes the held joint's
+rate zero (the criterion: the held joint does not move, so the throw is a 6R throw for
+which the closed forms, the swept-volume collision proofs and the dense checks hold as
+they are). The held joint's angle, the self-motion, is optimised over its range: a grid
+of ``HOLD_GRID`` values (each a full 6R plan), then a golden-section refinement between
+the best one's neighbours (``HOLD_REFINE`` plans); each plan after the first found is
+warm-started from the best h so far. The
+held joint still carries the load: its torque is computed densely from the 7R arm's
+inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) and a plan over its limit is
+discarded.
+
+Which joint is held follows the arm's class: joint 3 of an S-R-S arm (the iiwa), whose
+angle moves the elbow around the shoulder-wrist line and leaves a 6R arm with a
+spherical wrist and a_1 = 0. A Panda-type arm has no joint whose holding leaves a 6R arm
+with a closed-form IK here (holding joint 7 leaves axes 1-3 and axes 5-6 meeting, the
+spherical-shoulder 6R), and is refused by name.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from throwplan.dynamics.rnea import chain_torques
+from throwplan.errors import InputError, UnsupportedKinematicsError
+from throwplan.kinematics.ik_common import KinematicFamily
+from throwplan.kinematics.ik_redundant import redundant_family
+from throwplan.plan.result import PlanStatus
+from throwplan.robot import Robot, lock_joint
+
+HOLD_GRID = 5
+"""Values of the held joint planned first, evenly spread over its range."""
+HOLD_REFINE = 4
+"""Golden-section plans between the best grid value's neighbours."""
+HOLD_PLAN_TIME_LIMIT_S = 0.25
+"""Wall time after which a searched value's 6R plan begins no further local start: the
+search's other values stand in for the fallback starts a lone plan would try (a value's
+"no" otherwise takes 0.7-2 s on the iiwa: docs/benchmarks.md)."""
+HELD_JOINT = {KinematicFamily.SRS: 3}
+"""The joint each 7R class holds (1-based)."""
+_GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+@dataclass(frozen=True)
+class HeldJoint:
+    """The joint a 7R arm's throw holds still, and its load.
+
+    Attributes:
+        robot: The 7R arm.
+        joint: The held joint, 1-based.
+        position_rad: Where it is held (the release vector's ninth component).
+        peak_torque_nm: The largest |torque| it carries over the motion (dense samples of
+            the 7R arm's inverse dynamics).
+        tried_rad: Every value the search planned, in order.
+        search_wall_time_s: The whole search's wall time (the plan's ``solver`` holds the
+            chosen value's 6R plan only).
+    """
+
+    robot: Robot
+    joint: int
+    position_rad: float
+    peak_torque_nm: float
+    tried_rad: tuple[float, ...] = ()
+    search_wall_time_s: float = 0.0
+
+    @property
+    def joint_name(self) -> str:
+        return self.robot.joint_names[self.joint - 1]
+
+    @property
+    def torque_margin(self) -> float:
+        """1 - peak / limit (>= 0 within the limit)."""
+        return 1.0 - self.peak_torque_nm / float(self.robot.joint_torque_limit_nm[self.joint - 1])
+
+    def as_dict(self) -> dict[str, Any]:
+        """The plan file's ``held_joint`` section (with the 7R arm's description)."""
+        return {"robot": self.robot.name, "joint": self.joint, "joint_name": self.joint_name,
+                "position_rad": self.position_rad,
+                "position_deg": math.degrees(self.position_rad),
+                "peak_torque_nm": self.peak_torque_nm,
+                "torque_limit_nm": float(self.robot.joint_torque_limit_nm[self.joint - 1]),
+                "torque_margin": self.torque_margin, "tried_rad": list(self.tried_rad),
+                "search_wall_time_s": self.search_wall_time_s,
+                "description": self.robot.description.model_dump()}
+
+
+def held_joint_of(robot: Robot) -> int:
+    """The joint a 7R arm's throws hold (1-based).
+
+    Raises:
+        UnsupportedKinematicsError: for an arm of no class with a held joint here.
+    """
+    family = redundant_family(robot)
+    if family not in HELD_JOINT:
+        raise UnsupportedKinematicsError(
+            f"robot '{robot.name}' ({family.describe()}): no joint of it leaves, held, a 6R "
+            "arm with a closed-form IK here (the Panda type held at joint 7 is a "
+            "spherical-shoulder 6R, whose solver is not built yet); S-R-S arms are planned",
+            field="joints", value=family.name, allowed="an S-R-S arm (e.g. iiwa14)")
+    return HELD_JOINT[family]
+
+
+_HELD_ARM_FIELDS = ("mdh_alpha_rad", "mdh_a_m", "mdh_d_m", "mdh_theta_offset_rad",
+                    "link_mass_kg", "link_com_m", "link_inertia_kg_m2",
+                    "transform_ball_to_flange", "position_lower_rad", "position_upper_rad")
+
+
+def held_arm_mismatch(robot: Robot, joint: int, position_rad: float, arm: Robot) -> str | None:
+    """The first field in which ``arm`` is not ``robot`` with ``joint`` held at
+    ``position_rad`` (to 1e-9), or None when it is."""
+    expected = lock_joint(robot, joint, position_rad)
+    for name in _HELD_ARM_FIELDS:
+        if not np.allclose(getattr(expected, name), getattr(arm, name), rtol=0, atol=1e-9):
+            return name
+    return None
+
+
+def full_states(held: HeldJoint, q_rad, qd_rad_s, qdd_rad_s2):
+    """The 7R arm's states (N, 7) of the held arm's (N, 6): the held joint inserted."""
+    j = held.joint - 1
+    return (np.insert(np.asarray(q_rad, dtype=float), j, held.position_rad, axis=-1),
+            np.insert(np.asarray(qd_rad_s, dtype=float), j, 0.0, axis=-1),
+            np.insert(np.asarray(qdd_rad_s2, dtype=float), j, 0.0, axis=-1))
+
+
+def held_peak_torque_nm(robot: Robot, joint: int, position_rad: float, q_rad, qd_rad_s,
+                        qdd_rad_s2, gravity_m_s2) -> float:
+    """max |tau_joint| over the held arm's samples (N, 6), by the 7R arm's dynamics."""
+    probe = HeldJoint(robot, joint, position_rad, 0.0)
+    q, qd, qdd = full_states(probe, q_rad, qd_rad_s, qdd_rad_s2)
+    tau = chain_torques(robot, q, qd, qdd, gravity_m_s2)
+    return float(np.abs(tau[:, joint - 1]).max())
+
+
+def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None):
+    """A 7R arm's throw with its held joint optimised (or held at ``held_at_rad``).
+
+    Args:
+        robot: The 7R arm.
+        target_m: The target, (3,).
+        plan_6r: ``plan_6r(arm, warm_starts, time_limit_s)`` plans the throw of a 6R arm
+            (the caller's options, scene, ball and target motion bound in) within the time
+            limit (``options.time_limit_s`` if shorter).
+        held_at_rad: Hold the joint here instead of searching (the fixed-redundancy
+            baseline), within its limits.
+
+    Returns:
+        The best ThrowPlan, its ``held_joint`` set; when no value gives a throw, the
+        plan of the value whose throw failed the fewest constraints (not found).
+    """
+    started = time.perf_counter()
+    joint = held_joint_of(robot)
+    lower = float(robot.position_lower_rad[joint - 1])
+    upper = float(robot.position_upper_rad[joint - 1])
+    if held_at_rad is not None and not (math.isfinite(held_at_rad)
+                                        and lower <= held_at_rad <= upper):
+        raise InputError(f"held_at_rad = {held_at_rad}; joint {joint} of '{robot.name}' is held "
+                         f"within [{lower}, {upper}] rad", field="held_at_rad",
+                         value=held_at_rad, allowed=f"[{lower}, {upper}]")
+    results: dict[float, Any] = {}
+
+    def attempt(value: float, warm, time_limit_s: float = HOLD_PLAN_TIME_LIMIT_S) -> Any:
+        arm = lock_joint(robot, joint, value)
+        plan = plan_6r(arm, warm, time_limit_s)
+        if plan.found:
+            trajectory = plan.trajectory
+            peak = held_peak_torque_nm(robot, joint, value, trajectory.q_rad,
+                                       trajectory.qd_rad_s, trajectory.qdd_rad_s2,
+                                       plan.gravity_m_s2)
+        else:
+            peak = math.inf
+        plan = replace(plan, held_joint=HeldJoint(robot, joint, value, peak))
+        if plan.found and plan.held_joint.torque_margin < 0.0:
+            plan = replace(plan, status=PlanStatus.INFEASIBLE,
+                           reason=f"joint {joint} held at {math.degrees(value):.2f} deg carries "
+                                  f"{peak:.1f} N m, over its {robot.joint_torque_limit_nm[joint - 1]:.1f}")
+        results[value] = plan
+        return plan
+
+    def score(plan) -> float:
+        return plan.objective.total if plan.found else math.inf
+
+    def warm_of(plan):
+        return np.asarray(plan.h)[None] if plan.found else None
+
+    if held_at_rad is not None:
+        attempt(float(held_at_rad), None, math.inf)
+    else:
+        # The grid from its middle outwards, each plan warm-started from the best so far
+        # (a neighbouring value's optimum is a near-optimal h: its h means the same).
+        grid = [lower + (k + 0.5) * (upper - lower) / HOLD_GRID for k in range(HOLD_GRID)]
+        order = sorted(range(HOLD_GRID), key=lambda k: abs(k - (HOLD_GRID - 1) / 2.0))
+        best = None
+        for k in order:
+            plan = attempt(grid[k], warm_of(best) if best is not None else None)
+            if plan.found and (best is None or score(plan) < score(best)):
+                best = plan
+        if best is not None:
+            best_index = grid.index(best.held_joint.position_rad)
+            a = grid[best_index - 1] if best_index > 0 else lower
+            b = grid[best_index + 1] if best_index + 1 < HOLD_GRID else upper
+            c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
+            fc = score(attempt(c, warm_of(best)))
+            fd = score(attempt(d, warm_of(best)))
+            for _ in range(HOLD_REFINE - 2):
+                if fc <= fd:
+                    b, d, fd = d, c, fc
+                    c = b - _GOLDEN * (b - a)
+                    fc = score(attempt(c, warm_of(best)))
+                else:
+                    a, c, fc = c, d, fd
+                    d = a + _GOLDEN * (b - a)
+                    fd = score(attempt(d, warm_of(best)))
+    tried = tuple(results)
+    found = [p for p in results.values() if p.found]
+    if found:
+        chosen = min(found, key=score)
+    else:
+        chosen = min(results.values(), key=lambda p: len(p.failing))
+    return replace(chosen, held_joint=replace(chosen.held_joint, tried_rad=tried,
+                                              search_wall_time_s=time.perf_counter() - started))
