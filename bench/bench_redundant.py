@@ -1,16 +1,16 @@
 """Benchmark: 7R throws with the held joint optimised against the common practice of
-holding it at mid-range, on seeded random targets (the iiwa14, default options).
+holding it at mid-range, on seeded random targets (default options).
 
-For each target: ``plan_throw(iiwa14, target)`` (joint 3 searched, ``plan.held_joint``)
-and the same arm with joint 3 held at the middle of its range (0 deg) planned by the
-same 6R planner without a time limit. Every found redundant plan is re-checked densely
+For each target: ``plan_throw(arm, target)`` (the held joint searched: joint 3 of the
+iiwa14, joint 7 of the panda; ``plan.held_joint``) and the same arm with that joint held
+at the middle of its range planned by the same 6R planner without caps. Every found redundant plan is re-checked densely
 and independently (``check_plan`` on its plan file: the limits of every joint, the held
 joint's torque by the 7R arm's own inverse dynamics, collisions, the landing point).
 Reported: how many targets each solves, the median objective improvement where both
 solve, the fraction only the redundant formulation solves, the planning times (median,
 p95), the re-check's pass count and the worst landing error.
 
-Run:  python bench/bench_redundant.py [--n 200] [--seed 0]
+Run:  python bench/bench_redundant.py [--robot iiwa14|panda] [--n 200] [--seed 0]
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 import throwplan as tp
 from throwplan.plan.io import plan_to_dict
-from throwplan.plan.redundant import plan_held
+from throwplan.plan.redundant import held_joint_of, plan_held
 from throwplan.robot import lock_joint
 
 
@@ -35,11 +35,14 @@ def _targets(n, seed):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="iiwa14", choices=["iiwa14", "panda"])
     parser.add_argument("--n", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    robot = tp.load_robot("iiwa14")
-    tp.plan_throw(lock_joint(robot, 3, 0.0), tp.PAPER_TARGET_M)  # kernels loaded
+    robot = tp.load_robot(args.robot)
+    joint = held_joint_of(robot)
+    mid = float(robot.position_lower_rad[joint - 1] + robot.position_upper_rad[joint - 1]) / 2
+    tp.plan_throw(lock_joint(robot, joint, mid), tp.PAPER_TARGET_M)  # kernels loaded
     rows = []
     for k, target in enumerate(_targets(args.n, args.seed)):
         start = time.perf_counter()
@@ -47,7 +50,7 @@ def main() -> None:
         t_redundant = time.perf_counter() - start
         start = time.perf_counter()
         baseline = plan_held(robot, target,
-                             lambda arm, warm, limit: tp.plan_throw(arm, target), held_at_rad=0.0)
+                             lambda arm, warm, caps: tp.plan_throw(arm, target), held_at_rad=mid)
         t_baseline = time.perf_counter() - start
         passed, landing = None, None
         if plan.found:
@@ -67,7 +70,8 @@ def main() -> None:
     base_times = np.array([r[5] for r in rows])
     checks = [r[6] for r in rows if r[0]]
     landing = [r[7] for r in rows if r[0]]
-    print(f"\n{args.n} targets (seed {args.seed}): redundant solves {found.sum()}, mid-range "
+    print(f"\n{robot.name}, joint {joint} held (mid-range {np.degrees(mid):.1f} deg); "
+          f"{args.n} targets (seed {args.seed}): redundant solves {found.sum()}, mid-range "
           f"{base_found.sum()}, both {both.sum()}; only redundant {np.sum(found & ~base_found)} "
           f"({np.mean(found & ~base_found):.1%} of targets, "
           f"{np.sum(found & ~base_found) / max(1, found.sum()):.1%} of those it solves); "

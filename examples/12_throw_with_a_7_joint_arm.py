@@ -1,6 +1,6 @@
 """Throw with a 7-joint arm: the KUKA LBR iiwa 14 (`iiwa14`), whose elbow can swing about
 the shoulder-wrist line. Its throws hold joint 3 still and choose where, against holding
-it at mid-range as is common; then the IK of the Franka Panda (`panda`) given q7.
+it at mid-range as is common; then the Franka Panda (`panda`), which holds q7.
 
 Run:  python examples/12_throw_with_a_7_joint_arm.py
 """
@@ -21,7 +21,7 @@ def main() -> None:
     print(f"optimised: {plan.status}, J = {plan.objective.total:.4f}, joint 3 held at "
           f"{math.degrees(held.position_rad):.1f} deg (best of {len(held.tried_rad)} tried), "
           f"its peak torque {held.peak_torque_nm:.1f} N m")
-    mid = tp.plan_held(iiwa, target, lambda arm, warm, limit: tp.plan_throw(arm, target),
+    mid = tp.plan_held(iiwa, target, lambda arm, warm, caps: tp.plan_throw(arm, target),
                        held_at_rad=0.0)
     print(f"joint 3 held at mid-range (0 deg): {mid.status}"
           + (f", J = {mid.objective.total:.4f}" if mid.found else
@@ -34,10 +34,11 @@ def main() -> None:
     panda = tp.load_robot("panda")
     ik = tp.RedundantIK(panda)
     pose = tp.ball_pose(panda, np.radians([0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]))
-    for q7_deg in (-90.0, 45.0, 120.0):
-        solutions = ik.solve(pose, math.radians(q7_deg))
-        print(f"panda, same ball pose at q7 = {q7_deg:6.1f} deg: "
-              f"{int(solutions.n_valid[0])} IK solutions within limits")
+    counts = [int(ik.solve(pose, math.radians(q7)).n_valid[0]) for q7 in (-90, 45, 120)]
+    print(f"panda: one ball pose has {counts} IK solutions at q7 = -90, 45, 120 deg")
+    plan = tp.plan_throw(panda, target)
+    print(f"panda: {plan.status}, J = {plan.objective.total:.4f}, q7 held at "
+          f"{math.degrees(plan.held_joint.position_rad):.1f} deg")
 
 
 if __name__ == "__main__":

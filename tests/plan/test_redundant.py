@@ -1,7 +1,7 @@
-"""Throws of a 7R arm (the iiwa) with its held joint optimised: every found plan passes
-the dense independent re-check (the held joint's torque by the 7R arm's own dynamics),
-lands within 1 mm, and its files carry all seven joints; what the method cannot take
-is refused by name."""
+"""Throws of the 7R arms (iiwa: joint 3 held, Panda: joint 7 held) with the held joint
+optimised: every found plan passes the dense independent re-check (the held joint's
+torque by the 7R arm's own dynamics), lands within 1 mm, and its files carry all seven
+joints; what the method cannot take is refused by name."""
 
 import json
 import math
@@ -30,9 +30,12 @@ def _targets(n, seed):
                             rng.uniform(-1.0, 0.2, n)])
 
 
-@pytest.fixture(scope="module")
-def plans():
-    robot = tp.load_robot("iiwa14")
+HELD = {"iiwa14": 3, "panda": 7}
+
+
+@pytest.fixture(scope="module", params=sorted(HELD))
+def plans(request):
+    robot = tp.load_robot(request.param)
     return robot, [tp.plan_throw(robot, t) for t in _targets(TARGETS, 50)]
 
 
@@ -46,8 +49,8 @@ def test_found_plans_pass_the_dense_recheck_and_land_within_1_mm(plans):
         assert check.landing_error_m < LANDING_TOL_M
         assert check.worst_margins["held_joint_torque"][0] >= 0.0
         held = plan.held_joint
-        assert held.joint == 3 and held.robot.name == "iiwa14"
-        expected = lock_joint(robot, 3, held.position_rad)
+        assert held.joint == HELD[robot.name] and held.robot.name == robot.name
+        expected = lock_joint(robot, held.joint, held.position_rad)
         np.testing.assert_array_equal(plan.robot.mdh_d_m, expected.mdh_d_m)
 
 
@@ -61,7 +64,8 @@ def test_the_chosen_value_is_the_best_of_those_tried(plans):
         # Re-planning at another tried value never gives a lower objective than the
         # chosen one did with the same warm start the search gave it... here: the cold
         # plan at the chosen value reaches the plan's objective or better.
-        again = tp.plan_throw(lock_joint(robot, 3, plan.held_joint.position_rad),
+        again = tp.plan_throw(lock_joint(robot, plan.held_joint.joint,
+                                         plan.held_joint.position_rad),
                               plan.target_m, warm_starts=np.asarray(plan.h)[None])
         assert again.found and again.objective.total <= plan.objective.total + 1e-9
 
@@ -77,13 +81,14 @@ def test_the_plan_file_round_trips_and_exports_seven_joints(plans, tmp_path):
                         rel_tol=1e-12)
     trajectory = tp.plan.io.joint_trajectory_dict(plan)
     assert trajectory["joint_names"] == list(robot.joint_names)
-    held = [point["positions"][2] for point in trajectory["points"]]
+    held = [point["positions"][plan.held_joint.joint - 1] for point in trajectory["points"]]
     assert np.all(np.array(held) == plan.held_joint.position_rad)
     # A held joint that does not match the embedded arm is refused.
     data = json.loads(path.read_text())
     data["held_joint"]["position_rad"] += 0.1
     path.write_text(json.dumps(data))
-    with pytest.raises(InputError, match="is not 'iiwa14' with joint 3 held"):
+    with pytest.raises(InputError, match=f"is not '{robot.name}' with joint "
+                                         f"{plan.held_joint.joint} held"):
         tp.read_plan(path)
     assert main(["check", str(path)]) == 2
 
@@ -97,14 +102,38 @@ def test_a_held_joint_over_its_torque_limit_discards_the_plan():
     assert "carries" in plan.reason and "over its 0.0" in plan.reason
 
 
-def test_what_the_method_cannot_take_is_refused_by_name(capsys):
-    with pytest.raises(UnsupportedKinematicsError, match="spherical-shoulder 6R"):
-        tp.plan_throw("panda", tp.PAPER_TARGET_M)
-    assert main(["plan", "--robot", "panda"]) == 2
+def test_what_the_method_cannot_take_is_refused_by_name(capsys, tmp_path):
+    mapping = tp.load_robot("panda").description.model_dump(mode="json")
+    mapping["joints"][5]["mdh"]["a_m"] = 0.05  # axes 5 and 6 no longer meet: a general 7R
+    general = Robot.from_description(RobotDescription.model_validate(mapping))
+    with pytest.raises(UnsupportedKinematicsError, match="no joint of it leaves, held, a 6R"):
+        tp.plan_throw(general, tp.PAPER_TARGET_M)
+    path = tmp_path / "general.yaml"
+    import yaml
+
+    path.write_text(yaml.safe_dump(mapping))
+    assert main(["plan", "--robot", str(path)]) == 2
     assert "Traceback" not in capsys.readouterr().err
     with pytest.raises(UnsupportedKinematicsError, match="planned from rest"):
         tp.plan_throw("iiwa14", tp.PAPER_TARGET_M,
                       start=tp.JointState(np.zeros(6)))
     robot = tp.load_robot("iiwa14")
     with pytest.raises(InputError, match="held_at_rad = 4.0"):
-        plan_held(robot, tp.PAPER_TARGET_M, lambda arm, warm, limit: None, held_at_rad=4.0)
+        plan_held(robot, tp.PAPER_TARGET_M, lambda arm, warm, caps: None, held_at_rad=4.0)
+
+
+def test_a_7r_plan_file_runs_through_track_simulate_and_view(plans, tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    robot, results = plans
+    plan = next(p for p in results if p.found)
+    path = tmp_path / "plan.json"
+    tp.write_plan_json(plan, path)
+    # MuJoCo throws the held arm (joint held rigid): the ball lands near the target.
+    result = tp.simulate_in_mujoco(tp.read_plan(path))
+    assert result.landing_error_m < 5e-3
+    assert main(["track", str(path)]) == 0
+    assert main(["simulate", str(path)]) == 0
+    pytest.importorskip("viser")
+    assert main(["view", str(path), "--html", str(tmp_path / "plan.html")]) == 0
+    assert (tmp_path / "plan.html").stat().st_size > 1000
+    assert "Traceback" not in capsys.readouterr().err

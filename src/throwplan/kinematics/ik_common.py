@@ -26,6 +26,8 @@ class KinematicFamily(IntEnum):
     the arm angle."""
     GENERAL_7R = 5
     """A 7R arm of neither 7R class: no closed form here."""
+    SPHERICAL_SHOULDER_6R = 6
+    """6R: axes 1, 2, 3 meet and axes 5 and 6 meet (a Panda with joint 7 held)."""
 
     def describe(self) -> str:
         """A human-readable name."""
@@ -33,7 +35,8 @@ class KinematicFamily(IntEnum):
                 2: "general 6R",
                 3: "7R, spherical shoulder, axes 5 and 6 meet (Panda type; redundancy q7)",
                 4: "7R, S-R-S (iiwa type; redundancy the arm angle)",
-                5: "general 7R"}[int(self)]
+                5: "general 7R",
+                6: "spherical shoulder, axes 5 and 6 meet (a Panda with joint 7 held)"}[int(self)]
 
 
 class IKSolver(IntEnum):
@@ -46,6 +49,8 @@ class IKSolver(IntEnum):
     OPW = 2
     """Spherical wrist, axes 2 and 3 parallel, any shoulder offset
     (:mod:`throwplan.kinematics.ik_opw`)."""
+    SPHERICAL_SHOULDER = 3
+    """Axes 1-3 meet, axes 5 and 6 meet (:mod:`throwplan.kinematics.ik_shoulder`)."""
 
 
 OUT_OF_LIMITS = np.uint8(1)

@@ -539,12 +539,14 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
 
         _, held_options, held_scene = _coerce_inputs(robot, options, scene)
 
-        def plan_6r(arm, warm, time_limit_s):
+        def plan_6r(arm, warm, caps):
             warm = (warm if warm_starts is None else
                     np.asarray(warm_starts) if warm is None else np.vstack([warm_starts, warm]))
-            limit = min(time_limit_s, held_options.time_limit_s or math.inf)
-            return plan_throw(arm, target_m, weights, replace(held_options, time_limit_s=limit),
-                              bounds, warm, held_scene, None, ball, air, target_velocity_m_s)
+            capped = {name: min(cap, getattr(held_options, name)
+                                if getattr(held_options, name) is not None else math.inf)
+                      for name, cap in caps.items()}
+            return plan_throw(arm, target_m, weights, replace(held_options, **capped), bounds,
+                              warm, held_scene, None, ball, air, target_velocity_m_s)
 
         return plan_held(robot, target_m, plan_6r)
     if start is not None or end is not None:

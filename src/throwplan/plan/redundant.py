@@ -8,18 +8,17 @@ velocity J+ [v0; omega z_RF] + N zeta whose null-space part zeta makes the held 
 rate zero (the criterion: the held joint does not move, so the throw is a 6R throw for
 which the closed forms, the swept-volume collision proofs and the dense checks hold as
 they are). The held joint's angle, the self-motion, is optimised over its range: a grid
-of ``HOLD_GRID`` values (each a full 6R plan), then a golden-section refinement between
-the best one's neighbours (``HOLD_REFINE`` plans); each plan after the first found is
-warm-started from the best h so far. The
-held joint still carries the load: its torque is computed densely from the 7R arm's
-inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) and a plan over its limit is
-discarded.
+of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
+between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
+value gets a time-capped full plan (``SEARCH_OPTIONS``); after that each is a light plan
+warm-started from the best h so far (``WARM_OPTIONS``). The held joint still carries the
+load: its torque is computed densely from the 7R arm's inverse dynamics
+(:func:`~throwplan.dynamics.chain_torques`) and a plan over its limit is discarded.
 
-Which joint is held follows the arm's class: joint 3 of an S-R-S arm (the iiwa), whose
-angle moves the elbow around the shoulder-wrist line and leaves a 6R arm with a
-spherical wrist and a_1 = 0. A Panda-type arm has no joint whose holding leaves a 6R arm
-with a closed-form IK here (holding joint 7 leaves axes 1-3 and axes 5-6 meeting, the
-spherical-shoulder 6R), and is refused by name.
+Which joint is held follows the arm's class (``HELD_JOINT``): joint 3 of an S-R-S arm
+(the iiwa), whose angle moves the elbow around the shoulder-wrist line and leaves a 6R
+arm with a spherical wrist and a_1 = 0; joint 7 of a Panda-type arm, which leaves axes
+1-3 and axes 5-6 meeting (:mod:`throwplan.kinematics.ik_shoulder`).
 """
 
 from __future__ import annotations
@@ -42,11 +41,16 @@ HOLD_GRID = 5
 """Values of the held joint planned first, evenly spread over its range."""
 HOLD_REFINE = 4
 """Golden-section plans between the best grid value's neighbours."""
-HOLD_PLAN_TIME_LIMIT_S = 0.25
-"""Wall time after which a searched value's 6R plan begins no further local start: the
-search's other values stand in for the fallback starts a lone plan would try (a value's
-"no" otherwise takes 0.7-2 s on the iiwa: docs/benchmarks.md)."""
-HELD_JOINT = {KinematicFamily.SRS: 3}
+SEARCH_OPTIONS = {"time_limit_s": 0.25}
+"""Option caps of a searched value's 6R plan before any throw is found: no local start
+begins after 0.25 s, the search's other values standing in for the fallback starts a lone
+plan would try (a value's "no" otherwise takes 0.7-2 s on the iiwa: docs/benchmarks.md)."""
+WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_starts": 2,
+                "restart_samples": 0, "time_limit_s": 0.1}
+"""Option caps once a throw is found: each further value's plan is a local solve from the
+best h so far (ranked with a few samples), which is where a neighbouring value's optimum
+lies."""
+HELD_JOINT = {KinematicFamily.SRS: 3, KinematicFamily.SPHERICAL_SHOULDER: 7}
 """The joint each 7R class holds (1-based)."""
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 
@@ -104,9 +108,8 @@ def held_joint_of(robot: Robot) -> int:
     if family not in HELD_JOINT:
         raise UnsupportedKinematicsError(
             f"robot '{robot.name}' ({family.describe()}): no joint of it leaves, held, a 6R "
-            "arm with a closed-form IK here (the Panda type held at joint 7 is a "
-            "spherical-shoulder 6R, whose solver is not built yet); S-R-S arms are planned",
-            field="joints", value=family.name, allowed="an S-R-S arm (e.g. iiwa14)")
+            "arm with a closed-form IK here; S-R-S (iiwa) and Panda-type arms are planned",
+            field="joints", value=family.name, allowed="an S-R-S or Panda-type arm")
     return HELD_JOINT[family]
 
 
@@ -148,9 +151,9 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
     Args:
         robot: The 7R arm.
         target_m: The target, (3,).
-        plan_6r: ``plan_6r(arm, warm_starts, time_limit_s)`` plans the throw of a 6R arm
-            (the caller's options, scene, ball and target motion bound in) within the time
-            limit (``options.time_limit_s`` if shorter).
+        plan_6r: ``plan_6r(arm, warm_starts, caps)`` plans the throw of a 6R arm (the
+            caller's options, scene, ball and target motion bound in) with the options in
+            ``caps`` (a mapping of PlannerOptions fields) capped at those values.
         held_at_rad: Hold the joint here instead of searching (the fixed-redundancy
             baseline), within its limits.
 
@@ -169,9 +172,9 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
                          value=held_at_rad, allowed=f"[{lower}, {upper}]")
     results: dict[float, Any] = {}
 
-    def attempt(value: float, warm, time_limit_s: float = HOLD_PLAN_TIME_LIMIT_S) -> Any:
+    def attempt(value: float, warm, caps: dict[str, Any]) -> Any:
         arm = lock_joint(robot, joint, value)
-        plan = plan_6r(arm, warm, time_limit_s)
+        plan = plan_6r(arm, warm, caps)
         if plan.found:
             trajectory = plan.trajectory
             peak = held_peak_torque_nm(robot, joint, value, trajectory.q_rad,
@@ -194,7 +197,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
         return np.asarray(plan.h)[None] if plan.found else None
 
     if held_at_rad is not None:
-        attempt(float(held_at_rad), None, math.inf)
+        attempt(float(held_at_rad), None, {})
     else:
         # The grid from its middle outwards, each plan warm-started from the best so far
         # (a neighbouring value's optimum is a near-optimal h: its h means the same).
@@ -202,7 +205,8 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
         order = sorted(range(HOLD_GRID), key=lambda k: abs(k - (HOLD_GRID - 1) / 2.0))
         best = None
         for k in order:
-            plan = attempt(grid[k], warm_of(best) if best is not None else None)
+            plan = (attempt(grid[k], None, SEARCH_OPTIONS) if best is None
+                    else attempt(grid[k], warm_of(best), WARM_OPTIONS))
             if plan.found and (best is None or score(plan) < score(best)):
                 best = plan
         if best is not None:
@@ -210,17 +214,17 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
             a = grid[best_index - 1] if best_index > 0 else lower
             b = grid[best_index + 1] if best_index + 1 < HOLD_GRID else upper
             c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-            fc = score(attempt(c, warm_of(best)))
-            fd = score(attempt(d, warm_of(best)))
+            fc = score(attempt(c, warm_of(best), WARM_OPTIONS))
+            fd = score(attempt(d, warm_of(best), WARM_OPTIONS))
             for _ in range(HOLD_REFINE - 2):
                 if fc <= fd:
                     b, d, fd = d, c, fc
                     c = b - _GOLDEN * (b - a)
-                    fc = score(attempt(c, warm_of(best)))
+                    fc = score(attempt(c, warm_of(best), WARM_OPTIONS))
                 else:
                     a, c, fc = c, d, fd
                     d = a + _GOLDEN * (b - a)
-                    fd = score(attempt(d, warm_of(best)))
+                    fd = score(attempt(d, warm_of(best), WARM_OPTIONS))
     tried = tuple(results)
     found = [p for p in results.values() if p.found]
     if found:
