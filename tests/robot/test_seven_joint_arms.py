@@ -167,7 +167,7 @@ def test_6r_only_paths_refuse_a_7r_arm_by_name(path):
 
 @pytest.mark.parametrize("argv", [
     ["plan", "--robot", "iiwa14", "--start-q", "home"],
-    ["serve", "--robot", "panda"],
+    ["serve", "--robot", "panda", "--kb", "kb.npz"],
     ["kb", "build", "--robot", "iiwa14", "--region", "0.5", "-0.5", "0", "1", "0.5", "0.5",
      "--spacing", "0.25", "kb.npz"],
 ])

@@ -92,6 +92,13 @@ def test_plans_come_back_as_plan_files_that_pass_the_independent_check(service):
         assert client.check(plan)["passed"]
     with_ball = client.plan([1.0, 1.0, -1.0], ball="tennis", rate_hz=50.0)
     assert with_ball["ball"]["name"] == "tennis"
+    # A 7R arm named in the request: its held joint comes back and is re-checked. (The
+    # workers compiled the configured arm's kernels at start-up; a torque-limited arm's
+    # paths may still compile on this first request, so it may wait longer.)
+    patient = PlanClient(service, token=TOKEN, timeout_s=600.0)
+    seven = patient.plan([1.0, 1.0, -1.0], robot="iiwa14", use_kb=False, rate_hz=200.0)
+    assert seven["held_joint"]["robot"] == "iiwa14" and seven["status"] == "optimal"
+    assert check_plan(seven).worst_margins["held_joint_torque"][0] >= 0.0
 
 
 def test_bad_requests_get_422_naming_the_field(service):

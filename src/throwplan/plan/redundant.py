@@ -11,7 +11,9 @@ they are). The held joint's angle, the self-motion, is optimised over its range:
 of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
 between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
 value gets a time-capped full plan (``SEARCH_OPTIONS``); after that each is a light plan
-warm-started from the best h so far (``WARM_OPTIONS``). The held joint still carries the
+warm-started from the best h so far (``WARM_OPTIONS``). When no value gives a throw, the
+middle value is planned once more without caps, so that the search never finds less than
+holding the joint at mid-range, the common practice. The held joint still carries the
 load: its torque is computed densely from the 7R arm's inverse dynamics
 (:func:`~throwplan.dynamics.chain_torques`) and a plan over its limit is discarded.
 
@@ -209,7 +211,10 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
                     else attempt(grid[k], warm_of(best), WARM_OPTIONS))
             if plan.found and (best is None or score(plan) < score(best)):
                 best = plan
-        if best is not None:
+        if best is None:
+            # Never short of the common practice: the middle value once more, uncapped.
+            attempt(grid[order[0]], None, {})
+        else:
             best_index = grid.index(best.held_joint.position_rad)
             a = grid[best_index - 1] if best_index > 0 else lower
             b = grid[best_index + 1] if best_index + 1 < HOLD_GRID else upper
