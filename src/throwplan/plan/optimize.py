@@ -525,7 +525,9 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible"). With
         ``start``: a :class:`~throwplan.plan.cycle.CyclePlan` (its ``throw`` the ThrowPlan,
-        ``found`` whether the whole cycle holds).
+        ``found`` whether the whole cycle holds). For a 7R arm: the throw with one joint
+        held, searched over where (:mod:`throwplan.plan.redundant`; ``plan.held_joint``,
+        ``plan.robot`` the 6R arm of the other joints).
     """
     if isinstance(robot, (str, Path)):
         robot = load_robot(robot)

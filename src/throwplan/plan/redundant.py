@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -46,7 +46,7 @@ HOLD_REFINE = 4
 SEARCH_OPTIONS = {"time_limit_s": 0.25}
 """Option caps of a searched value's 6R plan before any throw is found: no local start
 begins after 0.25 s, the search's other values standing in for the fallback starts a lone
-plan would try (a value's "no" otherwise takes 0.7-2 s on the iiwa: docs/benchmarks.md)."""
+plan would try (a value's uncapped "no" is slow: docs/benchmarks.md)."""
 WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_starts": 2,
                 "restart_samples": 0, "time_limit_s": 0.1}
 """Option caps once a throw is found: each further value's plan is a local solve from the
@@ -130,20 +130,28 @@ def held_arm_mismatch(robot: Robot, joint: int, position_rad: float, arm: Robot)
     return None
 
 
-def full_states(held: HeldJoint, q_rad, qd_rad_s, qdd_rad_s2):
-    """The 7R arm's states (N, 7) of the held arm's (N, 6): the held joint inserted."""
+class FullStates(NamedTuple):
+    """A 7R arm's joint states, (N, 7) each."""
+
+    q_rad: np.ndarray
+    qd_rad_s: np.ndarray
+    qdd_rad_s2: np.ndarray
+
+
+def full_states(held: HeldJoint, q_rad, qd_rad_s, qdd_rad_s2) -> FullStates:
+    """The 7R arm's states of the held arm's (N, 6): the held joint inserted, still."""
     j = held.joint - 1
-    return (np.insert(np.asarray(q_rad, dtype=float), j, held.position_rad, axis=-1),
-            np.insert(np.asarray(qd_rad_s, dtype=float), j, 0.0, axis=-1),
-            np.insert(np.asarray(qdd_rad_s2, dtype=float), j, 0.0, axis=-1))
+    return FullStates(np.insert(np.asarray(q_rad, dtype=float), j, held.position_rad, axis=-1),
+                      np.insert(np.asarray(qd_rad_s, dtype=float), j, 0.0, axis=-1),
+                      np.insert(np.asarray(qdd_rad_s2, dtype=float), j, 0.0, axis=-1))
 
 
 def held_peak_torque_nm(robot: Robot, joint: int, position_rad: float, q_rad, qd_rad_s,
                         qdd_rad_s2, gravity_m_s2) -> float:
     """max |tau_joint| over the held arm's samples (N, 6), by the 7R arm's dynamics."""
-    probe = HeldJoint(robot, joint, position_rad, 0.0)
-    q, qd, qdd = full_states(probe, q_rad, qd_rad_s, qdd_rad_s2)
-    tau = chain_torques(robot, q, qd, qdd, gravity_m_s2)
+    states = full_states(HeldJoint(robot, joint, position_rad, 0.0), q_rad, qd_rad_s,
+                         qdd_rad_s2)
+    tau = chain_torques(robot, states.q_rad, states.qd_rad_s, states.qdd_rad_s2, gravity_m_s2)
     return float(np.abs(tau[:, joint - 1]).max())
 
 

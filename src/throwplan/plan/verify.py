@@ -331,8 +331,7 @@ def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ,
 def _held_joint_margin(section: dict[str, Any], robot, q, qd, qdd, gravity):
     """A 7R arm's held joint: 1 - max |tau| / limit over the dense samples, by the 7R arm's
     own inverse dynamics, and the joint (1-based, of the 7R arm)."""
-    from throwplan.dynamics.rnea import chain_torques
-    from throwplan.plan.redundant import held_arm_mismatch
+    from throwplan.plan.redundant import held_arm_mismatch, held_peak_torque_nm
 
     arm = robot_from_mapping(section["description"], source="held_joint embedded in the plan")
     joint, position = int(section["joint"]), float(section["position_rad"])
@@ -341,10 +340,8 @@ def _held_joint_margin(section: dict[str, Any], robot, q, qd, qdd, gravity):
         raise InputError(f"the embedded robot is not '{arm.name}' with joint {joint} held at "
                          f"{position} rad ({mismatch} differs)", field="held_joint",
                          value=mismatch)
-    j = joint - 1
-    tau = chain_torques(arm, np.insert(q, j, position, axis=1), np.insert(qd, j, 0.0, axis=1),
-                        np.insert(qdd, j, 0.0, axis=1), gravity)
-    return (float(1.0 - np.abs(tau[:, j]).max() / arm.joint_torque_limit_nm[j]), joint)
+    peak = held_peak_torque_nm(arm, joint, position, q, qd, qdd, gravity)
+    return (float(1.0 - peak / arm.joint_torque_limit_nm[joint - 1]), joint)
 
 
 def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
