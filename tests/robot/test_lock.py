@@ -119,3 +119,31 @@ def test_bad_holds_are_refused_by_name():
         lock_joint(robot, 1, 0.3)
     with pytest.raises(InputError, match="motor-driven"):
         lock_joint(tp.load_robot("powercube6"), 6, 0.0)
+
+
+@pytest.mark.parametrize("name, joint", [("iiwa14", 3), ("panda", 7)])
+def test_the_7r_arms_pair_proofs_hold_wherever_the_joint_is_held(name, joint):
+    # hold_pair_proofs gives a held arm the 7R arm's proofs: each proven pair stays apart
+    # on 3 held values x 300 random configurations (SAT separations of the box poses).
+    from throwplan.collision.model import hold_pair_proofs, pair_proofs
+    from throwplan.collision.sat import obb_separation
+
+    robot = tp.load_robot(name)
+    proven = [tuple(int(v) for v in key.split(",")) for key in pair_proofs(robot)]
+    assert proven
+    rng = np.random.default_rng(70)
+    for value in rng.uniform(robot.position_lower_rad[joint - 1],
+                             robot.position_upper_rad[joint - 1], 3):
+        held = lock_joint(robot, joint, float(value))
+        hold_pair_proofs(held, robot)
+        model = tp.collision.collision_model(held)
+        for i, j in proven:
+            assert model.pair_notes[(model.box_names[i], model.box_names[j])].startswith(
+                ("proven apart", "adjacent", "disabled"))
+        q = rng.uniform(held.position_lower_rad, held.position_upper_rad, size=(300, 6))
+        poses = model.box_poses(q)
+        half = model.half
+        for i, j in proven:
+            separation = min(obb_separation(p[i, :3, 3], p[i, :3, :3], half[i], p[j, :3, 3],
+                                            p[j, :3, :3], half[j]) for p in poses)
+            assert separation > 0.0, (i, j)

@@ -64,7 +64,7 @@ PROOF_VERSION = 1
 """Changes whenever the proof's method changes, so that cached proofs of the old one are
 not read."""
 _PROOFS: dict[str, dict[str, str]] = {}
-"""Pair proofs of this process by robot fingerprint (see ``CollisionModel._pair_proofs``)."""
+"""Pair proofs of this process by robot fingerprint (see :func:`pair_proofs`)."""
 
 ROBOT_ROBOT, ROBOT_OBSTACLE, BALL_ROBOT, BALL_OBSTACLE = range(4)
 CATEGORY_NAMES = ("robot-robot", "robot-obstacle", "ball-robot", "ball-obstacle")
@@ -249,13 +249,14 @@ def _sweep_kernel(q_r, qd_r, h_a, h_b, dt, ca, sa, a, d, offset, link, local, ha
 
 @nb.njit(cache=True)
 def _grid_min_separation(grid, joints, ca, sa, a, d, offset, link, local, half, box_a, box_b):
-    """Smallest separation of boxes a and b over configurations grid (G, n) of joints."""
-    frames = np.empty((6, 4, 4))
+    """Smallest separation of boxes a and b over configurations grid (G, n) of joints (the
+    arm's other joints at 0; any joint count)."""
+    frames = np.empty((a.shape[0], 4, 4))
     pair_link = np.array([link[box_a], link[box_b]])
     pair_local = np.stack((local[box_a], local[box_b]))
     c = np.empty((2, 3))
     r = np.empty((2, 3, 3))
-    q = np.zeros(6)
+    q = np.zeros(a.shape[0])
     best = np.inf
     for g in range(grid.shape[0]):
         for k in range(joints.shape[0]):
@@ -297,9 +298,9 @@ class CollisionModel:
         self.obstacle_half = np.array([o.half_extents_m for o in self.scene.obstacles],
                                       dtype=float).reshape(-1, 3)
         self.ball_radius_m = robot.description.ball_radius_m
-        self.axis_distance_bound = self._axis_distance_bounds()
+        self.axis_distance_bound = _axis_distance_bounds(robot, self.link, self.local, self.half)
         self.pair_notes: dict[tuple[str, str], str] = {}
-        proofs = self._pair_proofs()
+        proofs = pair_proofs(robot)
         disabled = {frozenset(pair) for pair in robot.description.disabled_collision_pairs}
         pairs_rr = []
         for i in range(len(boxes)):
@@ -415,67 +416,6 @@ class CollisionModel:
         poses[:, :3, 3] = self.obstacle_centre
         return poses
 
-    def _axis_distance_bounds(self) -> np.ndarray:
-        """R[b, k]: bound on the distance from joint k+1's axis to any point of box b."""
-        robot = self.robot
-        step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_{m-1}|, m = 1..6
-        bounds = np.zeros((len(self.link), 6))
-        for b, link in enumerate(self.link):
-            radius = np.linalg.norm(self.local[b, :3, 3]) + np.linalg.norm(self.half[b])
-            for k in range(1, link + 1):  # joints 1..link move box b
-                # From frame k's origin (on axis k) out along the chain to frame `link`.
-                bounds[b, k - 1] = step[k:link].sum() + radius
-        return bounds
-
-    def _pair_proofs(self) -> dict[str, str]:
-        """The proofs of the box pairs (i, j) that never meet, keyed "i,j": they depend on
-        the robot alone (not on the scene or the pad), cost about a second, and so are
-        computed once per robot description and kept in the user cache
-        (:mod:`throwplan._cache`)."""
-        key = _cache.fingerprint({"description": self.robot.description.model_dump(
-            mode="json", exclude={"visual_meshes", "named_poses_deg"}),
-                                  "steps": sorted(PROOF_STEP_RAD.items()),
-                                  "span": PROOF_MAX_SPAN, "version": PROOF_VERSION})
-        proofs = _PROOFS.get(key)
-        if proofs is None:
-            proofs = _cache.load("pair_proofs", key)
-        if not (isinstance(proofs, dict)
-                and all(isinstance(v, str) for v in proofs.values())):
-            proofs = {}
-            for i in range(len(self.link)):
-                for j in range(i + 1, len(self.link)):
-                    span = abs(int(self.link[i]) - int(self.link[j]))
-                    if 1 < span <= PROOF_MAX_SPAN:
-                        proof = self._prove_apart(i, j)
-                        if proof is not None:
-                            proofs[f"{i},{j}"] = proof
-            _cache.store("pair_proofs", key, proofs)
-        _PROOFS[key] = proofs
-        return proofs
-
-    def _prove_apart(self, i: int, j: int) -> str | None:
-        if self.link[i] > self.link[j]:
-            i, j = j, i
-        joints = np.arange(self.link[i], self.link[j])  # 0-based joints between the links
-        robot = self.robot
-        axes = []
-        for k in joints:
-            lo, hi = robot.position_lower_rad[k], robot.position_upper_rad[k]
-            count = max(1, int(math.ceil((hi - lo) / PROOF_STEP_RAD[len(joints)])))
-            delta = (hi - lo) / count
-            axes.append((lo + delta * (np.arange(count) + 0.5), delta))
-        mesh = np.meshgrid(*[values for values, _ in axes], indexing="ij")
-        grid = np.ascontiguousarray(np.stack([m.ravel() for m in mesh], axis=1))
-        bound = sum(self.axis_distance_bound[j, k] * delta / 2.0
-                    for k, (_, delta) in zip(joints, axes))
-        smallest = _grid_min_separation(grid, joints.astype(np.int64), *mdh_arrays(robot),
-                                        self.link, self.local, self.half, i, j)
-        if smallest > bound:
-            return (f"proven apart: separation >= {smallest:.4f} m on a "
-                    f"{PROOF_STEP_RAD[len(joints)]:.4f} rad grid of joints "
-                    f"{[int(k) + 1 for k in joints]}, above the in-cell bound {bound:.4f} m")
-        return None
-
     def check_throw(self, q_release_rad, qd_release_rad_s, accel_duration_s: float,
                     decel_duration_s: float, ball_position_m=None, ball_velocity_m_s=None,
                     flight_time_s: float = 0.0, target_m=None,
@@ -541,6 +481,96 @@ class CollisionModel:
                                closest=closest, by_category=contacts,
                                samples=int(math.ceil(duration / dt)) + 1,
                                pad_m=float((speed * dt / 2.0).max()))
+
+
+def _box_arrays(robot: Robot):
+    """The link (B,), pose (B, 4, 4) and half extents (B, 3) of the robot's boxes."""
+    boxes = robot.description.collision_boxes
+    return (np.array([b.link for b in boxes], dtype=np.int64),
+            np.array([b.pose.matrix() for b in boxes]).reshape(-1, 4, 4),
+            np.array([b.half_extents_m for b in boxes], dtype=float).reshape(-1, 3))
+
+
+def _axis_distance_bounds(robot: Robot, link, local, half) -> np.ndarray:
+    """R[b, k]: bound on the distance from joint k+1's axis to any point of box b."""
+    step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_{m-1}|, m = 1..n
+    bounds = np.zeros((len(link), robot.n_joints))
+    for b, body in enumerate(link):
+        radius = np.linalg.norm(local[b, :3, 3]) + np.linalg.norm(half[b])
+        for k in range(1, body + 1):  # joints 1..body move box b
+            # From frame k's origin (on axis k) out along the chain to frame `body`.
+            bounds[b, k - 1] = step[k:body].sum() + radius
+    return bounds
+
+
+def _prove_apart(robot: Robot, link, local, half, distance_bound, i: int, j: int) -> str | None:
+    if link[i] > link[j]:
+        i, j = j, i
+    joints = np.arange(link[i], link[j])  # 0-based joints between the links
+    axes = []
+    for k in joints:
+        lo, hi = robot.position_lower_rad[k], robot.position_upper_rad[k]
+        count = max(1, int(math.ceil((hi - lo) / PROOF_STEP_RAD[len(joints)])))
+        delta = (hi - lo) / count
+        axes.append((lo + delta * (np.arange(count) + 0.5), delta))
+    mesh = np.meshgrid(*[values for values, _ in axes], indexing="ij")
+    grid = np.ascontiguousarray(np.stack([m.ravel() for m in mesh], axis=1))
+    bound = sum(distance_bound[j, k] * delta / 2.0 for k, (_, delta) in zip(joints, axes))
+    smallest = _grid_min_separation(grid, joints.astype(np.int64), *mdh_arrays(robot), link,
+                                    local, half, i, j)
+    if smallest > bound:
+        return (f"proven apart: separation >= {smallest:.4f} m on a "
+                f"{PROOF_STEP_RAD[len(joints)]:.4f} rad grid of joints "
+                f"{[int(k) + 1 for k in joints]}, above the in-cell bound {bound:.4f} m")
+    return None
+
+
+def _proof_key(robot: Robot) -> str:
+    return _cache.fingerprint({"description": robot.description.model_dump(
+        mode="json", exclude={"visual_meshes", "named_poses_deg"}),
+                               "steps": sorted(PROOF_STEP_RAD.items()),
+                               "span": PROOF_MAX_SPAN, "version": PROOF_VERSION})
+
+
+def pair_proofs(robot: Robot) -> dict[str, str]:
+    """The proofs of the box pairs (i, j) of ``robot`` (6 or 7 joints) that never meet,
+    keyed "i,j": a grid over the joints between the two links, whose in-cell motion is
+    bounded. They depend on the robot alone (not on the scene or the pad), cost about a
+    second, and so are computed once per robot description and kept in the user cache
+    (:mod:`throwplan._cache`)."""
+    key = _proof_key(robot)
+    proofs = _PROOFS.get(key)
+    if proofs is None:
+        proofs = _cache.load("pair_proofs", key)
+    if not (isinstance(proofs, dict) and all(isinstance(v, str) for v in proofs.values())):
+        link, local, half = _box_arrays(robot)
+        bounds = _axis_distance_bounds(robot, link, local, half)
+        proofs = {}
+        for i in range(len(link)):
+            for j in range(i + 1, len(link)):
+                span = abs(int(link[i]) - int(link[j]))
+                if 1 < span <= PROOF_MAX_SPAN:
+                    proof = _prove_apart(robot, link, local, half, bounds, i, j)
+                    if proof is not None:
+                        proofs[f"{i},{j}"] = proof
+        _cache.store("pair_proofs", key, proofs)
+    _PROOFS[key] = proofs
+    return proofs
+
+
+def hold_pair_proofs(held: Robot, robot: Robot) -> None:
+    """Give ``held`` (``robot`` with a joint held, :func:`throwplan.robot.lock_joint`,
+    which keeps the boxes in order) ``robot``'s pair proofs: a pair proven apart over a
+    grid of every joint between its links, the held one included over its whole range,
+    stays apart wherever that joint is held. So each held value's collision model skips
+    the proofs' grids (which would take about as long per value as ``robot``'s once)."""
+    if [b.name for b in held.description.collision_boxes] != [
+            b.name for b in robot.description.collision_boxes]:
+        raise InputError(f"robot '{held.name}' does not have the boxes of '{robot.name}' in "
+                         "their order; it is not that arm with a joint held", field="held")
+    _PROOFS[_proof_key(held)] = {
+        pair: f"{note} of {robot.name}, wherever its held joint is"
+        for pair, note in pair_proofs(robot).items()}
 
 
 @lru_cache(maxsize=16)

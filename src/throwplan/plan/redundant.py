@@ -11,7 +11,9 @@ they are). The held joint's angle, the self-motion, is optimised over its range:
 of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
 between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
 value gets a time-capped full plan (``SEARCH_OPTIONS``); after that each is a light plan
-warm-started from the best h so far (``WARM_OPTIONS``). When no value gives a throw, the
+warm-started from the best h so far (``WARM_OPTIONS``); every held value's collision
+model takes the 7R arm's pair proofs, valid wherever the joint is held
+(:func:`~throwplan.collision.model.hold_pair_proofs`). When no value gives a throw, the
 middle value is planned once more without caps, so that the search never finds less than
 holding the joint at mid-range, the common practice. The held joint still carries the
 load: its torque is computed densely from the 7R arm's inverse dynamics
@@ -32,6 +34,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from throwplan.collision.model import hold_pair_proofs
 from throwplan.dynamics.rnea import chain_torques
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.kinematics.ik_common import KinematicFamily
@@ -184,6 +187,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
 
     def attempt(value: float, warm, caps: dict[str, Any]) -> Any:
         arm = lock_joint(robot, joint, value)
+        hold_pair_proofs(arm, robot)
         plan = plan_6r(arm, warm, caps)
         if plan.found:
             trajectory = plan.trajectory
