@@ -66,3 +66,30 @@ def reached_candidates_reproduce(robot, solutions, poses, tol=1e-9):
     reproduced = ball_pose(robot, solutions.q_rad.reshape(-1, 6)).reshape(n, s, 4, 4)
     error = np.abs(reproduced - poses[:, None]).max(axis=(2, 3))
     return float(error[reached & ~solutions.singular].max()), reached
+
+
+SEVEN_JOINT_ARMS = {
+    "panda": ("cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf",
+              "panda_link0", "panda_hand_tcp"),
+    "iiwa14": (None, "iiwa_link_0", "iiwa_link_ee"),
+}
+"""The built-in 7R arms: the URDF (in example-robot-data, or None: the package's own),
+base link and tip link."""
+
+
+def seven_joint_urdf(name):
+    """The URDF the built-in 7R arm ``name`` was imported from."""
+    from importlib import metadata
+    from pathlib import Path
+
+    relative = SEVEN_JOINT_ARMS[name][0]
+    if relative is None:
+        return Path(str(resources.files("throwplan.robot") / "data" / "urdf" / f"{name}.urdf"))
+    return Path(str(metadata.distribution("example-robot-data").locate_file(relative)))
+
+
+def overlay_path(name):
+    """The overlay YAML of a built-in arm imported from a URDF."""
+    from pathlib import Path
+
+    return Path(str(resources.files("throwplan.robot") / "data" / "overlays" / f"{name}.yaml"))

@@ -3,8 +3,6 @@ Pinocchio's forward kinematics of the arms' URDFs: 10^5 random poses per arm, ev
 branch reproducing its pose, the generating configuration among the branches."""
 
 import math
-from importlib import metadata, resources
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +15,8 @@ from throwplan.kinematics.ik_common import INVALID, OUT_OF_LIMITS, UNREACHABLE
 from throwplan.robot.description import Pose, RobotDescription
 from throwplan.robot.robot import Robot
 
+from tests.helpers import SEVEN_JOINT_ARMS, overlay_path, seven_joint_urdf
+
 pin = pytest.importorskip("pinocchio")
 
 POSES = 100_000
@@ -24,31 +24,16 @@ POSE_TOL = 1e-9  # every reachable branch reproduces its pose (rotation and metr
 RECOVERY_TOL_RAD = 1e-6  # the generating configuration is a branch (as for the 6R tests)
 PARAMETER_TOL_RAD = 1e-9
 
-ARMS = {
-    "panda": ("cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf",
-              "panda_link0", "panda_hand_tcp"),
-    "iiwa14": (None, "iiwa_link_0", "iiwa_link_ee"),
-}
-
-
-def _urdf(name):
-    relative = ARMS[name][0]
-    if relative is None:
-        return Path(str(resources.files("throwplan.robot") / "data" / "urdf" / f"{name}.urdf"))
-    return Path(str(metadata.distribution("example-robot-data").locate_file(relative)))
-
-
 def _overlay(name):
-    path = resources.files("throwplan.robot") / "data" / "overlays" / f"{name}.yaml"
-    return yaml.safe_load(path.read_text())
+    return yaml.safe_load(overlay_path(name).read_text())
 
 
 def _pinocchio_poses(name, q):
     """Ball poses of q by Pinocchio's model of the URDF: the tip link's frame in the base
     link's, times the overlay's ball pose, the locked joints at the overlay's values."""
-    _, base, tip = ARMS[name]
+    _, base, tip = SEVEN_JOINT_ARMS[name]
     overlay = _overlay(name)
-    model = pin.buildModelFromUrdf(str(_urdf(name)))
+    model = pin.buildModelFromUrdf(str(seven_joint_urdf(name)))
     data = model.createData()
     ball_in_tip = Pose(**overlay["transform_ball_to_tip"]).matrix()
     full = np.zeros(model.nq)
@@ -66,7 +51,7 @@ def _pinocchio_poses(name, q):
     return poses
 
 
-@pytest.fixture(scope="module", params=sorted(ARMS))
+@pytest.fixture(scope="module", params=sorted(SEVEN_JOINT_ARMS))
 def arm(request):
     name = request.param
     robot = tp.load_robot(name)
@@ -141,7 +126,7 @@ def _variant(robot: Robot, rng, family) -> Robot:
     return Robot.from_description(RobotDescription.model_validate(mapping))
 
 
-@pytest.mark.parametrize("name", sorted(ARMS))
+@pytest.mark.parametrize("name", sorted(SEVEN_JOINT_ARMS))
 def test_random_arms_of_each_family_are_solved_exactly(name):
     base = tp.load_robot(name)
     rng = np.random.default_rng(22)
@@ -161,7 +146,7 @@ def test_random_arms_of_each_family_are_solved_exactly(name):
         assert error < POSE_TOL, case
 
 
-@pytest.mark.parametrize("name", sorted(ARMS))
+@pytest.mark.parametrize("name", sorted(SEVEN_JOINT_ARMS))
 def test_poses_out_of_reach_are_flagged_with_a_negative_margin_and_no_nan(name):
     robot = tp.load_robot(name)
     ik = tp.RedundantIK(robot)

@@ -1,14 +1,14 @@
 """The compiled spherical-shoulder 6R IK (a Panda with joint 7 held) against the numpy 7R
 solver given q7 and against Pinocchio's forward kinematics of the reduced URDF."""
 
-from importlib import metadata
-
 import numpy as np
 import pytest
 
 import throwplan as tp
 from throwplan.kinematics import ball_pose
 from throwplan.kinematics.ik_common import UNREACHABLE
+
+from tests.helpers import seven_joint_urdf
 
 pin = pytest.importorskip("pinocchio")
 
@@ -50,9 +50,7 @@ def test_the_held_panda_is_solved_as_the_7r_solver_solves_it(q7):
 def test_the_held_panda_reproduces_pinocchios_reduced_model():
     panda = tp.load_robot("panda")
     held = tp.lock_joint(panda, 7, 0.7)
-    urdf = metadata.distribution("example-robot-data").locate_file(
-        "cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf")
-    model = pin.buildModelFromUrdf(str(urdf))
+    model = pin.buildModelFromUrdf(str(seven_joint_urdf("panda")))
     locked = {"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03, "panda_joint7": 0.7}
     q = pin.neutral(model)
     for name, value in locked.items():

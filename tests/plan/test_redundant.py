@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 import throwplan as tp
 from throwplan.cli import main
@@ -54,16 +55,14 @@ def test_found_plans_pass_the_dense_recheck_and_land_within_1_mm(plans):
         np.testing.assert_array_equal(plan.robot.mdh_d_m, expected.mdh_d_m)
 
 
-def test_the_chosen_value_is_the_best_of_those_tried(plans):
+def test_the_chosen_value_was_tried_and_its_plan_is_reproduced_from_its_h(plans):
     robot, results = plans
     for plan in results:
         if not plan.found:
             continue
         tried = plan.held_joint.tried_rad
         assert len(tried) >= HOLD_GRID and plan.held_joint.position_rad in tried
-        # Re-planning at another tried value never gives a lower objective than the
-        # chosen one did with the same warm start the search gave it... here: the cold
-        # plan at the chosen value reaches the plan's objective or better.
+        # Planning the chosen value's arm again from the plan's h reaches its objective.
         again = tp.plan_throw(lock_joint(robot, plan.held_joint.joint,
                                          plan.held_joint.position_rad),
                               plan.target_m, warm_starts=np.asarray(plan.h)[None])
@@ -109,8 +108,6 @@ def test_what_the_method_cannot_take_is_refused_by_name(capsys, tmp_path):
     with pytest.raises(UnsupportedKinematicsError, match="no joint of it leaves, held, a 6R"):
         tp.plan_throw(general, tp.PAPER_TARGET_M)
     path = tmp_path / "general.yaml"
-    import yaml
-
     path.write_text(yaml.safe_dump(mapping))
     assert main(["plan", "--robot", str(path)]) == 2
     assert "Traceback" not in capsys.readouterr().err

@@ -2,9 +2,6 @@
 (buildReducedModel) of the same URDF: ball pose, Jacobian and inverse dynamics on random
 states, for every joint of both 7R arms held at random positions."""
 
-from importlib import metadata, resources
-from pathlib import Path
-
 import numpy as np
 import pytest
 import yaml
@@ -16,6 +13,8 @@ from throwplan.kinematics import ball_jacobian, ball_pose
 from throwplan.robot import lock_joint
 from throwplan.robot.description import Pose
 
+from tests.helpers import SEVEN_JOINT_ARMS, overlay_path, seven_joint_urdf
+
 pin = pytest.importorskip("pinocchio")
 
 STATES = 200
@@ -23,25 +22,10 @@ FK_TOL = 1e-12
 JACOBIAN_TOL = 1e-12
 RNEA_TOL = 1e-9
 GRAVITY = np.array([0.0, 0.0, -9.81])
-ARMS = {
-    "panda": ("cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf",
-              "panda_link0", "panda_hand_tcp"),
-    "iiwa14": (None, "iiwa_link_0", "iiwa_link_ee"),
-}
-
-
-def _urdf(name) -> Path:
-    relative = ARMS[name][0]
-    if relative is None:
-        return Path(str(resources.files("throwplan.robot") / "data" / "urdf" / f"{name}.urdf"))
-    return Path(str(metadata.distribution("example-robot-data").locate_file(relative)))
-
-
 def _reduced(name, robot, joint, value):
     """Pinocchio's model with the overlay's locked joints and ``joint`` (1-based) held."""
-    overlay = yaml.safe_load((resources.files("throwplan.robot") / "data" / "overlays"
-                              / f"{name}.yaml").read_text())
-    model = pin.buildModelFromUrdf(str(_urdf(name)))
+    overlay = yaml.safe_load(overlay_path(name).read_text())
+    model = pin.buildModelFromUrdf(str(seven_joint_urdf(name)))
     model.gravity.linear = GRAVITY
     held = dict(overlay.get("locked_joints", {}))
     held[robot.joint_names[joint - 1]] = value
@@ -53,7 +37,7 @@ def _reduced(name, robot, joint, value):
     return reduced, Pose(**overlay["transform_ball_to_tip"]).matrix()
 
 
-@pytest.mark.parametrize("name", sorted(ARMS))
+@pytest.mark.parametrize("name", sorted(SEVEN_JOINT_ARMS))
 @pytest.mark.parametrize("joint", range(2, 8))
 def test_holding_any_joint_equals_pinocchios_reduced_model(name, joint):
     robot = tp.load_robot(name)
@@ -65,7 +49,7 @@ def test_holding_any_joint_equals_pinocchios_reduced_model(name, joint):
     assert held.joint_names == tuple(n for k, n in enumerate(robot.joint_names) if k != joint - 1)
     model, ball_in_tip = _reduced(name, robot, joint, value)
     data = model.createData()
-    _, base, tip = ARMS[name]
+    _, base, tip = SEVEN_JOINT_ARMS[name]
     base_id, tip_id = model.getFrameId(base), model.getFrameId(tip)
     q = rng.uniform(held.position_lower_rad, held.position_upper_rad, size=(STATES, 6))
     qd, qdd = rng.uniform(-2.0, 2.0, size=(STATES, 6)), rng.uniform(-8.0, 8.0, size=(STATES, 6))

@@ -2,9 +2,6 @@
 locked gripper joints, and every 6R-only path refusing a 7R arm by name."""
 
 import math
-from importlib import metadata, resources
-from pathlib import Path
-
 import numpy as np
 import pytest
 import yaml
@@ -16,33 +13,17 @@ from throwplan.kinematics.mdh import link_frames
 from throwplan.robot.robot import DriveModel, Robot
 from throwplan.robot.urdf import import_urdf
 
+from tests.helpers import SEVEN_JOINT_ARMS, overlay_path, seven_joint_urdf
+
 pin = pytest.importorskip("pinocchio")
 
 STATES = 1000
 FRAME_TOL = 1e-12
-ARMS = {
-    "panda": ("cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf",
-              "panda_link0", "panda_hand_tcp"),
-    "iiwa14": (None, "iiwa_link_0", "iiwa_link_ee"),
-}
-
-
-def _urdf(name) -> Path:
-    relative = ARMS[name][0]
-    if relative is None:
-        return Path(str(resources.files("throwplan.robot") / "data" / "urdf" / f"{name}.urdf"))
-    return Path(str(metadata.distribution("example-robot-data").locate_file(relative)))
-
-
-def _overlay_path(name) -> Path:
-    return Path(str(resources.files("throwplan.robot") / "data" / "overlays" / f"{name}.yaml"))
-
-
 def _locked_model(name):
     """Pinocchio's model of the URDF with the overlay's locked joints locked by Pinocchio
     (buildReducedModel): the oracle of the importer's locking."""
-    model = pin.buildModelFromUrdf(str(_urdf(name)))
-    locked = yaml.safe_load(_overlay_path(name).read_text()).get("locked_joints", {})
+    model = pin.buildModelFromUrdf(str(seven_joint_urdf(name)))
+    locked = yaml.safe_load(overlay_path(name).read_text()).get("locked_joints", {})
     if not locked:
         return model
     q = pin.neutral(model)
@@ -51,7 +32,7 @@ def _locked_model(name):
     return pin.buildReducedModel(model, [model.getJointId(j) for j in locked], q)
 
 
-@pytest.fixture(scope="module", params=sorted(ARMS))
+@pytest.fixture(scope="module", params=sorted(SEVEN_JOINT_ARMS))
 def arm(request):
     name = request.param
     return name, tp.load_robot(name), _locked_model(name)
@@ -59,8 +40,9 @@ def arm(request):
 
 def test_builtin_equals_a_fresh_import_of_the_urdf(arm):
     name, robot, _ = arm
-    _, base, tip = ARMS[name]
-    fresh = Robot.from_description(import_urdf(_urdf(name), _overlay_path(name), base=base,
+    _, base, tip = SEVEN_JOINT_ARMS[name]
+    fresh = Robot.from_description(import_urdf(seven_joint_urdf(name), overlay_path(name),
+                                               base=base,
                                                tip=tip))
     for field in ("mdh_alpha_rad", "mdh_a_m", "mdh_d_m", "mdh_theta_offset_rad",
                   "link_mass_kg", "link_com_m", "link_inertia_kg_m2", "transform_ball_to_flange",
@@ -110,7 +92,7 @@ def test_limits_come_from_the_urdf_and_the_overlay(arm):
     np.testing.assert_allclose(robot.velocity_limit_rad_s, model.velocityLimit[ids], atol=1e-12)
     np.testing.assert_allclose(robot.position_lower_rad, model.lowerPositionLimit[ids],
                                atol=1e-12)
-    overlay = yaml.safe_load(_overlay_path(name).read_text())
+    overlay = yaml.safe_load(overlay_path(name).read_text())
     for joint, description in zip(robot.joint_names, robot.description.joints):
         assert description.acceleration_limit_deg_s2 == (
             overlay["joints"][joint]["acceleration_limit_deg_s2"])
@@ -212,7 +194,7 @@ def test_info_solves_a_7r_arm_at_its_home_parameter(capsys):
 # --- URDF import of 7R chains -------------------------------------------------------------
 
 def _panda_text():
-    return _urdf("panda").read_text()
+    return seven_joint_urdf("panda").read_text()
 
 
 def test_eight_movable_joints_are_refused(tmp_path):
@@ -220,12 +202,12 @@ def test_eight_movable_joints_are_refused(tmp_path):
     path = tmp_path / "panda.urdf"
     path.write_text(_panda_text().replace('<joint name="panda_finger_joint1" type="prismatic">',
                                           '<joint name="panda_finger_joint1" type="revolute">'))
-    overlay = yaml.safe_load(_overlay_path("panda").read_text())
+    overlay = yaml.safe_load(overlay_path("panda").read_text())
     del overlay["locked_joints"]["panda_finger_joint1"]
-    overlay_path = tmp_path / "overlay.yaml"
-    overlay_path.write_text(yaml.safe_dump(overlay))
+    overlay_file = tmp_path / "overlay.yaml"
+    overlay_file.write_text(yaml.safe_dump(overlay))
     with pytest.raises(RobotDescriptionError, match="has 8 movable joints"):
-        import_urdf(path, overlay_path, base="panda_link0", tip="panda_leftfinger")
+        import_urdf(path, overlay_file, base="panda_link0", tip="panda_leftfinger")
 
 
 @pytest.mark.parametrize("locked, message", [
@@ -238,19 +220,19 @@ def test_eight_movable_joints_are_refused(tmp_path):
 def test_bad_locked_joints_are_refused_by_name(tmp_path, locked, message):
     path = tmp_path / "panda.urdf"
     path.write_text(_panda_text())
-    overlay = yaml.safe_load(_overlay_path("panda").read_text())
+    overlay = yaml.safe_load(overlay_path("panda").read_text())
     overlay["locked_joints"] = locked
-    overlay_path = tmp_path / "overlay.yaml"
-    overlay_path.write_text(yaml.safe_dump(overlay))
+    overlay_file = tmp_path / "overlay.yaml"
+    overlay_file.write_text(yaml.safe_dump(overlay))
     with pytest.raises(RobotDescriptionError, match=message):
-        import_urdf(path, overlay_path, base="panda_link0", tip="panda_hand_tcp")
+        import_urdf(path, overlay_file, base="panda_link0", tip="panda_hand_tcp")
 
 
 def test_a_locked_joint_places_its_child_where_pinocchio_does(tmp_path):
     # The left finger's frame with finger 1 locked at 0.03 m is Pinocchio's at q_finger =
     # 0.03 m: the importer's origin @ motion.
     robot = tp.load_robot("panda")
-    model = pin.buildModelFromUrdf(str(_urdf("panda")))
+    model = pin.buildModelFromUrdf(str(seven_joint_urdf("panda")))
     data = model.createData()
     q = np.zeros(model.nq)
     q[model.idx_qs[model.getJointId("panda_finger_joint1")]] = 0.03

@@ -47,7 +47,11 @@ from throwplan.kinematics.ik_common import (
 )
 from throwplan.kinematics.ik_opw import _ik_opw_kernel
 from throwplan.kinematics.ik_parallel import _ik_parallel_kernel
-from throwplan.kinematics.ik_redundant import redundant_family
+from throwplan.kinematics.ik_redundant import (
+    elbow_is_degenerate,
+    panda_type_misfit,
+    redundant_family,
+)
 from throwplan.kinematics.ik_shoulder import _ik_shoulder_kernel
 from throwplan.robot import Robot
 
@@ -505,22 +509,6 @@ def _three_parallel_misfit(robot: Robot) -> str | None:
     return None
 
 
-def _spherical_shoulder_misfit(robot: Robot) -> str | None:
-    """Why the spherical-shoulder solver cannot take this 6R arm, or None when it can."""
-    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
-    for label, value in (("a_0 (row 1 a_m)", a[0]), ("a_1 (row 2 a_m)", a[1]),
-                         ("d_2 (row 2 d_m)", d[1]), ("a_2 (row 3 a_m)", a[2]),
-                         ("a_5 (row 6 a_m)", a[5])):
-        if abs(value) > _GEOMETRY_TOL_M:
-            return (f"{label} = {value} m (axes 1-3 meeting and axes 5-6 meeting need a_0 = "
-                    "a_1 = d_2 = a_2 = a_5 = 0)")
-    for label, value in (("alpha_1 (row 2)", alpha[1]), ("alpha_2 (row 3)", alpha[2]),
-                         ("alpha_5 (row 6)", alpha[5])):
-        if abs(math.sin(value)) < _PARALLEL_TOL:
-            return f"{label} = {math.degrees(value)} deg makes two of those axes parallel"
-    return None
-
-
 def kinematic_family(robot: Robot) -> KinematicFamily:
     """The arm's geometry class, from its joint axes (MDH rows): a spherical wrist
     (Pieper), three parallel axes (the UR family), or a general 6R; for a 7R arm
@@ -531,7 +519,7 @@ def kinematic_family(robot: Robot) -> KinematicFamily:
         return KinematicFamily.SPHERICAL_WRIST
     if _three_parallel_misfit(robot) is None:
         return KinematicFamily.THREE_PARALLEL
-    if _spherical_shoulder_misfit(robot) is None:
+    if panda_type_misfit(robot) is None:
         return KinematicFamily.SPHERICAL_SHOULDER_6R
     return KinematicFamily.GENERAL
 
@@ -567,17 +555,12 @@ class AnalyticIK:
                 f"robot '{robot.name}' is a general 6R arm, which has no closed-form IK here: "
                 f"not a spherical wrist ({_spherical_wrist_misfit(robot)}), not three parallel "
                 f"axes ({_three_parallel_misfit(robot)}), not a spherical shoulder with axes "
-                f"5 and 6 meeting ({_spherical_shoulder_misfit(robot)})")
-        if self.family is KinematicFamily.SPHERICAL_SHOULDER_6R:
-            # The elbow must change the shoulder-wrist distance (else the arm is rank
-            # deficient): the coefficients of cos and sin theta_4 in |W - S|^2.
-            v = (a[4], -math.sin(alpha[4]) * d[4], math.cos(alpha[4]) * d[4] + d[3])
-            c = (a[3], math.sin(alpha[3]) * d[2])
-            if math.hypot(c[0] * v[0] + c[1] * v[1], c[1] * v[0] - c[0] * v[1]) < 1e-9:
-                raise UnsupportedKinematicsError(
-                    f"robot '{robot.name}': the elbow (joint 4) does not change the "
-                    "shoulder-wrist distance, so the position sub-problem is degenerate "
-                    "(rank-deficient arm)")
+                f"5 and 6 meeting ({panda_type_misfit(robot)})")
+        if self.family is KinematicFamily.SPHERICAL_SHOULDER_6R and elbow_is_degenerate(robot):
+            raise UnsupportedKinematicsError(
+                f"robot '{robot.name}': the elbow (joint 4) does not change the "
+                "shoulder-wrist distance, so the position sub-problem is degenerate "
+                "(rank-deficient arm)")
         if self.family is KinematicFamily.SPHERICAL_WRIST:
             if abs(a[1]) <= _GEOMETRY_TOL_M and abs(math.sin(alpha[1])) > _PARALLEL_TOL:
                 u1, u2 = a[3], -math.sin(alpha[3]) * d[3]

@@ -58,24 +58,39 @@ _PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
 N_BRANCHES = 8
 
 
-def _family_misfits(robot: Robot) -> dict[KinematicFamily, str | None]:
-    """Why each 7R family's solver cannot take the arm (None where it can)."""
+def panda_type_misfit(robot: Robot) -> str | None:
+    """Why rows 1-6 of the arm are not a spherical shoulder (axes 1-3 meeting) with axes 5
+    and 6 meeting, or None when they are: the Panda type, and the 6R arm a Panda leaves
+    with joint 7 held (:mod:`throwplan.kinematics.ik_shoulder`)."""
     alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
-    shoulder = None
     for label, value in (("a_0 (row 1 a_m)", a[0]), ("a_1 (row 2 a_m)", a[1]),
                          ("d_2 (row 2 d_m)", d[1]), ("a_2 (row 3 a_m)", a[2])):
         if abs(value) > _GEOMETRY_TOL_M:
-            shoulder = (f"{label} = {value} m (a spherical shoulder needs a_0 = a_1 = d_2 = "
-                        "a_2 = 0)")
-            break
+            return (f"{label} = {value} m (a spherical shoulder needs a_0 = a_1 = d_2 = "
+                    "a_2 = 0)")
     for label, value in (("alpha_1 (row 2)", alpha[1]), ("alpha_2 (row 3)", alpha[2])):
-        if shoulder is None and abs(math.sin(value)) < _PARALLEL_TOL:
-            shoulder = (f"{label} = {math.degrees(value)} deg makes shoulder axes parallel")
-    panda = shoulder
-    if panda is None and abs(a[5]) > _GEOMETRY_TOL_M:
-        panda = f"a_5 (row 6 a_m) = {a[5]} m (axes 5 and 6 must meet)"
-    if panda is None and abs(math.sin(alpha[5])) < _PARALLEL_TOL:
-        panda = f"alpha_5 (row 6) = {math.degrees(alpha[5])} deg makes axes 5 and 6 parallel"
+        if abs(math.sin(value)) < _PARALLEL_TOL:
+            return f"{label} = {math.degrees(value)} deg makes shoulder axes parallel"
+    if abs(a[5]) > _GEOMETRY_TOL_M:
+        return f"a_5 (row 6 a_m) = {a[5]} m (axes 5 and 6 must meet)"
+    if abs(math.sin(alpha[5])) < _PARALLEL_TOL:
+        return f"alpha_5 (row 6) = {math.degrees(alpha[5])} deg makes axes 5 and 6 parallel"
+    return None
+
+
+def elbow_is_degenerate(robot: Robot) -> bool:
+    """Whether joint 4 leaves |W - S| unchanged (the position sub-problem of a spherical
+    shoulder is then rank deficient): the coefficients of cos and sin theta_4 vanish."""
+    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
+    v = (a[4], -math.sin(alpha[4]) * d[4], math.cos(alpha[4]) * d[4] + d[3])
+    c = (a[3], math.sin(alpha[3]) * d[2])  # Rx(alpha_3)^T (a_3, 0, d_2), x and y
+    return math.hypot(c[0] * v[0] + c[1] * v[1], c[1] * v[0] - c[0] * v[1]) < 1e-9
+
+
+def _family_misfits(robot: Robot) -> dict[KinematicFamily, str | None]:
+    """Why each 7R family's solver cannot take the arm (None where it can)."""
+    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
+    panda = panda_type_misfit(robot)
     srs = panda
     for label, value in (("d_6 (row 6 d_m)", d[5]), ("a_6 (row 7 a_m)", a[6])):
         if srs is None and abs(value) > _GEOMETRY_TOL_M:
@@ -227,8 +242,7 @@ class RedundantIK:
         self._elbow3 = np.array([0.0, 0.0, d[2]]) + self._rx3 @ np.array([a[3], 0.0, d[3]])
         # S: frame 1's origin, on axis 1 (a_0 = 0).
         self._shoulder = _rx(alpha[0]) @ np.array([0.0, 0.0, d[0]])
-        c = self._rx3.T @ self._c3
-        if math.hypot(c[0] * v[0] + c[1] * v[1], c[1] * v[0] - c[0] * v[1]) < 1e-9:
+        if elbow_is_degenerate(robot):
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}': the elbow (joint 4) does not change the shoulder-wrist "
                 "distance, so the position sub-problem is degenerate (rank-deficient arm)")

@@ -111,18 +111,18 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
                           "inertia_kg_m2": _components(inertia_local)}
         joints.append(source)
     to_new = [np.linalg.inv(new[body_of[i]]) @ old[i] for i in range(n + 1)]
-    boxes = []
-    for box in description.collision_boxes:
-        mapping = box.model_dump()
-        mapping["link"] = body_of[box.link]
-        mapping["pose"] = _pose_of(to_new[box.link] @ box.pose.matrix()).model_dump()
-        boxes.append(mapping)
-    visuals = []
-    for visual in description.visual_meshes:
-        mapping = visual.model_dump()
-        mapping["link"] = body_of[visual.link]
-        mapping["pose"] = _pose_of(to_new[visual.link] @ visual.pose.matrix()).model_dump()
-        visuals.append(mapping)
+
+    def carried(items) -> list[dict]:
+        """Boxes or meshes moved to their new body, poses in its new frame."""
+        out = []
+        for item in items:
+            mapping = item.model_dump()
+            mapping["link"] = body_of[item.link]
+            mapping["pose"] = _pose_of(to_new[item.link] @ item.pose.matrix()).model_dump()
+            out.append(mapping)
+        return out
+
+    boxes, visuals = carried(description.collision_boxes), carried(description.visual_meshes)
     ball = np.linalg.inv(new[n - 1]) @ old[n] @ robot.transform_ball_to_flange
     held_deg = math.degrees(position_rad)
     poses = {name: [v for k, v in enumerate(pose) if k != j]
