@@ -192,3 +192,20 @@ def test_track_names_its_rate_and_units_and_says_what_it_wrote(tmp_path, capsys)
         assert main(["track", str(plan), "--design", design, "--json"]) == EXIT_OK
         joint = json.loads(capsys.readouterr().out)["joints"][0]
         assert key in joint and "u_max_rad_s2" in joint
+
+
+def test_info_solves_a_general_arm_and_plan_names_the_solver_it_lacks(tmp_path, capsys):
+    import yaml
+
+    from tests.helpers import default_description_mapping
+
+    data = default_description_mapping()
+    data["joints"][4]["mdh"]["d_m"] = 0.05  # the wrist 5 cm off its axis
+    path = tmp_path / "offset_wrist.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["info", "--robot", str(path)]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "kinematics: general 6R (solved by elimination)" in out
+    assert re.search(r" [1-9]\d* IK solutions within limits", out)
+    assert main(["plan", "--robot", str(path)]) == EXIT_BAD_INPUT
+    assert "GeneralIK solves it" in capsys.readouterr().err

@@ -16,7 +16,7 @@ The package tree is a map of the method:
 * ``robot``: the description schema (YAML), the compiled ``Robot``, built-in arms, URDF
   import with its fitted collision boxes, the Pinocchio twin used as test oracle;
 * ``kinematics``: forward kinematics, the ball Jacobian, closed-form inverse kinematics
-  of each arm family;
+  of each arm family, and all solutions of any 6R arm by elimination;
 * ``dynamics``: recursive Newton-Euler inverse dynamics;
 * ``throw``: the release vector h, the release state, the ball and its drag flight, the
   two-segment spline, J(h) and U(h) (``ThrowProblem``), the reach proof;
@@ -48,6 +48,7 @@ from throwplan.errors import (
 )
 from throwplan.kinematics import (
     AnalyticIK,
+    GeneralIK,
     KinematicFamily,
     RedundantIK,
     ball_pose,
@@ -149,6 +150,7 @@ __all__ = [
     "PAPER_TARGET_M",
     "Air",
     "AnalyticIK",
+    "GeneralIK",
     "RedundantIK",
     "BUILTIN_BALLS",
     "Ball",

@@ -105,8 +105,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
         solutions = ik.solve(pose, parameter)
         low, high = np.degrees(ik.parameter_bounds_rad)
         print(f" redundancy parameter: {ik.parameter_name} in [{low:.1f}, {high:.1f}] deg")
-        print(" planning: 6R arms only so far (issue 21); a 7R arm has its description, "
-              "forward kinematics and IK")
+        print(" planning: one joint held still over the throw, its angle optimised")
+    elif tp.kinematic_family(robot) in (tp.KinematicFamily.GENERAL, tp.KinematicFamily.PIEPER):
+        solutions = tp.GeneralIK(robot).solve(pose)
+        print(" planning: closed-form IK arms only so far; this arm has its IK by "
+              "elimination (GeneralIK)")
     else:
         solutions = tp.AnalyticIK(robot).solve(pose)
     print(f"\nsample ball pose from q = {np.round(q_deg, 3).tolist()} deg:")

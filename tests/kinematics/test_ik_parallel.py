@@ -161,8 +161,8 @@ def test_an_arm_of_neither_family_is_refused_naming_the_geometry():
     data["joints"][4]["mdh"]["d_m"] = 0.05
     robot = robot_from_mapping(data)
     assert kinematic_family(robot) is KinematicFamily.GENERAL
-    with pytest.raises(UnsupportedKinematicsError, match=r"general 6R arm.*d_5 \(row 5 d_m\)"
-                       r" = 0.05 m.*alpha_3 \(row 4\)"):
+    with pytest.raises(UnsupportedKinematicsError, match=r"general 6R.*GeneralIK solves it.*d_5 "
+                       r"\(row 5 d_m\) = 0.05 m.*alpha_3 \(row 4\)"):
         AnalyticIK(robot)
 
 

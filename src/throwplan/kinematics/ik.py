@@ -521,7 +521,23 @@ def kinematic_family(robot: Robot) -> KinematicFamily:
         return KinematicFamily.THREE_PARALLEL
     if panda_type_misfit(robot) is None:
         return KinematicFamily.SPHERICAL_SHOULDER_6R
+    if pieper_triple(robot) is not None:
+        return KinematicFamily.PIEPER
     return KinematicFamily.GENERAL
+
+
+def pieper_triple(robot: Robot) -> tuple[int, int, int] | None:
+    """The first three consecutive axes (1-based) of a 6R arm that meet in one point or
+    are parallel, or None: in MDH rows, axes j, j+1, j+2 are parallel when the twists of
+    rows j+1 and j+2 are 0 or 180 deg, and meet when a of both rows and d of row j+1 are
+    zero."""
+    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
+    for j in range(4):
+        parallel = all(abs(math.sin(alpha[k])) < _PARALLEL_TOL for k in (j + 1, j + 2))
+        meet = all(abs(v) <= _GEOMETRY_TOL_M for v in (a[j + 1], a[j + 2], d[j + 1]))
+        if parallel or meet:
+            return (j + 1, j + 2, j + 3)
+    return None
 
 
 class AnalyticIK:
@@ -550,9 +566,10 @@ class AnalyticIK:
         self.solver = {KinematicFamily.THREE_PARALLEL: IKSolver.THREE_PARALLEL,
                        KinematicFamily.SPHERICAL_SHOULDER_6R: IKSolver.SPHERICAL_SHOULDER,
                        }.get(self.family, IKSolver.SPHERICAL_LANES)
-        if self.family is KinematicFamily.GENERAL:
+        if self.family in (KinematicFamily.GENERAL, KinematicFamily.PIEPER):
             raise UnsupportedKinematicsError(
-                f"robot '{robot.name}' is a general 6R arm, which has no closed-form IK here: "
+                f"robot '{robot.name}' ({self.family.describe()}) has no closed-form IK "
+                "here, GeneralIK solves it: "
                 f"not a spherical wrist ({_spherical_wrist_misfit(robot)}), not three parallel "
                 f"axes ({_three_parallel_misfit(robot)}), not a spherical shoulder with axes "
                 f"5 and 6 meeting ({panda_type_misfit(robot)})")

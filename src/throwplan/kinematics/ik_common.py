@@ -18,7 +18,8 @@ class KinematicFamily(IntEnum):
     THREE_PARALLEL = 1
     """Axes 2, 3, 4 are parallel (the UR family)."""
     GENERAL = 2
-    """Neither: no closed form here."""
+    """None of the other 6R classes: solved by elimination
+    (:class:`~throwplan.kinematics.GeneralIK`)."""
     SPHERICAL_SHOULDER = 3
     """7R: axes 1, 2, 3 meet, axes 5 and 6 meet (the Franka Panda); redundancy q7."""
     SRS = 4
@@ -28,15 +29,20 @@ class KinematicFamily(IntEnum):
     """A 7R arm of neither 7R class: no closed form here."""
     SPHERICAL_SHOULDER_6R = 6
     """6R: axes 1, 2, 3 meet and axes 5 and 6 meet (a Panda with joint 7 held)."""
+    PIEPER = 7
+    """6R: three consecutive axes meet in a point or are parallel, but none of the closed
+    forms' arrangements: solved by elimination (:class:`~throwplan.kinematics.GeneralIK`)."""
 
     def describe(self) -> str:
         """A human-readable name."""
         return {0: "spherical wrist (Pieper)", 1: "three parallel axes (UR family)",
-                2: "general 6R",
+                2: "general 6R (solved by elimination)",
                 3: "7R, spherical shoulder, axes 5 and 6 meet (Panda type; redundancy q7)",
                 4: "7R, S-R-S (iiwa type; redundancy the arm angle)",
                 5: "general 7R",
-                6: "spherical shoulder, axes 5 and 6 meet (a Panda with joint 7 held)"}[int(self)]
+                6: "spherical shoulder, axes 5 and 6 meet (a Panda with joint 7 held)",
+                7: "other Pieper type: three consecutive axes meet or are parallel (solved by "
+                   "elimination)"}[int(self)]
 
 
 class IKSolver(IntEnum):
@@ -64,6 +70,9 @@ ELBOW_SINGULAR = np.uint8(8)
 WRIST_SINGULAR = np.uint8(16)
 """Flag: axes 4 and 6 are aligned; only a combination of the wrist angles is determined
 (one split is returned)."""
+JACOBIAN_SINGULAR = np.uint8(32)
+"""Flag (general 6R arms): the 6 x 6 ball Jacobian's smallest singular value is below
+SINGULAR_TOL, where two solutions merge."""
 
 INVALID = OUT_OF_LIMITS | UNREACHABLE
 TWO_PI = 2.0 * math.pi
@@ -100,7 +109,7 @@ class IKSolutions:
     @property
     def singular(self) -> np.ndarray:
         """Valid candidates at a shoulder, elbow or wrist singularity, bool (N, S)."""
-        sing = SHOULDER_SINGULAR | ELBOW_SINGULAR | WRIST_SINGULAR
+        sing = SHOULDER_SINGULAR | ELBOW_SINGULAR | WRIST_SINGULAR | JACOBIAN_SINGULAR
         return self.valid & ((self.flags & sing) != 0)
 
     @property
