@@ -105,13 +105,20 @@ def _newton(robot, pose, q, steps=60):
     return np.array(distinct).reshape(-1, 6)
 
 
-def _missing(solutions, k, theirs):
+def _missing(robot, solutions, k, theirs):
+    """How many of theirs are not among our candidates of pose k: within 1e-6 rad, or
+    1e-9 / sigma_min where the Jacobian is near singular (a pose met to 1e-10 leaves the
+    joints that loose there)."""
     reached = (solutions.flags[k] & UNREACHABLE) == 0
+    theirs = np.asarray(theirs).reshape(-1, 6)
+    if not len(theirs):
+        return 0
+    sigma = np.linalg.svd(_jacobian(robot, theirs)[0], compute_uv=False)[:, -1]
     missing = 0
-    for s in theirs:
+    for s, tol in zip(theirs, np.maximum(1e-6, 1e-9 / np.maximum(sigma, 1e-300))):
         gap = _gap(solutions.q_rad[k], s)
         gap[~reached] = np.inf
-        missing += gap.min() > 1e-6
+        missing += gap.min() > tol
     return missing
 
 
@@ -136,7 +143,7 @@ def _ik_geo(robot, poses, solutions):
         if answer:
             theirs = _newton(robot, poses[k], np.array([q for q, _ in answer]), steps=10)
             found += len(theirs)
-            missing += _missing(solutions, k, theirs)
+            missing += _missing(robot, solutions, k, theirs)
     ours = int(solutions.n_solutions[:len(poses)].sum())
     print(f"    ik-geo gen_six_dof: {seconds * 1e6:8.0f} us/pose; its {found} solutions "
           f"(Newton-refined), {missing} not among ours; ours {ours}")
@@ -162,7 +169,7 @@ def _eaik(robot, poses, solutions):
         theirs = [s for s, ls in zip(result.Q, result.is_LS) if not ls]
         found += len(theirs)
         if solutions.complete[k]:
-            missing += _missing(solutions, k, theirs)
+            missing += _missing(robot, solutions, k, theirs)
     print(f"    eaik: {found} solutions on {len(poses)} poses, {missing} not among ours "
           "(complete poses)")
 
@@ -196,7 +203,7 @@ def main() -> None:
         for k in range(args.n_oracle):
             theirs = _newton(robot, poses[k], rng.uniform(-math.pi, math.pi, (300, 6)))
             oracle_found += len(theirs)
-            oracle_missing += _missing(solutions, k, theirs)
+            oracle_missing += _missing(robot, solutions, k, theirs)
         print(f"  {robot.name:24s} ({kinematic_family(robot).name.lower()}, {len(ik.splits)} "
               f"good splits, set-up {setup:.2f} s): {seconds / args.n_time * 1e6:6.0f} us/pose, "
               f"complete {solutions.complete.mean():.5f}, recovered {recovered:.5f}, "
