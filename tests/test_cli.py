@@ -194,7 +194,7 @@ def test_track_names_its_rate_and_units_and_says_what_it_wrote(tmp_path, capsys)
         assert key in joint and "u_max_rad_s2" in joint
 
 
-def test_info_solves_a_general_arm_and_plan_names_the_solver_it_lacks(tmp_path, capsys):
+def test_info_solves_a_general_arm_and_plan_plans_it(tmp_path, capsys):
     import yaml
 
     from tests.helpers import default_description_mapping
@@ -207,5 +207,7 @@ def test_info_solves_a_general_arm_and_plan_names_the_solver_it_lacks(tmp_path, 
     out = capsys.readouterr().out
     assert "kinematics: general 6R (solved by elimination)" in out
     assert re.search(r" [1-9]\d* IK solutions within limits", out)
-    assert main(["plan", "--robot", str(path)]) == EXIT_BAD_INPUT
-    assert "GeneralIK solves it" in capsys.readouterr().err
+    out_file = tmp_path / "plan.json"
+    assert main(["plan", "--robot", str(path), "--out", str(out_file)]) == EXIT_OK
+    assert ": optimal" in capsys.readouterr().out
+    assert main(["check", str(out_file)]) == EXIT_OK

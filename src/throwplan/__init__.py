@@ -51,6 +51,7 @@ from throwplan.kinematics import (
     GeneralIK,
     KinematicFamily,
     RedundantIK,
+    SeededIK,
     ball_pose,
     kinematic_family,
 )
@@ -152,6 +153,7 @@ __all__ = [
     "AnalyticIK",
     "GeneralIK",
     "RedundantIK",
+    "SeededIK",
     "BUILTIN_BALLS",
     "Ball",
     "KinematicFamily",

@@ -108,8 +108,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
         print(" planning: one joint held still over the throw, its angle optimised")
     elif tp.kinematic_family(robot) in (tp.KinematicFamily.GENERAL, tp.KinematicFamily.PIEPER):
         solutions = tp.GeneralIK(robot).solve(pose)
-        print(" planning: closed-form IK arms only so far; this arm has its IK by "
-              "elimination (GeneralIK)")
+        print(" IK: all solutions by elimination (GeneralIK); planning with Newton's method "
+              "from 8 seeds (SeededIK)")
     else:
         solutions = tp.AnalyticIK(robot).solve(pose)
     print(f"\nsample ball pose from q = {np.round(q_deg, 3).tolist()} deg:")

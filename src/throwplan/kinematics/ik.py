@@ -52,6 +52,7 @@ from throwplan.kinematics.ik_redundant import (
     panda_type_misfit,
     redundant_family,
 )
+from throwplan.kinematics.ik_seeded import N_SEEDS, _ik_seeded_kernel, planning_seeds
 from throwplan.kinematics.ik_shoulder import _ik_shoulder_kernel
 from throwplan.robot import Robot
 
@@ -62,6 +63,7 @@ _PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
 SOLVER_THREE_PARALLEL = int(IKSolver.THREE_PARALLEL)
 SOLVER_OPW = int(IKSolver.OPW)
 SOLVER_SHOULDER = int(IKSolver.SPHERICAL_SHOULDER)
+SOLVER_SEEDED = int(IKSolver.SEEDED_NEWTON)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -299,7 +301,9 @@ class IKConstants(NamedTuple):
         nrep: 2 pi shifts per joint that fit its range, int64 (6,).
         case: The shoulder case of a spherical wrist (a_1 = 0, or axes 1 and 2 parallel).
         flip_twin: Whether the wrist makes twins (q4 + pi, -q5, q6 + pi).
-        solver: Which closed form solves the arm (:class:`IKSolver` value as an int).
+        solver: Which solver solves the arm (:class:`IKSolver` value as an int).
+        seeds: The seed configurations of the seeded Newton solver, (8, 6) (zeros for the
+            closed forms).
     """
 
     t_ball_inv: np.ndarray
@@ -313,6 +317,7 @@ class IKConstants(NamedTuple):
     case: int
     flip_twin: bool
     solver: int
+    seeds: np.ndarray
 
 
 class IKWorkspace(NamedTuple):
@@ -323,19 +328,28 @@ class IKWorkspace(NamedTuple):
         flange: A flange pose, (3, 4).
         block_poses: The poses of a block, int64 (poses per block,).
         twist: Cosines (row 0) and sines (row 1) of the twists, (2, 6).
+        frames, jac, system, q, det: The seeded Newton solver's link frames (6, 4, 4),
+            Jacobian (6, 6), normal equations (6, 7), joints (6,) and determinant (1,).
     """
 
     block: np.ndarray
     flange: np.ndarray
     block_poses: np.ndarray
     twist: np.ndarray
+    frames: np.ndarray
+    jac: np.ndarray
+    system: np.ndarray
+    q: np.ndarray
+    det: np.ndarray
 
 
 @nb.njit(cache=True)
 def ik_workspace():
     """A fresh :class:`IKWorkspace`."""
     return IKWorkspace(np.zeros(_L_ROWS * LANES), np.empty((3, 4)),
-                       np.empty(_POSES_PER_BLOCK, dtype=np.int64), np.empty((2, 6)))
+                       np.empty(_POSES_PER_BLOCK, dtype=np.int64), np.empty((2, 6)),
+                       np.empty((6, 4, 4)), np.empty((6, 6)), np.empty((6, 7)), np.empty(6),
+                       np.empty(1))
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -348,6 +362,8 @@ def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
         _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
     elif ik.solver == SOLVER_SHOULDER:
         _ik_shoulder_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
+    elif ik.solver == SOLVER_SEEDED:
+        _ik_seeded_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
     else:
         _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
 
@@ -540,7 +556,47 @@ def pieper_triple(robot: Robot) -> tuple[int, int, int] | None:
     return None
 
 
-class AnalyticIK:
+class KernelIK:
+    """What the compiled IK solvers share: the candidate slots (8 groups times the 2 pi
+    shifts each joint's range holds), the constants the kernel reads, and a batched
+    solve. Subclasses set ``robot``, ``family``, ``solver``, ``_case``, ``_flip_twin`` and
+    ``_seeds``, then call ``_init_slots``."""
+
+    def _init_slots(self, robot: Robot) -> None:
+        width = robot.position_upper_rad - robot.position_lower_rad
+        self._nrep = np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
+        self.n_candidates = 8 * int(np.prod(self._nrep))
+        self.twin_stride = self.n_candidates // 8 if self._flip_twin else 0
+        """Slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi) of slot s when
+        (s // twin_stride) is even; 0 when the wrist has no such twins."""
+        self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
+
+    def kernel_arguments(self) -> IKConstants:
+        """The constants of the compiled solver, for callers that fuse it into their own
+        kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``)."""
+        r = self.robot
+        return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
+                           d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
+                           upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
+                           flip_twin=bool(self._flip_twin), solver=int(self.solver),
+                           seeds=self._seeds)
+
+    def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
+        """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
+
+        Returns:
+            IKSolutions with N rows (N = 1 for a single pose).
+        """
+        t, _ = as_batch(transform_ball_to_world, (4, 4), "transform_ball_to_world")
+        q = np.empty((t.shape[0], self.n_candidates, 6))
+        flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
+        reach = np.empty(t.shape[0])
+        _ik_kernel(t, np.full(t.shape[0], -1, dtype=np.int64), self.kernel_arguments(), q,
+                   flags, reach, ik_workspace())
+        return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)
+
+
+class AnalyticIK(KernelIK):
     """Closed-form inverse kinematics of one robot, all solutions; construct once, solve
     many batches.
 
@@ -611,33 +667,38 @@ class AnalyticIK:
                 )
             self._flip_twin = bool(abs(abs(math.sin(alpha[4])) - 1.0) < 1e-12
                                    and abs(abs(math.sin(alpha[5])) - 1.0) < 1e-12)
-        width = robot.position_upper_rad - robot.position_lower_rad
-        self._nrep = np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
-        self.n_candidates = 8 * int(np.prod(self._nrep))
-        self.twin_stride = self.n_candidates // 8 if self._flip_twin else 0
-        """Slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi) of slot s when
-        (s // twin_stride) is even; 0 when the wrist has no such twins."""
-        self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)
+        self._seeds = np.zeros((N_SEEDS, 6))
+        self._init_slots(robot)
 
-    def kernel_arguments(self) -> IKConstants:
-        """The constants of the compiled solver, for callers that fuse it into their own
-        kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``)."""
-        r = self.robot
-        return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
-                           d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
-                           upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
-                           flip_twin=bool(self._flip_twin), solver=int(self.solver))
 
-    def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
-        """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
+class SeededIK(KernelIK):
+    """The planning IK of a 6R arm without a closed form (the GENERAL and PIEPER classes):
+    what damped Newton steps reach from eight seed configurations
+    (:mod:`throwplan.kinematics.ik_seeded`), compiled into the throw kernel like the
+    closed forms. Not every solution of a pose: :class:`~throwplan.kinematics.GeneralIK`
+    gives all.
 
-        Returns:
-            IKSolutions with N rows (N = 1 for a single pose).
-        """
-        t, _ = as_batch(transform_ball_to_world, (4, 4), "transform_ball_to_world")
-        q = np.empty((t.shape[0], self.n_candidates, 6))
-        flags = np.empty((t.shape[0], self.n_candidates), dtype=np.uint8)
-        reach = np.empty(t.shape[0])
-        _ik_kernel(t, np.full(t.shape[0], -1, dtype=np.int64), self.kernel_arguments(), q,
-                   flags, reach, ik_workspace())
-        return IKSolutions(q_rad=q, flags=flags, reach_margin=reach)
+    Args:
+        robot: A 6R arm.
+    """
+
+    def __init__(self, robot: Robot):
+        robot.require_six_joints("the seeded 6R IK (SeededIK)")
+        self.robot = robot
+        self.family = kinematic_family(robot)
+        self.solver = IKSolver.SEEDED_NEWTON
+        self._case = _CASE_A1_ZERO
+        self._flip_twin = False
+        self._seeds = planning_seeds(robot)
+        self._init_slots(robot)
+
+
+def planning_ik(robot: Robot) -> KernelIK:
+    """The IK the throw kernel plans with: the arm's closed form, or :class:`SeededIK`
+    for an arm that has none (raises for a degenerate one, naming its axes)."""
+    if kinematic_family(robot) in (KinematicFamily.GENERAL, KinematicFamily.PIEPER):
+        from throwplan.kinematics.ik_general import refuse_degenerate
+
+        refuse_degenerate(robot)
+        return SeededIK(robot)
+    return AnalyticIK(robot)

@@ -57,6 +57,9 @@ class IKSolver(IntEnum):
     (:mod:`throwplan.kinematics.ik_opw`)."""
     SPHERICAL_SHOULDER = 3
     """Axes 1-3 meet, axes 5 and 6 meet (:mod:`throwplan.kinematics.ik_shoulder`)."""
+    SEEDED_NEWTON = 4
+    """No closed form: Newton's method from eight seeds, the planning IK of
+    :class:`~throwplan.kinematics.ik.SeededIK` (:mod:`throwplan.kinematics.ik_seeded`)."""
 
 
 OUT_OF_LIMITS = np.uint8(1)

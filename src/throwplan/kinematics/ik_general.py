@@ -233,14 +233,8 @@ class GeneralIK:
         width = robot.position_upper_rad - robot.position_lower_rad
         self._nrep = np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
         self.n_candidates = MAX_SOLUTIONS * int(np.prod(self._nrep))
-        why = degenerate_axes(robot)
-        self.splits = () if why else self._qualified_splits()
-        if why:
-            raise UnsupportedKinematicsError(
-                f"robot '{robot.name}': its joints cannot place the ball in 6 degrees of "
-                f"freedom: {why}", field="mdh", value=robot.name,
-                allowed="no two consecutive axes on one line, at most three consecutive "
-                "axes parallel")
+        refuse_degenerate(robot)
+        self.splits = self._qualified_splits()
         if not self.splits:
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}': the elimination degenerates in every split of the "
@@ -468,6 +462,18 @@ class GeneralIK:
             flags[:, slots] = np.where(exists, flag, UNREACHABLE)
         return GeneralIKSolutions(q_rad=q_out, flags=flags, reach_margin=result.margin,
                                   complete=result.passed.copy(), n_solutions=result.count)
+
+
+def refuse_degenerate(robot: Robot) -> None:
+    """Raise UnsupportedKinematicsError naming the axes when :func:`degenerate_axes` finds
+    the arm degenerate."""
+    why = degenerate_axes(robot)
+    if why:
+        raise UnsupportedKinematicsError(
+            f"robot '{robot.name}': its joints cannot place the ball in 6 degrees of "
+            f"freedom: {why}", field="mdh", value=robot.name,
+            allowed="no two consecutive axes on one line, at most three consecutive axes "
+            "parallel")
 
 
 def degenerate_axes(robot: Robot) -> str | None:

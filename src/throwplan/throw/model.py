@@ -50,7 +50,7 @@ import numpy as np
 from throwplan._arrays import as_point
 from throwplan.dynamics.rnea import GRAVITY_M_S2, dynamics_arrays
 from throwplan.errors import InputError
-from throwplan.kinematics.ik import AnalyticIK
+from throwplan.kinematics.ik import planning_ik
 from throwplan.robot import Robot
 from throwplan.throw import _kernel
 from throwplan.throw.layout import (
@@ -306,7 +306,7 @@ class ThrowProblem:
         self.weights = ObjectiveWeights.coerce(weights)
         self.bounds = bounds or ReleaseBounds.for_robot(robot)
         self.options = options or ThrowModelOptions()
-        self.ik = AnalyticIK(robot)
+        self.ik = planning_ik(robot)
         self.n_supplies = robot.supply_current_limit_a.shape[0]
         options = self.options
         self.acceleration_limit_rad_s2 = np.minimum(
