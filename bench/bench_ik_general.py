@@ -8,10 +8,12 @@ generating configuration is among the solutions (configurations with the ball
 Jacobian's smallest singular value above 1e-4), the solutions per pose; on
 ``--n-oracle`` poses every solution a 300-start Newton solve finds (missing: not among
 ours). For the first general arm, ik-geo's general 6R search (``gen_six_dof``, one pose
-per call) on the same poses: its time per pose, and its solutions (refined by Newton
-steps) against ours. For Pieper arms that eaik decomposes, eaik's solutions against ours.
+per call) on ``--n-ik-geo`` of the poses: its time per pose, and its solutions (refined
+by Newton steps) against ours. For Pieper arms that eaik decomposes, eaik's solutions on
+all ``--n`` poses against ours.
 
 Run:  python bench/bench_ik_general.py [--n 100000] [--n-time 10000] [--n-oracle 100]
+                                       [--n-ik-geo 100000]
 """
 
 from __future__ import annotations
@@ -145,8 +147,8 @@ def _ik_geo(robot, poses, solutions):
             found += len(theirs)
             missing += _missing(robot, solutions, k, theirs)
     ours = int(solutions.n_solutions[:len(poses)].sum())
-    print(f"    ik-geo gen_six_dof: {seconds * 1e6:8.0f} us/pose; its {found} solutions "
-          f"(Newton-refined), {missing} not among ours; ours {ours}")
+    print(f"    ik-geo gen_six_dof on {len(poses)} poses: {seconds * 1e6:8.0f} us/pose; its "
+          f"{found} solutions (Newton-refined), {missing} not among ours; ours {ours}")
     return seconds
 
 
@@ -179,6 +181,7 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=100_000)
     parser.add_argument("--n-time", type=int, default=10_000)
     parser.add_argument("--n-oracle", type=int, default=100)
+    parser.add_argument("--n-ik-geo", type=int, default=100_000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
@@ -211,11 +214,11 @@ def main() -> None:
               f"{solutions.n_solutions.max()}); Newton: {oracle_found} found, "
               f"{oracle_missing} missing")
         if index == 0:
-            baseline = _ik_geo(robot, poses[:args.n_oracle], solutions)
+            baseline = _ik_geo(robot, poses[:args.n_ik_geo], solutions)
             if baseline:
                 print(f"    ratio: ik-geo / ours per pose {baseline / (seconds / args.n_time):.1f}")
         if kinematic_family(robot) is KinematicFamily.PIEPER:
-            _eaik(robot, poses[:10_000], solutions)
+            _eaik(robot, poses, solutions)
 
 
 if __name__ == "__main__":

@@ -54,6 +54,7 @@ from throwplan.kinematics import (
     SeededIK,
     ball_pose,
     kinematic_family,
+    planning_ik,
 )
 from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
 from throwplan.plan.io import (
@@ -154,6 +155,7 @@ __all__ = [
     "GeneralIK",
     "RedundantIK",
     "SeededIK",
+    "planning_ik",
     "BUILTIN_BALLS",
     "Ball",
     "KinematicFamily",

@@ -106,7 +106,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
         low, high = np.degrees(ik.parameter_bounds_rad)
         print(f" redundancy parameter: {ik.parameter_name} in [{low:.1f}, {high:.1f}] deg")
         print(" planning: one joint held still over the throw, its angle optimised")
-    elif tp.kinematic_family(robot) in (tp.KinematicFamily.GENERAL, tp.KinematicFamily.PIEPER):
+    elif isinstance(tp.planning_ik(robot), tp.SeededIK):
         solutions = tp.GeneralIK(robot).solve(pose)
         print(" IK: all solutions by elimination (GeneralIK); planning with Newton's method "
               "from 8 seeds (SeededIK)")

@@ -296,3 +296,19 @@ def test_the_wrist_a_new_user_moved_off_its_axis_is_solved_completely():
     q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, (1000, 6))
     poses = ball_pose(robot, q)
     assert _check(robot, GeneralIK(robot).solve(poses), poses, q) == 1.0
+
+
+def test_a_spherical_wrist_arm_outside_the_closed_forms_is_solved_completely():
+    # A spherical wrist with a shoulder offset and no parallel shoulder axes (a_1 != 0,
+    # alpha_1, alpha_2 not 0 or 180 deg): AnalyticIK has no closed form for it.
+    alpha = np.array([0.0, 0.7, 0.9, math.pi / 2, -math.pi / 2, math.pi / 2])
+    robot = _arm(alpha, np.array([0.0, 0.2, 0.4, 0.1, 0.0, 0.0]),
+                 np.array([0.3, 0.05, -0.05, 0.4, 0.0, 0.1]))
+    assert kinematic_family(robot) is KinematicFamily.SPHERICAL_WRIST
+    with pytest.raises(UnsupportedKinematicsError, match="GeneralIK solves it") as refusal:
+        AnalyticIK(robot)
+    assert refusal.value.field == "kinematics"
+    rng = np.random.default_rng(14)
+    q = rng.uniform(-math.pi, math.pi, (500, 6))
+    poses = ball_pose(robot, q)
+    assert _check(robot, GeneralIK(robot).solve(poses), poses, q) == 1.0

@@ -92,3 +92,29 @@ def test_a_pose_out_of_reach_fills_no_slot_and_has_a_negative_margin():
     assert solutions.reach_margin[0] < 0.0
     assert np.isfinite(solutions.q_rad).all()
     assert math.isfinite(solutions.reach_margin[0])
+
+
+def test_arms_plan_with_their_closed_form_or_else_the_seeded_ik():
+    from throwplan.errors import UnsupportedKinematicsError
+    from throwplan.kinematics.ik_common import KinematicFamily
+
+    assert type(planning_ik(load_robot("ur5"))) is AnalyticIK
+    assert type(planning_ik(_offset_wrist())) is SeededIK
+    # A spherical wrist the closed forms do not take (a shoulder offset, no parallel axes).
+    data = default_description_mapping()
+    data["joints"][1]["mdh"].update(alpha_deg=40.0, a_m=0.2)
+    data["joints"][2]["mdh"].update(alpha_deg=150.0)
+    robot = robot_from_mapping(data)
+    assert type(planning_ik(robot)) is SeededIK
+    # A degenerate arm without a closed form (axes 2 and 3 on one line) is refused, naming
+    # them.
+    data = default_description_mapping()
+    data["joints"][4]["mdh"]["d_m"] = 0.05
+    data["joints"][2]["mdh"].update(alpha_deg=0.0, a_m=0.0)
+    try:
+        planning_ik(robot_from_mapping(data))
+    except UnsupportedKinematicsError as refusal:
+        assert "axes 2 and 3 are one line" in str(refusal)
+    else:
+        raise AssertionError("a degenerate arm was not refused")
+    assert KinematicFamily.PIEPER.describe().startswith("other Pieper type")

@@ -64,6 +64,12 @@ SOLVER_THREE_PARALLEL = int(IKSolver.THREE_PARALLEL)
 SOLVER_OPW = int(IKSolver.OPW)
 SOLVER_SHOULDER = int(IKSolver.SPHERICAL_SHOULDER)
 SOLVER_SEEDED = int(IKSolver.SEEDED_NEWTON)
+NO_CLOSED_FORM = "kinematics"
+"""The ``field`` of AnalyticIK's refusal of an arm no closed form here takes (its other
+refusals are of degenerate arms)."""
+_CLOSED_FORMS = ("a spherical wrist with a_1 = 0, axes 1 and 2 parallel, or axes 2 and 3 "
+                 "parallel; three parallel axes 2-4; a spherical shoulder with axes 5 and 6 "
+                 "meeting")
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -628,7 +634,8 @@ class AnalyticIK(KernelIK):
                 "here, GeneralIK solves it: "
                 f"not a spherical wrist ({_spherical_wrist_misfit(robot)}), not three parallel "
                 f"axes ({_three_parallel_misfit(robot)}), not a spherical shoulder with axes "
-                f"5 and 6 meeting ({panda_type_misfit(robot)})")
+                f"5 and 6 meeting ({panda_type_misfit(robot)})", field=NO_CLOSED_FORM,
+                value=self.family.name, allowed=_CLOSED_FORMS)
         if self.family is KinematicFamily.SPHERICAL_SHOULDER_6R and elbow_is_degenerate(robot):
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}': the elbow (joint 4) does not change the "
@@ -658,8 +665,8 @@ class AnalyticIK(KernelIK):
                     f"robot '{robot.name}': a_1 = {a[1]} m, alpha_1 = {math.degrees(alpha[1])} "
                     f"deg and alpha_2 = {math.degrees(alpha[2])} deg; the spherical-wrist IK "
                     "needs a_1 = 0, or alpha_1 in {0, 180} deg, or axes 2 and 3 parallel "
-                    "(alpha_2 in {0, 180} deg)"
-                )
+                    "(alpha_2 in {0, 180} deg); GeneralIK solves it", field=NO_CLOSED_FORM,
+                    value=self.family.name, allowed=_CLOSED_FORMS)
             if rho < 1e-9:
                 raise UnsupportedKinematicsError(
                     f"robot '{robot.name}': the elbow (joint 3) does not change the wrist-centre "
@@ -695,10 +702,13 @@ class SeededIK(KernelIK):
 
 def planning_ik(robot: Robot) -> KernelIK:
     """The IK the throw kernel plans with: the arm's closed form, or :class:`SeededIK`
-    for an arm that has none (raises for a degenerate one, naming its axes)."""
-    if kinematic_family(robot) in (KinematicFamily.GENERAL, KinematicFamily.PIEPER):
-        from throwplan.kinematics.ik_general import refuse_degenerate
+    for an arm that has none (raises for a degenerate arm, naming what makes it so)."""
+    try:
+        return AnalyticIK(robot)
+    except UnsupportedKinematicsError as refusal:
+        if refusal.field != NO_CLOSED_FORM:
+            raise
+    from throwplan.kinematics.ik_general import refuse_degenerate
 
-        refuse_degenerate(robot)
-        return SeededIK(robot)
-    return AnalyticIK(robot)
+    refuse_degenerate(robot)
+    return SeededIK(robot)
