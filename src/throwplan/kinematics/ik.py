@@ -18,7 +18,6 @@ Nothing here returns NaN: unreachable branches carry zeros and a flag.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numba as nb
@@ -32,7 +31,6 @@ from throwplan.kinematics._vecmath import atan2_lanes, mat3_product, rx_rz
 from throwplan.kinematics.ik_common import (
     ELBOW_SINGULAR,
     IKSolutions,
-    INVALID,
     IKSolver,
     KinematicFamily,
     LIMIT_TOL_RAD,
