@@ -41,8 +41,10 @@ from throwplan.kinematics.ik_common import (
     TWO_PI,
     UNREACHABLE,
     WRIST_SINGULAR,
+    shift_counts,
     twist_table,
 )
+from throwplan.kinematics.ik_general import refuse_degenerate
 from throwplan.kinematics.ik_opw import _ik_opw_kernel
 from throwplan.kinematics.ik_parallel import _ik_parallel_kernel
 from throwplan.kinematics.ik_redundant import (
@@ -567,8 +569,7 @@ class KernelIK:
     ``_seeds``, then call ``_init_slots``."""
 
     def _init_slots(self, robot: Robot) -> None:
-        width = robot.position_upper_rad - robot.position_lower_rad
-        self._nrep = np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
+        self._nrep = shift_counts(robot)
         self.n_candidates = 8 * int(np.prod(self._nrep))
         self.twin_stride = self.n_candidates // 8 if self._flip_twin else 0
         """Slot s + twin_stride is the wrist twin (q4 + pi, -q5, q6 + pi) of slot s when
@@ -706,7 +707,5 @@ def planning_ik(robot: Robot) -> KernelIK:
     except UnsupportedKinematicsError as refusal:
         if refusal.field != NO_CLOSED_FORM:
             raise
-    from throwplan.kinematics.ik_general import refuse_degenerate
-
     refuse_degenerate(robot)
     return SeededIK(robot)

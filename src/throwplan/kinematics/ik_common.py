@@ -126,6 +126,13 @@ class IKSolutions:
         return self.valid.sum(axis=1)
 
 
+def shift_counts(robot) -> np.ndarray:
+    """How many 2 pi shifts of an angle each joint's range holds (at least 1), int64 (6,):
+    every solver's candidate slots enumerate their combinations."""
+    width = robot.position_upper_rad - robot.position_lower_rad
+    return np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
+
+
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def place_angle(theta, offset, lower):
     """q = theta - offset, shifted by whole turns into [lower, lower + 2 pi) (less the

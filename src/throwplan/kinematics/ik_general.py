@@ -51,6 +51,7 @@ from throwplan.kinematics.ik_common import (
     TWO_PI,
     UNREACHABLE,
     IKSolutions,
+    shift_counts,
 )
 from throwplan.robot import Robot
 
@@ -230,8 +231,7 @@ class GeneralIK:
             k.append(_translation(0.0, d[i - 1]) @ _rotation_x(alpha[i]) @ _translation(a[i], 0.0))
         k.append(_translation(0.0, d[5]) @ robot.transform_ball_to_flange)
         self._k = np.array(k)
-        width = robot.position_upper_rad - robot.position_lower_rad
-        self._nrep = np.maximum(1, np.ceil(width / TWO_PI - 1e-12)).astype(np.int64)
+        self._nrep = shift_counts(robot)
         self.n_candidates = MAX_SOLUTIONS * int(np.prod(self._nrep))
         refuse_degenerate(robot)
         self.splits = self._qualified_splits()

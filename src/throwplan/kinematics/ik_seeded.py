@@ -14,7 +14,9 @@ are not every solution of the pose: :class:`~throwplan.kinematics.GeneralIK` giv
 
 from __future__ import annotations
 
+import json
 import math
+from functools import lru_cache
 
 import numba as nb
 import numpy as np
@@ -30,8 +32,9 @@ from throwplan.kinematics.ik_common import (
     write_branch,
     write_unreachable,
 )
-from throwplan.kinematics.mdh import _chain_frames
-from throwplan.robot import Robot
+from throwplan.kinematics.ik_general import GeneralIK
+from throwplan.kinematics.mdh import _chain_frames, ball_pose
+from throwplan.robot import Robot, robot_from_mapping
 
 N_SEEDS = 8
 """Seeds, one per candidate slot group (the closed forms' eight branches)."""
@@ -238,10 +241,15 @@ def _ik_seeded_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace
 
 def planning_seeds(robot: Robot) -> np.ndarray:
     """The eight seed configurations of :func:`_ik_seeded_kernel` (module docstring),
-    array (8, 6)."""
-    from throwplan.kinematics.ik_general import GeneralIK
-    from throwplan.kinematics.mdh import ball_pose
+    array (8, 6); computed once per robot description (the elimination's set-up takes a
+    fraction of a second, and every ThrowProblem of the arm asks)."""
+    key = robot.description.model_dump_json(exclude={"visual_meshes", "named_poses_deg"})
+    return _seeds_of(key).copy()
 
+
+@lru_cache(maxsize=16)
+def _seeds_of(description_json: str) -> np.ndarray:
+    robot = robot_from_mapping(json.loads(description_json))
     lower, upper = robot.position_lower_rad, robot.position_upper_rad
     middle = (lower + upper) / 2.0
     seeds = [middle]
