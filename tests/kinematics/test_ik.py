@@ -1,5 +1,9 @@
 """Analytic IK: round trips at scale, branch completeness, limits, unreachable poses."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -14,7 +18,10 @@ from throwplan.kinematics.ik import (
     SHOULDER_SINGULAR,
     UNREACHABLE,
     WRIST_SINGULAR,
+    solver_of_tag,
+    solver_tag,
 )
+from throwplan.kinematics.ik_common import IKSolver
 from throwplan.robot import robot_from_mapping
 
 SINGULAR = SHOULDER_SINGULAR | ELBOW_SINGULAR | WRIST_SINGULAR
@@ -167,3 +174,34 @@ def test_reach_margin_sign_matches_reachability_and_is_continuous(robot):
     assert np.array_equal(margin >= -1e-12, solutions.reachable)
     assert solutions.reachable.any() and not solutions.reachable.all()
     assert np.max(np.abs(np.diff(margin))) < 0.05
+
+
+def test_solver_tag_names_every_solver_and_back():
+    tags = {solver: solver_tag(solver) for solver in IKSolver}
+    assert len(set(map(len, tags.values()))) == len(IKSolver)  # one type per solver
+    assert all(solver_of_tag(tag) is solver for solver, tag in tags.items())
+
+
+CHOSEN_SOLVER_ONLY = """
+import numpy as np
+from throwplan import load_robot
+from throwplan.kinematics import AnalyticIK, ball_pose
+from throwplan.kinematics import ik, ik_opw, ik_parallel, ik_seeded, ik_shoulder
+
+robot = load_robot("powercube6")
+q = (robot.position_lower_rad + robot.position_upper_rad) / 2.0
+AnalyticIK(robot).solve(ball_pose(robot, q))
+print(len(ik._ik_spherical_kernel.signatures), len(ik_parallel._ik_parallel_kernel.signatures),
+      len(ik_opw._ik_opw_kernel.signatures), len(ik_shoulder._ik_shoulder_kernel.signatures),
+      len(ik_seeded._ik_seeded_kernel.signatures))
+"""
+
+
+def test_solving_one_arm_compiles_none_of_the_other_solvers(tmp_path):
+    # The solver reaches the kernels as a type (solver_tag), so a process compiles only
+    # the solver of the arm it solves. An empty cache makes the process compile what it
+    # uses (a cached caller would load its callees' code without their dispatchers).
+    result = subprocess.run([sys.executable, "-c", CHOSEN_SOLVER_ONLY], capture_output=True,
+                            text=True, timeout=600, check=True,
+                            env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
+    assert result.stdout.split() == ["1", "0", "0", "0", "0"]

@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 from throwplan.robot import load_robot
 from throwplan.throw import BUILTIN_BALLS, Air, Ball, ThrowProblem, flight_states
 from throwplan.throw.flight import (
+    DRAG_FREE,
     FLIGHT_LANE_ROWS,
     _FLIGHT,
     _SP,
@@ -18,6 +19,9 @@ from throwplan.throw.flight import (
     _jacobian_block,
     closest_approach,
     flight_drag,
+    has_drag,
+    kernel_drag,
+    named_drag,
     release_velocities,
 )
 from throwplan.throw.layout import KernelStatus
@@ -141,3 +145,9 @@ def test_a_flight_that_needs_too_fast_a_ball_is_no_flight_in_the_model():
     assert math.isfinite(evaluation.objective[0])
     # The same h without drag is evaluated.
     assert ThrowProblem(robot, [6.0, 0.0, 2.0]).evaluate(h).status[0] != KernelStatus.NO_FLIGHT
+
+
+def test_kernel_drag_is_empty_for_a_drag_free_flight_only():
+    assert kernel_drag(DRAG_FREE) == () and not has_drag(named_drag(kernel_drag(DRAG_FREE)))
+    drag = flight_drag(BUILTIN_BALLS["tennis"], 2.0, 10.0)
+    assert named_drag(kernel_drag(drag)) == drag and has_drag(drag)

@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numba as nb
 import numpy as np
+from numba.extending import overload
 
 from throwplan._arrays import as_batch
 from throwplan.errors import UnsupportedKinematicsError
@@ -60,10 +61,6 @@ _CASE_A1_ZERO = 0
 _CASE_PARALLEL_12 = 1
 _GEOMETRY_TOL_M = 1e-12  # an MDH length below this is zero
 _PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
-SOLVER_THREE_PARALLEL = int(IKSolver.THREE_PARALLEL)
-SOLVER_OPW = int(IKSolver.OPW)
-SOLVER_SHOULDER = int(IKSolver.SPHERICAL_SHOULDER)
-SOLVER_SEEDED = int(IKSolver.SEEDED_NEWTON)
 NO_CLOSED_FORM = "kinematics"
 """The ``field`` of AnalyticIK's refusal of an arm no closed form here takes (its other
 refusals are of degenerate arms)."""
@@ -307,7 +304,8 @@ class IKConstants(NamedTuple):
         nrep: 2 pi shifts per joint that fit its range, int64 (6,).
         case: The shoulder case of a spherical wrist (a_1 = 0, or axes 1 and 2 parallel).
         flip_twin: Whether the wrist makes twins (q4 + pi, -q5, q6 + pi).
-        solver: Which solver solves the arm (:class:`IKSolver` value as an int).
+        solver: Which solver solves the arm, as its :func:`solver_tag` (a type to the
+            kernels, which so compile only the solvers used).
         seeds: The seed configurations of the seeded Newton solver, (8, 6) (zeros for the
             closed forms).
     """
@@ -322,7 +320,7 @@ class IKConstants(NamedTuple):
     nrep: np.ndarray
     case: int
     flip_twin: bool
-    solver: int
+    solver: tuple
     seeds: np.ndarray
 
 
@@ -358,20 +356,47 @@ def ik_workspace():
                        np.empty(1))
 
 
+def solver_tag(solver: IKSolver) -> tuple[int, ...]:
+    """The solver as a type the kernels specialise on: ``int(solver) + 1`` zeros.
+
+    Numba types a tuple by its length, so every compiled function that takes the IK's
+    constants gets one specialisation per solver, with only that solver's code in it
+    (a solver chosen by an ``if`` on a value is compiled into every caller whatever the
+    arm, since type inference reaches every branch). A process so compiles only the
+    solvers of the arms it plans: the default robot's first run skips four of five.
+    """
+    return (0,) * (int(solver) + 1)
+
+
+def solver_of_tag(tag: tuple[int, ...]) -> IKSolver:
+    """The :class:`IKSolver` of a :func:`solver_tag`."""
+    return IKSolver(len(tag) - 1)
+
+
+def _solve_by_tag(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
+    """The solver of ``ik.solver``'s tag, chosen in Python (``NUMBA_DISABLE_JIT`` runs
+    this; compiled callers get the overload below, which chooses while typing)."""
+    _SOLVER_KERNELS[solver_of_tag(ik.solver)](t_ball, pinned, ik, q_out, flags_out,
+                                              reach_out, workspace)
+
+
+@overload(_solve_by_tag, inline="always")
+def _solve_by_tag_typed(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
+    tag = ik.types[ik.fields.index("solver")]
+    kernel = _SOLVER_KERNELS[IKSolver(tag.count - 1)]
+
+    def solve(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
+        kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
+
+    return solve
+
+
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
 def _ik_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace):
     """All IK candidates of ball poses (N, 4, 4) by the arm's solver (see
-    :class:`AnalyticIK`), into q_out (N, S, 6), flags_out (N, S) and reach_out (N,)."""
-    if ik.solver == SOLVER_THREE_PARALLEL:
-        _ik_parallel_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
-    elif ik.solver == SOLVER_OPW:
-        _ik_opw_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
-    elif ik.solver == SOLVER_SHOULDER:
-        _ik_shoulder_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
-    elif ik.solver == SOLVER_SEEDED:
-        _ik_seeded_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
-    else:
-        _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
+    :class:`AnalyticIK`; ``ik.solver`` is its :func:`solver_tag`), into q_out (N, S, 6),
+    flags_out (N, S) and reach_out (N,)."""
+    _solve_by_tag(t_ball, pinned, ik, q_out, flags_out, reach_out, workspace)
 
 
 @nb.njit(cache=True, error_model="numpy", **NO_RUNTIME)
@@ -498,6 +523,14 @@ def _ik_spherical_kernel(t_ball, pinned, ik, q_out, flags_out, reach_out, worksp
                     flags_out[n, base + k] = shifted_flag
 
 
+_SOLVER_KERNELS = {IKSolver.SPHERICAL_LANES: _ik_spherical_kernel,
+                   IKSolver.THREE_PARALLEL: _ik_parallel_kernel,
+                   IKSolver.OPW: _ik_opw_kernel,
+                   IKSolver.SPHERICAL_SHOULDER: _ik_shoulder_kernel,
+                   IKSolver.SEEDED_NEWTON: _ik_seeded_kernel}
+"""The compiled solver of each :class:`IKSolver`."""
+
+
 def _spherical_wrist_misfit(robot: Robot) -> str | None:
     """Why the spherical-wrist solver cannot take this arm, or None when it can."""
     alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
@@ -583,7 +616,7 @@ class KernelIK:
         return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
                            d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
                            upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
-                           flip_twin=bool(self._flip_twin), solver=int(self.solver),
+                           flip_twin=bool(self._flip_twin), solver=solver_tag(self.solver),
                            seeds=self._seeds)
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:

@@ -51,9 +51,14 @@ from throwplan.throw.layout import (
     ThrowConstants,
     ThrowOutputs,
 )
-from throwplan.throw.flight import FLIGHT_LANE_ROWS, FlightDrag, solve_release_velocities
+from throwplan.throw.flight import (
+    FLIGHT_LANE_ROWS,
+    drag_release_velocities,
+    has_drag,
+    named_drag,
+)
 from throwplan.throw.release import _release_frame_kernel, _release_point_kernel
-from throwplan.throw.release_window import window_margins
+from throwplan.throw.release_window import margins_of_window
 from throwplan.throw.spline import spline_lanes
 
 # KernelStatus's codes as plain ints, the form compiled code compares int8 arrays with.
@@ -783,7 +788,7 @@ def kernel_workspace(n_cand, n_sup, n_samples, chunk):
 def named_inputs(plain):
     """The KernelInputs of their plain tuple (:func:`~throwplan.throw.layout.plain_inputs`)."""
     return KernelInputs(plain[0], plain[1], plain[2], IKConstants(*plain[3]),
-                        ThrowConstants(*plain[4]), plain[5], plain[6], FlightDrag(*plain[7]),
+                        ThrowConstants(*plain[4]), plain[5], plain[6], named_drag(plain[7]),
                         plain[8], plain[9])
 
 
@@ -860,14 +865,13 @@ def run_kernel_in(h, pinned, inputs, workspace, out):
             catch = delay + (1.0 - h[first + n, 7]) * h[first + n, 6] + h[first + n, 5]
             for i in range(3):
                 aim[n, i] = target[i] + velocity[i] * catch
-        if drag.steps > 0:
-            solve_release_velocities(p0[first:last], aim[:k], h[first:last, 5], gravity, drag,
-                                     v0[first:last], solved[:k], workspace.flight_block)
+        drag_release_velocities(p0[first:last], aim[:k], h[first:last, 5], gravity, drag,
+                                v0[first:last], solved[:k], workspace.flight_block)
         for n in range(first, last):
             flight = h[n, 5]
             speed2 = 0.0
             for i in range(3):
-                if drag.steps == 0:
+                if not has_drag(drag):
                     v0[n, i] = ((aim[n - first, i] - p0[n, i]) / flight
                                 - gravity[i] * flight / 2.0)
                 speed2 += v0[n, i] * v0[n, i]
@@ -894,16 +898,15 @@ def run_kernel_in(h, pinned, inputs, workspace, out):
         _evaluate_chunk(h[first:last], v0[first:last], z_rf[:k], q_cand[:k], flags[:k],
                         reach[:k], pinned[first:last], inputs.constants, twin_stride,
                         workspace.chunk, rows_of(out, first, last))
-        if drag.steps > 0:
+        if has_drag(drag):
             for n in range(k):
                 if not solved[n]:
                     out.status[first + n] = STATUS_NO_FLIGHT
                     out.margins[first + n, :] = NOT_EVALUATED
     status, qd_r = out.status, out.qd_release
-    if inputs.window[0] > 0.0:
-        window_margins(h, out.q_release, qd_r, status, inputs.window, inputs.constants,
-                       target, gravity, workspace.window, out.margins,
-                       SUPPLY_CURRENT + out.peak_supply_current.shape[1] + 2)
+    margins_of_window(h, out.q_release, qd_r, status, inputs.window, inputs.constants, target,
+                      gravity, workspace.window, out.margins,
+                      SUPPLY_CURRENT + out.peak_supply_current.shape[1] + 2)
     for n in range(n_poses):
         h_s = h[n, 6]
         h_b = h[n, 7] * h_s

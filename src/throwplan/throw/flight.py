@@ -30,6 +30,7 @@ from typing import NamedTuple
 
 import numba as nb
 import numpy as np
+from numba.extending import overload
 
 from throwplan._arrays import as_batch, as_point
 from throwplan._jit import NO_RUNTIME
@@ -92,6 +93,58 @@ def flight_drag(ball: Ball | None, max_flight_time_s: float, max_speed_m_s: floa
     return FlightDrag(c_q, ball.linear_drag_per_s(air),
                       int(min(MAX_STEPS, max(MIN_STEPS, steps))),
                       SPEED_CAP_FACTOR * max_speed_m_s)
+
+
+def kernel_drag(drag: FlightDrag) -> tuple:
+    """``drag`` as the throw kernel takes it: its fields, or ``()`` for a drag-free flight.
+
+    The kernels specialise on the tuple's type, so a drag-free problem's compiled code has
+    no drag flight in it (:func:`drag_release_velocities`): a process that throws only
+    drag-free balls never compiles the Newton solve.
+    """
+    return tuple(drag) if drag.steps > 0 else ()
+
+
+def named_drag(plain: tuple):
+    """The :class:`FlightDrag` of a :func:`kernel_drag` tuple (``()`` stays ``()``)."""
+    return FlightDrag(*plain) if len(plain) > 0 else plain
+
+
+@overload(named_drag, inline="always")
+def _named_drag_typed(plain):
+    if len(plain) == 0:
+        return lambda plain: plain
+    return lambda plain: FlightDrag(plain[0], plain[1], plain[2], plain[3])
+
+
+def has_drag(drag) -> bool:
+    """Whether a kernel's drag (:func:`named_drag`) has any: a constant to compiled code."""
+    return len(drag) > 0
+
+
+@overload(has_drag, inline="always")
+def _has_drag_typed(drag):
+    value = len(drag) > 0
+    return lambda drag: value
+
+
+def drag_release_velocities(p0, target, flight_time, gravity, drag, v0, solved, block):
+    """:func:`solve_release_velocities` for a kernel's drag; nothing for ``()``, whose
+    callers use the drag-free closed form."""
+    if has_drag(drag):
+        solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved, block)
+
+
+@overload(drag_release_velocities, inline="always")
+def _drag_release_velocities_typed(p0, target, flight_time, gravity, drag, v0, solved, block):
+    if len(drag) == 0:
+        def drag_free(p0, target, flight_time, gravity, drag, v0, solved, block):
+            pass
+        return drag_free
+
+    def with_drag(p0, target, flight_time, gravity, drag, v0, solved, block):
+        solve_release_velocities(p0, target, flight_time, gravity, drag, v0, solved, block)
+    return with_drag
 
 
 # Rows of a flight lane block (quantity r of lane l at [r * LANES + l]): the candidates,

@@ -171,9 +171,10 @@ class KernelInputs(NamedTuple):
         constants: :class:`ThrowConstants`.
         weights: k_T, k_B, k_J, (3,).
         penalty: Added to J where the release state cannot be evaluated.
-        drag: The ball's drag (:class:`throwplan.throw.flight.FlightDrag`; steps = 0:
-            the drag-free closed form).
-        window: The release window (J s, E m), (0, 0) for none
+        drag: The ball's drag (:func:`throwplan.throw.flight.kernel_drag`: the fields of
+            its :class:`~throwplan.throw.flight.FlightDrag`, or () for the drag-free
+            closed form).
+        window: The release window (J s, E m), or () for none
             (:mod:`throwplan.throw.release_window`).
         motion: The target's motion (v m/s (3,), delay s): each candidate aims at the
             target's point at its catch instant (:mod:`throwplan.throw.target`).

@@ -63,7 +63,7 @@ from throwplan.throw.layout import (
     plain_inputs,
 )
 from throwplan.throw.ball import Air, Ball, coerce_ball
-from throwplan.throw.flight import flight_drag
+from throwplan.throw.flight import flight_drag, kernel_drag
 from throwplan.throw.reach import ball_speed_bound_m_s
 from throwplan.throw.release_window import NO_WINDOW, ReleaseWindow
 from throwplan.throw.target import TargetMotion
@@ -333,12 +333,12 @@ class ThrowProblem:
         self.constraint_names = self.layout.names()
         self.drag = flight_drag(self.ball, float(self.bounds.upper[5]),
                                 ball_speed_bound_m_s(robot), air)
-        """The flight's drag as the kernel reads it."""
+        """The flight's drag (:data:`~throwplan.throw.flight.DRAG_FREE` without any)."""
         self._inputs = KernelInputs(
             centre=np.ascontiguousarray(robot.release_centre_m, dtype=float),
             target=self.target_m, gravity=self.gravity_m_s2, ik=self.ik.kernel_arguments(),
             constants=self.constants, weights=np.asarray(self.weights, dtype=float),
-            penalty=float(options.failure_penalty), drag=self.drag,
+            penalty=float(options.failure_penalty), drag=kernel_drag(self.drag),
             window=window.kernel_argument() if window is not None else NO_WINDOW,
             motion=self.target_motion.kernel_argument())
         self._plain_inputs = plain_inputs(self._inputs)

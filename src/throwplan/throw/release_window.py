@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numba as nb
+from numba.extending import overload
 import numpy as np
 
 from throwplan.errors import InputError
@@ -39,7 +40,8 @@ from throwplan.throw.layout import WINDOW_COLUMNS, WINDOW_NAMES
 from throwplan.throw.spline import spline_state
 
 __all__ = ["NO_WINDOW", "WINDOW_COLUMNS", "WINDOW_NAMES", "ReleaseWindow", "WindowCheck",
-           "check_window", "window_landing_errors", "window_margins", "window_scratch"]
+           "check_window", "margins_of_window", "window_landing_errors", "window_margins",
+           "window_scratch"]
 
 MAX_JITTER_S = 0.05
 DENSE_STEP_S = 2.5e-4
@@ -74,8 +76,9 @@ class ReleaseWindow:
         return (float(self.jitter_s), float(self.tolerance_m))
 
 
-NO_WINDOW = (0.0, 0.0)
-"""The kernel's argument without a window (no columns)."""
+NO_WINDOW = ()
+"""The kernel's argument without a window (no columns): a type of its own, so the kernels
+compiled for problems without a window have no window code in them."""
 
 
 class WindowCheck(NamedTuple):
@@ -186,6 +189,31 @@ def window_margins(h, q_release, qd_release, status, window, c, target, gravity,
                 continue
             worst = quadratic_model_max(d1, d2)
             margins[n, column + side] = (tolerance - worst) / (tolerance + worst)
+
+
+def margins_of_window(h, q_release, qd_release, status, window, c, target, gravity, scratch,
+                      margins, column):
+    """:func:`window_margins` for a kernel's window argument; nothing for
+    :data:`NO_WINDOW`."""
+    if len(window) > 0:
+        window_margins(h, q_release, qd_release, status, window, c, target, gravity, scratch,
+                       margins, column)
+
+
+@overload(margins_of_window, inline="always")
+def _margins_of_window_typed(h, q_release, qd_release, status, window, c, target, gravity,
+                             scratch, margins, column):
+    if len(window) == 0:
+        def no_window(h, q_release, qd_release, status, window, c, target, gravity, scratch,
+                      margins, column):
+            pass
+        return no_window
+
+    def with_window(h, q_release, qd_release, status, window, c, target, gravity, scratch,
+                    margins, column):
+        window_margins(h, q_release, qd_release, status, window, c, target, gravity,
+                       scratch, margins, column)
+    return with_window
 
 
 def window_scratch() -> tuple:
