@@ -271,11 +271,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                                            gripper_delay_ms=args.gripper_delay_ms,
                                            gripper_output=args.gripper_output)
     # Load (or, on a first run, compile) the kernels with a throw that costs a few
-    # milliseconds, so that the solver time printed is the plan's alone.
+    # milliseconds, so that the solver time printed is the plan's alone. Its one SQP
+    # iteration counts as converged (a loose tolerance): a run that stopped at the
+    # iteration limit would hand over to SciPy's SLSQP, whose import alone is 0.3 s.
     start = time.perf_counter()
     tp.plan_throw(robot, args.target, weights=weights, scene=scene, ball=ball,
                   options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
-                                  collision_fallback_starts=0, restart_samples=0))
+                                  tolerance=1e9, collision_fallback_starts=0,
+                                  restart_samples=0))
     kernels_s = time.perf_counter() - start
     if args.kb and args.target_velocity is not None:
         raise tp.InputError("--target-velocity with --kb: knowledge bases hold throws to "
