@@ -19,6 +19,7 @@ import numpy as np
 
 import throwplan as tp
 from throwplan._jit import report_compilation
+from throwplan._precompile import compile_in_parallel, first_run
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -241,6 +242,14 @@ def _print_collision(report, scene_name: str) -> None:
               f"{contact.second} at t = {contact.t_s:.3f} s")
 
 
+def _say(text: str) -> None:
+    """A progress line on stderr (a closed or broken stderr does not stop the command)."""
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     robot = tp.load_robot(args.robot, args.overlay)
     weights = tp.ObjectiveWeights(*args.weights)
@@ -275,6 +284,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     # iteration counts as converged (a loose tolerance): a run that stopped at the
     # iteration limit would hand over to SciPy's SLSQP, whose import alone is 0.3 s.
     start = time.perf_counter()
+    if first_run():
+        compile_in_parallel(tp.ThrowProblem(robot, args.target, weights=weights, ball=ball,
+                                            window=window),
+                            scene if options.check_collisions else None, _say)
     tp.plan_throw(robot, args.target, weights=weights, scene=scene, ball=ball,
                   options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
                                   tolerance=1e9, collision_fallback_starts=0,

@@ -1,0 +1,182 @@
+"""A first run's kernels, compiled on two cores.
+
+Numba compiles in one thread per process (a global lock), so a first ``throwplan plan``
+spends its first minutes compiling on one core. Its kernels fall in two halves that share
+only the throw model's batched core (``run_kernel_in``, which compiles the IK and the
+evaluation stages with it):
+
+* the optimiser: the compiled SQP (``_sqp_run``, its value and difference layers, the QP
+  solver) and, before them, the batched core;
+* the rest: the throw model's Python-facing wrapper (``run_kernel``), the collision sweep,
+  the spline sampling, the inverse dynamics, the forward kinematics and Jacobian.
+
+On a first run (no cached throw model) :func:`compile_in_parallel` starts a helper process
+(``python -m throwplan._precompile``) that compiles the optimiser into Numba's cache, while
+this process compiles the rest; it takes the batched core from the cache as soon as the
+helper has written it, and waits for the helper before planning, so the plan loads the
+optimiser instead of compiling it. Nothing depends on the helper: where it fails or is
+late, what is missing is compiled here, as without it. The halves compile the same
+specialisations as a plan (the same wrappers, on arguments of the same types), so each
+kernel is compiled once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from typing import Callable
+
+import numpy as np
+
+HELPER_TIMEOUT_S = 900.0
+"""Longest wait for the helper (it compiles for about a minute on a 2-core machine)."""
+POLL_S = 0.2
+HEARTBEAT_S = 10.0
+
+
+def _index_path(dispatcher) -> str | None:
+    """Where Numba's cache indexes ``dispatcher``'s compiled versions (None: not cached or
+    not known to this Numba)."""
+    try:
+        return dispatcher._cache._cache_file._index_path
+    except AttributeError:
+        return None
+
+
+def _kernels():
+    from throwplan.throw import _kernel
+
+    return _kernel.run_kernel, _kernel.run_kernel_in
+
+
+def first_run() -> bool:
+    """Whether the throw model has never been compiled into the cache this process uses."""
+    if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
+        return False
+    outer, inner = _kernels()
+    paths = (_index_path(outer), _index_path(inner))
+    return None not in paths and not os.path.exists(paths[0])
+
+
+def helper_command() -> list[str]:
+    """The helper's command line (its problem comes on stdin)."""
+    return [sys.executable, "-m", "throwplan._precompile"]
+
+
+def _problem_spec(problem) -> dict:
+    """What the helper needs to build a problem of the same kernel types."""
+    ball = problem.ball
+    window = problem.window
+    return {"robot": problem.robot.description.model_dump(mode="json"),
+            "target_m": problem.target_m.tolist(),
+            "ball": None if ball is None else ball.as_dict(),
+            "window": None if window is None else [window.jitter_s, window.tolerance_m]}
+
+
+def _helper_problem(spec: dict):
+    from throwplan.robot import robot_from_mapping
+    from throwplan.throw import Ball, ReleaseWindow, ThrowModelOptions, ThrowProblem
+
+    ball = Ball(**spec["ball"]) if spec["ball"] is not None else None
+    window = ReleaseWindow(*spec["window"]) if spec["window"] is not None else None
+    return ThrowProblem(robot_from_mapping(spec["robot"], "the first run's problem"),
+                        spec["target_m"], ball=ball, window=window,
+                        options=ThrowModelOptions(current_check="quick"))
+
+
+def compile_optimiser(problem) -> None:
+    """Compile (or load) the compiled SQP of ``problem``'s kernel types: one iteration
+    from the middle of the h box, counted as converged (a loose tolerance)."""
+    from throwplan.plan.sqp import solve_sqp
+
+    required = np.full(problem.layout.width, 1e-6)
+    solve_sqp(problem, np.full(8, 0.5), required, 0, 1e-7, 1, 1e9)
+
+
+def compile_rest(problem, collisions) -> None:
+    """Compile (or load) what a plan runs besides the optimiser and the throw model's
+    batched core, on arguments of the types a plan gives them."""
+    from throwplan.dynamics import inverse_dynamics
+    from throwplan.kinematics import ball_pose
+    from throwplan.kinematics.jacobian import ball_jacobian
+    from throwplan.throw.spline import TwoSegmentSpline
+
+    robot = problem.robot
+    q = np.ascontiguousarray((robot.position_lower_rad + robot.position_upper_rad)[None] / 2.0)
+    qd = np.full((1, 6), 0.1)
+    ball_pose(robot, q)
+    ball_jacobian(robot, q)
+    inverse_dynamics(robot, q, qd, qd)
+    spline = TwoSegmentSpline(q, qd, np.array([0.5]), np.array([0.2]))
+    spline.sample(np.linspace(0.0, 0.7, 8))
+    if collisions is not None:
+        p0 = np.ascontiguousarray(ball_pose(robot, q[0])[:3, 3])
+        collisions.check_throw(q[0], qd[0], 0.5, 0.2, p0, np.array([1.0, 0.0, 1.0]), 0.5,
+                               problem.target_m, problem.gravity_m_s2, problem.drag,
+                               problem.ball.radius_m if problem.ball is not None else None)
+
+
+def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
+    """On a first run, compile the kernels of a plan of ``problem`` in ``scene`` (None:
+    without collisions) in this process and a helper (module docstring); returns whether
+    a helper ran. ``say`` gets progress lines."""
+    if not first_run():
+        return False
+    try:
+        helper = subprocess.Popen(helper_command(),
+                                  stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                  stderr=subprocess.DEVNULL)
+        helper.stdin.write(json.dumps(_problem_spec(problem)).encode())
+        helper.stdin.close()
+    except OSError:
+        return False
+    say("throwplan: first run: compiling the SQP optimiser in a second process while this "
+        "one compiles the rest...")
+    started = time.perf_counter()
+    try:
+        from throwplan.collision import collision_model
+
+        # The collision model's pair proofs compile here, after the helper has started.
+        compile_rest(problem, collision_model(problem.robot, scene) if scene is not None
+                     else None)
+        _, inner = _kernels()
+        # The batched core comes from the helper's cache: wait until it is there (or the
+        # helper is gone), then the wrapper compiles around it.
+        _wait(lambda: os.path.exists(_index_path(inner)), helper, started, say)
+        problem.evaluate(np.array([(problem.bounds.lower + problem.bounds.upper) / 2.0]))
+        _wait(lambda: False, helper, started, say)
+    finally:
+        if helper.poll() is None:
+            helper.kill()
+            helper.wait()
+    say(f"throwplan:   SQP optimiser compiled in the second process "
+        f"({time.perf_counter() - started:.0f} s so far)")
+    return True
+
+
+def _wait(ready: Callable[[], bool], helper: subprocess.Popen, started: float,
+          say: Callable[[str], None]) -> None:
+    """Until ``ready()``, the helper's exit or HELPER_TIMEOUT_S, saying every HEARTBEAT_S
+    that the helper is still at work."""
+    beat = time.perf_counter() + HEARTBEAT_S
+    while not ready() and helper.poll() is None:
+        now = time.perf_counter()
+        if now - started > HELPER_TIMEOUT_S:
+            return
+        if now >= beat:
+            say(f"throwplan:   ... still compiling the SQP optimiser in the second process "
+                f"({now - started:.0f} s so far)")
+            beat = now + HEARTBEAT_S
+        time.sleep(POLL_S)
+
+
+def main() -> None:
+    """The helper: compile the optimiser for the problem given as JSON on stdin."""
+    compile_optimiser(_helper_problem(json.loads(sys.stdin.read())))
+
+
+if __name__ == "__main__":
+    main()

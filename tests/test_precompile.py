@@ -1,0 +1,66 @@
+"""A first run compiles on two processes: the helper's optimiser and this process's rest
+are the specialisations a plan uses (each kernel compiled once), and a helper that fails
+costs nothing but its own time."""
+
+import json
+import os
+import subprocess
+import sys
+
+from throwplan import _precompile
+from throwplan.collision import load_scene
+from throwplan.robot import load_robot
+from throwplan.throw import ThrowProblem
+
+SAME_SPECIALISATIONS = """
+import json
+from throwplan import _precompile, load_robot, load_scene, plan_throw
+from throwplan.collision import collision_model
+from throwplan.collision import model as collision
+from throwplan.dynamics import rnea
+from throwplan.kinematics import jacobian, mdh
+from throwplan.plan import sqp
+from throwplan.throw import ThrowProblem, _kernel, spline
+
+robot, scene = load_robot("powercube6"), load_scene()
+problem = ThrowProblem(robot, [1.0, 1.0, -1.0])
+_precompile.compile_optimiser(_precompile._helper_problem(_precompile._problem_spec(problem)))
+_precompile.compile_rest(problem, collision_model(robot, scene))
+problem.evaluate(problem.bounds.lower[None])
+plan_throw(robot, [1.0, 1.0, -1.0], scene=scene)
+kernels = {"sqp": sqp._sqp_run, "throw model": _kernel.run_kernel,
+           "sweep": collision._sweep_kernel, "rnea": rnea._rnea_kernel,
+           "spline": spline._sample_kernel, "ball": mdh._ball_kernel,
+           "jacobian": jacobian._jacobian_kernel}
+print(json.dumps({name: len(kernel.signatures) for name, kernel in kernels.items()}))
+"""
+
+
+def test_warm_up_halves_compile_the_specialisations_a_plan_uses():
+    # A warm-up call of another type than the plan's would leave a second signature.
+    result = subprocess.run([sys.executable, "-c", SAME_SPECIALISATIONS], capture_output=True,
+                            text=True, timeout=900, check=True)
+    counts = json.loads(result.stdout.strip().splitlines()[-1])
+    assert counts == {name: 1 for name in counts}, counts
+
+
+def test_first_run_is_seen_from_an_empty_cache_only(tmp_path):
+    script = "from throwplan import _precompile; print(_precompile.first_run())"
+    empty = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                           check=True, env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
+    assert empty.stdout.split() == ["True"]
+    jit_off = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                             check=True, env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path),
+                                                  NUMBA_DISABLE_JIT="1"))
+    assert jit_off.stdout.split() == ["False"]
+
+
+def test_a_helper_that_fails_leaves_the_compiles_to_this_process(monkeypatch):
+    monkeypatch.setattr(_precompile, "first_run", lambda: True)
+    monkeypatch.setattr(_precompile, "helper_command",
+                        lambda: [sys.executable, "-c", "raise SystemExit(3)"])
+    lines = []
+    problem = ThrowProblem(load_robot("powercube6"), [1.0, 1.0, -1.0])
+    assert _precompile.compile_in_parallel(problem, load_scene(), lines.append)
+    assert "second process" in lines[0] and "second process" in lines[-1]
+    assert problem.evaluate(problem.bounds.upper[None]).status.shape == (1,)
