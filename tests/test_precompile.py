@@ -64,3 +64,11 @@ def test_a_helper_that_fails_leaves_the_compiles_to_this_process(monkeypatch):
     assert _precompile.compile_in_parallel(problem, load_scene(), lines.append)
     assert "second process" in lines[0] and "second process" in lines[-1]
     assert problem.evaluate(problem.bounds.upper[None]).status.shape == (1,)
+
+
+def test_load_kernels_takes_a_robot_by_name_and_says_nothing_when_cached():
+    import throwplan as tp
+
+    lines = []
+    seconds = tp.load_kernels("powercube6", [1.0, 1.0, -1.0], say=lines.append)
+    assert seconds > 0.0 and lines == []

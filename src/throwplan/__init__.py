@@ -56,6 +56,7 @@ from throwplan.kinematics import (
     kinematic_family,
     planning_ik,
 )
+from throwplan._precompile import load_kernels
 from throwplan.plan import PAPER_TARGET_M, PlannerOptions, ThrowPlan, plan_throw
 from throwplan.plan.io import (
     collision_to_dict,
@@ -195,6 +196,7 @@ __all__ = [
     "target_motion_to_dict",
     "check_plan",
     "load_ball",
+    "load_kernels",
     "load_robot",
     "lock_joint",
     "load_scene",

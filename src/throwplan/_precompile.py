@@ -173,6 +173,48 @@ def _wait(ready: Callable[[], bool], helper: subprocess.Popen, started: float,
         time.sleep(POLL_S)
 
 
+def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=None,
+                 check_collisions: bool = True,
+                 say: Callable[[str], None] | None = None) -> float:
+    """Load the compiled kernels a plan of ``robot`` uses (compile them on a first run, in
+    two processes: :func:`compile_in_parallel`), so that the next plan's time is its own.
+
+    Args:
+        robot: The arm (a :class:`~throwplan.robot.Robot` or a built-in name).
+        target_m: A target of the plans to come (its value does not matter, its kind
+            does not either: the kernels are those of every target).
+        weights, scene, ball, window: As the plans to come will have them (the kernels
+            differ by the arm's IK solver, a ball's drag and a release window).
+        check_collisions: Whether those plans check collisions.
+        say: Gets progress lines on a first run (None: silent).
+
+    Returns:
+        The wall time taken, s.
+    """
+    from throwplan.collision import load_scene
+    from throwplan.plan import PlannerOptions, plan_throw
+    from throwplan.robot import load_robot
+    from throwplan.throw import ThrowProblem
+
+    start = time.perf_counter()
+    robot = load_robot(robot) if isinstance(robot, str) else robot
+    scene = scene if scene is not None else load_scene()
+    if first_run():
+        compile_in_parallel(ThrowProblem(robot, target_m, weights=weights, ball=ball,
+                                         window=window),
+                            scene if check_collisions else None,
+                            say if say is not None else (lambda _text: None))
+    # One throw of a few milliseconds. Its one SQP iteration counts as converged (a loose
+    # tolerance): a run stopped at the iteration limit would hand over to SciPy's SLSQP,
+    # whose import alone costs 0.3 s.
+    plan_throw(robot, target_m, weights=weights, scene=scene, ball=ball,
+               options=PlannerOptions(global_samples=8, local_starts=1, max_iterations=1,
+                                      tolerance=1e9, collision_fallback_starts=0,
+                                      restart_samples=0, check_collisions=check_collisions,
+                                      release_window=window))
+    return time.perf_counter() - start
+
+
 def main() -> None:
     """The helper: compile the optimiser for the problem given as JSON on stdin."""
     compile_optimiser(_helper_problem(json.loads(sys.stdin.read())))

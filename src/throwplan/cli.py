@@ -19,7 +19,6 @@ import numpy as np
 
 import throwplan as tp
 from throwplan._jit import report_compilation
-from throwplan._precompile import compile_in_parallel, first_run
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -279,20 +278,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         urscript_options = URScriptOptions(rate_hz=args.ur_rate,
                                            gripper_delay_ms=args.gripper_delay_ms,
                                            gripper_output=args.gripper_output)
-    # Load (or, on a first run, compile) the kernels with a throw that costs a few
-    # milliseconds, so that the solver time printed is the plan's alone. Its one SQP
-    # iteration counts as converged (a loose tolerance): a run that stopped at the
-    # iteration limit would hand over to SciPy's SLSQP, whose import alone is 0.3 s.
-    start = time.perf_counter()
-    if first_run():
-        compile_in_parallel(tp.ThrowProblem(robot, args.target, weights=weights, ball=ball,
-                                            window=window),
-                            scene if options.check_collisions else None, _say)
-    tp.plan_throw(robot, args.target, weights=weights, scene=scene, ball=ball,
-                  options=replace(options, global_samples=8, local_starts=1, max_iterations=1,
-                                  tolerance=1e9, collision_fallback_starts=0,
-                                  restart_samples=0))
-    kernels_s = time.perf_counter() - start
+    # Load (or, on a first run, compile) the kernels, so that the solver time printed is
+    # the plan's alone.
+    kernels_s = tp.load_kernels(robot, args.target, weights=weights, scene=scene, ball=ball,
+                                window=window, check_collisions=options.check_collisions,
+                                say=_say)
     if args.kb and args.target_velocity is not None:
         raise tp.InputError("--target-velocity with --kb: knowledge bases hold throws to "
                             "still targets; plan the moving target without --kb",
