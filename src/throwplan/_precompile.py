@@ -11,7 +11,7 @@ evaluation stages with it):
   the spline sampling, the inverse dynamics, the forward kinematics and Jacobian.
 
 On a first run (no cached throw model) :func:`compile_in_parallel` starts a helper process
-(``python -m throwplan._precompile``) that compiles the optimiser into Numba's cache, while
+(:func:`main`, in a new interpreter) that compiles the optimiser into Numba's cache, while
 this process compiles the rest; it takes the batched core from the cache as soon as the
 helper has written it, and waits for the helper before planning, so the plan loads the
 optimiser instead of compiling it. Nothing depends on the helper: where it fails or is
@@ -63,7 +63,7 @@ def first_run() -> bool:
 
 def helper_command() -> list[str]:
     """The helper's command line (its problem comes on stdin)."""
-    return [sys.executable, "-m", "throwplan._precompile"]
+    return [sys.executable, "-c", "from throwplan._precompile import main; main()"]
 
 
 def _problem_spec(problem) -> dict:
