@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+import numpy as np
+
 from throwplan import _precompile
 from throwplan.collision import load_scene
 from throwplan.robot import load_robot
@@ -56,7 +58,7 @@ def test_first_run_is_seen_from_an_empty_cache_only(tmp_path):
 
 
 def test_a_helper_that_fails_leaves_the_compiles_to_this_process(monkeypatch):
-    monkeypatch.setattr(_precompile, "first_run", lambda: True)
+    monkeypatch.setattr(_precompile, "first_run", lambda *_problem: True)
     monkeypatch.setattr(_precompile, "helper_command",
                         lambda: [sys.executable, "-c", "raise SystemExit(3)"])
     lines = []
@@ -72,3 +74,15 @@ def test_load_kernels_takes_a_robot_by_name_and_says_nothing_when_cached():
     lines = []
     seconds = tp.load_kernels("powercube6", [1.0, 1.0, -1.0], say=lines.append)
     assert seconds > 0.0 and lines == []
+
+
+def test_first_run_is_per_specialisation_against_the_cache_index(monkeypatch):
+    # Cached (the suite has planned this problem): not a first run. Arguments of types
+    # never compiled (h in float32): a first run for them, though the index exists.
+    problem = ThrowProblem(load_robot("powercube6"), [1.0, 1.0, -1.0])
+    problem.evaluate(problem.bounds.lower[None])
+    assert not _precompile.first_run(problem)
+    arguments = _precompile._kernel_arguments(problem)
+    monkeypatch.setattr(_precompile, "_kernel_arguments",
+                        lambda _problem: (arguments[0].astype(np.float32),) + arguments[1:])
+    assert _precompile.first_run(problem)

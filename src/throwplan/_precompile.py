@@ -10,11 +10,12 @@ evaluation stages with it):
 * the rest: the throw model's Python-facing wrapper (``run_kernel``), the collision sweep,
   the spline sampling, the inverse dynamics, the forward kinematics and Jacobian.
 
-On a first run (no cached throw model) :func:`compile_in_parallel` starts a helper process
-(:func:`main`, in a new interpreter) that compiles the optimiser into Numba's cache, while
-this process compiles the rest; it takes the batched core from the cache as soon as the
-helper has written it, and waits for the helper before planning, so the plan loads the
-optimiser instead of compiling it. Nothing depends on the helper: where it fails or is
+On a first run (no cached throw model of the problem's kernel types: a robot with another
+IK solver, a ball with drag or a release window has its own) :func:`compile_in_parallel`
+starts a helper process (:func:`main`, in a new interpreter) that compiles the optimiser
+into Numba's cache, while this process compiles the rest; it takes the batched core from
+the cache as soon as the helper has written it (its cache index changes), and waits for
+the helper before planning, so the plan loads the optimiser instead of compiling it. Nothing depends on the helper: where it fails or is
 late, what is missing is compiled here, as without it. The halves compile the same
 specialisations as a plan (the same wrappers, on arguments of the same types), so each
 kernel is compiled once.
@@ -52,13 +53,33 @@ def _kernels():
     return _kernel.run_kernel, _kernel.run_kernel_in
 
 
-def first_run() -> bool:
-    """Whether the throw model has never been compiled into the cache this process uses."""
+def first_run(problem=None) -> bool:
+    """Whether the throw model of ``problem``'s kernel types (None: of any problem) has
+    never been compiled into the cache this process uses."""
     if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return False
     outer, inner = _kernels()
     paths = (_index_path(outer), _index_path(inner))
-    return None not in paths and not os.path.exists(paths[0])
+    if None in paths:
+        return False
+    if not os.path.exists(paths[0]):
+        return True
+    if problem is None:
+        return False
+    try:  # the index of the compiled versions, keyed by argument types (Numba's own key)
+        cache = outer._cache
+        types = tuple(outer.typeof_pyval(value) for value in _kernel_arguments(problem))
+        return cache._index_key(types, outer.targetctx.codegen()) not in \
+            cache._cache_file._load_index()
+    except (AttributeError, TypeError, OSError):
+        return False
+
+
+def _kernel_arguments(problem) -> tuple:
+    """The arguments of the throw model's wrapper for a one-row batch of ``problem``."""
+    h = np.array([(problem.bounds.lower + problem.bounds.upper) / 2.0])
+    return (h, np.full(1, -1, dtype=np.int64), problem.kernel_inputs(),
+            tuple(problem.kernel_outputs(1)))
 
 
 def helper_command() -> list[str]:
@@ -120,11 +141,12 @@ def compile_rest(problem, collisions) -> None:
 
 
 def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
-    """On a first run, compile the kernels of a plan of ``problem`` in ``scene`` (None:
-    without collisions) in this process and a helper (module docstring); returns whether
-    a helper ran. ``say`` gets progress lines."""
-    if not first_run():
+    """On a first run of ``problem``'s kernel types, compile the kernels of a plan of it in
+    ``scene`` (None: without collisions) in this process and a helper (module docstring);
+    returns whether a helper ran. ``say`` gets progress lines."""
+    if not first_run(problem):
         return False
+    began = time.time()  # the clock of file modification times
     try:
         helper = subprocess.Popen(helper_command(),
                                   stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
@@ -145,7 +167,7 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
         _, inner = _kernels()
         # The batched core comes from the helper's cache: wait until it is there (or the
         # helper is gone), then the wrapper compiles around it.
-        _wait(lambda: os.path.exists(_index_path(inner)), helper, started, say)
+        _wait(lambda: _written_since(_index_path(inner), began), helper, started, say)
         problem.evaluate(np.array([(problem.bounds.lower + problem.bounds.upper) / 2.0]))
         _wait(lambda: False, helper, started, say)
     finally:
@@ -155,6 +177,14 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
     say(f"throwplan:   SQP optimiser compiled in the second process "
         f"({time.perf_counter() - started:.0f} s so far)")
     return True
+
+
+def _written_since(path: str, since: float) -> bool:
+    """Whether the file at ``path`` exists and was written at or after ``since``."""
+    try:
+        return os.stat(path).st_mtime >= since
+    except OSError:
+        return False
 
 
 def _wait(ready: Callable[[], bool], helper: subprocess.Popen, started: float,
@@ -199,11 +229,9 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
     start = time.perf_counter()
     robot = load_robot(robot) if isinstance(robot, str) else robot
     scene = scene if scene is not None else load_scene()
-    if first_run():
-        compile_in_parallel(ThrowProblem(robot, target_m, weights=weights, ball=ball,
-                                         window=window),
-                            scene if check_collisions else None,
-                            say if say is not None else (lambda _text: None))
+    problem = ThrowProblem(robot, target_m, weights=weights, ball=ball, window=window)
+    compile_in_parallel(problem, scene if check_collisions else None,
+                        say if say is not None else (lambda _text: None))
     # One throw of a few milliseconds. Its one SQP iteration counts as converged (a loose
     # tolerance): a run stopped at the iteration limit would hand over to SciPy's SLSQP,
     # whose import alone costs 0.3 s.
