@@ -64,7 +64,7 @@ def test_a_helper_that_fails_leaves_the_compiles_to_this_process(monkeypatch):
     lines = []
     problem = ThrowProblem(load_robot("powercube6"), [1.0, 1.0, -1.0])
     assert _precompile.compile_in_parallel(problem, load_scene(), lines.append)
-    assert "second process" in lines[0] and "second process" in lines[-1]
+    assert "second process" in lines[0] and "stopped (exit 3)" in lines[-1]
     assert problem.evaluate(problem.bounds.upper[None]).status.shape == (1,)
 
 

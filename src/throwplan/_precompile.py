@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import subprocess
 import sys
 import time
@@ -35,7 +36,9 @@ import numpy as np
 HELPER_TIMEOUT_S = 900.0
 """Longest wait for the helper (it compiles for about a minute on a 2-core machine)."""
 POLL_S = 0.2
+"""How often the wait looks at the helper and the cache, s."""
 HEARTBEAT_S = 10.0
+"""How often a wait says that the helper is still at work, s."""
 
 
 def _index_path(dispatcher) -> str | None:
@@ -71,8 +74,8 @@ def first_run(problem=None) -> bool:
         types = tuple(outer.typeof_pyval(value) for value in _kernel_arguments(problem))
         return cache._index_key(types, outer.targetctx.codegen()) not in \
             cache._cache_file._load_index()
-    except (AttributeError, TypeError, OSError):
-        return False
+    except (AttributeError, TypeError, ValueError, EOFError, OSError, pickle.UnpicklingError):
+        return False  # an index this Numba cannot read: no helper, the plan compiles
 
 
 def _kernel_arguments(problem) -> tuple:
@@ -146,12 +149,16 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
     returns whether a helper ran. ``say`` gets progress lines."""
     if not first_run(problem):
         return False
+    try:
+        spec = json.dumps(_problem_spec(problem)).encode()
+    except (AttributeError, TypeError, ValueError):  # a robot without a description
+        return False
     began = time.time()  # the clock of file modification times
     try:
         helper = subprocess.Popen(helper_command(),
                                   stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                   stderr=subprocess.DEVNULL)
-        helper.stdin.write(json.dumps(_problem_spec(problem)).encode())
+        helper.stdin.write(spec)
         helper.stdin.close()
     except OSError:
         return False
@@ -174,8 +181,12 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
         if helper.poll() is None:
             helper.kill()
             helper.wait()
-    say(f"throwplan:   SQP optimiser compiled in the second process "
-        f"({time.perf_counter() - started:.0f} s so far)")
+    so_far = f"({time.perf_counter() - started:.0f} s so far)"
+    if helper.returncode == 0:
+        say(f"throwplan:   SQP optimiser compiled in the second process {so_far}")
+    else:
+        say(f"throwplan:   the second process stopped (exit {helper.returncode}); the SQP "
+            f"optimiser compiles here {so_far}")
     return True
 
 
@@ -211,8 +222,8 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
 
     Args:
         robot: The arm (a :class:`~throwplan.robot.Robot` or a built-in name).
-        target_m: A target of the plans to come (its value does not matter, its kind
-            does not either: the kernels are those of every target).
+        target_m: A target of the plans to come (any: every target's kernels are the
+            same).
         weights, scene, ball, window: As the plans to come will have them (the kernels
             differ by the arm's IK solver, a ball's drag and a release window).
         check_collisions: Whether those plans check collisions.

@@ -102,11 +102,10 @@ class _Worker:
             self.kb = tp.KnowledgeBase.open(config.kb, self.robot, self.scene)
             self.kb_planner = tp.KnowledgePlanner(self.kb, self.robot, self.scene)
         start = time.perf_counter()
-        # Compile (or load) the kernels before the first request: a throw of a few ms.
-        tp.plan_throw(self.robot, [1.0, 1.0, -1.0], scene=self.scene,
-                      options=tp.PlannerOptions(global_samples=8, local_starts=1,
-                                                max_iterations=1, collision_fallback_starts=0,
-                                                restart_samples=0))
+        # Compile (or load) the kernels before the first request, and import SciPy's
+        # optimisers, which a plan whose compiled SQP stops early hands over to (0.3 s).
+        tp.load_kernels(self.robot, [1.0, 1.0, -1.0], scene=self.scene)
+        import scipy.optimize  # noqa: F401
         self.warm_s = time.perf_counter() - start
         self.started = time.time()
 
