@@ -25,7 +25,7 @@ from throwplan.kb import (
     warm_plan,
 )
 from throwplan.errors import InputError
-from throwplan.kb.store import SCHEMA_VERSION, describe, fingerprint
+from throwplan.kb.store import GROUPS, SCHEMA_VERSION, describe, fingerprint
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
 
 REGION = ([0.9, -0.2, -0.7], [1.1, 0.2, -0.5])
@@ -288,3 +288,16 @@ def test_nearest_ranks_as_the_whole_table_does(built, problem):
                 assert [r.id for r in got] == [rows[i].id for i in order[:count]]
                 want = rows[order[0]]
                 assert np.array_equal(got[0].h, want.h) and got[0].margins == want.margins
+
+
+def test_counts_equal_a_row_by_row_count(tmp_path, problem):
+    rng = np.random.default_rng(3)
+    with KnowledgeBase(tmp_path / "kb.sqlite", problem) as kb:
+        for n, mask in enumerate(rng.integers(0, ALL_GROUPS + 1, size=40)):
+            kb.add([1.0, 0.01 * n, -0.5], np.full(8, 0.5), "feasible" if mask == ALL_GROUPS
+                   else "infeasible", int(mask), 30.0, {}, "test")
+        counts, rows = kb.counts(), kb.solutions()
+    assert counts["rows"] == len(rows) == 40
+    assert counts["complete"] == sum(r.groups == ALL_GROUPS for r in rows)
+    assert counts["by_group"] == {name: sum(bool(r.groups & (1 << k)) for r in rows)
+                                  for k, name in enumerate(GROUPS)}

@@ -343,11 +343,14 @@ class KnowledgeBase:
     def counts(self) -> dict[str, Any]:
         """Rows per status and per satisfied group, and task progress."""
         by_status = dict(self._db.execute("SELECT status, COUNT(*) FROM solutions GROUP BY status"))
-        masks = [r[0] for r in self._db.execute("SELECT groups FROM solutions")]
-        by_group = {name: sum(1 for m in masks if m & (1 << k)) for k, name in enumerate(GROUPS)}
+        # Counted by SQLite per distinct mask (a handful), not row by row in Python: the
+        # service's /health asks for these on every call.
+        masks = dict(self._db.execute("SELECT groups, COUNT(*) FROM solutions GROUP BY groups"))
+        by_group = {name: sum(n for m, n in masks.items() if m & (1 << k))
+                    for k, name in enumerate(GROUPS)}
         tasks = dict(self._db.execute("SELECT done, COUNT(*) FROM tasks GROUP BY done"))
-        return {"rows": len(masks), "by_status": by_status, "by_group": by_group,
-                "complete": sum(1 for m in masks if m == ALL_GROUPS),
+        return {"rows": sum(masks.values()), "by_status": by_status, "by_group": by_group,
+                "complete": masks.get(ALL_GROUPS, 0),
                 "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
 
 
