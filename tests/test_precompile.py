@@ -47,7 +47,8 @@ def test_warm_up_halves_compile_the_specialisations_a_plan_uses():
 
 
 def test_first_run_is_seen_from_an_empty_cache_only(tmp_path):
-    script = "from throwplan import _precompile; print(_precompile.first_run())"
+    script = ("from throwplan import ThrowProblem, _precompile, load_robot; print("
+              "_precompile.first_run(ThrowProblem(load_robot('powercube6'), [1, 1, -1])))")
     empty = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                            check=True, env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
     assert empty.stdout.split() == ["True"]

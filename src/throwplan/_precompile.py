@@ -50,25 +50,18 @@ def _index_path(dispatcher) -> str | None:
         return None
 
 
-def _kernels():
+def first_run(problem) -> bool:
+    """Whether the throw model of ``problem``'s kernel types has never been compiled into
+    the cache this process uses."""
     from throwplan.throw import _kernel
 
-    return _kernel.run_kernel, _kernel.run_kernel_in
-
-
-def first_run(problem=None) -> bool:
-    """Whether the throw model of ``problem``'s kernel types (None: of any problem) has
-    never been compiled into the cache this process uses."""
     if os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0"):
         return False
-    outer, inner = _kernels()
-    paths = (_index_path(outer), _index_path(inner))
-    if None in paths:
+    outer = _kernel.run_kernel
+    if _index_path(outer) is None or _index_path(_kernel.run_kernel_in) is None:
         return False
-    if not os.path.exists(paths[0]):
+    if not os.path.exists(_index_path(outer)):
         return True
-    if problem is None:
-        return False
     try:  # the index of the compiled versions, keyed by argument types (Numba's own key)
         cache = outer._cache
         types = tuple(outer.typeof_pyval(value) for value in _kernel_arguments(problem))
@@ -78,10 +71,14 @@ def first_run(problem=None) -> bool:
         return False  # an index this Numba cannot read: no helper, the plan compiles
 
 
+def _middle_h(problem) -> np.ndarray:
+    """The middle of ``problem``'s h box, as a one-row batch (1, 8)."""
+    return np.array([(problem.bounds.lower + problem.bounds.upper) / 2.0])
+
+
 def _kernel_arguments(problem) -> tuple:
     """The arguments of the throw model's wrapper for a one-row batch of ``problem``."""
-    h = np.array([(problem.bounds.lower + problem.bounds.upper) / 2.0])
-    return (h, np.full(1, -1, dtype=np.int64), problem.kernel_inputs(),
+    return (_middle_h(problem), np.full(1, -1, dtype=np.int64), problem.kernel_inputs(),
             tuple(problem.kernel_outputs(1)))
 
 
@@ -114,10 +111,13 @@ def _helper_problem(spec: dict):
 def compile_optimiser(problem) -> None:
     """Compile (or load) the compiled SQP of ``problem``'s kernel types: one iteration
     from the middle of the h box, counted as converged (a loose tolerance)."""
+    from throwplan.plan import PlannerOptions
     from throwplan.plan.sqp import solve_sqp
 
-    required = np.full(problem.layout.width, 1e-6)
-    solve_sqp(problem, np.full(8, 0.5), required, 0, 1e-7, 1, 1e9)
+    defaults = PlannerOptions()
+    solve_sqp(problem, np.full(8, 0.5), np.full(problem.layout.width, defaults.safety_margin),
+              branch=0, finite_difference_step=defaults.finite_difference_step,
+              max_iterations=1, tolerance=1e9)
 
 
 def compile_rest(problem, collisions) -> None:
@@ -171,11 +171,14 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
         # The collision model's pair proofs compile here, after the helper has started.
         compile_rest(problem, collision_model(problem.robot, scene) if scene is not None
                      else None)
-        _, inner = _kernels()
+        from throwplan.throw import _kernel
+
         # The batched core comes from the helper's cache: wait until it is there (or the
-        # helper is gone), then the wrapper compiles around it.
-        _wait(lambda: _written_since(_index_path(inner), began), helper, started, say)
-        problem.evaluate(np.array([(problem.bounds.lower + problem.bounds.upper) / 2.0]))
+        # helper is gone), then the wrapper compiles around it; then wait for the helper
+        # to exit (nothing else is awaited).
+        index = _index_path(_kernel.run_kernel_in)
+        _wait(lambda: _written_since(index, began), helper, started, say)
+        problem.evaluate(_middle_h(problem))
         _wait(lambda: False, helper, started, say)
     finally:
         if helper.poll() is None:
