@@ -1,4 +1,4 @@
-"""Input checking shared by the batched public functions."""
+"""Input checking shared by the batched public functions, and their small array helpers."""
 
 from __future__ import annotations
 
@@ -50,3 +50,20 @@ def as_point(values: object, name: str, size: int = 3) -> np.ndarray:
         raise InputError(f"{name} must be finite, got {array.tolist()}", field=name,
                          value=values)
     return array
+
+
+def cross(a, b) -> np.ndarray:
+    """a x b over the last axis of (N, 3) or (3,) arrays, as np.cross gives it.
+
+    np.cross moves and normalises axes on every call: on the (N, 3) rows of
+    :func:`throwplan.dynamics.chain_torques` it took three quarters of that function's
+    time, and most of fitting a held arm's frames (cProfile, 7R throws).
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out

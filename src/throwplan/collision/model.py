@@ -33,10 +33,10 @@ grid value exceeds that bound, the pair is proven never to meet and is not check
 
 from __future__ import annotations
 
-import json
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numba as nb
 import numpy as np
@@ -52,7 +52,7 @@ from throwplan.collision.sat import (
 from throwplan.collision.scene import Scene, load_scene
 from throwplan.errors import InputError
 from throwplan.kinematics.mdh import _chain_frames, ball_pose, link_frames, mdh_arrays
-from throwplan.robot import Robot, robot_from_mapping
+from throwplan.robot import Robot
 from throwplan.throw.flight import DRAG_FREE, FlightDrag, _advance
 from throwplan.throw.spline import spline_state
 
@@ -573,10 +573,10 @@ def hold_pair_proofs(held: Robot, robot: Robot) -> None:
         for pair, note in pair_proofs(robot).items()}
 
 
-@lru_cache(maxsize=16)
-def _cached_model(robot_json: str, scene_json: str, pad_m: float) -> CollisionModel:
-    robot = robot_from_mapping(json.loads(robot_json))
-    return CollisionModel(robot, Scene.model_validate(json.loads(scene_json)), pad_m)
+_MODELS: OrderedDict[tuple[str, str, float], CollisionModel] = OrderedDict()
+"""The collision models built so far, least recently used first (at most _MODELS_KEPT)."""
+_MODELS_KEPT = 16
+_MODELS_LOCK = threading.Lock()
 
 
 def collision_model(robot: Robot, scene: Scene | None = None,
@@ -585,7 +585,19 @@ def collision_model(robot: Robot, scene: Scene | None = None,
     (the pair proofs are computed once)."""
     scene = scene if scene is not None else load_scene()
     # Visual meshes and named poses mean nothing to collisions: robots that differ only in
-    # them share one.
-    return _cached_model(robot.description.model_dump_json(
-                             exclude={"visual_meshes", "named_poses_deg"}),
-                         scene.model_dump_json(), pad_m)
+    # them share one. The model is built from the objects given, not from this key: a
+    # description rebuilt from its JSON took a third of the model's construction (a 7R
+    # throw builds one per held value).
+    key = (robot.description.model_dump_json(exclude={"visual_meshes", "named_poses_deg"}),
+           scene.model_dump_json(), float(pad_m))
+    with _MODELS_LOCK:
+        model = _MODELS.get(key)
+        if model is not None:
+            _MODELS.move_to_end(key)
+            return model
+    model = CollisionModel(robot, scene, pad_m)
+    with _MODELS_LOCK:
+        _MODELS[key] = model
+        while len(_MODELS) > _MODELS_KEPT:
+            _MODELS.popitem(last=False)
+    return model

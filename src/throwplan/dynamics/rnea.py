@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from throwplan._arrays import as_batch
+from throwplan._arrays import as_batch, cross
 from throwplan._lanes import LANES
 from throwplan.errors import InputError
 from throwplan.kinematics._vecmath import joint_trig_lanes
@@ -261,15 +261,15 @@ def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
         r[:, 2, 0], r[:, 2, 1], r[:, 2, 2] = st * sa, ct * sa, ca
         p = np.array([robot.mdh_a_m[i], -sa * robot.mdh_d_m[i], ca * robot.mdh_d_m[i]])
         rt = np.swapaxes(r, 1, 2)
-        vd = np.einsum("nij,nj->ni", rt, np.cross(wd, p) + np.cross(w, np.cross(w, p)) + vd)
+        vd = np.einsum("nij,nj->ni", rt, cross(wd, p) + cross(w, cross(w, p)) + vd)
         w_prev = np.einsum("nij,nj->ni", rt, w)
         w = w_prev + qd[:, i, None] * z
-        wd = (np.einsum("nij,nj->ni", rt, wd) + np.cross(w_prev, qd[:, i, None] * z)
+        wd = (np.einsum("nij,nj->ni", rt, wd) + cross(w_prev, qd[:, i, None] * z)
               + qdd[:, i, None] * z)
         c, inertia = robot.link_com_m[i], robot.link_inertia_kg_m2[i]
-        vc = np.cross(wd, c) + np.cross(w, np.cross(w, c)) + vd
+        vc = cross(wd, c) + cross(w, cross(w, c)) + vd
         forces.append(robot.link_mass_kg[i] * vc)
-        moments.append(wd @ inertia.T + np.cross(w, w @ inertia.T))
+        moments.append(wd @ inertia.T + cross(w, w @ inertia.T))
         rotations.append(r)
         offsets.append(p)
     tau = np.empty((count, n))
@@ -280,10 +280,10 @@ def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
         if i + 1 < n:
             f_child = np.einsum("nij,nj->ni", rotations[i + 1], f)
             m = (moments[i] + np.einsum("nij,nj->ni", rotations[i + 1], m)
-                 + np.cross(c, forces[i]) + np.cross(offsets[i + 1], f_child))
+                 + cross(c, forces[i]) + cross(offsets[i + 1], f_child))
             f = f_child + forces[i]
         else:
-            m = moments[i] + np.cross(c, forces[i])
+            m = moments[i] + cross(c, forces[i])
             f = forces[i].copy()
         tau[:, i] = m[:, 2]
     return tau[0] if single else tau

@@ -183,19 +183,29 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
         raise InputError(f"held_at_rad = {held_at_rad}; joint {joint} of '{robot.name}' is held "
                          f"within [{lower}, {upper}] rad", field="held_at_rad",
                          value=held_at_rad, allowed=f"[{lower}, {upper}]")
-    results: dict[float, Any] = {}
+    results: dict[float, Any] = {}  # each held value's 6R plan, held_joint set once checked
 
     def attempt(value: float, warm, caps: dict[str, Any]) -> Any:
         arm = lock_joint(robot, joint, value)
         hold_pair_proofs(arm, robot)
         plan = plan_6r(arm, warm, caps)
+        results[value] = plan
+        return plan
+
+    def checked(value: float) -> Any:
+        """The value's plan with its held joint's torque computed (a dense 7R inverse
+        dynamics, as costly as a warm 6R plan), discarded when over the limit. Only a plan
+        that could be chosen is checked: one that would become the best so far, or the
+        final choice."""
+        plan = results[value]
+        if plan.held_joint is not None:
+            return plan
+        peak = math.inf
         if plan.found:
             trajectory = plan.trajectory
             peak = held_peak_torque_nm(robot, joint, value, trajectory.q_rad,
                                        trajectory.qd_rad_s, trajectory.qdd_rad_s2,
                                        plan.gravity_m_s2)
-        else:
-            peak = math.inf
         plan = replace(plan, held_joint=HeldJoint(robot, joint, value, peak))
         if plan.found and plan.held_joint.torque_margin < 0.0:
             plan = replace(plan, status=PlanStatus.INFEASIBLE,
@@ -222,11 +232,15 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
             plan = (attempt(grid[k], None, SEARCH_OPTIONS) if best is None
                     else attempt(grid[k], warm_of(best), WARM_OPTIONS))
             if plan.found and (best is None or score(plan) < score(best)):
-                best = plan
+                plan = checked(grid[k])
+                if plan.found:
+                    best = plan
         if best is None:
             # Never short of the common practice: the middle value once more, uncapped.
             attempt(grid[order[0]], None, {})
         else:
+            # The refinement compares the values' objectives before their torque checks
+            # (a held joint over its torque limit is rare; the final choice is checked).
             best_index = grid.index(best.held_joint.position_rad)
             a = grid[best_index - 1] if best_index > 0 else lower
             b = grid[best_index + 1] if best_index + 1 < HOLD_GRID else upper
@@ -243,10 +257,12 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
                     d = a + _GOLDEN * (b - a)
                     fd = score(attempt(d, warm_of(best), WARM_OPTIONS))
     tried = tuple(results)
-    found = [p for p in results.values() if p.found]
-    if found:
-        chosen = min(found, key=score)
-    else:
-        chosen = min(results.values(), key=lambda p: len(p.failing))
+    chosen = None
+    for value in sorted((v for v in tried if results[v].found), key=lambda v: score(results[v])):
+        if checked(value).found:
+            chosen = results[value]
+            break
+    if chosen is None:
+        chosen = checked(min(tried, key=lambda v: len(results[v].failing)))
     return replace(chosen, held_joint=replace(chosen.held_joint, tried_rad=tried,
                                               search_wall_time_s=time.perf_counter() - started))

@@ -30,6 +30,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from throwplan._arrays import cross
 from throwplan._files import read_text
 from throwplan.errors import RobotDescriptionError, require
 from throwplan.robot.box_fit import LinkFit, fit_link, origin_matrix
@@ -311,14 +312,14 @@ def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) ->
             origin = p + z * float(z @ (tip_origin - p))
             x = x_prev - z * float(z @ x_prev)
             norm = np.linalg.norm(x)
-            x = x / norm if norm > 1e-9 else np.cross(z, [1.0, 0.0, 0.0]) / np.linalg.norm(
-                np.cross(z, [1.0, 0.0, 0.0]))
+            x = x / norm if norm > 1e-9 else cross(z, [1.0, 0.0, 0.0]) / np.linalg.norm(
+                cross(z, [1.0, 0.0, 0.0]))
             origins.append(origin)
             xs.append(x)
             break
         z_next, p_next = axes[i + 1], points[i + 1]
-        cross = np.cross(z, z_next)
-        sin = np.linalg.norm(cross)
+        normal = cross(z, z_next)
+        sin = np.linalg.norm(normal)
         if sin < _AXIS_TOL:
             # Parallel: the origin where the previous normal meets this axis (the foot
             # of the previous origin), x towards the next axis.
@@ -338,7 +339,7 @@ def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) ->
             # offset's (a_i >= 0). The offset's own direction would lose digits for axes
             # that nearly meet.
             offset = (p_next + s_next * z_next) - origin
-            x = cross / sin if float(cross @ offset) >= 0.0 else -cross / sin
+            x = normal / sin if float(normal @ offset) >= 0.0 else -normal / sin
         x = x / np.linalg.norm(x)
         origins.append(origin)
         xs.append(x)
@@ -346,7 +347,7 @@ def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) ->
     for origin, x, z in zip(origins, xs, axes):
         frame = np.eye(4)
         frame[:3, 0], frame[:3, 2] = x, z
-        frame[:3, 1] = np.cross(z, x)
+        frame[:3, 1] = cross(z, x)
         frame[:3, 3] = origin
         frames.append(frame)
     return frames
