@@ -131,3 +131,32 @@ def test_bad_options_and_targets(robot):
         plan_throw(robot, [1.0, np.inf, 0.0])
     with pytest.raises(InputError, match="warm_starts"):
         plan_throw(robot, [1.0, 0.0, 0.0], warm_starts=np.zeros((1, 7)))
+
+
+@pytest.mark.parametrize("value", [-0.1, float("nan"), True, "0.1"])
+def test_slsqp_fallback_violation_is_checked_by_name(value):
+    with pytest.raises(InputError, match="slsqp_fallback_violation") as error:
+        PlannerOptions(slsqp_fallback_violation=value)
+    assert error.value.field == "slsqp_fallback_violation"
+
+
+def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped(robot):
+    from throwplan.plan.optimize import _local_solve, _violation
+    from throwplan.throw import ThrowModelOptions, ThrowProblem
+
+    problem = ThrowProblem(robot, [1.0, 0.5, -0.5],
+                           options=ThrowModelOptions(current_check="quick"))
+    rng = np.random.default_rng(3)
+    runs = 0
+    for h0 in rng.uniform(problem.bounds.lower, problem.bounds.upper, (40, 8)):
+        limited = PlannerOptions(max_iterations=1, slsqp_fallback_violation=0.05)
+        capped = _local_solve(problem, h0, limited)
+        if capped.converged or _violation(problem, capped) <= 0.05:
+            continue
+        runs += 1
+        # Capped: the compiled run's one iteration is the whole run, not handed on.
+        assert capped.iterations == 1
+        # Uncapped (the default), SLSQP continues from the same iterate.
+        rescued = _local_solve(problem, h0, PlannerOptions(max_iterations=1))
+        assert rescued.iterations > 1
+    assert runs >= 5

@@ -14,9 +14,10 @@ import throwplan as tp
 from throwplan.cli import main
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.plan.io import plan_to_dict
-from throwplan.plan.redundant import HOLD_GRID, plan_held
+from throwplan.plan.redundant import FLOOR_GAP, HOLD_GRID, plan_held
 from throwplan.robot import Robot, lock_joint
 from throwplan.robot.description import RobotDescription
+from throwplan.throw import ReleaseBounds
 
 TARGETS = 8
 LANDING_TOL_M = 1e-3
@@ -61,7 +62,12 @@ def test_the_chosen_value_was_tried_and_its_plan_is_reproduced_from_its_h(plans)
         if not plan.found:
             continue
         tried = plan.held_joint.tried_rad
-        assert len(tried) >= HOLD_GRID and plan.held_joint.position_rad in tried
+        assert plan.held_joint.position_rad in tried
+        # The whole grid, unless the search ended at a throw no held value can better
+        # (the last one tried).
+        floor = plan.weights.floor(ReleaseBounds.for_robot(robot))
+        at_floor = plan.objective.total - floor <= FLOOR_GAP * plan.objective.total
+        assert len(tried) >= HOLD_GRID or (at_floor and plan.held_joint.position_rad == tried[-1])
         # Planning the chosen value's arm again from the plan's h reaches its objective.
         again = tp.plan_throw(lock_joint(robot, plan.held_joint.joint,
                                          plan.held_joint.position_rad),
@@ -134,3 +140,48 @@ def test_a_7r_plan_file_runs_through_track_simulate_and_view(plans, tmp_path, ca
     assert main(["view", str(path), "--html", str(tmp_path / "plan.html")]) == 0
     assert (tmp_path / "plan.html").stat().st_size > 1000
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_only_a_plan_that_could_be_chosen_gets_the_held_torque_check(monkeypatch):
+    from throwplan.plan import redundant
+
+    robot = tp.load_robot("iiwa14")
+    target = _targets(1, 50)[0]
+    real = redundant.held_peak_torque_nm
+    checked = []
+
+    def counted(arm, joint, value, *states):
+        checked.append(value)
+        return real(arm, joint, value, *states)
+
+    monkeypatch.setattr(redundant, "held_peak_torque_nm", counted)
+    plan = tp.plan_throw(robot, target)
+    assert plan.found and plan.held_joint.position_rad in checked
+    assert len(checked) < len(plan.held_joint.tried_rad)
+    # When the best value's joint turns out over its limit, the next best is chosen.
+    banned = plan.held_joint.position_rad
+
+    def over_at_banned(arm, joint, value, *states):
+        return math.inf if value == banned else real(arm, joint, value, *states)
+
+    monkeypatch.setattr(redundant, "held_peak_torque_nm", over_at_banned)
+    second = tp.plan_throw(robot, target)
+    assert second.found and second.held_joint.position_rad != banned
+    assert second.objective.total >= plan.objective.total
+    assert second.held_joint.torque_margin >= 0.0
+
+
+def test_the_search_ends_at_a_throw_no_held_value_can_better():
+    robot = tp.load_robot("iiwa14")
+    # A near, low target that the cheapest throw of the bounds (H_s and d_r at their
+    # lower bounds) reaches at any held value.
+    plan = tp.plan_throw(robot, [0.6, -0.2, -0.3])
+    floor = plan.weights.floor(ReleaseBounds.for_robot(robot))
+    assert plan.found and plan.objective.total - floor <= FLOOR_GAP * plan.objective.total
+    assert len(plan.held_joint.tried_rad) == 1
+    # Without the floor, the whole search runs and finds nothing better than the gap.
+    searched = plan_held(robot, plan.target_m, lambda arm, warm, caps: tp.plan_throw(
+        arm, plan.target_m, warm_starts=warm, options=tp.PlannerOptions(**caps)))
+    assert len(searched.held_joint.tried_rad) >= HOLD_GRID
+    assert searched.objective.total >= floor
+    assert plan.objective.total - searched.objective.total <= FLOOR_GAP * plan.objective.total

@@ -335,3 +335,24 @@ def test_wrist_twins_rates_equal_their_own_solve(robot, problem, random_evaluati
     rhs = np.concatenate([e.ball_velocity_m_s[ok], e.h[ok, 4:5] * z], axis=1)
     solved = np.linalg.solve(ball_jacobian(robot, e.q_release_rad[ok]), rhs[:, :, None])[..., 0]
     np.testing.assert_allclose(e.qd_release_rad_s[ok], solved, rtol=1e-9, atol=1e-9)
+
+
+def test_the_objective_floor_bounds_J_from_below_and_is_reached_at_its_corner(problem):
+    from throwplan.throw import ObjectiveWeights, ReleaseBounds
+
+    rng = np.random.default_rng(21)
+    for weights in (ObjectiveWeights(), ObjectiveWeights(3.0, 0.5, 2.0)):
+        bounds = ReleaseBounds()
+        floor = weights.floor(bounds)
+        weighted = ThrowProblem(problem.robot, problem.target_m, weights=weights)
+        h = rng.uniform(bounds.lower, bounds.upper, (20_000, 8))
+        evaluation = weighted.evaluate(h)
+        evaluated = evaluation.status == 0
+        assert evaluated.sum() > 1000
+        assert np.all(evaluation.objective[evaluated] >= floor)
+        # H_s and d_r at their lower bounds: J exceeds the floor by the jerk term alone.
+        h[:, 6], h[:, 7] = bounds.lower[6], bounds.lower[7]
+        corner = weighted.evaluate(h)
+        np.testing.assert_allclose(corner.objective[corner.status == 0] - floor,
+                                   corner.objective_jerk[corner.status == 0], rtol=1e-12,
+                                   atol=1e-12)

@@ -104,6 +104,11 @@ class PlannerOptions:
         clearance_pad_m: Box padding (sampling step) of the clearance constraint used to
             steer a colliding optimum out of collision.
         model: Options of the throw model used for the local stage and the final check.
+        slsqp_fallback_violation: Largest summed normalised violation of U at which a
+            compiled SQP run that reached its iteration limit is handed to SciPy's SLSQP
+            (inf: always). A run stopped that far from feasible is rarely rescued, and the
+            rescue is the slowest part of a plan that makes many such runs (a 7R arm's
+            held-value search caps it: :mod:`throwplan.plan.redundant`).
         mirror_branches: Also optimise the best throw's pose on its other IK branches
             (slots whose J there is within ``BRANCH_SWEEP_RATIO`` of the best): more often
             the best-known throw, at a longer planning time (docs/benchmarks.md).
@@ -133,6 +138,7 @@ class PlannerOptions:
     start_separation: float = 0.25
     clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
+    slsqp_fallback_violation: float = math.inf
     mirror_branches: bool = False
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
@@ -162,6 +168,12 @@ class PlannerOptions:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise InputError(f"{name} = {value!r}; it must be a finite number > 0")
         check_rate(self.rate_hz)
+        fallback = self.slsqp_fallback_violation
+        if not (isinstance(fallback, (int, float)) and not isinstance(fallback, bool)
+                and fallback >= 0.0):
+            raise InputError(f"slsqp_fallback_violation = {fallback!r}; it must be a number "
+                             ">= 0 (inf: always)", field="slsqp_fallback_violation",
+                             value=fallback, allowed=">= 0 or inf")
         if not isinstance(self.mirror_branches, bool):
             raise InputError(f"mirror_branches = {self.mirror_branches!r}; it must be True or "
                              "False", field="mirror_branches", value=self.mirror_branches)
@@ -289,7 +301,8 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
 
     The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
     converging, and for the clearance-constrained problem (the collision model is Python),
-    SciPy's SLSQP takes over from its last iterate.
+    SciPy's SLSQP takes over from its last iterate (not from an iteration-limited run
+    further than ``options.slsqp_fallback_violation`` from feasible).
     """
     if branch is None:
         branch = int(problem.evaluate(h0).branch[0])
@@ -312,6 +325,12 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
             # point still gets SLSQP.
             _, violation = scaled._point(compiled.x)
             if compiled.status is SqpStatus.NO_DESCENT or np.min(violation) < 0.0:
+                return _LocalResult(scaled.h_of(compiled.x), False, compiled.iterations,
+                                    compiled.evaluations + 1, branch)
+        if (compiled.status is SqpStatus.ITERATION_LIMIT
+                and options.slsqp_fallback_violation < math.inf):
+            _, violation = scaled._point(compiled.x)
+            if float(np.sum(np.maximum(-violation, 0.0))) > options.slsqp_fallback_violation:
                 return _LocalResult(scaled.h_of(compiled.x), False, compiled.iterations,
                                     compiled.evaluations + 1, branch)
         x0, iterations, evaluations = compiled.x, compiled.iterations, compiled.evaluations
@@ -550,7 +569,11 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
             return plan_throw(arm, target_m, weights, replace(held_options, **capped), bounds,
                               warm, held_scene, None, ball, air, target_velocity_m_s)
 
-        return plan_held(robot, target_m, plan_6r)
+        # The least J any release vector can have ends the held-value search early.
+        floor = (ObjectiveWeights.coerce(weights).floor(
+            bounds if bounds is not None else ReleaseBounds.for_robot(robot))
+            if bounds is None or isinstance(bounds, ReleaseBounds) else -math.inf)
+        return plan_held(robot, target_m, plan_6r, objective_floor=floor)
     if start is not None or end is not None:
         from throwplan.plan.cycle import plan_cycle
 

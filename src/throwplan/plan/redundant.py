@@ -11,13 +11,15 @@ they are). The held joint's angle, the self-motion, is optimised over its range:
 of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
 between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
 value gets a time-capped full plan (``SEARCH_OPTIONS``); after that each is a light plan
-warm-started from the best h so far (``WARM_OPTIONS``); every held value's collision
-model takes the 7R arm's pair proofs, valid wherever the joint is held
-(:func:`~throwplan.collision.model.hold_pair_proofs`). When no value gives a throw, the
-middle value is planned once more without caps, so that the search never finds less than
-holding the joint at mid-range, the common practice. The held joint still carries the
-load: its torque is computed densely from the 7R arm's inverse dynamics
-(:func:`~throwplan.dynamics.chain_torques`) and a plan over its limit is discarded.
+warm-started from the best h so far (``WARM_OPTIONS``, ``REFINE_OPTIONS``); every held
+value's collision model takes the 7R arm's pair proofs, valid wherever the joint is held
+(:func:`~throwplan.collision.model.hold_pair_proofs`). The search ends early at a throw
+within ``FLOOR_GAP`` of the least J any release vector can have: no held value can
+better it. When no value gives a throw, the middle value is planned once more without
+caps, so that the search never finds less than holding the joint at mid-range, the
+common practice. The held joint still carries the load: its torque is computed densely
+from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) for each
+plan that could be chosen, and a plan over its limit is discarded.
 
 Which joint is held follows the arm's class (``HELD_JOINT``): joint 3 of an S-R-S arm
 (the iiwa), whose angle moves the elbow around the shoulder-wrist line and leaves a 6R
@@ -55,6 +57,17 @@ WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_st
 """Option caps once a throw is found: each further value's plan is a local solve from the
 best h so far (ranked with a few samples), which is where a neighbouring value's optimum
 lies."""
+REFINE_OPTIONS = {**WARM_OPTIONS, "slsqp_fallback_violation": 0.05}
+"""Option caps of the refinement's plans, between the best grid value's neighbours:
+local runs that stop at their iteration limit further than 0.05 from feasible (summed
+normalised violation) end there, without SLSQP's rescue, which took half of a Panda
+throw's planning time and rescued few such runs (docs/benchmarks.md, session 14). The
+grid's plans keep it: there a rescued run can move the search to another basin."""
+FLOOR_GAP = 1e-4
+"""The search ends once the best throw's J is within this fraction of the least J any
+release vector in the bounds can have (``ObjectiveWeights.floor``): no other held value
+can better it by more. Many targets take the cheapest throw there is at any held value
+(J = 3.8 with the paper's weights and bounds), and need no search."""
 HELD_JOINT = {KinematicFamily.SRS: 3, KinematicFamily.SPHERICAL_SHOULDER: 7}
 """The joint each 7R class holds (1-based)."""
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -158,7 +171,8 @@ def held_peak_torque_nm(robot: Robot, joint: int, position_rad: float, q_rad, qd
     return float(np.abs(tau[:, joint - 1]).max())
 
 
-def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None):
+def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
+              objective_floor: float = -math.inf):
     """A 7R arm's throw with its held joint optimised (or held at ``held_at_rad``).
 
     Args:
@@ -169,6 +183,9 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
             ``caps`` (a mapping of PlannerOptions fields) capped at those values.
         held_at_rad: Hold the joint here instead of searching (the fixed-redundancy
             baseline), within its limits.
+        objective_floor: A lower bound on J over the release vectors' bounds
+            (``ObjectiveWeights.floor``): the search ends at a throw within ``FLOOR_GAP``
+            of it.
 
     Returns:
         The best ThrowPlan, its ``held_joint`` set; when no value gives a throw, the
@@ -220,6 +237,9 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
     def warm_of(plan):
         return np.asarray(plan.h)[None] if plan.found else None
 
+    def at_floor(plan) -> bool:
+        return score(plan) - objective_floor <= FLOOR_GAP * abs(score(plan))
+
     if held_at_rad is not None:
         attempt(float(held_at_rad), None, {})
     else:
@@ -235,27 +255,29 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None)
                 plan = checked(grid[k])
                 if plan.found:
                     best = plan
+                    if at_floor(best):
+                        break
         if best is None:
             # Never short of the common practice: the middle value once more, uncapped.
             attempt(grid[order[0]], None, {})
-        else:
+        elif not at_floor(best):
             # The refinement compares the values' objectives before their torque checks
             # (a held joint over its torque limit is rare; the final choice is checked).
             best_index = grid.index(best.held_joint.position_rad)
             a = grid[best_index - 1] if best_index > 0 else lower
             b = grid[best_index + 1] if best_index + 1 < HOLD_GRID else upper
             c, d = b - _GOLDEN * (b - a), a + _GOLDEN * (b - a)
-            fc = score(attempt(c, warm_of(best), WARM_OPTIONS))
-            fd = score(attempt(d, warm_of(best), WARM_OPTIONS))
+            fc = score(attempt(c, warm_of(best), REFINE_OPTIONS))
+            fd = score(attempt(d, warm_of(best), REFINE_OPTIONS))
             for _ in range(HOLD_REFINE - 2):
                 if fc <= fd:
                     b, d, fd = d, c, fc
                     c = b - _GOLDEN * (b - a)
-                    fc = score(attempt(c, warm_of(best), WARM_OPTIONS))
+                    fc = score(attempt(c, warm_of(best), REFINE_OPTIONS))
                 else:
                     a, c, fc = c, d, fd
                     d = a + _GOLDEN * (b - a)
-                    fd = score(attempt(d, warm_of(best), WARM_OPTIONS))
+                    fd = score(attempt(d, warm_of(best), REFINE_OPTIONS))
     tried = tuple(results)
     chosen = None
     for value in sorted((v for v in tried if results[v].found), key=lambda v: score(results[v])):

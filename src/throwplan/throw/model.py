@@ -67,7 +67,7 @@ from throwplan.throw.flight import flight_drag, kernel_drag
 from throwplan.throw.reach import ball_speed_bound_m_s
 from throwplan.throw.release_window import NO_WINDOW, ReleaseWindow
 from throwplan.throw.target import TargetMotion
-from throwplan.throw.release import ReleaseBounds, check_h
+from throwplan.throw.release import H_NAMES, ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
 _LEAN_CHUNK = 2048
@@ -127,6 +127,14 @@ class ObjectiveWeights:
     def as_dict(self) -> dict[str, float]:
         return {"k_time": self.k_time, "k_deceleration": self.k_deceleration,
                 "k_jerk": self.k_jerk}
+
+    def floor(self, bounds: ReleaseBounds) -> float:
+        """The least J of any h in ``bounds``: k_T H_s and k_B d_r at their lower bounds,
+        the jerk term (>= 0) at 0. A throw whose J is this close to it cannot be bettered
+        by more than the gap."""
+        lower = bounds.lower
+        return (self.k_time * float(lower[H_NAMES.index("duration_s")])
+                + self.k_deceleration * float(lower[H_NAMES.index("deceleration_ratio")]))
 
     def __array__(self, dtype=None, copy=None):
         return np.array([self.k_time, self.k_deceleration, self.k_jerk], dtype=dtype)
