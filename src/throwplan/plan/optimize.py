@@ -349,6 +349,11 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
                         iterations + int(result.nit), evaluations + scaled.evaluations, branch)
 
 
+FLOOR_GAP = 1e-4
+"""A search ends at a throw whose J is within this fraction of the least J any release
+vector in the bounds can have (``ObjectiveWeights.floor``): no further local start (or,
+for a 7R arm, held value) can better it by more. Many near targets take that cheapest
+throw (J = 3.8 with the paper's weights and bounds)."""
 RESOLVE_VIOLATION = 0.25
 """Largest summed normalised violation (quick model) of a local run's end from which the
 whole-motion model gets a run of its own (see ``plan_throw``)."""
@@ -666,6 +671,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         robot, target_m, weights=weights, bounds=bounds,
         options=replace(options.model, current_check="quick"), target_motion=motion)
     lower, upper = problem.bounds.lower, problem.bounds.upper
+    floor = problem.weights.floor(problem.bounds)
     rng = np.random.default_rng(options.seed)
     samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
     n_warm = 0
@@ -770,6 +776,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             break
         if starts and out_of_time():
             break
+        if best is not None and best_objective - floor <= FLOOR_GAP * abs(best_objective):
+            break  # no start can better this throw by more than the gap
         start_from(samples[index])
     # A warm start that is itself feasible competes too (on the slot it was stored with,
     # when known): a plan is never worse than its seed.

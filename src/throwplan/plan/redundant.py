@@ -41,6 +41,7 @@ from throwplan.dynamics.rnea import chain_torques
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.kinematics.ik_common import KinematicFamily
 from throwplan.kinematics.ik_redundant import redundant_family
+from throwplan.plan.optimize import FLOOR_GAP
 from throwplan.plan.result import PlanStatus
 from throwplan.robot import Robot, lock_joint
 
@@ -63,11 +64,6 @@ local runs that stop at their iteration limit further than 0.05 from feasible (s
 normalised violation) end there, without SLSQP's rescue, which took half of a Panda
 throw's planning time and rescued few such runs (docs/benchmarks.md, session 14). The
 grid's plans keep it: there a rescued run can move the search to another basin."""
-FLOOR_GAP = 1e-4
-"""The search ends once the best throw's J is within this fraction of the least J any
-release vector in the bounds can have (``ObjectiveWeights.floor``): no other held value
-can better it by more. Many targets take the cheapest throw there is at any held value
-(J = 3.8 with the paper's weights and bounds), and need no search."""
 HELD_JOINT = {KinematicFamily.SRS: 3, KinematicFamily.SPHERICAL_SHOULDER: 7}
 """The joint each 7R class holds (1-based)."""
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
