@@ -302,7 +302,8 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
     The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
     converging, and for the clearance-constrained problem (the collision model is Python),
     SciPy's SLSQP takes over from its last iterate (not from an iteration-limited run
-    further than ``options.slsqp_fallback_violation`` from feasible).
+    further than ``options.slsqp_fallback_violation`` from feasible), and the compiled
+    run's feasible end is kept where SLSQP's is infeasible or costlier.
     """
     if branch is None:
         branch = int(problem.evaluate(h0).branch[0])
@@ -345,6 +346,15 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
                           "jac": scaled.constraint_jacobian}],
             options={"maxiter": options.max_iterations, "ftol": options.tolerance},
         )
+    if collisions is None:
+        # SLSQP can leave a feasible iterate for an infeasible or costlier end (10 of 175
+        # handovers of 25 Panda throws ended infeasible from a feasible start): the
+        # compiled run's end is kept then.
+        f_start, c_start = scaled._point(x0)
+        f_end, c_end = scaled._point(result.x)
+        if np.min(c_start) >= 0.0 and (np.min(c_end) < 0.0 or f_end > f_start):
+            return _LocalResult(scaled.h_of(x0), False, iterations + int(result.nit),
+                                evaluations + scaled.evaluations, branch)
     return _LocalResult(scaled.h_of(result.x), bool(result.success),
                         iterations + int(result.nit), evaluations + scaled.evaluations, branch)
 
