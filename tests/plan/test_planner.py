@@ -160,3 +160,34 @@ def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped
         rescued = _local_solve(problem, h0, PlannerOptions(max_iterations=1))
         assert rescued.iterations > 1
     assert runs >= 5
+
+
+def test_a_local_solve_keeps_a_feasible_compiled_end_over_a_worse_slsqp_end(robot, monkeypatch):
+    import scipy.optimize
+    from scipy.optimize import OptimizeResult
+
+    from throwplan.plan.optimize import _local_solve, _ScaledProblem
+    from throwplan.plan.sqp import SqpStatus, solve_sqp
+    from throwplan.throw import ThrowModelOptions, ThrowProblem
+
+    plan = plan_throw(robot, [1.0, 0.5, -0.5])
+    problem = ThrowProblem(robot, plan.target_m, options=ThrowModelOptions(current_check="quick"))
+    branch = plan.release.ik_candidate
+    options = PlannerOptions(max_iterations=1)
+    # From just inside the optimum, one compiled iteration ends feasible, at the limit.
+    scaled = _ScaledProblem(problem, options, branch=branch)
+    x0 = np.clip((np.asarray(plan.h) - scaled.lower) / scaled.scale, 0.01, 0.99)
+    compiled = solve_sqp(problem, x0, scaled.required, branch, options.finite_difference_step,
+                         1, options.tolerance)
+    assert compiled.status is SqpStatus.ITERATION_LIMIT
+    end = scaled.h_of(compiled.x)
+    _, c = problem.objective_and_constraints(end[None], branch)
+    assert np.all(c[0] >= scaled.required)
+
+    def worse(fun, x, **kwargs):  # an SLSQP that ends at an infeasible corner of the box
+        return OptimizeResult(x=np.zeros_like(x), success=True, nit=3)
+
+    monkeypatch.setattr(scipy.optimize, "minimize", worse)
+    kept = _local_solve(problem, scaled.h_of(x0), options, branch=branch)
+    np.testing.assert_array_equal(kept.h, end)
+    assert not kept.converged

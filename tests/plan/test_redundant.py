@@ -185,3 +185,26 @@ def test_the_search_ends_at_a_throw_no_held_value_can_better():
     assert len(searched.held_joint.tried_rad) >= HOLD_GRID
     assert searched.objective.total >= floor
     assert plan.objective.total - searched.objective.total <= FLOOR_GAP * plan.objective.total
+
+
+@pytest.mark.parametrize("stopped_by_cap", [False, True])
+def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
+        stopped_by_cap, monkeypatch):
+    from throwplan.plan import redundant
+
+    if stopped_by_cap:
+        monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"time_limit_s": 1e-9})
+    robot = tp.load_robot("iiwa14")
+    target = [0.0, 0.0, 2.5]  # above the arm, out of its throwing range
+    # Loaded kernels first: the cap is a wall-clock limit, which loading them would use up.
+    tp.plan_throw(lock_joint(robot, 3, 0.0), target)
+    calls = []
+
+    def plan_6r(arm, warm, caps):
+        calls.append(dict(caps))
+        return tp.plan_throw(arm, target, warm_starts=warm, options=tp.PlannerOptions(**caps))
+
+    plan = plan_held(robot, target, plan_6r)
+    assert not plan.found
+    assert len(calls) == HOLD_GRID + stopped_by_cap
+    assert (calls[-1] == {}) == stopped_by_cap
