@@ -58,15 +58,13 @@ WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_st
 """Option caps once a throw is found: each further value's plan is a local solve from the
 best h so far (ranked with a few samples), which is where a neighbouring value's optimum
 lies."""
-SLSQP_CAP = {"slsqp_fallback_violation": 0.05}
-"""Local runs that stop at their iteration limit further than 0.05 from feasible (summed
+REFINE_OPTIONS = {**WARM_OPTIONS, "slsqp_fallback_violation": 0.05}
+"""Option caps of the refinement's plans, between the best grid value's neighbours: local
+runs that stop at their iteration limit further than 0.05 from feasible (summed
 normalised violation) end there, without SLSQP's rescue, which took half of a Panda
-throw's planning time and rescued few such runs (docs/benchmarks.md, session 14): in the
-refinement's plans, and in the grid's until a throw is found, except the middle value's
-(so that the search never finds less than holding the joint there). The grid's warm plans
-keep the rescue: there a rescued run can move the search to another basin."""
-REFINE_OPTIONS = {**WARM_OPTIONS, **SLSQP_CAP}
-"""Option caps of the refinement's plans, between the best grid value's neighbours."""
+throw's planning time and rescued few such runs (docs/benchmarks.md, session 14). The
+grid's plans keep every rescue: there a rescued run can move the search to another basin
+(6.9 % better on 2 of 60 iiwa targets) or find the only throw (1 of 200 Panda targets)."""
 HELD_JOINT = {KinematicFamily.SRS: 3, KinematicFamily.SPHERICAL_SHOULDER: 7}
 """The joint each 7R class holds (1-based)."""
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -251,8 +249,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
             if best is not None:
                 plan = attempt(grid[k], warm_of(best), WARM_OPTIONS)
             else:
-                plan = attempt(grid[k], None, SEARCH_OPTIONS if k == order[0]
-                               else {**SEARCH_OPTIONS, **SLSQP_CAP})
+                plan = attempt(grid[k], None, SEARCH_OPTIONS)
             if plan.found and (best is None or score(plan) < score(best)):
                 plan = checked(grid[k])
                 if plan.found:
