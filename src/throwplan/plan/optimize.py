@@ -104,11 +104,6 @@ class PlannerOptions:
         clearance_pad_m: Box padding (sampling step) of the clearance constraint used to
             steer a colliding optimum out of collision.
         model: Options of the throw model used for the local stage and the final check.
-        slsqp_fallback_violation: Largest summed normalised violation of U at which a
-            compiled SQP run that reached its iteration limit is handed to SciPy's SLSQP
-            (inf: always). A run stopped that far from feasible is rarely rescued, and the
-            rescue is the slowest part of a plan that makes many such runs (a 7R arm's
-            held-value search caps it: :mod:`throwplan.plan.redundant`).
         mirror_branches: Also optimise the best throw's pose on its other IK branches
             (slots whose J there is within ``BRANCH_SWEEP_RATIO`` of the best): more often
             the best-known throw, at a longer planning time (docs/benchmarks.md).
@@ -120,6 +115,11 @@ class PlannerOptions:
             (:class:`~throwplan.throw.release_window.ReleaseWindow`: every release within
             +-J of h_a lands within E of the target). Without such a throw the plan is the
             best nominal one, with its window checked (``plan.release_window.met`` False).
+        slsqp_fallback_violation: Largest summed normalised violation of U at which a
+            compiled SQP run that reached its iteration limit is handed to SciPy's SLSQP
+            (inf: always). A run stopped that far from feasible is rarely rescued, and the
+            rescue is the slowest part of a plan that makes many such runs (a 7R arm's
+            held-value search caps it: :mod:`throwplan.plan.redundant`).
     """
 
     seed: int = 0
@@ -138,10 +138,10 @@ class PlannerOptions:
     start_separation: float = 0.25
     clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
-    slsqp_fallback_violation: float = math.inf
     mirror_branches: bool = False
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
+    slsqp_fallback_violation: float = math.inf
 
     def __post_init__(self) -> None:
         for f in fields(self):

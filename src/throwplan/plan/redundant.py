@@ -16,8 +16,8 @@ value's collision model takes the 7R arm's pair proofs, valid wherever the joint
 (:func:`~throwplan.collision.model.hold_pair_proofs`). The search ends early at a throw
 within ``FLOOR_GAP`` of the least J any release vector can have: no held value can
 better it. When no value gives a throw, the middle value is planned once more without
-caps, so that the search never finds less than holding the joint at mid-range, the
-common practice. The held joint still carries the load: its torque is computed densely
+caps (unless its cap did not stop its plan), so that the search never finds less than
+holding the joint at mid-range, the common practice. The held joint still carries the load: its torque is computed densely
 from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) for each
 plan that could be chosen, and a plan over its limit is discarded.
 
@@ -246,10 +246,8 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
         order = sorted(range(HOLD_GRID), key=lambda k: abs(k - (HOLD_GRID - 1) / 2.0))
         best = None
         for k in order:
-            if best is not None:
-                plan = attempt(grid[k], warm_of(best), WARM_OPTIONS)
-            else:
-                plan = attempt(grid[k], None, SEARCH_OPTIONS)
+            plan = (attempt(grid[k], None, SEARCH_OPTIONS) if best is None
+                    else attempt(grid[k], warm_of(best), WARM_OPTIONS))
             if plan.found and (best is None or score(plan) < score(best)):
                 plan = checked(grid[k])
                 if plan.found:
