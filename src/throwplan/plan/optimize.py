@@ -347,7 +347,7 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
             options={"maxiter": options.max_iterations, "ftol": options.tolerance},
         )
     if collisions is None:
-        # SLSQP can leave a feasible iterate for an infeasible or costlier end (10 of 175
+        # SLSQP can leave a feasible iterate for an infeasible or costlier end (10 of 185
         # handovers of 25 Panda throws ended infeasible from a feasible start): the
         # compiled run's end is kept then.
         f_start, c_start = scaled._point(x0)
