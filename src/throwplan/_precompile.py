@@ -242,6 +242,15 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
 
     start = time.perf_counter()
     robot = load_robot(robot) if isinstance(robot, str) else robot
+    if robot.redundant:
+        # A 7R arm's throws are 6R throws of the arm with one joint held
+        # (throwplan.plan.redundant): the kernels are that arm's, wherever it is held.
+        from throwplan.plan.redundant import held_joint_of
+        from throwplan.robot import lock_joint
+
+        joint = held_joint_of(robot)
+        robot = lock_joint(robot, joint, float(robot.position_lower_rad[joint - 1]
+                                               + robot.position_upper_rad[joint - 1]) / 2.0)
     scene = scene if scene is not None else load_scene()
     problem = ThrowProblem(robot, target_m, weights=weights, ball=ball, window=window)
     compile_in_parallel(problem, scene if check_collisions else None,

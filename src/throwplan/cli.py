@@ -779,7 +779,6 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     # Checked here, not in every worker: a bad robot, scene or base fails before binding.
     robot, scene = tp.load_robot(args.robot), tp.load_scene(args.scene)
     if args.kb:
-        robot.require_six_joints("a knowledge base")
         tp.KnowledgeBase.open(args.kb, robot, scene).close()
     print(f"throwplan: serving {robot.name} in scene '{scene.name}' on "
           f"http://{args.host}:{args.port} with {args.workers} worker(s)"

@@ -208,3 +208,16 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
     assert not plan.found
     assert len(calls) == HOLD_GRID + stopped_by_cap
     assert (calls[-1] == {}) == stopped_by_cap
+
+
+@pytest.mark.parametrize("name", sorted(HELD))
+def test_the_cli_plans_and_checks_a_7r_arm(name, tmp_path, capsys):
+    # `throwplan plan --robot panda` loads the kernels of the arm with its joint held
+    # (the 7R arm itself has no 6R throw model) and prints the held joint.
+    out = tmp_path / "plan.json"
+    assert main(["plan", "--robot", name, "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    assert "held joint:" in printed.out and "Traceback" not in printed.err
+    plan = tp.read_plan(out)
+    assert plan.found and plan.held_joint.joint == HELD[name]
+    assert main(["check", str(out)]) == 0

@@ -20,11 +20,13 @@ from typing import Any
 import numpy as np
 
 from throwplan.collision import Scene
-from throwplan.errors import InputError, KnowledgeBaseError, require
+from throwplan.errors import (InputError, KnowledgeBaseError, UnsupportedKinematicsError,
+                              require)
 from throwplan.kb.store import KnowledgeBase, groups_of
 from throwplan.plan import PlannerOptions, ThrowPlan, plan_throw
 from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
+from throwplan.throw.release import H_NAMES
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 
 
@@ -36,8 +38,17 @@ def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
     With a ``start`` (:class:`~throwplan.plan.cycle.JointState`) the base holds the
     throws of pick-and-throw cycles from it (returning to ``end`` if given), optimised for
     the cycle objective: the problem gains their ``cycle`` (bases without one keep their
-    fingerprints)."""
-    robot.require_six_joints("a knowledge base")
+    fingerprints).
+
+    A 7R arm's base holds its throws with the held joint searched
+    (:mod:`throwplan.plan.redundant`): each row's release vector has the held joint's angle
+    as its ninth component (:func:`plan_rows`). Its throws start from rest (no cycles).
+    """
+    if robot.redundant and (start is not None or end is not None):
+        raise UnsupportedKinematicsError(
+            f"robot '{robot.name}' has 7 joints; its knowledge base holds throws from rest "
+            "(cycles take 6R arms only): drop the start state", field="start",
+            value=robot.n_joints, allowed="6R arms")
     problem = {"robot": robot.description.model_dump(
                    exclude={"visual_meshes", "named_poses_deg"}),
                "scene": scene.model_dump(),
@@ -126,7 +137,8 @@ def grid_targets(low_m, high_m, spacing_m: float) -> np.ndarray:
 def plan_rows(plan: ThrowPlan, source: str, cycle=None) -> list[dict[str, Any]]:
     """The rows a plan contributes: its release vector, how complete, its objective. For a
     cycle base the plan is ``cycle``'s throw: the row's objective is the cycle's, and it is
-    collision-free and feasible only when the whole cycle is."""
+    collision-free and feasible only when the whole cycle is. A 7R arm's plan stores the
+    held joint's angle (rad) as h's ninth component."""
     collision_free = plan.collision.collision_free if plan.collision is not None else None
     status, objective = plan.status, plan.objective.total
     if cycle is not None:
@@ -135,7 +147,10 @@ def plan_rows(plan: ThrowPlan, source: str, cycle=None) -> list[dict[str, Any]]:
             status = "infeasible"
             collision_free = collision_free and (cycle.collision is None
                                                  or cycle.collision.collision_free)
-    return [{"target": plan.target_m, "h": plan.h.as_array().tolist(), "status": status,
+    h = plan.h.as_array().tolist()
+    if plan.held_joint is not None:
+        h.append(plan.held_joint.position_rad)
+    return [{"target": plan.target_m, "h": h, "status": status,
              "groups": groups_of(plan.margins, collision_free),
              "objective": objective, "margins": plan.margins, "source": source,
              "ik_candidate": plan.release.ik_candidate}]
@@ -288,8 +303,10 @@ def warm_plan(kb: KnowledgeBase, robot: Robot, target_m, scene: Scene | None = N
     global stage plus the neighbours' release vectors as warm starts, then store the
     result so the base keeps learning."""
     near = kb.nearest(target_m, neighbours)
-    warm = np.array([row.h for row in near]) if near else None
-    warm_branch = np.array([row.ik_candidate for row in near]) if near else None
+    # A 7R base's ninth component (the held angle) is the search's: the 8 are the starts.
+    warm = np.array([row.h[:len(H_NAMES)] for row in near]) if near else None
+    warm_branch = (np.array([row.ik_candidate for row in near])
+                   if near and not robot.redundant else None)
     options = PlannerOptions(seed=seed, global_samples=500 if near else 4000,
                              local_starts=2 if near else 3)
     plan = plan_throw(robot, target_m, weights=weights, options=options, scene=scene,

@@ -10,26 +10,54 @@ feasible answer; ``refine=True`` then runs one SQP from it. When no neighbour re
 the planner plans with them as warm starts (a small global stage first). Outside the built
 region (nearest stored target farther than ``max_distance_m``) it plans cold and says so in
 the plan's reason.
+
+A 7R arm's base stores each throw with the angle its held joint was held at
+(:mod:`throwplan.plan.redundant`). A repair is the 6R repair on the arm held where a
+neighbour's throw held it, the nearest neighbours' values first (``REPAIR_HOLDS`` of them):
+all neighbours' throws are tried on each, since a release vector means the same whatever
+the held angle. The repaired throw keeps its held joint's torque checked densely, by the
+7R arm's dynamics, as the search's throws do.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from collections import OrderedDict
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 
 from throwplan.collision import Scene, collision_model
-from throwplan.errors import InputError
+from throwplan.collision.model import CollisionModel, hold_pair_proofs
+from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import _check_collisions, _local_solve
-from throwplan.plan.result import SolverStats
-from throwplan.robot import Robot, robot_from_mapping
+from throwplan.plan.redundant import HeldJoint, held_joint_of, held_peak_torque_nm
+from throwplan.plan.result import PlanStatus, SolverStats
+from throwplan.robot import Robot, lock_joint, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ThrowProblem, translated_release
+from throwplan.throw.release import H_NAMES
 
 REPAIR_PAD_M = 0.02
+REPAIR_HOLDS = 3
+"""A 7R base: the neighbours' held angles a repair tries (nearest neighbour's first)."""
+HELD_ARMS_KEPT = 32
+"""A 7R base: held arms kept built (problem and collision models), least recently used
+dropped; a robot cell's targets come back to the same neighbours."""
+
+
+class HeldArm(NamedTuple):
+    """A 7R arm held at one angle, built for repairs: the 6R arm, its throw problem (the
+    base's weights and bounds) and its collision models (exact and padded for repairs)."""
+
+    position_rad: float
+    problem: ThrowProblem
+    collisions: CollisionModel
+    repair_collisions: CollisionModel
 
 
 class KnowledgePlanner:
@@ -59,22 +87,59 @@ class KnowledgePlanner:
         rows = kb.solutions(complete_only=True)
         if not rows:
             raise InputError(f"knowledge base '{kb.path}' holds no complete solution yet")
+        self.held_joint = held_joint_of(robot) if robot.redundant else None
+        """The joint a 7R base's throws hold (1-based); None for a 6R arm."""
+        width = len(H_NAMES) + (self.held_joint is not None)
+        wrong = next((row for row in rows if len(row.h) != width), None)
+        if wrong is not None:
+            raise KnowledgeBaseError(
+                f"knowledge base '{kb.path}': row {wrong.id} holds a release vector of "
+                f"{len(wrong.h)} components; a base of '{robot.name}' ({robot.n_joints} "
+                f"joints) holds {width}", field="h", value=len(wrong.h),
+                allowed=f"{width} components")
         self.targets = np.array([row.target_m for row in rows])
-        self.h = np.array([row.h for row in rows])
+        stored = np.array([row.h for row in rows])
+        self.h = np.ascontiguousarray(stored[:, :len(H_NAMES)])
+        self.held_rad = stored[:, len(H_NAMES)] if self.held_joint is not None else None
+        """A 7R base: the angle each row's throw held its joint at, rad (N,)."""
         self.ik_candidate = np.array([row.ik_candidate for row in rows], dtype=np.int64)
         from scipy.spatial import cKDTree  # here: SciPy's spatial costs 0.5 s to import
 
         self.tree = cKDTree(self.targets)
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m
+        self._held_arms: OrderedDict[float, HeldArm] = OrderedDict()
+        if self.held_joint is not None:
+            self.problem = self.held_arm(float(self.held_rad[0])).problem
+            return
         self.problem = ThrowProblem(robot, self.targets[0], weights=self.weights,
                                     bounds=self.bounds)
         self.collisions = collision_model(robot, self.scene)
         self.repair_collisions = collision_model(robot, self.scene, pad_m=REPAIR_PAD_M)
 
-    def _repair(self, problem: ThrowProblem, index: np.ndarray, distance: np.ndarray):
-        """The best feasible, collision-free candidate (one-row evaluation, its collision
-        report, the source's distance, evaluations spent), or None."""
+    def held_arm(self, position_rad: float) -> HeldArm:
+        """A 7R base: the arm held at ``position_rad``, built once (``HELD_ARMS_KEPT``)."""
+        held = self._held_arms.get(position_rad)
+        if held is not None:
+            self._held_arms.move_to_end(position_rad)
+            return held
+        arm = lock_joint(self.robot, self.held_joint, position_rad)
+        hold_pair_proofs(arm, self.robot)
+        held = HeldArm(position_rad,
+                       ThrowProblem(arm, self.targets[0], weights=self.weights,
+                                    bounds=self.bounds),
+                       collision_model(arm, self.scene),
+                       collision_model(arm, self.scene, pad_m=REPAIR_PAD_M))
+        self._held_arms[position_rad] = held
+        if len(self._held_arms) > HELD_ARMS_KEPT:
+            self._held_arms.popitem(last=False)
+        return held
+
+    def _repair(self, problem: ThrowProblem, repair_collisions: CollisionModel,
+                index: np.ndarray, distance: np.ndarray):
+        """The best feasible, collision-free candidate on ``problem``'s arm (one-row
+        evaluation, its collision report, the source's distance, evaluations spent), or
+        None."""
         target = problem.target_m
         stored = self.h[index]
         slots = self.ik_candidate[index]
@@ -83,7 +148,7 @@ class KnowledgePlanner:
         # spin: usually feasible and better), then as stored (same release point,
         # re-aimed). Only candidates inside the h box count.
         try:
-            moved = translated_release(self.robot.release_centre_m, stored,
+            moved = translated_release(problem.robot.release_centre_m, stored,
                                        target - self.targets[index])
         except InputError:  # a moved release point on the centre: only with a huge max distance
             moved = stored[:0]
@@ -98,7 +163,7 @@ class KnowledgePlanner:
             for k in order:
                 if not evaluation.feasible[k]:
                     break
-                report = _check_collisions(self.repair_collisions, problem, evaluation, k)
+                report = _check_collisions(repair_collisions, problem, evaluation, k)
                 if report.collision_free:
                     return evaluation.take(k), report, distance[inside][k], evaluations
         return None
@@ -128,10 +193,13 @@ class KnowledgePlanner:
 
     def _plan_from(self, target: np.ndarray, index: np.ndarray,
                    options: PlannerOptions | None = None) -> ThrowPlan:
-        """plan_throw with the stored solutions at index as warm starts, on their slots."""
+        """plan_throw with the stored solutions at index as warm starts, on their slots (a
+        7R arm: its held-joint search, the stored release vectors among each value's
+        starts)."""
+        branch = self.ik_candidate[index] if self.held_joint is None else None
         return plan_throw(self.robot, target, weights=self.weights, options=options,
                           bounds=self.bounds, warm_starts=self.h[index], scene=self.scene,
-                          warm_branch=self.ik_candidate[index])
+                          warm_branch=branch)
 
     def plan(self, target_m, refine: bool = False, rate_hz: float = 1000.0,
              options: PlannerOptions | None = None) -> ThrowPlan:
@@ -152,19 +220,46 @@ class KnowledgePlanner:
             return _with_reason(plan, f"outside the knowledge base's region (nearest stored "
                                       f"target {distance[0]:.3f} m away): planned cold; "
                                       + plan.reason)
-        repaired = self._repair(problem, index, distance)
-        if repaired is None:
-            # The neighbours are good starts: a small global stage first (as warm_plan),
-            # the full cold one only if that finds nothing.
-            plan = self._plan_from(target, index, replace(options, global_samples=500,
-                                                          local_starts=2, restart_samples=0))
-            if not plan.found and not plan.solver.time_limit_reached:
-                plan = self._plan_from(target, index, options)
-            return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
-                                      "them as warm starts; " + plan.reason)
+        if self.held_joint is None:
+            repaired = self._repair(problem, self.repair_collisions, index, distance)
+            if repaired is not None:
+                return self._repaired_plan(problem, repaired, self.collisions,
+                                           self.repair_collisions, refine, rate_hz,
+                                           len(index), start)
+        else:
+            # The nearest neighbours' held angles in turn, each trying every neighbour.
+            holds = list(dict.fromkeys(self.held_rad[index].tolist()))[:REPAIR_HOLDS]
+            tried: list[float] = []
+            for position in holds:
+                held = self.held_arm(position)
+                tried.append(position)
+                problem = held.problem.with_target(target)
+                repaired = self._repair(problem, held.repair_collisions, index, distance)
+                if repaired is None:
+                    continue
+                plan = self._repaired_plan(problem, repaired, held.collisions,
+                                           held.repair_collisions, refine, rate_hz,
+                                           len(index), start)
+                plan = self._with_held_joint(plan, position, tuple(tried), start)
+                if plan.found:  # else its held joint is over its torque limit
+                    return plan
+        # The neighbours are good starts: a small global stage first (as warm_plan), the
+        # full cold one only if that finds nothing.
+        plan = self._plan_from(target, index, replace(options, global_samples=500,
+                                                      local_starts=2, restart_samples=0))
+        if not plan.found and not plan.solver.time_limit_reached:
+            plan = self._plan_from(target, index, options)
+        return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
+                                  "them as warm starts; " + plan.reason)
+
+    def _repaired_plan(self, problem: ThrowProblem, repaired, collisions: CollisionModel,
+                       repair_collisions: CollisionModel, refine: bool, rate_hz: float,
+                       warm_starts: int, start: float) -> ThrowPlan:
+        """The plan of a repaired throw (:meth:`_repair`'s answer), refined by one SQP run
+        from it when ``refine``."""
         evaluation, report, source_distance, evaluations = repaired
         # The fast answer keeps the coarse collision proof it was accepted with.
-        collisions = self.repair_collisions
+        collisions_used = repair_collisions
         status, iterations = "feasible", 0
         reason = f"repaired from the stored solution for a target {source_distance:.3f} m away"
         if refine:
@@ -173,17 +268,36 @@ class KnowledgePlanner:
             refined = problem.evaluate(local.h, local.branch)
             iterations, evaluations = local.iterations, evaluations + local.evaluations
             better = refined.feasible[0] and refined.objective[0] <= evaluation.objective[0]
-            refined_report = _check_collisions(self.collisions, problem, refined) if better else None
+            refined_report = _check_collisions(collisions, problem, refined) if better else None
             if better and refined_report.collision_free:
-                evaluation, report, collisions = refined, refined_report, self.collisions
+                evaluation, report, collisions_used = refined, refined_report, collisions
                 status = "optimal" if local.converged else "feasible"
                 reason += "; refined by SQP"
         stats = SolverStats(method="kb-repair" + ("+SQP" if refine else ""), seed=0, starts=1,
                             iterations=iterations, evaluations=evaluations,
                             wall_time_s=time.perf_counter() - start,
-                            converged=status == "optimal", warm_starts=len(index))
-        return build_plan(problem, evaluation.h[0], status, reason, stats, rate_hz, collisions,
-                          report, branch=int(evaluation.branch[0]), evaluation=evaluation)
+                            converged=status == "optimal", warm_starts=warm_starts)
+        return build_plan(problem, evaluation.h[0], status, reason, stats, rate_hz,
+                          collisions_used, report, branch=int(evaluation.branch[0]),
+                          evaluation=evaluation)
+
+    def _with_held_joint(self, plan: ThrowPlan, position_rad: float, tried: tuple[float, ...],
+                         start: float) -> ThrowPlan:
+        """A 7R base's repaired plan with its held joint's torque checked densely (by the 7R
+        arm's dynamics); infeasible when over the joint's limit."""
+        joint = self.held_joint
+        trajectory = plan.trajectory
+        peak = held_peak_torque_nm(self.robot, joint, position_rad, trajectory.q_rad,
+                                   trajectory.qd_rad_s, trajectory.qdd_rad_s2,
+                                   plan.gravity_m_s2)
+        held = HeldJoint(self.robot, joint, position_rad, peak, tried_rad=tried,
+                         search_wall_time_s=time.perf_counter() - start)
+        if held.torque_margin < 0.0:
+            limit = self.robot.joint_torque_limit_nm[joint - 1]
+            return replace(plan, held_joint=held, status=PlanStatus.INFEASIBLE,
+                           reason=f"joint {joint} held at {math.degrees(position_rad):.2f} deg "
+                                  f"carries {peak:.1f} N m, over its {limit:.1f}")
+        return replace(plan, held_joint=held)
 
 
 def _with_reason(plan: ThrowPlan, reason: str) -> ThrowPlan:

@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 
 from throwplan.errors import InputError, KnowledgeBaseError
+from throwplan.robot.description import NUM_JOINTS
+from throwplan.throw.release import H_NAMES
 
 SCHEMA_VERSION = 2
 
@@ -139,6 +141,8 @@ class KnowledgeBase:
         self.problem = problem
         """What the rows mean: robot description, scene, weights and bounds (plain data)."""
         self.fingerprint = fingerprint(problem)
+        self.h_size = _h_size(problem)
+        """Components of each row's h: 8, and a 7R arm's held angle as a ninth."""
         exists = self.path.exists()
         if not exists and not create:
             raise KnowledgeBaseError(f"knowledge base '{self.path}' does not exist")
@@ -273,10 +277,11 @@ class KnowledgeBase:
         """Store one row (its own transaction); returns its id."""
         target = np.asarray(target_m, dtype=float)
         h = np.asarray(h, dtype=float)
-        if target.shape != (3,) or h.shape != (8,) or not (
+        if target.shape != (3,) or h.shape != (self.h_size,) or not (
                 np.all(np.isfinite(target)) and np.all(np.isfinite(h)) and np.isfinite(objective)):
-            raise InputError(f"a row needs a finite target (3,), h (8,) and objective, got "
-                             f"{target.tolist()}, {h.tolist()}, {objective}")
+            raise InputError(f"a row needs a finite target (3,), h ({self.h_size},) and "
+                             f"objective, got {target.tolist()}, {h.tolist()}, {objective}",
+                             field="h", allowed=f"{self.h_size} finite components")
         try:
             with self._transaction() as db:
                 cursor = db.execute(
@@ -331,6 +336,11 @@ class KnowledgeBase:
     def complete_task(self, task_id: int, rows: list[dict[str, Any]]) -> None:
         """Store a task's rows and mark it done, atomically (a killed build loses nothing
         committed and repeats nothing half-done)."""
+        for row in rows:
+            if len(row["h"]) != self.h_size:
+                raise InputError(f"task {task_id}: a row's h has {len(row['h'])} components; "
+                                 f"this base's rows have {self.h_size}", field="h",
+                                 value=len(row["h"]), allowed=f"{self.h_size} components")
         with self._transaction() as db:
             for row in rows:
                 db.execute(
@@ -352,6 +362,14 @@ class KnowledgeBase:
         return {"rows": sum(masks.values()), "by_status": by_status, "by_group": by_group,
                 "complete": masks.get(ALL_GROUPS, 0),
                 "tasks_done": tasks.get(1, 0), "tasks_pending": tasks.get(0, 0)}
+
+
+def _h_size(problem: dict[str, Any]) -> int:
+    """The components of a base's h: the 8 of the paper, and a ninth (the held joint's
+    angle) for a 7R arm (:func:`throwplan.kb.build.plan_rows`)."""
+    robot = problem.get("robot") if isinstance(problem, Mapping) else None
+    joints = robot.get("joints", ()) if isinstance(robot, Mapping) else ()
+    return len(H_NAMES) + (len(joints) > NUM_JOINTS)
 
 
 def _problem(robot, scene, weights, bounds, start=None, end=None) -> dict[str, Any]:
