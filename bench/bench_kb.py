@@ -7,7 +7,13 @@ in the same run; and the warm-started planner (``warm_plan``: the stored neighbo
 starts, a smaller global stage) against cold planning on the same targets: evaluations,
 wall time and objective.
 
-Run:  python bench/bench_kb.py [--spacing 0.05] [--queries 1000] [--cold 30] [--warm 50]
+The fast answers' objectives are compared with the cold plans' on the same targets. A 7R
+arm (``--robot iiwa14``) builds its base with its held joint searched, and its repairs
+hold the joint where the neighbours' throws held it.
+
+Run:  python bench/bench_kb.py [--robot powercube6] [--low X Y Z --high X Y Z]
+          [--spacing 0.05] [--queries 1000] [--cold 30] [--warm 50] [--build-workers 1 2]
+          [--keep kb.sqlite] [--no-ray]
 """
 
 from __future__ import annotations
@@ -50,50 +56,73 @@ def main() -> None:
     parser.add_argument("--refined", type=int, default=200)
     parser.add_argument("--cold", type=int, default=30)
     parser.add_argument("--warm", type=int, default=50)
+    parser.add_argument("--robot", default="powercube6")
+    parser.add_argument("--low", type=float, nargs=3, default=LOW.tolist())
+    parser.add_argument("--high", type=float, nargs=3, default=HIGH.tolist())
+    parser.add_argument("--build-workers", type=int, nargs="+", default=[1, 2],
+                        help="worker counts to build with (the last one's base is queried)")
+    parser.add_argument("--keep", metavar="PATH",
+                        help="keep the queried base at PATH; a base already there is "
+                             "queried without building (its region must be --low/--high)")
+    parser.add_argument("--no-ray", action="store_true", help="skip the Ray executor's build")
     args = parser.parse_args()
-    robot = load_robot()
-    problem = problem_of(robot, load_scene(), ObjectiveWeights(), ReleaseBounds())
-    targets = grid_targets(LOW, HIGH, args.spacing)
+    low, high = np.array(args.low), np.array(args.high)
+    robot = load_robot(args.robot)
+    problem = problem_of(robot, load_scene(), ObjectiveWeights(), ReleaseBounds.for_robot(robot))
+    targets = grid_targets(low, high, args.spacing)
     folder = tempfile.mkdtemp()
-    rates = {}
-    for workers in (1, 2):
-        with KnowledgeBase(os.path.join(folder, f"kb{workers}.sqlite"), problem) as kb:
-            rates[workers] = build(kb, problem, targets, workers=workers,
-                                   progress=None)["targets_per_s"]
-    print(f"build of {len(targets)} targets (spacing {args.spacing} m): 1 worker "
-          f"{rates[1]:.1f} targets/s, 2 workers {rates[2]:.1f} targets/s "
-          f"(scaling {rates[2] / rates[1]:.2f})")
+    base = os.path.join(folder, f"kb{args.build_workers[-1]}.sqlite")
+    if args.keep and os.path.exists(args.keep):
+        base = args.keep
+        print(f"{robot.name}: querying the base {base} (not built now)")
+    else:
+        rates = {}
+        for workers in args.build_workers:
+            path = args.keep if args.keep and workers == args.build_workers[-1] else \
+                os.path.join(folder, f"kb{workers}.sqlite")
+            with KnowledgeBase(path, problem) as kb:
+                rates[workers] = build(kb, problem, targets, workers=workers,
+                                       progress=None)["targets_per_s"]
+        base = args.keep or base
+        first = args.build_workers[0]
+        print(f"{robot.name}: build of {len(targets)} targets (spacing {args.spacing} m): "
+              + ", ".join(f"{w} worker(s) {rate:.2f} targets/s (scaling "
+                          f"{rate / rates[first]:.2f})" for w, rate in rates.items()))
     try:
+        if args.no_ray:
+            raise ImportError
         import ray  # noqa: F401
     except ImportError:
-        print("  (Ray not installed: pip install 'throwplan[distributed]' to time the Ray executor)")
+        print("  (Ray executor not timed: pip install 'throwplan[distributed]', without --no-ray)")
     else:
         with KnowledgeBase(os.path.join(folder, "kb_ray.sqlite"), problem) as kb:
             stats = build(kb, problem, targets, workers=2, executor="ray", progress=None)
         print(f"  Ray executor, local instance of 2 CPUs (start-up included): "
               f"{stats['targets_per_s']:.1f} targets/s")
-    with KnowledgeBase(os.path.join(folder, "kb2.sqlite"), problem, create=False) as kb:
+    with KnowledgeBase(base, problem, create=False) as kb:
         planner = KnowledgePlanner(kb, robot)
     rng = np.random.default_rng(3)
-    queries = rng.uniform(LOW, HIGH, size=(args.queries, 3))
+    queries = rng.uniform(low, high, size=(args.queries, 3))
     planner.plan(queries[0])
-    fast, found, repaired = [], 0, 0
+    fast, found, repaired, fast_objective = [], 0, 0, []
     for target in queries:
         start = time.perf_counter()
         plan = planner.plan(target)
         fast.append(time.perf_counter() - start)
         found += plan.found
         repaired += plan.reason.startswith("repaired")
+        fast_objective.append(plan.objective.total if plan.found else np.nan)
     refined = []
     for target in queries[: args.refined]:
         start = time.perf_counter()
         planner.plan(target, refine=True)
         refined.append(time.perf_counter() - start)
-    cold = []
+    cold, cold_objective = [], []
     for i, target in enumerate(queries[: args.cold]):
         start = time.perf_counter()
-        plan_throw(robot, target, options=PlannerOptions(seed=i))
+        plan = plan_throw(robot, target, options=PlannerOptions(seed=i))
         cold.append(time.perf_counter() - start)
+        cold_objective.append(plan.objective.total if plan.found else np.nan)
     nearest = planner.tree.query(queries)[0]
     print(f"{args.queries} queries inside the region: feasible {found}, repaired {repaired} "
           f"(the rest fell back to warm-started planning); worst distance to the nearest "
@@ -101,8 +130,17 @@ def main() -> None:
     print(f"  fast answer: {_latency(fast)}")
     print(f"  refined ({args.refined}): {_latency(refined)}")
     print(f"  cold planning ({args.cold}): {_latency(cold)}")
+    ratio = np.array(fast_objective[: args.cold]) / np.array(cold_objective)
+    both = np.isfinite(ratio)
+    if both.any():
+        print(f"  fast answer's objective / cold plan's, where both found ({both.sum()}): "
+              f"median {np.median(ratio[both]):.4f}, max {ratio[both].max():.4f}; "
+              f"fast only {int(np.sum(np.isfinite(fast_objective[: args.cold]) & ~both))}, "
+              f"cold only {int(np.sum(np.isfinite(cold_objective) & ~both))}")
+    if not args.warm:
+        return
     runs = {"warm": ([], [], []), "cold": ([], [], [])}
-    with KnowledgeBase(os.path.join(folder, "kb2.sqlite"), problem, create=False) as kb:
+    with KnowledgeBase(base, problem, create=False) as kb:
         for i, target in enumerate(queries[: args.warm]):
             for name in runs:
                 start = time.perf_counter()

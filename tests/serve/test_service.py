@@ -1,6 +1,7 @@
 """The planning service, started for real on a loopback port: plans that pass the
 independent check, 422 naming the field, the token, the time limit, worker processes
-under concurrent clients, and a graceful shutdown that loses no knowledge-base write."""
+under concurrent clients, a graceful shutdown that loses no knowledge-base write, and a
+7R arm's base served and learning."""
 
 import signal
 import socket
@@ -213,6 +214,31 @@ def test_a_graceful_shutdown_loses_no_knowledge_base_write(tmp_path, kb_path):
     kept = {tuple(np.round(row.target_m, 9)) for row in rows}
     for answer in stored:
         assert tuple(np.round(answer["target"], 9)) in kept
+
+
+def test_a_7r_arms_base_is_served_and_learns_rows_with_their_held_angle(tmp_path):
+    path = tmp_path / "iiwa.sqlite"
+    subprocess.run([sys.executable, "-m", "throwplan.cli", "kb", "build", str(path),
+                    "--robot", "iiwa14", "--region", "0.8", "0.2", "-0.6", "1.0", "0.4",
+                    "-0.4", "--spacing", "0.2"], check=True, capture_output=True, timeout=600)
+    robot = load_robot("iiwa14")
+    with KnowledgeBase.open(path, robot, load_scene("floor")) as kb:
+        before = len(kb.solutions())
+    process, url = _start(tmp_path, "--robot", "iiwa14", "--kb", str(path), "--learn")
+    try:
+        client = PlanClient(url, timeout_s=120)
+        repaired = client.plan([0.9, 0.3, -0.5], rate_hz=200.0)
+        cold = client.plan([0.85, 0.25, -0.45], use_kb=False, rate_hz=200.0)
+    finally:
+        _stop(process)
+    assert repaired["reason"].startswith("repaired")
+    for answer in (repaired, cold):
+        assert answer["held_joint"]["robot"] == "iiwa14" and answer["held_joint"]["joint"] == 3
+        assert check_plan(answer).passed
+    assert cold["service"]["stored_in_kb"]
+    with KnowledgeBase.open(path, robot, load_scene("floor")) as kb:
+        rows = kb.solutions()
+    assert len(rows) == before + 1 and rows[-1].h[-1] == cold["held_joint"]["position_rad"]
 
 
 def test_serve_refuses_bad_options_before_binding(tmp_path):

@@ -13,10 +13,10 @@ the plan's reason.
 
 A 7R arm's base stores each throw with the angle its held joint was held at
 (:mod:`throwplan.plan.redundant`). A repair is the 6R repair on the arm held where a
-neighbour's throw held it, the nearest neighbours' values first (``REPAIR_HOLDS`` of them):
-all neighbours' throws are tried on each, since a release vector means the same whatever
-the held angle. The repaired throw keeps its held joint's torque checked densely, by the
-7R arm's dynamics, as the search's throws do.
+neighbour's throw held it, for the nearest neighbours' angles (``REPAIR_HOLDS`` of them),
+each trying all neighbours' throws (a release vector means the same whatever the held
+angle); the best repair is answered, its held joint's torque checked densely by the 7R
+arm's dynamics as the search's throws are.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
-from throwplan.plan.optimize import _check_collisions, _local_solve
+from throwplan.plan.optimize import FLOOR_GAP, _check_collisions, _local_solve
 from throwplan.plan.redundant import HeldJoint, held_joint_of, held_peak_torque_nm
 from throwplan.plan.result import PlanStatus, SolverStats
 from throwplan.robot import Robot, lock_joint, robot_from_mapping
@@ -44,7 +44,11 @@ from throwplan.throw.release import H_NAMES
 
 REPAIR_PAD_M = 0.02
 REPAIR_HOLDS = 3
-"""A 7R base: the neighbours' held angles a repair tries (nearest neighbour's first)."""
+
+"""A 7R base: the held angles a repair tries (of the nearest neighbours, distinct), the best
+repair answered. The first angle's repair is often not the best; all eight neighbours'
+angles repair more targets, but answer many worse than planning them would
+(docs/benchmarks.md)."""
 HELD_ARMS_KEPT = 32
 """A 7R base: held arms kept built (problem and collision models), least recently used
 dropped; a robot cell's targets come back to the same neighbours."""
@@ -109,6 +113,9 @@ class KnowledgePlanner:
         self.neighbours = min(neighbours, len(rows))
         self.max_distance_m = max_distance_m
         self._held_arms: OrderedDict[float, HeldArm] = OrderedDict()
+        self.floor = self.weights.floor(self.bounds)
+        """The least objective any release vector in the bounds has (a repair there is
+        the best any held angle gives)."""
         if self.held_joint is not None:
             self.problem = self.held_arm(float(self.held_rad[0])).problem
             return
@@ -227,16 +234,23 @@ class KnowledgePlanner:
                                            self.repair_collisions, refine, rate_hz,
                                            len(index), start)
         else:
-            # The nearest neighbours' held angles in turn, each trying every neighbour.
+            # The nearest neighbours' held angles, each trying every neighbour's throw; the
+            # best repair is answered (its held joint's torque checked, the next best
+            # answered when that is over its limit).
             holds = list(dict.fromkeys(self.held_rad[index].tolist()))[:REPAIR_HOLDS]
-            tried: list[float] = []
+            repairs, tried = [], []
             for position in holds:
-                held = self.held_arm(position)
                 tried.append(position)
+                held = self.held_arm(position)
                 problem = held.problem.with_target(target)
                 repaired = self._repair(problem, held.repair_collisions, index, distance)
                 if repaired is None:
                     continue
+                objective = float(repaired[0].objective[0])
+                repairs.append((objective, len(repairs), position, held, problem, repaired))
+                if objective - self.floor <= FLOOR_GAP * abs(objective):
+                    break  # no other held angle can better it
+            for _, _, position, held, problem, repaired in sorted(repairs):
                 plan = self._repaired_plan(problem, repaired, held.collisions,
                                            held.repair_collisions, refine, rate_hz,
                                            len(index), start)
