@@ -13,7 +13,7 @@ hold the joint where the neighbours' throws held it.
 
 Run:  python bench/bench_kb.py [--robot powercube6] [--low X Y Z --high X Y Z]
           [--spacing 0.05] [--queries 1000] [--cold 30] [--warm 50] [--build-workers 1 2]
-          [--keep kb.sqlite] [--no-ray]
+          [--keep kb.sqlite] [--no-ray] [--repair-holds 1 3 8]
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from throwplan.kb import (  # noqa: E402
     problem_of,
     warm_plan,
 )
+from throwplan.kb import query  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw import ObjectiveWeights, ReleaseBounds  # noqa: E402
@@ -65,6 +66,8 @@ def main() -> None:
                         help="keep the queried base at PATH; a base already there is "
                              "queried without building (its region must be --low/--high)")
     parser.add_argument("--no-ray", action="store_true", help="skip the Ray executor's build")
+    parser.add_argument("--repair-holds", type=int, nargs="+", default=[query.REPAIR_HOLDS],
+                        help="a 7R base: compare these counts of held angles a repair tries")
     args = parser.parse_args()
     low, high = np.array(args.low), np.array(args.high)
     robot = load_robot(args.robot)
@@ -104,6 +107,24 @@ def main() -> None:
     rng = np.random.default_rng(3)
     queries = rng.uniform(low, high, size=(args.queries, 3))
     planner.plan(queries[0])
+    if planner.held_joint is not None and len(args.repair_holds) > 1:
+        # The held angles a 7R repair tries, compared on the same queries (the last kept).
+        first = None
+        for holds in args.repair_holds:
+            query.REPAIR_HOLDS = holds
+            times, objectives, count = [], [], 0
+            for target in queries:
+                start = time.perf_counter()
+                plan = planner.plan(target)
+                times.append(time.perf_counter() - start)
+                count += plan.reason.startswith("repaired")
+                objectives.append(plan.objective.total if plan.found else np.nan)
+            objectives = np.array(objectives)
+            first = objectives if first is None else first
+            print(f"  REPAIR_HOLDS = {holds}: repaired {count}, median "
+                  f"{np.median(times) * 1e3:.2f} ms, mean J {np.nanmean(objectives):.3f}; "
+                  f"against {args.repair_holds[0]}: better {int(np.sum(objectives < first - 1e-9))}"
+                  f", worse {int(np.sum(objectives > first + 1e-9))}")
     fast, found, repaired, fast_objective = [], 0, 0, []
     for target in queries:
         start = time.perf_counter()

@@ -149,9 +149,8 @@ def test_6r_only_paths_refuse_a_7r_arm_by_name(path):
 
 @pytest.mark.parametrize("argv", [
     ["plan", "--robot", "iiwa14", "--start-q", "home"],
-    ["serve", "--robot", "panda", "--kb", "kb.npz"],
-    ["kb", "build", "--robot", "iiwa14", "--region", "0.5", "-0.5", "0", "1", "0.5", "0.5",
-     "--spacing", "0.25", "kb.npz"],
+    ["kb", "build", "kb.sqlite", "--robot", "iiwa14", "--region", "0.5", "-0.5", "0", "1",
+     "0.5", "0.5", "--spacing", "0.25", "--start-q", "home"],  # a 7R base holds no cycles
 ])
 def test_cli_refuses_a_7r_arm_with_exit_2_and_no_traceback(argv, capsys, tmp_path,
                                                            monkeypatch):

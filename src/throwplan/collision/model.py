@@ -526,8 +526,7 @@ def _prove_apart(robot: Robot, link, local, half, distance_bound, i: int, j: int
 
 
 def _proof_key(robot: Robot) -> str:
-    return _cache.fingerprint({"description": robot.description.model_dump(
-        mode="json", exclude={"visual_meshes", "named_poses_deg"}),
+    return _cache.fingerprint({"description": robot.throw_description_json,
                                "steps": sorted(PROOF_STEP_RAD.items()),
                                "span": PROOF_MAX_SPAN, "version": PROOF_VERSION})
 
@@ -588,8 +587,7 @@ def collision_model(robot: Robot, scene: Scene | None = None,
     # them share one. The model is built from the objects given, not from this key: a
     # description rebuilt from its JSON took a third of the model's construction (a 7R
     # throw builds one per held value).
-    key = (robot.description.model_dump_json(exclude={"visual_meshes", "named_poses_deg"}),
-           scene.model_dump_json(), float(pad_m))
+    key = (robot.throw_description_json, scene.model_dump_json(), float(pad_m))
     with _MODELS_LOCK:
         model = _MODELS.get(key)
         if model is not None:

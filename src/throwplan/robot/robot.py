@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import StrEnum
 from typing import NamedTuple
 
@@ -174,6 +175,13 @@ class Robot:
     def n_joints(self) -> int:
         """The number of joints: 6, or 7 on a redundant arm."""
         return len(self.joint_names)
+
+    @cached_property
+    def throw_description_json(self) -> str:
+        """The description as JSON without its visual meshes and named poses, which mean
+        nothing to a throw: the key of what is built once per arm (collision models, box
+        pair proofs). Computed once per Robot (a 7R throw builds a held arm per value)."""
+        return self.description.model_dump_json(exclude={"visual_meshes", "named_poses_deg"})
 
     @property
     def redundant(self) -> bool:
