@@ -46,6 +46,8 @@ HIGH = np.array([1.1, 0.2, -0.5])
 
 
 def _latency(values) -> str:
+    if not len(values):
+        return "not timed"
     values = np.array(values) * 1e3
     return f"median {np.median(values):.2f} ms, p99 {np.quantile(values, 0.99):.2f} ms"
 

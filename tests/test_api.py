@@ -2,6 +2,7 @@
 and natural input forms are accepted or refused with the field named."""
 
 import json
+from collections import OrderedDict
 import sys
 
 import numpy as np
@@ -116,17 +117,17 @@ def test_missing_extra_is_named(monkeypatch):
 
 def test_pair_proofs_come_back_from_the_cache_unchanged(tmp_path, monkeypatch):
     monkeypatch.setenv("THROWPLAN_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(collision_module, "_PROOFS", {})
+    monkeypatch.setattr(collision_module, "_PROOFS", OrderedDict())
     robot = tp.load_robot()
     fresh = collision_module.CollisionModel(robot)
     files = list((tmp_path / "pair_proofs").glob("*.json"))
     assert len(files) == 1 and json.loads(files[0].read_text())
-    monkeypatch.setattr(collision_module, "_PROOFS", {})
+    monkeypatch.setattr(collision_module, "_PROOFS", OrderedDict())
     cached = collision_module.CollisionModel(robot, pad_m=0.02)
     assert cached.pair_notes == fresh.pair_notes
     np.testing.assert_array_equal(cached.pairs_robot, fresh.pairs_robot)
     files[0].write_text("{not json")  # a corrupt entry is recomputed, never trusted
-    monkeypatch.setattr(collision_module, "_PROOFS", {})
+    monkeypatch.setattr(collision_module, "_PROOFS", OrderedDict())
     assert collision_module.CollisionModel(robot).pair_notes == fresh.pair_notes
 
 

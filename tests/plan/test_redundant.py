@@ -221,3 +221,27 @@ def test_the_cli_plans_and_checks_a_7r_arm(name, tmp_path, capsys):
     plan = tp.read_plan(out)
     assert plan.found and plan.held_joint.joint == HELD[name]
     assert main(["check", str(out)]) == 0
+
+
+def test_held_arms_are_built_once_and_the_proofs_kept_are_bounded(monkeypatch):
+    from collections import OrderedDict
+
+    from throwplan.collision import model as collision_module
+    from throwplan.plan import redundant
+
+    robot = tp.load_robot("iiwa14")
+    monkeypatch.setattr(redundant, "_HELD_ARMS", OrderedDict())
+    monkeypatch.setattr(collision_module, "_PROOFS", OrderedDict())
+    monkeypatch.setattr(collision_module, "_PROOFS_KEPT", 4)
+    arm = redundant.held_arm(robot, 3, 0.5)
+    assert redundant.held_arm(robot, 3, 0.5) is arm  # the search's grid values repeat
+    expected = lock_joint(robot, 3, 0.5)
+    assert arm.description_json == expected.description_json
+    for k in range(redundant._HELD_ARMS_KEPT + 2):
+        redundant.held_arm(robot, 3, 0.01 * k)
+    assert len(redundant._HELD_ARMS) == redundant._HELD_ARMS_KEPT
+    assert len(collision_module._PROOFS) <= 4
+    # An arm still kept whose proofs were dropped gets the 7R arm's proofs again.
+    again = redundant.held_arm(robot, 3, 0.02)  # kept, its proofs long dropped
+    notes = collision_module.pair_proofs(again)
+    assert notes and all(note.endswith("wherever its held joint is") for note in notes.values())

@@ -63,8 +63,17 @@ PROOF_MAX_SPAN = 3
 PROOF_VERSION = 1
 """Changes whenever the proof's method changes, so that cached proofs of the old one are
 not read."""
-_PROOFS: dict[str, dict[str, str]] = {}
-"""Pair proofs of this process by robot fingerprint (see :func:`pair_proofs`)."""
+_PROOFS: OrderedDict[str, dict[str, str]] = OrderedDict()
+"""Pair proofs of this process by robot fingerprint (see :func:`pair_proofs`), least
+recently used first: at most ``_PROOFS_KEPT`` (a 7R arm's every held value has an entry)."""
+_PROOFS_KEPT = 256
+
+
+def _remember_proofs(key: str, proofs: dict[str, str]) -> None:
+    _PROOFS[key] = proofs
+    _PROOFS.move_to_end(key)
+    while len(_PROOFS) > _PROOFS_KEPT:
+        _PROOFS.popitem(last=False)
 
 ROBOT_ROBOT, ROBOT_OBSTACLE, BALL_ROBOT, BALL_OBSTACLE = range(4)
 CATEGORY_NAMES = ("robot-robot", "robot-obstacle", "ball-robot", "ball-obstacle")
@@ -553,7 +562,7 @@ def pair_proofs(robot: Robot) -> dict[str, str]:
                     if proof is not None:
                         proofs[f"{i},{j}"] = proof
         _cache.store("pair_proofs", key, proofs)
-    _PROOFS[key] = proofs
+    _remember_proofs(key, proofs)
     return proofs
 
 
@@ -567,14 +576,15 @@ def hold_pair_proofs(held: Robot, robot: Robot) -> None:
             b.name for b in robot.description.collision_boxes]:
         raise InputError(f"robot '{held.name}' does not have the boxes of '{robot.name}' in "
                          "their order; it is not that arm with a joint held", field="held")
-    _PROOFS[_proof_key(held)] = {
+    _remember_proofs(_proof_key(held), {
         pair: f"{note} of {robot.name}, wherever its held joint is"
-        for pair, note in pair_proofs(robot).items()}
+        for pair, note in pair_proofs(robot).items()})
 
 
 _MODELS: OrderedDict[tuple[str, str, float], CollisionModel] = OrderedDict()
 """The collision models built so far, least recently used first (at most _MODELS_KEPT)."""
-_MODELS_KEPT = 16
+_MODELS_KEPT = 64
+"""A 7R throw's search uses two models (exact and coarse) per held value, nine values."""
 _MODELS_LOCK = threading.Lock()
 
 

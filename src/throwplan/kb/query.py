@@ -30,15 +30,15 @@ from typing import NamedTuple
 import numpy as np
 
 from throwplan.collision import Scene, collision_model
-from throwplan.collision.model import CollisionModel, hold_pair_proofs
+from throwplan.collision.model import CollisionModel
 from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import FLOOR_GAP, _check_collisions, _local_solve
-from throwplan.plan.redundant import HeldJoint, held_joint_of, held_peak_torque_nm
+from throwplan.plan.redundant import HeldJoint, held_arm, held_joint_of, held_peak_torque_nm
 from throwplan.plan.result import PlanStatus, SolverStats
-from throwplan.robot import Robot, lock_joint, robot_from_mapping
+from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ThrowProblem, translated_release
 from throwplan.throw.release import H_NAMES
 
@@ -130,8 +130,7 @@ class KnowledgePlanner:
         if held is not None:
             self._held_arms.move_to_end(position_rad)
             return held
-        arm = lock_joint(self.robot, self.held_joint, position_rad)
-        hold_pair_proofs(arm, self.robot)
+        arm = held_arm(self.robot, self.held_joint, position_rad)
         held = HeldArm(position_rad,
                        ThrowProblem(arm, self.targets[0], weights=self.weights,
                                     bounds=self.bounds),

@@ -30,7 +30,9 @@ arm with a spherical wrist and a_1 = 0; joint 7 of a Panda-type arm, which leave
 from __future__ import annotations
 
 import math
+import threading
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
@@ -111,6 +113,34 @@ class HeldJoint:
                 "torque_margin": self.torque_margin, "tried_rad": list(self.tried_rad),
                 "search_wall_time_s": self.search_wall_time_s,
                 "description": self.robot.description.model_dump()}
+
+
+_HELD_ARMS: OrderedDict[tuple[str, int, float], Robot] = OrderedDict()
+"""Held arms built so far, least recently used first (at most ``_HELD_ARMS_KEPT``): the
+grid's values are the same for every target of an arm."""
+_HELD_ARMS_KEPT = 32
+_HELD_ARMS_LOCK = threading.Lock()
+
+
+def held_arm(robot: Robot, joint: int, position_rad: float) -> Robot:
+    """:func:`~throwplan.robot.lock_joint` of ``robot`` with its pair proofs
+    (:func:`~throwplan.collision.model.hold_pair_proofs`), built once per description,
+    joint and angle (building one costs about a light 6R plan's third)."""
+    key = (robot.description_json, int(joint), float(position_rad))
+    with _HELD_ARMS_LOCK:
+        arm = _HELD_ARMS.get(key)
+        if arm is not None:
+            _HELD_ARMS.move_to_end(key)
+    if arm is not None:
+        hold_pair_proofs(arm, robot)  # again: the process keeps a bounded set of proofs
+        return arm
+    arm = lock_joint(robot, joint, position_rad)
+    hold_pair_proofs(arm, robot)
+    with _HELD_ARMS_LOCK:
+        _HELD_ARMS[key] = arm
+        while len(_HELD_ARMS) > _HELD_ARMS_KEPT:
+            _HELD_ARMS.popitem(last=False)
+    return arm
 
 
 def held_joint_of(robot: Robot) -> int:
@@ -200,9 +230,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
     results: dict[float, Any] = {}  # each held value's 6R plan, held_joint set once checked
 
     def attempt(value: float, warm, caps: dict[str, Any]) -> Any:
-        arm = lock_joint(robot, joint, value)
-        hold_pair_proofs(arm, robot)
-        plan = plan_6r(arm, warm, caps)
+        plan = plan_6r(held_arm(robot, joint, value), warm, caps)
         results[value] = plan
         return plan
 

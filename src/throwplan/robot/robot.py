@@ -177,6 +177,12 @@ class Robot:
         return len(self.joint_names)
 
     @cached_property
+    def description_json(self) -> str:
+        """The whole description as JSON (computed once per Robot): the key of what is
+        derived from all of it, such as a held arm (:mod:`throwplan.plan.redundant`)."""
+        return self.description.model_dump_json()
+
+    @cached_property
     def throw_description_json(self) -> str:
         """The description as JSON without its visual meshes and named poses, which mean
         nothing to a throw: the key of what is built once per arm (collision models, box
