@@ -33,6 +33,8 @@ def _targets(n, seed):
 
 
 HELD = {"iiwa14": 3, "panda": 7}
+FAR_TARGET = [0.0, 0.0, 2.5]  # above the arm, out of its throwing range
+NEAR_MISS = [1.264, -0.427, -0.558]  # no iiwa throw; its starts end near feasible
 
 
 @pytest.fixture(scope="module", params=sorted(HELD))
@@ -195,7 +197,7 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
     if stopped_by_cap:
         monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"time_limit_s": 1e-9})
     robot = tp.load_robot("iiwa14")
-    target = [0.0, 0.0, 2.5]  # above the arm, out of its throwing range
+    target = FAR_TARGET
     # Loaded kernels first: the cap is a wall-clock limit, which loading them would use up.
     tp.plan_throw(lock_joint(robot, 3, 0.0), target)
     calls = []
@@ -245,3 +247,43 @@ def test_held_arms_are_built_once_and_the_proofs_kept_are_bounded(monkeypatch):
     again = redundant.held_arm(robot, 3, 0.02)  # kept, its proofs long dropped
     notes = collision_module.pair_proofs(again)
     assert notes and all(note.endswith("wherever its held joint is") for note in notes.values())
+
+
+def test_a_near_miss_runs_out_of_its_fallback_starts_and_the_middle_is_planned_again():
+    from throwplan.plan import redundant
+
+    robot = tp.load_robot("iiwa14")
+    arm = lock_joint(robot, 3, 0.0)
+    options = tp.PlannerOptions(collision_fallback_starts=0)
+    near = tp.plan_throw(arm, NEAR_MISS, options=options)
+    assert not near.found and near.solver.starts_exhausted
+    assert near.solver.starts == options.local_starts + options.restart_starts
+    far = tp.plan_throw(arm, FAR_TARGET, options=options)
+    assert not far.found and not far.solver.starts_exhausted
+    calls = []
+
+    def plan_6r(held, warm, caps):
+        calls.append(dict(caps))
+        # Every plan without fallback starts, to keep the test short: each runs out.
+        return tp.plan_throw(held, NEAR_MISS, warm_starts=warm, options=tp.PlannerOptions(
+            **{**caps, "collision_fallback_starts": 0}))
+
+    assert "time_limit_s" not in redundant.SEARCH_OPTIONS  # no clock stops the middle's plan
+    plan = plan_held(robot, NEAR_MISS, plan_6r)
+    assert not plan.found and len(calls) == HOLD_GRID + 1 and calls[-1] == {}
+
+
+def test_a_7r_plan_does_not_depend_on_the_clock(monkeypatch):
+    # The search's caps count starts and samples: a machine a thousand times slower (a
+    # clock that jumps 10 s per reading) plans the same throw.
+    import time as time_module
+
+    robot = tp.load_robot("iiwa14")
+    target = [0.783, 1.038, -0.627]  # the middle value fails; another one throws
+    plan = tp.plan_throw(robot, target)
+    assert plan.found and len(plan.held_joint.tried_rad) > 1
+    clock = iter(range(10, 10 ** 9, 10))
+    monkeypatch.setattr(time_module, "perf_counter", lambda: float(next(clock)))
+    slow = tp.plan_throw(robot, target)
+    assert slow.held_joint.tried_rad == plan.held_joint.tried_rad
+    np.testing.assert_array_equal(np.asarray(slow.h), np.asarray(plan.h))

@@ -44,7 +44,6 @@ from throwplan.throw.release import H_NAMES
 
 REPAIR_PAD_M = 0.02
 REPAIR_HOLDS = 3
-
 """A 7R base: the held angles a repair tries (of the nearest neighbours, distinct), the best
 repair answered. The first angle's repair is often not the best; all eight neighbours'
 angles repair more targets, but answer many worse than planning them would

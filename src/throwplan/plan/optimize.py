@@ -789,6 +789,10 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         if best is not None and best_objective - floor <= FLOOR_GAP * abs(best_objective):
             break  # no start can better this throw by more than the gap
         start_from(samples[index])
+    # The fallback starts ran out while the search still wanted more (a near miss): a plan
+    # with more of them could differ (the 7R search re-plans its middle value then).
+    starts_exhausted = (len(starts) >= limit and best is None
+                        and bool(colliding or closest <= RESOLVE_VIOLATION))
     # A warm start that is itself feasible competes too (on the slot it was stored with,
     # when known): a plan is never worse than its seed.
     for index in range(n_warm):
@@ -865,7 +869,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     solver = SolverStats(method="SQP", seed=options.seed, starts=len(starts),
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
-                         warm_starts=n_warm, time_limit_reached=timed_out)
+                         warm_starts=n_warm, time_limit_reached=timed_out,
+                         starts_exhausted=starts_exhausted)
     return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions,
                       report=fine_reports.get((np.asarray(h, dtype=float).tobytes(), branch)),
                       branch=branch)

@@ -10,14 +10,17 @@ which the closed forms, the swept-volume collision proofs and the dense checks h
 they are). The held joint's angle, the self-motion, is optimised over its range: a grid
 of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
 between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
-value gets a time-capped full plan (``SEARCH_OPTIONS``); after that each is a light plan
-warm-started from the best h so far (``WARM_OPTIONS``, ``REFINE_OPTIONS``); every held
-value's collision model takes the 7R arm's pair proofs, valid wherever the joint is held
+value gets a full plan with fewer fallback starts (``SEARCH_OPTIONS``); after that each is
+a light plan warm-started from the best h so far (``WARM_OPTIONS``, ``REFINE_OPTIONS``).
+The caps count starts and samples, not time: a plan is the same for a seed on any
+machine. Held arms are built once per angle (:func:`held_arm`), each taking the 7R arm's
+pair proofs, valid wherever the joint is held
 (:func:`~throwplan.collision.model.hold_pair_proofs`). The search ends early at a throw
 within ``FLOOR_GAP`` of the least J any release vector can have: no held value can
 better it. When no value gives a throw, the middle value is planned once more without
-caps (unless its cap did not stop its plan), so that the search never finds less than
-holding the joint at mid-range, the common practice. The held joint still carries the load: its torque is computed densely
+caps if its caps stopped its plan (``solver.starts_exhausted``, or the caller's time
+limit), so that the search never finds less than holding the joint at mid-range, the
+common practice. The held joint still carries the load: its torque is computed densely
 from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) for each
 plan that could be chosen, and a plan over its limit is discarded.
 
@@ -51,12 +54,13 @@ HOLD_GRID = 5
 """Values of the held joint planned first, evenly spread over its range."""
 HOLD_REFINE = 4
 """Golden-section plans between the best grid value's neighbours."""
-SEARCH_OPTIONS = {"time_limit_s": 0.25}
-"""Option caps of a searched value's 6R plan before any throw is found: no local start
-begins after 0.25 s, the search's other values standing in for the fallback starts a lone
-plan would try (a value's uncapped "no" is slow: docs/benchmarks.md)."""
+SEARCH_OPTIONS = {"collision_fallback_starts": 5}
+"""Option caps of a searched value's 6R plan before any throw is found: at most 5 fallback
+starts after a near miss (of 20), the search's other values standing in for the rest (a
+value's uncapped "no" is slow: docs/benchmarks.md). Caps count work, not time, so that a
+plan is the same on any machine for a seed."""
 WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_starts": 2,
-                "restart_samples": 0, "time_limit_s": 0.1}
+                "restart_samples": 0}
 """Option caps once a throw is found: each further value's plan is a local solve from the
 best h so far (ranked with a few samples), which is where a neighbouring value's optimum
 lies."""
@@ -285,7 +289,8 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
         if best is None:
             # Never short of the common practice: the middle value once more, uncapped,
             # unless its capped plan already was that plan (the cap did not stop it).
-            if results[grid[order[0]]].solver.time_limit_reached:
+            middle = results[grid[order[0]]].solver
+            if middle.time_limit_reached or middle.starts_exhausted:
                 attempt(grid[order[0]], None, {})
         elif not at_floor(best):
             # The refinement compares the values' objectives before their torque checks

@@ -146,7 +146,8 @@ class SampledTrajectory:
 @dataclass(frozen=True)
 class SolverStats:
     """How the plan was found (``time_limit_reached``: the search stopped at
-    ``PlannerOptions.time_limit_s``)."""
+    ``PlannerOptions.time_limit_s``; ``starts_exhausted``: it found no throw and its
+    fallback starts, ``collision_fallback_starts``, ran out on a near miss)."""
 
     method: str
     seed: int
@@ -157,6 +158,7 @@ class SolverStats:
     converged: bool
     warm_starts: int = 0
     time_limit_reached: bool = False
+    starts_exhausted: bool = False
 
 
 @dataclass(frozen=True, repr=False)
