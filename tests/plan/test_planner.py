@@ -1,6 +1,7 @@
 """The planner end to end: seeded random targets, independent dense re-checks, landing."""
 
 import json
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -156,8 +157,9 @@ def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped
         runs += 1
         # Capped: the compiled run's one iteration is the whole run, not handed on.
         assert capped.iterations == 1
-        # Uncapped (the default), SLSQP continues from the same iterate.
-        rescued = _local_solve(problem, h0, PlannerOptions(max_iterations=1))
+        # Uncapped, SLSQP continues from the same iterate.
+        rescued = _local_solve(problem, h0, PlannerOptions(max_iterations=1,
+                                                           slsqp_fallback_violation=math.inf))
         assert rescued.iterations > 1
     assert runs >= 5
 

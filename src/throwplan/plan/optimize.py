@@ -118,8 +118,9 @@ class PlannerOptions:
         slsqp_fallback_violation: Largest summed normalised violation of U at which a
             compiled SQP run that reached its iteration limit is handed to SciPy's SLSQP
             (inf: always). A run stopped that far from feasible is rarely rescued, and the
-            rescue is the slowest part of a plan that makes many such runs (a 7R arm's
-            held-value search caps it: :mod:`throwplan.plan.redundant`).
+            rescue is the slowest part of a plan that makes many such runs, a "no" above
+            all (docs/benchmarks.md; a 7R arm's held-value refinement caps it lower:
+            :mod:`throwplan.plan.redundant`).
     """
 
     seed: int = 0
@@ -141,7 +142,7 @@ class PlannerOptions:
     mirror_branches: bool = False
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
-    slsqp_fallback_violation: float = math.inf
+    slsqp_fallback_violation: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):

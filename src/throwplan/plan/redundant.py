@@ -69,8 +69,8 @@ REFINE_OPTIONS = {**WARM_OPTIONS, "slsqp_fallback_violation": 0.05}
 runs that stop at their iteration limit further than 0.05 from feasible (summed
 normalised violation) end there, without SLSQP's rescue, which took half of a Panda
 throw's planning time and rescued few such runs (docs/benchmarks.md, session 14). The
-grid's plans keep every rescue: there a rescued run can move the search to another basin
-(6.9 % better on 2 of 60 iiwa targets) or find the only throw (1 of 200 Panda targets)."""
+grid's plans keep the caller's (by default, rescues within 1.0 of feasible): there a
+rescued run can move the search to another basin or find the only throw."""
 HELD_JOINT = {KinematicFamily.SRS: 3, KinematicFamily.SPHERICAL_SHOULDER: 7}
 """The joint each 7R class holds (1-based)."""
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
