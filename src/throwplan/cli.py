@@ -663,6 +663,13 @@ def _cmd_kb_info(args: argparse.Namespace) -> int:
     print(f"  rows satisfying each group: {counts['by_group']}")
     print(f"  tasks done {counts['tasks_done']}, pending {counts['tasks_pending']}")
     print(f"  region covered: {info['region']}; build {info['build']}")
+    if len(info["problem"].get("robot", {}).get("joints", ())) > 6:
+        from throwplan.plan.redundant import held_joint_of
+        from throwplan.robot import robot_from_mapping
+
+        joint = held_joint_of(robot_from_mapping(info["problem"]["robot"]))
+        print(f"  a 7R arm's base: each row's h has joint {joint}'s held angle (rad) as its "
+              "ninth component")
     cycle = info["problem"].get("cycle")
     if cycle is not None:
         end = (np.round(np.degrees(cycle["end_q"]), 3).tolist()

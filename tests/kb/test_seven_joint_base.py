@@ -146,3 +146,6 @@ def test_the_cli_builds_and_plans_from_a_7r_base(tmp_path, capsys):
     plan = tp.read_plan(out)
     assert plan.held_joint.joint == 3 and plan.found
     assert main(["check", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["kb", "info", str(path)]) == 0
+    assert "joint 3's held angle (rad) as its ninth component" in capsys.readouterr().out

@@ -36,7 +36,8 @@ from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
 from throwplan.plan.optimize import FLOOR_GAP, _check_collisions, _local_solve
-from throwplan.plan.redundant import HeldJoint, held_arm, held_joint_of, held_peak_torque_nm
+from throwplan.plan import redundant
+from throwplan.plan.redundant import HeldJoint, held_joint_of, held_peak_torque_nm
 from throwplan.plan.result import PlanStatus, SolverStats
 from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ThrowProblem, translated_release
@@ -54,8 +55,9 @@ dropped; a robot cell's targets come back to the same neighbours."""
 
 
 class HeldArm(NamedTuple):
-    """A 7R arm held at one angle, built for repairs: the 6R arm, its throw problem (the
-    base's weights and bounds) and its collision models (exact and padded for repairs)."""
+    """A 7R arm held at one angle, built for repairs: its throw problem (the base's weights
+    and bounds; ``problem.robot`` is the 6R arm) and its collision models (exact, and padded
+    for repairs)."""
 
     position_rad: float
     problem: ThrowProblem
@@ -129,7 +131,7 @@ class KnowledgePlanner:
         if held is not None:
             self._held_arms.move_to_end(position_rad)
             return held
-        arm = held_arm(self.robot, self.held_joint, position_rad)
+        arm = redundant.held_arm(self.robot, self.held_joint, position_rad)
         held = HeldArm(position_rad,
                        ThrowProblem(arm, self.targets[0], weights=self.weights,
                                     bounds=self.bounds),
