@@ -52,6 +52,19 @@ def _latency(values) -> str:
     return f"median {np.median(values):.2f} ms, p99 {np.quantile(values, 0.99):.2f} ms"
 
 
+def _fast_answers(planner, queries):
+    """Each query's fast answer: wall times (s), objectives (NaN: none found), and how many
+    were repaired from the base."""
+    times, objectives, repaired = [], [], 0
+    for target in queries:
+        start = time.perf_counter()
+        plan = planner.plan(target)
+        times.append(time.perf_counter() - start)
+        repaired += plan.reason.startswith("repaired")
+        objectives.append(plan.objective.total if plan.found else np.nan)
+    return times, np.array(objectives), repaired
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--spacing", type=float, default=0.05)
@@ -114,27 +127,14 @@ def main() -> None:
         first = None
         for holds in args.repair_holds:
             query.REPAIR_HOLDS = holds
-            times, objectives, count = [], [], 0
-            for target in queries:
-                start = time.perf_counter()
-                plan = planner.plan(target)
-                times.append(time.perf_counter() - start)
-                count += plan.reason.startswith("repaired")
-                objectives.append(plan.objective.total if plan.found else np.nan)
-            objectives = np.array(objectives)
+            times, objectives, count = _fast_answers(planner, queries)
             first = objectives if first is None else first
             print(f"  REPAIR_HOLDS = {holds}: repaired {count}, median "
                   f"{np.median(times) * 1e3:.2f} ms, mean J {np.nanmean(objectives):.3f}; "
                   f"against {args.repair_holds[0]}: better {int(np.sum(objectives < first - 1e-9))}"
                   f", worse {int(np.sum(objectives > first + 1e-9))}")
-    fast, found, repaired, fast_objective = [], 0, 0, []
-    for target in queries:
-        start = time.perf_counter()
-        plan = planner.plan(target)
-        fast.append(time.perf_counter() - start)
-        found += plan.found
-        repaired += plan.reason.startswith("repaired")
-        fast_objective.append(plan.objective.total if plan.found else np.nan)
+    fast, fast_objective, repaired = _fast_answers(planner, queries)
+    found = int(np.sum(np.isfinite(fast_objective)))
     refined = []
     for target in queries[: args.refined]:
         start = time.perf_counter()

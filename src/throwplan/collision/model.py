@@ -576,9 +576,12 @@ def hold_pair_proofs(held: Robot, robot: Robot) -> None:
             b.name for b in robot.description.collision_boxes]:
         raise InputError(f"robot '{held.name}' does not have the boxes of '{robot.name}' in "
                          "their order; it is not that arm with a joint held", field="held")
-    _remember_proofs(_proof_key(held), {
-        pair: f"{note} of {robot.name}, wherever its held joint is"
-        for pair, note in pair_proofs(robot).items()})
+    key = _proof_key(held)
+    if key in _PROOFS:  # given already: kept a while longer
+        _PROOFS.move_to_end(key)
+        return
+    _remember_proofs(key, {pair: f"{note} of {robot.name}, wherever its held joint is"
+                           for pair, note in pair_proofs(robot).items()})
 
 
 _MODELS: OrderedDict[tuple[str, str, float], CollisionModel] = OrderedDict()
