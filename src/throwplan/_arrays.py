@@ -52,6 +52,26 @@ def as_point(values: object, name: str, size: int = 3) -> np.ndarray:
     return array
 
 
+def read_only(tree):
+    """``tree`` (an array, or nested tuples and named tuples holding arrays) with every
+    array a read-only view of itself, everything else as it was.
+
+    Numba compiles a kernel once per tuple of argument *types*, and an array's type
+    includes whether it is writable: kernel inputs built from a robot's frozen arrays on
+    one path and from fresh arrays on another compiled every throw kernel twice (a
+    cold test suite compiled 148 specialisations, 46 of them for that alone). Inputs the
+    kernels only read are therefore handed over read-only, always.
+    """
+    if isinstance(tree, np.ndarray):
+        view = tree.view()
+        view.flags.writeable = False
+        return view
+    if isinstance(tree, tuple):
+        items = [read_only(item) for item in tree]
+        return type(tree)(*items) if hasattr(tree, "_fields") else tuple(items)
+    return tree
+
+
 def cross(a, b) -> np.ndarray:
     """a x b over the last axis of (N, 3) or (3,) arrays, as np.cross gives it.
 

@@ -161,3 +161,37 @@ def test_spline_lanes_match_the_spline_on_both_segments():
     np.testing.assert_allclose(q, a * tt**3 + b * tt**2 + c * tt + d, atol=1e-11)
     np.testing.assert_allclose(qd, 3 * a * tt**2 + 2 * b * tt + c, atol=1e-10)
     np.testing.assert_allclose(qdd, 6 * a * tt + 2 * b, atol=1e-9)
+
+
+def _types(dispatcher, values) -> tuple:
+    return tuple(dispatcher.typeof_pyval(value) for value in values)
+
+
+def test_kernel_argument_types_do_not_depend_on_where_the_arrays_came_from(robot):
+    # Numba compiles once per argument types, writability included: a read-only target
+    # (a robot's frozen array, a broadcast) must not compile the throw kernels again.
+    from throwplan.throw import ThrowProblem
+
+    writable = np.array([2.0, 0.3, 0.1])
+    frozen = writable.copy()
+    frozen.flags.writeable = False
+    problems = [ThrowProblem(robot, writable), ThrowProblem(robot, frozen),
+                ThrowProblem(robot, [1.0, 1.0, 1.0]).with_target(frozen)]
+    inputs = [_types(_kernel.run_kernel, [p.kernel_inputs()]) for p in problems]
+    assert inputs[0] == inputs[1] == inputs[2]
+
+    def arrays(tree):
+        if isinstance(tree, np.ndarray):
+            yield tree
+        elif isinstance(tree, tuple):
+            for item in tree:
+                yield from arrays(item)
+
+    assert all(not a.flags.writeable for a in arrays(problems[0].kernel_inputs()))
+    assert all(not a.flags.writeable for a in arrays(problems[0].ik.kernel_arguments()))
+    problem = problems[0]
+    pinned = [problem._pinned(None, 3), problem._pinned(2, 3),
+              problem._pinned(np.int64(2), 3), problem._pinned(np.array(2), 3),
+              problem._pinned(np.array([0, 1, 2]), 3),
+              problem._pinned(np.broadcast_to(np.array([1]), (3,)), 3)]
+    assert len({_types(_kernel.run_kernel, [p]) for p in pinned}) == 1

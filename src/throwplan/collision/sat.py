@@ -26,6 +26,8 @@ import math
 import numba as nb
 import numpy as np
 
+from throwplan._arrays import read_only
+
 PARALLEL_TOL = 1e-6
 
 
@@ -153,7 +155,7 @@ def box_separation(centre_a, rotation_a, half_a, centre_b, rotation_b, half_b) -
     arrays = [np.ascontiguousarray(x, dtype=float) for x in
               (centre_a, rotation_a, half_a, centre_b, rotation_b, half_b)]
     out = np.empty(arrays[0].shape[0])
-    _separation_batch(*arrays, out)
+    _separation_batch(*read_only(tuple(arrays)), out)  # read-only: one kernel type
     return out
 
 

@@ -24,7 +24,7 @@ import numba as nb
 import numpy as np
 from numba.extending import overload
 
-from throwplan._arrays import as_batch
+from throwplan._arrays import as_batch, read_only
 from throwplan.errors import UnsupportedKinematicsError
 from throwplan._jit import NO_RUNTIME
 from throwplan._lanes import LANES
@@ -611,13 +611,14 @@ class KernelIK:
 
     def kernel_arguments(self) -> IKConstants:
         """The constants of the compiled solver, for callers that fuse it into their own
-        kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``)."""
+        kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``),
+        its arrays read-only (:func:`throwplan._arrays.read_only`)."""
         r = self.robot
-        return IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
+        return read_only(IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
                            d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
                            upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
                            flip_twin=bool(self._flip_twin), solver=solver_tag(self.solver),
-                           seeds=self._seeds)
+                           seeds=self._seeds))
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).

@@ -32,7 +32,7 @@ import numba as nb
 import numpy as np
 from numba.extending import overload
 
-from throwplan._arrays import as_batch, as_point
+from throwplan._arrays import as_batch, as_point, read_only
 from throwplan._jit import NO_RUNTIME
 from throwplan._lanes import LANES
 from throwplan.dynamics.rnea import GRAVITY_M_S2
@@ -460,9 +460,11 @@ def release_velocities(p0_m, target_m, flight_time_s, ball: Ball | None,
     if drag.steps == 0:
         return FlightSolution(v0, np.ones(p0.shape[0], dtype=bool))
     solved = np.zeros(p0.shape[0], dtype=np.int8)
-    solve_release_velocities(np.ascontiguousarray(p0),
-                             np.ascontiguousarray(np.broadcast_to(target, p0.shape)), flight,
-                             gravity, drag, v0, solved, np.zeros(FLIGHT_LANE_ROWS * LANES))
+    # Read-only inputs: one kernel type whatever the caller's arrays (_arrays.read_only).
+    solve_release_velocities(*read_only((np.ascontiguousarray(p0),
+                                         np.ascontiguousarray(np.broadcast_to(target, p0.shape)),
+                                         flight, gravity, drag)),
+                             v0, solved, np.zeros(FLIGHT_LANE_ROWS * LANES))
     return FlightSolution(v0, solved.astype(bool))
 
 
@@ -486,8 +488,8 @@ def flight_states(p0_m, v0_m_s, t_s, ball: Ball | None, gravity_m_s2=GRAVITY_M_S
     step = (np.maximum(t, 1e-12) / MAX_STEPS if max_step_s is None
             else np.full(t.shape, float(max_step_s)))
     out = np.empty((p0.shape[0], 6))
-    _fly_kernel(np.ascontiguousarray(p0), np.ascontiguousarray(v0), t, gravity,
-                ball.quadratic_drag_per_m(air), ball.linear_drag_per_s(air), step, out)
+    _fly_kernel(*read_only((np.ascontiguousarray(p0), np.ascontiguousarray(v0), t, gravity)),
+                ball.quadratic_drag_per_m(air), ball.linear_drag_per_s(air), read_only(step), out)
     return out
 
 
@@ -512,7 +514,8 @@ def closest_approach(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRA
     t = float(flight_time_s) if flight_time_s is not None else max(times[1:], default=0.0)
     state = np.empty((1, 6))
     for _ in range(50):
-        _fly_kernel(p0[None], v0[None], np.array([t]), g, c_q, c_l, np.array([1e-3]), state)
+        _fly_kernel(*read_only((p0[None], v0[None], np.array([t]), g)), c_q, c_l,
+                    read_only(np.array([1e-3])), state)
         p, v = state[0, :3], state[0, 3:]
         speed = np.linalg.norm(v)
         a = g - (c_q * speed + c_l) * v
@@ -523,7 +526,8 @@ def closest_approach(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRA
         t = max(0.0, t - step)
         if abs(step) < 1e-12:
             break
-    _fly_kernel(p0[None], v0[None], np.array([t]), g, c_q, c_l, np.array([1e-3]), state)
+    _fly_kernel(*read_only((p0[None], v0[None], np.array([t]), g)), c_q, c_l,
+                read_only(np.array([1e-3])), state)
     return float(min(np.linalg.norm(state[0, :3] - target), np.linalg.norm(r)))
 
 

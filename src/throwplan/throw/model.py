@@ -400,7 +400,8 @@ class ThrowProblem:
             pinned = np.asarray(branch)
             if (pinned.shape in ((), (n,)) and np.issubdtype(pinned.dtype, np.integer)
                     and pinned.min(initial=-1) >= -1 and pinned.max(initial=-1) < n_cand):
-                return np.ascontiguousarray(np.broadcast_to(pinned, (n,)), dtype=np.int64)
+                # A copy: a broadcast view is read-only, another kernel type than np.full's.
+                return np.array(np.broadcast_to(pinned, (n,)), dtype=np.int64)
         raise InputError(f"branch {np.asarray(branch).tolist()} must be integers in "
                          f"[-1, {n_cand - 1}] (-1: choose), one or (N,) = ({n},)")
 

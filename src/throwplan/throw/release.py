@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from throwplan._arrays import as_batch
+from throwplan._arrays import as_batch, read_only
 from throwplan.errors import InputError
 from throwplan.kinematics._vecmath import sincos
 from throwplan.robot import Robot
@@ -197,7 +197,8 @@ def _release_frame_kernel(v0, gamma, out):
 def release_point(centre_m: np.ndarray, h: np.ndarray) -> np.ndarray:
     """p0 = centre + r [cos(phi) cos(theta), cos(phi) sin(theta), sin(phi)], array (N, 3)."""
     out = np.empty((h.shape[0], 3))
-    _release_point_kernel(np.asarray(centre_m, dtype=float), np.ascontiguousarray(h), out)
+    _release_point_kernel(*read_only((np.asarray(centre_m, dtype=float),
+                                      np.ascontiguousarray(h))), out)
     return out
 
 
