@@ -21,8 +21,6 @@ from typing import NamedTuple
 
 import numpy as np
 
-from throwplan._arrays import read_only
-
 WINDOW_COLUMNS = 2
 """Columns a release window adds to U(h) (:mod:`throwplan.throw.release_window`)."""
 WINDOW_NAMES = ("release_window_late", "release_window_early")
@@ -163,7 +161,8 @@ class ThrowConstants(NamedTuple):
 
 
 class KernelInputs(NamedTuple):
-    """The constant inputs of one throw problem's kernel calls.
+    """The constant inputs of one throw problem's kernel calls, every array read-only
+    (:func:`throwplan._arrays.read_only`: one kernel type whatever the arrays' source).
 
     Attributes:
         centre: Release centre c, (3,).
@@ -231,11 +230,10 @@ class ThrowOutputs(NamedTuple):
 
 def plain_inputs(inputs: KernelInputs) -> tuple:
     """KernelInputs as the plain nested tuple the Python-facing kernel takes (the same
-    fields in the same order; see the module docstring for why), every array read-only
-    (:func:`throwplan._arrays.read_only`: one kernel type whatever the arrays' source)."""
-    return read_only((inputs.centre, inputs.target, inputs.gravity, tuple(inputs.ik),
+    fields in the same order; see the module docstring for why)."""
+    return (inputs.centre, inputs.target, inputs.gravity, tuple(inputs.ik),
             tuple(inputs.constants), inputs.weights, inputs.penalty, tuple(inputs.drag),
-            tuple(inputs.window), tuple(inputs.motion)))
+            tuple(inputs.window), tuple(inputs.motion))
 
 
 def plain_workspace(workspace: KernelWorkspace) -> tuple:

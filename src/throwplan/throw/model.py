@@ -47,7 +47,7 @@ from typing import Literal
 
 import numpy as np
 
-from throwplan._arrays import as_point
+from throwplan._arrays import as_point, read_only
 from throwplan.dynamics.rnea import GRAVITY_M_S2, dynamics_arrays
 from throwplan.errors import InputError
 from throwplan.kinematics.ik import planning_ik
@@ -342,13 +342,13 @@ class ThrowProblem:
         self.drag = flight_drag(self.ball, float(self.bounds.upper[5]),
                                 ball_speed_bound_m_s(robot), air)
         """The flight's drag (:data:`~throwplan.throw.flight.DRAG_FREE` without any)."""
-        self._inputs = KernelInputs(
+        self._inputs = read_only(KernelInputs(
             centre=np.ascontiguousarray(robot.release_centre_m, dtype=float),
             target=self.target_m, gravity=self.gravity_m_s2, ik=self.ik.kernel_arguments(),
             constants=self.constants, weights=np.asarray(self.weights, dtype=float),
             penalty=float(options.failure_penalty), drag=kernel_drag(self.drag),
             window=window.kernel_argument() if window is not None else NO_WINDOW,
-            motion=self.target_motion.kernel_argument())
+            motion=self.target_motion.kernel_argument()))
         self._plain_inputs = plain_inputs(self._inputs)
 
     def kernel_inputs(self) -> tuple:
@@ -367,7 +367,7 @@ class ThrowProblem:
         the IK solver or the kernel constants: the real-time path's per-query cost)."""
         other = copy.copy(self)
         other.target_m = as_point(target_m, "target_m")
-        other._inputs = self._inputs._replace(target=other.target_m)
+        other._inputs = self._inputs._replace(target=read_only(other.target_m))
         other._plain_inputs = plain_inputs(other._inputs)
         return other
 
@@ -380,7 +380,7 @@ class ThrowProblem:
                              field="window", value=self.window)
         other = copy.copy(self)
         other.target_motion = motion
-        other._inputs = self._inputs._replace(motion=motion.kernel_argument())
+        other._inputs = self._inputs._replace(motion=read_only(motion.kernel_argument()))
         other._plain_inputs = plain_inputs(other._inputs)
         return other
 
