@@ -8,7 +8,8 @@ and independently (``check_plan`` on its plan file: the limits of every joint, t
 joint's torque by the 7R arm's own inverse dynamics, collisions, the landing point).
 Reported: how many targets each solves, the median objective improvement where both
 solve, the fraction only the redundant formulation solves, the planning times (median,
-p95), the re-check's pass count and the worst landing error.
+p95; and apart for the targets with a throw and those without), the re-check's pass
+count and the worst landing error.
 
 Run:  python bench/bench_redundant.py [--robot iiwa14|panda] [--n 200] [--seed 0]
 """
@@ -83,6 +84,13 @@ def main() -> None:
           f"{np.quantile(times, 0.95) * 1e3:.0f} ms; mid-range median "
           f"{np.median(base_times) * 1e3:.0f} ms, p95 {np.quantile(base_times, 0.95) * 1e3:.0f} ms "
           f"(ratio of medians {np.median(times) / np.median(base_times):.1f})")
+    if found.any() and (~found).any():
+        # The overall median sits among the solved targets' slower ones when a fifth or
+        # more have no throw: each "no" pays every grid value's plan.
+        print(f"redundant planning time by answer: {found.sum()} throws median "
+              f"{np.median(times[found]) * 1e3:.0f} ms (p90 "
+              f"{np.quantile(times[found], 0.9) * 1e3:.0f} ms), {(~found).sum()} 'no's median "
+              f"{np.median(times[~found]) * 1e3:.0f} ms")
     if checks:
         print(f"dense re-check of the {len(checks)} redundant plans: {sum(checks)} passed; worst "
               f"landing error {1e3 * max(landing):.4f} mm")
