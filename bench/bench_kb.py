@@ -53,16 +53,17 @@ def _latency(values) -> str:
 
 
 def _fast_answers(planner, queries):
-    """Each query's fast answer: wall times (s), objectives (NaN: none found), and how many
-    were repaired from the base."""
-    times, objectives, repaired = [], [], 0
+    """Each query's fast answer: wall times (s), objectives (NaN: none found), how many
+    were repaired from the base and how many solved by one SQP run from a neighbour."""
+    times, objectives, repaired, solved = [], [], 0, 0
     for target in queries:
         start = time.perf_counter()
         plan = planner.plan(target)
         times.append(time.perf_counter() - start)
         repaired += plan.reason.startswith("repaired")
+        solved += plan.solver.method == "kb-solve"
         objectives.append(plan.objective.total if plan.found else np.nan)
-    return times, np.array(objectives), repaired
+    return times, np.array(objectives), repaired, solved
 
 
 def main() -> None:
@@ -127,13 +128,13 @@ def main() -> None:
         first = None
         for holds in args.repair_holds:
             query.REPAIR_HOLDS = holds
-            times, objectives, count = _fast_answers(planner, queries)
+            times, objectives, count, _ = _fast_answers(planner, queries)
             first = objectives if first is None else first
             print(f"  REPAIR_HOLDS = {holds}: repaired {count}, median "
                   f"{np.median(times) * 1e3:.2f} ms, mean J {np.nanmean(objectives):.3f}; "
                   f"against {args.repair_holds[0]}: better {int(np.sum(objectives < first - 1e-9))}"
                   f", worse {int(np.sum(objectives > first + 1e-9))}")
-    fast, fast_objective, repaired = _fast_answers(planner, queries)
+    fast, fast_objective, repaired, solved = _fast_answers(planner, queries)
     found = int(np.sum(np.isfinite(fast_objective)))
     refined = []
     for target in queries[: args.refined]:
@@ -147,8 +148,9 @@ def main() -> None:
         cold.append(time.perf_counter() - start)
         cold_objective.append(plan.objective.total if plan.found else np.nan)
     nearest = planner.tree.query(queries)[0]
-    print(f"{args.queries} queries inside the region: feasible {found}, repaired {repaired} "
-          f"(the rest fell back to warm-started planning); worst distance to the nearest "
+    print(f"{args.queries} queries inside the region: feasible {found}, repaired {repaired}, "
+          f"solved by one SQP run from a neighbour {solved} (the rest fell back to "
+          f"warm-started planning); worst distance to the nearest "
           f"stored target {nearest.max():.3f} m")
     print(f"  fast answer: {_latency(fast)}")
     print(f"  refined ({args.refined}): {_latency(refined)}")

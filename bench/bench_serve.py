@@ -5,7 +5,8 @@ subprocess on a free loopback port and measures, with the package's client (one
 kept-alive connection per client):
 
 1. knowledge-base requests: targets inside the base's region, one client, ``--n``
-   requests: p50 and p99 latency, and the share answered by repair;
+   requests: p50 and p99 latency, and how many were answered by repair, by one SQP run
+   from a neighbour, and by a plan;
 2. cold plans (``use_kb: false``): p50 and p99 over ``--n-cold`` requests;
 3. 8 concurrent clients for ``--duration`` s: requests, errors, throughput;
 4. the same load against 1 and 2 worker processes: throughput per worker count.
@@ -151,16 +152,19 @@ def main() -> None:
             rng = np.random.default_rng(7)
             for target in _inside(rng, 10):  # connections and caches warm
                 client.plan(target)
-            latency, repaired = [], 0
+            latency, repaired, solved = [], 0, 0
             for k, target in enumerate(_inside(rng, args.n)):
                 start = time.perf_counter()
                 plan = client.plan(target, seed=k)
                 latency.append(time.perf_counter() - start)
                 repaired += plan["solver"]["method"].startswith("kb-repair")
+                solved += plan["solver"]["method"] == "kb-solve"
             latency = 1000 * np.array(latency)
             print(f"knowledge base ({client.health()['knowledge_base']['rows']} rows), "
                   f"{args.n} requests: p50 {np.median(latency):.2f} ms, p99 "
-                  f"{np.quantile(latency, 0.99):.2f} ms; repaired {repaired}/{args.n}")
+                  f"{np.quantile(latency, 0.99):.2f} ms; repaired {repaired}/{args.n}, "
+                  f"solved by one SQP run from a neighbour {solved}, planned "
+                  f"{args.n - repaired - solved}")
             cold = []
             for k, target in enumerate(_inside(rng, args.n_cold)):
                 start = time.perf_counter()

@@ -139,7 +139,8 @@ def test_kb_commands(tmp_path, capsys):
     capsys.readouterr()
     assert main(["plan", "--kb", str(kb), "--target", "1.0", "0.02", "-0.6"]) == EXIT_OK
     out = capsys.readouterr().out
-    assert "repaired from the stored solution" in out or "as warm starts" in out
+    assert ("repaired from the stored solution" in out or "solved by SQP from the stored"
+            in out or "as warm starts" in out)
     assert main(["plan", "--kb", str(kb), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
     assert "built for another weights" in capsys.readouterr().err
     assert main(["kb", "info", str(tmp_path / "none.sqlite")]) == EXIT_BAD_INPUT

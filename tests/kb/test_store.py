@@ -209,12 +209,41 @@ def test_real_time_query_inside_and_outside(built, problem, robot):
     for target in rng.uniform(*REGION, size=(20, 3)):
         plan = planner.plan(target)
         assert plan.found and plan.collision.collision_free
-        assert "repaired" in plan.reason or "warm starts" in plan.reason
+        assert ("repaired" in plan.reason or "solved by SQP" in plan.reason
+                or "warm starts" in plan.reason)
         repaired += plan.reason.startswith("repaired")
     assert repaired >= 17  # moved throws repair nearly every target of a 0.1 m grid
     outside = planner.plan([0.7, 0.9, -0.3])
     assert "outside the knowledge base's region" in outside.reason
     json.dumps(outside.h.as_dict())
+
+
+def test_targets_no_stored_throw_repairs_are_solved_by_sqp_from_the_nearest_to_feasible(
+        built, problem):
+    # Queries up to 0.1 m beyond a 0.1 m grid's region: a third of them no stored throw
+    # repairs as it is; one SQP run from the least violating one answers them.
+    from throwplan import check_plan
+    from throwplan.plan.io import plan_to_dict
+
+    with KnowledgeBase(built, problem, create=False) as kb:
+        planner = KnowledgePlanner(kb)
+    rng = np.random.default_rng(11)
+    solved = 0
+    for target in rng.uniform(np.subtract(REGION[0], 0.1), np.add(REGION[1], 0.1), (30, 3)):
+        plan = planner.plan(target)
+        if plan.solver.method != "kb-solve":
+            continue
+        solved += 1
+        assert plan.found and plan.collision.collision_free and plan.solver.iterations > 0
+        assert plan.reason.startswith("solved by SQP from the stored solution")
+        query = planner.problem.with_target(target)
+        distance, index = planner.tree.query(query.target_m, k=planner.neighbours)
+        assert planner._repair(query, planner.repair_collisions, np.atleast_1d(index),
+                               np.atleast_1d(distance)) is None  # nothing worked as stored
+        check = check_plan(plan_to_dict(plan))
+        assert check.passed, check.worst_margins
+        assert check.landing_error_m < 1e-3
+    assert solved >= 3
 
 
 def test_ray_executor_stores_the_rows_of_the_local_one(tmp_path, problem):

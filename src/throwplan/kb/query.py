@@ -6,8 +6,12 @@ if none of those works, taken as stored (re-aimed from the same release point). 
 on the IK candidate slots the throws were optimised on, is evaluated in one batch of the
 whole-motion model, the feasible ones are checked for collisions with coarsely padded boxes
 (still a proof, just more conservative), and the best one is returned. That is the fast,
-feasible answer; ``refine=True`` then runs one SQP from it. When no neighbour repairs,
-the planner plans with them as warm starts (a small global stage first). Outside the built
+feasible answer; ``refine=True`` then runs one SQP from it. When no stored throw works as
+it is, one SQP run starts from the candidate nearest to feasible (the least summed
+violation) on its slot: a neighbour's throw is usually a few SQP steps from a throw of the
+new target, where a search would start over (a "solved" repair, checked as a repair is).
+Only when that fails too does the planner plan with the neighbours as warm starts (a small
+global stage first). Outside the built
 region (nearest stored target farther than ``max_distance_m``) it plans cold and says so in
 the plan's reason.
 
@@ -30,7 +34,7 @@ from typing import NamedTuple
 import numpy as np
 
 from throwplan.collision import Scene, collision_model
-from throwplan.collision.model import CollisionModel
+from throwplan.collision.model import CollisionModel, CollisionReport
 from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
@@ -40,7 +44,7 @@ from throwplan.plan import redundant
 from throwplan.plan.redundant import HeldJoint, held_joint_of, held_peak_torque_nm
 from throwplan.plan.result import PlanStatus, SolverStats
 from throwplan.robot import Robot, robot_from_mapping
-from throwplan.throw import ObjectiveWeights, ThrowProblem, translated_release
+from throwplan.throw import ObjectiveWeights, ThrowEvaluation, ThrowProblem, translated_release
 from throwplan.throw.release import H_NAMES
 
 REPAIR_PAD_M = 0.02
@@ -63,6 +67,30 @@ class HeldArm(NamedTuple):
     problem: ThrowProblem
     collisions: CollisionModel
     repair_collisions: CollisionModel
+
+
+class Repair(NamedTuple):
+    """A stored throw made a throw of the new target (:meth:`KnowledgePlanner._repair`).
+
+    Attributes:
+        evaluation: Its one-row evaluation (feasible).
+        report: Its collision report (collision-free with the padded boxes).
+        source_distance_m: How far the stored target it came from is from the new one.
+        evaluations: Model evaluations spent.
+        iterations: SQP iterations of a solved repair (0: moved or re-aimed as stored).
+        converged: Whether that SQP run converged (False for the others).
+    """
+
+    evaluation: ThrowEvaluation
+    report: CollisionReport
+    source_distance_m: float
+    evaluations: int
+    iterations: int = 0
+    converged: bool = False
+
+    @property
+    def solved(self) -> bool:
+        return self.iterations > 0
 
 
 class KnowledgePlanner:
@@ -143,10 +171,11 @@ class KnowledgePlanner:
         return held
 
     def _repair(self, problem: ThrowProblem, repair_collisions: CollisionModel,
-                index: np.ndarray, distance: np.ndarray):
-        """The best feasible, collision-free candidate on ``problem``'s arm (one-row
-        evaluation, its collision report, the source's distance, evaluations spent), or
-        None."""
+                index: np.ndarray, distance: np.ndarray,
+                solve_with: PlannerOptions | None = None) -> Repair | None:
+        """The best feasible, collision-free candidate on ``problem``'s arm, or None; with
+        ``solve_with``, when no candidate is, the SQP run (those options) from the one
+        nearest to feasible."""
         target = problem.target_m
         stored = self.h[index]
         slots = self.ik_candidate[index]
@@ -159,6 +188,7 @@ class KnowledgePlanner:
                                        target - self.targets[index])
         except InputError:  # a moved release point on the centre: only with a huge max distance
             moved = stored[:0]
+        nearest = None  # (summed violation, h, slot, source distance) of the least violating
         for candidates in (moved, stored):
             inside = np.all((candidates >= self.bounds.lower)
                             & (candidates <= self.bounds.upper), axis=1)
@@ -172,8 +202,26 @@ class KnowledgePlanner:
                     break
                 report = _check_collisions(repair_collisions, problem, evaluation, k)
                 if report.collision_free:
-                    return evaluation.take(k), report, distance[inside][k], evaluations
-        return None
+                    return Repair(evaluation.take(k), report, float(distance[inside][k]),
+                                  evaluations)
+            violation = -np.minimum(evaluation.constraints, 0.0).sum(axis=1)
+            k = int(np.argmin(violation))
+            if nearest is None or violation[k] < nearest[0]:
+                nearest = (violation[k], evaluation.h[k], int(slots[inside][k]),
+                           float(distance[inside][k]))
+        if solve_with is None or nearest is None:
+            return None
+        _, h0, slot, source_distance = nearest
+        local = _local_solve(problem, h0, solve_with, branch=slot)
+        evaluation = problem.evaluate(local.h, local.branch)
+        evaluations += local.evaluations + 1
+        if not evaluation.feasible[0]:
+            return None
+        report = _check_collisions(repair_collisions, problem, evaluation, 0)
+        if not report.collision_free:
+            return None
+        return Repair(evaluation, report, source_distance, evaluations,
+                      max(1, local.iterations), local.converged)
 
     def plan_cycle(self, target_m, rate_hz: float = 1000.0,
                    options: PlannerOptions | None = None):
@@ -228,7 +276,8 @@ class KnowledgePlanner:
                                       f"target {distance[0]:.3f} m away): planned cold; "
                                       + plan.reason)
         if self.held_joint is None:
-            repaired = self._repair(problem, self.repair_collisions, index, distance)
+            repaired = self._repair(problem, self.repair_collisions, index, distance,
+                                    solve_with=options)
             if repaired is not None:
                 return self._repaired_plan(problem, repaired, self.collisions,
                                            self.repair_collisions, refine, rate_hz,
@@ -246,10 +295,20 @@ class KnowledgePlanner:
                 repaired = self._repair(problem, held.repair_collisions, index, distance)
                 if repaired is None:
                     continue
-                objective = float(repaired[0].objective[0])
+                objective = float(repaired.evaluation.objective[0])
                 repairs.append((objective, len(repairs), position, held, problem, repaired))
                 if objective - self.floor <= FLOOR_GAP * abs(objective):
                     break  # no other held angle can better it
+            if not repairs and holds:
+                # No throw works as stored at any of those angles: one SQP run at the
+                # nearest neighbour's.
+                held = self.held_arm(holds[0])
+                problem = held.problem.with_target(target)
+                repaired = self._repair(problem, held.repair_collisions, index, distance,
+                                        solve_with=options)
+                if repaired is not None:
+                    repairs.append((float(repaired.evaluation.objective[0]), 0, holds[0], held,
+                                    problem, repaired))
             for _, _, position, held, problem, repaired in sorted(repairs):
                 plan = self._repaired_plan(problem, repaired, held.collisions,
                                            held.repair_collisions, refine, rate_hz,
@@ -266,17 +325,27 @@ class KnowledgePlanner:
         return _with_reason(plan, "no stored neighbour repaired feasibly: planned with "
                                   "them as warm starts; " + plan.reason)
 
-    def _repaired_plan(self, problem: ThrowProblem, repaired, collisions: CollisionModel,
+    def _repaired_plan(self, problem: ThrowProblem, repaired: Repair, collisions: CollisionModel,
                        repair_collisions: CollisionModel, refine: bool, rate_hz: float,
                        warm_starts: int, start: float) -> ThrowPlan:
         """The plan of a repaired throw (:meth:`_repair`'s answer), refined by one SQP run
         from it when ``refine``."""
-        evaluation, report, source_distance, evaluations = repaired
+        evaluation, report = repaired.evaluation, repaired.report
+        evaluations, iterations = repaired.evaluations, repaired.iterations
         # The fast answer keeps the coarse collision proof it was accepted with.
         collisions_used = repair_collisions
-        status, iterations = "feasible", 0
-        reason = f"repaired from the stored solution for a target {source_distance:.3f} m away"
-        if refine:
+        if repaired.solved:
+            method = "kb-solve"
+            status = "optimal" if repaired.converged else "feasible"
+            reason = (f"solved by SQP from the stored solution for a target "
+                      f"{repaired.source_distance_m:.3f} m away (no stored throw repaired "
+                      "as it was)")
+        else:
+            method = "kb-repair" + ("+SQP" if refine else "")
+            status = "feasible"
+            reason = (f"repaired from the stored solution for a target "
+                      f"{repaired.source_distance_m:.3f} m away")
+        if refine and not repaired.solved:
             local = _local_solve(problem, evaluation.h[0], PlannerOptions(),
                                  branch=int(evaluation.branch[0]))
             refined = problem.evaluate(local.h, local.branch)
@@ -287,7 +356,7 @@ class KnowledgePlanner:
                 evaluation, report, collisions_used = refined, refined_report, collisions
                 status = "optimal" if local.converged else "feasible"
                 reason += "; refined by SQP"
-        stats = SolverStats(method="kb-repair" + ("+SQP" if refine else ""), seed=0, starts=1,
+        stats = SolverStats(method=method, seed=0, starts=1,
                             iterations=iterations, evaluations=evaluations,
                             wall_time_s=time.perf_counter() - start,
                             converged=status == "optimal", warm_starts=warm_starts)
