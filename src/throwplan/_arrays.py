@@ -58,9 +58,9 @@ def read_only(tree):
 
     Numba compiles a kernel once per tuple of argument *types*, and an array's type
     includes whether it is writable: kernel inputs built from a robot's frozen arrays on
-    one path and from fresh arrays on another compiled every throw kernel twice (a
-    cold test suite compiled 148 specialisations, 46 of them for that alone). Inputs the
-    kernels only read are therefore handed over read-only, always.
+    one path and from fresh arrays on another compiled every throw kernel twice
+    (docs/benchmarks.md, session 16). Inputs the kernels only read are therefore handed
+    over read-only, always.
     """
     if isinstance(tree, np.ndarray):
         view = tree.view()

@@ -77,7 +77,9 @@ class Repair(NamedTuple):
         report: Its collision report (collision-free with the padded boxes).
         source_distance_m: How far the stored target it came from is from the new one.
         evaluations: Model evaluations spent.
-        iterations: SQP iterations of a solved repair (0: moved or re-aimed as stored).
+        solved: True: one SQP run from the stored throw nearest to feasible made it; False:
+            the stored throw works moved onto the target or as stored.
+        iterations: That SQP run's iterations (0 for the others).
         converged: Whether that SQP run converged (False for the others).
     """
 
@@ -85,12 +87,9 @@ class Repair(NamedTuple):
     report: CollisionReport
     source_distance_m: float
     evaluations: int
+    solved: bool = False
     iterations: int = 0
     converged: bool = False
-
-    @property
-    def solved(self) -> bool:
-        return self.iterations > 0
 
 
 class KnowledgePlanner:
@@ -188,7 +187,7 @@ class KnowledgePlanner:
                                        target - self.targets[index])
         except InputError:  # a moved release point on the centre: only with a huge max distance
             moved = stored[:0]
-        nearest = None  # (summed violation, h, slot, source distance) of the least violating
+        nearest = None  # the least violating candidate: (summed violation, h, slot, distance)
         for candidates in (moved, stored):
             inside = np.all((candidates >= self.bounds.lower)
                             & (candidates <= self.bounds.upper), axis=1)
@@ -220,8 +219,8 @@ class KnowledgePlanner:
         report = _check_collisions(repair_collisions, problem, evaluation, 0)
         if not report.collision_free:
             return None
-        return Repair(evaluation, report, source_distance, evaluations,
-                      max(1, local.iterations), local.converged)
+        return Repair(evaluation, report, source_distance, evaluations, solved=True,
+                      iterations=local.iterations, converged=local.converged)
 
     def plan_cycle(self, target_m, rate_hz: float = 1000.0,
                    options: PlannerOptions | None = None):

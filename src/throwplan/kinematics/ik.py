@@ -614,11 +614,12 @@ class KernelIK:
         kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``),
         its arrays read-only (:func:`throwplan._arrays.read_only`)."""
         r = self.robot
-        return read_only(IKConstants(t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m,
-                           d=r.mdh_d_m, offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
-                           upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
-                           flip_twin=bool(self._flip_twin), solver=solver_tag(self.solver),
-                           seeds=self._seeds))
+        return read_only(IKConstants(
+            t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m, d=r.mdh_d_m,
+            offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
+            upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
+            flip_twin=bool(self._flip_twin), solver=solver_tag(self.solver),
+            seeds=self._seeds))
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).
