@@ -294,6 +294,12 @@ def test_bad_branch_is_refused(problem):
         problem.evaluate(h, 0.5)
 
 
+def fields_of(evaluation) -> list[str]:
+    from dataclasses import fields
+
+    return [f.name for f in fields(evaluation)]
+
+
 def test_with_target_and_take_agree_with_a_fresh_problem(robot, problem, random_evaluation):
     other = np.array([0.8, -0.4, -0.7])
     h = random_evaluation.h[:500]
@@ -307,6 +313,18 @@ def test_with_target_and_take_agree_with_a_fresh_problem(robot, problem, random_
     np.testing.assert_array_equal(one.constraint_matrix, again.constraint_matrix)
     np.testing.assert_array_equal(one.margins["velocity"], again.margins["velocity"])
     np.testing.assert_array_equal(one.q_release_rad, again.q_release_rad)
+    for name in fields_of(one):  # every field: a batch of one, copied out of the batch
+        mine, theirs = getattr(one, name), getattr(again, name)
+        for group in (mine if isinstance(mine, dict) else {None: mine}):
+            a = mine[group] if group else mine
+            b = theirs[group] if group else theirs
+            np.testing.assert_array_equal(a, b)
+            assert a.shape == b.shape and a.dtype == b.dtype
+            batch = getattr(fresh, name)
+            assert not np.shares_memory(a, batch[group] if group else batch)
+    np.testing.assert_array_equal(fresh.take(-1).h, fresh.h[-1:])
+    with pytest.raises(IndexError):
+        fresh.take(len(h))
     with pytest.raises(InputError, match="target_m"):
         problem.with_target([1.0, np.nan, 0.0])
 

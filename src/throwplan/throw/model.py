@@ -256,16 +256,24 @@ class ThrowEvaluation:
         return TwoSegmentSpline(self.q_release_rad, self.qd_release_rad_s, h_s - h_b, h_b)
 
     def take(self, k: int) -> ThrowEvaluation:
-        """The evaluation of candidate k alone (a batch of one)."""
-        rows = [k]
-        return ThrowEvaluation(**{
-            f.name: ({name: v[rows] for name, v in value.items()} if isinstance(value, dict)
-                     else value[rows])
-            for f in fields(self) for value in (getattr(self, f.name),)})
+        """The evaluation of candidate k alone (a batch of one, copied)."""
+        # A slice's copy, and the field names listed once: a third of the time of fancy
+        # indexing over fields() (a knowledge-base repair takes one per answer).
+        k = range(self.h.shape[0])[k]  # negative k counts from the end; IndexError beyond
+        rows = slice(k, k + 1)
+        taken = {}
+        for name in _EVALUATION_FIELDS:
+            value = getattr(self, name)
+            taken[name] = ({group: v[rows].copy() for group, v in value.items()}
+                           if isinstance(value, dict) else value[rows].copy())
+        return ThrowEvaluation(**taken)
 
     def worst_margins(self, k: int = 0) -> dict[str, float]:
         """Smallest margin of each group for candidate k."""
         return {name: float(np.min(values[k])) for name, values in self.margins.items()}
+
+
+_EVALUATION_FIELDS = tuple(f.name for f in fields(ThrowEvaluation))
 
 
 class ThrowProblem:
