@@ -19,7 +19,10 @@ from throwplan.robot import Robot, lock_joint
 from throwplan.robot.description import RobotDescription
 from throwplan.throw import ReleaseBounds
 
-TARGETS = 8
+TARGETS = 200
+"""Seeded targets planned per arm (issue 21: at least 200, each found plan re-checked)."""
+REPLANNED = 8
+"""Of those, the found plans re-planned from their h (a property of the search)."""
 LANDING_TOL_M = 1e-3
 
 
@@ -46,7 +49,7 @@ def plans(request):
 def test_found_plans_pass_the_dense_recheck_and_land_within_1_mm(plans):
     robot, results = plans
     found = [p for p in results if p.found]
-    assert len(found) >= TARGETS // 2
+    assert len(found) >= 0.9 * TARGETS  # the targets lie within the arms' throwing range
     for plan in found:
         check = tp.check_plan(plan_to_dict(plan))
         assert check.passed, check.worst_margins
@@ -60,9 +63,7 @@ def test_found_plans_pass_the_dense_recheck_and_land_within_1_mm(plans):
 
 def test_the_chosen_value_was_tried_and_its_plan_is_reproduced_from_its_h(plans):
     robot, results = plans
-    for plan in results:
-        if not plan.found:
-            continue
+    for k, plan in enumerate(p for p in results if p.found):
         tried = plan.held_joint.tried_rad
         assert plan.held_joint.position_rad in tried
         # The whole grid, unless the search ended at a throw no held value can better
@@ -70,11 +71,15 @@ def test_the_chosen_value_was_tried_and_its_plan_is_reproduced_from_its_h(plans)
         floor = plan.weights.floor(ReleaseBounds.for_robot(robot))
         at_floor = plan.objective.total - floor <= FLOOR_GAP * plan.objective.total
         assert len(tried) >= HOLD_GRID or (at_floor and plan.held_joint.position_rad == tried[-1])
+        if k >= REPLANNED:
+            continue
         # Planning the chosen value's arm again from the plan's h reaches its objective.
         again = tp.plan_throw(lock_joint(robot, plan.held_joint.joint,
                                          plan.held_joint.position_rad),
                               plan.target_m, warm_starts=np.asarray(plan.h)[None])
-        assert again.found and again.objective.total <= plan.objective.total + 1e-9
+        # (Within 1e-9 relative: the SQP stops on an objective change of 1e-6; 200 targets
+        # gave one plan 9e-11 above, re-planned.)
+        assert again.found and again.objective.total <= plan.objective.total * (1.0 + 1e-9)
 
 
 def test_the_plan_file_round_trips_and_exports_seven_joints(plans, tmp_path):
