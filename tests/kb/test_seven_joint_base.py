@@ -74,8 +74,9 @@ def test_repaired_answers_pass_the_dense_recheck_and_land_within_1_mm(base):
         assert held.robot.name == robot.name and held.position_rad in held.tried_rad
         np.testing.assert_array_equal(
             plan.robot.mdh_d_m, lock_joint(robot, held.joint, held.position_rad).mdh_d_m)
-        if plan.reason.startswith("repaired"):
-            # A repair holds the joint where a stored neighbour's throw held it.
+        if plan.reason.startswith("repaired") or plan.solver.method == "kb-solve":
+            # A repair, or one SQP run from a stored throw, holds the joint where a stored
+            # neighbour's throw held it.
             assert np.any(planner.held_rad == held.position_rad)
         check = tp.check_plan(plan_to_dict(plan))
         assert check.passed, check.worst_margins
