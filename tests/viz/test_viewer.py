@@ -239,9 +239,16 @@ def test_plan_view_shows_the_arm_where_it_is_at_two_seeked_times_and_it_moved(
 def test_plan_view_plays_by_itself(browser, plan_html_file):
     page, _ = _open_recording(browser, plan_html_file.as_uri())
     first = page.locator("input").first.input_value()
-    page.wait_for_timeout(700)
-    second = page.locator("input").first.input_value()
-    assert first != second, "the player's clock does not run"
+    # Polled rather than read once after a fixed wait: on a loaded machine the page's
+    # clock may start late (a CI run with another job on its 2 cores saw the same value
+    # 700 ms apart). A clock that does not run still fails, after 20 s.
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        page.wait_for_function("v => document.querySelector('input').value !== v", arg=first,
+                               timeout=20_000)
+    except PlaywrightTimeout as error:
+        raise AssertionError(f"the player's clock does not run (stays at {first})") from error
     page.close()
 
 
