@@ -92,6 +92,17 @@ class Repair(NamedTuple):
     converged: bool = False
 
 
+class _Nearest(NamedTuple):
+    """The stored candidate nearest to feasible (least summed violation of U), where a
+    solved repair starts, and the evaluations its search spent."""
+
+    violation: float
+    h: np.ndarray
+    slot: int
+    source_distance_m: float
+    evaluations: int
+
+
 class KnowledgePlanner:
     """Plans from the complete solutions stored in a knowledge base.
 
@@ -175,6 +186,16 @@ class KnowledgePlanner:
         """The best feasible, collision-free candidate on ``problem``'s arm, or None; with
         ``solve_with``, when no candidate is, the SQP run (those options) from the one
         nearest to feasible."""
+        repaired, nearest = self._stored_repair(problem, repair_collisions, index, distance)
+        if repaired is None and solve_with is not None and nearest is not None:
+            repaired = self._solved_repair(problem, repair_collisions, nearest, solve_with)
+        return repaired
+
+    def _stored_repair(self, problem: ThrowProblem, repair_collisions: CollisionModel,
+                       index: np.ndarray, distance: np.ndarray
+                       ) -> tuple[Repair | None, _Nearest | None]:
+        """The best feasible, collision-free stored candidate, or None and the candidate
+        nearest to feasible (None: no candidate inside the h box)."""
         target = problem.target_m
         stored = self.h[index]
         slots = self.ik_candidate[index]
@@ -187,7 +208,7 @@ class KnowledgePlanner:
                                        target - self.targets[index])
         except InputError:  # a moved release point on the centre: only with a huge max distance
             moved = stored[:0]
-        nearest = None  # the least violating candidate: (summed violation, h, slot, distance)
+        nearest = None
         for candidates in (moved, stored):
             inside = np.all((candidates >= self.bounds.lower)
                             & (candidates <= self.bounds.upper), axis=1)
@@ -202,24 +223,29 @@ class KnowledgePlanner:
                 report = _check_collisions(repair_collisions, problem, evaluation, k)
                 if report.collision_free:
                     return Repair(evaluation.take(k), report, float(distance[inside][k]),
-                                  evaluations)
+                                  evaluations), None
             violation = -np.minimum(evaluation.constraints, 0.0).sum(axis=1)
             k = int(np.argmin(violation))
-            if nearest is None or violation[k] < nearest[0]:
-                nearest = (violation[k], evaluation.h[k], int(slots[inside][k]),
-                           float(distance[inside][k]))
-        if solve_with is None or nearest is None:
-            return None
-        _, h0, slot, source_distance = nearest
-        local = _local_solve(problem, h0, solve_with, branch=slot)
+            if nearest is None or violation[k] < nearest.violation:
+                nearest = _Nearest(float(violation[k]), evaluation.h[k], int(slots[inside][k]),
+                                   float(distance[inside][k]), evaluations)
+        if nearest is not None:
+            nearest = nearest._replace(evaluations=evaluations)
+        return None, nearest
+
+    @staticmethod
+    def _solved_repair(problem: ThrowProblem, repair_collisions: CollisionModel,
+                       nearest: _Nearest, options: PlannerOptions) -> Repair | None:
+        """One SQP run from ``nearest`` on its slot, its end checked as a repair's."""
+        local = _local_solve(problem, nearest.h, options, branch=nearest.slot)
         evaluation = problem.evaluate(local.h, local.branch)
-        evaluations += local.evaluations + 1
         if not evaluation.feasible[0]:
             return None
         report = _check_collisions(repair_collisions, problem, evaluation, 0)
         if not report.collision_free:
             return None
-        return Repair(evaluation, report, source_distance, evaluations, solved=True,
+        return Repair(evaluation, report, nearest.source_distance_m,
+                      nearest.evaluations + local.evaluations + 1, solved=True,
                       iterations=local.iterations, converged=local.converged)
 
     def plan_cycle(self, target_m, rate_hz: float = 1000.0,
@@ -286,25 +312,27 @@ class KnowledgePlanner:
             # best repair is answered (its held joint's torque checked, the next best
             # answered when that is over its limit).
             holds = list(dict.fromkeys(self.held_rad[index].tolist()))[:REPAIR_HOLDS]
-            repairs, tried = [], []
+            repairs, tried, first_nearest = [], [], None
             for position in holds:
                 tried.append(position)
                 held = self.held_arm(position)
                 problem = held.problem.with_target(target)
-                repaired = self._repair(problem, held.repair_collisions, index, distance)
+                repaired, nearest = self._stored_repair(problem, held.repair_collisions, index,
+                                                        distance)
+                if position == holds[0]:
+                    first_nearest = (held, problem, nearest)
                 if repaired is None:
                     continue
                 objective = float(repaired.evaluation.objective[0])
                 repairs.append((objective, len(repairs), position, held, problem, repaired))
                 if objective - self.floor <= FLOOR_GAP * abs(objective):
                     break  # no other held angle can better it
-            if not repairs and holds:
+            if not repairs and first_nearest is not None and first_nearest[2] is not None:
                 # No throw works as stored at any of those angles: one SQP run at the
-                # nearest neighbour's.
-                held = self.held_arm(holds[0])
-                problem = held.problem.with_target(target)
-                repaired = self._repair(problem, held.repair_collisions, index, distance,
-                                        solve_with=options)
+                # nearest neighbour's, from its candidate nearest to feasible.
+                held, problem, nearest = first_nearest
+                repaired = self._solved_repair(problem, held.repair_collisions, nearest,
+                                               options)
                 if repaired is not None:
                     repairs.append((float(repaired.evaluation.objective[0]), 0, holds[0], held,
                                     problem, repaired))

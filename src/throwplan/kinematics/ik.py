@@ -613,13 +613,17 @@ class KernelIK:
         """The constants of the compiled solver, for callers that fuse it into their own
         kernel (``_ik_kernel(poses, pinned, these, q, flags, reach, ik_workspace())``),
         its arrays read-only (:func:`throwplan._arrays.read_only`)."""
+        cached = getattr(self, "_kernel_arguments", None)
+        if cached is not None:  # the solver's constants never change: frozen once
+            return cached
         r = self.robot
-        return read_only(IKConstants(
+        self._kernel_arguments = read_only(IKConstants(
             t_ball_inv=self._t_ball_inv, alpha=r.mdh_alpha_rad, a=r.mdh_a_m, d=r.mdh_d_m,
             offset=r.mdh_theta_offset_rad, lower=r.position_lower_rad,
             upper=r.position_upper_rad, nrep=self._nrep, case=int(self._case),
             flip_twin=bool(self._flip_twin), solver=solver_tag(self.solver),
             seeds=self._seeds))
+        return self._kernel_arguments
 
     def solve(self, transform_ball_to_world: np.ndarray) -> IKSolutions:
         """IK for ball-frame poses (flange @ T_ball), array (N, 4, 4) or (4, 4).

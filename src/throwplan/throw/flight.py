@@ -513,9 +513,10 @@ def closest_approach(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRA
     c_q, c_l = ball.quadratic_drag_per_m(air), ball.linear_drag_per_s(air)
     t = float(flight_time_s) if flight_time_s is not None else max(times[1:], default=0.0)
     state = np.empty((1, 6))
+    start = read_only((p0[None], v0[None]))
+    g, rk_step = read_only((g, np.array([1e-3])))  # RK4 steps of at most 1 ms
     for _ in range(50):
-        _fly_kernel(*read_only((p0[None], v0[None], np.array([t]), g)), c_q, c_l,
-                    read_only(np.array([1e-3])), state)
+        _fly_kernel(*start, read_only(np.array([t])), g, c_q, c_l, rk_step, state)
         p, v = state[0, :3], state[0, 3:]
         speed = np.linalg.norm(v)
         a = g - (c_q * speed + c_l) * v
@@ -526,8 +527,7 @@ def closest_approach(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRA
         t = max(0.0, t - step)
         if abs(step) < 1e-12:
             break
-    _fly_kernel(*read_only((p0[None], v0[None], np.array([t]), g)), c_q, c_l,
-                read_only(np.array([1e-3])), state)
+    _fly_kernel(*start, read_only(np.array([t])), g, c_q, c_l, rk_step, state)
     return float(min(np.linalg.norm(state[0, :3] - target), np.linalg.norm(r)))
 
 
