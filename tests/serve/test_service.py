@@ -163,17 +163,20 @@ def test_a_request_time_limit_stops_a_search_that_finds_nothing(service):
 
 
 def test_concurrent_clients_are_served_by_worker_processes(service):
+    # 16 kept-alive clients that connect together: the kernel spreads connections over
+    # the workers' sockets by a hash, so all of them land on one of 2 workers with
+    # probability 2^-15; on one shared socket the first worker awake took them all.
     pids, errors = set(), []
 
     def run(k):
         with PlanClient(service, token=TOKEN) as client:
-            for target in np.random.default_rng(k).uniform(*REGION, size=(6, 3)):
+            for target in np.random.default_rng(k).uniform(*REGION, size=(3, 3)):
                 try:
                     pids.add(client.plan(target, seed=k)["service"]["pid"])
                 except ServiceError as error:
                     errors.append(error)
 
-    threads = [threading.Thread(target=run, args=(k,)) for k in range(8)]
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(16)]
     for thread in threads:
         thread.start()
     for thread in threads:

@@ -9,8 +9,10 @@ naming the field); throwplan's own refusals (:class:`~throwplan.errors.InputErro
 
 Each worker (uvicorn runs ``--workers`` processes of :func:`app_from_environment`) loads
 its robot, scene and optional knowledge base and compiles the kernels at start-up, before
-it accepts a request. A worker plans one request at a time (the kernels hold the GIL);
-concurrency comes from the workers. Robots, scenes and balls are named from the built-in
+it accepts a request. A worker plans one request at a time, on its event loop's thread
+(the kernels hold the GIL, so a planner thread would only add a hand-over per request);
+concurrency comes from the workers, and a worker busy planning accepts no connection, so
+new ones go to an idle worker. Robots, scenes and balls are named from the built-in
 sets only: a request never makes the server read a file. With ``learn`` every plan made
 without the knowledge base's repair is stored into it, in its own transaction before the
 answer is sent, so a graceful shutdown (uvicorn finishes the requests in flight) loses
@@ -19,13 +21,16 @@ no write. With a token, every request but ``/health`` needs ``Authorization: Bea
 
 # No "from __future__ import annotations": FastAPI reads the endpoints' annotations at
 # run time, and the request model is a local class.
-import asyncio
 import hmac
 import json
 import math
+import multiprocessing
 import os
+import signal
+import socket
+import sys
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from contextlib import asynccontextmanager
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
@@ -163,21 +168,15 @@ def create_app(config: ServeConfig | None = None):
     PlanRequest = _plan_request_model()
     state: dict[str, _Worker] = {}
 
-    # Every planner call runs on one thread of the worker: the knowledge base's SQLite
-    # connection lives there, and the kernels hold the GIL anyway.
-    thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="throwplan-planner")
-
-    async def run(function, *args):
-        return await asyncio.get_running_loop().run_in_executor(thread, function, *args)
-
     @asynccontextmanager
     async def lifespan(_app):
-        state["worker"] = await run(_Worker, config)
+        # Everything runs on the loop's thread: the knowledge base's SQLite connection is
+        # made here and used by the endpoints.
+        state["worker"] = _Worker(config)
         try:
             yield
         finally:
-            await run(state.pop("worker").close)
-            thread.shutdown(wait=True)
+            state.pop("worker").close()
 
     app = fastapi.FastAPI(title="throwplan", lifespan=lifespan,
                           description="Optimal throws for robot arms: plan and check.")
@@ -196,33 +195,10 @@ def create_app(config: ServeConfig | None = None):
                   "value": _jsonable(error.value), "allowed": error.allowed}
         return JSONResponse(status_code=422, content={"detail": [detail]})
 
-    @app.middleware("http")
-    async def authenticate(request, call_next):
-        # Bodies are bounded before they are read: a declared length within the
-        # endpoint's limit, or no body at all.
-        if request.method == "POST":
-            limit = MAX_CHECK_BYTES if request.url.path == "/check" else MAX_PLAN_REQUEST_BYTES
-            declared = request.headers.get("content-length")
-            if declared is None or not declared.isdigit():
-                return JSONResponse(status_code=411, content={
-                    "detail": "a Content-Length header is required"})
-            if int(declared) > limit:
-                return JSONResponse(status_code=413, content={
-                    "detail": f"the body of {declared} bytes exceeds {limit} bytes"})
-        if config.token is not None and request.url.path != "/health":
-            header = request.headers.get("authorization", "")
-            given = header[len("Bearer "):] if header.startswith("Bearer ") else ""
-            if not hmac.compare_digest(given.encode(), config.token.encode()):
-                return JSONResponse(status_code=401,
-                                    content={"detail": "a valid 'Authorization: Bearer "
-                                                       "<token>' header is required"})
-        return await call_next(request)
+    app.add_middleware(_Guard, token=config.token)
 
     @app.get("/health")
     async def health() -> dict:
-        return await run(_health)
-
-    def _health() -> dict:
         worker = state["worker"]
         kb = worker.kb
         return {"status": "ok", "pid": os.getpid(), "robot": worker.robot.name,
@@ -235,9 +211,6 @@ def create_app(config: ServeConfig | None = None):
 
     @app.post("/plan")
     async def plan(request: PlanRequest) -> Response:
-        return Response(content=await run(_plan, request), media_type="application/json")
-
-    def _plan(request) -> str:
         worker = state["worker"]
         tp = worker.tp
         robot = worker.robot_named(request.robot or config.robot)
@@ -269,13 +242,10 @@ def create_app(config: ServeConfig | None = None):
         body = tp.plan_to_dict(result, arrays=_ORJSON is not None)
         body["service"] = {"pid": os.getpid(), "stored_in_kb": stored,
                            "time_limit_s": limit}
-        return _dumps(body)
+        return Response(content=_dumps(body), media_type="application/json")
 
     @app.post("/check")
     async def check(plan_file: dict) -> dict:
-        return await run(_check, plan_file)
-
-    def _check(plan_file: dict) -> dict:
         worker = state["worker"]
         result = worker.tp.check_plan(plan_file, source="the posted plan")
         return {"passed": result.passed,
@@ -287,6 +257,48 @@ def create_app(config: ServeConfig | None = None):
                 "rate_hz": result.rate_hz}
 
     return app
+
+
+class _Guard:
+    """Pure ASGI middleware in front of the endpoints: bodies bounded by their declared
+    length before they are read, and the API token (every path but ``/health``).
+
+    Starlette's ``BaseHTTPMiddleware`` did the same at about 0.4 ms more per request (it
+    runs the endpoint in a task behind memory streams; bench/bench_serve.py).
+    """
+
+    def __init__(self, app, token: str | None):
+        self.app = app
+        self.token = None if token is None else token.encode()
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        headers = dict(scope["headers"])
+        refusal = None
+        if scope["method"] == "POST":
+            limit = MAX_CHECK_BYTES if scope["path"] == "/check" else MAX_PLAN_REQUEST_BYTES
+            declared = headers.get(b"content-length", b"").decode("latin-1")
+            if not declared.isdigit():
+                refusal = 411, {"detail": "a Content-Length header is required"}
+            elif int(declared) > limit:
+                refusal = 413, {"detail": f"the body of {declared} bytes exceeds {limit} bytes"}
+        if refusal is None and self.token is not None and scope["path"] != "/health":
+            header = headers.get(b"authorization", b"")
+            given = header[len(b"Bearer "):] if header.startswith(b"Bearer ") else b""
+            if not hmac.compare_digest(given, self.token):
+                refusal = 401, {"detail": "a valid 'Authorization: Bearer <token>' header is "
+                                          "required"}
+        if refusal is None:
+            await self.app(scope, receive, send)
+            return
+        status, content = refusal
+        body = json.dumps(content).encode()
+        await send({"type": "http.response.start", "status": status,
+                    "headers": [(b"content-type", b"application/json"),
+                                (b"content-length", str(len(body)).encode())]})
+        await send({"type": "http.response.body", "body": body})
 
 
 def _orjson():
@@ -326,7 +338,18 @@ def app_from_environment():
 
 def serve(config: ServeConfig, host: str = "127.0.0.1", port: int = 8765,
           workers: int = 1) -> None:
-    """Run the service until SIGINT or SIGTERM (uvicorn; requests in flight finish)."""
+    """Run the service until SIGINT or SIGTERM (uvicorn; requests in flight finish).
+
+    More than one worker on Linux: each worker process listens on its own socket of the
+    same port (``SO_REUSEPORT``), so the kernel spreads the connections over the workers.
+    With one shared socket (uvicorn's ``--workers``) a worker takes every connection
+    waiting when it wakes, and kept-alive clients that connected together could all land
+    on one worker. Elsewhere uvicorn's workers serve.
+
+    Raises:
+        InputError: for a worker count or port out of range.
+        ThrowplanError: when a worker stopped on its own (its start-up failed, say).
+    """
     uvicorn = require("uvicorn", "serve", "the planning service")
     if not (isinstance(workers, int) and 1 <= workers <= 64):
         raise InputError(f"workers = {workers!r}; it must be in [1, 64]", field="workers",
@@ -334,13 +357,96 @@ def serve(config: ServeConfig, host: str = "127.0.0.1", port: int = 8765,
     if not (isinstance(port, int) and 0 <= port <= 65535):
         raise InputError(f"port = {port!r}; it must be in [0, 65535]", field="port", value=port)
     os.environ[CONFIG_ENVIRONMENT] = config.to_json()
-    fast = {}
+    options = {"log_level": "warning",
+               "timeout_graceful_shutdown": int(math.ceil(config.max_time_limit_s)) + 5}
     try:
         import httptools  # noqa: F401
-        fast["http"] = "httptools"
+        options["http"] = "httptools"
     except ImportError:
         pass
-    uvicorn.run("throwplan.serve.app:app_from_environment", factory=True, host=host,
-                port=port, workers=workers, log_level="warning",
-                timeout_graceful_shutdown=int(math.ceil(config.max_time_limit_s)) + 5, **fast)
+    if workers > 1 and sys.platform.startswith("linux"):
+        _serve_workers(config, _listening_sockets(host, port, workers), options)
+        return
+    uvicorn.run(APP_FACTORY, factory=True, host=host, port=port, workers=workers, **options)
 
+
+APP_FACTORY = "throwplan.serve.app:app_from_environment"
+"""What uvicorn imports in each worker to build its application."""
+
+
+def _listening_sockets(host: str, port: int, count: int) -> list[socket.socket]:
+    """``count`` TCP sockets listening on one (host, port), each with ``SO_REUSEPORT``
+    (port 0: the others take the port the first was given)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sockets: list[socket.socket] = []
+    try:
+        for _ in range(count):
+            sock = socket.socket(family, socket.SOCK_STREAM)
+            sockets.append(sock)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
+            sock.bind((host, port))
+            port = sock.getsockname()[1]
+            sock.listen(2048)
+    except OSError:
+        for sock in sockets:
+            sock.close()
+        raise
+    return sockets
+
+
+def _run_worker(config_json: str, sock: socket.socket, options: dict[str, Any]) -> None:
+    """One worker process: uvicorn serving the application on its own socket."""
+    import uvicorn
+
+    os.environ[CONFIG_ENVIRONMENT] = config_json
+    server = uvicorn.Server(uvicorn.Config(APP_FACTORY, factory=True, **options))
+    server.run(sockets=[sock])
+    if not server.started:
+        sys.exit(STARTUP_FAILURE)
+
+
+STARTUP_FAILURE = 3
+"""Exit code of a worker whose start-up failed (uvicorn's)."""
+
+
+def _serve_workers(config: ServeConfig, sockets: list[socket.socket],
+                   options: dict[str, Any]) -> None:
+    """Start a worker process per socket and supervise them: SIGINT and SIGTERM are passed
+    on (each worker finishes its requests in flight and closes its knowledge base); a
+    worker that stops on its own stops the others."""
+    context = multiprocessing.get_context("spawn")
+    children = [context.Process(target=_run_worker, args=(config.to_json(), sock, options),
+                                name=f"throwplan-serve-{k + 1}")
+                for k, sock in enumerate(sockets)]
+    stopping = threading.Event()
+
+    def stop(_signum=None, _frame=None) -> None:
+        stopping.set()
+        for child in children:
+            if child.pid is not None and child.exitcode is None:
+                os.kill(child.pid, signal.SIGTERM)
+
+    previous = {number: signal.signal(number, stop) for number in (signal.SIGINT,
+                                                                     signal.SIGTERM)}
+    failed = None
+    try:
+        for child in children:
+            child.start()
+        for sock in sockets:
+            sock.close()  # each child holds its own
+        while any(child.exitcode is None for child in children):
+            for child in children:
+                child.join(timeout=0.2)
+                if child.exitcode not in (None, 0) and not stopping.is_set():
+                    failed = child
+                    stop()
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        stop()
+        for child in children:
+            child.join()
+    if failed is not None:
+        raise ThrowplanError(f"{failed.name} stopped with exit code {failed.exitcode}; the "
+                             "service stopped")
