@@ -56,9 +56,12 @@ def _start(tmp_path, *options, workers=1):
 
 
 def _stop(process):
+    # SIGTERM is a normal stop: every worker finishes, and the service exits 0 (workers
+    # supervised by throwplan) or by the signal, which uvicorn raises again once it has
+    # shut down (one worker).
     if process.poll() is None:
         process.send_signal(signal.SIGTERM)
-        process.wait(timeout=120)
+        assert process.wait(timeout=120) in (0, -signal.SIGTERM)
 
 
 @pytest.fixture(scope="module")
