@@ -392,6 +392,7 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
                 urscript_options, base_cycle) -> int:
     from throwplan._atomic import write_text_atomic
     from throwplan.plan.cycle import cycle_to_dict, plan_cycle
+    from throwplan.plan.io import plan_file_text
 
     if args.ball or args.release_jitter_ms is not None:
         raise tp.InputError("a cycle is planned drag-free and without a release window: "
@@ -419,7 +420,7 @@ def _plan_cycle(args, robot, weights, options, scene, kernels_s: float,
     if args.out and plan.found:
         data = tp.plan_to_dict(plan)
         data["cycle"] = cycle_to_dict(cycle)
-        write_text_atomic(args.out, json.dumps(data, indent=1) + "\n")
+        write_text_atomic(args.out, plan_file_text(data))
     if plan.found and args.plot:
         from throwplan.viz import plot_cycle
 

@@ -163,9 +163,21 @@ def collision_to_dict(report: CollisionReport | None) -> dict[str, Any] | None:
     }
 
 
+def plan_file_text(data: dict[str, Any]) -> str:
+    """A plan file's text: one line per top-level section, each section compact.
+
+    ``json.dumps`` with ``indent`` runs the json module's Python encoder (its C encoder
+    only writes unindented JSON) and puts every number of the samples on a line of its
+    own: for the default plan at 1000 Hz 56 ms and 58 500 lines against 27 ms and 28
+    lines so (docs/benchmarks.md).
+    """
+    sections = (f" {json.dumps(key)}: {json.dumps(value)}" for key, value in data.items())
+    return "{\n" + ",\n".join(sections) + "\n}\n"
+
+
 def write_plan_json(plan: ThrowPlan, path: str | Path) -> None:
     """Write the plan file atomically."""
-    write_text_atomic(path, json.dumps(plan_to_dict(plan), indent=1) + "\n")
+    write_text_atomic(path, plan_file_text(plan_to_dict(plan)))
 
 
 def read_plan_json(path: str | Path) -> dict[str, Any]:
