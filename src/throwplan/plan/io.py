@@ -168,8 +168,9 @@ def plan_file_text(data: dict[str, Any]) -> str:
 
     ``json.dumps`` with ``indent`` runs the json module's Python encoder (its C encoder
     only writes unindented JSON) and puts every number of the samples on a line of its
-    own: for the default plan at 1000 Hz 56 ms and 58 500 lines against 27 ms and 28
-    lines so (docs/benchmarks.md).
+    own: about twice the time and tens of thousands of lines for a plan sampled at
+    1000 Hz (docs/benchmarks.md). The numbers are json's own (``Infinity`` and ``NaN``
+    included), so the file reads back as before.
     """
     sections = (f" {json.dumps(key)}: {json.dumps(value)}" for key, value in data.items())
     return "{\n" + ",\n".join(sections) + "\n}\n"
