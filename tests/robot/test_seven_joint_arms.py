@@ -52,7 +52,15 @@ def test_builtin_equals_a_fresh_import_of_the_urdf(arm):
                                    atol=1e-12, err_msg=field)
     assert robot.n_joints == 7 and robot.redundant
     assert robot.drive is DriveModel.TORQUE
-    assert robot.description.collision_boxes == fresh.description.collision_boxes
+    # The boxes are fitted to the meshes by floating-point code whose last bits move with
+    # numpy's and trimesh's versions (1e-17 m between two installs): equal to 1e-12.
+    boxes, fresh_boxes = robot.description.collision_boxes, fresh.description.collision_boxes
+    assert [(b.name, b.link) for b in boxes] == [(b.name, b.link) for b in fresh_boxes]
+    for box, again in zip(boxes, fresh_boxes):
+        np.testing.assert_allclose(box.pose.matrix(), again.pose.matrix(), rtol=0, atol=1e-12,
+                                   err_msg=box.name)
+        np.testing.assert_allclose(box.half_extents_m, again.half_extents_m, rtol=0,
+                                   atol=1e-12, err_msg=box.name)
 
 
 def test_joint_frames_equal_pinocchios_joint_placements_on_1000_states(arm):
