@@ -773,7 +773,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
-    from throwplan.serve import ServeConfig, serve
+    from throwplan.serve import ServeConfig, check_address, serve
 
     token = os.environ.get("THROWPLAN_API_TOKEN")
     if args.token_file:
@@ -788,6 +788,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     robot, scene = tp.load_robot(args.robot), tp.load_scene(args.scene)
     if args.kb:
         tp.KnowledgeBase.open(args.kb, robot, scene).close()
+    check_address(args.host, args.port)
     print(f"throwplan: serving {robot.name} in scene '{scene.name}' on "
           f"http://{args.host}:{args.port} with {args.workers} worker(s)"
           f"{', knowledge base ' + args.kb if args.kb else ''}"

@@ -247,6 +247,21 @@ def test_a_7r_arms_base_is_served_and_learns_rows_with_their_held_angle(tmp_path
     assert len(rows) == before + 1 and rows[-1].h[-1] == cold["held_joint"]["position_rad"]
 
 
+def test_serve_refuses_a_port_something_listens_on(tmp_path):
+    # With workers on SO_REUSEPORT sockets a second service could otherwise join the port.
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = str(taken.getsockname()[1])
+        for workers in ("1", "2"):
+            result = subprocess.run([sys.executable, "-m", "throwplan.cli", "serve", "--port",
+                                     port, "--workers", workers],
+                                    capture_output=True, text=True, timeout=120)
+            assert result.returncode == 2, result.stderr
+            assert f"cannot listen on 127.0.0.1:{port}" in result.stderr
+            assert "Traceback" not in result.stderr and "serving" not in result.stderr
+
+
 def test_serve_refuses_bad_options_before_binding(tmp_path):
     for options in (["--kb", str(tmp_path / "missing.sqlite")], ["--robot", "nosuch"],
                     ["--learn"], ["--port", "70000"]):

@@ -4,7 +4,7 @@ FastAPI and uvicorn come with the ``serve`` extra; the client needs only the sta
 library.
 """
 
-from throwplan.serve.app import ServeConfig, create_app, serve
+from throwplan.serve.app import ServeConfig, check_address, create_app, serve
 from throwplan.serve.client import PlanClient, ServiceError
 
-__all__ = ["PlanClient", "ServeConfig", "ServiceError", "create_app", "serve"]
+__all__ = ["PlanClient", "ServeConfig", "ServiceError", "check_address", "create_app", "serve"]

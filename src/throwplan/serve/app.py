@@ -356,6 +356,7 @@ def serve(config: ServeConfig, host: str = "127.0.0.1", port: int = 8765,
                          value=workers, allowed="[1, 64]")
     if not (isinstance(port, int) and 0 <= port <= 65535):
         raise InputError(f"port = {port!r}; it must be in [0, 65535]", field="port", value=port)
+    check_address(host, port)
     os.environ[CONFIG_ENVIRONMENT] = config.to_json()
     options = {"log_level": "warning",
                "timeout_graceful_shutdown": int(math.ceil(config.max_time_limit_s)) + 5}
@@ -374,24 +375,46 @@ APP_FACTORY = "throwplan.serve.app:app_from_environment"
 """What uvicorn imports in each worker to build its application."""
 
 
+def _family(host: str) -> socket.AddressFamily:
+    return socket.AF_INET6 if ":" in host else socket.AF_INET
+
+
+def check_address(host: str, port: int) -> None:
+    """Refuse a (host, port) something listens on already. Bound without
+    ``SO_REUSEPORT``, the probe fails on any listening socket there, another service's
+    workers' included (which the workers' sockets would otherwise silently join).
+
+    Raises:
+        InputError: naming the host and port and why they cannot be bound.
+    """
+    try:
+        with socket.socket(_family(host), socket.SOCK_STREAM) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            probe.bind((host, port))
+    except OSError as error:
+        raise InputError(f"cannot listen on {host}:{port}: {error.strerror or error}",
+                         field="port", value=port,
+                         allowed="a free port on an address of this machine") from None
+
+
 def _listening_sockets(host: str, port: int, count: int) -> list[socket.socket]:
     """``count`` TCP sockets listening on one (host, port), each with ``SO_REUSEPORT``
     (port 0: the others take the port the first was given)."""
-    family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sockets: list[socket.socket] = []
     try:
         for _ in range(count):
-            sock = socket.socket(family, socket.SOCK_STREAM)
+            sock = socket.socket(_family(host), socket.SOCK_STREAM)
             sockets.append(sock)
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
             sock.bind((host, port))
             port = sock.getsockname()[1]
             sock.listen(2048)
-    except OSError:
+    except OSError as error:
         for sock in sockets:
             sock.close()
-        raise
+        raise InputError(f"cannot listen on {host}:{port}: {error.strerror or error}",
+                         field="port", value=port) from None
     return sockets
 
 
