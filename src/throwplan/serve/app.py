@@ -7,12 +7,12 @@ time limit) and answers with the plan file's JSON (schema ``throwplan.plan/1``);
 naming the field); throwplan's own refusals (:class:`~throwplan.errors.InputError`) are
 422 too, with their ``field``, ``value`` and ``allowed``.
 
-Each worker (uvicorn runs ``--workers`` processes of :func:`app_from_environment`) loads
-its robot, scene and optional knowledge base and compiles the kernels at start-up, before
-it accepts a request. A worker plans one request at a time, on its event loop's thread
-(the kernels hold the GIL, so a planner thread would only add a hand-over per request);
-concurrency comes from the workers, and a worker busy planning accepts no connection, so
-new ones go to an idle worker. Robots, scenes and balls are named from the built-in
+Each worker (a process serving :func:`app_from_environment` with uvicorn; :func:`serve`
+starts them) loads its robot, scene and optional knowledge base and compiles the kernels
+at start-up, before it accepts a request. A worker plans one request at a time, on its
+event loop's thread (the kernels hold the GIL, so a planner thread would only add a
+hand-over per request); concurrency comes from the workers, each listening on its own
+socket of the port on Linux so that the kernel spreads connections over them. Robots, scenes and balls are named from the built-in
 sets only: a request never makes the server read a file. With ``learn`` every plan made
 without the knowledge base's repair is stored into it, in its own transaction before the
 answer is sent, so a graceful shutdown (uvicorn finishes the requests in flight) loses
@@ -263,8 +263,9 @@ class _Guard:
     """Pure ASGI middleware in front of the endpoints: bodies bounded by their declared
     length before they are read, and the API token (every path but ``/health``).
 
-    Starlette's ``BaseHTTPMiddleware`` did the same at about 0.4 ms more per request (it
-    runs the endpoint in a task behind memory streams; bench/bench_serve.py).
+    Starlette's ``BaseHTTPMiddleware`` did the same at a cost per request that showed in
+    the service's latency (it runs the endpoint in a task behind memory streams;
+    docs/benchmarks.md).
     """
 
     def __init__(self, app, token: str | None):
