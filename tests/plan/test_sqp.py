@@ -6,7 +6,13 @@ from scipy.optimize import minimize
 
 from throwplan.plan import PlannerOptions
 from throwplan.plan.optimize import _ScaledProblem, rank_candidates
-from throwplan.plan.sqp import solve_sqp
+from throwplan.plan.sqp import (
+    STALL_PROGRESS,
+    STALL_VIOLATION,
+    STALL_WINDOW,
+    SqpStatus,
+    solve_sqp,
+)
 from throwplan.throw import ThrowModelOptions, ThrowProblem
 
 N_STARTS = 24
@@ -67,3 +73,58 @@ def test_deterministic(runs):
                       OPTIONS.finite_difference_step, OPTIONS.max_iterations, OPTIONS.tolerance)
     assert np.array_equal(again.x, ours.x) and again.status == ours.status
     assert again.evaluations == ours.evaluations
+
+
+@pytest.fixture(scope="module")
+def far_runs(robot):
+    """(scaled problem, start x, run) from the best global samples of seeded targets far
+    beyond the arm's throws (bench_no_throw.py's box, its far corners)."""
+    rng = np.random.default_rng(61)
+    targets = rng.uniform([2.0, -2.5, 1.0], [2.5, 2.5, 2.0], size=(12, 3))
+    out = []
+    for target in targets:
+        problem = ThrowProblem(robot, target, options=ThrowModelOptions(current_check="quick"))
+        samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (2000, 8))
+        order, _ = rank_candidates(problem, samples)
+        h0 = samples[order[0]]
+        branch = int(problem.evaluate(h0).branch[0])
+        scaled = _ScaledProblem(problem, OPTIONS, None, branch)
+        x0 = (h0 - scaled.lower) / scaled.scale
+        out.append((scaled, x0, solve_sqp(problem, x0, scaled.required, branch,
+                                          OPTIONS.finite_difference_step,
+                                          OPTIONS.max_iterations, OPTIONS.tolerance)))
+    return out
+
+
+def _violation_after(scaled, x0, iterations):
+    run = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
+                    OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance)
+    return float(np.sum(np.maximum(-scaled._point(run.x)[1], 0.0)))
+
+
+def test_a_run_far_from_feasible_that_stops_progressing_ends_as_stalled(far_runs):
+    stalled = [(scaled, x0, run) for scaled, x0, run in far_runs
+               if run.status is SqpStatus.STALLED]
+    assert len(stalled) >= len(far_runs) // 2
+    for scaled, x0, run in stalled:
+        # A run is a prefix of any longer one (deterministic), so the look that stopped it
+        # is reproduced by stopping at the iteration limits of the two looks.
+        assert run.iterations % STALL_WINDOW == 0 and run.iterations >= 2 * STALL_WINDOW
+        now = _violation_after(scaled, x0, run.iterations)
+        before = _violation_after(scaled, x0, run.iterations - STALL_WINDOW)
+        assert now == pytest.approx(float(np.sum(np.maximum(-scaled._point(run.x)[1], 0.0))))
+        assert now > STALL_VIOLATION and now > (1.0 - STALL_PROGRESS) * before
+
+
+def test_the_stall_rule_ends_only_runs_that_would_end_infeasible(runs, far_runs):
+    # The oracle: the same runs without the rule (stall_violation = inf). Where the rule
+    # stopped one, the full run ends infeasible too; every other run is the same.
+    for scaled, x0, ours in [(s, x, o) for s, x, o, _ in runs] + far_runs:
+        free = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
+                         OPTIONS.finite_difference_step, OPTIONS.max_iterations,
+                         OPTIONS.tolerance, stall_violation=np.inf)
+        if ours.status is SqpStatus.STALLED:
+            assert np.sum(np.maximum(-scaled._point(free.x)[1], 0.0)) > 0.0
+            assert ours.iterations < free.iterations
+        else:
+            assert np.array_equal(free.x, ours.x) and free.status == ours.status

@@ -319,6 +319,11 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
         if compiled.converged:
             return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
                                 compiled.evaluations, branch)
+        if compiled.status is SqpStatus.STALLED:
+            # Far from feasible and no longer getting nearer (plan.sqp.STALL_VIOLATION):
+            # SLSQP would continue from a locally infeasible basin.
+            return _LocalResult(scaled.h_of(compiled.x), False, compiled.iterations,
+                                compiled.evaluations, branch)
         if compiled.status in (SqpStatus.NO_DESCENT, SqpStatus.QP_FAILED):
             # Stuck where no QP step reduces the violation: a locally infeasible basin,
             # from which SLSQP did not recover on the benchmarks either (bench_planner.py

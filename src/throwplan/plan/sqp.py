@@ -58,6 +58,9 @@ class SqpStatus(IntEnum):
     Hessian model."""
     QP_FAILED = 3
     ZERO_RELEASE_VELOCITY = 4
+    STALLED = 5
+    """Far from feasible (summed violation above ``STALL_VIOLATION``) and the violation
+    fell by less than ``STALL_PROGRESS`` over the last ``STALL_WINDOW`` iterations."""
 
 
 # SqpStatus's codes as plain ints for the compiled run.
@@ -66,6 +69,26 @@ SQP_ITERATION_LIMIT = int(SqpStatus.ITERATION_LIMIT)
 SQP_NO_DESCENT = int(SqpStatus.NO_DESCENT)
 SQP_QP_FAILED = int(SqpStatus.QP_FAILED)
 SQP_ZERO_RELEASE_VELOCITY = int(SqpStatus.ZERO_RELEASE_VELOCITY)
+SQP_STALLED = int(SqpStatus.STALLED)
+
+STALL_WINDOW = 10
+"""Iterations between two looks at a run's progress towards feasibility; the first look
+is after 2 windows."""
+STALL_VIOLATION = 2.0
+"""Summed violation of U - required above which a run that stopped progressing is ended,
+by default: twice the largest violation a later decision of the planner looks at (its
+restart round's and SLSQP's hand-over's 1.0), so that a run the rule ends would not have
+crossed one of those by going on."""
+# Why a run may stop so: of 180 compiled runs from the planner's starts for 60 seeded
+# targets of bench_no_throw.py's box (100 iterations each), the 33 that ended feasible had
+# a summed violation of at most 0.09 after 20 iterations and had lost 70-100 % of it from
+# iteration 10 to 20; the 147 that did not had a median of 3.4 at 20 and had lost a median
+# 0.5 % of it from 10 to 20 (0.2 % from 20 to 40). The rule ends 101 of the 180 (all that
+# ended above 2.0). Ending runs above 0.25 instead would have ended one whose violation
+# went 0.59, 0.44, ..., 1.8 and then 0.20 at iteration 100. docs/benchmarks.md has the
+# plans.
+STALL_PROGRESS = 0.1
+"""Least fraction by which such a run's violation must fall per window to go on."""
 
 
 @dataclass(frozen=True)
@@ -251,7 +274,7 @@ def _sqp_workspace(n_g):
 
 @nb.njit(cache=True, **NO_RUNTIME)
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-             plain_inputs, plain_out, x_out, plain_workspace, pinned):
+             stall_violation, plain_inputs, plain_out, x_out, plain_workspace, pinned):
     """The SQP run. Its structures come from Python as plain tuples of their fields
     (:class:`~throwplan.throw.layout.KernelInputs`, :class:`SqpEvaluation`,
     :class:`SqpWorkspace`; Numba unboxes those at half the cost of named tuples) and are
@@ -310,6 +333,7 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     reset = False
     status = SQP_ITERATION_LIMIT
     iteration = 0
+    marked = np.inf  # the summed violation at the last look (STALL_WINDOW)
     while iteration < max_iterations:
         iteration += 1
         for g in range(n_g):
@@ -430,6 +454,15 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
         for g in range(n_g):
             copy_into(jac_new[g], jac[g])
         reset = False
+        if iteration % STALL_WINDOW == 0:
+            # Far from feasible and not getting nearer: a locally infeasible basin, which
+            # the remaining iterations would only confirm.
+            now = _violation(c, ones)
+            if (iteration >= 2 * STALL_WINDOW and now > stall_violation
+                    and now > (1.0 - STALL_PROGRESS) * marked):
+                status = SQP_STALLED
+                break
+            marked = now
     copy_into(x, x_out)
     return status, iteration, evaluations
 
@@ -455,7 +488,7 @@ def _buffers(problem, n_g: int) -> tuple[tuple, tuple]:
 
 def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
               finite_difference_step: float, max_iterations: int,
-              tolerance: float) -> SqpResult:
+              tolerance: float, stall_violation: float = STALL_VIOLATION) -> SqpResult:
     """Minimise J subject to U >= required on ``problem``'s box, from x0 on the unit box.
 
     Args:
@@ -467,6 +500,8 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         max_iterations: Major iteration limit.
         tolerance: Convergence test on the objective change and the summed violation
             (SLSQP's ftol).
+        stall_violation: Summed violation above which a run whose violation stops
+            falling ends as :attr:`SqpStatus.STALLED` (inf: never).
     """
     lower = problem.bounds.lower
     scale = problem.bounds.upper - lower
@@ -476,7 +511,7 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
     status, iterations, evaluations = _sqp_run(
         np.ascontiguousarray(x0, dtype=float), lower, scale, required, problem.layout.reach,
         float(finite_difference_step), int(max_iterations), float(tolerance),
-        problem.kernel_inputs(), evaluation, x, workspace,
+        float(stall_violation), problem.kernel_inputs(), evaluation, x, workspace,
         np.full(8, int(branch), dtype=np.int64))
     return SqpResult(x=x, status=SqpStatus(status), iterations=int(iterations),
                      evaluations=int(evaluations))
