@@ -72,3 +72,28 @@ def test_mirror_branches_find_the_papers_best_known_throw_and_never_a_worse_one(
     with pytest.raises(tp.InputError) as info:
         tp.PlannerOptions(mirror_branches=1)
     assert info.value.field == "mirror_branches"
+
+
+def test_the_sqp_stall_rule_gives_the_same_answers_in_fewer_iterations():
+    # Seeded targets of bench_no_throw.py's box, planned without and with the rule.
+    from throwplan.plan.sqp import STALL_VIOLATION
+
+    robot = tp.load_robot("powercube6")
+    targets = np.random.default_rng(171).uniform([-2.5, -2.5, -1.0], [2.5, 2.5, 2.0], (12, 3))
+    fewer = 0
+    for seed, target in enumerate(targets):
+        free = tp.plan_throw(robot, target, options=tp.PlannerOptions(seed=seed))
+        ruled = tp.plan_throw(robot, target, options=tp.PlannerOptions(
+            seed=seed, stall_violation=STALL_VIOLATION))
+        assert ruled.found == free.found
+        if free.found:
+            assert ruled.objective.total == pytest.approx(free.objective.total, rel=1e-9)
+        fewer += ruled.solver.iterations < free.solver.iterations
+        assert ruled.solver.iterations <= free.solver.iterations
+    assert fewer >= 4
+
+
+def test_stall_violation_must_be_a_number_at_least_zero():
+    for bad in (-1.0, "2", None, True):
+        with pytest.raises(tp.InputError, match="stall_violation"):
+            tp.PlannerOptions(stall_violation=bad)

@@ -92,13 +92,15 @@ def far_runs(robot):
         x0 = (h0 - scaled.lower) / scaled.scale
         out.append((scaled, x0, solve_sqp(problem, x0, scaled.required, branch,
                                           OPTIONS.finite_difference_step,
-                                          OPTIONS.max_iterations, OPTIONS.tolerance)))
+                                          OPTIONS.max_iterations, OPTIONS.tolerance,
+                                          STALL_VIOLATION)))
     return out
 
 
 def _violation_after(scaled, x0, iterations):
     run = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
-                    OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance)
+                    OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance,
+                    STALL_VIOLATION)
     return float(np.sum(np.maximum(-scaled._point(run.x)[1], 0.0)))
 
 
@@ -117,14 +119,21 @@ def test_a_run_far_from_feasible_that_stops_progressing_ends_as_stalled(far_runs
 
 
 def test_the_stall_rule_ends_only_runs_that_would_end_infeasible(runs, far_runs):
-    # The oracle: the same runs without the rule (stall_violation = inf). Where the rule
-    # stopped one, the full run ends infeasible too; every other run is the same.
-    for scaled, x0, ours in [(s, x, o) for s, x, o, _ in runs] + far_runs:
+    # The oracle: the same runs without the rule (the default, stall_violation = inf).
+    # Where the rule stopped one, the full run ends infeasible too; every other run is
+    # the same. The planner's region's runs are the fixture's, made without the rule.
+    for scaled, x0, free in [(s, x, o) for s, x, o, _ in runs]:
+        ruled = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
+                          OPTIONS.finite_difference_step, OPTIONS.max_iterations,
+                          OPTIONS.tolerance, STALL_VIOLATION)
+        assert np.array_equal(free.x, ruled.x) and free.status == ruled.status
+    for scaled, x0, ruled in far_runs:
         free = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
                          OPTIONS.finite_difference_step, OPTIONS.max_iterations,
-                         OPTIONS.tolerance, stall_violation=np.inf)
-        if ours.status is SqpStatus.STALLED:
+                         OPTIONS.tolerance)
+        assert free.status is not SqpStatus.STALLED
+        if ruled.status is SqpStatus.STALLED:
             assert np.sum(np.maximum(-scaled._point(free.x)[1], 0.0)) > 0.0
-            assert ours.iterations < free.iterations
+            assert ruled.iterations < free.iterations
         else:
-            assert np.array_equal(free.x, ours.x) and free.status == ours.status
+            assert np.array_equal(free.x, ruled.x) and free.status == ruled.status

@@ -121,6 +121,13 @@ class PlannerOptions:
             rescue is the slowest part of a plan that makes many such runs, a "no" above
             all (docs/benchmarks.md; a 7R arm's held-value refinement caps it lower:
             :mod:`throwplan.plan.redundant`).
+        stall_violation: Summed normalised violation of U above which a compiled SQP run
+            whose violation stops falling (by less than 10 % over 10 iterations) ends
+            there, as far from feasible (inf, the default: every run gets its whole
+            iteration limit). :data:`throwplan.plan.sqp.STALL_VIOLATION` makes a "no" two
+            to three times faster on powercube6 and ur5 with the same plans, but changes
+            a few plans of the Panda's, whose runs can leave a plateau late
+            (docs/benchmarks.md).
     """
 
     seed: int = 0
@@ -143,6 +150,7 @@ class PlannerOptions:
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
     slsqp_fallback_violation: float = 1.0
+    stall_violation: float = math.inf
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -169,12 +177,13 @@ class PlannerOptions:
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise InputError(f"{name} = {value!r}; it must be a finite number > 0")
         check_rate(self.rate_hz)
-        fallback = self.slsqp_fallback_violation
-        if not (isinstance(fallback, (int, float)) and not isinstance(fallback, bool)
-                and fallback >= 0.0):
-            raise InputError(f"slsqp_fallback_violation = {fallback!r}; it must be a number "
-                             ">= 0 (inf: always)", field="slsqp_fallback_violation",
-                             value=fallback, allowed=">= 0 or inf")
+        for name, meaning in (("slsqp_fallback_violation", "inf: always"),
+                              ("stall_violation", "inf: never")):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and value >= 0.0):
+                raise InputError(f"{name} = {value!r}; it must be a number >= 0 ({meaning})",
+                                 field=name, value=value, allowed=">= 0 or inf")
         if not isinstance(self.mirror_branches, bool):
             raise InputError(f"mirror_branches = {self.mirror_branches!r}; it must be True or "
                              "False", field="mirror_branches", value=self.mirror_branches)
@@ -315,12 +324,12 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
         with single_threaded_blas():
             compiled = solve_sqp(problem, x0, scaled.required, branch,
                                  options.finite_difference_step, options.max_iterations,
-                                 options.tolerance)
+                                 options.tolerance, options.stall_violation)
         if compiled.converged:
             return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
                                 compiled.evaluations, branch)
         if compiled.status is SqpStatus.STALLED:
-            # Far from feasible and no longer getting nearer (plan.sqp.STALL_VIOLATION):
+            # Far from feasible and no longer getting nearer (options.stall_violation):
             # SLSQP would continue from a locally infeasible basin.
             return _LocalResult(scaled.h_of(compiled.x), False, compiled.iterations,
                                 compiled.evaluations, branch)

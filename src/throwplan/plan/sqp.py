@@ -75,18 +75,20 @@ STALL_WINDOW = 10
 """Iterations between two looks at a run's progress towards feasibility; the first look
 is after 2 windows."""
 STALL_VIOLATION = 2.0
-"""Summed violation of U - required above which a run that stopped progressing is ended,
-by default: twice the largest violation a later decision of the planner looks at (its
-restart round's and SLSQP's hand-over's 1.0), so that a run the rule ends would not have
-crossed one of those by going on."""
+"""Summed violation of U - required above which a run that stopped progressing may be
+ended (``stall_violation``): twice the largest violation a later decision of the planner
+looks at (its restart round's and SLSQP's hand-over's 1.0), so that a run the rule ends
+rarely would have crossed one of those by going on."""
 # Why a run may stop so: of 180 compiled runs from the planner's starts for 60 seeded
 # targets of bench_no_throw.py's box (100 iterations each), the 33 that ended feasible had
 # a summed violation of at most 0.09 after 20 iterations and had lost 70-100 % of it from
 # iteration 10 to 20; the 147 that did not had a median of 3.4 at 20 and had lost a median
 # 0.5 % of it from 10 to 20 (0.2 % from 20 to 40). The rule ends 101 of the 180 (all that
 # ended above 2.0). Ending runs above 0.25 instead would have ended one whose violation
-# went 0.59, 0.44, ..., 1.8 and then 0.20 at iteration 100. docs/benchmarks.md has the
-# plans.
+# went 0.59, 0.44, ..., 1.8 and then 0.20 at iteration 100. On the Panda (joint 7 held at
+# mid-range, 180 runs of 60 bench_redundant.py targets) 2 of the 29 runs it ends would have
+# ended below 1.0, one after a plateau at 2.4 for 40 iterations: why it is not the
+# planner's default. docs/benchmarks.md has the plans.
 STALL_PROGRESS = 0.1
 """Least fraction by which such a run's violation must fall per window to go on."""
 
@@ -488,7 +490,7 @@ def _buffers(problem, n_g: int) -> tuple[tuple, tuple]:
 
 def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
               finite_difference_step: float, max_iterations: int,
-              tolerance: float, stall_violation: float = STALL_VIOLATION) -> SqpResult:
+              tolerance: float, stall_violation: float = np.inf) -> SqpResult:
     """Minimise J subject to U >= required on ``problem``'s box, from x0 on the unit box.
 
     Args:
@@ -501,7 +503,8 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         tolerance: Convergence test on the objective change and the summed violation
             (SLSQP's ftol).
         stall_violation: Summed violation above which a run whose violation stops
-            falling ends as :attr:`SqpStatus.STALLED` (inf: never).
+            falling ends as :attr:`SqpStatus.STALLED` (inf, the default: never;
+            :data:`STALL_VIOLATION` is the measured choice).
     """
     lower = problem.bounds.lower
     scale = problem.bounds.upper - lower
