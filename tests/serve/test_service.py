@@ -3,6 +3,7 @@ independent check, 422 naming the field, the token, the time limit, worker proce
 under concurrent clients, a graceful shutdown that loses no knowledge-base write, and a
 7R arm's base served and learning."""
 
+import os
 import signal
 import socket
 import subprocess
@@ -269,3 +270,25 @@ def test_serve_refuses_bad_options_before_binding(tmp_path):
                                 capture_output=True, text=True, timeout=120)
         assert result.returncode == 2, options
         assert "Traceback" not in result.stderr
+
+
+def test_a_worker_that_dies_is_started_again_on_its_socket(tmp_path):
+    process, url = _start(tmp_path, "--workers", "2", workers=2)
+    try:
+        pids = set()
+        deadline = time.monotonic() + 60
+        while len(pids) < 2 and time.monotonic() < deadline:
+            pids.add(PlanClient(url, timeout_s=10).health()["pid"])
+        victim = min(pids)
+        os.kill(victim, signal.SIGKILL)
+        # Fresh connections land on both sockets: the dead worker's wait in its queue
+        # until its successor serves them, and none is refused meanwhile.
+        seen = set()
+        deadline = time.monotonic() + 240
+        while not (seen - pids) and time.monotonic() < deadline:
+            seen.add(PlanClient(url, timeout_s=240).health()["pid"])
+        assert seen - pids and victim not in seen
+        assert PlanClient(url, timeout_s=60).plan([1.0, 1.0, -1.0])["status"] == "optimal"
+    finally:
+        _stop(process)
+    assert "starting it again" in next(tmp_path.glob("serve-*.log")).read_text()

@@ -438,11 +438,19 @@ def _serve_workers(config: ServeConfig, sockets: list[socket.socket],
                    options: dict[str, Any]) -> None:
     """Start a worker process per socket and supervise them: SIGINT and SIGTERM are passed
     on (each worker finishes its requests in flight and closes its knowledge base); a
-    worker that stops on its own stops the others."""
+    worker that dies while serving is started again on its socket (whose connections wait
+    in its queue meanwhile), at most ``RESTARTS_PER_MINUTE`` times a minute; one whose
+    start-up fails stops the service."""
     context = multiprocessing.get_context("spawn")
-    children = [context.Process(target=_run_worker, args=(config.to_json(), sock, options),
+
+    def start(k: int):
+        child = context.Process(target=_run_worker, args=(config.to_json(), sockets[k],
+                                                          options),
                                 name=f"throwplan-serve-{k + 1}")
-                for k, sock in enumerate(sockets)]
+        child.start()
+        return child
+
+    children: list = []
     stopping = threading.Event()
 
     def stop(_signum=None, _frame=None) -> None:
@@ -454,23 +462,35 @@ def _serve_workers(config: ServeConfig, sockets: list[socket.socket],
     previous = {number: signal.signal(number, stop) for number in (signal.SIGINT,
                                                                      signal.SIGTERM)}
     failed = None
+    restarts: list[float] = []
     try:
-        for child in children:
-            child.start()
-        for sock in sockets:
-            sock.close()  # each child holds its own
+        children.extend(start(k) for k in range(len(sockets)))
         while any(child.exitcode is None for child in children):
-            for child in children:
+            for k, child in enumerate(children):
                 child.join(timeout=0.2)
-                if child.exitcode not in (None, 0) and not stopping.is_set():
+                if child.exitcode in (None, 0) or stopping.is_set():
+                    continue
+                now = time.monotonic()
+                restarts[:] = [t for t in restarts if now - t < 60.0] + [now]
+                if child.exitcode == STARTUP_FAILURE or len(restarts) > RESTARTS_PER_MINUTE:
                     failed = child
                     stop()
+                    break
+                print(f"throwplan: {child.name} stopped (exit code {child.exitcode}); "
+                      "starting it again", file=sys.stderr, flush=True)
+                children[k] = start(k)
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)
         stop()
         for child in children:
             child.join()
+        for sock in sockets:
+            sock.close()
     if failed is not None:
         raise ThrowplanError(f"{failed.name} stopped with exit code {failed.exitcode}; the "
                              "service stopped")
+
+
+RESTARTS_PER_MINUTE = 5
+"""Most worker restarts a minute before the service gives up (a worker that keeps dying)."""
