@@ -124,9 +124,9 @@ class PlannerOptions:
         stall_violation: Summed normalised violation of U above which a compiled SQP run
             whose violation stops falling (by less than 10 % over 10 iterations) ends
             there, as far from feasible (inf, the default: every run gets its whole
-            iteration limit). :data:`throwplan.plan.sqp.STALL_VIOLATION` makes a "no" two
-            to three times faster on powercube6 and ur5 with the same plans, but changes
-            a few plans of the Panda's, whose runs can leave a plateau late
+            iteration limit). :data:`throwplan.plan.sqp.STALL_VIOLATION` makes a "no"
+            faster and kept the plans of powercube6 and ur5 on the benchmarks, but
+            changes a few of the Panda's, whose runs can leave a plateau late
             (docs/benchmarks.md).
     """
 

@@ -59,8 +59,9 @@ class SqpStatus(IntEnum):
     QP_FAILED = 3
     ZERO_RELEASE_VELOCITY = 4
     STALLED = 5
-    """Far from feasible (summed violation above ``STALL_VIOLATION``) and the violation
-    fell by less than ``STALL_PROGRESS`` over the last ``STALL_WINDOW`` iterations."""
+    """Far from feasible (summed violation above the run's ``stall_violation``) and the
+    violation fell by less than ``STALL_PROGRESS`` over the last ``STALL_WINDOW``
+    iterations."""
 
 
 # SqpStatus's codes as plain ints for the compiled run.
