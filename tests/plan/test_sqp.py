@@ -19,6 +19,27 @@ N_STARTS = 24
 OPTIONS = PlannerOptions()
 
 
+def _best_start(robot, target, rng):
+    """The scaled quick problem on the IK slot of target's best of 2000 global samples,
+    and that sample on the unit box."""
+    problem = ThrowProblem(robot, target, options=ThrowModelOptions(current_check="quick"))
+    samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (2000, 8))
+    order, _ = rank_candidates(problem, samples)
+    h0 = samples[order[0]]
+    scaled = _ScaledProblem(problem, OPTIONS, None, int(problem.evaluate(h0).branch[0]))
+    return scaled, (h0 - scaled.lower) / scaled.scale
+
+
+def _run(scaled, x0, iterations=OPTIONS.max_iterations, stall_violation=np.inf):
+    return solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
+                     OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance,
+                     stall_violation)
+
+
+def _summed_violation(scaled, x):
+    return float(np.sum(np.maximum(-scaled._point(x)[1], 0.0)))
+
+
 @pytest.fixture(scope="module")
 def runs(robot):
     """(scaled problem, start x, ours, SciPy's) on N_STARTS targets' best global samples."""
@@ -26,15 +47,8 @@ def runs(robot):
     targets = rng.uniform([0.6, -1.2, -1.0], [1.4, 1.2, 0.0], size=(N_STARTS, 3))
     out = []
     for target in targets:
-        problem = ThrowProblem(robot, target, options=ThrowModelOptions(current_check="quick"))
-        samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (2000, 8))
-        order, _ = rank_candidates(problem, samples)
-        h0 = samples[order[0]]
-        branch = int(problem.evaluate(h0).branch[0])
-        scaled = _ScaledProblem(problem, OPTIONS, None, branch)
-        x0 = (h0 - scaled.lower) / scaled.scale
-        ours = solve_sqp(problem, x0, scaled.required, branch, OPTIONS.finite_difference_step,
-                         OPTIONS.max_iterations, OPTIONS.tolerance)
+        scaled, x0 = _best_start(robot, target, rng)
+        ours = _run(scaled, x0)
         theirs = minimize(scaled.objective, x0, jac=scaled.gradient, method="SLSQP",
                           bounds=[(0.0, 1.0)] * 8,
                           constraints=[{"type": "ineq", "fun": scaled.constraints,
@@ -69,39 +83,26 @@ def test_objectives_match_scipy_where_both_converge(runs):
 
 def test_deterministic(runs):
     scaled, x0, ours, _ = runs[0]
-    again = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
-                      OPTIONS.finite_difference_step, OPTIONS.max_iterations, OPTIONS.tolerance)
+    again = _run(scaled, x0)
     assert np.array_equal(again.x, ours.x) and again.status == ours.status
     assert again.evaluations == ours.evaluations
 
 
 @pytest.fixture(scope="module")
 def far_runs(robot):
-    """(scaled problem, start x, run) from the best global samples of seeded targets far
-    beyond the arm's throws (bench_no_throw.py's box, its far corners)."""
+    """(scaled problem, start x, run with the stall rule) from the best global samples of
+    seeded targets far beyond the arm's throws (bench_no_throw.py's box, its far corners)."""
     rng = np.random.default_rng(61)
     targets = rng.uniform([2.0, -2.5, 1.0], [2.5, 2.5, 2.0], size=(12, 3))
     out = []
     for target in targets:
-        problem = ThrowProblem(robot, target, options=ThrowModelOptions(current_check="quick"))
-        samples = rng.uniform(problem.bounds.lower, problem.bounds.upper, (2000, 8))
-        order, _ = rank_candidates(problem, samples)
-        h0 = samples[order[0]]
-        branch = int(problem.evaluate(h0).branch[0])
-        scaled = _ScaledProblem(problem, OPTIONS, None, branch)
-        x0 = (h0 - scaled.lower) / scaled.scale
-        out.append((scaled, x0, solve_sqp(problem, x0, scaled.required, branch,
-                                          OPTIONS.finite_difference_step,
-                                          OPTIONS.max_iterations, OPTIONS.tolerance,
-                                          STALL_VIOLATION)))
+        scaled, x0 = _best_start(robot, target, rng)
+        out.append((scaled, x0, _run(scaled, x0, stall_violation=STALL_VIOLATION)))
     return out
 
 
 def _violation_after(scaled, x0, iterations):
-    run = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
-                    OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance,
-                    STALL_VIOLATION)
-    return float(np.sum(np.maximum(-scaled._point(run.x)[1], 0.0)))
+    return _summed_violation(scaled, _run(scaled, x0, iterations, STALL_VIOLATION).x)
 
 
 def test_a_run_far_from_feasible_that_stops_progressing_ends_as_stalled(far_runs):
@@ -114,7 +115,7 @@ def test_a_run_far_from_feasible_that_stops_progressing_ends_as_stalled(far_runs
         assert run.iterations % STALL_WINDOW == 0 and run.iterations >= 2 * STALL_WINDOW
         now = _violation_after(scaled, x0, run.iterations)
         before = _violation_after(scaled, x0, run.iterations - STALL_WINDOW)
-        assert now == pytest.approx(float(np.sum(np.maximum(-scaled._point(run.x)[1], 0.0))))
+        assert now == pytest.approx(_summed_violation(scaled, run.x))
         assert now > STALL_VIOLATION and now > (1.0 - STALL_PROGRESS) * before
 
 
@@ -122,18 +123,14 @@ def test_the_stall_rule_ends_only_runs_that_would_end_infeasible(runs, far_runs)
     # The oracle: the same runs without the rule (the default, stall_violation = inf).
     # Where the rule stopped one, the full run ends infeasible too; every other run is
     # the same. The planner's region's runs are the fixture's, made without the rule.
-    for scaled, x0, free in [(s, x, o) for s, x, o, _ in runs]:
-        ruled = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
-                          OPTIONS.finite_difference_step, OPTIONS.max_iterations,
-                          OPTIONS.tolerance, STALL_VIOLATION)
+    for scaled, x0, free, _ in runs:
+        ruled = _run(scaled, x0, stall_violation=STALL_VIOLATION)
         assert np.array_equal(free.x, ruled.x) and free.status == ruled.status
     for scaled, x0, ruled in far_runs:
-        free = solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
-                         OPTIONS.finite_difference_step, OPTIONS.max_iterations,
-                         OPTIONS.tolerance)
+        free = _run(scaled, x0)
         assert free.status is not SqpStatus.STALLED
         if ruled.status is SqpStatus.STALLED:
-            assert np.sum(np.maximum(-scaled._point(free.x)[1], 0.0)) > 0.0
+            assert _summed_violation(scaled, free.x) > 0.0
             assert ruled.iterations < free.iterations
         else:
             assert np.array_equal(free.x, ruled.x) and free.status == ruled.status
