@@ -75,9 +75,8 @@ def read_only(tree):
 def cross(a, b) -> np.ndarray:
     """a x b over the last axis of (N, 3) or (3,) arrays, as np.cross gives it.
 
-    np.cross moves and normalises axes on every call: on the (N, 3) rows of
-    :func:`throwplan.dynamics.chain_torques` it took three quarters of that function's
-    time, and most of fitting a held arm's frames (cProfile, 7R throws).
+    np.cross moves and normalises axes on every call: it took most of fitting a held
+    arm's frames (cProfile, 7R throws).
     """
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]

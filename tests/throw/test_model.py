@@ -1,5 +1,7 @@
 """J(h) and U(h) against an independent re-computation with Pinocchio on dense grids."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -8,7 +10,7 @@ from tests import fixtures
 from throwplan.errors import InputError
 from throwplan.robot.pinocchio_model import BALL_FRAME
 from throwplan.throw import PAPER_H_LOWER, PAPER_H_UPPER, ThrowModelOptions, ThrowProblem
-from throwplan.throw.model import STATUS_NAMES
+from throwplan.throw.model import STATUS_NAMES, problem_for
 
 TARGET = np.array(fixtures.PAPER_TARGET_M)
 GRAVITY = np.array([0.0, 0.0, -9.81])
@@ -327,6 +329,28 @@ def test_with_target_and_take_agree_with_a_fresh_problem(robot, problem, random_
         fresh.take(len(h))
     with pytest.raises(InputError, match="target_m"):
         problem.with_target([1.0, np.nan, 0.0])
+
+
+def test_problem_for_shares_one_robots_settings_and_evaluates_as_a_fresh_problem(
+        robot, random_evaluation):
+    h = random_evaluation.h[:300]
+    quick = ThrowModelOptions(current_check="quick")
+    first = problem_for(robot, TARGET, options=quick)
+    for target in ([0.8, -0.4, -0.7], [1.2, 0.3, -0.2]):
+        shared = problem_for(robot, target, options=quick)
+        assert shared.robot is robot and shared.ik is first.ik  # the target-free part kept
+        fresh = ThrowProblem(robot, target, options=quick).evaluate(h)
+        got = shared.evaluate(h)
+        np.testing.assert_array_equal(got.constraint_matrix, fresh.constraint_matrix)
+        np.testing.assert_array_equal(got.objective, fresh.objective)
+    np.testing.assert_array_equal(first.target_m, TARGET)  # the first one's target stays
+    # Other settings, or another robot object with the same description, build their own.
+    assert problem_for(robot, TARGET).ik is not first.ik
+    assert problem_for(robot, TARGET, weights=(1.0, 2.0, 3.0), options=quick).ik is not first.ik
+    twin = dataclasses.replace(robot)
+    assert problem_for(twin, TARGET, options=quick).robot is twin
+    with pytest.raises(InputError, match="target_m"):
+        problem_for(robot, [1.0, np.nan, 0.0], options=quick)
 
 
 def test_condition_number_is_the_frobenius_one_of_the_ball_jacobian(robot, random_evaluation):

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from throwplan._arrays import as_batch, cross
+from throwplan._arrays import as_batch
 from throwplan._lanes import LANES
 from throwplan.errors import InputError
 from throwplan.kinematics._vecmath import joint_trig_lanes
@@ -245,45 +245,77 @@ def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
         raise InputError("q_rad, qd_rad_s and qdd_rad_s2 must have the same shape, got "
                          f"{q.shape}, {qd.shape}, {qdd.shape}")
     count = q.shape[0]
-    z = np.array([0.0, 0.0, 1.0])
-    theta = q + robot.mdh_theta_offset_rad
-    w = np.zeros((count, 3))
-    wd = np.zeros((count, 3))
-    vd = np.broadcast_to(-gravity[0], (count, 3)).copy()
-    rotations, offsets, forces, moments = [], [], [], []
+    # Each vector is three (N,) arrays, as in the compiled lanes: the (N, 3, 3) rotations
+    # and einsum products of a matrix form took twice as long (docs/benchmarks.md).
+    theta = (q + robot.mdh_theta_offset_rad).T  # (n, N)
+    cth, sth = np.cos(theta), np.sin(theta)
+    qdT, qddT = np.ascontiguousarray(qd.T), np.ascontiguousarray(qdd.T)
+    zero = np.zeros(count)
+    w0 = w1 = w2 = wd0 = wd1 = wd2 = zero
+    vd0, vd1, vd2 = (np.full(count, -gravity[0, k]) for k in range(3))
+    forces, moments = [], []
+    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
     for i in range(n):
-        ca, sa = math.cos(robot.mdh_alpha_rad[i]), math.sin(robot.mdh_alpha_rad[i])
-        ct, st = np.cos(theta[:, i]), np.sin(theta[:, i])
-        # R_{i-1,i} = Rx(alpha) Rz(theta); p = frame i's origin in frame i-1.
-        r = np.zeros((count, 3, 3))
-        r[:, 0, 0], r[:, 0, 1] = ct, -st
-        r[:, 1, 0], r[:, 1, 1], r[:, 1, 2] = st * ca, ct * ca, -sa
-        r[:, 2, 0], r[:, 2, 1], r[:, 2, 2] = st * sa, ct * sa, ca
-        p = np.array([robot.mdh_a_m[i], -sa * robot.mdh_d_m[i], ca * robot.mdh_d_m[i]])
-        rt = np.swapaxes(r, 1, 2)
-        vd = np.einsum("nij,nj->ni", rt, cross(wd, p) + cross(w, cross(w, p)) + vd)
-        w_prev = np.einsum("nij,nj->ni", rt, w)
-        w = w_prev + qd[:, i, None] * z
-        wd = (np.einsum("nij,nj->ni", rt, wd) + cross(w_prev, qd[:, i, None] * z)
-              + qdd[:, i, None] * z)
-        c, inertia = robot.link_com_m[i], robot.link_inertia_kg_m2[i]
-        vc = cross(wd, c) + cross(w, cross(w, c)) + vd
-        forces.append(robot.link_mass_kg[i] * vc)
-        moments.append(wd @ inertia.T + cross(w, w @ inertia.T))
-        rotations.append(r)
-        offsets.append(p)
+        ca, sa = math.cos(alpha[i]), math.sin(alpha[i])
+        p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
+        ct, st = cth[i], sth[i]
+        # R = R_{i-1,i} = Rx(alpha) Rz(theta); p = frame i's origin in frame i-1.
+        # vd_i = R^T (wd x p + w x (w x p) + vd); w_i = R^T w + qd z;
+        # wd_i = R^T wd + (R^T w) x qd z + qdd z.
+        x0 = w1 * p2 - w2 * p1
+        x1 = w2 * p0 - w0 * p2
+        x2 = w0 * p1 - w1 * p0
+        t0 = wd1 * p2 - wd2 * p1 + (w1 * x2 - w2 * x1) + vd0
+        t1 = wd2 * p0 - wd0 * p2 + (w2 * x0 - w0 * x2) + vd1
+        t2 = wd0 * p1 - wd1 * p0 + (w0 * x1 - w1 * x0) + vd2
+        u = ca * t1 + sa * t2
+        vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
+        u = ca * w1 + sa * w2
+        r0, r1, r2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
+        u = ca * wd1 + sa * wd2
+        s0, s1, s2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
+        rate = qdT[i]
+        w0, w1, w2 = r0, r1, r2 + rate
+        wd0, wd1, wd2 = s0 + r1 * rate, s1 - r0 * rate, s2 + qddT[i]
+        c0, c1, c2 = robot.link_com_m[i]
+        m = robot.link_mass_kg[i]
+        x0 = w1 * c2 - w2 * c1
+        x1 = w2 * c0 - w0 * c2
+        x2 = w0 * c1 - w1 * c0
+        f = (m * (wd1 * c2 - wd2 * c1 + (w1 * x2 - w2 * x1) + vd0),
+             m * (wd2 * c0 - wd0 * c2 + (w2 * x0 - w0 * x2) + vd1),
+             m * (wd0 * c1 - wd1 * c0 + (w0 * x1 - w1 * x0) + vd2))
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = robot.link_inertia_kg_m2[i]
+        iw0 = i00 * w0 + i01 * w1 + i02 * w2
+        iw1 = i10 * w0 + i11 * w1 + i12 * w2
+        iw2 = i20 * w0 + i21 * w1 + i22 * w2
+        mo = (i00 * wd0 + i01 * wd1 + i02 * wd2 + (w1 * iw2 - w2 * iw1),
+              i10 * wd0 + i11 * wd1 + i12 * wd2 + (w2 * iw0 - w0 * iw2),
+              i20 * wd0 + i21 * wd1 + i22 * wd2 + (w0 * iw1 - w1 * iw0))
+        forces.append(f)
+        moments.append(mo)
     tau = np.empty((count, n))
-    f = np.zeros((count, 3))
-    m = np.zeros((count, 3))
+    f0 = f1 = f2 = n0 = n1 = n2 = zero
     for i in range(n - 1, -1, -1):
-        c = robot.link_com_m[i]
+        c0, c1, c2 = robot.link_com_m[i]
+        fi0, fi1, fi2 = forces[i]
         if i + 1 < n:
-            f_child = np.einsum("nij,nj->ni", rotations[i + 1], f)
-            m = (moments[i] + np.einsum("nij,nj->ni", rotations[i + 1], m)
-                 + cross(c, forces[i]) + cross(offsets[i + 1], f_child))
-            f = f_child + forces[i]
+            ca, sa = math.cos(alpha[i + 1]), math.sin(alpha[i + 1])
+            p0, p1, p2 = a[i + 1], -sa * d[i + 1], ca * d[i + 1]
+            ct, st = cth[i + 1], sth[i + 1]
+            # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u - sa x2, sa u + ca x2].
+            u = st * f0 + ct * f1
+            rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
+            u = st * n0 + ct * n1
+            rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
+            n0 = moments[i][0] + rn0 + (c1 * fi2 - c2 * fi1) + (p1 * rf2 - p2 * rf1)
+            n1 = moments[i][1] + rn1 + (c2 * fi0 - c0 * fi2) + (p2 * rf0 - p0 * rf2)
+            n2 = moments[i][2] + rn2 + (c0 * fi1 - c1 * fi0) + (p0 * rf1 - p1 * rf0)
+            f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
         else:
-            m = moments[i] + cross(c, forces[i])
-            f = forces[i].copy()
-        tau[:, i] = m[:, 2]
+            n0 = moments[i][0] + (c1 * fi2 - c2 * fi1)
+            n1 = moments[i][1] + (c2 * fi0 - c0 * fi2)
+            n2 = moments[i][2] + (c0 * fi1 - c1 * fi0)
+            f0, f1, f2 = fi0, fi1, fi2
+        tau[:, i] = n2
     return tau[0] if single else tau

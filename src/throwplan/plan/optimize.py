@@ -66,6 +66,7 @@ from throwplan.throw import (
     ThrowModelOptions,
     ThrowProblem,
 )
+from throwplan.throw.model import problem_for
 from throwplan.throw.ball import Air, Ball
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 from throwplan.throw.release_window import ReleaseWindow, check_window
@@ -673,8 +674,18 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     start_time = time.perf_counter()
     air = air if air is not None else Air()
     window = options.release_window
-    problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options.model,
-                           ball=ball, air=air, window=window, target_motion=motion)
+
+    def problem_of(model_options, ball_of, window_of) -> ThrowProblem:
+        # A still target's problem shares its target-free part with earlier plans of the
+        # robot (a 7R search plans the same held arms for every target).
+        if window_of is None and not motion.moving:
+            return problem_for(robot, target_m, weights=weights, bounds=bounds,
+                               options=model_options, ball=ball_of, air=air)
+        return ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
+                            options=model_options, ball=ball_of, air=air, window=window_of,
+                            target_motion=motion)
+
+    problem = problem_of(options.model, ball, window)
     collisions = collision_model(robot, scene) if options.check_collisions else None
     proof = no_throw_proof(problem, collisions)
     if proof is not None:
@@ -685,16 +696,13 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                              converged=False)
         return build_plan(problem, h, PlanStatus.INFEASIBLE, proof, solver, options.rate_hz,
                           None, infeasibility_proof=proof)
-    quick = ThrowProblem(robot, target_m, weights=weights, bounds=bounds,
-                         options=replace(options.model, current_check="quick"),
-                         ball=problem.ball, air=air, window=window, target_motion=motion)
+    quick_options = replace(options.model, current_check="quick")
+    quick = problem_of(quick_options, problem.ball, window)
     # The global samples are ranked drag-free even for a ball with drag: they only order
     # the local starts, which then run on the drag model. On 30 seeded powercube6
     # targets this halved the planning time of ranking through the drag flight's Newton
     # solves for as good objectives (pingpong: 4 plans worse by > 0.1 %, 3 better).
-    ranking = quick if problem.drag.steps == 0 else ThrowProblem(
-        robot, target_m, weights=weights, bounds=bounds,
-        options=replace(options.model, current_check="quick"), target_motion=motion)
+    ranking = quick if problem.drag.steps == 0 else problem_of(quick_options, None, None)
     lower, upper = problem.bounds.lower, problem.bounds.upper
     floor = problem.weights.floor(problem.bounds)
     rng = np.random.default_rng(options.seed)

@@ -42,6 +42,8 @@ from __future__ import annotations
 
 import copy
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field, fields
 from typing import Literal
 
@@ -510,3 +512,45 @@ class ThrowProblem:
             peak_supply_current_a=raw.peak_supply_current, quick_motor_current_a=quick[:, :6],
             quick_supply_current_a=quick[:, 6:], constraint_matrix=margins,
         )
+
+
+_PROBLEMS: OrderedDict[tuple, ThrowProblem] = OrderedDict()
+"""Problems built by :func:`problem_for`, least recently used first (at most
+``_PROBLEMS_KEPT``). Keyed by their robot's id: each holds its robot, so no other object
+takes that id while it is kept."""
+_PROBLEMS_KEPT = 64
+"""A 7R throw's search builds two problems (quick and whole-motion) per held value, nine
+values."""
+_PROBLEMS_LOCK = threading.Lock()
+
+
+def problem_for(robot: Robot, target_m, weights: ObjectiveWeights | None = None,
+                bounds: ReleaseBounds | None = None, options: ThrowModelOptions | None = None,
+                ball: Ball | str | None = None, air: Air = Air()) -> ThrowProblem:
+    """``ThrowProblem(robot, target_m, ...)`` of a still target without a release window,
+    its target-free part (IK solver, kernel constants, drag) built once per robot object
+    and settings and shared by later calls (:meth:`ThrowProblem.with_target`): the
+    planner builds two problems per plan, and a 7R throw's search plans the same held arms
+    for every target.
+    """
+    ball = coerce_ball(ball)
+    weights = ObjectiveWeights.coerce(weights)
+    options = options or ThrowModelOptions()
+    if bounds is not None and not isinstance(bounds, ReleaseBounds):
+        return ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options,
+                            ball=ball, air=air)
+    key = (id(robot), weights, options, ball, air,
+           None if bounds is None else (bounds.lower.tobytes(), bounds.upper.tobytes()))
+    with _PROBLEMS_LOCK:
+        kept = _PROBLEMS.get(key)
+        if kept is not None and kept.robot is robot:
+            _PROBLEMS.move_to_end(key)
+            return kept.with_target(target_m)
+    problem = ThrowProblem(robot, target_m, weights=weights, bounds=bounds, options=options,
+                           ball=ball, air=air)
+    with _PROBLEMS_LOCK:
+        _PROBLEMS[key] = problem
+        _PROBLEMS.move_to_end(key)
+        while len(_PROBLEMS) > _PROBLEMS_KEPT:
+            _PROBLEMS.popitem(last=False)
+    return problem
