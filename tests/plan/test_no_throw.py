@@ -90,6 +90,10 @@ def test_the_sqp_stall_rule_gives_the_same_answers_in_fewer_iterations():
             assert ruled.objective.total == pytest.approx(free.objective.total, rel=1e-9)
         fewer += ruled.solver.iterations < free.solver.iterations
         assert ruled.solver.iterations <= free.solver.iterations
+        # The plan counts the runs the rule ended; without the rule there are none.
+        assert free.solver.stalled_runs == 0
+        assert (ruled.solver.stalled_runs > 0) == (ruled.solver.iterations
+                                                   < free.solver.iterations)
     assert fewer >= 4
 
 

@@ -194,27 +194,36 @@ def test_the_search_ends_at_a_throw_no_held_value_can_better():
     assert plan.objective.total - searched.objective.total <= FLOOR_GAP * plan.objective.total
 
 
-@pytest.mark.parametrize("stopped_by_cap", [False, True])
+@pytest.mark.parametrize("cap", ["none", "time", "stall"])
 def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
-        stopped_by_cap, monkeypatch):
+        cap, monkeypatch):
     from throwplan.plan import redundant
 
-    if stopped_by_cap:
+    if cap == "none":  # the fallback-start cap alone, which this target's plans stay within
+        monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"collision_fallback_starts": 5})
+    elif cap == "time":
         monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"time_limit_s": 1e-9})
     robot = tp.load_robot("iiwa14")
     target = FAR_TARGET
     # Loaded kernels first: the cap is a wall-clock limit, which loading them would use up.
     tp.plan_throw(lock_joint(robot, 3, 0.0), target)
-    calls = []
+    calls, plans = [], []
 
     def plan_6r(arm, warm, caps):
         calls.append(dict(caps))
-        return tp.plan_throw(arm, target, warm_starts=warm, options=tp.PlannerOptions(**caps))
+        plans.append(tp.plan_throw(arm, target, warm_starts=warm,
+                                   options=tp.PlannerOptions(**caps)))
+        return plans[-1]
 
     plan = plan_held(robot, target, plan_6r)
     assert not plan.found
-    assert len(calls) == HOLD_GRID + stopped_by_cap
-    assert (calls[-1] == {}) == stopped_by_cap
+    stopped = cap != "none"
+    assert len(calls) == HOLD_GRID + stopped
+    assert (calls[-1] == {}) == stopped
+    # The default caps' stall rule ended some of the middle value's runs far from feasible.
+    assert (plans[0].solver.stalled_runs > 0) == (cap == "stall")
+    if stopped:
+        assert plans[-1].solver.stalled_runs == 0 and not plans[-1].solver.time_limit_reached
 
 
 @pytest.mark.parametrize("name", sorted(HELD))

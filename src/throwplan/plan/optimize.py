@@ -212,6 +212,8 @@ class _LocalResult:
     iterations: int
     evaluations: int
     branch: int = -1
+    stalled: bool = False
+    """The compiled run ended by the stall rule (``PlannerOptions.stall_violation``)."""
 
 
 class _ScaledProblem:
@@ -333,7 +335,7 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
             # Far from feasible and no longer getting nearer (options.stall_violation):
             # SLSQP would continue from a locally infeasible basin.
             return _LocalResult(scaled.h_of(compiled.x), False, compiled.iterations,
-                                compiled.evaluations, branch)
+                                compiled.evaluations, branch, stalled=True)
         if compiled.status in (SqpStatus.NO_DESCENT, SqpStatus.QP_FAILED):
             # Stuck where no QP step reduces the violation: a locally infeasible basin,
             # from which SLSQP did not recover on the benchmarks either (bench_planner.py
@@ -719,7 +721,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     if warm_branch is not None:
         warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
     order, _ = rank_candidates(ranking, samples)
-    stats = {"evaluations": samples.shape[0], "iterations": 0}
+    stats = {"evaluations": samples.shape[0], "iterations": 0, "stalled_runs": 0}
     best: _LocalResult | None = None
     best_objective = math.inf
     colliding: list[tuple[float, _LocalResult]] = []
@@ -776,10 +778,15 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
 
     closest = math.inf  # the smallest quick-model violation a start has ended with
 
+    def local_solve(*args, **kwargs) -> _LocalResult:
+        local = _local_solve(*args, **kwargs)
+        stats["stalled_runs"] += local.stalled
+        return local
+
     def start_from(h0: np.ndarray) -> None:
         nonlocal closest
         starts.append(h0)
-        local = _local_solve(quick, h0, options)
+        local = local_solve(quick, h0, options)
         evaluation = problem.evaluate(local.h, local.branch)
         if not evaluation.feasible[0]:
             violation = _violation(quick, local)
@@ -794,7 +801,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                 return
             stats["evaluations"] += local.evaluations + 1
             stats["iterations"] += local.iterations
-            local = _local_solve(problem, local.h, options, branch=local.branch)
+            local = local_solve(problem, local.h, options, branch=local.branch)
             evaluation = None
         consider(local, evaluation)
 
@@ -825,8 +832,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SQP steers the best colliding optimum out.
         worst = min(colliding, key=lambda item: item[0])[1]
-        consider(_local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
-                              branch=worst.branch))
+        consider(local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
+                             branch=worst.branch))
     if (best is None and options.restart_samples > 0 and not out_of_time()
             and (colliding or closest <= RESTART_VIOLATION)):
         # Beyond the paper: every start failed, so a fresh batch of global samples (the
@@ -854,7 +861,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         for slot in np.flatnonzero(slots.status == 0):
             if (int(slot) != best.branch and not out_of_time()
                     and float(slots.objective[slot]) <= BRANCH_SWEEP_RATIO * best_objective):
-                consider(_local_solve(quick, best.h, options, branch=int(slot)))
+                consider(local_solve(quick, best.h, options, branch=int(slot)))
     if best is not None and not best.converged and not out_of_time():
         # The best throw came from a run that stopped early (iteration limit, or a line
         # search at a kink of the reach or conditioning boundary): one more run from it
@@ -862,7 +869,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # as the local stage does: the sampled whole-motion peak has kinks where its
         # maximising sample changes, on which SQP rarely converges; the whole-motion
         # check then decides.
-        polish = _local_solve(quick, best.h, options, branch=best.branch)
+        polish = local_solve(quick, best.h, options, branch=best.branch)
         stats["evaluations"] += polish.evaluations
         stats["iterations"] += polish.iterations
         evaluation = problem.evaluate(polish.h, polish.branch)
@@ -893,7 +900,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm, time_limit_reached=timed_out,
-                         starts_exhausted=starts_exhausted)
+                         starts_exhausted=starts_exhausted, stalled_runs=stats["stalled_runs"])
     return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions,
                       report=fine_reports.get((np.asarray(h, dtype=float).tobytes(), branch)),
                       branch=branch)

@@ -147,7 +147,8 @@ class SampledTrajectory:
 class SolverStats:
     """How the plan was found (``time_limit_reached``: the search stopped at
     ``PlannerOptions.time_limit_s``; ``starts_exhausted``: it found no throw and its
-    fallback starts, ``collision_fallback_starts``, ran out on a near miss)."""
+    fallback starts, ``collision_fallback_starts``, ran out on a near miss;
+    ``stalled_runs``: local runs ended by the stall rule, ``PlannerOptions.stall_violation``)."""
 
     method: str
     seed: int
@@ -159,6 +160,7 @@ class SolverStats:
     warm_starts: int = 0
     time_limit_reached: bool = False
     starts_exhausted: bool = False
+    stalled_runs: int = 0
 
 
 @dataclass(frozen=True, repr=False)
