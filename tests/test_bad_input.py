@@ -61,6 +61,51 @@ def test_bad_plan_files_exit_2_for_check_and_track(tmp_path, capsys):
             assert path.name in err and "Traceback" not in err, (command, what, err)
 
 
+# An edited plan file's absurd numbers: each made an overflow, a division by zero or an
+# unbounded collision sweep inside the check (and the landing computation of track).
+ABSURD_EDITS = {
+    "target far away": (("target",), [1e308, 1e308, 1e308]),
+    "ball velocity 1e308": (("release", "ball_velocity"), [1e308, 0.0, 0.0]),
+    "ball velocity 1e9, a sweep of 1e11 samples": (("release", "ball_velocity"), [1e9, 0, 0]),
+    "joint rates 1e300": (("release", "qd"), [1e300] * 6),
+    "gravity 1e308": (("gravity",), [0.0, 0.0, 1e308]),
+    "flight time 1e300": (("h", "flight_time_s"), 1e300),
+    "a 1e-300 s segment": (("spline", "decel_duration_s"), 1e-300),
+}
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # an overflow fails the test
+@pytest.mark.parametrize("edit", sorted(ABSURD_EDITS))
+def test_absurd_numbers_in_a_plan_file_exit_2_naming_the_field(tmp_path, capsys, edit):
+    keys, value = ABSURD_EDITS[edit]
+    assert main(["plan", "--out", str(tmp_path / "plan.json"), "--rate", "100"]) == EXIT_OK
+    data = json.loads((tmp_path / "plan.json").read_text())
+    node = data
+    for key in keys[:-1]:
+        node = node[key]
+    node[keys[-1]] = value
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(data))
+    capsys.readouterr()
+    assert main(["check", str(edited)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "edited.json" in err and "Traceback" not in err, err
+    # track takes h and re-derives the rest: it plans or refuses, quietly either way.
+    code = main(["track", str(edited)])
+    err = capsys.readouterr().err
+    assert code in (EXIT_OK, EXIT_BAD_INPUT) and "Traceback" not in err, (code, err)
+    assert code == EXIT_OK or "edited.json" in err, err
+
+
+def test_a_target_beyond_a_million_metres_is_refused_naming_it(capsys):
+    for target in (["1e308", "1e308", "1e308"], ["9e5", "9e5", "0"]):
+        assert main(["plan", "--target", *target]) == EXIT_BAD_INPUT
+        err = capsys.readouterr().err
+        assert "target_m" in err and "1e+06 m" in err and "Traceback" not in err
+    assert main(["plan", "--target", "1e5", "0", "0"]) == EXIT_INFEASIBLE  # by the proof
+    assert "out of reach" in capsys.readouterr().err
+
+
 def test_bad_knowledge_base_files_exit_2(tmp_path, capsys):
     for what, path in _bad_files(tmp_path).items():
         for argv in (["kb", "info", str(path)], ["plan", "--kb", str(path)]):

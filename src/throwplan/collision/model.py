@@ -56,6 +56,10 @@ from throwplan.robot import Robot
 from throwplan.throw.flight import DRAG_FREE, FlightDrag, _advance
 from throwplan.throw.spline import spline_state
 
+MAX_SWEEP_SAMPLES = 1_000_000
+"""Most instants one throw's collision check samples (the arm's motion and the ball's
+flight together). A planned throw needs a few hundred to a few thousand; a release state
+of absurd speeds (an edited plan file) would need unboundedly many, and is refused."""
 DEFAULT_PAD_M = 0.005
 PROOF_STEP_RAD = {1: math.radians(1.0), 2: math.radians(2.0), 3: math.radians(5.0)}
 """Grid spacing of the pair proofs by the number of joints between the two links."""
@@ -446,19 +450,31 @@ class CollisionModel:
         """
         q_r = np.asarray(q_release_rad, dtype=float)
         qd_r = np.asarray(qd_release_rad_s, dtype=float)
-        speed = (self.axis_distance_bound * np.abs(qd_r)[None, :]).sum(axis=1)
-        v_max = max(float(speed.max()), 1e-9)
         duration = accel_duration_s + decel_duration_s
         ball_on = ball_position_m is not None
         p0 = np.asarray(ball_position_m if ball_on else np.zeros(3), dtype=float)
         v0 = np.asarray(ball_velocity_m_s if ball_on else np.zeros(3), dtype=float)
         target = np.asarray(target_m if target_m is not None else p0, dtype=float)
         gravity = np.asarray(gravity_m_s2, dtype=float)
-        if ball_on:
-            # While the arm brakes the ball is sampled at the arm's instants too.
-            v_max = max(v_max, float(np.linalg.norm(v0) + np.linalg.norm(gravity)
-                                     * max(flight_time_s, decel_duration_s)))
-        dt = min(2.0 * self.pad_m / v_max, duration)
+        with np.errstate(over="ignore", invalid="ignore"):  # absurd speeds: refused below
+            speed = (self.axis_distance_bound * np.abs(qd_r)[None, :]).sum(axis=1)
+            v_max = max(float(speed.max()), 1e-9)
+            # The ball's speed bounds its flight's samples (and, while the arm brakes, the
+            # arm's instants: the ball is sampled at them too).
+            ball_speed = (float(np.linalg.norm(v0) + np.linalg.norm(gravity)
+                                * max(flight_time_s, decel_duration_s)) if ball_on else 0.0)
+        samples = math.inf
+        if math.isfinite(v_max) and math.isfinite(ball_speed):
+            v_max = max(v_max, ball_speed)
+            dt = min(2.0 * self.pad_m / v_max, duration)
+            samples = duration / dt + flight_time_s * ball_speed / (2.0 * self.pad_m)
+        if not samples <= MAX_SWEEP_SAMPLES:
+            raise InputError(
+                f"checking this throw for collisions needs {samples:.3g} samples (the arm's "
+                f"boxes move at up to {v_max:.3g} m/s, the ball at up to {ball_speed:.3g} "
+                f"m/s, for {duration:.3g} s and a {flight_time_s:.3g} s flight); at most "
+                f"{MAX_SWEEP_SAMPLES} are made: no throw of a real arm moves this fast",
+                field="release", value=float(v_max), allowed=f"<= {MAX_SWEEP_SAMPLES} samples")
         half = self.half + (speed * dt / 2.0)[:, None]
         best = np.empty(4)
         best_pair = np.empty((4, 2), dtype=np.int64)

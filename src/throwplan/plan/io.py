@@ -246,8 +246,11 @@ def plan_from_data(data: dict[str, Any], path: str | Path) -> ThrowPlan:
         branch = int(data["release"].get("ik_candidate", -1))
         scene = (scene_from_mapping(data["scene"], f"embedded in '{path}'")
                  if data.get("scene") else None)
-    except InputError:
-        raise
+    except InputError as error:
+        if str(path) in str(error):
+            raise
+        raise InputError(f"plan file '{path}': {error}", field=error.field, value=error.value,
+                         allowed=error.allowed) from None
     except (KeyError, TypeError, ValueError, AttributeError) as error:
         raise InputError(f"plan file '{path}' has a missing or malformed field: "
                          f"{type(error).__name__}: {error}") from None

@@ -27,6 +27,7 @@ from throwplan.plan.result import check_rate
 from throwplan.throw import H_NAMES, TwoSegmentSpline, release_point, release_velocity
 from throwplan.throw.ball import Air, Ball, ball_from_mapping
 from throwplan.throw.flight import DRAG_FREE, MAX_STEPS, FlightDrag, closest_approach
+from throwplan.throw.target import target_point
 
 DEFAULT_CHECK_RATE_HZ = 10_000.0
 SAMPLE_AGREEMENT_TOL = 1e-9
@@ -40,6 +41,13 @@ stored release state is after F_l: the planner's RK4 error (STEP_ACCURACY of
 :mod:`throwplan.throw.flight`) is a tenth of it and less."""
 MAX_CHECK_SAMPLES = 20_000_000
 """Most samples a dense check makes (about 3 GB of intermediate arrays at most)."""
+MIN_SEGMENT_S = 1e-6
+"""Shortest spline segment a plan file may have: the planner's shortest is d_r H_s >= 8 ms
+with the paper's bounds; the spline's 1/h^3 of a 1e-300 s segment does not exist."""
+MAX_PLAN_MAGNITUDE = 1e9
+"""Largest magnitude a plan file's numbers may have (SI units and radians): a throw's
+largest, its jerks and currents, are below 1e5; beyond 1e9 the dense check's squares and
+the landing's polynomial would overflow (an edited file with 1e300 rad/s did)."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +102,10 @@ def _array(data: dict[str, Any], *keys: str, shape: tuple[int, ...] | None = Non
         raise InputError(f"plan field '{'.'.join(keys)}' has shape {array.shape}, expected {shape}")
     if not np.all(np.isfinite(array)):
         raise InputError(f"plan field '{'.'.join(keys)}' holds NaN or inf")
+    if array.size and float(np.max(np.abs(array))) > MAX_PLAN_MAGNITUDE:
+        raise InputError(f"plan field '{'.'.join(keys)}' holds {float(np.max(np.abs(array))):g}"
+                         f"; allowed: magnitudes up to {MAX_PLAN_MAGNITUDE:g} (SI units)",
+                         field=".".join(keys), allowed=f"|value| <= {MAX_PLAN_MAGNITUDE:g}")
     return array
 
 
@@ -351,15 +363,17 @@ def _check_plan(data: dict[str, Any], rate_hz: float) -> PlanCheck:
     qd_r = _array(data, "release", "qd", shape=(6,))
     h_a = float(_array(data, "spline", "accel_duration_s"))
     h_b = float(_array(data, "spline", "decel_duration_s"))
-    if not (h_a > 0.0 and h_b > 0.0):
-        raise InputError(f"plan spline durations must be > 0, got {h_a}, {h_b}")
-    target = _array(data, "target", shape=(3,))
+    if not (h_a >= MIN_SEGMENT_S and h_b >= MIN_SEGMENT_S):
+        raise InputError(f"plan spline durations must be at least {MIN_SEGMENT_S:g} s, got "
+                         f"{h_a:g}, {h_b:g}", field="spline",
+                         allowed=f">= {MIN_SEGMENT_S:g} s")
+    target = target_point(_array(data, "target", shape=(3,)), "target")
     gravity = _array(data, "gravity", shape=(3,))
     check_rate(rate_hz)
     spline = TwoSegmentSpline(q_r[None], qd_r[None], np.array([h_a]), np.array([h_b]))
     count = int(np.ceil((h_a + h_b) * rate_hz)) + 1
     if count > MAX_CHECK_SAMPLES:
-        raise InputError(f"checking a {h_a + h_b:g} s motion at {rate_hz:g} Hz needs {count} "
+        raise InputError(f"checking a {h_a + h_b:g} s motion at {rate_hz:g} Hz needs {count:.3g} "
                          f"samples; at most {MAX_CHECK_SAMPLES} are made (a lower --rate)",
                          field="rate_hz", value=rate_hz)
     t = np.union1d(np.linspace(0.0, h_a + h_b, count), [h_a])

@@ -68,10 +68,14 @@ from throwplan.throw.ball import Air, Ball, coerce_ball
 from throwplan.throw.flight import flight_drag, kernel_drag
 from throwplan.throw.reach import ball_speed_bound_m_s
 from throwplan.throw.release_window import NO_WINDOW, ReleaseWindow
-from throwplan.throw.target import TargetMotion
+from throwplan.throw.target import TargetMotion, target_point
 from throwplan.throw.release import H_NAMES, ReleaseBounds, check_h
 from throwplan.throw.spline import TwoSegmentSpline
 
+MAX_GRAVITY_M_S2 = 1000.0
+"""Largest gravity component a problem takes: a hundred times the Earth's, far above any
+place a robot throws in; beyond it the flight's squares lose their meaning (a plan file
+edited to 1e308 m/s^2 overflowed the landing computation)."""
 _LEAN_CHUNK = 2048
 """Rows per kernel call in :meth:`ThrowProblem.objective_and_constraints`."""
 
@@ -315,12 +319,17 @@ class ThrowProblem:
             raise InputError("a release window is checked on drag-free flights; plan it "
                              "without a ball that has drag", field="window", value=window)
         self.window = window
-        self.target_m = as_point(target_m, "target_m")
+        self.target_m = target_point(target_m)
         self.target_motion = TargetMotion.coerce(target_motion)
         if window is not None and self.target_motion.moving:
             raise InputError("a release window is checked for a still target; plan the "
                              "moving target without one", field="window", value=window)
         self.gravity_m_s2 = as_point(gravity_m_s2, "gravity_m_s2")
+        if float(np.max(np.abs(self.gravity_m_s2))) > MAX_GRAVITY_M_S2:
+            raise InputError(f"gravity_m_s2 = {self.gravity_m_s2.tolist()}; allowed: "
+                             f"components up to {MAX_GRAVITY_M_S2:g} m/s^2",
+                             field="gravity_m_s2", value=self.gravity_m_s2.tolist(),
+                             allowed=f"|g_i| <= {MAX_GRAVITY_M_S2:g}")
         self.weights = ObjectiveWeights.coerce(weights)
         self.bounds = bounds or ReleaseBounds.for_robot(robot)
         self.options = options or ThrowModelOptions()
@@ -376,7 +385,7 @@ class ThrowProblem:
         """The same problem for another target, sharing everything else (no rebuild of
         the IK solver or the kernel constants: the real-time path's per-query cost)."""
         other = copy.copy(self)
-        other.target_m = as_point(target_m, "target_m")
+        other.target_m = target_point(target_m)
         other._inputs = self._inputs._replace(target=read_only(other.target_m))
         other._plain_inputs = plain_inputs(other._inputs)
         return other

@@ -24,13 +24,37 @@ import numpy as np
 from throwplan._arrays import as_point
 from throwplan.errors import InputError
 
-__all__ = ["MAX_TARGET_SPEED_M_S", "STILL", "TargetMotion"]
+__all__ = ["MAX_TARGET_DISTANCE_M", "MAX_TARGET_SPEED_M_S", "STILL", "TargetMotion",
+           "target_point"]
+
+MAX_TARGET_DISTANCE_M = 1e6
+"""The farthest target accepted, from the base: beyond any throw (the speed-bound proof
+answers "out of reach" for targets past a few metres) and far below where the release
+velocity's squares overflow (a target at 1e308 m made the closest partial solution's
+landing computation fail)."""
 
 MAX_TARGET_SPEED_M_S = 10.0
 """The fastest target accepted: an order above industrial conveyors (0.1-2 m/s)."""
 
 MAX_DELAY_S = 60.0
 """The longest delay before the throw accepted (an approach of a minute is no cycle)."""
+
+
+def target_point(values: object, name: str = "target_m") -> np.ndarray:
+    """A target point (3,): finite and within ``MAX_TARGET_DISTANCE_M`` of the base.
+
+    Raises:
+        InputError: naming ``name`` otherwise.
+    """
+    point = as_point(values, name)
+    # The largest coordinate first: the norm of a far point overflows.
+    if (float(np.max(np.abs(point))) > MAX_TARGET_DISTANCE_M
+            or float(np.linalg.norm(point)) > MAX_TARGET_DISTANCE_M):
+        raise InputError(f"{name} = {point.tolist()} is farther than "
+                         f"{MAX_TARGET_DISTANCE_M:g} m from the base; allowed: within "
+                         f"{MAX_TARGET_DISTANCE_M:g} m", field=name, value=point.tolist(),
+                         allowed=f"|target| <= {MAX_TARGET_DISTANCE_M:g} m")
+    return point
 
 
 @dataclass(frozen=True)
