@@ -61,6 +61,30 @@ def test_non_finite_is_rejected(bad):
     assert "finite" in message
 
 
+@pytest.mark.parametrize("path, value", [
+    (("joints", 2, "mdh", "a_m"), 1e300),  # overflowed the kinematics before
+    (("joints", 0, "mdh", "d_m"), -1001.0),
+    (("transform_ball_to_flange", "translation_m", 2), 1e300),
+    (("release_centre_m", 0), 1e300),
+    (("joints", 1, "link", "com_m", 0), 2000.0),
+])
+def test_lengths_beyond_a_kilometre_are_refused_naming_the_field(path, value):
+    def set_to(number):
+        def mutate(data):
+            node = data
+            for key in path[:-1]:
+                node = node[key]
+            node[path[-1]] = number
+        return mutate
+
+    message = _error_for(set_to(value))
+    spelled = "".join(f"[{k + 1}]" if isinstance(k, int) else f".{k}" for k in path)[1:]
+    assert spelled in message and "1000" in message, message
+    data = default_description_mapping()  # a kilometre itself is a length
+    set_to(math.copysign(1000.0, value))(data)
+    robot_from_mapping(data, source="'test.yaml'")
+
+
 def test_unknown_field_is_rejected():
     message = _error_for(lambda d: d["joints"][0].__setitem__("velocity_limit_rad_s", 2.0))
     assert "joints[1].velocity_limit_rad_s" in message and "Extra inputs" in message

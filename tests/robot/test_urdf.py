@@ -160,6 +160,10 @@ CASES = {
                    "joint shoulder_pan_joint origin xyz = '0.0 nan 0.089159' must be 3 finite"),
     "short axis": (lambda t: t.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0"/>', 1),
                    "joint shoulder_pan_joint axis xyz = '0 0' must be 3 finite"),
+    # A 1e300 m offset overflowed the import before (a traceback of the box poses).
+    "origin beyond a kilometre": (
+        lambda t: t.replace('xyz="0.0 0.0 0.089159"', 'xyz="0.0 0.0 1e300"'),
+        "field 'joints[1].mdh.d_m': got 1e+300: Input should be less than or equal to 1000"),
 }
 
 

@@ -24,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from throwplan._files import read_text
 from throwplan.errors import InputError
-from throwplan.robot.description import Pose, PositiveFloat
+from throwplan.robot.description import Pose, PositiveLength
 from throwplan.robot.io import format_validation_error
 
 DEFAULT_SCENE = "floor"
@@ -37,7 +37,7 @@ class Obstacle(BaseModel):
 
     name: str
     pose: Pose
-    half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
+    half_extents_m: Annotated[list[PositiveLength], Field(min_length=3, max_length=3)]
 
 
 class Scene(BaseModel):

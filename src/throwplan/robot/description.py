@@ -26,9 +26,17 @@ MAX_JOINTS = 7
 """Joints a description may have: 7R arms (one redundant joint) are described, imported
 and solved by :class:`throwplan.kinematics.RedundantIK`; planning needs 6R."""
 
+MAX_LENGTH_M = 1000.0
+"""Largest magnitude of a length in a description or a scene: a kilometre, beyond any robot
+cell (a link offset of 1e300 m overflowed the kinematics instead of being refused)."""
+
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegativeFloat = Annotated[float, Field(ge=0.0)]
-Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Length = Annotated[float, Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)]
+PositiveLength = Annotated[float, Field(gt=0.0, le=MAX_LENGTH_M)]
+Vector3 = Annotated[list[Length], Field(min_length=3, max_length=3)]
+"""A point or offset in metres."""
+Angles3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 JointVector = Annotated[list[float], Field(min_length=NUM_JOINTS, max_length=MAX_JOINTS)]
 
 
@@ -43,8 +51,8 @@ class MDHRow(_Strict):
     """
 
     alpha_deg: float = Field(description="alpha_{i-1}, twist about x_{i-1}, degrees")
-    a_m: float = Field(description="a_{i-1}, offset along x_{i-1}, metres")
-    d_m: float = Field(description="d_i, offset along z_i, metres")
+    a_m: Length = Field(description="a_{i-1}, offset along x_{i-1}, metres")
+    d_m: Length = Field(description="d_i, offset along z_i, metres")
     theta_offset_deg: float = Field(default=0.0, description="theta_i - q_i, degrees")
 
 
@@ -143,7 +151,7 @@ class Pose(_Strict):
     """A rigid transform as translation and roll-pitch-yaw, R = Rz(yaw) Ry(pitch) Rx(roll)."""
 
     translation_m: Vector3
-    rpy_deg: Vector3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy_deg: Angles3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
     def matrix(self) -> np.ndarray:
         """Homogeneous 4x4 matrix of this pose."""
@@ -170,7 +178,7 @@ class CollisionBox(_Strict):
     name: str
     link: Annotated[int, Field(ge=0, le=MAX_JOINTS)]
     pose: Pose
-    half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
+    half_extents_m: Annotated[list[PositiveLength], Field(min_length=3, max_length=3)]
 
 
 class VisualMesh(_Strict):
@@ -212,7 +220,8 @@ class RobotDescription(_Strict):
         Field(default_factory=list,
               description="pairs of box names never checked against each other (e.g. the "
                           "link pairs a robot's SRDF disables), with their source in `sources`"))
-    ball_radius_m: PositiveFloat = Field(default=0.03, description="radius of the thrown ball")
+    ball_radius_m: PositiveLength = Field(default=0.03,
+                                          description="radius of the thrown ball")
     visual_meshes: list[VisualMesh] = Field(
         default_factory=list, description="meshes the viewer draws the links with (from a "
         "URDF's visuals); links without one are drawn as their collision boxes")

@@ -118,7 +118,7 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
         for item in items:
             mapping = item.model_dump()
             mapping["link"] = body_of[item.link]
-            mapping["pose"] = _pose_of(to_new[item.link] @ item.pose.matrix()).model_dump()
+            mapping["pose"] = _pose_of(to_new[item.link] @ item.pose.matrix())
             out.append(mapping)
         return out
 
@@ -137,7 +137,7 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
             f"joint {joint} of {robot.name} held at {position_rad!r} rad "
             "(throwplan.robot.lock_joint: frames refitted, links merged)"],
         "joints": joints, "collision_boxes": boxes, "visual_meshes": visuals,
-        "transform_ball_to_flange": _pose_of(ball).model_dump(),
+        "transform_ball_to_flange": _pose_of(ball),
         "release_centre_m": [float(v) for v in robot.release_centre_m],
         "named_poses_deg": poses,
     })

@@ -129,8 +129,11 @@ def _rpy_deg(rotation: np.ndarray) -> list[float]:
     return [math.degrees(roll), math.degrees(pitch), math.degrees(yaw)]
 
 
-def _pose_of(matrix: np.ndarray) -> Pose:
-    return Pose(translation_m=[float(v) for v in matrix[:3, 3]], rpy_deg=_rpy_deg(matrix[:3, :3]))
+def _pose_of(matrix: np.ndarray) -> dict[str, list[float]]:
+    """The mapping of a :class:`Pose`, validated with the whole description (so that a value
+    it refuses is named in the description's own error)."""
+    return {"translation_m": [float(v) for v in matrix[:3, 3]],
+            "rpy_deg": _rpy_deg(matrix[:3, :3])}
 
 
 class _UrdfJoint:
@@ -500,7 +503,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
             for k, fitted in enumerate(fit.boxes):
                 in_body = np.linalg.inv(frames[body]) @ link_frame @ fitted.pose
                 boxes.append({"name": f"{fit.link}_{k + 1}", "link": body,
-                              "pose": _pose_of(in_body).model_dump(),
+                              "pose": _pose_of(in_body),
                               "half_extents_m": [float(v) for v in fitted.half_extents_m]})
     for box in overlay.collision_boxes:
         if box.link not in links:
@@ -511,7 +514,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         body = link_index[box.link]
         link_frame = to_base @ data.oMf[model.getFrameId(box.link)].homogeneous
         in_body = np.linalg.inv(frames[body]) @ link_frame @ box.pose.matrix()
-        boxes.append({"name": box.name, "link": body, "pose": _pose_of(in_body).model_dump(),
+        boxes.append({"name": box.name, "link": body, "pose": _pose_of(in_body),
                       "half_extents_m": list(box.half_extents_m)})
     visuals = []
     for element in root.findall("link"):
@@ -534,7 +537,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
                 # Relative to the URDF: kept findable once the description leaves it.
                 reference = str((Path(urdf_path).parent / reference).resolve())
             visuals.append({"link": body, "mesh": reference,
-                            "pose": _pose_of(in_body).model_dump(),
+                            "pose": _pose_of(in_body),
                             "scale": [float(v) for v in scale]})
     ball = np.linalg.inv(frames[n]) @ tip_in_base @ overlay.transform_ball_to_tip.matrix()
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
@@ -544,7 +547,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     mapping = {
         "name": overlay.name, "summary": overlay.summary, "sources": sources, "joints": joints,
         "power_supplies": [s.model_dump() for s in overlay.power_supplies],
-        "transform_ball_to_flange": _pose_of(ball).model_dump(),
+        "transform_ball_to_flange": _pose_of(ball),
         "release_centre_m": overlay.release_centre_m, "collision_boxes": boxes,
         "disabled_collision_pairs": [list(p) for p in overlay.disabled_collision_pairs],
         "ball_radius_m": overlay.ball_radius_m,
