@@ -4,6 +4,7 @@ import io
 import json
 import multiprocessing
 import os
+import re
 import signal
 import sqlite3
 import subprocess
@@ -88,6 +89,48 @@ def test_corrupt_foreign_and_unwritable_files(tmp_path, problem):
         KnowledgeBase(foreign, problem)
     with pytest.raises(KnowledgeBaseError, match="folder does not exist"):
         KnowledgeBase(tmp_path / "missing" / "kb.sqlite", problem)
+
+
+# A row an editor (or a broken disk) changed, column by column: each made a traceback in
+# kb info, kb plot or a knowledge-base plan before (a JSON or numpy error).
+DAMAGE = {
+    "h not JSON": ("h = 'xyz'", "holds text that is not its JSON"),
+    "h too short": ("h = '[1, 2]'", "has an h of shape (2,)"),
+    "h not finite": ("h = '[1e999, 0, 0, 0, 0, 0, 0, 0]'", "has an h of shape (8,) (or not finite)"),
+    "target text": ("target_x = 'nan'", "has the target ['nan'"),
+    "target far away": ("target_y = 1e308", "not finite within 1e+06 m"),
+    "margins not JSON": ("margins = '{{{'", "holds text that is not its JSON"),
+    "unknown status": ("status = 'great'", "has the status 'great'"),
+    "groups out of range": ("groups = -5", "has the groups -5"),
+    "objective text": ("objective = 'abc'", "has the objective 'abc'"),
+}
+
+
+@pytest.mark.parametrize("damage", sorted(DAMAGE))
+def test_a_damaged_row_is_named_by_every_reader(built, problem, tmp_path, capsys, damage):
+    from throwplan.cli import EXIT_BAD_INPUT, main
+
+    change, message = DAMAGE[damage]
+    path = tmp_path / "damaged.sqlite"
+    path.write_bytes(built.read_bytes())
+    with sqlite3.connect(path) as db:
+        db.execute(f"UPDATE solutions SET {change} WHERE id = 3")
+    with KnowledgeBase(path, problem, create=False) as kb:
+        with pytest.raises(KnowledgeBaseError, match=r"is damaged: row 3 ") as info:
+            kb.solutions()
+        assert message in str(info.value)
+        if damage.startswith("target"):  # ranking reads the target columns of every row
+            with pytest.raises(KnowledgeBaseError, match=re.escape(message)):
+                kb.nearest(REGION[0])
+    for argv in (["kb", "info", str(path)], ["kb", "plot", str(path), "--out",
+                                              str(tmp_path / "kb.png")]):
+        assert main(argv) == EXIT_BAD_INPUT
+        err = capsys.readouterr().err
+        assert "Traceback" not in err and "damaged.sqlite" in err and message in err, err
+    with KnowledgeBase(built, problem, create=False) as kb:  # the original reads as before
+        assert len(kb.solutions()) == 45 and kb.nearest(REGION[0])
+    with KnowledgeBase(tmp_path / "new.sqlite", problem) as kb, pytest.raises(InputError):
+        kb.add(REGION[0], np.zeros(8), "great", ALL_GROUPS, 1.0, {}, "test")  # never written
 
 
 def test_newer_schema_is_refused(tmp_path, problem):

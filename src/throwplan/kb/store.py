@@ -27,6 +27,7 @@ import numpy as np
 from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.robot.description import NUM_JOINTS
 from throwplan.throw.release import H_NAMES
+from throwplan.throw.target import MAX_TARGET_DISTANCE_M
 
 SCHEMA_VERSION = 2
 
@@ -34,6 +35,8 @@ GROUPS = ("position", "velocity", "acceleration", "jerk", "motor_current", "supp
           "collision")
 """Constraint groups of the bitmask, bit k = GROUPS[k] satisfied."""
 ALL_GROUPS = (1 << len(GROUPS)) - 1
+STORED_STATUSES = ("optimal", "feasible", "infeasible")
+"""The statuses a row may have: those of :class:`~throwplan.plan.result.PlanStatus`."""
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -282,6 +285,10 @@ class KnowledgeBase:
             raise InputError(f"a row needs a finite target (3,), h ({self.h_size},) and "
                              f"objective, got {target.tolist()}, {h.tolist()}, {objective}",
                              field="h", allowed=f"{self.h_size} finite components")
+        if status not in STORED_STATUSES:
+            raise InputError(f"a row's status is one of {', '.join(STORED_STATUSES)}, got "
+                             f"{status!r}", field="status", value=status,
+                             allowed=", ".join(STORED_STATUSES))
         try:
             with self._transaction() as db:
                 cursor = db.execute(
@@ -298,7 +305,7 @@ class KnowledgeBase:
                                                         else "")
         rows = self._db.execute(query + " ORDER BY id",
                                 (ALL_GROUPS,) if complete_only else ()).fetchall()
-        return [_solution(r) for r in rows]
+        return [_solution(self.path, self.h_size, r) for r in rows]
 
     def nearest(self, target_m, count: int = 5) -> list[StoredSolution]:
         """The stored rows for the targets nearest target_m: most complete first, then by
@@ -312,13 +319,22 @@ class KnowledgeBase:
         if not keys:
             return []
         target = np.asarray(target_m, dtype=float)
-        distance = np.linalg.norm(np.array([k[1:4] for k in keys]) - target, axis=1)
+        try:
+            stored = np.array([k[1:4] for k in keys], dtype=float)
+            valid = bool(np.all(np.isfinite(stored))
+                         and np.max(np.abs(stored)) <= MAX_TARGET_DISTANCE_M)
+        except (TypeError, ValueError):
+            valid = False
+        if not valid:  # the rows one by one: the first damaged one is named
+            for k in keys:
+                _stored_target(self.path, k[0], k[1:4])
+        distance = np.linalg.norm(stored - target, axis=1)
         order = sorted(range(len(keys)), key=lambda i: (-bin(keys[i][4]).count("1"),
                                                         round(float(distance[i]), 9), keys[i][5]))
         ids = [keys[i][0] for i in order[:count]]
         rows = self._db.execute(f"SELECT {_COLUMNS} FROM solutions WHERE id IN "
                                 f"({', '.join('?' * len(ids))})", ids).fetchall()
-        by_id = {r[0]: _solution(r) for r in rows}
+        by_id = {r[0]: _solution(self.path, self.h_size, r) for r in rows}
         return [by_id[i] for i in ids]
 
     def add_tasks(self, targets: np.ndarray, seeds: list[int]) -> None:
@@ -436,11 +452,53 @@ def describe(path: str | Path) -> dict[str, Any]:
     }
 
 
-def _solution(r: tuple) -> StoredSolution:
-    """A row of ``_COLUMNS`` as a StoredSolution."""
-    return StoredSolution(id=r[0], target_m=np.array(r[1:4]), h=np.array(json.loads(r[4])),
-                          status=r[5], groups=r[6], objective=r[7], margins=json.loads(r[8]),
-                          source=r[9], ik_candidate=r[10])
+def _damaged(path, row_id, what: str) -> KnowledgeBaseError:
+    return KnowledgeBaseError(f"knowledge base '{path}' is damaged: row {row_id} {what} "
+                              "(was the file edited? rebuild it, or delete the row)",
+                              field=f"solutions.{row_id}", value=row_id)
+
+
+def _stored_target(path, row_id, values) -> np.ndarray:
+    """A row's target columns, checked: three finite numbers within MAX_TARGET_DISTANCE_M."""
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        raise _damaged(path, row_id, f"has the target {list(values)!r}, not 3 numbers")
+    target = np.array(values, dtype=float)
+    if not (np.all(np.isfinite(target)) and np.max(np.abs(target)) <= MAX_TARGET_DISTANCE_M):
+        raise _damaged(path, row_id, f"has the target {target.tolist()}, not finite within "
+                                     f"{MAX_TARGET_DISTANCE_M:g} m")
+    return target
+
+
+def _solution(path, h_size: int, r: tuple) -> StoredSolution:
+    """A row of ``_COLUMNS`` as a StoredSolution, every column checked (a row an editor or a
+    broken disk changed gives a KnowledgeBaseError naming it, never a wrong throw)."""
+    row_id = r[0]
+    target = _stored_target(path, row_id, r[1:4])
+    try:
+        h = np.array(json.loads(r[4]), dtype=float)
+        margins = json.loads(r[8])
+    except (TypeError, ValueError) as error:
+        raise _damaged(path, row_id, f"holds text that is not its JSON ({error})") from None
+    if h.shape != (h_size,) or not np.all(np.isfinite(h)):
+        raise _damaged(path, row_id, f"has an h of shape {h.shape} (or not finite); allowed: "
+                                     f"{h_size} finite numbers")
+    if r[5] not in STORED_STATUSES:
+        raise _damaged(path, row_id, f"has the status {r[5]!r}; allowed: "
+                                     f"{', '.join(STORED_STATUSES)}")
+    if not (isinstance(r[6], int) and 0 <= r[6] <= ALL_GROUPS):
+        raise _damaged(path, row_id, f"has the groups {r[6]!r}; allowed: an integer in "
+                                     f"[0, {ALL_GROUPS}]")
+    if not (isinstance(r[7], (int, float)) and np.isfinite(r[7])):
+        raise _damaged(path, row_id, f"has the objective {r[7]!r}, not a finite number")
+    if not isinstance(margins, dict) or not isinstance(r[9], str):
+        raise _damaged(path, row_id, "has margins that are not a mapping or a source that is "
+                                     "not text")
+    if not (isinstance(r[10], int) and r[10] >= -1):
+        raise _damaged(path, row_id, f"has the IK candidate slot {r[10]!r}; allowed: -1 or a "
+                                     "slot >= 0")
+    return StoredSolution(id=row_id, target_m=target, h=h, status=r[5], groups=r[6],
+                          objective=float(r[7]), margins=margins, source=r[9],
+                          ik_candidate=r[10])
 
 
 def _plain(value: Any) -> Any:
