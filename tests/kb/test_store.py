@@ -95,8 +95,8 @@ def test_corrupt_foreign_and_unwritable_files(tmp_path, problem):
 # kb info, kb plot or a knowledge-base plan before (a JSON or numpy error).
 DAMAGE = {
     "h not JSON": ("h = 'xyz'", "holds text that is not its JSON"),
-    "h too short": ("h = '[1, 2]'", "has an h of shape (2,)"),
-    "h not finite": ("h = '[1e999, 0, 0, 0, 0, 0, 0, 0]'", "has an h of shape (8,) (or not finite)"),
+    "h too short": ("h = '[1, 2]'", "holds a release vector of 2 components; this base holds 8"),
+    "h not finite": ("h = '[1e999, 0, 0, 0, 0, 0, 0, 0]'", "has the h [inf, 0.0"),
     "target text": ("target_x = 'nan'", "has the target ['nan'"),
     "target far away": ("target_y = 1e308", "not finite within 1e+06 m"),
     "margins not JSON": ("margins = '{{{'", "holds text that is not its JSON"),

@@ -35,7 +35,7 @@ import numpy as np
 
 from throwplan.collision import Scene, collision_model
 from throwplan.collision.model import CollisionModel, CollisionReport
-from throwplan.errors import InputError, KnowledgeBaseError
+from throwplan.errors import InputError
 from throwplan.kb.build import bounds_of, cycle_states
 from throwplan.kb.store import KnowledgeBase
 from throwplan.plan import PlannerOptions, ThrowPlan, build_plan, plan_throw
@@ -132,14 +132,6 @@ class KnowledgePlanner:
             raise InputError(f"knowledge base '{kb.path}' holds no complete solution yet")
         self.held_joint = held_joint_of(robot) if robot.redundant else None
         """The joint a 7R base's throws hold (1-based); None for a 6R arm."""
-        width = len(H_NAMES) + (self.held_joint is not None)
-        wrong = next((row for row in rows if len(row.h) != width), None)
-        if wrong is not None:
-            raise KnowledgeBaseError(
-                f"knowledge base '{kb.path}': row {wrong.id} holds a release vector of "
-                f"{len(wrong.h)} components; a base of '{robot.name}' ({robot.n_joints} "
-                f"joints) holds {width}", field="h", value=len(wrong.h),
-                allowed=f"{width} components")
         self.targets = np.array([row.target_m for row in rows])
         stored = np.array([row.h for row in rows])
         self.h = np.ascontiguousarray(stored[:, :len(H_NAMES)])

@@ -479,9 +479,14 @@ def _solution(path, h_size: int, r: tuple) -> StoredSolution:
         margins = json.loads(r[8])
     except (TypeError, ValueError) as error:
         raise _damaged(path, row_id, f"holds text that is not its JSON ({error})") from None
-    if h.shape != (h_size,) or not np.all(np.isfinite(h)):
-        raise _damaged(path, row_id, f"has an h of shape {h.shape} (or not finite); allowed: "
-                                     f"{h_size} finite numbers")
+    if h.shape != (h_size,):
+        raise KnowledgeBaseError(
+            f"knowledge base '{path}' is damaged: row {row_id} holds a release vector of "
+            f"{h.size} components; this base holds {h_size} (was the file edited? rebuild "
+            "it, or delete the row)", field="h", value=int(h.size),
+            allowed=f"{h_size} components")
+    if not np.all(np.isfinite(h)):
+        raise _damaged(path, row_id, f"has the h {h.tolist()}, not finite")
     if r[5] not in STORED_STATUSES:
         raise _damaged(path, row_id, f"has the status {r[5]!r}; allowed: "
                                      f"{', '.join(STORED_STATUSES)}")
