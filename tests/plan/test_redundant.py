@@ -194,14 +194,12 @@ def test_the_search_ends_at_a_throw_no_held_value_can_better():
     assert plan.objective.total - searched.objective.total <= FLOOR_GAP * plan.objective.total
 
 
-@pytest.mark.parametrize("cap", ["none", "time", "stall"])
+@pytest.mark.parametrize("stopped_by_cap", [False, True])
 def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
-        cap, monkeypatch):
+        stopped_by_cap, monkeypatch):
     from throwplan.plan import redundant
 
-    if cap == "none":  # the fallback-start cap alone, which this target's plans stay within
-        monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"collision_fallback_starts": 5})
-    elif cap == "time":
+    if stopped_by_cap:
         monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"time_limit_s": 1e-9})
     robot = tp.load_robot("iiwa14")
     target = FAR_TARGET
@@ -217,13 +215,14 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
 
     plan = plan_held(robot, target, plan_6r)
     assert not plan.found
-    stopped = cap != "none"
-    assert len(calls) == HOLD_GRID + stopped
-    assert (calls[-1] == {}) == stopped
-    # The default caps' stall rule ended some of the middle value's runs far from feasible.
-    assert (plans[0].solver.stalled_runs > 0) == (cap == "stall")
-    if stopped:
-        assert plans[-1].solver.stalled_runs == 0 and not plans[-1].solver.time_limit_reached
+    assert len(calls) == HOLD_GRID + stopped_by_cap
+    assert (calls[-1] == {}) == stopped_by_cap
+    if not stopped_by_cap:
+        # The values beside the middle end their runs that stall far from feasible; the
+        # middle value's plan, the mid-range practice's own, runs every one to its end.
+        assert calls[0] == redundant.SEARCH_OPTIONS and plans[0].solver.stalled_runs == 0
+        assert all(c == redundant.SIDE_SEARCH_OPTIONS for c in calls[1:])
+        assert sum(p.solver.stalled_runs for p in plans[1:]) > 0
 
 
 @pytest.mark.parametrize("name", sorted(HELD))

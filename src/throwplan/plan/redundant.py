@@ -10,18 +10,18 @@ which the closed forms, the swept-volume collision proofs and the dense checks h
 they are). The held joint's angle, the self-motion, is optimised over its range: a grid
 of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
 between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
-value gets a full plan with fewer fallback starts and the SQP's stall rule
-(``SEARCH_OPTIONS``); after that each is a light plan warm-started from the best h so far
-(``WARM_OPTIONS``, ``REFINE_OPTIONS``).
+value gets a full plan with fewer fallback starts (``SEARCH_OPTIONS``; the values beside
+the middle also the SQP's stall rule, ``SIDE_SEARCH_OPTIONS``); after that each is a
+light plan warm-started from the best h so far (``WARM_OPTIONS``, ``REFINE_OPTIONS``).
 The caps count starts and samples, not time: a plan is the same for a seed on any
 machine. Held arms are built once per angle (:func:`held_arm`), each taking the 7R arm's
 pair proofs, valid wherever the joint is held
 (:func:`~throwplan.collision.model.hold_pair_proofs`). The search ends early at a throw
 within ``FLOOR_GAP`` of the least J any release vector can have: no held value can
 better it. When no value gives a throw, the middle value is planned once more without
-caps if its caps stopped its plan (``solver.starts_exhausted``, ``solver.stalled_runs``,
-or the caller's time limit), so that the search never finds less than holding the joint
-at mid-range, the common practice. The held joint still carries the load: its torque is computed densely
+caps if its caps stopped its plan (``solver.starts_exhausted``, or the caller's time
+limit), so that the search never finds less than holding the joint at mid-range, the
+common practice. The held joint still carries the load: its torque is computed densely
 from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) for each
 plan that could be chosen, and a plan over its limit is discarded.
 
@@ -56,12 +56,17 @@ HOLD_GRID = 5
 """Values of the held joint planned first, evenly spread over its range."""
 HOLD_REFINE = 4
 """Golden-section plans between the best grid value's neighbours."""
-SEARCH_OPTIONS = {"collision_fallback_starts": 5, "stall_violation": STALL_VIOLATION}
-"""Option caps of a searched value's 6R plan before any throw is found: at most 5 fallback
-starts after a near miss (of 20), and local runs that stall far from feasible end there
-(the SQP's stall rule, :data:`~throwplan.plan.sqp.STALL_VIOLATION`), the search's other
-values standing in for the rest (a value's uncapped "no" is slow: docs/benchmarks.md).
-Caps count work, not time, so that a plan is the same on any machine for a seed."""
+SEARCH_OPTIONS = {"collision_fallback_starts": 5}
+"""Option caps of the middle value's 6R plan, the search's first: at most 5 fallback starts
+after a near miss (of 20), the search's other values standing in for the rest (a value's
+uncapped "no" is slow: docs/benchmarks.md). Caps count work, not time, so that a plan is
+the same on any machine for a seed."""
+SIDE_SEARCH_OPTIONS = {**SEARCH_OPTIONS, "stall_violation": STALL_VIOLATION}
+"""Option caps of the other grid values' plans while no value has a throw: also the SQP's
+stall rule (:data:`~throwplan.plan.sqp.STALL_VIOLATION`: a local run that stays far from
+feasible without getting nearer ends there), which makes a "no" faster. Not the middle
+value's: its plan is the mid-range practice's own (with the rule, one Panda throw of 137
+came out 1.5 % costlier than that practice's; docs/benchmarks.md)."""
 WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_starts": 2,
                 "restart_samples": 0}
 """Option caps once a throw is found: each further value's plan is a local solve from the
@@ -281,8 +286,9 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
         order = sorted(range(HOLD_GRID), key=lambda k: abs(k - (HOLD_GRID - 1) / 2.0))
         best = None
         for k in order:
-            plan = (attempt(grid[k], None, SEARCH_OPTIONS) if best is None
-                    else attempt(grid[k], warm_of(best), WARM_OPTIONS))
+            plan = (attempt(grid[k], warm_of(best), WARM_OPTIONS) if best is not None
+                    else attempt(grid[k], None,
+                                 SEARCH_OPTIONS if k == order[0] else SIDE_SEARCH_OPTIONS))
             if plan.found and (best is None or score(plan) < score(best)):
                 plan = checked(grid[k])
                 if plan.found:
@@ -291,10 +297,9 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
                         break
         if best is None:
             # Never short of the common practice: the middle value once more, uncapped,
-            # unless its capped plan already was that plan (no cap stopped it: no fallback
-            # start was refused, no run ended by the stall rule, the time limit not hit).
+            # unless its capped plan already was that plan (the cap did not stop it).
             middle = results[grid[order[0]]].solver
-            if middle.time_limit_reached or middle.starts_exhausted or middle.stalled_runs:
+            if middle.time_limit_reached or middle.starts_exhausted:
                 attempt(grid[order[0]], None, {})
         elif not at_floor(best):
             # The refinement compares the values' objectives before their torque checks
