@@ -66,8 +66,8 @@ from throwplan.throw import (
     ThrowModelOptions,
     ThrowProblem,
 )
-from throwplan.throw.model import problem_for
 from throwplan.throw.ball import Air, Ball
+from throwplan.throw.model import problem_for
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 from throwplan.throw.release_window import ReleaseWindow, check_window
 from throwplan.throw.target import STILL, TargetMotion
