@@ -124,7 +124,12 @@ def test_bad_knowledge_base_files_exit_2(tmp_path, capsys):
      "0.005"],
     ["track", "plan.json", "--period", "1e-9"], ["track", "plan.json", "--noise", "-1"],
     ["track", "plan.json", "--release-window", "1e6"], ["plan", "--seed", "-1"],
+    # Finite but absurd: each overflowed (a traceback, or a warning and inf) before.
+    ["reach", "--region", "0", "0", "0", "1e308", "1", "1", "--spacing", "0.5"],
+    ["plan", "--target-velocity", "1e308", "0", "0"],
+    ["info", "--q-deg", "1e308", "0", "0", "0", "0", "0"],
 ])
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # an overflow fails the test
 def test_numeric_arguments_out_of_range_exit_2_before_any_work(tmp_path, capsys, monkeypatch,
                                                                 argv):
     monkeypatch.chdir(tmp_path)

@@ -78,6 +78,7 @@ def _seed(text: str) -> int:
 
 
 _INFO_SAMPLE_Q_DEG = (30.0, -60.0, -80.0, 20.0, 45.0, 10.0)
+_INFO_MAX_Q_DEG = 3600.0
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
@@ -90,6 +91,10 @@ def _cmd_info(args: argparse.Namespace) -> int:
             raise tp.InputError(f"--q-deg has {len(q_deg)} angles; robot '{robot.name}' has "
                                 f"{robot.n_joints} joints", field="--q-deg", value=len(q_deg),
                                 allowed=str(robot.n_joints))
+        if np.max(np.abs(q_deg)) > _INFO_MAX_Q_DEG:
+            raise tp.InputError(f"--q-deg {q_deg.tolist()}: angles are at most "
+                                f"{_INFO_MAX_Q_DEG:g} deg (ten turns) in size", field="--q-deg",
+                                value=q_deg.tolist(), allowed=f"|q| <= {_INFO_MAX_Q_DEG:g}")
     elif robot.redundant:
         home = robot.description.named_poses_deg.get("home")
         q_deg = np.asarray(home if home is not None else np.degrees(

@@ -28,6 +28,7 @@ from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
 from throwplan.throw.release import H_NAMES
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
+from throwplan.throw.target import target_point
 
 
 def problem_of(robot: Robot, scene: Scene, weights: ObjectiveWeights,
@@ -117,8 +118,8 @@ def check_region(problem: dict[str, Any], targets: np.ndarray) -> None:
 
 def grid_targets(low_m, high_m, spacing_m: float) -> np.ndarray:
     """Targets on a regular grid covering the box [low, high], array (N, 3)."""
-    low, high = np.asarray(low_m, dtype=float), np.asarray(high_m, dtype=float)
-    if low.shape != (3,) or high.shape != (3,) or not np.all(low <= high):
+    low, high = target_point(low_m, "region low"), target_point(high_m, "region high")
+    if not np.all(low <= high):
         raise InputError(f"region low {low.tolist()} must be <= high {high.tolist()}, 3 each")
     if not (math.isfinite(spacing_m) and spacing_m > 0):
         raise InputError(f"spacing {spacing_m} must be a finite number > 0", field="spacing",

@@ -67,7 +67,9 @@ class TargetMotion:
 
     def __post_init__(self) -> None:
         velocity = as_point(self.velocity_m_s, "target_velocity_m_s")
-        speed = float(np.linalg.norm(velocity))
+        # The largest component first: the norm of an absurd velocity overflows.
+        speed = (float(np.linalg.norm(velocity))
+                 if np.max(np.abs(velocity)) <= MAX_TARGET_SPEED_M_S else math.inf)
         if speed > MAX_TARGET_SPEED_M_S:
             raise InputError(f"target_velocity_m_s = {velocity.tolist()} ({speed:.3g} m/s); "
                              f"allowed: a speed <= {MAX_TARGET_SPEED_M_S:g} m/s",
