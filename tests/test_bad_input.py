@@ -106,6 +106,14 @@ def test_a_target_beyond_a_million_metres_is_refused_naming_it(capsys):
     assert "out of reach" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("option", ["--out", "--csv", "--ros", "--plot", "--view"])
+def test_an_output_path_that_is_a_folder_exits_2_naming_it(tmp_path, capsys, option):
+    assert main(["plan", option, str(tmp_path)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert f"cannot write '{tmp_path}': it is a folder" in err and "Traceback" not in err
+    assert os.listdir(tmp_path) == []
+
+
 def test_bad_knowledge_base_files_exit_2(tmp_path, capsys):
     for what, path in _bad_files(tmp_path).items():
         for argv in (["kb", "info", str(path)], ["plan", "--kb", str(path)]):

@@ -18,12 +18,15 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     """Write data to path through a temporary file in the same folder, fsync and rename.
 
     Raises:
-        InputError: when the folder does not exist or is not writable.
+        InputError: when the folder does not exist or is not writable, the path is a folder,
+            or the write fails (a full disk): the old file, if any, is then left as it was.
     """
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise InputError(f"cannot write '{target}': folder '{folder}' does not exist")
+    if target.is_dir():
+        raise InputError(f"cannot write '{target}': it is a folder; give a file name")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
     except OSError as error:
@@ -37,6 +40,9 @@ def write_bytes_atomic(path: str | Path, data: bytes) -> None:
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)
+    except OSError as error:
+        Path(tmp).unlink(missing_ok=True)
+        raise InputError(f"cannot write '{target}': {error.strerror or error}") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
