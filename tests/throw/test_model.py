@@ -217,6 +217,16 @@ def test_paper_optimum_violates_velocity_and_end_acceleration(problem):
 def test_bad_inputs(robot):
     with pytest.raises(InputError, match="target_m must be finite"):
         ThrowProblem(robot, [1.0, np.nan, 0.0])
+    # Finite but beyond any throw (each overflowed a computation before being bounded).
+    with pytest.raises(InputError, match="farther than 1e\\+06 m") as info:
+        ThrowProblem(robot, [1e308, 1e308, 1e308])
+    assert info.value.field == "target_m"
+    with pytest.raises(InputError, match="farther than 1e\\+06 m"):
+        ThrowProblem(robot, TARGET).with_target([8e5, 8e5, 0.0])
+    with pytest.raises(InputError, match="components up to 1000") as info:
+        ThrowProblem(robot, TARGET, gravity_m_s2=[0.0, 0.0, -1e308])
+    assert info.value.field == "gravity_m_s2"
+    ThrowProblem(robot, [1e5, 0.0, 0.0], gravity_m_s2=[0.0, 0.0, -1000.0])  # the bounds' own
     with pytest.raises(InputError, match="current_check"):
         ThrowModelOptions(current_check="dense")
     problem = ThrowProblem(robot, TARGET)
