@@ -65,8 +65,8 @@ SIDE_SEARCH_OPTIONS = {**SEARCH_OPTIONS, "stall_violation": STALL_VIOLATION}
 """Option caps of the other grid values' plans while no value has a throw: also the SQP's
 stall rule (:data:`~throwplan.plan.sqp.STALL_VIOLATION`: a local run that stays far from
 feasible without getting nearer ends there), which makes a "no" faster. Not the middle
-value's: its plan is the mid-range practice's own (with the rule, one Panda throw of 137
-came out 1.5 % costlier than that practice's; docs/benchmarks.md)."""
+value's: its plan is the mid-range practice's own, which the rule could make costlier
+(it did for a Panda throw: docs/benchmarks.md)."""
 WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_starts": 2,
                 "restart_samples": 0}
 """Option caps once a throw is found: each further value's plan is a local solve from the
