@@ -27,7 +27,7 @@ import numpy as np
 from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.robot.description import NUM_JOINTS
 from throwplan.throw.release import H_NAMES
-from throwplan.throw.target import MAX_TARGET_DISTANCE_M
+from throwplan.throw.target import MAX_TARGET_DISTANCE_M, target_point
 
 SCHEMA_VERSION = 2
 
@@ -321,8 +321,7 @@ class KnowledgeBase:
         target = np.asarray(target_m, dtype=float)
         try:
             stored = np.array([k[1:4] for k in keys], dtype=float)
-            valid = bool(np.all(np.isfinite(stored))
-                         and np.max(np.abs(stored)) <= MAX_TARGET_DISTANCE_M)
+            valid = _targets_valid(stored)
         except (TypeError, ValueError):
             valid = False
         if not valid:  # the rows one by one: the first damaged one is named
@@ -452,21 +451,31 @@ def describe(path: str | Path) -> dict[str, Any]:
     }
 
 
-def _damaged(path, row_id, what: str) -> KnowledgeBaseError:
+def _damaged(path, row_id, what: str, **named) -> KnowledgeBaseError:
+    """The error of a row an editor or a broken disk changed (``named``: its field, value,
+    allowed; by default the row)."""
     return KnowledgeBaseError(f"knowledge base '{path}' is damaged: row {row_id} {what} "
                               "(was the file edited? rebuild it, or delete the row)",
-                              field=f"solutions.{row_id}", value=row_id)
+                              **{"field": f"solutions.{row_id}", "value": row_id, **named})
 
 
 def _stored_target(path, row_id, values) -> np.ndarray:
-    """A row's target columns, checked: three finite numbers within MAX_TARGET_DISTANCE_M."""
+    """A row's target columns, checked as any target is (:func:`target_point`)."""
     if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
         raise _damaged(path, row_id, f"has the target {list(values)!r}, not 3 numbers")
-    target = np.array(values, dtype=float)
-    if not (np.all(np.isfinite(target)) and np.max(np.abs(target)) <= MAX_TARGET_DISTANCE_M):
-        raise _damaged(path, row_id, f"has the target {target.tolist()}, not finite within "
-                                     f"{MAX_TARGET_DISTANCE_M:g} m")
-    return target
+    try:
+        return target_point(values)
+    except InputError:
+        raise _damaged(path, row_id, f"has the target {list(values)}, not finite within "
+                                     f"{MAX_TARGET_DISTANCE_M:g} m") from None
+
+
+def _targets_valid(targets: np.ndarray) -> bool:
+    """Whether every row (N, 3) is a target :func:`target_point` takes, at once."""
+    return bool(np.all(np.isfinite(targets))
+                and np.max(np.abs(targets), initial=0.0) <= MAX_TARGET_DISTANCE_M
+                and np.max(np.linalg.norm(targets, axis=1), initial=0.0)
+                <= MAX_TARGET_DISTANCE_M)
 
 
 def _solution(path, h_size: int, r: tuple) -> StoredSolution:
@@ -480,11 +489,9 @@ def _solution(path, h_size: int, r: tuple) -> StoredSolution:
     except (TypeError, ValueError) as error:
         raise _damaged(path, row_id, f"holds text that is not its JSON ({error})") from None
     if h.shape != (h_size,):
-        raise KnowledgeBaseError(
-            f"knowledge base '{path}' is damaged: row {row_id} holds a release vector of "
-            f"{h.size} components; this base holds {h_size} (was the file edited? rebuild "
-            "it, or delete the row)", field="h", value=int(h.size),
-            allowed=f"{h_size} components")
+        raise _damaged(path, row_id, f"holds a release vector of {h.size} components; this "
+                                     f"base holds {h_size}", field="h", value=int(h.size),
+                       allowed=f"{h_size} components")
     if not np.all(np.isfinite(h)):
         raise _damaged(path, row_id, f"has the h {h.tolist()}, not finite")
     if r[5] not in STORED_STATUSES:
