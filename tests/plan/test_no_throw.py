@@ -1,6 +1,7 @@
 """The fast, honest "no": no proof for any of 1000 planned targets, a time limit that
 stops the search, and the answer says why."""
 
+import math
 import time
 
 import numpy as np
@@ -82,9 +83,11 @@ def test_the_sqp_stall_rule_gives_the_same_answers_in_fewer_iterations():
     targets = np.random.default_rng(171).uniform([-2.5, -2.5, -1.0], [2.5, 2.5, 2.0], (12, 3))
     fewer = 0
     for seed, target in enumerate(targets):
-        free = tp.plan_throw(robot, target, options=tp.PlannerOptions(seed=seed))
+        # The stall rule alone (the plateau rule, on by default, off in both).
+        free = tp.plan_throw(robot, target, options=tp.PlannerOptions(
+            seed=seed, plateau_violation=math.inf))
         ruled = tp.plan_throw(robot, target, options=tp.PlannerOptions(
-            seed=seed, stall_violation=STALL_VIOLATION))
+            seed=seed, stall_violation=STALL_VIOLATION, plateau_violation=math.inf))
         assert ruled.found == free.found
         if free.found:
             assert ruled.objective.total == pytest.approx(free.objective.total, rel=1e-9)
@@ -97,7 +100,30 @@ def test_the_sqp_stall_rule_gives_the_same_answers_in_fewer_iterations():
     assert fewer >= 4
 
 
-def test_stall_violation_must_be_a_number_at_least_zero():
-    for bad in (-1.0, "2", None, True):
-        with pytest.raises(tp.InputError, match="stall_violation"):
-            tp.PlannerOptions(stall_violation=bad)
+def test_the_plateau_rule_gives_the_same_answers_in_fewer_iterations():
+    # Seeded targets of bench_no_throw.py's box and of the planner's region, planned with
+    # the rule (the default) and without it: the same throws and "no"s.
+    robot = tp.load_robot("powercube6")
+    rng = np.random.default_rng(172)
+    targets = np.vstack([rng.uniform([-2.5, -2.5, -1.0], [2.5, 2.5, 2.0], (10, 3)),
+                         rng.uniform([0.6, -1.2, -1.0], [1.4, 1.2, 0.0], (6, 3))])
+    free_iterations = ruled_iterations = ended = 0
+    for seed, target in enumerate(targets):
+        free = tp.plan_throw(robot, target, options=tp.PlannerOptions(
+            seed=seed, plateau_violation=math.inf))
+        ruled = tp.plan_throw(robot, target, options=tp.PlannerOptions(seed=seed))
+        assert ruled.found == free.found
+        if free.found:
+            assert ruled.objective.total == pytest.approx(free.objective.total, rel=1e-9)
+        assert free.solver.plateau_runs == 0
+        ended += ruled.solver.plateau_runs
+        free_iterations += free.solver.iterations
+        ruled_iterations += ruled.solver.iterations
+    assert ended > 0 and ruled_iterations < 0.8 * free_iterations
+
+
+def test_stall_and_plateau_violations_must_be_numbers_at_least_zero():
+    for name in ("stall_violation", "plateau_violation"):
+        for bad in (-1.0, "2", None, True):
+            with pytest.raises(tp.InputError, match=name):
+                tp.PlannerOptions(**{name: bad})

@@ -219,7 +219,8 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
     assert (calls[-1] == {}) == stopped_by_cap
     if not stopped_by_cap:
         # The values beside the middle end their runs that stall far from feasible; the
-        # middle value's plan, the mid-range practice's own, runs every one to its end.
+        # middle value's plan, the mid-range practice's own (the default options but for
+        # the fallback starts' cap), has no stall rule.
         assert calls[0] == redundant.SEARCH_OPTIONS and plans[0].solver.stalled_runs == 0
         assert all(c == redundant.SIDE_SEARCH_OPTIONS for c in calls[1:])
         assert sum(p.solver.stalled_runs for p in plans[1:]) > 0

@@ -7,6 +7,9 @@ from scipy.optimize import minimize
 from throwplan.plan import PlannerOptions
 from throwplan.plan.optimize import _ScaledProblem, rank_candidates
 from throwplan.plan.sqp import (
+    PLATEAU_PROGRESS,
+    PLATEAU_VIOLATION,
+    PLATEAU_WINDOWS,
     STALL_PROGRESS,
     STALL_VIOLATION,
     STALL_WINDOW,
@@ -30,10 +33,11 @@ def _best_start(robot, target, rng):
     return scaled, (h0 - scaled.lower) / scaled.scale
 
 
-def _run(scaled, x0, iterations=OPTIONS.max_iterations, stall_violation=np.inf):
+def _run(scaled, x0, iterations=OPTIONS.max_iterations, stall_violation=np.inf,
+         plateau_violation=np.inf):
     return solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
                      OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance,
-                     stall_violation)
+                     stall_violation, plateau_violation)
 
 
 def _summed_violation(scaled, x):
@@ -132,5 +136,57 @@ def test_the_stall_rule_ends_only_runs_that_would_end_infeasible(runs, far_runs)
         if ruled.status is SqpStatus.STALLED:
             assert _summed_violation(scaled, free.x) > 0.0
             assert ruled.iterations < free.iterations
+        else:
+            assert np.array_equal(free.x, ruled.x) and free.status == ruled.status
+
+
+@pytest.fixture(scope="module")
+def plateau_runs(robot):
+    """(scaled problem, start x, run with the plateau rule) from the best global samples of
+    seeded targets of bench_no_throw.py's box (most beyond the arm's throws, some near)."""
+    rng = np.random.default_rng(62)
+    targets = rng.uniform([-2.5, -2.5, -1.0], [2.5, 2.5, 2.0], size=(24, 3))
+    out = []
+    for target in targets:
+        scaled, x0 = _best_start(robot, target, rng)
+        out.append((scaled, x0, _run(scaled, x0, plateau_violation=PLATEAU_VIOLATION)))
+    return out
+
+
+def test_a_run_that_stands_still_off_feasible_ends_on_its_plateau(plateau_runs):
+    ended = [(scaled, x0, run) for scaled, x0, run in plateau_runs
+             if run.status is SqpStatus.PLATEAU]
+    assert len(ended) >= 4
+    for scaled, x0, run in ended:
+        # The looks that stopped it, reproduced by stopping at their iteration limits (a run
+        # is a prefix of any longer one): PLATEAU_WINDOWS windows in a row moved neither
+        # the violation nor the objective by more than PLATEAU_PROGRESS.
+        assert run.iterations % STALL_WINDOW == 0
+        assert run.iterations >= (PLATEAU_WINDOWS + 1) * STALL_WINDOW
+        looks = [scaled._point(_run(scaled, x0, run.iterations - k * STALL_WINDOW).x)
+                 for k in range(PLATEAU_WINDOWS + 1)]
+        violations = [float(np.sum(np.maximum(-c, 0.0))) for _, c in looks]
+        assert violations[0] == pytest.approx(_summed_violation(scaled, run.x))
+        assert violations[0] > PLATEAU_VIOLATION
+        for (f_now, _), (f_before, _), now, before in zip(looks, looks[1:], violations,
+                                                          violations[1:]):
+            assert abs(now - before) <= PLATEAU_PROGRESS * before
+            assert abs(f_now - f_before) <= PLATEAU_PROGRESS * max(abs(f_before), 1.0)
+
+
+def test_the_plateau_rule_ends_only_runs_that_would_end_infeasible(runs, plateau_runs):
+    # The oracle: the same runs without the rule (plateau_violation = inf). Where the rule
+    # stopped one, the full run ends infeasible too, at about the same violation; every
+    # other run is the same, the planner's region's included.
+    checked = [(scaled, x0, _run(scaled, x0, plateau_violation=PLATEAU_VIOLATION), free)
+               for scaled, x0, free, _ in runs]
+    checked += [(scaled, x0, ruled, _run(scaled, x0)) for scaled, x0, ruled in plateau_runs]
+    for scaled, x0, ruled, free in checked:
+        assert free.status is not SqpStatus.PLATEAU
+        if ruled.status is SqpStatus.PLATEAU:
+            assert ruled.iterations < free.iterations
+            assert _summed_violation(scaled, free.x) > 0.0
+            assert (_summed_violation(scaled, ruled.x)
+                    <= 1.25 * _summed_violation(scaled, free.x))
         else:
             assert np.array_equal(free.x, ruled.x) and free.status == ruled.status

@@ -22,6 +22,7 @@ from throwplan.throw.flight import (
     has_drag,
     kernel_drag,
     named_drag,
+    real_cubic_roots,
     release_velocities,
 )
 from throwplan.throw.layout import KernelStatus
@@ -151,3 +152,50 @@ def test_kernel_drag_is_empty_for_a_drag_free_flight_only():
     assert kernel_drag(DRAG_FREE) == () and not has_drag(named_drag(kernel_drag(DRAG_FREE)))
     drag = flight_drag(BUILTIN_BALLS["tennis"], 2.0, 10.0)
     assert named_drag(kernel_drag(drag)) == drag and has_drag(drag)
+
+
+def test_real_cubic_roots_find_every_real_root_numpy_finds():
+    # np.roots (the companion matrix's eigenvalues) is the oracle: every real root it finds
+    # is among ours, and each of ours is a root (residual at rounding level), on 20 000
+    # seeded cubics with coefficients over six decades, quadratics (a = 0) and double roots.
+    rng = np.random.default_rng(17)
+    for k in range(20_000):
+        a, b, c, d = rng.normal(size=4) * 10.0 ** rng.uniform(-3, 3, 4)
+        if k % 10 == 0:
+            a = 0.0
+        elif k % 10 == 1:  # (t - r)^2 (t - s)
+            r, s_ = rng.normal(size=2) * 10.0
+            a, b, c, d = 1.0, -(2 * r + s_), r * r + 2 * r * s_, -r * r * s_
+        ours = real_cubic_roots(a, b, c, d)
+        reference = np.roots([a, b, c, d] if a != 0.0 else [b, c, d])
+        for root in reference[np.abs(reference.imag) <= 1e-7 * np.maximum(1, abs(reference))]:
+            gap = min(abs(t - root.real) for t in ours)
+            assert gap <= 1e-6 * max(1.0, abs(root.real)), (a, b, c, d, ours, reference)
+        for t in ours:
+            scale = abs(a * t ** 3) + abs(b * t * t) + abs(c * t) + abs(d)
+            assert abs(((a * t + b) * t + c) * t + d) <= 1e-14 * scale, (a, b, c, d, t)
+
+
+def test_drag_free_closest_approach_is_the_least_distance_of_the_flight():
+    # Oracle: the distance on a dense grid of the flight's first 4 s (and t = 0), refined by
+    # bounded scalar minimisation around the grid's least points; 2000 seeded flights.
+    from scipy.optimize import minimize_scalar
+
+    rng = np.random.default_rng(18)
+    grid = np.linspace(0.0, 4.0, 4001)
+    for _ in range(2000):
+        p0, v0 = rng.uniform(-1, 1, 3), rng.uniform(-8, 8, 3)
+        target = rng.uniform([-2, -2, -3], [2, 2, 1])
+
+        def distance(t):
+            return np.linalg.norm(p0 + v0 * t + 0.5 * GRAVITY * t * t - target)
+
+        dense = np.linalg.norm(p0 + v0 * grid[:, None] + 0.5 * GRAVITY * grid[:, None] ** 2
+                               - target, axis=1)
+        best = dense.min()
+        for k in np.argsort(dense)[:3]:
+            low, high = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+            best = min(best, minimize_scalar(distance, bounds=(low, high), method="bounded",
+                                             options={"xatol": 1e-12}).fun)
+        miss = closest_approach(p0, v0, target, None, GRAVITY)
+        assert abs(miss - best) <= 1e-9, (p0, v0, target, miss, best)

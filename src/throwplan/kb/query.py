@@ -281,7 +281,9 @@ class KnowledgePlanner:
         seed, time limit, ...; default: PlannerOptions()), and give their rate.
         """
         start = time.perf_counter()
-        options = replace(options or PlannerOptions(), rate_hz=rate_hz)
+        options = options or PlannerOptions()
+        if options.rate_hz != rate_hz:
+            options = replace(options, rate_hz=rate_hz)
         problem = self.problem.with_target(target_m)
         target = problem.target_m
         distance, index = self.tree.query(target, k=self.neighbours)

@@ -55,7 +55,7 @@ from throwplan.plan.result import (
     constraint_names_below,
     margins_of,
 )
-from throwplan.plan.sqp import SqpStatus, solve_sqp
+from throwplan.plan.sqp import PLATEAU_VIOLATION, SqpStatus, solve_sqp
 from throwplan.robot import Robot, load_robot
 from throwplan.throw import (
     H_NAMES,
@@ -129,6 +129,13 @@ class PlannerOptions:
             faster and kept the plans of powercube6 and ur5 on the benchmarks, but
             changes a few of the Panda's, whose runs can leave a plateau late
             (docs/benchmarks.md).
+        plateau_violation: Summed normalised violation of U above which a compiled SQP
+            run that stands still ends there (neither its violation nor its objective
+            moved by more than 1 % over each of its last two 10-iteration windows: an
+            infeasible stationary point), without SLSQP's rescue (inf: never). From there
+            neither the remaining iterations nor the rescue made a throw on the benchmarks;
+            the default, :data:`throwplan.plan.sqp.PLATEAU_VIOLATION`, halves the time of
+            a "no" (docs/benchmarks.md).
     """
 
     seed: int = 0
@@ -152,6 +159,7 @@ class PlannerOptions:
     release_window: ReleaseWindow | None = None
     slsqp_fallback_violation: float = 1.0
     stall_violation: float = math.inf
+    plateau_violation: float = PLATEAU_VIOLATION
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -179,7 +187,8 @@ class PlannerOptions:
                 raise InputError(f"{name} = {value!r}; it must be a finite number > 0")
         check_rate(self.rate_hz)
         for name, meaning in (("slsqp_fallback_violation", "inf: always"),
-                              ("stall_violation", "inf: never")):
+                              ("stall_violation", "inf: never"),
+                              ("plateau_violation", "inf: never")):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and not isinstance(value, bool)
                     and value >= 0.0):
@@ -212,8 +221,10 @@ class _LocalResult:
     iterations: int
     evaluations: int
     branch: int = -1
-    stalled: bool = False
-    """The compiled run ended by the stall rule (``PlannerOptions.stall_violation``)."""
+    ended_by: SqpStatus | None = None
+    """The compiled run ended by the stall or the plateau rule
+    (``PlannerOptions.stall_violation``, ``plateau_violation``): SqpStatus.STALLED or
+    SqpStatus.PLATEAU."""
 
 
 class _ScaledProblem:
@@ -327,15 +338,17 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
         with single_threaded_blas():
             compiled = solve_sqp(problem, x0, scaled.required, branch,
                                  options.finite_difference_step, options.max_iterations,
-                                 options.tolerance, options.stall_violation)
+                                 options.tolerance, options.stall_violation,
+                                 options.plateau_violation)
         if compiled.converged:
             return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
                                 compiled.evaluations, branch)
-        if compiled.status is SqpStatus.STALLED:
-            # Far from feasible and no longer getting nearer (options.stall_violation):
-            # SLSQP would continue from a locally infeasible basin.
+        if compiled.status in (SqpStatus.STALLED, SqpStatus.PLATEAU):
+            # Far from feasible and no longer getting nearer (options.stall_violation), or
+            # infeasible and not moving at all (options.plateau_violation): SLSQP would
+            # continue from a locally infeasible basin.
             return _LocalResult(scaled.h_of(compiled.x), False, compiled.iterations,
-                                compiled.evaluations, branch, stalled=True)
+                                compiled.evaluations, branch, ended_by=compiled.status)
         if compiled.status in (SqpStatus.NO_DESCENT, SqpStatus.QP_FAILED):
             # Stuck where no QP step reduces the violation: a locally infeasible basin,
             # from which SLSQP did not recover on the benchmarks either (bench_planner.py
@@ -721,7 +734,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     if warm_branch is not None:
         warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
     order, _ = rank_candidates(ranking, samples)
-    stats = {"evaluations": samples.shape[0], "iterations": 0, "stalled_runs": 0}
+    stats = {"evaluations": samples.shape[0], "iterations": 0, "stalled_runs": 0,
+             "plateau_runs": 0}
     best: _LocalResult | None = None
     best_objective = math.inf
     colliding: list[tuple[float, _LocalResult]] = []
@@ -780,7 +794,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
 
     def local_solve(*args, **kwargs) -> _LocalResult:
         local = _local_solve(*args, **kwargs)
-        stats["stalled_runs"] += local.stalled
+        stats["stalled_runs"] += local.ended_by is SqpStatus.STALLED
+        stats["plateau_runs"] += local.ended_by is SqpStatus.PLATEAU
         return local
 
     def start_from(h0: np.ndarray) -> None:
@@ -900,7 +915,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm, time_limit_reached=timed_out,
-                         starts_exhausted=starts_exhausted, stalled_runs=stats["stalled_runs"])
+                         starts_exhausted=starts_exhausted, stalled_runs=stats["stalled_runs"],
+                         plateau_runs=stats["plateau_runs"])
     return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions,
                       report=fine_reports.get((np.asarray(h, dtype=float).tobytes(), branch)),
                       branch=branch)

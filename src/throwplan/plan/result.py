@@ -148,7 +148,8 @@ class SolverStats:
     """How the plan was found (``time_limit_reached``: the search stopped at
     ``PlannerOptions.time_limit_s``; ``starts_exhausted``: it found no throw and its
     fallback starts, ``collision_fallback_starts``, ran out on a near miss;
-    ``stalled_runs``: local runs ended by the stall rule, ``PlannerOptions.stall_violation``)."""
+    ``stalled_runs``: local runs ended by the stall rule, ``PlannerOptions.stall_violation``;
+    ``plateau_runs``: by the plateau rule, ``PlannerOptions.plateau_violation``)."""
 
     method: str
     seed: int
@@ -161,6 +162,7 @@ class SolverStats:
     time_limit_reached: bool = False
     starts_exhausted: bool = False
     stalled_runs: int = 0
+    plateau_runs: int = 0
 
 
 @dataclass(frozen=True, repr=False)
@@ -371,7 +373,8 @@ def constraint_names_below(margins: Mapping[str, np.ndarray | float],
             if values < threshold:
                 names.append(group)
             continue
-        for j, value in enumerate(values):
+        # As Python floats: numpy's scalars compare several times slower.
+        for j, value in enumerate(np.asarray(values).tolist()):
             if value < threshold:
                 names.append(f"{group}[{j + 1}]")
     return names

@@ -31,6 +31,11 @@ TIMING_SWEEP_MS = (-10.0, -5.0, -2.0, 2.0, 5.0, 10.0)
 """The release-time offsets of the sweep, ms."""
 _TIMING_STEP_S = 1e-4
 _STATE_STEP = 1e-6
+_OFFSETS_S = np.concatenate(([-_TIMING_STEP_S, _TIMING_STEP_S],
+                             np.array(TIMING_SWEEP_MS) / 1000.0))
+"""Release-time offsets flown: the central difference's two, then the sweep's, s."""
+_STATE_STEPS = np.concatenate((np.eye(12), -np.eye(12))) * _STATE_STEP
+"""The central differences' steps over (q, qd), one row each, (24, 12)."""
 
 
 @dataclass(frozen=True)
@@ -79,15 +84,13 @@ def robustness(plan) -> Robustness:
     h_a = plan.release.t_s
     duration = float(plan.spline.duration_s[0])
     # Release timing: the ball in the hand's state at h_a + delta.
-    offsets = np.concatenate(([-_TIMING_STEP_S, _TIMING_STEP_S],
-                              np.array(TIMING_SWEEP_MS) / 1000.0))
+    offsets = _OFFSETS_S
     times = np.clip(h_a + offsets, 0.0, duration)
     q, qd, _, _ = (x[0] for x in plan.spline.sample(times))
     qd = np.where((h_a + offsets)[:, None] > duration, 0.0, qd)
     # Tracking errors: central differences over q and qd at the release state.
     q_r, qd_r = plan.release.q_rad, plan.release.qd_rad_s
-    steps = np.eye(12) * _STATE_STEP
-    states = np.concatenate((steps, -steps))
+    states = _STATE_STEPS
     # Every flight at once: the timing's, the differences', and the planned release's
     # (whose landing velocity gives the target height's slope).
     k = len(offsets)
@@ -100,8 +103,8 @@ def robustness(plan) -> Robustness:
     rate = (landing[1] - landing[0]) / (2.0 * _TIMING_STEP_S)
     sweep = np.linalg.norm(landing[2:] - target, axis=1)
     jacobian = ((moved[:12] - moved[12:]) / (2.0 * _STATE_STEP)).T  # (3, 12)
-    position_u, position_s, position_v = np.linalg.svd(jacobian[:, :6])
-    rate_u, rate_s, rate_v = np.linalg.svd(jacobian[:, 6:])
+    _, (position_s, rate_s), (position_v, rate_v) = np.linalg.svd(
+        np.stack((jacobian[:, :6], jacobian[:, 6:])))
     up = -plan.gravity_m_s2 / np.linalg.norm(plan.gravity_m_s2)
     vertical = abs(float(velocity @ up))
     horizontal = float(np.linalg.norm(velocity - (velocity @ up) * up))

@@ -62,6 +62,10 @@ class SqpStatus(IntEnum):
     """Far from feasible (summed violation above the run's ``stall_violation``) and the
     violation fell by less than ``STALL_PROGRESS`` over the last ``STALL_WINDOW``
     iterations."""
+    PLATEAU = 6
+    """Infeasible (summed violation above the run's ``plateau_violation``), and neither
+    the violation nor the objective moved by more than ``PLATEAU_PROGRESS`` over each of
+    the last ``PLATEAU_WINDOWS`` windows: at an infeasible stationary point."""
 
 
 # SqpStatus's codes as plain ints for the compiled run.
@@ -71,6 +75,7 @@ SQP_NO_DESCENT = int(SqpStatus.NO_DESCENT)
 SQP_QP_FAILED = int(SqpStatus.QP_FAILED)
 SQP_ZERO_RELEASE_VELOCITY = int(SqpStatus.ZERO_RELEASE_VELOCITY)
 SQP_STALLED = int(SqpStatus.STALLED)
+SQP_PLATEAU = int(SqpStatus.PLATEAU)
 
 STALL_WINDOW = 10
 """Iterations between two looks at a run's progress towards feasibility; the first look
@@ -92,6 +97,15 @@ rarely would have crossed one of those by going on."""
 # planner's default. docs/benchmarks.md has the plans.
 STALL_PROGRESS = 0.1
 """Least fraction by which such a run's violation must fall per window to go on."""
+PLATEAU_VIOLATION = 0.01
+"""Summed violation above which a run on a plateau ends (``plateau_violation``, the
+planner's default): SciPy's SLSQP, handed such a run, made it feasible from below 0.01
+only (21 of 98 hand-overs there; 0 of 409 from above, on 40 Panda and 100 powercube6
+targets: docs/benchmarks.md)."""
+PLATEAU_PROGRESS = 0.01
+"""A run is on a plateau when neither its summed violation nor its objective moved by
+more than this fraction over each of the last ``PLATEAU_WINDOWS`` windows."""
+PLATEAU_WINDOWS = 2
 
 
 @dataclass(frozen=True)
@@ -277,7 +291,8 @@ def _sqp_workspace(n_g):
 
 @nb.njit(cache=True, **NO_RUNTIME)
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-             stall_violation, plain_inputs, plain_out, x_out, plain_workspace, pinned):
+             stall_violation, plateau_violation, plain_inputs, plain_out, x_out, plain_workspace,
+             pinned):
     """The SQP run. Its structures come from Python as plain tuples of their fields
     (:class:`~throwplan.throw.layout.KernelInputs`, :class:`SqpEvaluation`,
     :class:`SqpWorkspace`; Numba unboxes those at half the cost of named tuples) and are
@@ -337,6 +352,8 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
     status = SQP_ITERATION_LIMIT
     iteration = 0
     marked = np.inf  # the summed violation at the last look (STALL_WINDOW)
+    f_marked = np.inf  # the objective then
+    flat = 0  # looks in a row on a plateau
     while iteration < max_iterations:
         iteration += 1
         for g in range(n_g):
@@ -465,7 +482,20 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
                     and now > (1.0 - STALL_PROGRESS) * marked):
                 status = SQP_STALLED
                 break
+            # Infeasible and neither nearer feasible nor cheaper: an infeasible stationary
+            # point, from which neither the remaining iterations nor SLSQP's rescue made
+            # a throw above PLATEAU_VIOLATION (docs/benchmarks.md).
+            if (now > plateau_violation and marked < np.inf
+                    and abs(now - marked) <= PLATEAU_PROGRESS * marked
+                    and abs(f - f_marked) <= PLATEAU_PROGRESS * max(abs(f_marked), 1.0)):
+                flat += 1
+                if flat >= PLATEAU_WINDOWS:
+                    status = SQP_PLATEAU
+                    break
+            else:
+                flat = 0
             marked = now
+            f_marked = f
     copy_into(x, x_out)
     return status, iteration, evaluations
 
@@ -491,7 +521,8 @@ def _buffers(problem, n_g: int) -> tuple[tuple, tuple]:
 
 def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
               finite_difference_step: float, max_iterations: int,
-              tolerance: float, stall_violation: float = np.inf) -> SqpResult:
+              tolerance: float, stall_violation: float = np.inf,
+              plateau_violation: float = np.inf) -> SqpResult:
     """Minimise J subject to U >= required on ``problem``'s box, from x0 on the unit box.
 
     Args:
@@ -506,6 +537,9 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         stall_violation: Summed violation above which a run whose violation stops
             falling ends as :attr:`SqpStatus.STALLED` (inf, the default: never;
             :data:`STALL_VIOLATION` is the measured choice).
+        plateau_violation: Summed violation above which a run on a plateau ends as
+            :attr:`SqpStatus.PLATEAU` (inf, the default: never; the planner's default is
+            :data:`PLATEAU_VIOLATION`).
     """
     lower = problem.bounds.lower
     scale = problem.bounds.upper - lower
@@ -515,7 +549,8 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
     status, iterations, evaluations = _sqp_run(
         np.ascontiguousarray(x0, dtype=float), lower, scale, required, problem.layout.reach,
         float(finite_difference_step), int(max_iterations), float(tolerance),
-        float(stall_violation), problem.kernel_inputs(), evaluation, x, workspace,
+        float(stall_violation), float(plateau_violation), problem.kernel_inputs(), evaluation,
+        x, workspace,
         np.full(8, int(branch), dtype=np.int64))
     return SqpResult(x=x, status=SqpStatus(status), iterations=int(iterations),
                      evaluations=int(evaluations))

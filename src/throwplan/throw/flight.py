@@ -493,6 +493,69 @@ def flight_states(p0_m, v0_m_s, t_s, ball: Ball | None, gravity_m_s2=GRAVITY_M_S
     return out
 
 
+def real_cubic_roots(a: float, b: float, c: float, d: float) -> list[float]:
+    """The real roots of a t^3 + b t^2 + c t + d (of the quadratic or line when a = 0).
+
+    One root from Cardano's form (one real root) or the trigonometric one (three), the
+    largest in magnitude, polished by Newton steps; the other two from the deflated
+    quadratic, solved without cancellation; each polished again on the cubic itself. A
+    double root is found to about the square root of the precision, as by any method.
+    Plain floats: ``np.roots`` (a companion eigenproblem; the tests' oracle) costs tens of
+    microseconds.
+    """
+    if a == 0.0:
+        return _real_quadratic_roots(b, c, d)
+    shift = b / (3.0 * a)
+    p = c / a - b / a * shift
+    q = d / a - shift * (c / a - 2.0 * shift * shift)  # 2 b^3 / 27 - b c / 3 + d, monic
+    disc = (q / 2.0) ** 2 + (p / 3.0) ** 3
+    if disc > 0.0:
+        u = -math.copysign(math.cbrt(abs(q / 2.0) + math.sqrt(disc)), q)
+        first = (u - p / (3.0 * u) if u != 0.0 else 0.0) - shift
+    elif p == 0.0:
+        first = -shift
+    else:
+        m = 2.0 * math.sqrt(-p / 3.0)
+        angle = math.acos(max(-1.0, min(1.0, 3.0 * q / (p * m)))) / 3.0
+        first = max((m * math.cos(angle - 2.0 * math.pi * k / 3.0) - shift for k in range(3)),
+                    key=abs)
+    first = _newton_polished(a, b, c, d, first)
+    # a t^3 + b t^2 + c t + d = (t - first) (a t^2 + e t + f); f from the product of the
+    # roots (exact for a large first root), or from c when first = 0.
+    e = b + a * first
+    f = -d / first if first != 0.0 else c
+    return [first] + [_newton_polished(a, b, c, d, t) for t in _real_quadratic_roots(a, e, f)]
+
+
+def _real_quadratic_roots(a: float, b: float, c: float) -> list[float]:
+    """The real roots of a t^2 + b t + c (of the line when a = 0), without cancellation; a
+    discriminant negative by rounding only (a double root) counts as zero."""
+    if a == 0.0:
+        return [] if b == 0.0 else [-c / b]
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        if disc < -1e-12 * b * b:
+            return []
+        disc = 0.0  # a double root, moved off the axis by rounding
+    big = -(b + math.copysign(math.sqrt(disc), b)) / 2.0
+    return [0.0, -b / a] if big == 0.0 else [big / a, c / big]
+
+
+def _newton_polished(a: float, b: float, c: float, d: float, t: float) -> float:
+    """t after Newton steps on the cubic, each kept only if it lowers the residual."""
+    value = ((a * t + b) * t + c) * t + d
+    for _ in range(4):
+        slope = (3.0 * a * t + 2.0 * b) * t + c
+        if value == 0.0 or slope == 0.0:
+            break
+        trial = t - value / slope
+        trial_value = ((a * trial + b) * trial + c) * trial + d
+        if not abs(trial_value) < abs(value):
+            break
+        t, value = trial, trial_value
+    return t
+
+
 def closest_approach(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRAVITY_M_S2,
                      air: Air = Air(), flight_time_s: float | None = None) -> float:
     """The smallest distance between the target and the ball's centre on its flight from
@@ -505,9 +568,9 @@ def closest_approach(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRA
     p0, v0 = as_point(p0_m, "p0_m"), as_point(v0_m_s, "v0_m_s")
     target, g = as_point(target_m, "target_m"), as_point(gravity_m_s2, "gravity_m_s2")
     r = p0 - target
-    coefficients = [0.5 * g @ g, 1.5 * v0 @ g, v0 @ v0 + r @ g, r @ v0]
-    roots = np.roots(coefficients) if coefficients[0] != 0.0 else np.roots(coefficients[1:])
-    times = [0.0] + [t.real for t in roots if abs(t.imag) < 1e-9 and t.real > 0.0]
+    times = [0.0] + [t for t in real_cubic_roots(0.5 * float(g @ g), 1.5 * float(v0 @ g),
+                                                 float(v0 @ v0 + r @ g), float(r @ v0))
+                     if t > 0.0]
     if ball is None or not ball.has_drag:
         return float(min(np.linalg.norm(r + v0 * t + 0.5 * g * t * t) for t in times))
     c_q, c_l = ball.quadratic_drag_per_m(air), ball.linear_drag_per_s(air)
