@@ -132,10 +132,11 @@ class PlannerOptions:
         plateau_violation: Summed normalised violation of U above which a compiled SQP
             run that stands still ends there (neither its violation nor its objective
             moved by more than 1 % over each of its last two 10-iteration windows: an
-            infeasible stationary point), without SLSQP's rescue (inf: never). From there
-            neither the remaining iterations nor the rescue made a throw on the benchmarks;
-            the default, :data:`throwplan.plan.sqp.PLATEAU_VIOLATION`, halves the time of
-            a "no" (docs/benchmarks.md).
+            infeasible stationary point), without SLSQP's rescue (inf: never), which never
+            made a throw from such a point on the benchmarks. The default,
+            :data:`throwplan.plan.sqp.PLATEAU_VIOLATION`, halves the time of a "no"; it
+            changes a few of a 7R arm's plans, whose held-value search decides on the
+            violations its light plans end at (docs/benchmarks.md).
     """
 
     seed: int = 0
@@ -326,8 +327,9 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
     The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
     converging, and for the clearance-constrained problem (the collision model is Python),
     SciPy's SLSQP takes over from its last iterate (not from an iteration-limited run
-    further than ``options.slsqp_fallback_violation`` from feasible), and the compiled
-    run's feasible end is kept where SLSQP's is infeasible or costlier.
+    further than ``options.slsqp_fallback_violation`` from feasible, nor from one the stall
+    or plateau rule ended, nor from a locally infeasible basin), and the compiled run's
+    feasible end is kept where SLSQP's is infeasible or costlier.
     """
     if branch is None:
         branch = int(problem.evaluate(h0).branch[0])

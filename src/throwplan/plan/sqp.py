@@ -100,12 +100,13 @@ STALL_PROGRESS = 0.1
 PLATEAU_VIOLATION = 0.01
 """Summed violation above which a run on a plateau ends (``plateau_violation``, the
 planner's default): SciPy's SLSQP, handed such a run, made it feasible from below 0.01
-only (21 of 98 hand-overs there; 0 of 409 from above, on 40 Panda and 100 powercube6
+only (25 of 112 hand-overs there; 0 of 409 from above, on 40 Panda and 100 powercube6
 targets: docs/benchmarks.md)."""
 PLATEAU_PROGRESS = 0.01
 """A run is on a plateau when neither its summed violation nor its objective moved by
 more than this fraction over each of the last ``PLATEAU_WINDOWS`` windows."""
 PLATEAU_WINDOWS = 2
+"""Windows in a row a run must stand still for before the plateau rule ends it."""
 
 
 @dataclass(frozen=True)
@@ -291,8 +292,8 @@ def _sqp_workspace(n_g):
 
 @nb.njit(cache=True, **NO_RUNTIME)
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
-             stall_violation, plateau_violation, plain_inputs, plain_out, x_out, plain_workspace,
-             pinned):
+             stall_violation, plateau_violation, plain_inputs, plain_out, x_out,
+             plain_workspace, pinned):
     """The SQP run. Its structures come from Python as plain tuples of their fields
     (:class:`~throwplan.throw.layout.KernelInputs`, :class:`SqpEvaluation`,
     :class:`SqpWorkspace`; Numba unboxes those at half the cost of named tuples) and are
