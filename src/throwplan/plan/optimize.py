@@ -135,8 +135,9 @@ class PlannerOptions:
             infeasible stationary point), without SLSQP's rescue (inf: never), which never
             made a throw from such a point on the benchmarks. The default,
             :data:`throwplan.plan.sqp.PLATEAU_VIOLATION`, halves the time of a "no"; it
-            changes a few of a 7R arm's plans, whose held-value search decides on the
-            violations its light plans end at (docs/benchmarks.md).
+            changes a few plans, through the later decisions of a plan that look at the
+            violation its runs end at (a 7R arm's light plans above all;
+            docs/benchmarks.md).
     """
 
     seed: int = 0
