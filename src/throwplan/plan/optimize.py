@@ -134,7 +134,7 @@ class PlannerOptions:
             moved by more than 1 % over each of its last two 10-iteration windows: an
             infeasible stationary point), without SLSQP's rescue (inf: never), which never
             made a throw from such a point on the benchmarks. The default,
-            :data:`throwplan.plan.sqp.PLATEAU_VIOLATION`, halves the time of a "no"; it
+            :data:`throwplan.plan.sqp.PLATEAU_VIOLATION`, makes a "no" much faster; it
             changes a few plans, through the later decisions of a plan that look at the
             violation its runs end at (a 7R arm's light plans above all;
             docs/benchmarks.md).

@@ -99,9 +99,10 @@ STALL_PROGRESS = 0.1
 """Least fraction by which such a run's violation must fall per window to go on."""
 PLATEAU_VIOLATION = 0.01
 """Summed violation above which a run on a plateau ends (``plateau_violation``, the
-planner's default): SciPy's SLSQP, handed such a run, made it feasible from below 0.01
-only (25 of 112 hand-overs there; 0 of 409 from above, on 40 Panda and 100 powercube6
-targets: docs/benchmarks.md)."""
+planner's default): below it SciPy's SLSQP, handed such a run, sometimes made it feasible;
+above it, never on the benchmarks."""
+# The measurement: of SLSQP's hand-overs on 40 Panda and 100 powercube6 targets, 25 of 112
+# from below 0.01 ended feasible, none of 409 from above (docs/benchmarks.md, session 19).
 PLATEAU_PROGRESS = 0.01
 """A run is on a plateau when neither its summed violation nor its objective moved by
 more than this fraction over each of the last ``PLATEAU_WINDOWS`` windows."""
