@@ -43,10 +43,13 @@ def test_a_no_without_proof_gives_the_closest_partial_solution_and_its_failures(
 
 def test_the_time_limit_stops_the_search_between_starts():
     start = time.perf_counter()
-    plan = tp.plan_throw("powercube6", [0.59, 0.25, 1.15], options={"time_limit_s": 0.02})
+    # A limit shorter than any local run (a "no" takes tens of ms here, and faster
+    # machines or planners must not make the test pass by finishing first): the first
+    # start always runs, the limit stops the next.
+    plan = tp.plan_throw("powercube6", [0.59, 0.25, 1.15], options={"time_limit_s": 1e-6})
     assert time.perf_counter() - start < 1.0
-    assert plan.solver.time_limit_reached and plan.solver.starts >= 1
-    assert "time limit of 0.02 s" in plan.reason
+    assert plan.solver.time_limit_reached and plan.solver.starts == 1
+    assert "time limit of 1e-06 s" in plan.reason
     # A target with a plan within the limit is planned as without one.
     free = tp.plan_throw("powercube6", [1.0, 1.0, -1.0])
     limited = tp.plan_throw("powercube6", [1.0, 1.0, -1.0], options={"time_limit_s": 60.0})

@@ -159,7 +159,8 @@ def test_the_token_is_required_except_for_health(service):
 def test_a_request_time_limit_stops_a_search_that_finds_nothing(service):
     client = PlanClient(service, token=TOKEN)
     start = time.monotonic()
-    plan = client.plan([0.59, 0.25, 1.15], use_kb=False, time_limit_s=0.05)
+    # Shorter than any local run, so that the search is stopped however fast it is.
+    plan = client.plan([0.59, 0.25, 1.15], use_kb=False, time_limit_s=1e-6)
     elapsed = time.monotonic() - start
     assert plan["status"] == "infeasible" and plan["solver"]["time_limit_reached"]
     assert "time limit" in plan["reason"]
