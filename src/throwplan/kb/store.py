@@ -27,7 +27,7 @@ import numpy as np
 from throwplan.errors import InputError, KnowledgeBaseError
 from throwplan.robot.description import NUM_JOINTS
 from throwplan.throw.release import H_NAMES
-from throwplan.throw.target import MAX_TARGET_DISTANCE_M, target_point
+from throwplan.throw.target import MAX_TARGET_DISTANCE_M, target_point, targets_within_bound
 
 SCHEMA_VERSION = 2
 
@@ -321,7 +321,7 @@ class KnowledgeBase:
         target = np.asarray(target_m, dtype=float)
         try:
             stored = np.array([k[1:4] for k in keys], dtype=float)
-            valid = _targets_valid(stored)
+            valid = bool(np.all(targets_within_bound(stored)))
         except (TypeError, ValueError):
             valid = False
         if not valid:  # the rows one by one: the first damaged one is named
@@ -468,14 +468,6 @@ def _stored_target(path, row_id, values) -> np.ndarray:
     except InputError:
         raise _damaged(path, row_id, f"has the target {list(values)}, not finite within "
                                      f"{MAX_TARGET_DISTANCE_M:g} m") from None
-
-
-def _targets_valid(targets: np.ndarray) -> bool:
-    """Whether every row (N, 3) is a target :func:`target_point` takes, at once."""
-    return bool(np.all(np.isfinite(targets))
-                and np.max(np.abs(targets), initial=0.0) <= MAX_TARGET_DISTANCE_M
-                and np.max(np.linalg.norm(targets, axis=1), initial=0.0)
-                <= MAX_TARGET_DISTANCE_M)
 
 
 def _solution(path, h_size: int, r: tuple) -> StoredSolution:

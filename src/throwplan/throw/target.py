@@ -25,7 +25,7 @@ from throwplan._arrays import as_point
 from throwplan.errors import InputError
 
 __all__ = ["MAX_TARGET_DISTANCE_M", "MAX_TARGET_SPEED_M_S", "STILL", "TargetMotion",
-           "target_point"]
+           "target_point", "targets_within_bound"]
 
 MAX_TARGET_DISTANCE_M = 1e6
 """The farthest target accepted, from the base: beyond any throw (the speed-bound proof
@@ -40,6 +40,18 @@ MAX_DELAY_S = 60.0
 """The longest delay before the throw accepted (an approach of a minute is no cycle)."""
 
 
+def targets_within_bound(points: np.ndarray) -> np.ndarray:
+    """Whether each point of ``points`` (N, 3) is finite and within
+    ``MAX_TARGET_DISTANCE_M`` of the base, (N,) booleans: the bound of :func:`target_point`
+    for many points at once (a knowledge base's stored targets)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    # The largest coordinate first: the norm of a far point overflows.
+    near = np.all(np.isfinite(points), axis=1) & (
+        np.max(np.abs(points), axis=1, initial=0.0) <= MAX_TARGET_DISTANCE_M)
+    return near & (np.linalg.norm(np.where(near[:, None], points, 0.0), axis=1)
+                   <= MAX_TARGET_DISTANCE_M)
+
+
 def target_point(values: object, name: str = "target_m") -> np.ndarray:
     """A target point (3,): finite and within ``MAX_TARGET_DISTANCE_M`` of the base.
 
@@ -47,9 +59,7 @@ def target_point(values: object, name: str = "target_m") -> np.ndarray:
         InputError: naming ``name`` otherwise.
     """
     point = as_point(values, name)
-    # The largest coordinate first: the norm of a far point overflows.
-    if (float(np.max(np.abs(point))) > MAX_TARGET_DISTANCE_M
-            or float(np.linalg.norm(point)) > MAX_TARGET_DISTANCE_M):
+    if not targets_within_bound(point)[0]:
         raise InputError(f"{name} = {point.tolist()} is farther than "
                          f"{MAX_TARGET_DISTANCE_M:g} m from the base; allowed: within "
                          f"{MAX_TARGET_DISTANCE_M:g} m", field=name, value=point.tolist(),
