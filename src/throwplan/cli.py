@@ -7,6 +7,7 @@ plan that fails its check). User errors never print a traceback.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -1263,5 +1264,16 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BROKEN_PIPE
 
 
+def console() -> None:
+    """The ``throwplan`` command: :func:`main` in a process that ends with it."""
+    status = main()
+    # The interpreter's last garbage collection walks every object that Numba's type
+    # system and the loaded kernels made, 0.22-0.30 s of a 1.2 s warm `throwplan plan`
+    # (docs/benchmarks.md, session 20); frozen, they are left to the process's exit. Files
+    # are closed by then (written atomically) and the standard streams are still flushed.
+    gc.freeze()
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()
