@@ -193,3 +193,55 @@ def test_a_local_solve_keeps_a_feasible_compiled_end_over_a_worse_slsqp_end(robo
     kept = _local_solve(problem, scaled.h_of(x0), options, branch=branch)
     np.testing.assert_array_equal(kept.h, end)
     assert not kept.converged
+
+
+# Targets of bench_optimality.py's seeded sequence (rng 1717, its 13th and 40th with a
+# plan) whose best throw, without the continuation, ends with the elbow straight.
+REACH_BOUNDARY_TARGETS_M = ([1.4641, -0.3084, -0.8063], [1.7433, -0.3129, -0.9638])
+
+
+@pytest.mark.parametrize("target", REACH_BOUNDARY_TARGETS_M)
+def test_a_throw_stopped_on_the_reach_boundary_continues_on_the_neighbouring_branch(robot,
+                                                                                   target):
+    from throwplan.throw import ThrowProblem
+
+    stopped = plan_throw(robot, target, options={"reach_continuation": False})
+    assert stopped.found and "reach" in stopped.active
+    continued = plan_throw(robot, target)
+    assert continued.found and continued.solver.starts == stopped.solver.starts + 1
+    assert continued.objective.total < (1.0 - 5e-3) * stopped.objective.total
+    # The run went on from the stopped throw's pose on the slot nearest in joint space:
+    # there the two elbow branches meet, so the joint angles nearly agree.
+    problem = ThrowProblem(robot, target)
+    slots = problem.ik.n_candidates
+    at_stop = problem.evaluate(np.repeat(np.asarray(stopped.h)[None], slots, axis=0),
+                               np.arange(slots))
+    distance = np.linalg.norm(at_stop.q_release_rad - stopped.release.q_rad, axis=1)
+    distance[stopped.release.ik_candidate] = np.inf
+    distance[at_stop.status != 0] = np.inf
+    assert distance.min() < 0.2
+    # Oracle: an exhaustive search (60 starts, 40 000 samples) finds nothing better.
+    exhaustive = plan_throw(robot, target, options={"local_starts": 60, "global_samples": 40_000})
+    assert continued.objective.total <= (1.0 + 1e-3) * exhaustive.objective.total
+
+
+def test_the_reach_continuation_never_makes_a_plan_worse(robot):
+    rng = np.random.default_rng(1717)
+    compared = changed = 0
+    while compared < 12:
+        target = rng.uniform([0.3, -1.6, -1.0], [1.8, 1.6, 0.5])
+        without = plan_throw(robot, target, options={"reach_continuation": False})
+        if not without.found:
+            continue
+        compared += 1
+        with_it = plan_throw(robot, target)
+        assert with_it.found
+        assert with_it.objective.total <= without.objective.total * (1.0 + 1e-12)
+        changed += with_it.objective.total != without.objective.total
+        if "reach" not in without.active:
+            # Only a throw on the reach boundary is continued.
+            np.testing.assert_array_equal(np.asarray(with_it.h), np.asarray(without.h))
+    assert changed >= 1  # the 12th target's throw is among them
+    with pytest.raises(InputError) as info:
+        PlannerOptions(reach_continuation=1)
+    assert info.value.field == "reach_continuation"

@@ -67,6 +67,7 @@ from throwplan.throw import (
     ThrowProblem,
 )
 from throwplan.throw.ball import Air, Ball
+from throwplan.throw.layout import KernelStatus
 from throwplan.throw.model import problem_for
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 from throwplan.throw.release_window import ReleaseWindow, check_window
@@ -105,6 +106,10 @@ class PlannerOptions:
         clearance_pad_m: Box padding (sampling step) of the clearance constraint used to
             steer a colliding optimum out of collision.
         model: Options of the throw model used for the local stage and the final check.
+        reach_continuation: When the best throw ends on its IK branch's reach boundary
+            (the reach margin active: the elbow straight or the wrist's axes 4 and 6 lined
+            up, where two branches of the pose meet), one more local run from it on the
+            slot nearest in joint space, which can go on where the first could not.
         mirror_branches: Also optimise the best throw's pose on its other IK branches
             (slots whose J there is within ``BRANCH_SWEEP_RATIO`` of the best): more often
             the best-known throw, at a longer planning time (docs/benchmarks.md).
@@ -156,6 +161,7 @@ class PlannerOptions:
     start_separation: float = 0.25
     clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
+    reach_continuation: bool = True
     mirror_branches: bool = False
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
@@ -196,6 +202,10 @@ class PlannerOptions:
                     and value >= 0.0):
                 raise InputError(f"{name} = {value!r}; it must be a number >= 0 ({meaning})",
                                  field=name, value=value, allowed=">= 0 or inf")
+        if not isinstance(self.reach_continuation, bool):
+            raise InputError(f"reach_continuation = {self.reach_continuation!r}; it must be "
+                             "True or False", field="reach_continuation",
+                             value=self.reach_continuation)
         if not isinstance(self.mirror_branches, bool):
             raise InputError(f"mirror_branches = {self.mirror_branches!r}; it must be True or "
                              "False", field="mirror_branches", value=self.mirror_branches)
@@ -270,7 +280,7 @@ class _ScaledProblem:
         else:
             evaluation = self.problem.evaluate(self.h_of(points), self.branch)
             clearance = np.full(len(points), -1.0)
-            for k in np.flatnonzero(evaluation.status == 0):
+            for k in np.flatnonzero(evaluation.status == KernelStatus.OK):
                 report = _check_collisions(self.collisions, self.problem, evaluation, k)
                 clearance[k] = min(report.min_clearance_m / CLEARANCE_SCALE_M, 1.0)
             f = evaluation.objective
@@ -801,10 +811,10 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         stats["plateau_runs"] += local.ended_by is SqpStatus.PLATEAU
         return local
 
-    def start_from(h0: np.ndarray) -> None:
+    def start_from(h0: np.ndarray, branch: int | None = None) -> None:
         nonlocal closest
         starts.append(h0)
-        local = local_solve(quick, h0, options)
+        local = local_solve(quick, h0, options, branch=branch)
         evaluation = problem.evaluate(local.h, local.branch)
         if not evaluation.feasible[0]:
             violation = _violation(quick, local)
@@ -869,6 +879,22 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             start_from(extra[index])
             if best is not None or out_of_time():
                 break
+    if best is not None and options.reach_continuation and not out_of_time():
+        # The best throw on its branch's reach boundary: there two branches of the pose
+        # meet (the elbow straight, or the wrist's axes 4 and 6 lined up), so the run could
+        # go no further on its own slot while the neighbouring one may descend on
+        # (powercube6, 60 seeded targets of bench_optimality.py's region: 16 best throws
+        # ended so; a run on the nearest slot, the other elbow branch, took 4 of them to
+        # the best known).
+        if quick.evaluate(best.h, best.branch).margins["reach"][0] < ACTIVE_MARGIN:
+            slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
+                                   np.arange(quick.ik.n_candidates))
+            others = np.flatnonzero(slots.status == KernelStatus.OK)
+            others = others[others != best.branch]
+            if others.size:
+                distance = np.linalg.norm(slots.q_release_rad[others]
+                                          - slots.q_release_rad[best.branch], axis=1)
+                start_from(best.h, branch=int(others[np.argmin(distance)]))
     if best is not None and options.mirror_branches and not out_of_time():
         # The best throw's mirrors: the same release pose reached on another IK branch
         # (another slot within the limits) has other joint rates and another optimum
@@ -876,7 +902,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # BRANCH_SWEEP_RATIO of the best is optimised on its own.
         slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
                                np.arange(quick.ik.n_candidates))
-        for slot in np.flatnonzero(slots.status == 0):
+        for slot in np.flatnonzero(slots.status == KernelStatus.OK):
             if (int(slot) != best.branch and not out_of_time()
                     and float(slots.objective[slot]) <= BRANCH_SWEEP_RATIO * best_objective):
                 consider(local_solve(quick, best.h, options, branch=int(slot)))
