@@ -61,11 +61,15 @@ def test_the_time_limit_stops_the_search_between_starts():
         assert info.value.field == "time_limit_s"
 
 
-def test_mirror_branches_find_the_papers_best_known_throw_and_never_a_worse_one():
-    # Issue 17: on the paper's target the default gives J = 28.704 while 28.570 exists.
+def test_the_papers_best_known_throw_is_found_by_screening_or_mirroring_the_branches():
+    # Issue 17: on the paper's target a search of its starts alone gives J = 28.704 while
+    # 28.570 exists, on another IK branch.
+    alone = tp.plan_throw("powercube6", options={"screened_branches": 0})
     default = tp.plan_throw("powercube6")
     mirrored = tp.plan_throw("powercube6", options={"mirror_branches": True})
-    assert mirrored.objective.total < 28.571 < default.objective.total
+    assert default.objective.total < 28.571 < alone.objective.total
+    assert mirrored.objective.total < 28.571
+    assert default.release.ik_candidate != alone.release.ik_candidate
     rng = np.random.default_rng(171)
     for seed in range(6):
         target = rng.uniform([0.6, -1.2, -1.0], [1.4, 1.2, 0.0])

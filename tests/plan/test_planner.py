@@ -205,9 +205,10 @@ def test_a_throw_stopped_on_the_reach_boundary_continues_on_the_neighbouring_bra
                                                                                    target):
     from throwplan.throw import ThrowProblem
 
-    stopped = plan_throw(robot, target, options={"reach_continuation": False})
+    alone = {"screened_branches": 0}  # the continuation alone
+    stopped = plan_throw(robot, target, options={**alone, "reach_continuation": False})
     assert stopped.found and "reach" in stopped.active
-    continued = plan_throw(robot, target)
+    continued = plan_throw(robot, target, options=alone)
     assert continued.found and continued.solver.starts == stopped.solver.starts + 1
     assert continued.objective.total < (1.0 - 5e-3) * stopped.objective.total
     # The run went on from the stopped throw's pose on the slot nearest in joint space:
@@ -245,3 +246,40 @@ def test_the_reach_continuation_never_makes_a_plan_worse(robot):
     with pytest.raises(InputError) as info:
         PlannerOptions(reach_continuation=1)
     assert info.value.field == "reach_continuation"
+
+
+# Targets of bench_optimality.py's seeded sequence for ur5 (its 24th and 2nd with a plan)
+# whose best throw has a cheaper optimum nearby on another IK slot.
+SCREENED_TARGETS_M = ([1.1842, -0.0364, 0.088], [1.2653, 0.5747, -0.6026])
+
+
+@pytest.mark.parametrize("target", SCREENED_TARGETS_M)
+def test_screening_the_other_branches_finds_the_cheaper_optimum_nearby(target):
+    unscreened = plan_throw("ur5", target, options={"screened_branches": 0})
+    screened = plan_throw("ur5", target)
+    assert unscreened.found and screened.found
+    assert screened.objective.total < 0.99 * unscreened.objective.total
+    assert screened.release.ik_candidate != unscreened.release.ik_candidate
+    # Oracle: an exhaustive search (60 starts, 40 000 samples) finds nothing better.
+    exhaustive = plan_throw("ur5", target, options={"local_starts": 60, "global_samples": 40_000})
+    assert screened.objective.total <= (1.0 + 1e-3) * exhaustive.objective.total
+
+
+def test_screening_never_makes_a_plan_worse():
+    rng = np.random.default_rng(1717)
+    compared = changed = 0
+    while compared < 12:
+        target = rng.uniform([0.3, -1.6, -1.0], [1.8, 1.6, 0.5])
+        without = plan_throw("ur5", target, options={"screened_branches": 0})
+        if not without.found:
+            continue
+        compared += 1
+        with_it = plan_throw("ur5", target)
+        assert with_it.found
+        assert with_it.objective.total <= without.objective.total * (1.0 + 1e-12)
+        changed += with_it.objective.total < without.objective.total
+    assert changed >= 3
+    for bad in (-1, 1.5, True, "2"):
+        with pytest.raises(InputError) as info:
+            PlannerOptions(screened_branches=bad)
+        assert info.value.field == "screened_branches"

@@ -73,10 +73,12 @@ def test_the_chosen_value_was_tried_and_its_plan_is_reproduced_from_its_h(plans)
         assert len(tried) >= HOLD_GRID or (at_floor and plan.held_joint.position_rad == tried[-1])
         if k >= REPLANNED:
             continue
-        # Planning the chosen value's arm again from the plan's h reaches its objective.
+        # Planning the chosen value's arm again from the plan's h, on its IK slot, reaches
+        # its objective.
         again = tp.plan_throw(lock_joint(robot, plan.held_joint.joint,
                                          plan.held_joint.position_rad),
-                              plan.target_m, warm_starts=np.asarray(plan.h)[None])
+                              plan.target_m, warm_starts=np.asarray(plan.h)[None],
+                              warm_branch=np.array([plan.release.ik_candidate]))
         # (Within 1e-9 relative: the SQP stops on an objective change of 1e-6; 200 targets
         # gave one plan 9e-11 above, re-planned.)
         assert again.found and again.objective.total <= plan.objective.total * (1.0 + 1e-9)

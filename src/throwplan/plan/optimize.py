@@ -37,6 +37,7 @@ import math
 import time
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -110,6 +111,11 @@ class PlannerOptions:
             (the reach margin active: the elbow straight or the wrist's axes 4 and 6 lined
             up, where two branches of the pose meet), one more local run from it on the
             slot nearest in joint space, which can go on where the first could not.
+        screened_branches: The best throw's pose on each other IK slot (J there within
+            ``BRANCH_SWEEP_RATIO`` of the best) gets a short SQP run of
+            ``BRANCH_SCREEN_ITERATIONS``; this many of those ends, the best first, go on
+            with full local runs (0: none). The same release pose on another branch has
+            other joint rates and often a better optimum nearby (docs/benchmarks.md).
         mirror_branches: Also optimise the best throw's pose on its other IK branches
             (slots whose J there is within ``BRANCH_SWEEP_RATIO`` of the best): more often
             the best-known throw, at a longer planning time (docs/benchmarks.md).
@@ -162,6 +168,7 @@ class PlannerOptions:
     clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
     reach_continuation: bool = True
+    screened_branches: int = 2
     mirror_branches: bool = False
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
@@ -179,7 +186,8 @@ class PlannerOptions:
                                        ("max_iterations", 1, 100_000),
                                        ("collision_fallback_starts", 0, 10_000),
                                        ("restart_samples", 0, 10_000_000),
-                                       ("restart_starts", 0, 10_000)):
+                                       ("restart_starts", 0, 10_000),
+                                       ("screened_branches", 0, 10_000)):
             # The maxima bound the memory a plan can take: 10^7 samples of h are 640 MB.
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool)
@@ -403,6 +411,30 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
                         iterations + int(result.nit), evaluations + scaled.evaluations, branch)
 
 
+class _ShortRun(NamedTuple):
+    """The end of a short compiled SQP run, ordered feasible first, then by J."""
+
+    violation: float
+    objective: float
+    branch: int
+    h: np.ndarray
+
+
+def _short_run(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions, branch: int,
+               iterations: int) -> _ShortRun:
+    """``iterations`` of the compiled SQP from h0 on ``branch`` (no SLSQP), and where they
+    end: its summed violation of U (0: feasible) and J."""
+    scaled = _ScaledProblem(problem, options, None, branch)
+    x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
+    with single_threaded_blas():
+        run = solve_sqp(problem, x0, scaled.required, branch, options.finite_difference_step,
+                        iterations, options.tolerance, options.stall_violation,
+                        options.plateau_violation)
+    objective, violation = scaled._point(run.x)
+    return _ShortRun(float(np.sum(np.maximum(-violation, 0.0))), float(objective), branch,
+                     scaled.h_of(run.x))
+
+
 FLOOR_GAP = 1e-4
 """A search ends at a throw whose J is within this fraction of the least J any release
 vector in the bounds can have (``ObjectiveWeights.floor``): no further local start (or,
@@ -414,9 +446,13 @@ whole-motion model gets a run of its own (see ``plan_throw``)."""
 
 
 BRANCH_SWEEP_RATIO = 1.25
-"""With ``PlannerOptions.mirror_branches``, a slot of the best throw's pose is optimised
-when its J there is within this factor of the best (slots further off never won on the
-benchmark's targets)."""
+"""A slot of the best throw's pose is screened (``PlannerOptions.screened_branches``), or
+with ``mirror_branches`` optimised, when its J there is within this factor of the best
+(slots further off never won on the benchmark's targets)."""
+BRANCH_SCREEN_ITERATIONS = 10
+"""Iterations of a screened slot's short SQP run: enough to tell the slots whose optimum
+nearby is better from those whose is not (bench_optimality.py's region, 40 seeded
+powercube6 targets: 5 iterations found 3 of the 10 throws that 10 did, 20 no more)."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
@@ -895,6 +931,33 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                 distance = np.linalg.norm(slots.q_release_rad[others]
                                           - slots.q_release_rad[best.branch], axis=1)
                 start_from(best.h, branch=int(others[np.argmin(distance)]))
+    if (best is not None and options.screened_branches and not options.mirror_branches
+            and best_objective - floor > FLOOR_GAP * abs(best_objective) and not out_of_time()):
+        # The best throw's pose on the other slots: a short run on each tells which have a
+        # better optimum nearby, and the best of those ends go on as local starts.
+        slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
+                               np.arange(quick.ik.n_candidates))
+        # A slot with the best throw's own J there (its wrist twin or a shoulder flip of
+        # it, whose joint rates are the best's up to sign) is left out: their runs stayed
+        # at the best throw (powercube6, 40 targets of bench_optimality.py's region: none
+        # of 30 such runs found better).
+        screened = []
+        for slot in np.flatnonzero(slots.status == KernelStatus.OK):
+            objective = float(slots.objective[slot])
+            if (int(slot) != best.branch and objective <= BRANCH_SWEEP_RATIO * best_objective
+                    and abs(objective - best_objective) > 1e-12 * abs(best_objective)):
+                screened.append(_short_run(quick, best.h, options, int(slot),
+                                           BRANCH_SCREEN_ITERATIONS))
+        # Only an end already cheaper than the best throw by more than FLOOR_GAP goes on:
+        # the others' runs went back to costlier optima or to the best throw itself, which
+        # other slots often reach with the same J (ur5, 40 targets of bench_optimality.py's
+        # region: all 14 better throws kept, 8 ms less of median planning time).
+        cheaper = [end for end in screened
+                   if end.objective < best_objective - FLOOR_GAP * abs(best_objective)]
+        for end in sorted(cheaper)[:options.screened_branches]:
+            if out_of_time():
+                break
+            start_from(end.h, branch=end.branch)
     if best is not None and options.mirror_branches and not out_of_time():
         # The best throw's mirrors: the same release pose reached on another IK branch
         # (another slot within the limits) has other joint rates and another optimum
