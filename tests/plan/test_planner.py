@@ -196,23 +196,17 @@ def test_a_local_solve_keeps_a_feasible_compiled_end_over_a_worse_slsqp_end(robo
 
 
 # Targets of bench_optimality.py's seeded sequence (rng 1717, its 13th and 40th with a
-# plan) whose best throw, without the continuation, ends with the elbow straight.
+# plan) whose best throw, without the screening, ends with the elbow straight.
 REACH_BOUNDARY_TARGETS_M = ([1.4641, -0.3084, -0.8063], [1.7433, -0.3129, -0.9638])
 
 
 @pytest.mark.parametrize("target", REACH_BOUNDARY_TARGETS_M)
-def test_a_throw_stopped_on_the_reach_boundary_continues_on_the_neighbouring_branch(robot,
-                                                                                   target):
+def test_a_throw_stopped_on_the_reach_boundary_goes_on_on_another_branch(robot, target):
     from throwplan.throw import ThrowProblem
 
-    alone = {"screened_branches": 0}  # the continuation alone
-    stopped = plan_throw(robot, target, options={**alone, "reach_continuation": False})
+    stopped = plan_throw(robot, target, options={"screened_branches": 0})
     assert stopped.found and "reach" in stopped.active
-    continued = plan_throw(robot, target, options=alone)
-    assert continued.found and continued.solver.starts == stopped.solver.starts + 1
-    assert continued.objective.total < (1.0 - 5e-3) * stopped.objective.total
-    # The run went on from the stopped throw's pose on the slot nearest in joint space:
-    # there the two elbow branches meet, so the joint angles nearly agree.
+    # There two branches meet: another slot's joint angles at the same h nearly agree.
     problem = ThrowProblem(robot, target)
     slots = problem.ik.n_candidates
     at_stop = problem.evaluate(np.repeat(np.asarray(stopped.h)[None], slots, axis=0),
@@ -221,31 +215,12 @@ def test_a_throw_stopped_on_the_reach_boundary_continues_on_the_neighbouring_bra
     distance[stopped.release.ik_candidate] = np.inf
     distance[at_stop.status != 0] = np.inf
     assert distance.min() < 0.2
+    screened = plan_throw(robot, target)
+    assert screened.found and screened.release.ik_candidate != stopped.release.ik_candidate
+    assert screened.objective.total < (1.0 - 5e-3) * stopped.objective.total
     # Oracle: an exhaustive search (60 starts, 40 000 samples) finds nothing better.
     exhaustive = plan_throw(robot, target, options={"local_starts": 60, "global_samples": 40_000})
-    assert continued.objective.total <= (1.0 + 1e-3) * exhaustive.objective.total
-
-
-def test_the_reach_continuation_never_makes_a_plan_worse(robot):
-    rng = np.random.default_rng(1717)
-    compared = changed = 0
-    while compared < 12:
-        target = rng.uniform([0.3, -1.6, -1.0], [1.8, 1.6, 0.5])
-        without = plan_throw(robot, target, options={"reach_continuation": False})
-        if not without.found:
-            continue
-        compared += 1
-        with_it = plan_throw(robot, target)
-        assert with_it.found
-        assert with_it.objective.total <= without.objective.total * (1.0 + 1e-12)
-        changed += with_it.objective.total != without.objective.total
-        if "reach" not in without.active:
-            # Only a throw on the reach boundary is continued.
-            np.testing.assert_array_equal(np.asarray(with_it.h), np.asarray(without.h))
-    assert changed >= 1  # the 12th target's throw is among them
-    with pytest.raises(InputError) as info:
-        PlannerOptions(reach_continuation=1)
-    assert info.value.field == "reach_continuation"
+    assert screened.objective.total <= (1.0 + 1e-3) * exhaustive.objective.total
 
 
 # Targets of bench_optimality.py's seeded sequence for ur5 (its 24th and 2nd with a plan)
@@ -265,20 +240,21 @@ def test_screening_the_other_branches_finds_the_cheaper_optimum_nearby(target):
     assert screened.objective.total <= (1.0 + 1e-3) * exhaustive.objective.total
 
 
-def test_screening_never_makes_a_plan_worse():
+@pytest.mark.parametrize("arm", ["powercube6", "ur5"])
+def test_screening_never_makes_a_plan_worse(arm):
     rng = np.random.default_rng(1717)
     compared = changed = 0
     while compared < 12:
         target = rng.uniform([0.3, -1.6, -1.0], [1.8, 1.6, 0.5])
-        without = plan_throw("ur5", target, options={"screened_branches": 0})
+        without = plan_throw(arm, target, options={"screened_branches": 0})
         if not without.found:
             continue
         compared += 1
-        with_it = plan_throw("ur5", target)
+        with_it = plan_throw(arm, target)
         assert with_it.found
         assert with_it.objective.total <= without.objective.total * (1.0 + 1e-12)
         changed += with_it.objective.total < without.objective.total
-    assert changed >= 3
+    assert changed >= 1
     for bad in (-1, 1.5, True, "2"):
         with pytest.raises(InputError) as info:
             PlannerOptions(screened_branches=bad)

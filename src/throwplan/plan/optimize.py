@@ -107,10 +107,6 @@ class PlannerOptions:
         clearance_pad_m: Box padding (sampling step) of the clearance constraint used to
             steer a colliding optimum out of collision.
         model: Options of the throw model used for the local stage and the final check.
-        reach_continuation: When the best throw ends on its IK branch's reach boundary
-            (the reach margin active: the elbow straight or the wrist's axes 4 and 6 lined
-            up, where two branches of the pose meet), one more local run from it on the
-            slot nearest in joint space, which can go on where the first could not.
         screened_branches: The best throw's pose on each other IK slot (J there within
             ``BRANCH_SWEEP_RATIO`` of the best) gets a short SQP run of
             ``BRANCH_SCREEN_ITERATIONS``; this many of those ends, the best first, go on
@@ -167,7 +163,6 @@ class PlannerOptions:
     start_separation: float = 0.25
     clearance_pad_m: float = 0.02
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
-    reach_continuation: bool = True
     screened_branches: int = 2
     mirror_branches: bool = False
     time_limit_s: float | None = None
@@ -210,10 +205,6 @@ class PlannerOptions:
                     and value >= 0.0):
                 raise InputError(f"{name} = {value!r}; it must be a number >= 0 ({meaning})",
                                  field=name, value=value, allowed=">= 0 or inf")
-        if not isinstance(self.reach_continuation, bool):
-            raise InputError(f"reach_continuation = {self.reach_continuation!r}; it must be "
-                             "True or False", field="reach_continuation",
-                             value=self.reach_continuation)
         if not isinstance(self.mirror_branches, bool):
             raise InputError(f"mirror_branches = {self.mirror_branches!r}; it must be True or "
                              "False", field="mirror_branches", value=self.mirror_branches)
@@ -915,26 +906,13 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             start_from(extra[index])
             if best is not None or out_of_time():
                 break
-    if best is not None and options.reach_continuation and not out_of_time():
-        # The best throw on its branch's reach boundary: there two branches of the pose
-        # meet (the elbow straight, or the wrist's axes 4 and 6 lined up), so the run could
-        # go no further on its own slot while the neighbouring one may descend on
-        # (powercube6, 60 seeded targets of bench_optimality.py's region: 16 best throws
-        # ended so; a run on the nearest slot, the other elbow branch, took 4 of them to
-        # the best known).
-        if quick.evaluate(best.h, best.branch).margins["reach"][0] < ACTIVE_MARGIN:
-            slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
-                                   np.arange(quick.ik.n_candidates))
-            others = np.flatnonzero(slots.status == KernelStatus.OK)
-            others = others[others != best.branch]
-            if others.size:
-                distance = np.linalg.norm(slots.q_release_rad[others]
-                                          - slots.q_release_rad[best.branch], axis=1)
-                start_from(best.h, branch=int(others[np.argmin(distance)]))
     if (best is not None and options.screened_branches and not options.mirror_branches
             and best_objective - floor > FLOOR_GAP * abs(best_objective) and not out_of_time()):
         # The best throw's pose on the other slots: a short run on each tells which have a
-        # better optimum nearby, and the best of those ends go on as local starts.
+        # better optimum nearby, and the best of those ends go on as local starts. It also
+        # takes on a best throw stopped on its slot's reach boundary (the elbow straight,
+        # where two branches meet, which a run cannot cross): there the other branch's
+        # slot, a few hundredths of a radian away, descends on.
         slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
                                np.arange(quick.ik.n_candidates))
         # A slot with the best throw's own J there (its wrist twin or a shoulder flip of
