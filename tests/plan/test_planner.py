@@ -235,6 +235,7 @@ def test_screening_the_other_branches_finds_the_cheaper_optimum_nearby(target):
     assert unscreened.found and screened.found
     assert screened.objective.total < 0.99 * unscreened.objective.total
     assert screened.release.ik_candidate != unscreened.release.ik_candidate
+    assert screened.solver.screened_slots >= 1 and unscreened.solver.screened_slots == 0
     # Oracle: an exhaustive search (60 starts, 40 000 samples) finds nothing better.
     exhaustive = plan_throw("ur5", target, options={"local_starts": 60, "global_samples": 40_000})
     assert screened.objective.total <= (1.0 + 1e-3) * exhaustive.objective.total

@@ -409,6 +409,8 @@ class _ShortRun(NamedTuple):
     objective: float
     branch: int
     h: np.ndarray
+    iterations: int
+    evaluations: int
 
 
 def _short_run(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions, branch: int,
@@ -423,7 +425,7 @@ def _short_run(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions, b
                         options.plateau_violation)
     objective, violation = scaled._point(run.x)
     return _ShortRun(float(np.sum(np.maximum(-violation, 0.0))), float(objective), branch,
-                     scaled.h_of(run.x))
+                     scaled.h_of(run.x), run.iterations, run.evaluations + 1)
 
 
 FLOOR_GAP = 1e-4
@@ -775,7 +777,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
     order, _ = rank_candidates(ranking, samples)
     stats = {"evaluations": samples.shape[0], "iterations": 0, "stalled_runs": 0,
-             "plateau_runs": 0}
+             "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = None
     best_objective = math.inf
     colliding: list[tuple[float, _LocalResult]] = []
@@ -924,8 +926,11 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             objective = float(slots.objective[slot])
             if (int(slot) != best.branch and objective <= BRANCH_SWEEP_RATIO * best_objective
                     and abs(objective - best_objective) > 1e-12 * abs(best_objective)):
-                screened.append(_short_run(quick, best.h, options, int(slot),
-                                           BRANCH_SCREEN_ITERATIONS))
+                end = _short_run(quick, best.h, options, int(slot), BRANCH_SCREEN_ITERATIONS)
+                stats["iterations"] += end.iterations
+                stats["evaluations"] += end.evaluations
+                screened.append(end)
+        stats["screened_slots"] = len(screened)
         # Only an end already cheaper than the best throw by more than FLOOR_GAP goes on:
         # the others' runs went back to costlier optima or to the best throw itself, which
         # other slots often reach with the same J (ur5, 40 targets of bench_optimality.py's
@@ -986,7 +991,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm, time_limit_reached=timed_out,
                          starts_exhausted=starts_exhausted, stalled_runs=stats["stalled_runs"],
-                         plateau_runs=stats["plateau_runs"])
+                         plateau_runs=stats["plateau_runs"],
+                         screened_slots=stats["screened_slots"])
     return build_plan(problem, h, status, reason, solver, options.rate_hz, collisions,
                       report=fine_reports.get((np.asarray(h, dtype=float).tobytes(), branch)),
                       branch=branch)

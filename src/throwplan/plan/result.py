@@ -149,7 +149,9 @@ class SolverStats:
     ``PlannerOptions.time_limit_s``; ``starts_exhausted``: it found no throw and its
     fallback starts, ``collision_fallback_starts``, ran out on a near miss;
     ``stalled_runs``: local runs ended by the stall rule, ``PlannerOptions.stall_violation``;
-    ``plateau_runs``: by the plateau rule, ``PlannerOptions.plateau_violation``)."""
+    ``plateau_runs``: by the plateau rule, ``PlannerOptions.plateau_violation``;
+    ``screened_slots``: the best throw's other IK slots given a short run,
+    ``PlannerOptions.screened_branches``)."""
 
     method: str
     seed: int
@@ -163,6 +165,7 @@ class SolverStats:
     starts_exhausted: bool = False
     stalled_runs: int = 0
     plateau_runs: int = 0
+    screened_slots: int = 0
 
 
 @dataclass(frozen=True, repr=False)
