@@ -444,8 +444,7 @@ with ``mirror_branches`` optimised, when its J there is within this factor of th
 (slots further off never won on the benchmark's targets)."""
 BRANCH_SCREEN_ITERATIONS = 10
 """Iterations of a screened slot's short SQP run: enough to tell the slots whose optimum
-nearby is better from those whose is not (bench_optimality.py's region, 40 seeded
-powercube6 targets: 5 iterations found 3 of the 10 throws that 10 did, 20 no more)."""
+nearby is better from those whose is not."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
@@ -911,7 +910,10 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     if (best is not None and options.screened_branches and not options.mirror_branches
             and best_objective - floor > FLOOR_GAP * abs(best_objective) and not out_of_time()):
         # The best throw's pose on the other slots: a short run on each tells which have a
-        # better optimum nearby, and the best of those ends go on as local starts. It also
+        # better optimum nearby, and the best of those ends go on as local starts (an
+        # offline screen of bench_optimality.py's 40 powercube6 targets, collisions not
+        # checked: BRANCH_SCREEN_ITERATIONS = 5 improved 1 target where 10 improved 4, and
+        # 20 no more than 10). It also
         # takes on a best throw stopped on its slot's reach boundary (the elbow straight,
         # where two branches meet, which a run cannot cross): there the other branch's
         # slot, a few hundredths of a radian away, descends on.
