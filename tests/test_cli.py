@@ -212,3 +212,22 @@ def test_info_solves_a_general_arm_and_plan_plans_it(tmp_path, capsys):
     assert main(["plan", "--robot", str(path), "--out", str(out_file)]) == EXIT_OK
     assert ": optimal" in capsys.readouterr().out
     assert main(["check", str(out_file)]) == EXIT_OK
+
+
+def test_the_installed_command_runs_main_and_leaves_its_files_whole(tmp_path):
+    from importlib.metadata import entry_points
+
+    (command,) = [e for e in entry_points(group="console_scripts") if e.name == "throwplan"]
+    assert command.value == "throwplan.cli:console"
+    # The console freezes the heap before exiting: the plan file it wrote is complete and
+    # its exit status is main()'s, for a good command and a bad one.
+    out = tmp_path / "plan.json"
+    run = [sys.executable, "-c", "import sys; from throwplan.cli import console; "
+           "sys.argv[0] = 'throwplan'; console()"]
+    done = subprocess.run([*run, "plan", "--out", str(out)], capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == EXIT_OK, done.stderr
+    assert json.loads(out.read_text())["status"] == "optimal"
+    bad = subprocess.run([*run, "plan", "--target", "1", "x", "0"], capture_output=True,
+                         text=True, timeout=600)
+    assert bad.returncode == EXIT_BAD_INPUT and "Traceback" not in bad.stderr
