@@ -56,7 +56,7 @@ from throwplan.plan.result import (
     constraint_names_below,
     margins_of,
 )
-from throwplan.plan.sqp import PLATEAU_VIOLATION, SqpStatus, solve_sqp
+from throwplan.plan.sqp import PLATEAU_VIOLATION, SqpResult, SqpStatus, solve_sqp
 from throwplan.robot import Robot, load_robot
 from throwplan.throw import (
     H_NAMES,
@@ -272,6 +272,20 @@ class _ScaledProblem:
     def h_of(self, x: np.ndarray) -> np.ndarray:
         return self.lower + np.clip(x, 0.0, 1.0) * self.scale
 
+    def x_of(self, h: np.ndarray) -> np.ndarray:
+        """h on the unit box, clipped into it."""
+        return np.clip((h - self.lower) / self.scale, 0.0, 1.0)
+
+    def compiled_run(self, x0: np.ndarray, options: PlannerOptions,
+                     max_iterations: int) -> SqpResult:
+        """The compiled SQP (no collision model) from x0 on this slot, with ``options``'
+        step, tolerance, stall and plateau rules."""
+        with single_threaded_blas():
+            return solve_sqp(self.problem, x0, self.required, self.branch,
+                             options.finite_difference_step, max_iterations,
+                             options.tolerance, options.stall_violation,
+                             options.plateau_violation)
+
     def _values(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J (M,) and U - required (M, G) at unit-box points (M, 8)."""
         if self.collisions is None:
@@ -344,14 +358,10 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
     if branch is None:
         branch = int(problem.evaluate(h0).branch[0])
     scaled = _ScaledProblem(problem, options, collisions, branch)
-    x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
+    x0 = scaled.x_of(h0)
     iterations = evaluations = 0
     if collisions is None:
-        with single_threaded_blas():
-            compiled = solve_sqp(problem, x0, scaled.required, branch,
-                                 options.finite_difference_step, options.max_iterations,
-                                 options.tolerance, options.stall_violation,
-                                 options.plateau_violation)
+        compiled = scaled.compiled_run(x0, options, options.max_iterations)
         if compiled.converged:
             return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
                                 compiled.evaluations, branch)
@@ -418,14 +428,22 @@ def _short_run(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions, b
     """``iterations`` of the compiled SQP from h0 on ``branch`` (no SLSQP), and where they
     end: its summed violation of U (0: feasible) and J."""
     scaled = _ScaledProblem(problem, options, None, branch)
-    x0 = np.clip((h0 - scaled.lower) / scaled.scale, 0.0, 1.0)
-    with single_threaded_blas():
-        run = solve_sqp(problem, x0, scaled.required, branch, options.finite_difference_step,
-                        iterations, options.tolerance, options.stall_violation,
-                        options.plateau_violation)
+    run = scaled.compiled_run(scaled.x_of(h0), options, iterations)
     objective, violation = scaled._point(run.x)
     return _ShortRun(float(np.sum(np.maximum(-violation, 0.0))), float(objective), branch,
                      scaled.h_of(run.x), run.iterations, run.evaluations + 1)
+
+
+def _slots_near(problem: ThrowProblem, h: np.ndarray,
+                objective: float) -> list[tuple[int, float]]:
+    """The IK slots that reach h within the joint limits with J there within
+    ``BRANCH_SWEEP_RATIO`` of ``objective``, with that J, in slot order (the best throw's
+    own slot among them: the callers leave it out)."""
+    slots = problem.evaluate(np.repeat(h[None], problem.ik.n_candidates, axis=0),
+                             np.arange(problem.ik.n_candidates))
+    return [(int(slot), float(slots.objective[slot]))
+            for slot in np.flatnonzero(slots.status == KernelStatus.OK)
+            if float(slots.objective[slot]) <= BRANCH_SWEEP_RATIO * objective]
 
 
 FLOOR_GAP = 1e-4
@@ -917,18 +935,15 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # takes on a best throw stopped on its slot's reach boundary (the elbow straight,
         # where two branches meet, which a run cannot cross): there the other branch's
         # slot, a few hundredths of a radian away, descends on.
-        slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
-                               np.arange(quick.ik.n_candidates))
         # A slot with the best throw's own J there (its wrist twin or a shoulder flip of
         # it, whose joint rates are the best's up to sign) is left out: their runs stayed
         # at the best throw (powercube6, 40 targets of bench_optimality.py's region: none
         # of 30 such runs found better).
         screened = []
-        for slot in np.flatnonzero(slots.status == KernelStatus.OK):
-            objective = float(slots.objective[slot])
-            if (int(slot) != best.branch and objective <= BRANCH_SWEEP_RATIO * best_objective
+        for slot, objective in _slots_near(quick, best.h, best_objective):
+            if (slot != best.branch
                     and abs(objective - best_objective) > 1e-12 * abs(best_objective)):
-                end = _short_run(quick, best.h, options, int(slot), BRANCH_SCREEN_ITERATIONS)
+                end = _short_run(quick, best.h, options, slot, BRANCH_SCREEN_ITERATIONS)
                 stats["iterations"] += end.iterations
                 stats["evaluations"] += end.evaluations
                 screened.append(end)
@@ -948,12 +963,11 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # (another slot within the limits) has other joint rates and another optimum
         # nearby, sometimes a better one; each slot whose J at the best h is within
         # BRANCH_SWEEP_RATIO of the best is optimised on its own.
-        slots = quick.evaluate(np.repeat(best.h[None], quick.ik.n_candidates, axis=0),
-                               np.arange(quick.ik.n_candidates))
-        for slot in np.flatnonzero(slots.status == KernelStatus.OK):
-            if (int(slot) != best.branch and not out_of_time()
-                    and float(slots.objective[slot]) <= BRANCH_SWEEP_RATIO * best_objective):
-                consider(local_solve(quick, best.h, options, branch=int(slot)))
+        for slot, objective in _slots_near(quick, best.h, best_objective):
+            # (against the best so far: a mirror's run can better it)
+            if (slot != best.branch and not out_of_time()
+                    and objective <= BRANCH_SWEEP_RATIO * best_objective):
+                consider(local_solve(quick, best.h, options, branch=slot))
     if best is not None and not best.converged and not out_of_time():
         # The best throw came from a run that stopped early (iteration limit, or a line
         # search at a kink of the reach or conditioning boundary): one more run from it
