@@ -6,9 +6,13 @@ plan: the default plan (seed 0), plans of seeds 1 and 2, a plan with
 ``mirror_branches`` and an exhaustive run (60 local starts, 40 000 global samples) in the
 same command. The best-known objective of a target is the least of all five; the report gives the share of targets whose default plan is
 within 0.1 % of it, the gap's p90 and worst, the share whose three seeds agree to 0.1 %,
-and the planning times of the default and of ``mirror_branches``.
+and the planning times of the default and of ``mirror_branches``. With ``--compare
+name=value`` (repeatable) each target is also planned with those options changed (the
+two in alternating order), the best known is the least of all six, and the changed
+options' share within 0.1 % and planning times are reported beside the default's.
 
-Run:  python bench/bench_optimality.py [--robot powercube6] [--n 40]
+Run:  python bench/bench_optimality.py [--robot powercube6] [--n 40] [--seed 1717]
+          [--compare screened_branches=0]
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from bench_options import _setting  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
@@ -33,21 +38,36 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="powercube6")
     parser.add_argument("--n", type=int, default=40, help="targets with a default plan")
+    parser.add_argument("--seed", type=int, default=1717, help="seed of the targets")
+    parser.add_argument("--compare", dest="changes", type=_setting, action="append",
+                        default=[], metavar="NAME=VALUE",
+                        help="a PlannerOptions field to change on a second plan per target")
     args = parser.parse_args()
+    changes = dict(args.changes)
     robot = load_robot(args.robot)
     plan_throw(robot, [1.0, 1.0, -1.0])
     scale = np.array([arm_reach_m(robot) / PAPER_REACH_M] * 2 + [1.0])
-    rng = np.random.default_rng(1717)
+    rng = np.random.default_rng(args.seed)
     gaps, agree, times, mirror_gaps, mirror_times = [], [], [], [], []
+    changed_gaps, changed_times = [], []
     tried = 0
     while len(gaps) < args.n:
         target = rng.uniform(REGION_LOW * scale, REGION_HIGH * scale)
         tried += 1
+        changed = changed_elapsed = None
+        if changes and tried % 2 == 0:  # the changed plan first on every other target
+            start = time.perf_counter()
+            changed = plan_throw(robot, target, options=PlannerOptions(**changes))
+            changed_elapsed = time.perf_counter() - start
         start = time.perf_counter()
         default = plan_throw(robot, target)
         elapsed = time.perf_counter() - start
         if not default.found:
             continue
+        if changes and changed is None:
+            start = time.perf_counter()
+            changed = plan_throw(robot, target, options=PlannerOptions(**changes))
+            changed_elapsed = time.perf_counter() - start
         times.append(elapsed)
         seeds = [default] + [plan_throw(robot, target, options=PlannerOptions(seed=s))
                              for s in (1, 2)]
@@ -56,13 +76,18 @@ def main() -> None:
         start = time.perf_counter()
         mirrored = plan_throw(robot, target, options=PlannerOptions(mirror_branches=True))
         mirror_times.append(time.perf_counter() - start)
-        values = [p.objective.total for p in seeds + [mirrored] if p.found]
+        values = [p.objective.total for p in seeds + [mirrored] + ([changed] if changes else [])
+                  if p.found]
         if exhaustive.found:
             values.append(exhaustive.objective.total)
         best = min(values)
         gaps.append((default.objective.total - best) / abs(best))
         mirror_gaps.append((mirrored.objective.total - best) / abs(best) if mirrored.found
                            else np.inf)
+        if changes:
+            changed_gaps.append((changed.objective.total - best) / abs(best) if changed.found
+                                else np.inf)
+            changed_times.append(changed_elapsed)
         seed_values = np.array([p.objective.total if p.found else np.inf for p in seeds])
         agree.append(np.all(np.abs(seed_values - seed_values.min()) <= 1e-3 * abs(best)))
     gaps, times = np.array(gaps), 1000 * np.array(times)
@@ -77,6 +102,11 @@ def main() -> None:
     print(f"  mirror_branches: within 0.1 % {np.mean(mirror_gaps <= 1e-3):.0%}; gap p90 "
           f"{100 * np.quantile(mirror_gaps, 0.9):.2f} %; planning median "
           f"{np.median(mirror_times):.1f} ms, p95 {np.quantile(mirror_times, 0.95):.1f} ms")
+    if changes:
+        changed_gaps, changed_times = np.array(changed_gaps), 1000 * np.array(changed_times)
+        print(f"  {changes}: within 0.1 % {np.mean(changed_gaps <= 1e-3):.0%}; planning median "
+              f"{np.median(changed_times):.1f} ms, p95 {np.quantile(changed_times, 0.95):.1f} ms "
+              f"(default in the same run: {np.median(times):.1f} ms)")
 
 
 if __name__ == "__main__":
