@@ -191,39 +191,36 @@ class KnowledgePlanner:
         target = problem.target_m
         stored = self.h[index]
         slots = self.ik_candidate[index]
-        evaluations = 0
-        # First each neighbour's throw moved onto the new target (same v0, frame and
-        # spin: usually feasible and better), then as stored (same release point,
-        # re-aimed). Only candidates inside the h box count.
+        # Each neighbour's throw moved onto the new target (same v0, frame and spin:
+        # usually feasible and better) is preferred to it as stored (same release point,
+        # re-aimed). Both sets go through the model in one call (one call of 16 rows costs
+        # a few percent more than one of 8, and the moved set fails on about 4 targets in
+        # 10; docs/benchmarks.md); only candidates inside the h box count.
         try:
             moved = translated_release(problem.robot.release_centre_m, stored,
                                        target - self.targets[index])
+            sets = (moved, stored)
         except InputError:  # a moved release point on the centre: only with a huge max distance
-            moved = stored[:0]
-        nearest = None
-        for candidates in (moved, stored):
-            inside = np.all((candidates >= self.bounds.lower)
-                            & (candidates <= self.bounds.upper), axis=1)
-            if not inside.any():
-                continue
-            evaluation = problem.evaluate(candidates[inside], slots[inside])
-            evaluations += int(inside.sum())
-            order = np.argsort(np.where(evaluation.feasible, evaluation.objective, np.inf))
-            for k in order:
-                if not evaluation.feasible[k]:
-                    break
-                report = _check_collisions(repair_collisions, problem, evaluation, k)
-                if report.collision_free:
-                    return Repair(evaluation.take(k), report, float(distance[inside][k]),
-                                  evaluations), None
-            violation = -np.minimum(evaluation.constraints, 0.0).sum(axis=1)
-            k = int(np.argmin(violation))
-            if nearest is None or violation[k] < nearest.violation:
-                nearest = _Nearest(float(violation[k]), evaluation.h[k], int(slots[inside][k]),
-                                   float(distance[inside][k]), evaluations)
-        if nearest is not None:
-            nearest = nearest._replace(evaluations=evaluations)
-        return None, nearest
+            sets = (stored,)
+        candidates = np.concatenate(sets)
+        preference = np.repeat(np.arange(len(sets)), len(stored))  # 0: moved, 1: as stored
+        slots, distance = np.tile(slots, len(sets)), np.tile(distance, len(sets))
+        inside = np.all((candidates >= self.bounds.lower) & (candidates <= self.bounds.upper),
+                        axis=1)
+        if not inside.any():
+            return None, None
+        slots, distance, preference = slots[inside], distance[inside], preference[inside]
+        evaluation = problem.evaluate(candidates[inside], slots)
+        evaluations = int(inside.sum())
+        feasible = np.flatnonzero(evaluation.feasible)
+        for k in feasible[np.lexsort((evaluation.objective[feasible], preference[feasible]))]:
+            report = _check_collisions(repair_collisions, problem, evaluation, k)
+            if report.collision_free:
+                return Repair(evaluation.take(k), report, float(distance[k]), evaluations), None
+        violation = -np.minimum(evaluation.constraints, 0.0).sum(axis=1)
+        k = int(np.argmin(violation))
+        return None, _Nearest(float(violation[k]), evaluation.h[k], int(slots[k]),
+                              float(distance[k]), evaluations)
 
     @staticmethod
     def _solved_repair(problem: ThrowProblem, repair_collisions: CollisionModel,
