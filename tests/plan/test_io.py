@@ -37,3 +37,18 @@ def test_a_written_plan_file_reads_back_as_the_same_throw(plan, tmp_path):
     again = read_plan(path)
     assert np.array_equal(np.asarray(again.h), np.asarray(plan.h))
     assert again.objective.total == plan.objective.total
+
+
+def test_the_array_mapping_is_the_list_mapping_in_json_and_its_description_is_the_robots():
+    orjson = pytest.importorskip("orjson")
+    robot = load_robot("ur5")
+    plans = [plan_throw(robot, target) for target in ([0.9, 0.5, -0.3], [1.0, -0.4, -0.5])]
+    for plan in plans:
+        listed, arrayed = plan_to_dict(plan), plan_to_dict(plan, arrays=True)
+        assert orjson.loads(orjson.dumps(arrayed, option=orjson.OPT_SERIALIZE_NUMPY)) == \
+            json.loads(json.dumps(listed))
+        assert arrayed["robot"]["description"] is robot.description_mapping
+        assert arrayed["robot"]["description"] == robot.description.model_dump()
+    # Editing a list mapping leaves the robot's shared one as it was.
+    plan_to_dict(plans[0])["robot"]["description"]["joints"][0]["mdh"]["a_m"] = 99.0
+    assert robot.description_mapping == robot.description.model_dump()

@@ -39,11 +39,19 @@ def plan_to_dict(plan: ThrowPlan, arrays: bool = False) -> dict[str, Any]:
 
     ``arrays=True`` leaves the numeric arrays as float64 numpy arrays instead of lists,
     for a serialiser that writes them itself (orjson's ``OPT_SERIALIZE_NUMPY``, as the
-    planning service does): the same JSON without a Python float per number.
+    planning service does): the same JSON without a Python float per number. That mapping
+    is a serialiser's input, not to be edited: its arrays may be the plan's own and its
+    robot description is shared by every such mapping of the robot's plans
+    (:attr:`~throwplan.robot.Robot.description_mapping`).
     """
     out = _array if arrays else _list
     robot = plan.robot
-    description = robot.description
+    if arrays:  # shared with every other such mapping of the robot's plans: not to be edited
+        described = robot.description_mapping
+        mdh = [joint["mdh"] for joint in described["joints"]]
+    else:
+        described = robot.description.model_dump()
+        mdh = [joint.mdh.model_dump() for joint in robot.description.joints]
     trajectory = plan.trajectory
     coefficients = {k: out(v[0]) for k, v in plan.spline.coefficients().items()}
     return {
@@ -93,7 +101,7 @@ def plan_to_dict(plan: ThrowPlan, arrays: bool = False) -> dict[str, Any]:
         "robot": {
             "name": robot.name,
             "joint_names": list(robot.joint_names),
-            "mdh": [joint.mdh.model_dump() for joint in description.joints],
+            "mdh": mdh,
             "transform_ball_to_flange": out(robot.transform_ball_to_flange),
             "limits": {
                 "position_lower_rad": out(robot.position_lower_rad),
@@ -107,7 +115,7 @@ def plan_to_dict(plan: ThrowPlan, arrays: bool = False) -> dict[str, Any]:
                 "motor_current_a": out(robot.motor_current_limit_a),
                 "supply_current_a": out(robot.supply_current_limit_a),
             },
-            "description": description.model_dump(),
+            "description": described,
         },
         "collision": collision_to_dict(plan.collision),
         "scene": plan.scene.model_dump() if plan.scene is not None else None,

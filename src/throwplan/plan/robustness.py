@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from throwplan.kinematics import ball_pose_and_jacobian
-from throwplan.throw.flight import landing_states
+from throwplan.throw.flight import checked_landing_states
 
 TIMING_SWEEP_MS = (-10.0, -5.0, -2.0, 2.0, 5.0, 10.0)
 """The release-time offsets of the sweep, ms."""
@@ -96,9 +96,9 @@ def robustness(plan) -> Robustness:
     k = len(offsets)
     p0, v0 = _ball_states(robot, np.vstack([q, q_r + states[:, :6]]),
                           np.vstack([qd, qd_r + states[:, 6:]]))
-    landed = landing_states(np.vstack([p0, plan.release.ball_position_m]),
-                            np.vstack([v0, plan.release.ball_velocity_m_s]), target, plan.ball,
-                            plan.gravity_m_s2, plan.air)
+    landed = checked_landing_states(np.vstack([p0, plan.release.ball_position_m]),
+                                    np.vstack([v0, plan.release.ball_velocity_m_s]), target,
+                                    plan.ball, plan.gravity_m_s2, plan.air)
     landing, moved, velocity = landed[:k, :3], landed[k:-1, :3], landed[-1, 3:]
     rate = (landing[1] - landing[0]) / (2.0 * _TIMING_STEP_S)
     sweep = np.linalg.norm(landing[2:] - target, axis=1)

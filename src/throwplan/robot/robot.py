@@ -183,6 +183,13 @@ class Robot:
         return self.description.model_dump_json()
 
     @cached_property
+    def description_mapping(self) -> dict:
+        """``description.model_dump()``, computed once per Robot and shared by every caller:
+        for serialisers (:func:`~throwplan.plan.io.plan_to_dict` with ``arrays=True``, the
+        planning service's answers), not to be edited."""
+        return self.description.model_dump()
+
+    @cached_property
     def throw_description_json(self) -> str:
         """The description as JSON without its visual meshes and named poses, which mean
         nothing to a throw: the key of what is built once per arm (collision models, box

@@ -21,6 +21,7 @@ no write. With a token, every request but ``/health`` needs ``Authorization: Bea
 
 # No "from __future__ import annotations": FastAPI reads the endpoints' annotations at
 # run time, and the request model is a local class.
+import functools
 import hmac
 import json
 import math
@@ -164,6 +165,8 @@ def create_app(config: ServeConfig | None = None):
     from fastapi.exceptions import RequestValidationError
     from fastapi.responses import JSONResponse, Response
 
+    from throwplan import PlannerOptions
+
     config = config or ServeConfig()
     PlanRequest = _plan_request_model()
     state: dict[str, _Worker] = {}
@@ -197,6 +200,13 @@ def create_app(config: ServeConfig | None = None):
 
     app.add_middleware(_Guard, token=config.token)
 
+    @functools.lru_cache(maxsize=1024)
+    def planner_options(seed: int, rate_hz: float, check_collisions: bool,
+                        time_limit_s: float):
+        # Built and validated once per distinct request: PlannerOptions is frozen.
+        return PlannerOptions(seed=seed, rate_hz=rate_hz, check_collisions=check_collisions,
+                              time_limit_s=time_limit_s)
+
     @app.get("/health")
     async def health() -> dict:
         worker = state["worker"]
@@ -216,9 +226,8 @@ def create_app(config: ServeConfig | None = None):
         robot = worker.robot_named(request.robot or config.robot)
         scene = tp.load_scene(request.scene) if request.scene else worker.scene
         limit = min(request.time_limit_s or config.max_time_limit_s, config.max_time_limit_s)
-        options = tp.PlannerOptions(seed=request.seed, rate_hz=request.rate_hz,
-                                    check_collisions=request.check_collisions,
-                                    time_limit_s=limit)
+        options = planner_options(request.seed, request.rate_hz, request.check_collisions,
+                                  limit)
         same_problem = (robot is worker.robot and scene is worker.scene
                         and request.weights is None and request.ball is None
                         and request.check_collisions)

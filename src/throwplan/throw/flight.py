@@ -656,9 +656,19 @@ def landing_states(p0_m, v0_m_s, target_m, ball: Ball | None, gravity_m_s2=GRAVI
     p0, _ = as_batch(p0_m, (3,), "p0_m")
     v0, _ = as_batch(v0_m_s, (3,), "v0_m_s")
     target, g = as_point(target_m, "target_m"), as_point(gravity_m_s2, "gravity_m_s2")
-    g_norm = float(np.linalg.norm(g))
-    if g_norm <= 0.0:
+    if not float(np.linalg.norm(g)) > 0.0:
         raise InputError("landing points need gravity", field="gravity_m_s2", value=g.tolist())
+    return checked_landing_states(p0, v0, target, ball, g, air, horizon_s)
+
+
+def checked_landing_states(p0: np.ndarray, v0: np.ndarray, target: np.ndarray,
+                           ball: Ball | None, gravity: np.ndarray, air: Air,
+                           horizon_s: float = 10.0) -> np.ndarray:
+    """:func:`landing_states` of inputs already checked: finite float64 arrays p0 and v0
+    (N, 3), target and a non-zero gravity (3,) (a plan's own, as its robustness flies
+    them; the checks were a tenth of that)."""
+    g = gravity
+    g_norm = float(np.linalg.norm(g))
     up = -g / g_norm
     if ball is not None and ball.has_drag:
         out = np.empty((p0.shape[0], 6))

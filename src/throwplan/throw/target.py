@@ -59,7 +59,8 @@ def target_point(values: object, name: str = "target_m") -> np.ndarray:
         InputError: naming ``name`` otherwise.
     """
     point = as_point(values, name)
-    if not targets_within_bound(point)[0]:
+    # math.hypot scales: no overflow for a far point (a finite one: as_point checked).
+    if not math.hypot(*point.tolist()) <= MAX_TARGET_DISTANCE_M:
         raise InputError(f"{name} = {point.tolist()} is farther than "
                          f"{MAX_TARGET_DISTANCE_M:g} m from the base; allowed: within "
                          f"{MAX_TARGET_DISTANCE_M:g} m", field=name, value=point.tolist(),
