@@ -193,9 +193,9 @@ class KnowledgePlanner:
         slots = self.ik_candidate[index]
         # Each neighbour's throw moved onto the new target (same v0, frame and spin:
         # usually feasible and better) is preferred to it as stored (same release point,
-        # re-aimed). Both sets go through the model in one call (one call of 16 rows costs
-        # a few percent more than one of 8, and the moved set fails on about 4 targets in
-        # 10; docs/benchmarks.md); only candidates inside the h box count.
+        # re-aimed). Both sets go through the model in one call: 16 rows cost about a
+        # fifth more than 8, a second call all of it, and the moved set fails on about 4
+        # targets in 10 (docs/benchmarks.md). Only candidates inside the h box count.
         try:
             moved = translated_release(problem.robot.release_centre_m, stored,
                                        target - self.targets[index])
