@@ -143,8 +143,8 @@ def check_h(h: np.ndarray) -> tuple[np.ndarray, bool]:
     """
     batch, single = as_batch(h, (8,), "h")
     ratio = batch[:, 7]
-    if np.all(batch[:, 2] > 0.0) and np.all(batch[:, 5:7] > 0.0) and np.all(
-            (ratio > 0.0) & (ratio < 1.0)):
+    if ((batch[:, 2] > 0.0).all() and (batch[:, 5:7] > 0.0).all()
+            and ((ratio > 0.0) & (ratio < 1.0)).all()):
         return batch, single
     for name, bad, allowed in (
         ("radius_m", batch[:, 2] <= 0.0, "> 0"),
