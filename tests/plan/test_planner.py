@@ -12,6 +12,7 @@ from throwplan.errors import InputError
 from throwplan.plan import PlannerOptions, plan_throw
 from throwplan.plan.io import plan_to_dict
 from throwplan.robot.pinocchio_model import BALL_FRAME
+from throwplan.throw import ReleaseBounds
 
 # A region in front of and beside the arm, down to the paper's floor height (z = -1 m).
 REGION_LOW = np.array([0.6, -1.2, -1.0])
@@ -260,3 +261,25 @@ def test_screening_never_makes_a_plan_worse(arm):
         with pytest.raises(InputError) as info:
             PlannerOptions(screened_branches=bad)
         assert info.value.field == "screened_branches"
+
+
+# Targets below the release region: bench_optimality.py's 30th target with a plan (rounded;
+# its default plan was a 24.4 throw, the exhaustive run's a drop at 3.8) and two more.
+DROP_TARGETS_M = ([0.726, 0.494, 0.275], [0.8, -0.4, -0.3], [0.3, 0.6, -0.5])
+
+
+@pytest.mark.parametrize("target", DROP_TARGETS_M)
+def test_a_target_below_the_release_region_gets_a_drop_at_the_floor(robot, pin_robot, target):
+    plan = plan_throw(robot, target)
+    assert plan.found and plan.reason.startswith("a drop") and plan.solver.starts == 0
+    # The certificate: J = k_T H_s + k_B d_r + k_J (jerk integral >= 0) is at least its
+    # value at the bounds' least H_s and d_r for every throw; the drop is within 1e-4 of it.
+    bounds = ReleaseBounds.for_robot(robot)
+    least = (plan.weights.k_time * bounds.lower[6]
+             + plan.weights.k_deceleration * bounds.lower[7])
+    assert least <= plan.objective.total <= least * (1.0 + 1e-4)
+    assert np.abs(plan.release.qd_rad_s).max() < 1e-5  # the arm still
+    # Oracle: Pinocchio's re-check of the plan file (limits, currents, the landing).
+    model, pin_data = pin_robot
+    data = json.loads(json.dumps(plan_to_dict(plan)))
+    assert _independent_check(data, model, pin_data) < LANDING_TOLERANCE_M

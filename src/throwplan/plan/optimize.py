@@ -69,6 +69,7 @@ from throwplan.throw import (
 )
 from throwplan.throw.ball import Air, Ball
 from throwplan.throw.layout import KernelStatus
+from throwplan.throw.drop import drop_release_vectors
 from throwplan.throw.model import problem_for
 from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
 from throwplan.throw.release_window import ReleaseWindow, check_window
@@ -486,6 +487,41 @@ def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, n
     return np.argsort(merit, kind="stable"), violation
 
 
+class _Drop(NamedTuple):
+    """The best drop candidate of a target (None: none holds) and what it cost."""
+
+    local: _LocalResult | None
+    objective: float
+    evaluations: int
+
+
+def _drop(problem: ThrowProblem, floor: float, collision_free) -> _Drop:
+    """The least-J drop candidate (:func:`~throwplan.throw.drop.drop_release_vectors`)
+    feasible over the whole motion and, with ``collision_free`` (a one-row evaluation's
+    check) given, collision-free: of the ``DROP_CHECKS`` cheapest feasible ones. It counts
+    as converged at the floor (J within FLOOR_GAP of it: nothing is cheaper by more)."""
+    candidates = drop_release_vectors(problem.robot.release_centre_m, problem.target_m,
+                                      problem.gravity_m_s2, problem.bounds)
+    if not len(candidates):
+        return _Drop(None, math.inf, 0)
+    evaluation = problem.evaluate(candidates)
+    feasible = np.flatnonzero(evaluation.feasible)
+    cheapest = feasible[np.argsort(evaluation.objective[feasible], kind="stable")]
+    for k in cheapest[:DROP_CHECKS]:
+        row = evaluation.take(k)
+        if collision_free is None or collision_free(row):
+            objective = float(row.objective[0])
+            at_floor = objective - floor <= FLOOR_GAP * abs(objective)
+            return _Drop(_LocalResult(row.h[0].copy(), converged=at_floor, iterations=0,
+                                      evaluations=0, branch=int(row.branch[0])),
+                         objective, len(candidates))
+    return _Drop(None, math.inf, len(candidates))
+
+
+DROP_CHECKS = 4
+"""Most drop candidates a plan checks for collisions (the cheapest feasible ones)."""
+
+
 def _diverse(order: np.ndarray, samples: np.ndarray, lower: np.ndarray, upper: np.ndarray,
              count: int, separation: float):
     """Yield up to count indices from order, each at least ``separation`` (max-norm on the
@@ -879,6 +915,16 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             evaluation = None
         consider(local, evaluation)
 
+    dropped = None
+    if not motion.moving:
+        # A drop (throwplan.throw.drop) at the floor: no throw is cheaper by more than
+        # FLOOR_GAP, and the starts below end at once.
+        drop = _drop(problem, floor, collision_free if collisions is not None else None)
+        stats["evaluations"] += drop.evaluations
+        if drop.local is not None:
+            dropped = drop.local
+            seen.append(dropped.h)
+            best, best_objective = dropped, drop.objective
     for index in _diverse(order, samples, lower, upper, limit, options.start_separation):
         # Past local_starts, the fallback starts go on while the optima only collide (the
         # paper's fallback) or a start ended near feasible (a near miss earns the search);
@@ -990,6 +1036,11 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         reason = ("SQP converged to a KKT point; every constraint holds over the whole motion"
                   + (" and the throw is collision-free" if collisions is not None else "")
                   if converged else "feasible, but SQP stopped before convergence")
+        if best is dropped:
+            reason = ("a drop: the ball let go at rest above the target, the arm still; "
+                      + ("J is within 1e-4 of the least any throw has, " if converged else "")
+                      + "every constraint holds over the whole motion"
+                      + (" and it is collision-free" if collisions is not None else ""))
     else:
         converged = False
         branch = -1
