@@ -816,25 +816,6 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     lower, upper = problem.bounds.lower, problem.bounds.upper
     floor = problem.weights.floor(problem.bounds)
     rng = np.random.default_rng(options.seed)
-    samples = rng.uniform(lower, upper, size=(options.global_samples, 8))
-    n_warm = 0
-    if warm_starts is not None:
-        warm = np.atleast_2d(np.asarray(warm_starts, dtype=float))
-        if warm.ndim != 2 or warm.shape[1] != 8 or not np.all(np.isfinite(warm)):
-            raise InputError(f"warm_starts must be finite, shape (M, 8), got {warm.shape}")
-        warm = np.clip(warm, lower, upper)
-        n_warm = warm.shape[0]
-        samples = np.vstack([warm, samples])
-    warm_branches = np.full(n_warm, -1, dtype=np.int64)
-    if warm_branch is not None:
-        warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
-    order, _ = rank_candidates(ranking, samples)
-    stats = {"evaluations": samples.shape[0], "iterations": 0, "stalled_runs": 0,
-             "plateau_runs": 0, "screened_slots": 0}
-    best: _LocalResult | None = None
-    best_objective = math.inf
-    colliding: list[tuple[float, _LocalResult]] = []
-    seen = [samples[order[0]]]
 
     coarse = (collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
               if collisions is not None else None)
@@ -850,6 +831,31 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         report = _check_collisions(collisions, problem, evaluation)
         fine_reports[evaluation.h[0].tobytes(), int(evaluation.branch[0])] = report
         return report.collision_free
+
+    # A drop (throwplan.throw.drop) at the floor: no throw is cheaper by more than
+    # FLOOR_GAP, so without warm starts to compete nothing more is searched.
+    drop = (_drop(problem, floor, collision_free if collisions is not None else None)
+            if not motion.moving else _Drop(None, math.inf, 0))
+    done = drop.local is not None and drop.local.converged and warm_starts is None
+    samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
+    n_warm = 0
+    if warm_starts is not None:
+        warm = np.atleast_2d(np.asarray(warm_starts, dtype=float))
+        if warm.ndim != 2 or warm.shape[1] != 8 or not np.all(np.isfinite(warm)):
+            raise InputError(f"warm_starts must be finite, shape (M, 8), got {warm.shape}")
+        warm = np.clip(warm, lower, upper)
+        n_warm = warm.shape[0]
+        samples = np.vstack([warm, samples])
+    warm_branches = np.full(n_warm, -1, dtype=np.int64)
+    if warm_branch is not None:
+        warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
+    order = rank_candidates(ranking, samples)[0] if len(samples) else np.zeros(0, np.int64)
+    stats = {"evaluations": samples.shape[0] + drop.evaluations, "iterations": 0,
+             "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
+    best: _LocalResult | None = drop.local
+    best_objective = drop.objective
+    colliding: list[tuple[float, _LocalResult]] = []
+    seen = [samples[order[0]]] if len(order) else [drop.local.h]
 
     def consider(local: _LocalResult, evaluation: ThrowEvaluation | None = None) -> None:
         nonlocal best, best_objective
@@ -915,16 +921,6 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             evaluation = None
         consider(local, evaluation)
 
-    dropped = None
-    if not motion.moving:
-        # A drop (throwplan.throw.drop) at the floor: no throw is cheaper by more than
-        # FLOOR_GAP, and the starts below end at once.
-        drop = _drop(problem, floor, collision_free if collisions is not None else None)
-        stats["evaluations"] += drop.evaluations
-        if drop.local is not None:
-            dropped = drop.local
-            seen.append(dropped.h)
-            best, best_objective = dropped, drop.objective
     for index in _diverse(order, samples, lower, upper, limit, options.start_separation):
         # Past local_starts, the fallback starts go on while the optima only collide (the
         # paper's fallback) or a start ended near feasible (a near miss earns the search);
@@ -1036,7 +1032,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         reason = ("SQP converged to a KKT point; every constraint holds over the whole motion"
                   + (" and the throw is collision-free" if collisions is not None else "")
                   if converged else "feasible, but SQP stopped before convergence")
-        if best is dropped:
+        if best is drop.local:
             reason = ("a drop: the ball let go at rest above the target, the arm still; "
                       + ("J is within 1e-4 of the least any throw has, " if converged else "")
                       + "every constraint holds over the whole motion"
