@@ -272,6 +272,7 @@ DROP_TARGETS_M = ([0.726, 0.494, 0.275], [0.8, -0.4, -0.3], [0.3, 0.6, -0.5])
 def test_a_target_below_the_release_region_gets_a_drop_at_the_floor(robot, pin_robot, target):
     plan = plan_throw(robot, target)
     assert plan.found and plan.reason.startswith("a drop") and plan.solver.starts == 0
+    assert plan.solver.method == "drop" and plan.status == "optimal"
     # The certificate: J = k_T H_s + k_B d_r + k_J (jerk integral >= 0) is at least its
     # value at the bounds' least H_s and d_r for every throw; the drop is within 1e-4 of it.
     bounds = ReleaseBounds.for_robot(robot)

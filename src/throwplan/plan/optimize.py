@@ -1049,7 +1049,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         if timed_out:
             reason += (f" before the time limit of {options.time_limit_s:g} s stopped the "
                        "search")
-    solver = SolverStats(method="SQP", seed=options.seed, starts=len(starts),
+    solver = SolverStats(method="drop" if best is not None and best is drop.local else "SQP",
+                         seed=options.seed, starts=len(starts),
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,
                          warm_starts=n_warm, time_limit_reached=timed_out,
