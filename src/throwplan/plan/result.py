@@ -148,9 +148,8 @@ class SolverStats:
     """How the plan was found (``method``: "SQP" (local runs), "drop" (a ball let go at
     rest, :mod:`throwplan.throw.drop`), "proof" (no throw exists), "kb-repair" (with
     "+SQP" when refined) and "kb-solve" (from a knowledge base); ``time_limit_reached``:
-    the search stopped at
-    ``PlannerOptions.time_limit_s``; ``starts_exhausted``: it found no throw and its
-    fallback starts, ``collision_fallback_starts``, ran out on a near miss;
+    the search stopped at ``PlannerOptions.time_limit_s``; ``starts_exhausted``: it found
+    no throw and its fallback starts, ``collision_fallback_starts``, ran out on a near miss;
     ``stalled_runs``: local runs ended by the stall rule, ``PlannerOptions.stall_violation``;
     ``plateau_runs``: by the plateau rule, ``PlannerOptions.plateau_violation``;
     ``screened_slots``: the best throw's other IK slots given a short run,
