@@ -284,3 +284,29 @@ def test_a_target_below_the_release_region_gets_a_drop_at_the_floor(robot, pin_r
     model, pin_data = pin_robot
     data = json.loads(json.dumps(plan_to_dict(plan)))
     assert _independent_check(data, model, pin_data) < LANDING_TOLERANCE_M
+
+
+@pytest.mark.parametrize("ball", ["tennis", "pingpong"])
+def test_a_drop_with_drag_lands_on_the_target_by_an_independent_flight(robot, ball):
+    from scipy.integrate import solve_ivp
+
+    from throwplan.throw import BUILTIN_BALLS, Air
+
+    target = np.array(DROP_TARGETS_M[1])
+    plan = plan_throw(robot, target, ball=ball)
+    assert plan.found and plan.solver.method == "drop" and plan.status == "optimal"
+    assert np.linalg.norm(plan.release.ball_velocity_m_s) < 1e-5  # let go at rest
+    # Oracle: the flight integrated by SciPy with the ball's drag from the release state.
+    c_q = BUILTIN_BALLS[ball].quadratic_drag_per_m(Air())
+    c_l = BUILTIN_BALLS[ball].linear_drag_per_s(Air())
+    g = np.asarray(plan.gravity_m_s2)
+
+    def motion(_t, y):
+        v = y[3:]
+        return np.concatenate((v, g - (c_q * np.linalg.norm(v) + c_l) * v))
+
+    flight = plan.h.flight_time_s
+    end = solve_ivp(motion, (0.0, flight), np.concatenate((plan.release.ball_position_m,
+                                                            plan.release.ball_velocity_m_s)),
+                    rtol=1e-11, atol=1e-12).y[:3, -1]
+    assert np.linalg.norm(end - target) < 1e-4

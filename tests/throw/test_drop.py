@@ -71,3 +71,20 @@ def test_no_drop_without_a_zero_spin_in_the_bounds():
     assert len(drop_release_vectors(CENTRE, target, [0.0, 0.0, -9.81], BOUNDS)) > 0
     assert len(drop_release_vectors(CENTRE, target, [0.0, 0.0, -9.81],
                                     ReleaseBounds(lower, upper))) == 0
+
+
+def test_the_fall_from_rest_with_drag_is_the_integrated_flights():
+    from scipy.integrate import solve_ivp
+
+    from throwplan.throw.drop import fall_m
+    from throwplan.throw.flight import FlightDrag
+
+    rng = np.random.default_rng(43)
+    flights = np.array([0.3, 0.55, 1.0, 2.0, 3.0])
+    for c_q, c_l in zip(rng.uniform(0.001, 0.3, 6), [0.0, 0.0, 0.01, 0.1, 0.5, 1.0]):
+        drag = FlightDrag(float(c_q), float(c_l), 100, np.inf)
+        # Oracle: the vertical fall a = g - (c_q |v| + c_l) v, integrated by SciPy.
+        solution = solve_ivp(lambda _t, y: [y[1], 9.81 - (c_q * abs(y[1]) + c_l) * y[1]],
+                             (0.0, 3.0), [0.0, 0.0], t_eval=flights, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(fall_m(flights, 9.81, drag), solution.y[0], rtol=1e-10)
+        assert np.all(fall_m(flights, 9.81, drag) < 9.81 * flights ** 2 / 2.0)

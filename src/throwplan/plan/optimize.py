@@ -501,7 +501,7 @@ def _drop(problem: ThrowProblem, floor: float, collision_free) -> _Drop:
     check) given, collision-free: of the ``DROP_CHECKS`` cheapest feasible ones. It counts
     as converged at the floor (J within FLOOR_GAP of it: nothing is cheaper by more)."""
     candidates = drop_release_vectors(problem.robot.release_centre_m, problem.target_m,
-                                      problem.gravity_m_s2, problem.bounds)
+                                      problem.gravity_m_s2, problem.bounds, problem.drag)
     if not len(candidates):
         return _Drop(None, math.inf, 0)
     evaluation = problem.evaluate(candidates)

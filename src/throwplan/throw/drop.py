@@ -14,13 +14,15 @@ plans that missed the best known missed a drop).
 The release frame needs a release velocity (``release_frame`` refuses zero), so a
 candidate's release point sits ``DROP_OFFSET_M`` beside the exact one, which leaves a
 release velocity of DROP_OFFSET_M / F_l, horizontal: its direction and gamma together
-set the hand's orientation, and the candidates cover both on grids.
+set the hand's orientation, and the candidates cover both on grids. A ball with drag
+falls less far from rest (:func:`fall_m`), and its drop point is that much lower.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from throwplan.throw.flight import DRAG_FREE, FlightDrag
 from throwplan.throw.release import H_NAMES, ReleaseBounds
 
 DROP_FLIGHT_TIMES = 4
@@ -39,8 +41,32 @@ _FLIGHT_GRID = 271
 """Flight times tried for a drop point within bounds (0.01 s apart on the paper's bounds)."""
 
 
+_GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(32)
+
+
+def fall_m(flight_time_s: np.ndarray, gravity_m_s2: float,
+           drag: FlightDrag = DRAG_FREE) -> np.ndarray:
+    """How far a ball let go at rest falls in each flight time, m: |g| F^2 / 2 without
+    drag; with the flights' drag (a = g - (c_q |v| + c_l) v) the closed-form speed from
+    rest, v(t) = v_t (1 - e^(-lambda t)) / (1 - (v_t / v_2) e^(-lambda t)) with v_t > 0 >
+    v_2 the roots of c_q v^2 + c_l v = |g| and lambda = c_q (v_t - v_2), integrated by
+    32-point Gauss-Legendre quadrature (exact to rounding on these smooth speeds)."""
+    flights = np.asarray(flight_time_s, dtype=float)
+    if drag.steps == 0:
+        return gravity_m_s2 * flights ** 2 / 2.0
+    c_q, c_l = drag.quadratic_per_m, drag.linear_per_s
+    root = np.sqrt(c_l * c_l + 4.0 * c_q * gravity_m_s2)
+    terminal, other = (-c_l + root) / (2.0 * c_q), (-c_l - root) / (2.0 * c_q)
+    rate = c_q * (terminal - other)
+    times = flights[..., None] * (_GAUSS_NODES + 1.0) / 2.0
+    decay = np.exp(-rate * times)
+    speed = terminal * (1.0 - decay) / (1.0 - terminal / other * decay)
+    return flights / 2.0 * (speed @ _GAUSS_WEIGHTS)
+
+
 def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
-                         gravity_m_s2: np.ndarray, bounds: ReleaseBounds) -> np.ndarray:
+                         gravity_m_s2: np.ndarray, bounds: ReleaseBounds,
+                         drag: FlightDrag = DRAG_FREE) -> np.ndarray:
     """The drop candidates for a still target, release vectors (N, 8) within ``bounds``
     (N = 0 where no drop point is, or where omega = 0 is out of bounds).
 
@@ -49,6 +75,7 @@ def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
         target_m: The target, (3,).
         gravity_m_s2: Gravity, (3,), not zero.
         bounds: The release bounds.
+        drag: The flights' drag (:func:`~throwplan.throw.flight.flight_drag`).
     """
     lower, upper = bounds.lower, bounds.upper
     omega = H_NAMES.index("omega_rad_s")
@@ -61,13 +88,13 @@ def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
     # targets) unless the segment meets the shell between them.
     g_norm = float(np.linalg.norm(gravity))
     up, offset = -gravity / g_norm, target - centre
-    heights = g_norm * np.array([lower[5], upper[5]]) ** 2 / 2.0
+    heights = fall_m(np.array([lower[5], upper[5]]), g_norm, drag)
     nearest = min(max(-float(offset @ up), heights[0]), heights[1])
     squared = [float(np.sum((offset + height * up) ** 2)) for height in (*heights, nearest)]
     if min(squared) > upper[2] ** 2 or max(squared) < lower[2] ** 2:
         return np.zeros((0, 8))
     flights = np.linspace(lower[5], upper[5], _FLIGHT_GRID)
-    exact = target[None] - gravity[None] * (flights ** 2 / 2.0)[:, None]
+    exact = target[None] + fall_m(flights, g_norm, drag)[:, None] * up
     inside = _inside(_spherical(exact - centre), lower, upper)
     if not inside.any():
         return np.zeros((0, 8))
@@ -80,7 +107,7 @@ def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
     second = np.cross(up, first)
     angles = 2.0 * np.pi * np.arange(DROP_DIRECTIONS) / DROP_DIRECTIONS
     directions = np.cos(angles)[:, None] * first + np.sin(angles)[:, None] * second
-    points = (target[None, None] - gravity[None, None] * (flights ** 2 / 2.0)[:, None, None]
+    points = (target[None, None] + fall_m(flights, g_norm, drag)[:, None, None] * up
               + DROP_OFFSET_M * directions[None])  # (flight, direction, 3)
     spherical = _spherical(points.reshape(-1, 3) - centre)
     gammas = -np.pi + (np.arange(DROP_GAMMAS) + 0.5) * 2.0 * np.pi / DROP_GAMMAS
