@@ -310,3 +310,19 @@ def test_a_drop_with_drag_lands_on_the_target_by_an_independent_flight(robot, ba
                                                             plan.release.ball_velocity_m_s)),
                     rtol=1e-11, atol=1e-12).y[:3, -1]
     assert np.linalg.norm(end - target) < 1e-4
+
+
+def test_a_moving_target_gets_a_drop_onto_its_catch_point(robot):
+    start, velocity = np.array(DROP_TARGETS_M[1]), np.array([0.2, 0.0, 0.0])
+    plan = plan_throw(robot, start, target_velocity_m_s=velocity)
+    assert plan.found and plan.solver.method == "drop" and plan.status == "optimal"
+    # The catch point is where the target is when the ball gets there...
+    catch_time = plan.release.t_s + plan.h.flight_time_s
+    np.testing.assert_allclose(plan.target_m, start + velocity * catch_time, atol=1e-12)
+    # ...and the ball, let go at rest from the forward kinematics' release point, falls
+    # onto it.
+    flight = plan.h.flight_time_s
+    assert np.linalg.norm(plan.release.ball_velocity_m_s) < 1e-5
+    landing = (plan.release.ball_position_m + plan.release.ball_velocity_m_s * flight
+               + np.asarray(plan.gravity_m_s2) * flight ** 2 / 2.0)
+    np.testing.assert_allclose(landing, plan.target_m, atol=1e-9)

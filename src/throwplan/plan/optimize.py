@@ -501,7 +501,8 @@ def _drop(problem: ThrowProblem, floor: float, collision_free) -> _Drop:
     check) given, collision-free: of the ``DROP_CHECKS`` cheapest feasible ones. It counts
     as converged at the floor (J within FLOOR_GAP of it: nothing is cheaper by more)."""
     candidates = drop_release_vectors(problem.robot.release_centre_m, problem.target_m,
-                                      problem.gravity_m_s2, problem.bounds, problem.drag)
+                                      problem.gravity_m_s2, problem.bounds, problem.drag,
+                                      problem.target_motion)
     if not len(candidates):
         return _Drop(None, math.inf, 0)
     evaluation = problem.evaluate(candidates)
@@ -834,8 +835,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
 
     # A drop (throwplan.throw.drop) at the floor: no throw is cheaper by more than
     # FLOOR_GAP, so without warm starts to compete nothing more is searched.
-    drop = (_drop(problem, floor, collision_free if collisions is not None else None)
-            if not motion.moving else _Drop(None, math.inf, 0))
+    drop = _drop(problem, floor, collision_free if collisions is not None else None)
     done = drop.local is not None and drop.local.converged and warm_starts is None
     samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
     n_warm = 0

@@ -24,6 +24,7 @@ import numpy as np
 
 from throwplan.throw.flight import DRAG_FREE, FlightDrag
 from throwplan.throw.release import H_NAMES, ReleaseBounds
+from throwplan.throw.target import STILL, TargetMotion
 
 DROP_FLIGHT_TIMES = 4
 """Flight times per target, spread over those whose exact drop point is within bounds."""
@@ -66,16 +67,19 @@ def fall_m(flight_time_s: np.ndarray, gravity_m_s2: float,
 
 def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
                          gravity_m_s2: np.ndarray, bounds: ReleaseBounds,
-                         drag: FlightDrag = DRAG_FREE) -> np.ndarray:
-    """The drop candidates for a still target, release vectors (N, 8) within ``bounds``
-    (N = 0 where no drop point is, or where omega = 0 is out of bounds).
+                         drag: FlightDrag = DRAG_FREE,
+                         motion: TargetMotion = STILL) -> np.ndarray:
+    """The drop candidates, release vectors (N, 8) within ``bounds`` (N = 0 where no drop
+    point is, or where omega = 0 is out of bounds).
 
     Args:
         centre_m: The release centre, (3,).
-        target_m: The target, (3,).
+        target_m: The target (a moving one's position at the plan's t = 0), (3,).
         gravity_m_s2: Gravity, (3,), not zero.
         bounds: The release bounds.
         drag: The flights' drag (:func:`~throwplan.throw.flight.flight_drag`).
+        motion: The target's motion: each candidate drops onto its catch point (where the
+            target is at the catch instant of its H_s, d_r and F_l).
     """
     lower, upper = bounds.lower, bounds.upper
     omega = H_NAMES.index("omega_rad_s")
@@ -83,18 +87,27 @@ def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
         return np.zeros((0, 8))
     gravity = np.asarray(gravity_m_s2, dtype=float)
     centre, target = np.asarray(centre_m, dtype=float), np.asarray(target_m, dtype=float)
-    # The exact drop points lie on the segment above the target from heights
-    # |g| F^2 / 2 at the flight-time bounds: none is inside the radius bounds (most
-    # targets) unless the segment meets the shell between them.
+    # A still target's exact drop points lie on the segment above it from the fall
+    # heights at the flight-time bounds: none is inside the radius bounds (most targets)
+    # unless the segment meets the shell between them.
     g_norm = float(np.linalg.norm(gravity))
     up, offset = -gravity / g_norm, target - centre
-    heights = fall_m(np.array([lower[5], upper[5]]), g_norm, drag)
-    nearest = min(max(-float(offset @ up), heights[0]), heights[1])
-    squared = [float(np.sum((offset + height * up) ** 2)) for height in (*heights, nearest)]
-    if min(squared) > upper[2] ** 2 or max(squared) < lower[2] ** 2:
-        return np.zeros((0, 8))
+    if not motion.moving:
+        heights = fall_m(np.array([lower[5], upper[5]]), g_norm, drag)
+        nearest = min(max(-float(offset @ up), heights[0]), heights[1])
+        squared = [float(np.sum((offset + height * up) ** 2))
+                   for height in (*heights, nearest)]
+        if min(squared) > upper[2] ** 2 or max(squared) < lower[2] ** 2:
+            return np.zeros((0, 8))
+
+    def catch_points(flights):
+        # The kernel's catch point of each flight time at the bounds' least H_s and d_r.
+        h = np.zeros((len(flights), 8))
+        h[:, 5], h[:, 6], h[:, 7] = flights, lower[6], lower[7]
+        return motion.catch_point_m(target, h)
+
     flights = np.linspace(lower[5], upper[5], _FLIGHT_GRID)
-    exact = target[None] + fall_m(flights, g_norm, drag)[:, None] * up
+    exact = catch_points(flights) + fall_m(flights, g_norm, drag)[:, None] * up
     inside = _inside(_spherical(exact - centre), lower, upper)
     if not inside.any():
         return np.zeros((0, 8))
@@ -107,7 +120,7 @@ def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
     second = np.cross(up, first)
     angles = 2.0 * np.pi * np.arange(DROP_DIRECTIONS) / DROP_DIRECTIONS
     directions = np.cos(angles)[:, None] * first + np.sin(angles)[:, None] * second
-    points = (target[None, None] + fall_m(flights, g_norm, drag)[:, None, None] * up
+    points = ((catch_points(flights) + fall_m(flights, g_norm, drag)[:, None] * up)[:, None]
               + DROP_OFFSET_M * directions[None])  # (flight, direction, 3)
     spherical = _spherical(points.reshape(-1, 3) - centre)
     gammas = -np.pi + (np.arange(DROP_GAMMAS) + 0.5) * 2.0 * np.pi / DROP_GAMMAS
