@@ -7,9 +7,8 @@ release point is straight above it by g F_l^2 / 2, so wherever such a point lies
 the release bounds (radius, azimuth, elevation) for a flight time within its bounds, a
 drop from it has J at the lower bound of every throw's
 (:meth:`~throwplan.throw.model.ObjectiveWeights.floor`) if the arm holds that pose within
-its limits and clear of everything. A local run that starts far from such a point rarely
-finds it (the objective's descent leads to throws; bench_optimality.py: 1 of 8 default
-plans that missed the best known missed a drop).
+its limits and clear of everything. A local run that starts far from such a point may
+not find it (the objective's descent leads to throws; docs/benchmarks.md).
 
 The release frame needs a release velocity (``release_frame`` refuses zero), so a
 candidate's release point sits ``DROP_OFFSET_M`` beside the exact one, which leaves a
@@ -40,8 +39,6 @@ powercube6 drop, 1e-7 m leaves 1e-7 of it; the velocity's direction is still exa
 about 1e-9 (rounding of the flight's v0 is ~1e-16 m/s)."""
 _FLIGHT_GRID = 271
 """Flight times tried for a drop point within bounds (0.01 s apart on the paper's bounds)."""
-
-
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(32)
 
 
