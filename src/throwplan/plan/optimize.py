@@ -487,6 +487,10 @@ def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, n
     return np.argsort(merit, kind="stable"), violation
 
 
+DROP_CHECKS = 4
+"""Most drop candidates a plan checks for collisions (the cheapest feasible ones)."""
+
+
 class _Drop(NamedTuple):
     """The best drop candidate of a target (None: none holds) and what it cost."""
 
@@ -517,10 +521,6 @@ def _drop(problem: ThrowProblem, floor: float, collision_free) -> _Drop:
                                       evaluations=0, branch=int(row.branch[0])),
                          objective, len(candidates))
     return _Drop(None, math.inf, len(candidates))
-
-
-DROP_CHECKS = 4
-"""Most drop candidates a plan checks for collisions (the cheapest feasible ones)."""
 
 
 def _diverse(order: np.ndarray, samples: np.ndarray, lower: np.ndarray, upper: np.ndarray,
