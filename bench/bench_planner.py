@@ -133,7 +133,7 @@ def main() -> None:
     targets = rng.uniform(low, high, size=(args.n, 3))
     plan_throw(robot, targets[0])  # compile
     nb = min(args.n_baseline, args.n)
-    times, objectives, found = [], [], []
+    times, objectives, found, drops = [], [], [], []
     base_times, base_objectives = [], []
     reference_found, reference_objectives = [], []
     for i, target in enumerate(targets):
@@ -141,6 +141,7 @@ def main() -> None:
         plan = plan_throw(robot, target, options=PlannerOptions(seed=i))
         times.append(time.perf_counter() - start)
         found.append(plan.found)
+        drops.append(plan.solver.method == "drop")
         objectives.append(plan.objective.total if plan.found else np.nan)
         if args.reference_starts:
             reference = plan_throw(robot, target, options=PlannerOptions(
@@ -161,6 +162,11 @@ def main() -> None:
     print(f"ours:     solved {np.sum(found)}/{args.n} ({np.mean(found):.1%}); wall time median "
           f"{np.median(times) * 1e3:.0f} ms, p95 {np.quantile(times, 0.95) * 1e3:.0f} ms; "
           f"median objective {np.nanmedian(objectives):.3f}")
+    drops = np.array(drops)
+    if drops.any():
+        print(f"  drops (the ball let go at rest, J at its least): {drops.sum()}, median "
+              f"{np.median(times[drops]) * 1e3:.1f} ms; the other plans' median "
+              f"{np.median(times[~drops]) * 1e3:.1f} ms")
     if args.reference_starts:
         solvable = np.array(reference_found)
         ours_found = np.array(found)

@@ -1026,15 +1026,17 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                 and (collisions is None or collision_free(evaluation))):
             polish.branch = int(evaluation.branch[0])
             best = polish
+    dropped = best is not None and best is drop.local
     if best is not None:
         h, branch, converged = best.h, best.branch, best.converged
         status = PlanStatus.OPTIMAL if converged else PlanStatus.FEASIBLE
         reason = ("SQP converged to a KKT point; every constraint holds over the whole motion"
                   + (" and the throw is collision-free" if collisions is not None else "")
                   if converged else "feasible, but SQP stopped before convergence")
-        if best is drop.local:
+        if dropped:
             reason = ("a drop: the ball let go at rest above the target, the arm still; "
-                      + ("J is within 1e-4 of the least any throw has, " if converged else "")
+                      + (f"J is within {FLOOR_GAP:g} of the least any throw has, "
+                         if converged else "")
                       + "every constraint holds over the whole motion"
                       + (" and it is collision-free" if collisions is not None else ""))
     else:
@@ -1049,7 +1051,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         if timed_out:
             reason += (f" before the time limit of {options.time_limit_s:g} s stopped the "
                        "search")
-    solver = SolverStats(method="drop" if best is not None and best is drop.local else "SQP",
+    solver = SolverStats(method="drop" if dropped else "SQP",
                          seed=options.seed, starts=len(starts),
                          iterations=stats["iterations"], evaluations=stats["evaluations"],
                          wall_time_s=time.perf_counter() - start_time, converged=converged,

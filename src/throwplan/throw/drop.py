@@ -108,17 +108,17 @@ def drop_release_vectors(centre_m: np.ndarray, target_m: np.ndarray,
     inside = _inside(_spherical(exact - centre), lower, upper)
     if not inside.any():
         return np.zeros((0, 8))
-    admissible = flights[inside]
-    flights = admissible[np.unique(np.linspace(0, len(admissible) - 1,
-                                               DROP_FLIGHT_TIMES).round().astype(int))]
+    admissible = np.flatnonzero(inside)
+    chosen = admissible[np.unique(np.linspace(0, len(admissible) - 1,
+                                              DROP_FLIGHT_TIMES).round().astype(int))]
+    flights, exact = flights[chosen], exact[chosen]
     # Horizontal unit directions: a basis of the plane normal to gravity.
     first = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
     first /= np.linalg.norm(first)
     second = np.cross(up, first)
     angles = 2.0 * np.pi * np.arange(DROP_DIRECTIONS) / DROP_DIRECTIONS
     directions = np.cos(angles)[:, None] * first + np.sin(angles)[:, None] * second
-    points = ((catch_points(flights) + fall_m(flights, g_norm, drag)[:, None] * up)[:, None]
-              + DROP_OFFSET_M * directions[None])  # (flight, direction, 3)
+    points = exact[:, None] + DROP_OFFSET_M * directions[None]  # (flight, direction, 3)
     spherical = _spherical(points.reshape(-1, 3) - centre)
     gammas = -np.pi + (np.arange(DROP_GAMMAS) + 0.5) * 2.0 * np.pi / DROP_GAMMAS
     count = spherical.shape[0] * DROP_GAMMAS
