@@ -1035,7 +1035,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                   if converged else "feasible, but SQP stopped before convergence")
         if dropped:
             reason = ("a drop: the ball let go at rest above the target, the arm still; "
-                      + (f"J is within {FLOOR_GAP:g} of the least any throw has, "
+                      + ("J is within 1e-4 of the least any throw has, "
                          if converged else "")
                       + "every constraint holds over the whole motion"
                       + (" and it is collision-free" if collisions is not None else ""))
