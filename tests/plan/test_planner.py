@@ -165,6 +165,31 @@ def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped
     assert runs >= 5
 
 
+@pytest.mark.parametrize("value", [0, -3, 1.5, True, 100_001])
+def test_slsqp_iterations_is_checked_by_name(value):
+    with pytest.raises(InputError, match="slsqp_iterations") as error:
+        PlannerOptions(slsqp_iterations=value)
+    assert error.value.field == "slsqp_iterations"
+
+
+def test_slsqp_hand_over_runs_at_most_slsqp_iterations(robot):
+    from throwplan.plan.optimize import _local_solve
+    from throwplan.throw import ThrowModelOptions, ThrowProblem
+
+    problem = ThrowProblem(robot, [1.0, 0.5, -0.5],
+                           options=ThrowModelOptions(current_check="quick"))
+    rng = np.random.default_rng(5)
+    longer = 0
+    for h0 in rng.uniform(problem.bounds.lower, problem.bounds.upper, (30, 8)):
+        # One compiled iteration, then SLSQP from wherever it stopped.
+        base = dict(max_iterations=1, slsqp_fallback_violation=math.inf)
+        short = _local_solve(problem, h0, PlannerOptions(**base, slsqp_iterations=3))
+        long = _local_solve(problem, h0, PlannerOptions(**base, slsqp_iterations=100))
+        assert short.iterations <= 1 + 3
+        longer += long.iterations > 1 + 3
+    assert longer >= 5  # the cap is what bounded the short runs
+
+
 def test_a_local_solve_keeps_a_feasible_compiled_end_over_a_worse_slsqp_end(robot, monkeypatch):
     import scipy.optimize
     from scipy.optimize import OptimizeResult

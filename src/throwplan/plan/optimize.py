@@ -80,6 +80,14 @@ PAPER_TARGET_M = np.array([1.0, 1.0, -1.0])
 
 CLEARANCE_SCALE_M = 0.05
 """Clearance that counts as a margin of 1 when collision joins the constraints."""
+SLSQP_ITERATIONS = 30
+"""Default iteration limit of SLSQP's hand-overs (``PlannerOptions.slsqp_iterations``)."""
+# Why 30: of 228 hand-overs on 240 seeded targets (powercube6 in bench_optimality.py's
+# region, ur5 in bench_planner.py's and bench_no_throw.py's), 111 converged, 81 of them
+# within 30 iterations, while 45 ran past 30 without converging, 14 to the limit of 100.
+# At 30, no plan of bench_options.py's 900 powercube6 and ur5 targets was lost, 2 were
+# better and 1 worse by more than 0.1 %; at 20, one of 150 powercube6 targets of
+# bench_optimality.py's region was lost (docs/benchmarks.md).
 
 
 @dataclass(frozen=True)
@@ -130,6 +138,10 @@ class PlannerOptions:
             rescue is the slowest part of a plan that makes many such runs, a "no" above
             all (docs/benchmarks.md; a 7R arm's held-value refinement caps it lower:
             :mod:`throwplan.plan.redundant`).
+        slsqp_iterations: Iteration limit of SciPy's SLSQP where it continues a compiled
+            run (the clearance-constrained rescue of a colliding optimum keeps its own).
+            Most hand-overs that converge do so within 30 iterations; many of the others
+            ran on to the limit, the slowest runs of a plan (docs/benchmarks.md).
         stall_violation: Summed normalised violation of U above which a compiled SQP run
             whose violation stops falling (by less than 10 % over 10 iterations) ends
             there, as far from feasible (inf, the default: every run gets its whole
@@ -169,6 +181,7 @@ class PlannerOptions:
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
     slsqp_fallback_violation: float = 1.0
+    slsqp_iterations: int = SLSQP_ITERATIONS
     stall_violation: float = math.inf
     plateau_violation: float = PLATEAU_VIOLATION
 
@@ -180,6 +193,7 @@ class PlannerOptions:
         for name, minimum, maximum in (("global_samples", 1, 10_000_000),
                                        ("local_starts", 1, 10_000),
                                        ("max_iterations", 1, 100_000),
+                                       ("slsqp_iterations", 1, 100_000),
                                        ("collision_fallback_starts", 0, 10_000),
                                        ("restart_samples", 0, 10_000_000),
                                        ("restart_starts", 0, 10_000),
@@ -351,7 +365,8 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
 
     The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
     converging, and for the clearance-constrained problem (the collision model is Python),
-    SciPy's SLSQP takes over from its last iterate (not from an iteration-limited run
+    SciPy's SLSQP takes over from its last iterate for at most
+    ``options.slsqp_iterations`` (not from an iteration-limited run
     further than ``options.slsqp_fallback_violation`` from feasible, nor from one the stall
     or plateau rule ended, nor from a locally infeasible basin), and the compiled run's
     feasible end is kept where SLSQP's is infeasible or costlier.
@@ -398,7 +413,9 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
             scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
             constraints=[{"type": "ineq", "fun": scaled.constraints,
                           "jac": scaled.constraint_jacobian}],
-            options={"maxiter": options.max_iterations, "ftol": options.tolerance},
+            options={"maxiter": (options.slsqp_iterations if collisions is None
+                                 else options.max_iterations),
+                     "ftol": options.tolerance},
         )
     if collisions is None:
         # SLSQP can leave a feasible iterate for an infeasible or costlier end (10 of 185
