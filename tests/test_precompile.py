@@ -8,6 +8,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from throwplan import _precompile
 from throwplan.collision import load_scene
@@ -75,6 +76,46 @@ def test_load_kernels_takes_a_robot_by_name_and_says_nothing_when_cached():
     lines = []
     seconds = tp.load_kernels("powercube6", [1.0, 1.0, -1.0], say=lines.append)
     assert seconds > 0.0 and lines == []
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_load_kernels_pauses_the_collector_and_restores_its_state(monkeypatch, enabled):
+    import gc
+
+    import throwplan as tp
+
+    seen = []
+    real_plan = tp.plan_throw
+
+    def plan_throw(*args, **kwargs):  # the warm-up plan, where the cached kernels load
+        seen.append(gc.isenabled())
+        return real_plan(*args, **kwargs)
+
+    monkeypatch.setattr("throwplan.plan.plan_throw", plan_throw)
+    was = gc.isenabled()
+    (gc.enable if enabled else gc.disable)()
+    try:
+        _precompile.load_kernels("powercube6", [1.0, 1.0, -1.0])
+        assert gc.isenabled() is enabled
+    finally:
+        (gc.enable if was else gc.disable)()
+    assert seen == [False]
+
+
+def test_a_first_runs_compilation_keeps_the_collector(monkeypatch):
+    import gc
+
+    seen = []
+    monkeypatch.setattr(_precompile, "first_run", lambda *_problem: True)
+    monkeypatch.setattr(_precompile, "compile_in_parallel",
+                        lambda *_args: seen.append(gc.isenabled()))
+    was = gc.isenabled()
+    gc.enable()
+    try:
+        _precompile.load_kernels("powercube6", [1.0, 1.0, -1.0])
+    finally:
+        (gc.enable if was else gc.disable)()
+    assert seen == [True]
 
 
 def test_first_run_is_per_specialisation_against_the_cache_index(monkeypatch):

@@ -23,6 +23,8 @@ kernel is compiled once.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import json
 import os
 import pickle
@@ -241,29 +243,50 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
     from throwplan.throw import ThrowProblem
 
     start = time.perf_counter()
-    robot = load_robot(robot) if isinstance(robot, str) else robot
-    if robot.redundant:
-        # A 7R arm's throws are 6R throws of the arm with one joint held
-        # (throwplan.plan.redundant): the kernels are that arm's, wherever it is held.
-        from throwplan.plan.redundant import held_joint_of
-        from throwplan.robot import lock_joint
+    with _collection_paused():
+        robot = load_robot(robot) if isinstance(robot, str) else robot
+        if robot.redundant:
+            # A 7R arm's throws are 6R throws of the arm with one joint held
+            # (throwplan.plan.redundant): the kernels are that arm's, wherever it is held.
+            from throwplan.plan.redundant import held_joint_of
+            from throwplan.robot import lock_joint
 
-        joint = held_joint_of(robot)
-        robot = lock_joint(robot, joint, float(robot.position_lower_rad[joint - 1]
-                                               + robot.position_upper_rad[joint - 1]) / 2.0)
-    scene = scene if scene is not None else load_scene()
-    problem = ThrowProblem(robot, target_m, weights=weights, ball=ball, window=window)
-    compile_in_parallel(problem, scene if check_collisions else None,
-                        say if say is not None else (lambda _text: None))
-    # One throw of a few milliseconds. Its one SQP iteration counts as converged (a loose
-    # tolerance): a run stopped at the iteration limit would hand over to SciPy's SLSQP,
-    # whose import alone costs 0.3 s.
-    plan_throw(robot, target_m, weights=weights, scene=scene, ball=ball,
-               options=PlannerOptions(global_samples=8, local_starts=1, max_iterations=1,
-                                      tolerance=1e9, collision_fallback_starts=0,
-                                      restart_samples=0, check_collisions=check_collisions,
-                                      release_window=window))
+            joint = held_joint_of(robot)
+            robot = lock_joint(robot, joint, float(robot.position_lower_rad[joint - 1]
+                                                   + robot.position_upper_rad[joint - 1]) / 2.0)
+        scene = scene if scene is not None else load_scene()
+        problem = ThrowProblem(robot, target_m, weights=weights, ball=ball, window=window)
+        compiling = first_run(problem)
+    # A first run's compilation keeps the collector: its minute of type inference makes
+    # garbage in cycles all along.
+    with contextlib.nullcontext() if compiling else _collection_paused():
+        compile_in_parallel(problem, scene if check_collisions else None,
+                            say if say is not None else (lambda _text: None))
+        # One throw of a few milliseconds. Its one SQP iteration counts as converged (a
+        # loose tolerance): a run stopped at the iteration limit would hand over to SciPy's
+        # SLSQP, whose import alone costs 0.3 s.
+        plan_throw(robot, target_m, weights=weights, scene=scene, ball=ball,
+                   options=PlannerOptions(global_samples=8, local_starts=1, max_iterations=1,
+                                          tolerance=1e9, collision_fallback_starts=0,
+                                          restart_samples=0,
+                                          check_collisions=check_collisions,
+                                          release_window=window))
     return time.perf_counter() - start
+
+
+@contextlib.contextmanager
+def _collection_paused():
+    """No cyclic garbage collection inside: loading the cached kernels makes some 10^5
+    objects (Numba's types and the compiled libraries), over which the collector's passes
+    took about 70 ms of a warm `throwplan plan` process (docs/benchmarks.md, session 22).
+    The collector's state is restored after."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def main() -> None:
