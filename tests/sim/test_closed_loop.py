@@ -35,6 +35,36 @@ def test_the_ball_lands_where_planned_and_touches_no_link(plans, name):
     assert np.all(result.max_tracking_error_rad < 5e-3)
 
 
+@pytest.mark.parametrize("name, target", [("iiwa14", [1.0, 1.0, -1.0]),
+                                          ("panda", [1.0, 0.6, -0.5])])
+def test_a_7r_plan_is_thrown_by_the_whole_arm_its_held_joint_carrying_the_planned_load(
+        name, target, tmp_path, monkeypatch):
+    plan = plan_throw(load_robot(name), target)
+    assert plan.found and plan.solver.method == "SQP"  # a throw, not a drop
+    result = simulate_in_mujoco(plan)
+    held = plan.held_joint.joint - 1
+    assert result.max_tracking_error_rad.shape == result.peak_torque_nm.shape == (7,)
+    assert result.landing_error_m < 5e-3
+    assert result.contacts_after_release == ()
+    assert np.all(result.peak_torque_nm <= result.torque_limit_nm)
+    assert np.all(result.max_tracking_error_rad < 5e-3)
+    # The held joint carries what the plan's 7R inverse dynamics said, but for the ball's
+    # 57 g (not in the feedforward, as the paper has it) and the feedback.
+    planned = plan.held_joint.peak_torque_nm
+    assert abs(result.peak_torque_nm[held] - planned) <= 0.05 * planned + 0.5
+    # Its plot draws every joint's tracking error, the held one's too.
+    import matplotlib.pyplot as plt
+
+    from throwplan.viz.plot import plot_simulation
+
+    figures = []
+    monkeypatch.setattr(plt, "close", figures.append)
+    plot_simulation(result, plan, tmp_path / "sim.png")
+    labels = [text.get_text() for text in figures[0].axes[0].get_legend().get_texts()]
+    assert [label for label in labels if label.startswith("joint")] == [
+        f"joint {j}" for j in range(1, 8)]
+
+
 def test_the_gripper_delay_moves_the_release_by_itself(plans):
     plan = plans["powercube6"]
     late = simulate_in_mujoco(plan, MujocoThrowOptions(gripper_delay_ms=20.0))

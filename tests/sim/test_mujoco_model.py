@@ -1,12 +1,13 @@
 """The MuJoCo model of a robot description: MuJoCo's kinematics and inverse dynamics equal
-throwplan's on 10^3 random states per built-in arm; the weld holds the ball in the hand
+throwplan's on 10^3 random states per built-in arm (the 7R arms' by the numpy recursion
+of ``chain_torques``); the weld holds the ball in the hand
 and, switched off, lets it fly the analytic parabola."""
 
 import numpy as np
 import pytest
 
 from throwplan.collision import load_scene
-from throwplan.dynamics import inverse_dynamics
+from throwplan.dynamics import chain_torques, inverse_dynamics
 from throwplan.errors import InputError
 from throwplan.kinematics import ball_pose, link_frames
 from throwplan.robot import load_robot
@@ -20,7 +21,7 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 TENNIS = Ball(mass_kg=0.057, radius_m=0.033)
 
 
-@pytest.mark.parametrize("name", ["powercube6", "ur5", "ur10"])
+@pytest.mark.parametrize("name", ["powercube6", "ur5", "ur10", "panda", "iiwa14"])
 def test_kinematics_and_inverse_dynamics_equal_throwplans(name):
     robot = load_robot(name)
     arm = mujoco_model(robot, load_scene())
@@ -30,9 +31,10 @@ def test_kinematics_and_inverse_dynamics_equal_throwplans(name):
     model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
     data = mujoco.MjData(model)
     rng = np.random.default_rng(21)
-    q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(STATES, 6))
-    qd, qdd = rng.uniform(-3.0, 3.0, size=(2, STATES, 6))
-    tau = inverse_dynamics(robot, q, qd, qdd, GRAVITY)
+    n = robot.n_joints
+    q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(STATES, n))
+    qd, qdd = rng.uniform(-3.0, 3.0, size=(2, STATES, n))
+    tau = (inverse_dynamics if n == 6 else chain_torques)(robot, q, qd, qdd, GRAVITY)
     frames, balls = link_frames(robot, q), ball_pose(robot, q)
     site = model.site("ball_frame").id
     fk_error = id_error = 0.0

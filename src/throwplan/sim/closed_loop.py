@@ -9,6 +9,10 @@ zeta = 1): it corrects what the feedforward leaves out (the welded ball's mass) 
 way on every joint. After the motion the arm holds its final configuration. Contacts:
 the ball meets the robot's boxes (but not the hand it is welded to) and the scene; the
 robot's boxes do not meet each other (the planner's swept-volume checks keep them apart).
+A 7R plan (one joint held still, :mod:`throwplan.plan.redundant`) is thrown by the whole
+7R model: the held joint tracks its constant reference under the same feedback, and the
+feedforward is the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`),
+so that MuJoCo also shows what holding that joint takes.
 
 Why computed torque and not the ``track`` controller: the PowerCube's own interface takes
 velocity and acceleration commands, below which its drive closes a current loop that
@@ -31,9 +35,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from throwplan.dynamics import inverse_dynamics
+from throwplan.dynamics.rnea import chain_torques
 from throwplan.errors import InputError, require
 from throwplan.kinematics import ball_pose
 from throwplan.plan.motion import JointMotion
+from throwplan.plan.redundant import full_states
 from throwplan.plan.result import ThrowPlan
 from throwplan.sim.mujoco_model import mujoco_model
 from throwplan.throw.ball import BUILTIN_BALLS, Air, Ball, coerce_ball
@@ -92,12 +98,13 @@ class MujocoThrowResult:
         landing_error_m: Its distance from the target.
         release_t_s: When the weld was switched off (a whole step).
         ball_release_velocity_m_s: The ball's velocity then, (3,).
-        max_tracking_error_rad: Largest |q_ref - q| per joint over the motion, (6,).
-        peak_torque_nm: Largest |tau| applied per joint over the motion, (6,).
-        torque_limit_nm: The joints' torque limits, (6,).
-        peak_drive_load: Largest effort bound per joint over the motion, (6,): the motor
+        max_tracking_error_rad: Largest |q_ref - q| per joint over the motion, (n,): every
+            joint of the arm, a 7R plan's held one included.
+        peak_torque_nm: Largest |tau| applied per joint over the motion, (n,).
+        torque_limit_nm: The joints' torque limits, (n,).
+        peak_drive_load: Largest effort bound per joint over the motion, (n,): the motor
             current K_B |qd| + K_M |tau| (A), or |tau| on an arm without motors.
-        drive_limit: Its limits, (6,).
+        drive_limit: Its limits, (n,).
         contacts_after_release: Names of the robot boxes the ball touched after release
             (empty: a clean flight).
         obstacle_reached: The obstacle the ball's surface met before its centre came down
@@ -106,7 +113,7 @@ class MujocoThrowResult:
         ball: The ball that was thrown.
         drag: Whether it flew through the air.
         t_s: Instants of the motion's steps, (T,).
-        tracking_error_rad: q_ref - q at those instants, (T, 6).
+        tracking_error_rad: q_ref - q at those instants, (T, n).
         ball_path_m: The ball's centre at every step until the landing, (M, 3).
     """
 
@@ -144,7 +151,11 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
     if not plan.found:
         raise InputError(f"the plan is {plan.status}; only a found plan can be simulated",
                          field="plan", value=str(plan.status))
-    robot = plan.robot
+    # A 7R plan is thrown by the whole 7R arm, its held joint tracking its still reference
+    # under the same feedback (its load is the 7R arm's own inverse dynamics).
+    held = plan.held_joint
+    robot = held.robot if held is not None else plan.robot
+    n = robot.n_joints
     ball = options.ball or plan.ball or TENNIS
     air = options.air if options.drag else None
     arm = mujoco_model(robot, plan.scene, ball, timestep_s=options.timestep_s,
@@ -158,7 +169,11 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
         q_ref, qd_ref, qdd_ref, _ = (x[0] for x in plan.spline.sample(t))
     else:
         q_ref, qd_ref, qdd_ref = motion.sample(t)
-    tau_ff = inverse_dynamics(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
+    if held is not None:
+        q_ref, qd_ref, qdd_ref = full_states(held, q_ref, qd_ref, qdd_ref)
+        tau_ff = chain_torques(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
+    else:
+        tau_ff = inverse_dynamics(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
     omega = 2.0 * math.pi * _FEEDBACK_HZ
     kp, kd = omega * omega, 2.0 * omega
     # Start on the reference (at rest for a throw alone), the ball in the hand.
@@ -178,11 +193,11 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
     release_step = int(round((throw_start + plan.release_command_t_s + delay_s) / dt))
     shaped, demand = np.zeros(model.nv), np.zeros(model.nv)
     dof = arm.joint_dof
-    tracking = np.zeros(6)
-    errors = np.zeros((steps, 6))
-    rates, torques = np.zeros((steps, 6)), np.zeros((steps, 6))
+    tracking = np.zeros(n)
+    errors = np.zeros((steps, n))
+    rates, torques = np.zeros((steps, n)), np.zeros((steps, n))
     path = [data.xpos[arm.ball_body].copy()]
-    peak = np.zeros(6)
+    peak = np.zeros(n)
     target = plan.target_m
     released_at, release_velocity = math.nan, np.zeros(3)
     touched: set[str] = set()

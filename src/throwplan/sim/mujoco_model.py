@@ -55,9 +55,9 @@ class MujocoArm(NamedTuple):
     Attributes:
         model: The ``mujoco.MjModel``.
         mjcf: Its MJCF text.
-        joint_qpos: Address of each arm joint in qpos, (6,).
-        joint_dof: Address of each arm joint in qvel, (6,).
-        link_bodies: Body id of links 1-6, (6,).
+        joint_qpos: Address of each arm joint in qpos, (n,).
+        joint_dof: Address of each arm joint in qvel, (n,).
+        link_bodies: Body id of links 1-n, (n,).
         ball_body: Body id of the ball, or -1 without one.
         ball_weld: Equality id of the weld holding it, or -1.
     """
@@ -100,14 +100,13 @@ def _link_transform(robot: Robot, i: int) -> np.ndarray:
 def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = None,
                  timestep_s: float = 1e-3, gravity_m_s2=(0.0, 0.0, -9.81),
                  air: Air | None = None) -> MujocoArm:
-    """The MuJoCo model of ``robot`` in ``scene`` (none: no obstacles), with ``ball`` welded
-    to the hand (none: no ball), in ``air`` (none: a vacuum).
+    """The MuJoCo model of ``robot`` (6 or 7 joints) in ``scene`` (none: no obstacles), with
+    ``ball`` welded to the hand (none: no ball), in ``air`` (none: a vacuum).
 
     Raises:
         InputError: for a timestep outside (0, 0.01] s or a ball that is not a Ball.
         MissingDependencyError: without MuJoCo (the ``sim`` extra).
     """
-    robot.require_six_joints("the MuJoCo model")
     mujoco = require("mujoco", "sim", "MuJoCo models")
     if not (math.isfinite(timestep_s) and 0.0 < timestep_s <= 0.01):
         raise InputError(f"timestep_s = {timestep_s}; it must be in (0, 0.01] s",
@@ -126,7 +125,8 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = N
                                    np.array(obstacle.half_extents_m), _SCENE_CONTACT))
     # The chain, innermost last.
     chain = ""
-    for i in reversed(range(6)):
+    n = robot.n_joints
+    for i in reversed(range(n)):
         transform = _link_transform(robot, i)
         mass = float(robot.link_mass_kg[i])
         inertia = robot.link_inertia_kg_m2[i]
@@ -139,7 +139,7 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = N
         geoms = "".join(_box_geom(f"robot_{b.name}", b.pose.matrix(), np.array(b.half_extents_m),
                                   _ROBOT_CONTACT) for b in boxes if b.link == i + 1)
         site = ""
-        if i == 5:
+        if i == n - 1:
             t_ball = robot.transform_ball_to_flange
             site = (f'<site name="{FLANGE_SITE}" pos="0 0 0"/>'
                     f'<site name="ball_frame" pos="{_vector(t_ball[:3, 3])}" '
@@ -151,7 +151,7 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = N
     ball_xml, equality = "", ""
     if ball is not None:
         # At q = 0 the ball frame; the weld keeps that relative pose.
-        start = ball_pose(robot, np.zeros(6))
+        start = ball_pose(robot, np.zeros(n))
         fluid = ""
         if air is not None:
             fluid = (f' fluidshape="ellipsoid" fluidcoef="{ball.drag_coefficient / 2.0!r} 0 '
@@ -160,9 +160,9 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = N
                     f'quat="{_quat(start[:3, :3])}"><freejoint/>'
                     f'<geom name="ball" type="sphere" size="{ball.radius_m!r}" '
                     f'mass="{ball.mass_kg!r}" contype="1" conaffinity="1"{fluid}/></body>')
-        equality = (f'<equality><weld name="{BALL_WELD}" body1="link6" body2="{BALL_BODY}" '
+        equality = (f'<equality><weld name="{BALL_WELD}" body1="link{n}" body2="{BALL_BODY}" '
                     f'solref="0.002 1"/></equality>'
-                    f'<contact><exclude body1="link6" body2="{BALL_BODY}"/></contact>')
+                    f'<contact><exclude body1="link{n}" body2="{BALL_BODY}"/></contact>')
     medium = ""
     if air is not None:
         medium = f' density="{air.density_kg_m3!r}" viscosity="{air.viscosity_pa_s!r}"'
@@ -176,6 +176,6 @@ def mujoco_model(robot: Robot, scene: Scene | None = None, ball: Ball | None = N
         model=model, mjcf=mjcf,
         joint_qpos=np.array([model.jnt_qposadr[j] for j in joint_ids], dtype=np.int64),
         joint_dof=np.array([model.jnt_dofadr[j] for j in joint_ids], dtype=np.int64),
-        link_bodies=np.array([model.body(f"link{i + 1}").id for i in range(6)], dtype=np.int64),
+        link_bodies=np.array([model.body(f"link{i + 1}").id for i in range(n)], dtype=np.int64),
         ball_body=model.body(BALL_BODY).id if ball is not None else -1,
         ball_weld=model.equality(BALL_WELD).id if ball is not None else -1)

@@ -180,7 +180,7 @@ def plot_simulation(result, plan: ThrowPlan, path: str | Path) -> None:
     fig = plt.figure(figsize=(9.0, 8.0), constrained_layout=True)
     grid = fig.add_gridspec(2, 2)
     ax = fig.add_subplot(grid[0, :])
-    for j in range(6):
+    for j in range(result.tracking_error_rad.shape[1]):  # a 7R plan's held joint too
         ax.plot(result.t_s, 1000.0 * result.tracking_error_rad[:, j], lw=1.0,
                 label=f"joint {j + 1}")
     ax.axvline(result.release_t_s, color="k", ls="--", lw=0.8, label="weld off")
