@@ -222,11 +222,87 @@ def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRA
     return out[0] if single else out
 
 
+@nb.njit(cache=True)
+def _chain_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity,
+                  links, out):
+    """The recursion of :func:`rnea_lanes` for any joint count n, one state at a time:
+    torques (N, n) into ``out``; ``links`` (n, 8) is scratch for each link's force, moment
+    and cos, sin of its joint angle."""
+    n = q.shape[1]
+    for k in range(q.shape[0]):
+        w0 = w1 = w2 = wd0 = wd1 = wd2 = 0.0
+        vd0, vd1, vd2 = -gravity[0], -gravity[1], -gravity[2]
+        for i in range(n):
+            ca, sa = cos_alpha[i], sin_alpha[i]
+            p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
+            theta = q[k, i] + offset[i]
+            ct, st = math.cos(theta), math.sin(theta)
+            links[i, 6], links[i, 7] = ct, st
+            # vd_i = R^T (wd x p + w x (w x p) + vd), R = R_{i-1,i} = Rx(alpha) Rz(theta).
+            x0 = w1 * p2 - w2 * p1
+            x1 = w2 * p0 - w0 * p2
+            x2 = w0 * p1 - w1 * p0
+            t0 = wd1 * p2 - wd2 * p1 + (w1 * x2 - w2 * x1) + vd0
+            t1 = wd2 * p0 - wd0 * p2 + (w2 * x0 - w0 * x2) + vd1
+            t2 = wd0 * p1 - wd1 * p0 + (w0 * x1 - w1 * x0) + vd2
+            u = ca * t1 + sa * t2
+            vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
+            u = ca * w1 + sa * w2
+            r0, r1, r2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
+            u = ca * wd1 + sa * wd2
+            s0, s1, s2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
+            # w_i = R^T w + qd z;  wd_i = R^T wd + (R^T w) x qd z + qdd z.
+            rate = qd[k, i]
+            w0, w1, w2 = r0, r1, r2 + rate
+            wd0, wd1, wd2 = s0 + r1 * rate, s1 - r0 * rate, s2 + qdd[k, i]
+            # Link i's force m (wd x c + w x (w x c) + vd) and moment I wd + w x I w.
+            c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
+            m = mass[i]
+            x0 = w1 * c2 - w2 * c1
+            x1 = w2 * c0 - w0 * c2
+            x2 = w0 * c1 - w1 * c0
+            links[i, 0] = m * (wd1 * c2 - wd2 * c1 + (w1 * x2 - w2 * x1) + vd0)
+            links[i, 1] = m * (wd2 * c0 - wd0 * c2 + (w2 * x0 - w0 * x2) + vd1)
+            links[i, 2] = m * (wd0 * c1 - wd1 * c0 + (w0 * x1 - w1 * x0) + vd2)
+            iw0 = inertia[i, 0, 0] * w0 + inertia[i, 0, 1] * w1 + inertia[i, 0, 2] * w2
+            iw1 = inertia[i, 1, 0] * w0 + inertia[i, 1, 1] * w1 + inertia[i, 1, 2] * w2
+            iw2 = inertia[i, 2, 0] * w0 + inertia[i, 2, 1] * w1 + inertia[i, 2, 2] * w2
+            links[i, 3] = (inertia[i, 0, 0] * wd0 + inertia[i, 0, 1] * wd1
+                           + inertia[i, 0, 2] * wd2 + (w1 * iw2 - w2 * iw1))
+            links[i, 4] = (inertia[i, 1, 0] * wd0 + inertia[i, 1, 1] * wd1
+                           + inertia[i, 1, 2] * wd2 + (w2 * iw0 - w0 * iw2))
+            links[i, 5] = (inertia[i, 2, 0] * wd0 + inertia[i, 2, 1] * wd1
+                           + inertia[i, 2, 2] * wd2 + (w0 * iw1 - w1 * iw0))
+        # Backward pass: f_{i+1} and n_{i+1} (in frame i+1) carried into frame i.
+        f0 = f1 = f2 = n0 = n1 = n2 = 0.0
+        for i in range(n - 1, -1, -1):
+            c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
+            fi0, fi1, fi2 = links[i, 0], links[i, 1], links[i, 2]
+            rf0 = rf1 = rf2 = rn0 = rn1 = rn2 = pf0 = pf1 = pf2 = 0.0
+            if i + 1 < n:
+                ca, sa = cos_alpha[i + 1], sin_alpha[i + 1]
+                p0, p1, p2 = a[i + 1], -sa * d[i + 1], ca * d[i + 1]
+                ct, st = links[i + 1, 6], links[i + 1, 7]
+                # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u - sa x2, sa u + ca x2].
+                u = st * f0 + ct * f1
+                rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
+                u = st * n0 + ct * n1
+                rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
+                pf0 = p1 * rf2 - p2 * rf1
+                pf1 = p2 * rf0 - p0 * rf2
+                pf2 = p0 * rf1 - p1 * rf0
+            n0 = links[i, 3] + rn0 + (c1 * fi2 - c2 * fi1) + pf0
+            n1 = links[i, 4] + rn1 + (c2 * fi0 - c0 * fi2) + pf1
+            n2 = links[i, 5] + rn2 + (c0 * fi1 - c1 * fi0) + pf2
+            f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
+            out[k, i] = n2
+
+
 def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
                   gravity_m_s2=GRAVITY_M_S2) -> np.ndarray:
-    """Joint torques of an arm of any joint count (6 or 7), by the same recursion as
-    :func:`inverse_dynamics` in numpy over the batch: the reference path for 7R arms,
-    where the compiled lanes take 6 joints.
+    """Joint torques of an arm of any joint count (6 or 7), by the recursion of
+    :func:`inverse_dynamics` (compiled once for any joint count, one state at a time): the
+    path of 7R arms, where the compiled lanes take 6 joints.
 
     Args:
         robot: The arm.
@@ -244,78 +320,6 @@ def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
     if not (q.shape == qd.shape == qdd.shape):
         raise InputError("q_rad, qd_rad_s and qdd_rad_s2 must have the same shape, got "
                          f"{q.shape}, {qd.shape}, {qdd.shape}")
-    count = q.shape[0]
-    # Each vector is three (N,) arrays, as in the compiled lanes: the (N, 3, 3) rotations
-    # and einsum products of a matrix form took twice as long (docs/benchmarks.md).
-    theta = (q + robot.mdh_theta_offset_rad).T  # (n, N)
-    cth, sth = np.cos(theta), np.sin(theta)
-    qdT, qddT = np.ascontiguousarray(qd.T), np.ascontiguousarray(qdd.T)
-    zero = np.zeros(count)
-    w0 = w1 = w2 = wd0 = wd1 = wd2 = zero
-    vd0, vd1, vd2 = (np.full(count, -gravity[0, k]) for k in range(3))
-    forces, moments = [], []
-    alpha, a, d = robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m
-    for i in range(n):
-        ca, sa = math.cos(alpha[i]), math.sin(alpha[i])
-        p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
-        ct, st = cth[i], sth[i]
-        # R = R_{i-1,i} = Rx(alpha) Rz(theta); p = frame i's origin in frame i-1.
-        # vd_i = R^T (wd x p + w x (w x p) + vd); w_i = R^T w + qd z;
-        # wd_i = R^T wd + (R^T w) x qd z + qdd z.
-        x0 = w1 * p2 - w2 * p1
-        x1 = w2 * p0 - w0 * p2
-        x2 = w0 * p1 - w1 * p0
-        t0 = wd1 * p2 - wd2 * p1 + (w1 * x2 - w2 * x1) + vd0
-        t1 = wd2 * p0 - wd0 * p2 + (w2 * x0 - w0 * x2) + vd1
-        t2 = wd0 * p1 - wd1 * p0 + (w0 * x1 - w1 * x0) + vd2
-        u = ca * t1 + sa * t2
-        vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
-        u = ca * w1 + sa * w2
-        r0, r1, r2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
-        u = ca * wd1 + sa * wd2
-        s0, s1, s2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
-        rate = qdT[i]
-        w0, w1, w2 = r0, r1, r2 + rate
-        wd0, wd1, wd2 = s0 + r1 * rate, s1 - r0 * rate, s2 + qddT[i]
-        c0, c1, c2 = robot.link_com_m[i]
-        m = robot.link_mass_kg[i]
-        x0 = w1 * c2 - w2 * c1
-        x1 = w2 * c0 - w0 * c2
-        x2 = w0 * c1 - w1 * c0
-        f = (m * (wd1 * c2 - wd2 * c1 + (w1 * x2 - w2 * x1) + vd0),
-             m * (wd2 * c0 - wd0 * c2 + (w2 * x0 - w0 * x2) + vd1),
-             m * (wd0 * c1 - wd1 * c0 + (w0 * x1 - w1 * x0) + vd2))
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = robot.link_inertia_kg_m2[i]
-        iw0 = i00 * w0 + i01 * w1 + i02 * w2
-        iw1 = i10 * w0 + i11 * w1 + i12 * w2
-        iw2 = i20 * w0 + i21 * w1 + i22 * w2
-        mo = (i00 * wd0 + i01 * wd1 + i02 * wd2 + (w1 * iw2 - w2 * iw1),
-              i10 * wd0 + i11 * wd1 + i12 * wd2 + (w2 * iw0 - w0 * iw2),
-              i20 * wd0 + i21 * wd1 + i22 * wd2 + (w0 * iw1 - w1 * iw0))
-        forces.append(f)
-        moments.append(mo)
-    tau = np.empty((count, n))
-    f0 = f1 = f2 = n0 = n1 = n2 = zero
-    for i in range(n - 1, -1, -1):
-        c0, c1, c2 = robot.link_com_m[i]
-        fi0, fi1, fi2 = forces[i]
-        if i + 1 < n:
-            ca, sa = math.cos(alpha[i + 1]), math.sin(alpha[i + 1])
-            p0, p1, p2 = a[i + 1], -sa * d[i + 1], ca * d[i + 1]
-            ct, st = cth[i + 1], sth[i + 1]
-            # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u - sa x2, sa u + ca x2].
-            u = st * f0 + ct * f1
-            rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
-            u = st * n0 + ct * n1
-            rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
-            n0 = moments[i][0] + rn0 + (c1 * fi2 - c2 * fi1) + (p1 * rf2 - p2 * rf1)
-            n1 = moments[i][1] + rn1 + (c2 * fi0 - c0 * fi2) + (p2 * rf0 - p0 * rf2)
-            n2 = moments[i][2] + rn2 + (c0 * fi1 - c1 * fi0) + (p0 * rf1 - p1 * rf0)
-            f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
-        else:
-            n0 = moments[i][0] + (c1 * fi2 - c2 * fi1)
-            n1 = moments[i][1] + (c2 * fi0 - c0 * fi2)
-            n2 = moments[i][2] + (c0 * fi1 - c1 * fi0)
-            f0, f1, f2 = fi0, fi1, fi2
-        tau[:, i] = n2
+    tau = np.empty_like(q)
+    _chain_kernel(q, qd, qdd, *dynamics_arrays(robot), gravity[0], np.empty((n, 8)), tau)
     return tau[0] if single else tau
