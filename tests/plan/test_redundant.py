@@ -201,6 +201,9 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
         stopped_by_cap, monkeypatch):
     from throwplan.plan import redundant
 
+    # Every grid value searched, however far the middle value's plan ends (the rule that
+    # stops there has its own test).
+    monkeypatch.setattr(redundant, "SIDE_SEARCH_VIOLATION", math.inf)
     if stopped_by_cap:
         monkeypatch.setattr(redundant, "SEARCH_OPTIONS", {"time_limit_s": 1e-9})
     robot = tp.load_robot("iiwa14")
@@ -226,6 +229,35 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
         assert calls[0] == redundant.SEARCH_OPTIONS and plans[0].solver.stalled_runs == 0
         assert all(c == redundant.SIDE_SEARCH_OPTIONS for c in calls[1:])
         assert sum(p.solver.stalled_runs for p in plans[1:]) > 0
+
+
+def test_a_target_far_from_any_throw_at_mid_range_is_answered_after_that_value(
+        monkeypatch):
+    from throwplan.plan import redundant
+
+    robot = tp.load_robot("iiwa14")
+    target = [0.699, -1.017, 0.246]  # bench_redundant.py's, seed 0: its middle ends ~6 away
+    plan = tp.plan_throw(robot, target)
+    assert not plan.found
+    middle = (robot.position_lower_rad[2] + robot.position_upper_rad[2]) / 2.0
+    assert plan.held_joint.tried_rad == (pytest.approx(middle),)
+    violation = float(np.sum(np.maximum(-np.asarray(plan.margins), 0.0)))
+    assert violation > redundant.SIDE_SEARCH_VIOLATION
+    assert "no other held value was searched" in plan.reason
+    # Searching every value finds no throw either.
+    monkeypatch.setattr(redundant, "SIDE_SEARCH_VIOLATION", math.inf)
+    searched = tp.plan_throw(robot, target)
+    assert not searched.found and len(searched.held_joint.tried_rad) >= HOLD_GRID
+
+
+def test_a_near_miss_at_mid_range_still_searches_the_other_values():
+    robot = tp.load_robot("iiwa14")
+    target = [0.783, 1.038, -0.627]  # bench_redundant.py's, seed 0: mid-range misses by 0.006
+    middle = (robot.position_lower_rad[2] + robot.position_upper_rad[2]) / 2.0
+    assert not tp.plan_throw(lock_joint(robot, 3, middle), target).found
+    plan = tp.plan_throw(robot, target)
+    assert plan.found and len(plan.held_joint.tried_rad) > 1
+    assert plan.held_joint.position_rad != pytest.approx(middle)
 
 
 @pytest.mark.parametrize("name", sorted(HELD))

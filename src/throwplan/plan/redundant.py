@@ -11,7 +11,9 @@ they are). The held joint's angle, the self-motion, is optimised over its range:
 of ``HOLD_GRID`` values from the middle outwards, then a golden-section refinement
 between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is found each
 value gets a full plan with fewer fallback starts (``SEARCH_OPTIONS``; the values beside
-the middle also the SQP's stall rule, ``SIDE_SEARCH_OPTIONS``); after that each is a
+the middle also the SQP's stall rule, ``SIDE_SEARCH_OPTIONS``), and those beside it only
+when the middle value's plan ended near feasible (``SIDE_SEARCH_VIOLATION``: a target
+that far from any throw at mid-range is answered "no" after that plan); after that each is a
 light plan warm-started from the best h so far (``WARM_OPTIONS``, ``REFINE_OPTIONS``).
 The caps count starts and samples, not time: a plan is the same for a seed on any
 machine. Held arms are built once per angle (:func:`held_arm`), each taking the 7R arm's
@@ -47,7 +49,7 @@ from throwplan.dynamics.rnea import chain_torques
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.kinematics.ik_common import KinematicFamily
 from throwplan.kinematics.ik_redundant import redundant_family
-from throwplan.plan.optimize import FLOOR_GAP
+from throwplan.plan.optimize import FLOOR_GAP, RESTART_VIOLATION
 from throwplan.plan.result import PlanStatus
 from throwplan.plan.sqp import STALL_VIOLATION
 from throwplan.robot import Robot, lock_joint
@@ -79,6 +81,15 @@ normalised violation) end there, without SLSQP's rescue, which took half of a Pa
 throw's planning time and rescued few such runs (docs/benchmarks.md, session 14). The
 grid's plans keep the caller's (by default, rescues within 1.0 of feasible): there a
 rescued run can move the search to another basin or find the only throw."""
+SIDE_SEARCH_VIOLATION = RESTART_VIOLATION
+"""The other held values are searched only when the middle value's plan, without a throw,
+ended within this summed normalised violation of U (its closest partial solution's) of
+feasible; further, the answer is "no" after that one plan, as the 6R planner answers a
+target whose every start ended that far without its restart round."""
+# Why: of 86 iiwa14 targets of bench_redundant.py (seeds 0 and 5) whose middle value had
+# no throw, the 12 that another value solved had a middle violation of at most 0.092, and
+# none of the 31 above 1.0 was solved; of the Panda's 34 (seed 0), one of the 18 above 1.0
+# (at 1.16) was (docs/benchmarks.md).
 HELD_JOINT = {KinematicFamily.SRS: 3, KinematicFamily.SPHERICAL_SHOULDER: 7}
 """The joint each 7R class holds (1-based)."""
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
@@ -277,6 +288,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
     def at_floor(plan) -> bool:
         return score(plan) - objective_floor <= FLOOR_GAP * abs(score(plan))
 
+    far = None  # the middle value's violation, when it ended the search
     if held_at_rad is not None:
         attempt(float(held_at_rad), None, {})
     else:
@@ -289,6 +301,11 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
             plan = (attempt(grid[k], warm_of(best), WARM_OPTIONS) if best is not None
                     else attempt(grid[k], None,
                                  SEARCH_OPTIONS if k == order[0] else SIDE_SEARCH_OPTIONS))
+            if k == order[0] and not plan.found:
+                violation = float(np.sum(np.maximum(-np.asarray(plan.margins), 0.0)))
+                if violation > SIDE_SEARCH_VIOLATION:
+                    far = violation
+                    break
             if plan.found and (best is None or score(plan) < score(best)):
                 plan = checked(grid[k])
                 if plan.found:
@@ -327,5 +344,10 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
             break
     if chosen is None:
         chosen = checked(min(tried, key=lambda v: len(results[v].failing)))
+        if far is not None:
+            chosen = replace(chosen, reason=(
+                f"{chosen.reason}; joint {joint} held at mid-range ends {far:.3g} from "
+                f"feasible (summed violation, above {SIDE_SEARCH_VIOLATION:g}): no other "
+                "held value was searched"))
     return replace(chosen, held_joint=replace(chosen.held_joint, tried_rad=tried,
                                               search_wall_time_s=time.perf_counter() - started))
