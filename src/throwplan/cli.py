@@ -196,6 +196,9 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
               f"{math.degrees(held.position_rad):.2f} deg, the best of {len(held.tried_rad)} "
               f"values tried in {held.search_wall_time_s:.2f} s; peak |torque| "
               f"{held.peak_torque_nm:.1f}/{held.robot.joint_torque_limit_nm[held.joint - 1]:.0f} N m")
+        redundancy = plan.release_redundancy
+        print(f"  redundancy at release: {redundancy.name.removesuffix('_rad')} = "
+              f"{math.degrees(redundancy.value_rad):.2f} deg")
     if plan.ball is not None:
         ball = plan.ball
         print(f"  ball '{ball.name}' ({1000 * ball.mass_kg:.1f} g, radius "

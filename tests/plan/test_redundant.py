@@ -61,6 +61,21 @@ def test_found_plans_pass_the_dense_recheck_and_land_within_1_mm(plans):
         np.testing.assert_array_equal(plan.robot.mdh_d_m, expected.mdh_d_m)
 
 
+def test_the_release_redundancy_is_the_parameter_the_analytic_ik_reproduces_it_from(plans):
+    robot, results = plans
+    ik = tp.RedundantIK(robot)
+    for plan in [p for p in results if p.found][:20]:
+        redundancy = plan.release_redundancy
+        assert redundancy.name == ik.parameter_name
+        # The 7R release configuration is the held arm's, its ball where the plan has it.
+        pose = tp.ball_pose(robot, redundancy.q_rad)
+        np.testing.assert_allclose(pose[:3, 3], plan.release.ball_position_m, atol=1e-9)
+        # The IK given that parameter at that pose finds the configuration on a branch.
+        solutions = ik.solve(pose, redundancy.value_rad)
+        gaps = np.abs(np.angle(np.exp(1j * (solutions.q_rad[0] - redundancy.q_rad))))
+        assert np.min(np.max(gaps, axis=1)) < 1e-7
+
+
 def test_the_chosen_value_was_tried_and_its_plan_is_reproduced_from_its_h(plans):
     robot, results = plans
     for k, plan in enumerate(p for p in results if p.found):

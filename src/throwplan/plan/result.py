@@ -7,7 +7,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -170,6 +170,20 @@ class SolverStats:
     screened_slots: int = 0
 
 
+class ReleaseRedundancy(NamedTuple):
+    """A 7R throw's redundancy at release (:attr:`ThrowPlan.release_redundancy`).
+
+    Attributes:
+        name: ``"arm_angle_rad"`` (S-R-S arms) or ``"q7_rad"`` (Panda-type arms).
+        value_rad: Its value at the release configuration.
+        q_rad: The 7R arm's release configuration, (7,).
+    """
+
+    name: str
+    value_rad: float
+    q_rad: np.ndarray
+
+
 @dataclass(frozen=True, repr=False)
 class ThrowPlan:
     """An optimised throw and the evidence that it respects every limit.
@@ -249,6 +263,22 @@ class ThrowPlan:
         target's), h_a and the flight time."""
         delay = self.target_motion.delay_s if self.target_motion is not None else 0.0
         return float(delay + self.release.t_s + self.h.flight_time_s)
+
+    @property
+    def release_redundancy(self) -> ReleaseRedundancy | None:
+        """A 7R throw's redundancy parameter at release (None for a 6R arm): the arm angle
+        psi of the release configuration on an S-R-S arm, q7 on a Panda-type arm, as
+        :class:`~throwplan.kinematics.RedundantIK` takes it, and the joint held over the
+        motion."""
+        held = self.held_joint
+        if held is None:
+            return None
+        from throwplan.kinematics.ik_redundant import RedundantIK
+
+        ik = RedundantIK(held.robot)
+        q = np.insert(np.asarray(self.release.q_rad, dtype=float), held.joint - 1,
+                      held.position_rad)
+        return ReleaseRedundancy(ik.parameter_name, float(ik.parameter_of(q)), q)
 
     @property
     def release_command_t_s(self) -> float:
