@@ -276,10 +276,11 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
 
 @contextlib.contextmanager
 def _collection_paused():
-    """No cyclic garbage collection inside: loading the cached kernels makes some 10^5
-    objects (Numba's types and the compiled libraries), over which the collector's passes
-    took about 70 ms of a warm `throwplan plan` process (docs/benchmarks.md, session 22).
-    The collector's state is restored after."""
+    """No cyclic garbage collection inside: loading the cached kernels makes Numba's types
+    and compiled libraries by the ten thousand, and the collector's passes over them are
+    a warm process's cost for nothing. The collector's state is restored after."""
+    # Measured: a warm `throwplan plan` with the collector off throughout took 0.92-0.97 s
+    # against 0.99-1.05 s (docs/benchmarks.md, session 22).
     enabled = gc.isenabled()
     gc.disable()
     try:

@@ -268,8 +268,8 @@ class ThrowPlan:
     def release_redundancy(self) -> ReleaseRedundancy | None:
         """A 7R throw's redundancy parameter at release (None for a 6R arm): the arm angle
         psi of the release configuration on an S-R-S arm, q7 on a Panda-type arm, as
-        :class:`~throwplan.kinematics.RedundantIK` takes it, and the joint held over the
-        motion."""
+        :class:`~throwplan.kinematics.RedundantIK` takes it, with that configuration (the
+        held arm's release state, the held joint inserted)."""
         held = self.held_joint
         if held is None:
             return None
