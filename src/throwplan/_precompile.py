@@ -7,8 +7,10 @@ evaluation stages with it):
 
 * the optimiser: the compiled SQP (``_sqp_run``, its value and difference layers, the QP
   solver) and, before them, the batched core;
-* the rest: the throw model's Python-facing wrapper (``run_kernel``), the collision sweep,
-  the spline sampling, the inverse dynamics, the forward kinematics and Jacobian.
+* the rest: the SQP's QP solver and scratch (first: they do not depend on the throw model,
+  and the helper's SQP loads them from the cache), the throw model's Python-facing wrapper
+  (``run_kernel``), the collision sweep, the spline sampling, the inverse dynamics, the
+  forward kinematics and Jacobian.
 
 On a first run (no cached throw model of the problem's kernel types: a robot with another
 IK solver, a ball with drag or a release window has its own) :func:`compile_in_parallel`
@@ -122,6 +124,32 @@ def compile_optimiser(problem) -> None:
               max_iterations=1, tolerance=1e9)
 
 
+def compile_qp(problem) -> None:
+    """Compile (or load) the SQP's scratch allocation and QP solver on the arguments its
+    run gives them (the very arrays of its workspace): they do not depend on the throw
+    model, so this process compiles them while the helper is still at the batched core,
+    and the helper's SQP loads them from the cache instead of compiling them itself."""
+    for kernel, arguments in qp_calls(problem):
+        kernel(*arguments)
+
+
+def qp_calls(problem) -> list[tuple[Callable, tuple]]:
+    """The calls of :func:`compile_qp`: each kernel with arguments of the SQP run's types
+    (its own workspace's arrays, the QP's data set so that the zero step solves it)."""
+    from throwplan.plan.qp import cholesky, solve_qp_in
+    from throwplan.plan.sqp import SqpWorkspace, _sqp_workspace
+
+    n, n_g = 8, problem.layout.width
+    w = SqpWorkspace(*tuple(_sqp_workspace(n_g)))
+    w.hessian[:] = np.eye(n)
+    w.vectors[:] = 0.0
+    w.qp_c[:] = 0.0
+    w.qp_b[:] = -1.0  # 0 >= -1: the zero step is the QP's solution
+    return [(_sqp_workspace, (n_g,)), (cholesky, (w.hessian, n, w.chol)),
+            (solve_qp_in, (w.hessian, w.vectors[4], w.qp_c, w.qp_b, w.vectors[2], w.lam,
+                           w.active, w.qp))]
+
+
 def compile_rest(problem, collisions) -> None:
     """Compile (or load) what a plan runs besides the optimiser and the throw model's
     batched core, on arguments of the types a plan gives them."""
@@ -170,6 +198,8 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
     try:
         from throwplan.collision import collision_model
 
+        # The QP first: the helper's SQP needs it after the batched core.
+        compile_qp(problem)
         # The collision model's pair proofs compile here, after the helper has started.
         compile_rest(problem, collision_model(problem.robot, scene) if scene is not None
                      else None)
