@@ -312,6 +312,19 @@ def test_held_arms_are_built_once_and_the_proofs_kept_are_bounded(monkeypatch):
     assert notes and all(note.endswith("wherever its held joint is") for note in notes.values())
 
 
+def test_the_search_is_never_costlier_than_holding_the_joint_at_mid_range():
+    # bench_redundant.py's Panda target 80 of 200 (seed 0): the middle value's capped plan
+    # runs out of its fallback starts without a throw, another value throws at J = 30.05,
+    # and the practice's own plan (every fallback start) finds J = 29.39 at mid-range.
+    robot = tp.load_robot("panda")
+    target = [1.1818840503696644, 0.01303781803719105, -0.5307371464231438]
+    middle = (robot.position_lower_rad[6] + robot.position_upper_rad[6]) / 2.0
+    practice = tp.plan_throw(lock_joint(robot, 7, middle), target)
+    plan = tp.plan_throw(robot, target)
+    assert practice.found and plan.found
+    assert plan.objective.total <= practice.objective.total * (1.0 + 1e-9)
+
+
 def test_a_near_miss_runs_out_of_its_fallback_starts_and_the_middle_is_planned_again():
     from throwplan.plan import redundant
 

@@ -20,10 +20,10 @@ machine. Held arms are built once per angle (:func:`held_arm`), each taking the 
 pair proofs, valid wherever the joint is held
 (:func:`~throwplan.collision.model.hold_pair_proofs`). The search ends early at a throw
 within ``FLOOR_GAP`` of the least J any release vector can have: no held value can
-better it. When no value gives a throw, the middle value is planned once more without
-caps if its caps stopped its plan (``solver.starts_exhausted``, or the caller's time
-limit), so that the search never finds less than holding the joint at mid-range, the
-common practice. The held joint still carries the load: its torque is computed densely
+better it. Whenever the middle value's caps stopped its plan (``solver.starts_exhausted``,
+or the caller's time limit), it is planned once more without them, so that the search
+never finds less than holding the joint at mid-range, the common practice: a throw
+wherever the practice has one, and none costlier. The held joint still carries the load: its torque is computed densely
 from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) for each
 plan that could be chosen, and a plan over its limit is discarded.
 
@@ -312,13 +312,19 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
                     best = plan
                     if at_floor(best):
                         break
-        if best is None:
-            # Never short of the common practice: the middle value once more, uncapped,
-            # unless its capped plan already was that plan (the cap did not stop it).
-            middle = results[grid[order[0]]].solver
-            if middle.time_limit_reached or middle.starts_exhausted:
-                attempt(grid[order[0]], None, {})
-        elif not at_floor(best):
+        # Never short of the common practice: the middle value once more, uncapped, when
+        # its cap stopped its capped plan (unless a throw at the floor is found already),
+        # so that the search finds a throw whenever the practice does, and never a
+        # costlier one (a Panda target of bench_redundant.py's 200 was 2.2 % costlier).
+        middle = results[grid[order[0]]].solver
+        if ((middle.time_limit_reached or middle.starts_exhausted)
+                and (best is None or not at_floor(best))):
+            plan = attempt(grid[order[0]], None, {})
+            if plan.found and (best is None or score(plan) < score(best)):
+                plan = checked(grid[order[0]])
+                if plan.found:
+                    best = plan
+        if best is not None and not at_floor(best):
             # The refinement compares the values' objectives before their torque checks
             # (a held joint over its torque limit is rare; the final choice is checked).
             best_index = grid.index(best.held_joint.position_rad)
