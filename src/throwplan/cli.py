@@ -192,10 +192,13 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
               f"{plan.catch_time_s:.4f} s (throw starts at {m.delay_s:.4f} s)")
     if plan.held_joint is not None:
         held = plan.held_joint
+        tried = len(held.tried_rad)
+        load = (f"; peak |torque| {held.peak_torque_nm:.1f}/"
+                f"{held.robot.joint_torque_limit_nm[held.joint - 1]:.0f} N m"
+                if math.isfinite(held.peak_torque_nm) else "")
         print(f"  held joint: {held.joint_name} (joint {held.joint} of {held.robot.name}) at "
-              f"{math.degrees(held.position_rad):.2f} deg, the best of {len(held.tried_rad)} "
-              f"values tried in {held.search_wall_time_s:.2f} s; peak |torque| "
-              f"{held.peak_torque_nm:.1f}/{held.robot.joint_torque_limit_nm[held.joint - 1]:.0f} N m")
+              f"{math.degrees(held.position_rad):.2f} deg, the best of {tried} "
+              f"value{'s' if tried != 1 else ''} tried in {held.search_wall_time_s:.2f} s{load}")
         redundancy = plan.release_redundancy
         print(f"  redundancy at release: {redundancy.name.removesuffix('_rad')} = "
               f"{math.degrees(redundancy.value_rad):.2f} deg")

@@ -247,13 +247,16 @@ def test_the_middle_value_is_planned_again_uncapped_only_if_its_cap_stopped_it(
 
 
 def test_a_target_far_from_any_throw_at_mid_range_is_answered_after_that_value(
-        monkeypatch):
+        monkeypatch, capsys):
     from throwplan.plan import redundant
 
     robot = tp.load_robot("iiwa14")
     target = [0.699, -1.017, 0.246]  # bench_redundant.py's, seed 0: its middle ends ~6 away
     plan = tp.plan_throw(robot, target)
     assert not plan.found
+    assert main(["plan", "--robot", "iiwa14", "--target", *map(str, target)]) == 3
+    printed = capsys.readouterr().out
+    assert "the best of 1 value tried" in printed and "|torque| inf" not in printed
     middle = (robot.position_lower_rad[2] + robot.position_upper_rad[2]) / 2.0
     assert plan.held_joint.tried_rad == (pytest.approx(middle),)
     violation = float(np.sum(np.maximum(-np.asarray(plan.margins), 0.0)))
