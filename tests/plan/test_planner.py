@@ -135,19 +135,27 @@ def test_bad_options_and_targets(robot):
         plan_throw(robot, [1.0, 0.0, 0.0], warm_starts=np.zeros((1, 7)))
 
 
-@pytest.mark.parametrize("value", [-0.1, float("nan"), True, "0.1"])
-def test_slsqp_fallback_violation_is_checked_by_name(value):
-    with pytest.raises(InputError, match="slsqp_fallback_violation") as error:
-        PlannerOptions(slsqp_fallback_violation=value)
-    assert error.value.field == "slsqp_fallback_violation"
+@pytest.mark.parametrize("name, value", [
+    *(("slsqp_fallback_violation", v) for v in (-0.1, float("nan"), True, "0.1")),
+    *(("slsqp_iterations", v) for v in (0, -3, 1.5, True, 100_001))])
+def test_the_slsqp_options_are_checked_by_name(name, value):
+    with pytest.raises(InputError, match=name) as error:
+        PlannerOptions(**{name: value})
+    assert error.value.field == name
 
 
-def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped(robot):
-    from throwplan.plan.optimize import _local_solve, _violation
+@pytest.fixture(scope="module")
+def quick_problem(robot):
+    """A target's quick-model problem, as the local stage runs on it."""
     from throwplan.throw import ThrowModelOptions, ThrowProblem
 
-    problem = ThrowProblem(robot, [1.0, 0.5, -0.5],
-                           options=ThrowModelOptions(current_check="quick"))
+    return ThrowProblem(robot, [1.0, 0.5, -0.5], options=ThrowModelOptions(current_check="quick"))
+
+
+def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped(quick_problem):
+    from throwplan.plan.optimize import _local_solve, _violation
+
+    problem = quick_problem
     rng = np.random.default_rng(3)
     runs = 0
     for h0 in rng.uniform(problem.bounds.lower, problem.bounds.upper, (40, 8)):
@@ -165,19 +173,10 @@ def test_an_iteration_limited_run_far_from_feasible_skips_slsqp_only_when_capped
     assert runs >= 5
 
 
-@pytest.mark.parametrize("value", [0, -3, 1.5, True, 100_001])
-def test_slsqp_iterations_is_checked_by_name(value):
-    with pytest.raises(InputError, match="slsqp_iterations") as error:
-        PlannerOptions(slsqp_iterations=value)
-    assert error.value.field == "slsqp_iterations"
-
-
-def test_slsqp_hand_over_runs_at_most_slsqp_iterations(robot):
+def test_slsqp_hand_over_runs_at_most_slsqp_iterations(quick_problem):
     from throwplan.plan.optimize import _local_solve
-    from throwplan.throw import ThrowModelOptions, ThrowProblem
 
-    problem = ThrowProblem(robot, [1.0, 0.5, -0.5],
-                           options=ThrowModelOptions(current_check="quick"))
+    problem = quick_problem
     rng = np.random.default_rng(5)
     longer = 0
     for h0 in rng.uniform(problem.bounds.lower, problem.bounds.upper, (30, 8)):

@@ -14,7 +14,8 @@ import throwplan as tp
 from throwplan.cli import main
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.plan.io import plan_to_dict
-from throwplan.plan.redundant import FLOOR_GAP, HOLD_GRID, plan_held
+from throwplan.plan.optimize import FLOOR_GAP
+from throwplan.plan.redundant import HOLD_GRID, plan_held
 from throwplan.robot import Robot, lock_joint
 from throwplan.robot.description import RobotDescription
 from throwplan.throw import ReleaseBounds
@@ -259,8 +260,7 @@ def test_a_target_far_from_any_throw_at_mid_range_is_answered_after_that_value(
     assert "the best of 1 value tried" in printed and "|torque| inf" not in printed
     middle = (robot.position_lower_rad[2] + robot.position_upper_rad[2]) / 2.0
     assert plan.held_joint.tried_rad == (pytest.approx(middle),)
-    violation = float(np.sum(np.maximum(-np.asarray(plan.margins), 0.0)))
-    assert violation > redundant.SIDE_SEARCH_VIOLATION
+    assert plan.margins.summed_violation > redundant.SIDE_SEARCH_VIOLATION
     assert "no other held value was searched" in plan.reason
     # Searching every value finds no throw either.
     monkeypatch.setattr(redundant, "SIDE_SEARCH_VIOLATION", math.inf)

@@ -469,6 +469,12 @@ FLOOR_GAP = 1e-4
 vector in the bounds can have (``ObjectiveWeights.floor``): no further local start (or,
 for a 7R arm, held value) can better it by more. Many near targets take that cheapest
 throw (J = 3.8 with the paper's weights and bounds)."""
+
+
+def at_floor(objective: float, floor: float) -> bool:
+    """Whether J = ``objective`` is within ``FLOOR_GAP`` of the ``floor`` no throw goes
+    below: nothing can better it by more."""
+    return objective - floor <= FLOOR_GAP * abs(objective)
 RESOLVE_VIOLATION = 0.25
 """Largest summed normalised violation (quick model) of a local run's end from which the
 whole-motion model gets a run of its own (see ``plan_throw``)."""
@@ -533,9 +539,8 @@ def _drop(problem: ThrowProblem, floor: float, collision_free) -> _Drop:
         row = evaluation.take(k)
         if collision_free is None or collision_free(row):
             objective = float(row.objective[0])
-            at_floor = objective - floor <= FLOOR_GAP * abs(objective)
-            return _Drop(_LocalResult(row.h[0].copy(), converged=at_floor, iterations=0,
-                                      evaluations=0, branch=int(row.branch[0])),
+            return _Drop(_LocalResult(row.h[0].copy(), converged=at_floor(objective, floor),
+                                      iterations=0, evaluations=0, branch=int(row.branch[0])),
                          objective, len(candidates))
     return _Drop(None, math.inf, len(candidates))
 
@@ -949,7 +954,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             break
         if starts and out_of_time():
             break
-        if best is not None and best_objective - floor <= FLOOR_GAP * abs(best_objective):
+        if best is not None and at_floor(best_objective, floor):
             break  # no start can better this throw by more than the gap
         start_from(samples[index])
     # The fallback starts ran out while the search still wanted more (a near miss): a plan
@@ -985,7 +990,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             if best is not None or out_of_time():
                 break
     if (best is not None and options.screened_branches and not options.mirror_branches
-            and best_objective - floor > FLOOR_GAP * abs(best_objective) and not out_of_time()):
+            and not at_floor(best_objective, floor) and not out_of_time()):
         # The best throw's pose on the other slots: a short run on each tells which have a
         # better optimum nearby, and the best of those ends go on as local starts (an
         # offline screen of bench_optimality.py's 40 powercube6 targets, collisions not

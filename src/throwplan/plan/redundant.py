@@ -49,7 +49,7 @@ from throwplan.dynamics.rnea import chain_torques
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.kinematics.ik_common import KinematicFamily
 from throwplan.kinematics.ik_redundant import redundant_family
-from throwplan.plan.optimize import FLOOR_GAP, RESTART_VIOLATION
+from throwplan.plan.optimize import RESTART_VIOLATION, at_floor
 from throwplan.plan.result import PlanStatus
 from throwplan.plan.sqp import STALL_VIOLATION
 from throwplan.robot import Robot, lock_joint
@@ -285,8 +285,8 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
     def warm_of(plan):
         return np.asarray(plan.h)[None] if plan.found else None
 
-    def at_floor(plan) -> bool:
-        return score(plan) - objective_floor <= FLOOR_GAP * abs(score(plan))
+    def floored(plan) -> bool:
+        return at_floor(score(plan), objective_floor)
 
     far = None  # the middle value's violation, when it ended the search
     if held_at_rad is not None:
@@ -302,7 +302,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
                     else attempt(grid[k], None,
                                  SEARCH_OPTIONS if k == order[0] else SIDE_SEARCH_OPTIONS))
             if k == order[0] and not plan.found:
-                violation = float(np.sum(np.maximum(-np.asarray(plan.margins), 0.0)))
+                violation = plan.margins.summed_violation
                 if violation > SIDE_SEARCH_VIOLATION:
                     far = violation
                     break
@@ -310,7 +310,7 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
                 plan = checked(grid[k])
                 if plan.found:
                     best = plan
-                    if at_floor(best):
+                    if floored(best):
                         break
         # Never short of the common practice: the middle value once more, uncapped, when
         # its cap stopped its capped plan (unless a throw at the floor is found already),
@@ -318,13 +318,13 @@ def plan_held(robot: Robot, target_m, plan_6r, held_at_rad: float | None = None,
         # costlier one (a Panda target of bench_redundant.py's 200 was 2.2 % costlier).
         middle = results[grid[order[0]]].solver
         if ((middle.time_limit_reached or middle.starts_exhausted)
-                and (best is None or not at_floor(best))):
+                and (best is None or not floored(best))):
             plan = attempt(grid[order[0]], None, {})
             if plan.found and (best is None or score(plan) < score(best)):
                 plan = checked(grid[order[0]])
                 if plan.found:
                     best = plan
-        if best is not None and not at_floor(best):
+        if best is not None and not floored(best):
             # The refinement compares the values' objectives before their torque checks
             # (a held joint over its torque limit is rare; the final choice is checked).
             best_index = grid.index(best.held_joint.position_rad)

@@ -93,6 +93,11 @@ class PlanMargins(Mapping):
     def as_dict(self) -> dict[str, np.ndarray | float]:
         return dict(self._groups)
 
+    @property
+    def summed_violation(self) -> float:
+        """sum max(0, -margin) over every margin: how far from feasible (0: feasible)."""
+        return float(np.sum(np.maximum(-np.asarray(self), 0.0)))
+
     def __array__(self, dtype=None, copy=None):
         return np.concatenate([np.atleast_1d(np.asarray(v, dtype=float))
                                for v in self._groups.values()]).astype(dtype or float)
