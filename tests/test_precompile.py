@@ -27,7 +27,7 @@ from throwplan.throw import ThrowProblem, _kernel, spline
 
 robot, scene = load_robot("powercube6"), load_scene()
 problem = ThrowProblem(robot, [1.0, 1.0, -1.0])
-_precompile.compile_qp(problem)
+_precompile.compile_early(problem)
 _precompile.compile_optimiser(_precompile._helper_problem(_precompile._problem_spec(problem)))
 _precompile.compile_rest(problem, collision_model(robot, scene))
 problem.evaluate(problem.bounds.lower[None])
@@ -37,6 +37,7 @@ kernels = {"sqp": sqp._sqp_run, "throw model": _kernel.run_kernel,
            "spline": spline._sample_kernel, "ball": mdh._ball_kernel,
            "jacobian": jacobian._jacobian_kernel, "qp": qp.solve_qp_in,
            "cholesky": qp.cholesky, "sqp workspace": sqp._sqp_workspace}
+kernels.update({item.kernel.__name__: item.kernel for item in _precompile.early_compiles(problem)})
 print(json.dumps({name: len(kernel.signatures) for name, kernel in kernels.items()}))
 """
 
@@ -49,20 +50,22 @@ def test_warm_up_halves_compile_the_specialisations_a_plan_uses():
     assert counts == {name: 1 for name in counts}, counts
 
 
-def test_the_qp_half_compiles_the_specialisations_the_sqp_links_in():
-    # The SQP run types its QP solver and scratch itself: the first run's early compile
-    # of them (compile_qp) must use exactly those types, so that the helper's SQP finds
-    # them in the cache. A cached SQP run does not type its callees again, so the cache
-    # indexes tell: each call's key is one the SQP's own compile left there.
+def test_the_early_compiles_are_the_specialisations_the_helpers_chain_links_in():
+    # The SQP run types its scratch, QP solver and the batched core's stages itself: the
+    # first run's early compile of them (compile_early) must use exactly those types, so
+    # that the helper finds them in the cache. A cached SQP run does not type its callees
+    # again, so the cache indexes tell: each early compile's key is one the SQP's own
+    # compile left there.
     from throwplan.plan import sqp
 
     problem = ThrowProblem(load_robot("powercube6"), [1.0, 1.0, -1.0])
     sqp.solve_sqp(problem, np.full(8, 0.5), np.zeros(problem.layout.width), branch=0,
                   finite_difference_step=1e-7, max_iterations=1, tolerance=1e9)
-    for kernel, arguments in _precompile.qp_calls(problem):
-        _, types = kernel.fold_argument_types(
-            tuple(kernel.typeof_pyval(value) for value in arguments), {})
-        key = kernel._cache._index_key(tuple(types), kernel.targetctx.codegen())
+    items = _precompile.early_compiles(problem)
+    assert len({item.kernel for item in items}) == len(items) >= 10
+    for item in items:
+        kernel = item.kernel
+        key = kernel._cache._index_key(_precompile.signature_of(item), kernel.targetctx.codegen())
         assert key in kernel._cache._cache_file._load_index(), kernel.__name__
 
 

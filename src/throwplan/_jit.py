@@ -47,6 +47,9 @@ KERNEL_NAMES = {
     "_rnea_kernel": "inverse dynamics",
     "_sample_kernel": "spline sampling",
     "_ik_kernel": "inverse kinematics",
+    "_release_rates_stage": "release joint rates",
+    "_kinematic_margins_and_samples": "whole-motion margins",
+    "_current_margins": "current margins",
     "solve_qp_in": "QP solver",
 }
 """The compiled entry points a user waits for on a first run, by what they compute."""

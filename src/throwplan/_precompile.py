@@ -7,10 +7,11 @@ evaluation stages with it):
 
 * the optimiser: the compiled SQP (``_sqp_run``, its value and difference layers, the QP
   solver) and, before them, the batched core;
-* the rest: the SQP's QP solver and scratch (first: they do not depend on the throw model,
-  and the helper's SQP loads them from the cache), the throw model's Python-facing wrapper
-  (``run_kernel``), the collision sweep, the spline sampling, the inverse dynamics, the
-  forward kinematics and Jacobian.
+* the rest, first the kernels of the helper's chain that it needs late
+  (:func:`early_compiles`: the later stages of the batched core's branch evaluation, the
+  SQP's QP solver and scratch, which the helper then loads from the cache), then the
+  throw model's Python-facing wrapper (``run_kernel``), the collision sweep, the spline
+  sampling, the inverse dynamics, the forward kinematics and Jacobian.
 
 On a first run (no cached throw model of the problem's kernel types: a robot with another
 IK solver, a ball with drag or a release window has its own) :func:`compile_in_parallel`
@@ -33,7 +34,7 @@ import pickle
 import subprocess
 import sys
 import time
-from typing import Callable
+from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
@@ -124,30 +125,63 @@ def compile_optimiser(problem) -> None:
               max_iterations=1, tolerance=1e9)
 
 
-def compile_qp(problem) -> None:
-    """Compile (or load) the SQP's scratch allocation and QP solver on the arguments its
-    run gives them (the very arrays of its workspace): they do not depend on the throw
-    model, so this process compiles them while the helper is still at the batched core,
-    and the helper's SQP loads them from the cache instead of compiling them itself."""
-    for kernel, arguments in qp_calls(problem):
-        kernel(*arguments)
+class EarlyCompile(NamedTuple):
+    """A kernel the helper's chain types, with arguments of the types it gives it."""
+
+    kernel: Any
+    """A Numba dispatcher."""
+    arguments: tuple
+    """Values of those types (only their types matter: the kernel is compiled, not run)."""
 
 
-def qp_calls(problem) -> list[tuple[Callable, tuple]]:
-    """The calls of :func:`compile_qp`: each kernel with arguments of the SQP run's types
-    (its own workspace's arrays, the QP's data set so that the zero step solves it)."""
+def compile_early(problem) -> None:
+    """Compile (or load) :func:`early_compiles`'s kernels, without running them: the
+    helper's chain then loads them from the cache instead of compiling them itself."""
+    for item in early_compiles(problem):
+        item.kernel.compile(signature_of(item))
+
+
+def signature_of(item: EarlyCompile) -> tuple:
+    """The Numba argument types of ``item``'s call (omitted defaults folded in, as a call
+    folds them)."""
+    _, types = item.kernel.fold_argument_types(
+        tuple(item.kernel.typeof_pyval(value) for value in item.arguments), {})
+    return tuple(types)
+
+
+def early_compiles(problem) -> list[EarlyCompile]:
+    """The kernels of the helper's chain this process compiles first, in the order the
+    helper needs them (it compiles the throw model's stages in their order in the code,
+    so this process takes the later ones; a kernel both compile costs only time): the
+    SQP's scratch allocation (the helper allocates it before its run), the branch
+    evaluation's stages of the batched core, the QP solver and its Cholesky factor
+    (typed after the batched core). Their arguments are a plain-Python workspace of the
+    kernels' own allocations (their ``py_func``), of the types the compiled ones make."""
     from throwplan.plan.qp import cholesky, solve_qp_in
     from throwplan.plan.sqp import SqpWorkspace, _sqp_workspace
+    from throwplan.throw import _kernel
 
-    n, n_g = 8, problem.layout.width
-    w = SqpWorkspace(*tuple(_sqp_workspace(n_g)))
-    w.hessian[:] = np.eye(n)
-    w.vectors[:] = 0.0
-    w.qp_c[:] = 0.0
-    w.qp_b[:] = -1.0  # 0 >= -1: the zero step is the QP's solution
-    return [(_sqp_workspace, (n_g,)), (cholesky, (w.hessian, n, w.chol)),
-            (solve_qp_in, (w.hessian, w.vectors[4], w.qp_c, w.qp_b, w.vectors[2], w.lam,
-                           w.active, w.qp))]
+    n_g, n_cand, n_sup = problem.layout.width, problem.ik.n_candidates, problem.n_supplies
+    sqp = SqpWorkspace(*tuple(_sqp_workspace.py_func(n_g)))
+    w = _kernel._chunk_workspace.py_func(n_cand, n_sup,
+                                         problem.options.current_samples_per_segment, 1)
+    c, out = problem.kernel_constants, problem.kernel_outputs(1)
+    h, q_cand = np.empty((1, 8)), np.empty((1, n_cand, 6))
+    flags, pinned = np.empty((1, n_cand), dtype=np.uint8), np.empty(1, dtype=np.int64)
+    block = w.branch_block
+    return [EarlyCompile(_sqp_workspace, (n_g,)),
+            EarlyCompile(_kernel._gather_branches, (flags, pinned, 0, 0, w)),
+            EarlyCompile(_kernel._release_rates_stage, (block, c)),
+            EarlyCompile(_kernel._lu_solve_with_condition, (w.jac, w.rhs, w.qd, w.lu, w.perm,
+                                                            w.y)),
+            EarlyCompile(_kernel._current_margins, (c, w, out)),
+            EarlyCompile(_kernel._kinematic_margins_and_samples, (h, q_cand, flags, c, w, out)),
+            EarlyCompile(_kernel._quick_currents_of_chosen, (q_cand, c, w, out)),
+            EarlyCompile(_kernel._violation_lanes, (block, c.lower, c.upper, c.velocity,
+                                                    c.acceleration, c.jerk)),
+            EarlyCompile(cholesky, (sqp.hessian, 8, sqp.chol)),
+            EarlyCompile(solve_qp_in, (sqp.hessian, sqp.vectors[4], sqp.qp_c, sqp.qp_b,
+                                       sqp.vectors[2], sqp.lam, sqp.active, sqp.qp))]
 
 
 def compile_rest(problem, collisions) -> None:
@@ -198,8 +232,10 @@ def compile_in_parallel(problem, scene, say: Callable[[str], None]) -> bool:
     try:
         from throwplan.collision import collision_model
 
-        # The QP first: the helper's SQP needs it after the batched core.
-        compile_qp(problem)
+        # The helper's later kernels first, while it compiles its first ones.
+        say("throwplan:   compiling the throw model's later stages and the QP solver for "
+            "the second process...")
+        compile_early(problem)
         # The collision model's pair proofs compile here, after the helper has started.
         compile_rest(problem, collision_model(problem.robot, scene) if scene is not None
                      else None)

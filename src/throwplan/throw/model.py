@@ -377,6 +377,12 @@ class ThrowProblem:
         a Python round trip (the planner's SQP)."""
         return self._plain_inputs
 
+    @property
+    def kernel_constants(self) -> ThrowConstants:
+        """The kernel's robot and limit constants (:class:`~throwplan.throw.layout.
+        ThrowConstants`, the named form of those in :meth:`kernel_inputs`)."""
+        return self._inputs.constants
+
     def kernel_outputs(self, n: int) -> ThrowOutputs:
         """Uninitialised :class:`~throwplan.throw.layout.ThrowOutputs` for n rows."""
         return empty_outputs(n, self.n_supplies, self.layout.width - self.layout.reach - 1)
