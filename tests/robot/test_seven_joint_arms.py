@@ -141,8 +141,6 @@ SIX_R_ONLY = {
     "the throw model": lambda r: tp.ThrowProblem(r, tp.PAPER_TARGET_M),
     "the 6R analytic IK": lambda r: tp.AnalyticIK(r),
     "the 6x6 ball Jacobian": lambda r: tp.kinematics.ball_jacobian(r, np.zeros(7)),
-    "the compiled inverse dynamics": lambda r: tp.dynamics.inverse_dynamics(
-        r, np.zeros(7), np.zeros(7), np.zeros(7)),
     "the collision model": lambda r: tp.collision.collision_model(r),
 }
 
@@ -168,25 +166,16 @@ def test_cli_refuses_a_7r_arm_with_exit_2_and_no_traceback(argv, capsys, tmp_pat
     assert "has 7 joints" in err and "Traceback" not in err
 
 
-def test_chain_torques_of_the_7r_arms_equal_pinocchio_rnea_on_1000_states(arm):
+def test_inverse_dynamics_of_the_7r_arms_equals_pinocchio_rnea_on_1000_states(arm):
     name, robot, model = arm
     model.gravity.linear = np.array([0.0, 0.0, -9.81])
     data = model.createData()
     rng = np.random.default_rng(31)
     q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(STATES, 7))
     qd, qdd = rng.uniform(-3, 3, size=(STATES, 7)), rng.uniform(-10, 10, size=(STATES, 7))
-    ours = tp.dynamics.chain_torques(robot, q, qd, qdd, model.gravity.linear)
+    ours = tp.dynamics.inverse_dynamics(robot, q, qd, qdd, model.gravity.linear)
     expected = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(STATES)])
     assert np.abs(ours - expected).max() < 1e-9
-
-
-def test_chain_torques_equal_the_compiled_rnea_on_a_6r_arm():
-    robot = tp.load_robot("powercube6")
-    rng = np.random.default_rng(32)
-    q, qd, qdd = (rng.uniform(-3, 3, size=(500, 6)) for _ in range(3))
-    np.testing.assert_allclose(tp.dynamics.chain_torques(robot, q, qd, qdd),
-                               tp.dynamics.inverse_dynamics(robot, q, qd, qdd), rtol=0,
-                               atol=1e-10)
 
 
 def test_info_solves_a_7r_arm_at_its_home_parameter(capsys):

@@ -1,13 +1,13 @@
 """The MuJoCo model of a robot description: MuJoCo's kinematics and inverse dynamics equal
 throwplan's on 10^3 random states per built-in arm (the 7R arms' by the numpy recursion
-of ``chain_torques``); the weld holds the ball in the hand
+of ``inverse_dynamics``); the weld holds the ball in the hand
 and, switched off, lets it fly the analytic parabola."""
 
 import numpy as np
 import pytest
 
 from throwplan.collision import load_scene
-from throwplan.dynamics import chain_torques, inverse_dynamics
+from throwplan.dynamics import inverse_dynamics
 from throwplan.errors import InputError
 from throwplan.kinematics import ball_pose, link_frames
 from throwplan.robot import load_robot
@@ -34,7 +34,7 @@ def test_kinematics_and_inverse_dynamics_equal_throwplans(name):
     n = robot.n_joints
     q = rng.uniform(robot.position_lower_rad, robot.position_upper_rad, size=(STATES, n))
     qd, qdd = rng.uniform(-3.0, 3.0, size=(2, STATES, n))
-    tau = (inverse_dynamics if n == 6 else chain_torques)(robot, q, qd, qdd, GRAVITY)
+    tau = inverse_dynamics(robot, q, qd, qdd, GRAVITY)
     frames, balls = link_frames(robot, q), ball_pose(robot, q)
     site = model.site("ball_frame").id
     fk_error = id_error = 0.0

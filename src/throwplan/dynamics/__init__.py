@@ -1,5 +1,5 @@
 """Rigid-body dynamics of the arm."""
 
-from throwplan.dynamics.rnea import GRAVITY_M_S2, chain_torques, inverse_dynamics
+from throwplan.dynamics.rnea import GRAVITY_M_S2, inverse_dynamics
 
-__all__ = ["GRAVITY_M_S2", "chain_torques", "inverse_dynamics"]
+__all__ = ["GRAVITY_M_S2", "inverse_dynamics"]

@@ -1,13 +1,12 @@
 """Rigid-body inverse dynamics (recursive Newton-Euler, Craig Sec. 6.5) on MDH chains.
 
-tau = M(q) qdd + C(q, qd) qd + g(q), batched over (N, 6) states and compiled. Link i's
+tau = M(q) qdd + C(q, qd) qd + g(q), batched over (N, n) states of an n-joint arm and compiled. Link i's
 mass, centre of mass and inertia (about the centre of mass) are expressed in MDH frame i.
 Gravity enters as a base acceleration of -g.
 """
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numba as nb
@@ -24,20 +23,25 @@ GRAVITY_M_S2 = np.array([0.0, 0.0, -9.81])
 """Gravity in the base (world) frame: z up."""
 
 
-RNEA_LANE_WORK_ROWS = 45
-"""Scratch rows :func:`rnea_lanes` needs: the running w, wd, vd (9) and every link's force
-and moment (36)."""
+def rnea_lane_work_rows(n: int) -> int:
+    """Scratch rows :func:`rnea_lanes` needs for n joints: the running w, wd, vd (9) and
+    every link's force and moment (6 n)."""
+    return 9 + 6 * n
+
+
+RNEA_LANE_WORK_ROWS = rnea_lane_work_rows(6)
+"""Scratch rows :func:`rnea_lanes` needs for a 6R arm."""
 
 
 @nb.njit(cache=True, inline="always")
-def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_alpha,
+def rnea_lanes(block, n, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_alpha,
                sin_alpha, a, d, mass, com, inertia, gravity):
-    """Joint torques of every lane of a lane block (:mod:`throwplan._lanes`).
+    """Joint torques of every lane of a lane block (:mod:`throwplan._lanes`), n joints.
 
-    The 6 rows from ``sin_row`` and ``cos_row`` hold sin and cos of theta_i = q_i + offset_i,
-    those from ``qd_row`` and ``qdd_row`` the rates and accelerations; the torques go into
-    the 6 rows from ``tau_row``. ``work_row`` is the first of ``RNEA_LANE_WORK_ROWS``
-    scratch rows.
+    The n rows from ``sin_row`` and ``cos_row`` hold sin and cos of theta_i = q_i +
+    offset_i, those from ``qd_row`` and ``qdd_row`` the rates and accelerations; the
+    torques go into the n rows from ``tau_row``. ``work_row`` is the first of
+    :func:`rnea_lane_work_rows` scratch rows. Inlined, a literal n compiles as a constant.
     """
     kin, links = work_row * LANES, (work_row + 9) * LANES
     g0, g1, g2 = -gravity[0], -gravity[1], -gravity[2]
@@ -49,7 +53,7 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
         block[kin + 8 * LANES + lane] = g2
     # Forward pass: frame i-1's angular velocity w, angular acceleration wd and linear
     # acceleration vd, in frame i-1, become frame i's.
-    for i in range(6):
+    for i in range(n):
         # R = R_{i-1,i} = Rx(alpha) Rz(theta); p = origin of frame i in frame i-1.
         ca, sa = cos_alpha[i], sin_alpha[i]
         p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
@@ -114,12 +118,13 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
     for lane in range(LANES):
         for k in range(6):
             block[kin + k * LANES + lane] = 0.0
-    for i in range(5, -1, -1):
+    for i in range(n - 1, -1, -1):
         c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
         # The last link has no successor: R = I and p = 0 act on f = n = 0.
-        nxt = min(i + 1, 5)
-        ca, sa = (cos_alpha[i + 1], sin_alpha[i + 1]) if i < 5 else (1.0, 0.0)
-        p0, p1, p2 = (a[i + 1], -sa * d[i + 1], ca * d[i + 1]) if i < 5 else (0.0, 0.0, 0.0)
+        last = i == n - 1
+        nxt = i if last else i + 1
+        ca, sa = (1.0, 0.0) if last else (cos_alpha[i + 1], sin_alpha[i + 1])
+        p0, p1, p2 = (0.0, 0.0, 0.0) if last else (a[i + 1], -sa * d[i + 1], ca * d[i + 1])
         ct_n, st_n = (cos_row + nxt) * LANES, (sin_row + nxt) * LANES
         link = links + 6 * i * LANES
         tau_i = (tau_row + i) * LANES
@@ -152,26 +157,27 @@ def rnea_lanes(block, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_
             block[tau_i + lane] = n2
 
 
-# Rows of the lane block of _rnea_kernel.
-_THETA, _SIN, _COS, _QD, _QDD, _TAU, _WORK = 0, 6, 12, 18, 24, 30, 36
-
-
 @nb.njit(cache=True)
 def _rnea_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity,
                  out):
-    block = np.zeros((_WORK + RNEA_LANE_WORK_ROWS) * LANES)
+    """Torques (N, n) of the states (N, n) into ``out``, LANES states per lane block."""
+    n = q.shape[1]
+    # The block's rows: theta, sin, cos, qd, qdd and tau (n each), then the scratch.
+    theta_row, sin_row, cos_row, qd_row, qdd_row, tau_row = 0, n, 2 * n, 3 * n, 4 * n, 5 * n
+    work_row = 6 * n
+    block = np.zeros((work_row + 9 + 6 * n) * LANES)
     for first in range(0, q.shape[0], LANES):
         used = min(LANES, q.shape[0] - first)
         for lane in range(used):
-            for j in range(6):
-                block[(_QD + j) * LANES + lane] = qd[first + lane, j]
-                block[(_QDD + j) * LANES + lane] = qdd[first + lane, j]
-        joint_trig_lanes(block, q, first, used, offset, _THETA, _SIN, _COS)
-        rnea_lanes(block, _SIN, _COS, _QD, _QDD, _TAU, _WORK, cos_alpha, sin_alpha, a, d, mass,
-                   com, inertia, gravity)
+            for j in range(n):
+                block[(qd_row + j) * LANES + lane] = qd[first + lane, j]
+                block[(qdd_row + j) * LANES + lane] = qdd[first + lane, j]
+        joint_trig_lanes(block, q, first, used, offset, theta_row, sin_row, cos_row)
+        rnea_lanes(block, n, sin_row, cos_row, qd_row, qdd_row, tau_row, work_row, cos_alpha,
+                   sin_alpha, a, d, mass, com, inertia, gravity)
         for lane in range(used):
-            for j in range(6):
-                out[first + lane, j] = block[(_TAU + j) * LANES + lane]
+            for j in range(n):
+                out[first + lane, j] = block[(tau_row + j) * LANES + lane]
 
 
 class DynamicsArrays(NamedTuple):
@@ -195,22 +201,22 @@ def dynamics_arrays(robot: Robot) -> DynamicsArrays:
 
 
 def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRAVITY_M_S2):
-    """Joint torques tau = M(q) qdd + C(q, qd) qd + g(q).
+    """Joint torques tau = M(q) qdd + C(q, qd) qd + g(q), for an arm of any joint count n.
 
     Args:
         robot: The arm.
-        q_rad: Joint positions, array (6,) or (N, 6).
+        q_rad: Joint positions, array (n,) or (N, n).
         qd_rad_s: Joint velocities, same shape.
         qdd_rad_s2: Joint accelerations, same shape.
         gravity_m_s2: Gravity vector in the base frame, (3,).
 
     Returns:
-        Torques in N*m, array (N, 6) (or (6,) for single states).
+        Torques in N*m, array (N, n) (or (n,) for single states).
     """
-    robot.require_six_joints("the compiled inverse dynamics")
-    q, single = as_batch(q_rad, (6,), "q_rad")
-    qd, _ = as_batch(qd_rad_s, (6,), "qd_rad_s")
-    qdd, _ = as_batch(qdd_rad_s2, (6,), "qdd_rad_s2")
+    n = robot.n_joints
+    q, single = as_batch(q_rad, (n,), "q_rad")
+    qd, _ = as_batch(qd_rad_s, (n,), "qd_rad_s")
+    qdd, _ = as_batch(qdd_rad_s2, (n,), "qdd_rad_s2")
     gravity, _ = as_batch(gravity_m_s2, (3,), "gravity_m_s2")
     if not (q.shape == qd.shape == qdd.shape):
         raise InputError(
@@ -220,106 +226,3 @@ def inverse_dynamics(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2, gravity_m_s2=GRA
     out = np.empty_like(q)
     _rnea_kernel(q, qd, qdd, *dynamics_arrays(robot), gravity[0], out)
     return out[0] if single else out
-
-
-@nb.njit(cache=True)
-def _chain_kernel(q, qd, qdd, cos_alpha, sin_alpha, a, d, offset, mass, com, inertia, gravity,
-                  links, out):
-    """The recursion of :func:`rnea_lanes` for any joint count n, one state at a time:
-    torques (N, n) into ``out``; ``links`` (n, 8) is scratch for each link's force, moment
-    and cos, sin of its joint angle."""
-    n = q.shape[1]
-    for k in range(q.shape[0]):
-        w0 = w1 = w2 = wd0 = wd1 = wd2 = 0.0
-        vd0, vd1, vd2 = -gravity[0], -gravity[1], -gravity[2]
-        for i in range(n):
-            ca, sa = cos_alpha[i], sin_alpha[i]
-            p0, p1, p2 = a[i], -sa * d[i], ca * d[i]
-            theta = q[k, i] + offset[i]
-            ct, st = math.cos(theta), math.sin(theta)
-            links[i, 6], links[i, 7] = ct, st
-            # vd_i = R^T (wd x p + w x (w x p) + vd), R = R_{i-1,i} = Rx(alpha) Rz(theta).
-            x0 = w1 * p2 - w2 * p1
-            x1 = w2 * p0 - w0 * p2
-            x2 = w0 * p1 - w1 * p0
-            t0 = wd1 * p2 - wd2 * p1 + (w1 * x2 - w2 * x1) + vd0
-            t1 = wd2 * p0 - wd0 * p2 + (w2 * x0 - w0 * x2) + vd1
-            t2 = wd0 * p1 - wd1 * p0 + (w0 * x1 - w1 * x0) + vd2
-            u = ca * t1 + sa * t2
-            vd0, vd1, vd2 = ct * t0 + st * u, ct * u - st * t0, ca * t2 - sa * t1
-            u = ca * w1 + sa * w2
-            r0, r1, r2 = ct * w0 + st * u, ct * u - st * w0, ca * w2 - sa * w1
-            u = ca * wd1 + sa * wd2
-            s0, s1, s2 = ct * wd0 + st * u, ct * u - st * wd0, ca * wd2 - sa * wd1
-            # w_i = R^T w + qd z;  wd_i = R^T wd + (R^T w) x qd z + qdd z.
-            rate = qd[k, i]
-            w0, w1, w2 = r0, r1, r2 + rate
-            wd0, wd1, wd2 = s0 + r1 * rate, s1 - r0 * rate, s2 + qdd[k, i]
-            # Link i's force m (wd x c + w x (w x c) + vd) and moment I wd + w x I w.
-            c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
-            m = mass[i]
-            x0 = w1 * c2 - w2 * c1
-            x1 = w2 * c0 - w0 * c2
-            x2 = w0 * c1 - w1 * c0
-            links[i, 0] = m * (wd1 * c2 - wd2 * c1 + (w1 * x2 - w2 * x1) + vd0)
-            links[i, 1] = m * (wd2 * c0 - wd0 * c2 + (w2 * x0 - w0 * x2) + vd1)
-            links[i, 2] = m * (wd0 * c1 - wd1 * c0 + (w0 * x1 - w1 * x0) + vd2)
-            iw0 = inertia[i, 0, 0] * w0 + inertia[i, 0, 1] * w1 + inertia[i, 0, 2] * w2
-            iw1 = inertia[i, 1, 0] * w0 + inertia[i, 1, 1] * w1 + inertia[i, 1, 2] * w2
-            iw2 = inertia[i, 2, 0] * w0 + inertia[i, 2, 1] * w1 + inertia[i, 2, 2] * w2
-            links[i, 3] = (inertia[i, 0, 0] * wd0 + inertia[i, 0, 1] * wd1
-                           + inertia[i, 0, 2] * wd2 + (w1 * iw2 - w2 * iw1))
-            links[i, 4] = (inertia[i, 1, 0] * wd0 + inertia[i, 1, 1] * wd1
-                           + inertia[i, 1, 2] * wd2 + (w2 * iw0 - w0 * iw2))
-            links[i, 5] = (inertia[i, 2, 0] * wd0 + inertia[i, 2, 1] * wd1
-                           + inertia[i, 2, 2] * wd2 + (w0 * iw1 - w1 * iw0))
-        # Backward pass: f_{i+1} and n_{i+1} (in frame i+1) carried into frame i.
-        f0 = f1 = f2 = n0 = n1 = n2 = 0.0
-        for i in range(n - 1, -1, -1):
-            c0, c1, c2 = com[i, 0], com[i, 1], com[i, 2]
-            fi0, fi1, fi2 = links[i, 0], links[i, 1], links[i, 2]
-            rf0 = rf1 = rf2 = rn0 = rn1 = rn2 = pf0 = pf1 = pf2 = 0.0
-            if i + 1 < n:
-                ca, sa = cos_alpha[i + 1], sin_alpha[i + 1]
-                p0, p1, p2 = a[i + 1], -sa * d[i + 1], ca * d[i + 1]
-                ct, st = links[i + 1, 6], links[i + 1, 7]
-                # R x with R = R_{i,i+1}: [ct x0 - st x1, ca u - sa x2, sa u + ca x2].
-                u = st * f0 + ct * f1
-                rf0, rf1, rf2 = ct * f0 - st * f1, ca * u - sa * f2, sa * u + ca * f2
-                u = st * n0 + ct * n1
-                rn0, rn1, rn2 = ct * n0 - st * n1, ca * u - sa * n2, sa * u + ca * n2
-                pf0 = p1 * rf2 - p2 * rf1
-                pf1 = p2 * rf0 - p0 * rf2
-                pf2 = p0 * rf1 - p1 * rf0
-            n0 = links[i, 3] + rn0 + (c1 * fi2 - c2 * fi1) + pf0
-            n1 = links[i, 4] + rn1 + (c2 * fi0 - c0 * fi2) + pf1
-            n2 = links[i, 5] + rn2 + (c0 * fi1 - c1 * fi0) + pf2
-            f0, f1, f2 = fi0 + rf0, fi1 + rf1, fi2 + rf2
-            out[k, i] = n2
-
-
-def chain_torques(robot: Robot, q_rad, qd_rad_s, qdd_rad_s2,
-                  gravity_m_s2=GRAVITY_M_S2) -> np.ndarray:
-    """Joint torques of an arm of any joint count (6 or 7), by the recursion of
-    :func:`inverse_dynamics` (compiled once for any joint count, one state at a time): the
-    path of 7R arms, where the compiled lanes take 6 joints.
-
-    Args:
-        robot: The arm.
-        q_rad, qd_rad_s, qdd_rad_s2: States, arrays (N, n) (or (n,)).
-        gravity_m_s2: Gravity in the base frame, (3,).
-
-    Returns:
-        Torques in N*m, array (N, n) (or (n,)).
-    """
-    n = robot.n_joints
-    q, single = as_batch(q_rad, (n,), "q_rad")
-    qd, _ = as_batch(qd_rad_s, (n,), "qd_rad_s")
-    qdd, _ = as_batch(qdd_rad_s2, (n,), "qdd_rad_s2")
-    gravity, _ = as_batch(gravity_m_s2, (3,), "gravity_m_s2")
-    if not (q.shape == qd.shape == qdd.shape):
-        raise InputError("q_rad, qd_rad_s and qdd_rad_s2 must have the same shape, got "
-                         f"{q.shape}, {qd.shape}, {qdd.shape}")
-    tau = np.empty_like(q)
-    _chain_kernel(q, qd, qdd, *dynamics_arrays(robot), gravity[0], np.empty((n, 8)), tau)
-    return tau[0] if single else tau

@@ -125,13 +125,14 @@ def sincos_lanes(block, angle_row, sin_row, cos_row, n_rows):
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def joint_trig_lanes(block, q, first, used, offset, angle_row, sin_row, cos_row):
-    """theta_j = q_j + offset_j of configurations q[first:first + used] (N, 6), one per lane,
-    into the 6 rows from ``angle_row`` of a lane block, and their sines and cosines
+    """theta_j = q_j + offset_j of configurations q[first:first + used] (N, n), one per lane,
+    into the n rows from ``angle_row`` of a lane block, and their sines and cosines
     (:func:`sincos_lanes`)."""
+    n = q.shape[1]
     for lane in range(used):
-        for j in range(6):
+        for j in range(n):
             block[(angle_row + j) * LANES + lane] = q[first + lane, j] + offset[j]
-    sincos_lanes(block, angle_row, sin_row, cos_row, 6)
+    sincos_lanes(block, angle_row, sin_row, cos_row, n)
 
 
 @nb.njit(cache=True, inline="always")

@@ -324,13 +324,13 @@ def trajectory_csv_text(plan: ThrowPlan) -> str:
     q, qd, qdd, jerk = tr.q_rad, tr.qd_rad_s, tr.qdd_rad_s2, tr.jerk_rad_s3
     torque, current = tr.joint_torque_nm, tr.motor_current_a
     if plan.held_joint is not None:
-        from throwplan.dynamics.rnea import chain_torques
+        from throwplan.dynamics.rnea import inverse_dynamics
         from throwplan.plan.redundant import full_states
 
         held = plan.held_joint
         q, qd, qdd = full_states(held, q, qd, qdd)
         jerk = np.insert(jerk, held.joint - 1, 0.0, axis=1)
-        torque = chain_torques(held.robot, q, qd, qdd, plan.gravity_m_s2)
+        torque = inverse_dynamics(held.robot, q, qd, qdd, plan.gravity_m_s2)
         current = np.zeros_like(torque)  # torque-limited arms: no motor model
     joints = range(1, q.shape[1] + 1)
     header = (["t_s"] + [f"q{j}_rad" for j in joints] + [f"qd{j}_rad_s" for j in joints]

@@ -24,7 +24,7 @@ better it. Whenever the middle value's caps stopped its plan (``solver.starts_ex
 or the caller's time limit), it is planned once more without them, so that the search
 never finds less than holding the joint at mid-range, the common practice: a throw
 wherever the practice has one, and none costlier. The held joint still carries the load: its torque is computed densely
-from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`) for each
+from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.inverse_dynamics`) for each
 plan that could be chosen, and a plan over its limit is discarded.
 
 Which joint is held follows the arm's class (``HELD_JOINT``): joint 3 of an S-R-S arm
@@ -45,7 +45,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from throwplan.collision.model import hold_pair_proofs
-from throwplan.dynamics.rnea import chain_torques
+from throwplan.dynamics.rnea import inverse_dynamics
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.kinematics.ik_common import KinematicFamily
 from throwplan.kinematics.ik_redundant import redundant_family
@@ -217,7 +217,7 @@ def held_peak_torque_nm(robot: Robot, joint: int, position_rad: float, q_rad, qd
     """max |tau_joint| over the held arm's samples (N, 6), by the 7R arm's dynamics."""
     states = full_states(HeldJoint(robot, joint, position_rad, 0.0), q_rad, qd_rad_s,
                          qdd_rad_s2)
-    tau = chain_torques(robot, states.q_rad, states.qd_rad_s, states.qdd_rad_s2, gravity_m_s2)
+    tau = inverse_dynamics(robot, states.q_rad, states.qd_rad_s, states.qdd_rad_s2, gravity_m_s2)
     return float(np.abs(tau[:, joint - 1]).max())
 
 

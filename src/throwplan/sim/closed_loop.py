@@ -11,7 +11,7 @@ the ball meets the robot's boxes (but not the hand it is welded to) and the scen
 robot's boxes do not meet each other (the planner's swept-volume checks keep them apart).
 A 7R plan (one joint held still, :mod:`throwplan.plan.redundant`) is thrown by the whole
 7R model: the held joint tracks its constant reference under the same feedback, and the
-feedforward is the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.chain_torques`),
+feedforward is the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.inverse_dynamics`),
 so that MuJoCo also shows what holding that joint takes.
 
 Why computed torque and not the ``track`` controller: the PowerCube's own interface takes
@@ -35,7 +35,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from throwplan.dynamics import inverse_dynamics
-from throwplan.dynamics.rnea import chain_torques
 from throwplan.errors import InputError, require
 from throwplan.kinematics import ball_pose
 from throwplan.plan.motion import JointMotion
@@ -171,9 +170,7 @@ def simulate_in_mujoco(plan: ThrowPlan, options: MujocoThrowOptions | None = Non
         q_ref, qd_ref, qdd_ref = motion.sample(t)
     if held is not None:
         q_ref, qd_ref, qdd_ref = full_states(held, q_ref, qd_ref, qdd_ref)
-        tau_ff = chain_torques(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
-    else:
-        tau_ff = inverse_dynamics(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
+    tau_ff = inverse_dynamics(robot, q_ref, qd_ref, qdd_ref, plan.gravity_m_s2)
     omega = 2.0 * math.pi * _FEEDBACK_HZ
     kp, kd = omega * omega, 2.0 * omega
     # Start on the reference (at rest for a throw alone), the ball in the hand.

@@ -349,7 +349,7 @@ def _release_rates_stage(block, c):
 def _release_torques_stage(block, c):
     """The paper's quick current check on a branch block: the joint torques at h_a, where
     qdd = 0 exactly (_B_QDD stays zero)."""
-    rnea_lanes(block, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, c.ca, c.sa, c.a, c.d,
+    rnea_lanes(block, 6, _B_SIN, _B_COS, _B_QD, _B_QDD, _B_TAU, _B_WORK, c.ca, c.sa, c.a, c.d,
                c.mass, c.com, c.inertia, c.gravity)
 
 
@@ -753,7 +753,7 @@ def _sample_currents(block, c):
         for lane in range(LANES):
             block[row + lane] += offset_j
     sincos_lanes(block, _S_THETA, _S_SIN, _S_COS, 6)
-    rnea_lanes(block, _S_SIN, _S_COS, _S_QD, _S_QDD, _S_TAU, _S_WORK, c.ca, c.sa, c.a, c.d,
+    rnea_lanes(block, 6, _S_SIN, _S_COS, _S_QD, _S_QDD, _S_TAU, _S_WORK, c.ca, c.sa, c.a, c.d,
                c.mass, c.com, c.inertia, c.gravity)
     _currents_lanes(block, c.k_b, c.k_m, c.feeds)
 
