@@ -3,7 +3,7 @@
 With joint j held at q_j, link j is rigidly part of link j - 1 and the arm is a serial
 chain of the other joints. :func:`lock_joint` builds that chain's description: MDH frames
 fitted to the remaining joint axes (as the URDF import fits them,
-:mod:`throwplan.robot.urdf`) at q = 0 with q_j held, every link's mass, centre of mass and
+:mod:`throwplan.robot.mdh_fit`) at q = 0 with q_j held, every link's mass, centre of mass and
 inertia carried into its new frame (links j - 1 and j merged about their joint centre of
 mass), collision boxes and visual meshes carried to their bodies, the ball pose into the
 new flange frame. A 7R arm with a joint held is then a 6R arm that the throw planner
@@ -22,7 +22,7 @@ from throwplan.errors import InputError, RobotDescriptionError
 from throwplan.kinematics.mdh import link_frames
 from throwplan.robot.description import RobotDescription
 from throwplan.robot.robot import Robot
-from throwplan.robot.urdf import _mdh_frames, _mdh_row, _pose_of
+from throwplan.robot.mdh_fit import fit_mdh_frames, mdh_row, pose_mapping
 
 
 class LockedJoint(NamedTuple):
@@ -80,7 +80,7 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
         raise InputError(f"holding joint {joint} of '{robot.name}' leaves joint {keep[0] + 1} "
                          "first, whose axis is not the base's z axis (the MDH base frame needs "
                          "it); hold another joint", field="joint", value=joint)
-    new = _mdh_frames(points, axes, old[n][:3, 3])  # frames 0..n-1
+    new = fit_mdh_frames(points, axes, old[n][:3, 3])  # frames 0..n-1
     # Each old body (0 = base, i = link i) belongs to a new body.
     body_of = [0] + [keep.index(i) + 1 if i in keep else j for i in range(n)]
     description = robot.description
@@ -106,7 +106,7 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
         inertia_local = (inertia_local + inertia_local.T) / 2.0
         com_local = rotation.T @ (com_world - frame[:3, 3])
         source = description.joints[i].model_dump()
-        source["mdh"] = _mdh_row(new[k], frame)
+        source["mdh"] = mdh_row(new[k], frame)
         source["link"] = {"mass_kg": mass, "com_m": [float(v) for v in com_local],
                           "inertia_kg_m2": _components(inertia_local)}
         joints.append(source)
@@ -118,7 +118,7 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
         for item in items:
             mapping = item.model_dump()
             mapping["link"] = body_of[item.link]
-            mapping["pose"] = _pose_of(to_new[item.link] @ item.pose.matrix())
+            mapping["pose"] = pose_mapping(to_new[item.link] @ item.pose.matrix())
             out.append(mapping)
         return out
 
@@ -137,7 +137,7 @@ def lock_joint(robot: Robot, joint: int, position_rad: float) -> Robot:
             f"joint {joint} of {robot.name} held at {position_rad!r} rad "
             "(throwplan.robot.lock_joint: frames refitted, links merged)"],
         "joints": joints, "collision_boxes": boxes, "visual_meshes": visuals,
-        "transform_ball_to_flange": _pose_of(ball),
+        "transform_ball_to_flange": pose_mapping(ball),
         "release_centre_m": [float(v) for v in robot.release_centre_m],
         "named_poses_deg": poses,
     })

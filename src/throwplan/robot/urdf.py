@@ -30,7 +30,6 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from throwplan._arrays import cross
 from throwplan._files import read_text
 from throwplan.errors import RobotDescriptionError, require
 from throwplan.robot.box_fit import LinkFit, fit_link, origin_matrix
@@ -45,9 +44,8 @@ from throwplan.robot.description import (
     Vector3,
 )
 from throwplan.robot.io import format_validation_error
+from throwplan.robot.mdh_fit import AXIS_TOL, fit_mdh_frames, mdh_row, pose_mapping, rpy_deg
 
-_AXIS_TOL = 1e-9  # |sin| of the angle between two axes below which they are parallel
-_LENGTH_TOL_M = 1e-12
 
 
 class _Strict(BaseModel):
@@ -116,24 +114,6 @@ def _floats(text: str | None, count: int, what: str, source: str) -> np.ndarray:
         raise _fail(source, f"{what} = {text!r} must be {expected}", field=what, value=text,
                     allowed=expected)
     return values
-
-
-def _rpy_deg(rotation: np.ndarray) -> list[float]:
-    """Roll, pitch, yaw (deg) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    pitch = math.atan2(-rotation[2, 0], math.hypot(rotation[0, 0], rotation[1, 0]))
-    if math.cos(pitch) > 1e-12:
-        roll = math.atan2(rotation[2, 1], rotation[2, 2])
-        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-    else:  # gimbal lock: yaw absorbs the roll
-        roll, yaw = 0.0, math.atan2(-rotation[0, 1], rotation[1, 1])
-    return [math.degrees(roll), math.degrees(pitch), math.degrees(yaw)]
-
-
-def _pose_of(matrix: np.ndarray) -> dict[str, list[float]]:
-    """The mapping of a :class:`Pose`, validated with the whole description (so that a value
-    it refuses is named in the description's own error)."""
-    return {"translation_m": [float(v) for v in matrix[:3, 3]],
-            "rpy_deg": _rpy_deg(matrix[:3, :3])}
 
 
 class _UrdfJoint:
@@ -262,7 +242,7 @@ def _lock_joints(root: ET.Element, locked: dict[str, float], source: str) -> Non
         if origin is None:
             origin = ET.SubElement(element, "origin")
         origin.set("xyz", " ".join(repr(float(v)) for v in placed[:3, 3]))
-        origin.set("rpy", " ".join(repr(math.radians(v)) for v in _rpy_deg(placed[:3, :3])))
+        origin.set("rpy", " ".join(repr(math.radians(v)) for v in rpy_deg(placed[:3, :3])))
         element.set("type", "fixed")
         for child in ("limit", "mimic", "dynamics", "safety_controller", "calibration"):
             for found in element.findall(child):
@@ -298,77 +278,6 @@ def _check_numbers(root: ET.Element, joints: set[str], links: set[str], source: 
         for key in ("xyz", "rpy"):
             if origin is not None and origin.get(key) is not None:
                 _floats(origin.get(key), 3, f"link {name} inertial origin {key}", source)
-
-
-def _mdh_frames(points: np.ndarray, axes: np.ndarray, tip_origin: np.ndarray) -> list:
-    """Frames 0..n (4x4, base frame) of the MDH convention fitted to the n axis lines."""
-    frames = [np.eye(4)]
-    x_prev = np.array([1.0, 0.0, 0.0])
-    origins = []
-    xs = []
-    n = len(axes)
-    for i in range(n):
-        z, p = axes[i], points[i]
-        if i == n - 1:
-            # The flange frame n: origin the point of axis n nearest the tip link, x frame
-            # n - 1's x.
-            origin = p + z * float(z @ (tip_origin - p))
-            x = x_prev - z * float(z @ x_prev)
-            norm = np.linalg.norm(x)
-            x = x / norm if norm > 1e-9 else cross(z, [1.0, 0.0, 0.0]) / np.linalg.norm(
-                cross(z, [1.0, 0.0, 0.0]))
-            origins.append(origin)
-            xs.append(x)
-            break
-        z_next, p_next = axes[i + 1], points[i + 1]
-        normal = cross(z, z_next)
-        sin = np.linalg.norm(normal)
-        if sin < _AXIS_TOL:
-            # Parallel: the origin where the previous normal meets this axis (the foot
-            # of the previous origin), x towards the next axis.
-            anchor = origins[-1] if origins else np.zeros(3)
-            origin = p + z * float(z @ (anchor - p))
-            offset = (p_next - origin) - z * float(z @ (p_next - origin))
-            length = np.linalg.norm(offset)
-            x = offset / length if length > _LENGTH_TOL_M else x_prev - z * float(z @ x_prev)
-        else:
-            # The common normal: points of the two lines closest to each other.
-            w = p - p_next
-            b = float(z @ z_next)
-            s_this = (b * float(z_next @ w) - float(z @ w)) / (1.0 - b * b)
-            s_next = (float(z_next @ w) - b * float(z @ w)) / (1.0 - b * b)
-            origin = p + s_this * z
-            # The common normal is along z x z_next whatever the distance; its sign is the
-            # offset's (a_i >= 0). The offset's own direction would lose digits for axes
-            # that nearly meet.
-            offset = (p_next + s_next * z_next) - origin
-            x = normal / sin if float(normal @ offset) >= 0.0 else -normal / sin
-        x = x / np.linalg.norm(x)
-        origins.append(origin)
-        xs.append(x)
-        x_prev = x
-    for origin, x, z in zip(origins, xs, axes):
-        frame = np.eye(4)
-        frame[:3, 0], frame[:3, 2] = x, z
-        frame[:3, 1] = cross(z, x)
-        frame[:3, 3] = origin
-        frames.append(frame)
-    return frames
-
-
-def _mdh_row(previous: np.ndarray, frame: np.ndarray) -> dict[str, float]:
-    """alpha_{i-1}, a_{i-1}, d_i, theta offset of Rx(alpha) Tx(a) Rz(theta) Tz(d) = prev^-1 frame."""
-    local = np.linalg.inv(previous) @ frame
-    r, p = local[:3, :3], local[:3, 3]
-    alpha = math.atan2(-r[1, 2], r[2, 2])
-    theta = math.atan2(-r[0, 1], r[0, 0])
-    d = -math.sin(alpha) * p[1] + math.cos(alpha) * p[2]
-    # Only the MDH form has these zero: the frames were fitted so that they are.
-    if abs(r[0, 2]) > 1e-9 or abs(math.cos(alpha) * p[1] + math.sin(alpha) * p[2]) > 1e-9:
-        raise AssertionError("the fitted frames are not in MDH form")
-    # + 0.0 writes -0.0 as 0.0.
-    return {"alpha_deg": math.degrees(alpha) + 0.0, "a_m": float(p[0]) + 0.0,
-            "d_m": float(d) + 0.0, "theta_offset_deg": math.degrees(theta) + 0.0}
 
 
 class UrdfImport(NamedTuple):
@@ -466,16 +375,16 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     axes = axes @ to_base[:3, :3].T
     tip_in_base = to_base @ tip_frame
     z1, p1 = axes[0], points[0]
-    if abs(abs(z1[2]) - 1.0) > _AXIS_TOL or math.hypot(p1[0], p1[1]) > 1e-9:
+    if abs(abs(z1[2]) - 1.0) > AXIS_TOL or math.hypot(p1[0], p1[1]) > 1e-9:
         raise _fail(source, f"joint '{names[0]}' has axis {np.round(z1, 6).tolist()} through "
                     f"{np.round(p1, 6).tolist()} in the base link's frame; throwplan needs it "
                     "on the base's z axis (choose a base link with z along joint 1)",
                     field="base", value=base)
-    frames = _mdh_frames(points, axes, tip_in_base[:3, 3])
+    frames = fit_mdh_frames(points, axes, tip_in_base[:3, 3])
     joints = []
     for k, (name, jid) in enumerate(zip(names, ids)):
         joints.append(_joint(overlay.joints[name], elements[name], name, source,
-                             _mdh_row(frames[k], frames[k + 1]),
+                             mdh_row(frames[k], frames[k + 1]),
                              np.linalg.inv(frames[k + 1]) @ to_base @ data.oMi[jid].homogeneous,
                              model.inertias[jid]))
     # Each URDF link belongs to the moving body of the last movable joint above it.
@@ -503,7 +412,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
             for k, fitted in enumerate(fit.boxes):
                 in_body = np.linalg.inv(frames[body]) @ link_frame @ fitted.pose
                 boxes.append({"name": f"{fit.link}_{k + 1}", "link": body,
-                              "pose": _pose_of(in_body),
+                              "pose": pose_mapping(in_body),
                               "half_extents_m": [float(v) for v in fitted.half_extents_m]})
     for box in overlay.collision_boxes:
         if box.link not in links:
@@ -514,7 +423,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         body = link_index[box.link]
         link_frame = to_base @ data.oMf[model.getFrameId(box.link)].homogeneous
         in_body = np.linalg.inv(frames[body]) @ link_frame @ box.pose.matrix()
-        boxes.append({"name": box.name, "link": body, "pose": _pose_of(in_body),
+        boxes.append({"name": box.name, "link": body, "pose": pose_mapping(in_body),
                       "half_extents_m": list(box.half_extents_m)})
     visuals = []
     for element in root.findall("link"):
@@ -537,7 +446,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
                 # Relative to the URDF: kept findable once the description leaves it.
                 reference = str((Path(urdf_path).parent / reference).resolve())
             visuals.append({"link": body, "mesh": reference,
-                            "pose": _pose_of(in_body),
+                            "pose": pose_mapping(in_body),
                             "scale": [float(v) for v in scale]})
     ball = np.linalg.inv(frames[n]) @ tip_in_base @ overlay.transform_ball_to_tip.matrix()
     digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
@@ -547,7 +456,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     mapping = {
         "name": overlay.name, "summary": overlay.summary, "sources": sources, "joints": joints,
         "power_supplies": [s.model_dump() for s in overlay.power_supplies],
-        "transform_ball_to_flange": _pose_of(ball),
+        "transform_ball_to_flange": pose_mapping(ball),
         "release_centre_m": overlay.release_centre_m, "collision_boxes": boxes,
         "disabled_collision_pairs": [list(p) for p in overlay.disabled_collision_pairs],
         "ball_radius_m": overlay.ball_radius_m,
