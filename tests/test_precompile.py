@@ -150,3 +150,27 @@ def test_first_run_is_per_specialisation_against_the_cache_index(monkeypatch):
     monkeypatch.setattr(_precompile, "_kernel_arguments",
                         lambda _problem: (arguments[0].astype(np.float32),) + arguments[1:])
     assert _precompile.first_run(problem)
+
+
+def test_byte_compile_writes_the_bytecode_a_module_lacks(tmp_path):
+    import importlib.util
+
+    package = tmp_path / "pkg"
+    (package / "sub").mkdir(parents=True)
+    sources = [package / "mod.py", package / "sub" / "deep.py"]
+    for source in sources:
+        source.write_text("VALUE = 1\n")
+    assert _precompile.byte_compile_package(str(package))
+    for source in sources:
+        assert os.path.exists(importlib.util.cache_from_source(str(source)))
+    (package / "broken.py").write_text("def (\n")
+    assert not _precompile.byte_compile_package(str(package))  # said, not raised
+
+
+def test_a_first_run_byte_compiles_the_package(monkeypatch):
+    calls = []
+    monkeypatch.setattr(_precompile, "first_run", lambda *_problem: True)
+    monkeypatch.setattr(_precompile, "compile_in_parallel", lambda *_args: False)
+    monkeypatch.setattr(_precompile, "byte_compile_package", lambda: calls.append(1) or True)
+    _precompile.load_kernels("powercube6", [1.0, 1.0, -1.0])
+    assert calls == [1]

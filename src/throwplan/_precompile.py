@@ -328,6 +328,8 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
     with contextlib.nullcontext() if compiling else _collection_paused():
         compile_in_parallel(problem, scene if check_collisions else None,
                             say if say is not None else (lambda _text: None))
+        if compiling:
+            byte_compile_package()
         # One throw of a few milliseconds. Its one SQP iteration counts as converged (a
         # loose tolerance): a run stopped at the iteration limit would hand over to SciPy's
         # SLSQP, whose import alone costs 0.3 s.
@@ -338,6 +340,28 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
                                           check_collisions=check_collisions,
                                           release_window=window))
     return time.perf_counter() - start
+
+
+def byte_compile_package(directory: str | None = None) -> bool:
+    """Write the bytecode of throwplan's modules (those in ``directory``, by default the
+    package's) that lack a current one (the first run's
+    other cache): an editable install has none, and where PYTHONDONTWRITEBYTECODE is set
+    the imports never write it, so every later process would compile each module's
+    source again. Like pip's install-time compile, this writes ``__pycache__`` files
+    beside the sources, where Numba writes the kernels' cache; returns whether every
+    module compiled (False on a read-only install, which is left as it is)."""
+    # Measured: importing the CLI from sources without bytecode took 0.49-0.62 s against
+    # 0.41-0.45 s with it (docs/benchmarks.md, session 23).
+    import compileall
+
+    if directory is None:
+        import throwplan
+
+        directory = os.path.dirname(throwplan.__file__)
+    try:
+        return bool(compileall.compile_dir(directory, quiet=2))
+    except OSError:
+        return False
 
 
 @contextlib.contextmanager
