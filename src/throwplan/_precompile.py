@@ -343,13 +343,13 @@ def load_kernels(robot, target_m, weights=None, scene=None, ball=None, window=No
 
 
 def byte_compile_package(directory: str | None = None) -> bool:
-    """Write the bytecode of throwplan's modules (those in ``directory``, by default the
-    package's) that lack a current one (the first run's
-    other cache): an editable install has none, and where PYTHONDONTWRITEBYTECODE is set
-    the imports never write it, so every later process would compile each module's
-    source again. Like pip's install-time compile, this writes ``__pycache__`` files
-    beside the sources, where Numba writes the kernels' cache; returns whether every
-    module compiled (False on a read-only install, which is left as it is)."""
+    """Write the bytecode of the modules in ``directory`` (by default throwplan's own)
+    that lack a current one: the first run's other cache. An editable install has none,
+    and where PYTHONDONTWRITEBYTECODE is set imports never write it, so every later
+    process would compile each module's source again. Like pip's install-time compile,
+    this writes ``__pycache__`` files beside the sources, where Numba writes the kernels'
+    cache; returns whether every module compiled (False on a read-only install, which is
+    left as it is)."""
     # Measured: importing the CLI from sources without bytecode took 0.49-0.62 s against
     # 0.41-0.45 s with it (docs/benchmarks.md, session 23).
     import compileall
