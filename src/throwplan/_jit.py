@@ -47,6 +47,8 @@ KERNEL_NAMES = {
     "_rnea_kernel": "inverse dynamics",
     "_sample_kernel": "spline sampling",
     "_ik_kernel": "inverse kinematics",
+    "_ball_kernel": "forward kinematics",
+    "_jacobian_kernel": "ball Jacobian",
     "_release_rates_stage": "release joint rates",
     "_kinematic_margins_and_samples": "whole-motion margins",
     "_current_margins": "current margins",
