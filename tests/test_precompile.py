@@ -36,7 +36,7 @@ kernels = {"sqp": sqp._sqp_run, "throw model": _kernel.run_kernel,
            "sweep": collision._sweep_kernel, "rnea": rnea._rnea_kernel,
            "spline": spline._sample_kernel, "ball": mdh._ball_kernel,
            "jacobian": jacobian._jacobian_kernel, "qp": qp.solve_qp_in,
-           "cholesky": qp.cholesky, "sqp workspace": sqp._sqp_workspace}
+           "cholesky": qp.cholesky}
 kernels.update({item.kernel.__name__: item.kernel for item in _precompile.early_compiles(problem)})
 print(json.dumps({name: len(kernel.signatures) for name, kernel in kernels.items()}))
 """
@@ -62,7 +62,10 @@ def test_the_early_compiles_are_the_specialisations_the_helpers_chain_links_in()
     sqp.solve_sqp(problem, np.full(8, 0.5), np.zeros(problem.layout.width), branch=0,
                   finite_difference_step=1e-7, max_iterations=1, tolerance=1e9)
     items = _precompile.early_compiles(problem)
-    assert len({item.kernel for item in items}) == len(items) >= 10
+    assert [item.kernel.__name__ for item in items] == [
+        "_gather_branches", "_release_rates_stage", "_lu_solve_with_condition",
+        "_current_margins", "_kinematic_margins_and_samples", "_quick_currents_of_chosen",
+        "_violation_lanes", "cholesky", "solve_qp_in"]
     for item in items:
         kernel = item.kernel
         key = kernel._cache._index_key(_precompile.signature_of(item), kernel.targetctx.codegen())

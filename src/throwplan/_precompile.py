@@ -8,8 +8,8 @@ evaluation stages with it):
 * the optimiser: the compiled SQP (``_sqp_run``, its value and difference layers, the QP
   solver) and, before them, the batched core;
 * the rest, first the kernels of the helper's chain that it needs late
-  (:func:`early_compiles`: the later stages of the batched core's branch evaluation, the
-  SQP's QP solver and scratch, which the helper then loads from the cache), then the
+  (:func:`early_compiles`: the later stages of the batched core's branch evaluation and
+  the SQP's QP solver, which the helper then loads from the cache), then the
   throw model's Python-facing wrapper (``run_kernel``), the collision sweep, the spline
   sampling, the inverse dynamics, the forward kinematics and Jacobian.
 
@@ -153,24 +153,23 @@ def early_compiles(problem) -> list[EarlyCompile]:
     """The kernels of the helper's chain this process compiles first, in the order the
     helper needs them (it compiles the throw model's stages in their order in the code,
     so this process takes the later ones; a kernel both compile costs only time): the
-    SQP's scratch allocation (the helper allocates it before its run), the branch
-    evaluation's stages of the batched core, the QP solver and its Cholesky factor
-    (typed after the batched core). Their arguments are a plain-Python workspace of the
-    kernels' own allocations (their ``py_func``), of the types the compiled ones make."""
+    branch evaluation's stages of the batched core, then the QP solver and its Cholesky
+    factor (typed after the batched core). Their arguments are plain-Python workspaces
+    (the SQP's own, and the chunk's from its kernel's ``py_func``), of the types the
+    compiled allocations make."""
     from throwplan.plan.qp import cholesky, solve_qp_in
-    from throwplan.plan.sqp import SqpWorkspace, _sqp_workspace
+    from throwplan.plan.sqp import _sqp_workspace
     from throwplan.throw import _kernel
 
     n_g, n_cand, n_sup = problem.layout.width, problem.ik.n_candidates, problem.n_supplies
-    sqp = SqpWorkspace(*tuple(_sqp_workspace.py_func(n_g)))
+    sqp = _sqp_workspace(n_g)
     w = _kernel._chunk_workspace.py_func(n_cand, n_sup,
                                          problem.options.current_samples_per_segment, 1)
     c, out = problem.kernel_constants, problem.kernel_outputs(1)
     h, q_cand = np.empty((1, 8)), np.empty((1, n_cand, 6))
     flags, pinned = np.empty((1, n_cand), dtype=np.uint8), np.empty(1, dtype=np.int64)
     block = w.branch_block
-    return [EarlyCompile(_sqp_workspace, (n_g,)),
-            EarlyCompile(_kernel._gather_branches, (flags, pinned, 0, 0, w)),
+    return [EarlyCompile(_kernel._gather_branches, (flags, pinned, 0, 0, w)),
             EarlyCompile(_kernel._release_rates_stage, (block, c)),
             EarlyCompile(_kernel._lu_solve_with_condition, (w.jac, w.rhs, w.qd, w.lu, w.perm,
                                                             w.y)),

@@ -276,9 +276,11 @@ def _violation(c, weights):
     return total
 
 
-@nb.njit(cache=True)
-def _sqp_workspace(n_g):
-    """Scratch of :func:`_sqp_run` for G = n_g constraints, its QPs' included."""
+def _sqp_workspace(n_g: int) -> SqpWorkspace:
+    """Scratch of :func:`_sqp_run` for G = n_g constraints, its QPs' included: numpy
+    from Python, its only caller (a compiled allocation would be one more kernel to
+    compile on a first run and to load in every process; the QP's own allocation runs
+    as plain Python here for the same reason)."""
     n = 8
     m = n_g + 2 * n
     vectors = np.empty((9, n))
@@ -288,7 +290,7 @@ def _sqp_workspace(n_g):
         np.empty((n_g, n)), np.empty((n, n)), np.empty((n, n)), np.empty((m, n)), np.empty(m),
         np.empty(m), np.empty(m + 1, dtype=np.int64), np.empty((n + 1, n + 1)),
         np.empty(n + 1), np.empty((m + 1, n + 1)), np.empty(m + 1), np.empty(n + 1),
-        np.empty(m + 1), vectors, qp_workspace(n + 1, m + 1))
+        np.empty(m + 1), vectors, qp_workspace.py_func(n + 1, m + 1))
 
 
 @nb.njit(cache=True, **NO_RUNTIME)
