@@ -475,6 +475,8 @@ def at_floor(objective: float, floor: float) -> bool:
     """Whether J = ``objective`` is within ``FLOOR_GAP`` of the ``floor`` no throw goes
     below: nothing can better it by more."""
     return objective - floor <= FLOOR_GAP * abs(objective)
+
+
 RESOLVE_VIOLATION = 0.25
 """Largest summed normalised violation (quick model) of a local run's end from which the
 whole-motion model gets a run of its own (see ``plan_throw``)."""

@@ -13,8 +13,9 @@ between the best one's neighbours (``HOLD_REFINE`` plans). Until a throw is foun
 value gets a full plan with fewer fallback starts (``SEARCH_OPTIONS``; the values beside
 the middle also the SQP's stall rule, ``SIDE_SEARCH_OPTIONS``), and those beside it only
 when the middle value's plan ended near feasible (``SIDE_SEARCH_VIOLATION``: a target
-that far from any throw at mid-range is answered "no" after that plan); after that each is a
-light plan warm-started from the best h so far (``WARM_OPTIONS``, ``REFINE_OPTIONS``).
+that far from any throw at mid-range is answered "no" after that plan); after that each
+is a light plan warm-started from the best h so far (``WARM_OPTIONS``,
+``REFINE_OPTIONS``).
 The caps count starts and samples, not time: a plan is the same for a seed on any
 machine. Held arms are built once per angle (:func:`held_arm`), each taking the 7R arm's
 pair proofs, valid wherever the joint is held
@@ -23,9 +24,10 @@ within ``FLOOR_GAP`` of the least J any release vector can have: no held value c
 better it. Whenever the middle value's caps stopped its plan (``solver.starts_exhausted``,
 or the caller's time limit), it is planned once more without them, so that the search
 never finds less than holding the joint at mid-range, the common practice: a throw
-wherever the practice has one, and none costlier. The held joint still carries the load: its torque is computed densely
-from the 7R arm's inverse dynamics (:func:`~throwplan.dynamics.inverse_dynamics`) for each
-plan that could be chosen, and a plan over its limit is discarded.
+wherever the practice has one, and none costlier. The held joint still carries the load:
+its torque is computed densely from the 7R arm's inverse dynamics
+(:func:`~throwplan.dynamics.inverse_dynamics`) for each plan that could be chosen, and a
+plan over its limit is discarded.
 
 Which joint is held follows the arm's class (``HELD_JOINT``): joint 3 of an S-R-S arm
 (the iiwa), whose angle moves the elbow around the shoulder-wrist line and leaves a 6R

@@ -279,10 +279,12 @@ class ThrowPlan:
         if held is None:
             return None
         from throwplan.kinematics.ik_redundant import RedundantIK
+        from throwplan.plan.redundant import full_states
 
         ik = RedundantIK(held.robot)
-        q = np.insert(np.asarray(self.release.q_rad, dtype=float), held.joint - 1,
-                      held.position_rad)
+        release = self.release
+        q = full_states(held, release.q_rad[None], release.qd_rad_s[None],
+                        np.zeros((1, release.q_rad.shape[0]))).q_rad[0]
         return ReleaseRedundancy(ik.parameter_name, float(ik.parameter_of(q)), q)
 
     @property
