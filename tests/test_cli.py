@@ -231,3 +231,22 @@ def test_the_installed_command_runs_main_and_leaves_its_files_whole(tmp_path):
     bad = subprocess.run([*run, "plan", "--target", "1", "x", "0"], capture_output=True,
                          text=True, timeout=600)
     assert bad.returncode == EXIT_BAD_INPUT and "Traceback" not in bad.stderr
+
+
+def test_info_samples_a_pose_within_the_limits_of_an_arm_the_default_sample_leaves(
+        tmp_path, capsys):
+    # The 6R sample's joint 2 at -60 deg is outside [0, 170] deg (Unitree's Z1 has that
+    # range): info samples the middle of the ranges instead of showing no IK solution.
+    import yaml
+
+    from tests.helpers import default_description_mapping
+
+    data = default_description_mapping()
+    data["joints"][1]["position_limits_deg"] = [0.0, 170.0]
+    path = tmp_path / "narrow_shoulder.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["info", "--robot", str(path)]) == EXIT_OK
+    out = capsys.readouterr().out
+    sample = re.search(r"sample ball pose from q = \[(.*)\] deg", out).group(1)
+    assert 0.0 <= float(sample.split(",")[1]) <= 170.0
+    assert re.search(r" [1-9]\d* IK solutions within limits", out)

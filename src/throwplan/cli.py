@@ -82,6 +82,20 @@ _INFO_SAMPLE_Q_DEG = (30.0, -60.0, -80.0, 20.0, 45.0, 10.0)
 _INFO_MAX_Q_DEG = 3600.0
 
 
+def _info_sample_q_deg(robot: tp.Robot) -> np.ndarray:
+    """The sample configuration of ``info``: the 6R sample where it is within the arm's
+    limits, else the arm's ``home`` pose, else the middle of its ranges (a sample outside
+    the limits would show no IK solution within them)."""
+    sample = np.asarray(_INFO_SAMPLE_Q_DEG)
+    if not robot.redundant and np.all(
+            (np.radians(sample) >= robot.position_lower_rad)
+            & (np.radians(sample) <= robot.position_upper_rad)):
+        return sample
+    home = robot.description.named_poses_deg.get("home")
+    return np.asarray(home if home is not None else np.degrees(
+        (robot.position_lower_rad + robot.position_upper_rad) / 2.0), dtype=float)
+
+
 def _cmd_info(args: argparse.Namespace) -> int:
     robot = tp.load_robot(args.robot, args.overlay)
     print(robot.summary())
@@ -96,12 +110,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
             raise tp.InputError(f"--q-deg {q_deg.tolist()}: angles are at most "
                                 f"{_INFO_MAX_Q_DEG:g} deg (ten turns) in size", field="--q-deg",
                                 value=q_deg.tolist(), allowed=f"|q| <= {_INFO_MAX_Q_DEG:g}")
-    elif robot.redundant:
-        home = robot.description.named_poses_deg.get("home")
-        q_deg = np.asarray(home if home is not None else np.degrees(
-            (robot.position_lower_rad + robot.position_upper_rad) / 2.0), dtype=float)
     else:
-        q_deg = np.asarray(_INFO_SAMPLE_Q_DEG)
+        q_deg = _info_sample_q_deg(robot)
     q_sample = np.radians(q_deg)
     pose = tp.ball_pose(robot, q_sample)
     if robot.redundant:

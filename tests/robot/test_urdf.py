@@ -216,6 +216,39 @@ def test_a_seventh_joint_makes_a_7r_arm(tmp_path):
         AnalyticIK(robot)
 
 
+def test_a_fixed_joint_named_as_its_child_link_imports(tmp_path):
+    # Unitree's Z1 names a fixed joint and its child link alike ("gripperStator"), a
+    # name Pinocchio's model then has for two frames; the link's frame is the one meant.
+    text = _ur5_text().replace('joint name="wrist_3_link-tool0_fixed_joint"',
+                               'joint name="tool0"')
+    robot = Robot.from_description(import_urdf(_write(tmp_path, text), _overlay("ur5"),
+                                               base="base_link", tip="tool0"))
+    reference = load_robot("ur5")
+    for name in ("mdh_a_m", "mdh_d_m", "mdh_alpha_rad", "mdh_theta_offset_rad"):
+        np.testing.assert_allclose(getattr(robot, name), getattr(reference, name), atol=1e-12)
+
+
+def test_a_movable_joint_off_the_chain_is_refused_unless_the_overlay_locks_it(tmp_path):
+    finger = ('<joint name="finger_joint" type="revolute"><parent link="wrist_3_link"/>'
+              '<child link="finger_link"/><axis xyz="0 0 1"/>'
+              '<limit effort="1" lower="-1" upper="1" velocity="1"/></joint>'
+              '<link name="finger_link"><inertial><mass value="0.01"/>'
+              '<inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/>'
+              '</inertial></link></robot>')
+    urdf = _write(tmp_path, _ur5_text().replace("</robot>", finger))
+    with pytest.raises(RobotDescriptionError, match=r"\['finger_joint'\] are off the chain"
+                       r".*lock them in the overlay \(locked_joints") as info:
+        import_urdf(urdf, _overlay("ur5"), base="base_link", tip="tool0")
+    assert info.value.field == "joints" and info.value.value == ["finger_joint"]
+    overlay = yaml.safe_load(_overlay("ur5").read_text())
+    overlay["locked_joints"] = {"finger_joint": 0.5}
+    overlay_path = tmp_path / "overlay.yaml"
+    overlay_path.write_text(yaml.safe_dump(overlay))
+    robot = Robot.from_description(import_urdf(urdf, overlay_path, base="base_link",
+                                               tip="tool0"))
+    assert robot.joint_names == load_robot("ur5").joint_names
+
+
 def test_a_tree_without_a_unique_chain_needs_the_tip(tmp_path):
     # ur5_robot.urdf has three leaves (base, ee_link, tool0).
     with pytest.raises(RobotDescriptionError, match=r"leaf links .*name the tip link") as info:

@@ -188,7 +188,9 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
     off_chain = [j.name for j in joints if j.type != "fixed" and j.name not in on_chain]
     if off_chain:
         raise _fail(source, f"movable joints {off_chain} are off the chain {base} -> {tip}; "
-                    "remove them or make them fixed", field="joints", value=off_chain)
+                    "lock them in the overlay (locked_joints: {name: position}, e.g. a "
+                    "gripper's fingers), make them fixed or remove them", field="joints",
+                    value=off_chain)
     moved = {j.child for j in chain[chain.index(movable[0]):]}
     for name in sorted(moved):
         if links[name].find("inertial") is None:
@@ -348,6 +350,12 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     data = model.createData()
     pin.forwardKinematics(model, data, pin.neutral(model))
     pin.updateFramePlacements(model, data)
+
+    def link_pose(name: str) -> np.ndarray:
+        # A link's own frame: a fixed joint may carry its child link's name (Unitree's Z1:
+        # "gripperStator"), and Pinocchio refuses a name two frames share.
+        return data.oMf[model.getFrameId(name, pin.FrameType.BODY)].homogeneous
+
     ids = []
     for name in names:
         if not model.existJointName(name):
@@ -367,8 +375,8 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         placement = data.oMi[jid]
         axes[k] = placement.rotation @ (axis / norm)
         points[k] = placement.translation
-    base_frame = data.oMf[model.getFrameId(base)].homogeneous
-    tip_frame = data.oMf[model.getFrameId(tip)].homogeneous
+    base_frame = link_pose(base)
+    tip_frame = link_pose(tip)
     # Everything in the base link's frame.
     to_base = np.linalg.inv(base_frame)
     points = points @ to_base[:3, :3].T + to_base[:3, 3]
@@ -408,7 +416,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
                 continue
             fits.append(fit)
             body = link_index[fit.link]
-            link_frame = to_base @ data.oMf[model.getFrameId(fit.link)].homogeneous
+            link_frame = to_base @ link_pose(fit.link)
             for k, fitted in enumerate(fit.boxes):
                 in_body = np.linalg.inv(frames[body]) @ link_frame @ fitted.pose
                 boxes.append({"name": f"{fit.link}_{k + 1}", "link": body,
@@ -421,7 +429,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
                 "which the URDF does not define", field=f"collision_boxes.{box.name}.link",
                 value=box.link, allowed=f"one of {sorted(links)}")
         body = link_index[box.link]
-        link_frame = to_base @ data.oMf[model.getFrameId(box.link)].homogeneous
+        link_frame = to_base @ link_pose(box.link)
         in_body = np.linalg.inv(frames[body]) @ link_frame @ box.pose.matrix()
         boxes.append({"name": box.name, "link": body, "pose": pose_mapping(in_body),
                       "half_extents_m": list(box.half_extents_m)})
@@ -431,7 +439,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         if name not in link_index:
             continue
         body = link_index[name]
-        link_frame = to_base @ data.oMf[model.getFrameId(name)].homogeneous
+        link_frame = to_base @ link_pose(name)
         for visual in element.findall("visual"):
             mesh = visual.find("geometry/mesh")
             if mesh is None or not mesh.get("filename"):
