@@ -117,7 +117,7 @@ def test_unwritable_output_is_bad_input(tmp_path, capsys):
 
 def test_info(capsys):
     assert main(["info"]) == EXIT_OK
-    assert "IK solutions within limits" in capsys.readouterr().out
+    assert "distinct IK solutions within limits" in capsys.readouterr().out
 
 
 def test_plot_is_written(tmp_path):
@@ -207,7 +207,7 @@ def test_info_solves_a_general_arm_and_plan_plans_it(tmp_path, capsys):
     assert main(["info", "--robot", str(path)]) == EXIT_OK
     out = capsys.readouterr().out
     assert "kinematics: general 6R (solved by elimination)" in out
-    assert re.search(r" [1-9]\d* IK solutions within limits", out)
+    assert re.search(r" [1-9]\d* distinct IK solutions within limits", out)
     out_file = tmp_path / "plan.json"
     assert main(["plan", "--robot", str(path), "--out", str(out_file)]) == EXIT_OK
     assert ": optimal" in capsys.readouterr().out
@@ -249,4 +249,26 @@ def test_info_samples_a_pose_within_the_limits_of_an_arm_the_default_sample_leav
     out = capsys.readouterr().out
     sample = re.search(r"sample ball pose from q = \[(.*)\] deg", out).group(1)
     assert 0.0 <= float(sample.split(",")[1]) <= 170.0
-    assert re.search(r" [1-9]\d* IK solutions within limits", out)
+    assert re.search(r" [1-9]\d* distinct IK solutions within limits", out)
+
+
+def test_info_names_near_ideal_values_when_the_arm_has_no_closed_form(tmp_path, capsys):
+    # The wrist 2 um off its axis, as a URDF's rounded numbers can leave it: a general 6R
+    # arm, and info points at the overlay's round_mdh; 5 cm off, no such note.
+    import yaml
+
+    from tests.helpers import default_description_mapping
+
+    for offset_m, noted in ((2e-6, True), (0.05, False)):
+        data = default_description_mapping()
+        data["joints"][4]["mdh"]["d_m"] = offset_m
+        path = tmp_path / "offset_wrist.yaml"
+        path.write_text(yaml.safe_dump(data))
+        assert main(["info", "--robot", str(path)]) == EXIT_OK
+        out = capsys.readouterr().out
+        assert "kinematics: general 6R" in out
+        assert ("row 5 d_m = 2e-06" in out and "'round_mdh: {}'" in out) is noted
+        # The elimination degenerates 2 um from the spherical wrist; the planner's seeded
+        # IK then solves the sample, each solution shown once.
+        assert ("the elimination (GeneralIK) fails here" in out) is noted
+        assert re.search(r" [1-9]\d* distinct IK solutions within limits", out)

@@ -84,22 +84,36 @@ _INFO_MAX_Q_DEG = 3600.0
 
 def _info_sample_q_deg(robot: tp.Robot) -> np.ndarray:
     """The sample configuration of ``info``: the 6R sample where it is within the arm's
-    limits, else the arm's ``home`` pose, else the middle of its ranges (a sample outside
-    the limits would show no IK solution within them)."""
+    limits, else the arm's ``home`` pose, else a pose off the middle of its ranges by 30 %
+    of each half-range, signs alternating (a sample outside the limits would show no IK
+    solution within them; the middle itself is often the straight arm, a singular pose)."""
     sample = np.asarray(_INFO_SAMPLE_Q_DEG)
     if not robot.redundant and np.all(
             (np.radians(sample) >= robot.position_lower_rad)
             & (np.radians(sample) <= robot.position_upper_rad)):
         return sample
     home = robot.description.named_poses_deg.get("home")
-    return np.asarray(home if home is not None else np.degrees(
-        (robot.position_lower_rad + robot.position_upper_rad) / 2.0), dtype=float)
+    if home is not None:
+        return np.asarray(home, dtype=float)
+    middle = (robot.position_lower_rad + robot.position_upper_rad) / 2.0
+    half_range = (robot.position_upper_rad - robot.position_lower_rad) / 2.0
+    signs = np.where(np.arange(robot.n_joints) % 2 == 0, 1.0, -1.0)
+    return np.round(np.degrees(middle + 0.3 * signs * half_range), 3)
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
     robot = tp.load_robot(args.robot, args.overlay)
     print(robot.summary())
-    print(f" kinematics: {tp.kinematic_family(robot).describe()}")
+    family = tp.kinematic_family(robot)
+    print(f" kinematics: {family.describe()}")
+    if family in (tp.KinematicFamily.GENERAL, tp.KinematicFamily.PIEPER,
+                  tp.KinematicFamily.GENERAL_7R):
+        # Without a closed form: say so when a URDF's rounded numbers may be why.
+        from throwplan.robot.mdh_fit import rounding_hint
+
+        hint = rounding_hint(robot)
+        if hint:
+            print(f" note: {hint}")
     if args.q_deg is not None:
         q_deg = np.asarray(args.q_deg, dtype=float)
         if len(q_deg) != robot.n_joints:
@@ -122,9 +136,16 @@ def _cmd_info(args: argparse.Namespace) -> int:
         print(f" redundancy parameter: {ik.parameter_name} in [{low:.1f}, {high:.1f}] deg")
         print(" planning: one joint held still over the throw, its angle optimised")
     elif isinstance(tp.planning_ik(robot), tp.SeededIK):
-        solutions = tp.GeneralIK(robot).solve(pose)
-        print(" IK: all solutions by elimination (GeneralIK); planning with Newton's method "
-              "from 8 seeds (SeededIK)")
+        try:
+            solutions = tp.GeneralIK(robot).solve(pose)
+            print(" IK: all solutions by elimination (GeneralIK); planning with Newton's "
+                  "method from 8 seeds (SeededIK)")
+        except tp.UnsupportedKinematicsError as error:
+            # Nearly special geometry (axes a micrometre from meeting) can degenerate every
+            # split of the elimination; the planner's own IK still solves the sample.
+            solutions = tp.SeededIK(robot).solve(pose)
+            print(f" IK: the elimination (GeneralIK) fails here ({error}); below, the "
+                  "solutions of the planner's Newton's method from 8 seeds (SeededIK)")
     else:
         solutions = tp.AnalyticIK(robot).solve(pose)
     print(f"\nsample ball pose from q = {np.round(q_deg, 3).tolist()} deg:")
@@ -132,7 +153,11 @@ def _cmd_info(args: argparse.Namespace) -> int:
     if robot.redundant:
         print(f" at {ik.parameter_name} = {math.degrees(parameter):.3f} deg")
     valid = solutions.q_rad[0][solutions.valid[0]]
-    print(f" {len(valid)} IK solutions within limits [deg]:")
+    # Slots that hold the same solution (a singular pose's merged branches, seeds that
+    # converged alike) are shown once.
+    _, first = np.unique(np.round(valid, 9), axis=0, return_index=True)
+    valid = valid[np.sort(first)]
+    print(f" {len(valid)} distinct IK solutions within limits [deg]:")
     for q in valid:
         print("  " + " ".join(f"{v:8.2f}" for v in np.degrees(q)))
     return EXIT_OK
@@ -631,7 +656,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def _cmd_robot_import(args: argparse.Namespace) -> int:
     from throwplan._atomic import write_text_atomic
-    from throwplan.robot.urdf import description_yaml, import_urdf_report
+    from throwplan.robot.urdf import ROUNDING_CHECK_STATES, description_yaml, import_urdf_report
 
     report = import_urdf_report(args.urdf, args.overlay, base=args.base, tip=args.tip,
                                 package_dirs=tuple(args.package_dir or ()))
@@ -649,6 +674,12 @@ def _cmd_robot_import(args: argparse.Namespace) -> int:
         print(f"  {fit.link}: {len(fit.boxes)} box(es) fitted to its collision geometry, "
               f"volume {1e3 * fit.box_volume_m3:.3f} l for {1e3 * fit.geometry_volume_m3:.3f} l "
               f"(overshoot {100 * fit.overshoot:.0f} %)")
+    if report.rounded:
+        print(f"  {len(report.rounded)} MDH values made ideal (the overlay's round_mdh): "
+              + ", ".join(f"row {v.joint} {v.field} {v.fitted:.6g} -> {v.value:g}"
+                          for v in report.rounded))
+        print(f"  the ball then lies at most {1e6 * report.rounding_error_m:.2f} um from where "
+              f"the URDF puts it ({ROUNDING_CHECK_STATES} random configurations)")
     return EXIT_OK
 
 

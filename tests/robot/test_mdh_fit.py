@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from throwplan.robot.mdh_fit import fit_mdh_frames, mdh_row, pose_mapping, rpy_deg
+from throwplan.robot.mdh_fit import fit_mdh_frames, mdh_row, pose_mapping, round_mdh_rows, rpy_deg
 
 
 def _rx(alpha):
@@ -84,3 +84,40 @@ def test_rpy_at_gimbal_lock_puts_the_roll_into_the_yaw():
     np.testing.assert_allclose(
         Rotation.from_euler("ZYX", [yaw, pitch, roll], degrees=True).as_matrix(), rotation,
         atol=1e-7)
+
+
+def test_rounding_makes_near_ideal_values_ideal_and_leaves_the_others():
+    # 2000 random rows: ideal values (0 m, multiples of 90 deg) nudged within the
+    # tolerances become ideal again, and only those; values beyond them stay as fitted.
+    rng = np.random.default_rng(11)
+    length_m, angle_deg = 1e-5, 1e-3
+    rows, ideal, near = [], [], []
+    for _ in range(2000):
+        row, target, nudged = {}, {}, set()
+        for field, tol, ideal_of in (("alpha_deg", angle_deg, lambda: 90.0 * rng.integers(-2, 3)),
+                                     ("theta_offset_deg", angle_deg,
+                                      lambda: 90.0 * rng.integers(-2, 3)),
+                                     ("a_m", length_m, lambda: 0.0), ("d_m", length_m, lambda: 0.0)):
+            base = float(ideal_of())
+            kind = rng.integers(3)
+            if kind == 0:  # exactly ideal: unchanged, not reported
+                row[field] = target[field] = base
+            elif kind == 1:  # within the tolerance: made ideal
+                row[field] = base + float(rng.uniform(-1, 1)) * tol * 0.999
+                target[field] = base
+                if row[field] != base:
+                    nudged.add(field)
+            else:  # beyond it (or a general value): kept
+                row[field] = target[field] = base + float(rng.choice([-1, 1])) * float(
+                    rng.uniform(1.01, 1e4)) * tol
+        rows.append(row)
+        ideal.append(target)
+        near.append(nudged)
+    out, changed = round_mdh_rows(rows, length_m, angle_deg)
+    assert out == ideal
+    assert rows is not out and all(r is not o for r, o in zip(rows, out))
+    assert {(v.joint, v.field) for v in changed} == {
+        (k + 1, f) for k, fields in enumerate(near) for f in fields}
+    for value in changed:
+        assert rows[value.joint - 1][value.field] == value.fitted
+        assert out[value.joint - 1][value.field] == value.value

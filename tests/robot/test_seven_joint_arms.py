@@ -182,7 +182,7 @@ def test_info_solves_a_7r_arm_at_its_home_parameter(capsys):
     assert main(["info", "--robot", "iiwa14"]) == 0
     out = capsys.readouterr().out
     assert "S-R-S" in out and "arm_angle_rad" in out
-    assert "IK solutions within limits" in out
+    assert "distinct IK solutions within limits" in out
     assert main(["info", "--robot", "panda", "--q-deg", "1", "2", "3"]) == 2
     assert "has 3 angles; robot 'panda' has 7 joints" in capsys.readouterr().err
 

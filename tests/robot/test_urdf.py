@@ -13,12 +13,12 @@ import yaml
 from throwplan.cli import main
 from throwplan.dynamics import inverse_dynamics
 from throwplan.errors import RobotDescriptionError, UnsupportedKinematicsError
-from throwplan.kinematics import AnalyticIK
+from throwplan.kinematics import AnalyticIK, KinematicFamily, RedundantIK, kinematic_family
 from throwplan.kinematics import ball_jacobian, ball_pose
 from throwplan.kinematics.mdh import link_frames
 from throwplan.robot import load_robot
 from throwplan.robot.robot import DriveModel, Robot
-from throwplan.robot.urdf import import_urdf
+from throwplan.robot.urdf import import_urdf, import_urdf_report
 
 pin = pytest.importorskip("pinocchio")
 
@@ -247,6 +247,88 @@ def test_a_movable_joint_off_the_chain_is_refused_unless_the_overlay_locks_it(tm
     robot = Robot.from_description(import_urdf(urdf, overlay_path, base="base_link",
                                                tip="tool0"))
     assert robot.joint_names == load_robot("ur5").joint_names
+
+
+def _with_rounding(tmp_path, overlay: Path) -> Path:
+    data = yaml.safe_load(overlay.read_text())
+    data["round_mdh"] = {"length_m": 1e-5, "angle_deg": 1e-3}
+    path = tmp_path / "rounding.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _urdf_ball_error_m(urdf: Path, robot: Robot, base: str, tip: str, ball_in_tip,
+                       states: int = 500) -> float:
+    """The largest ball-position distance between the robot and Pinocchio's model of the
+    URDF (an independent check of the import's own figure)."""
+    model, data = _pinocchio(urdf)
+    q = np.random.default_rng(5).uniform(robot.position_lower_rad, robot.position_upper_rad,
+                                         size=(states, robot.n_joints))
+    ours = ball_pose(robot, q)
+    worst = 0.0
+    for k in range(states):
+        pin.framesForwardKinematics(model, data, q[k])
+        world_base = data.oMf[model.getFrameId(base, pin.FrameType.BODY)].homogeneous
+        expected = (np.linalg.inv(world_base)
+                    @ data.oMf[model.getFrameId(tip, pin.FrameType.BODY)].homogeneous
+                    @ ball_in_tip)
+        worst = max(worst, float(np.linalg.norm(ours[k, :3, 3] - expected[:3, 3])))
+    return worst
+
+
+def test_a_urdfs_rounded_numbers_are_made_ideal_by_the_overlays_round_mdh(tmp_path, capsys):
+    # pi/2 written 1.5708 (xArm7's URDF does so): UR5's MDH rows are then off the ideal by
+    # up to a micrometre and 2e-4 deg; round_mdh makes them UR5's own, the ball within
+    # micrometres of where the URDF puts it (checked here with Pinocchio as well).
+    urdf = _write(tmp_path, _ur5_text().replace("1.57079632679", "1.5708"))
+    exact = Robot.from_description(import_urdf(urdf, _overlay("ur5"), base="base_link",
+                                               tip="tool0"))
+
+    def off_ideal_deg(robot):  # the rows' twists and offsets from multiples of 90 deg
+        angles = np.degrees(np.concatenate([robot.mdh_alpha_rad, robot.mdh_theta_offset_rad]))
+        return np.abs(angles - 90.0 * np.round(angles / 90.0)).max()
+
+    assert off_ideal_deg(exact) > 1e-4
+    overlay = _with_rounding(tmp_path, _overlay("ur5"))
+    report = import_urdf_report(urdf, overlay, base="base_link", tip="tool0")
+    robot = Robot.from_description(report.description)
+    assert kinematic_family(robot) is KinematicFamily.THREE_PARALLEL
+    assert off_ideal_deg(robot) < 1e-12
+    q = np.random.default_rng(2).uniform(-3.0, 3.0, size=(200, 6))
+    assert np.abs(ball_pose(robot, q) - ball_pose(load_robot("ur5"), q)).max() < 2e-5
+    assert report.rounded and all(v.field in ("alpha_deg", "theta_offset_deg", "a_m", "d_m")
+                                  for v in report.rounded)
+    ball_in_tip = np.eye(4)
+    ball_in_tip[2, 3] = 0.05  # the overlay's ball pose
+    independent = _urdf_ball_error_m(urdf, robot, "base_link", "tool0", ball_in_tip)
+    # Both are maxima over random samples (1000 and 500 states): near each other.
+    assert 0.0 < report.rounding_error_m < 2e-5
+    assert abs(independent - report.rounding_error_m) <= 0.1 * report.rounding_error_m
+    assert any("round_mdh" in source for source in report.description.sources)
+    out = tmp_path / "ur5.yaml"
+    assert main(["robot", "import", str(urdf), "--overlay", str(overlay), "--out", str(out),
+                 "--base", "base_link", "--tip", "tool0"]) == 0
+    printed = capsys.readouterr().out
+    assert "MDH values made ideal" in printed and "um from where the URDF puts it" in printed
+    assert kinematic_family(load_robot(out)) is KinematicFamily.THREE_PARALLEL
+
+
+def test_a_7r_urdfs_rounded_numbers_keep_its_closed_form_with_round_mdh(tmp_path):
+    from tests.helpers import SEVEN_JOINT_ARMS, overlay_path, seven_joint_urdf
+
+    _, base, tip = SEVEN_JOINT_ARMS["panda"]
+    text = seven_joint_urdf("panda").read_text().replace("1.5707963267948966", "1.5708")
+    urdf = _write(tmp_path, text, "panda.urdf")
+    share = (seven_joint_urdf("panda").parents[4],)  # where package://example-robot-data is
+    exact = Robot.from_description(import_urdf(urdf, overlay_path("panda"), base=base, tip=tip,
+                                               package_dirs=share))
+    with pytest.raises(UnsupportedKinematicsError, match=r"general 7R arm.*'round_mdh: \{\}'"):
+        RedundantIK(exact)
+    report = import_urdf_report(urdf, _with_rounding(tmp_path, overlay_path("panda")),
+                                base=base, tip=tip, package_dirs=share)
+    robot = Robot.from_description(report.description)
+    assert RedundantIK(robot).family is KinematicFamily.SPHERICAL_SHOULDER
+    assert 0.0 < report.rounding_error_m < 2e-5
 
 
 def test_a_tree_without_a_unique_chain_needs_the_tip(tmp_path):

@@ -52,6 +52,7 @@ from throwplan.kinematics.ik_common import (
 )
 from throwplan.kinematics.mdh import link_frames
 from throwplan.robot import Robot
+from throwplan.robot.mdh_fit import rounding_hint
 
 _GEOMETRY_TOL_M = 1e-12  # an MDH length below this is zero
 _PARALLEL_TOL = 1e-9  # a twist sine below this makes two axes parallel
@@ -221,14 +222,16 @@ class RedundantIK:
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}' is a general 7R arm, which has no closed-form IK here: "
                 f"not S-R-S ({misfits[KinematicFamily.SRS]}), not Panda-type "
-                f"({misfits[KinematicFamily.SPHERICAL_SHOULDER]})")
+                f"({misfits[KinematicFamily.SPHERICAL_SHOULDER]})"
+                + (f"; {hint}" if (hint := rounding_hint(robot)) else ""))
         width = robot.position_upper_rad - robot.position_lower_rad
         wide = np.flatnonzero(width >= TWO_PI - 1e-12)
         if wide.size:
             j = int(wide[0])
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}': joint {j + 1} ('{robot.joint_names[j]}') spans "
-                f"{math.degrees(width[j]):.1f} deg; RedundantIK takes ranges under one turn",
+                f"{math.degrees(width[j]):.1f} deg; RedundantIK takes ranges under one turn "
+                "(narrow it: a URDF's overlay gives joints.<name>.position_limits_deg)",
                 field=f"joints[{j + 1}].position_limits_deg", value=math.degrees(width[j]),
                 allowed="< 360 deg")
         self._t_ball_inv = np.linalg.inv(robot.transform_ball_to_flange)

@@ -55,6 +55,7 @@ from throwplan.plan.optimize import RESTART_VIOLATION, at_floor
 from throwplan.plan.result import PlanStatus
 from throwplan.plan.sqp import STALL_VIOLATION
 from throwplan.robot import Robot, lock_joint
+from throwplan.robot.mdh_fit import rounding_hint
 
 HOLD_GRID = 5
 """Values of the held joint planned first, evenly spread over its range."""
@@ -178,8 +179,8 @@ def held_joint_of(robot: Robot) -> int:
     if family not in HELD_JOINT:
         raise UnsupportedKinematicsError(
             f"robot '{robot.name}' ({family.describe()}): no joint of it leaves, held, a 6R "
-            "arm with a closed-form IK here; S-R-S (iiwa) and Panda-type arms are planned",
-            field="joints", value=family.name, allowed="an S-R-S or Panda-type arm")
+            "arm with a closed-form IK here; S-R-S (iiwa) and Panda-type arms are planned"
+            + (f"; {hint}" if (hint := rounding_hint(robot)) else ""), field="joints", value=family.name, allowed="an S-R-S or Panda-type arm")
     return HELD_JOINT[family]
 
 

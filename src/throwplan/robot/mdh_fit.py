@@ -5,6 +5,7 @@ those frames: what the URDF import (:mod:`throwplan.robot.urdf`) and a held join
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -103,3 +104,79 @@ def mdh_row(previous: np.ndarray, frame: np.ndarray) -> dict[str, float]:
     # + 0.0 writes -0.0 as 0.0.
     return {"alpha_deg": math.degrees(alpha) + 0.0, "a_m": float(p[0]) + 0.0,
             "d_m": float(d) + 0.0, "theta_offset_deg": math.degrees(theta) + 0.0}
+
+
+class RoundedValue(NamedTuple):
+    """One MDH value made ideal by :func:`round_mdh_rows`.
+
+    Attributes:
+        joint: Its row, 1-based.
+        field: ``alpha_deg``, ``a_m``, ``d_m`` or ``theta_offset_deg``.
+        fitted: The value fitted to the URDF's axes.
+        value: The ideal value it became: 0 m, or a multiple of 90 deg.
+    """
+
+    joint: int
+    field: str
+    fitted: float
+    value: float
+
+
+ROUND_LENGTH_M = 1e-5
+"""Default of the overlay's ``round_mdh.length_m``."""
+ROUND_ANGLE_DEG = 1e-3
+"""Default of the overlay's ``round_mdh.angle_deg``."""
+_NOISE = 1e-12
+"""A value this near the ideal (m or deg) is the fit's round-off, left as fitted."""
+
+
+def round_mdh_rows(rows: list[dict[str, float]], length_m: float, angle_deg: float
+                   ) -> tuple[list[dict[str, float]], tuple[RoundedValue, ...]]:
+    """MDH rows with each length within ``length_m`` of 0 made 0 and each angle (twist,
+    theta offset) within ``angle_deg`` of a multiple of 90 deg made that multiple: a URDF's
+    rounded numbers (an ``rpy`` of 1.5708 for pi/2 leaves a twist 3.7e-6 rad off and, 0.3 m
+    on, an offset of a micrometre) otherwise hide the geometry a closed-form IK needs.
+
+    Values within ``_NOISE`` of the ideal are the fit's round-off: left, and not reported.
+
+    Returns:
+        The rows (new dictionaries) and what changed, in row order.
+    """
+    out, changed = [], []
+    for k, row in enumerate(rows):
+        row = dict(row)
+        for field in ("alpha_deg", "theta_offset_deg"):
+            ideal = 90.0 * round(row[field] / 90.0) + 0.0
+            if _NOISE < abs(row[field] - ideal) <= angle_deg:
+                changed.append(RoundedValue(k + 1, field, row[field], ideal))
+                row[field] = ideal
+        for field in ("a_m", "d_m"):
+            if _NOISE < abs(row[field]) <= length_m:
+                changed.append(RoundedValue(k + 1, field, row[field], 0.0))
+                row[field] = 0.0
+        out.append(row)
+    return out, tuple(changed)
+
+
+def near_ideal_values(robot) -> tuple[RoundedValue, ...]:
+    """The arm's MDH values that :func:`round_mdh_rows` would make ideal at the default
+    tolerances: a URDF's rounded numbers, to point a user at the overlay's ``round_mdh``
+    when they cost the arm its closed-form IK."""
+    rows = [{"alpha_deg": math.degrees(alpha), "a_m": float(a), "d_m": float(d),
+             "theta_offset_deg": math.degrees(offset)}
+            for alpha, a, d, offset in zip(robot.mdh_alpha_rad, robot.mdh_a_m, robot.mdh_d_m,
+                                           robot.mdh_theta_offset_rad)]
+    return round_mdh_rows(rows, ROUND_LENGTH_M, ROUND_ANGLE_DEG)[1]
+
+
+def rounding_hint(robot) -> str:
+    """A sentence for an error or a summary when the arm has :func:`near_ideal_values`
+    (empty when it has none)."""
+    near = near_ideal_values(robot)
+    if not near:
+        return ""
+    first = near[0]
+    return (f"{len(near)} of its MDH values lie within {ROUND_LENGTH_M:g} m or "
+            f"{ROUND_ANGLE_DEG:g} deg of the ideal (row {first.joint} {first.field} = "
+            f"{first.fitted:.6g}), as a URDF's rounded numbers leave them: the overlay's "
+            "'round_mdh: {}' makes them ideal")

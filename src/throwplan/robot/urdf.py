@@ -44,7 +44,17 @@ from throwplan.robot.description import (
     Vector3,
 )
 from throwplan.robot.io import format_validation_error
-from throwplan.robot.mdh_fit import AXIS_TOL, fit_mdh_frames, mdh_row, pose_mapping, rpy_deg
+from throwplan.robot.mdh_fit import (
+    AXIS_TOL,
+    ROUND_ANGLE_DEG,
+    ROUND_LENGTH_M,
+    RoundedValue,
+    fit_mdh_frames,
+    mdh_row,
+    pose_mapping,
+    round_mdh_rows,
+    rpy_deg,
+)
 
 
 
@@ -75,6 +85,17 @@ class OverlayBox(_Strict):
     half_extents_m: Annotated[list[PositiveFloat], Field(min_length=3, max_length=3)]
 
 
+class MdhRounding(_Strict):
+    """How near to the ideal an MDH value of the import is made ideal
+    (:func:`~throwplan.robot.mdh_fit.round_mdh_rows`): a URDF's rounded numbers would
+    otherwise leave, say, a spherical shoulder's axes a micrometre apart, and the arm
+    without its closed-form IK. The import reports each value changed and how far the ball
+    then is from where the URDF puts it."""
+
+    length_m: Annotated[float, Field(gt=0.0, le=1e-3)] = ROUND_LENGTH_M
+    angle_deg: Annotated[float, Field(gt=0.0, le=0.1)] = ROUND_ANGLE_DEG
+
+
 class Overlay(_Strict):
     """The overlay YAML: the values URDF lacks, each with its source in the file."""
 
@@ -94,6 +115,8 @@ class Overlay(_Strict):
     locked_joints: dict[str, float] = Field(
         default_factory=dict, description="joints held at a position (rad, or m for a "
         "prismatic joint) and made fixed before the chain is read: a gripper's fingers")
+    round_mdh: MdhRounding | None = Field(
+        default=None, description="MDH values this near the ideal made ideal (none: exact)")
 
 
 def _fail(source: str, message: str, field: str | None = None, value: Any = None,
@@ -192,10 +215,13 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
                     "gripper's fingers), make them fixed or remove them", field="joints",
                     value=off_chain)
     moved = {j.child for j in chain[chain.index(movable[0]):]}
-    for name in sorted(moved):
+    # The body a movable joint turns needs its mass; a link hung on it by a fixed joint
+    # without <inertial> is a massless frame (a tool flange, xArm7's link_eef), as the URDF
+    # format and Pinocchio read it.
+    for name in sorted(j.child for j in movable):
         if links[name].find("inertial") is None:
-            raise _fail(source, f"link '{name}' has no <inertial>; the dynamics need every "
-                        "moving link's mass and inertia", field=f"link {name}",
+            raise _fail(source, f"link '{name}' has no <inertial>; the dynamics need the "
+                        "mass and inertia of each link a joint moves", field=f"link {name}",
                         value="no inertial")
     _check_numbers(root, {j.name for j in chain}, moved, source)
     return base, tip, movable, links
@@ -269,6 +295,8 @@ def _check_numbers(root: ET.Element, joints: set[str], links: set[str], source: 
         if name not in links:
             continue
         inertial = element.find("inertial")
+        if inertial is None:
+            continue  # a massless frame (the chain's own check: every turned body has one)
         mass, inertia = inertial.find("mass"), inertial.find("inertia")
         if mass is None or inertia is None:
             raise _fail(source, f"link '{name}': <inertial> needs <mass> and <inertia>",
@@ -283,11 +311,25 @@ def _check_numbers(root: ET.Element, joints: set[str], links: set[str], source: 
 
 
 class UrdfImport(NamedTuple):
-    """What :func:`import_urdf_report` made: the description, and the boxes fitted to the
-    URDF's collision geometry per link (empty when the overlay gave the boxes)."""
+    """What :func:`import_urdf_report` made.
+
+    Attributes:
+        description: The robot description.
+        box_fits: The boxes fitted to the URDF's collision geometry per link (empty when
+            the overlay gave the boxes).
+        rounded: The MDH values the overlay's ``round_mdh`` made ideal.
+        rounding_error_m: With values rounded, the largest distance between the ball
+            positions of the description and of the URDF (Pinocchio) over
+            ``ROUNDING_CHECK_STATES`` seeded configurations within the limits; 0 otherwise.
+    """
 
     description: RobotDescription
     box_fits: tuple[LinkFit, ...]
+    rounded: tuple[RoundedValue, ...] = ()
+    rounding_error_m: float = 0.0
+
+
+ROUNDING_CHECK_STATES = 1000
 
 
 def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | None = None,
@@ -389,10 +431,16 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
                     "on the base's z axis (choose a base link with z along joint 1)",
                     field="base", value=base)
     frames = fit_mdh_frames(points, axes, tip_in_base[:3, 3])
+    rows = [mdh_row(frames[k], frames[k + 1]) for k in range(n)]
+    rounded: tuple[RoundedValue, ...] = ()
+    if overlay.round_mdh is not None:
+        # Only the chain's rows change: what hangs on a body (its inertia, boxes, meshes,
+        # the ball) stays where the URDF puts it in that body's fitted frame.
+        rows, rounded = round_mdh_rows(rows, overlay.round_mdh.length_m,
+                                       overlay.round_mdh.angle_deg)
     joints = []
     for k, (name, jid) in enumerate(zip(names, ids)):
-        joints.append(_joint(overlay.joints[name], elements[name], name, source,
-                             mdh_row(frames[k], frames[k + 1]),
+        joints.append(_joint(overlay.joints[name], elements[name], name, source, rows[k],
                              np.linalg.inv(frames[k + 1]) @ to_base @ data.oMi[jid].homogeneous,
                              model.inertias[jid]))
     # Each URDF link belongs to the moving body of the last movable joint above it.
@@ -461,6 +509,12 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     sources = [f"kinematics, inertias, position/velocity/effort limits: URDF {Path(urdf_path).name}"
                f" (sha256 {digest}...), chain {base} -> {tip}, read by Pinocchio "
                f"{pin.__version__}"] + list(overlay.sources)
+    if rounded:
+        sources.append(
+            f"MDH values within {overlay.round_mdh.length_m:g} m or "
+            f"{overlay.round_mdh.angle_deg:g} deg of the ideal made ideal (overlay round_mdh): "
+            + ", ".join(f"row {v.joint} {v.field} {v.fitted:.6g} -> {v.value:g}"
+                        for v in rounded))
     mapping = {
         "name": overlay.name, "summary": overlay.summary, "sources": sources, "joints": joints,
         "power_supplies": [s.model_dump() for s in overlay.power_supplies],
@@ -472,9 +526,30 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         "named_poses_deg": dict(overlay.named_poses_deg),
     }
     try:
-        return UrdfImport(RobotDescription.model_validate(mapping), tuple(fits))
+        description = RobotDescription.model_validate(mapping)
     except ValidationError as error:
         raise RobotDescriptionError(format_validation_error(error, source)) from None
+    if not rounded:
+        return UrdfImport(description, tuple(fits))
+    # What the rounding moved: the ball by the description (its rows made ideal) against
+    # the ball by Pinocchio's model of the URDF, at the same joint angles.
+    from throwplan.kinematics.mdh import ball_pose
+    from throwplan.robot.robot import Robot
+
+    robot = Robot.from_description(description)
+    states = np.random.default_rng(0).uniform(robot.position_lower_rad, robot.position_upper_rad,
+                                              size=(ROUNDING_CHECK_STATES, n))
+    ours = ball_pose(robot, states)[:, :3, 3]
+    ball_in_tip = overlay.transform_ball_to_tip.matrix()
+    slots = [model.joints[jid].idx_q for jid in ids]
+    error_m = 0.0
+    for q, position in zip(states, ours):
+        configuration = pin.neutral(model)
+        configuration[slots] = q
+        pin.framesForwardKinematics(model, data, configuration)
+        urdf_ball = (to_base @ link_pose(tip) @ ball_in_tip)[:3, 3]
+        error_m = max(error_m, float(np.linalg.norm(position - urdf_ball)))
+    return UrdfImport(description, tuple(fits), rounded, error_m)
 
 
 def _bound_continuous(element: ET.Element, extra: JointOverlay, source: str) -> None:
