@@ -54,6 +54,22 @@ def test_min_above_max_is_rejected():
     assert "min 60.0 must be smaller than max -240.0" in message
 
 
+def test_two_turns_of_range_take_a_urdfs_round_off_and_no_more():
+    # UR3's URDF limits, +-6.28318530718 rad: 4.7e-11 deg over two turns, accepted, with
+    # two 2 pi shifts per joint as for exactly two turns; 1e-3 deg over is refused.
+    from throwplan.kinematics.ik_common import shift_counts
+
+    data = default_description_mapping()
+    limit = math.degrees(6.28318530718)
+    data["joints"][0]["position_limits_deg"] = [-limit, limit]
+    robot = robot_from_mapping(data)
+    assert shift_counts(robot)[0] == 2
+    message = _error_for(lambda d: d["joints"][0].__setitem__("position_limits_deg",
+                                                              [-360.0005, 360.0005]))
+    assert "joints[1].position_limits_deg" in message and "exceeds the supported 720 deg" in message
+    assert "position_limits_deg)" in message
+
+
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
 def test_non_finite_is_rejected(bad):
     message = _error_for(lambda d: d["joints"][3]["motor"].__setitem__("k_b_a_s_per_rad", bad))

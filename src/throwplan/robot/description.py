@@ -30,6 +30,10 @@ MAX_LENGTH_M = 1000.0
 """Largest magnitude of a length in a description or a scene: a kilometre, beyond any robot
 cell (a link offset of 1e300 m overflowed the kinematics instead of being refused)."""
 
+MAX_RANGE_ROUNDOFF_DEG = 1e-10
+"""How far a joint range may exceed two turns (720 deg): round-off, below the IK's own
+tolerance on counting 2 pi shifts (1e-12 of a turn, 3.6e-10 deg)."""
+
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 NonNegativeFloat = Annotated[float, Field(ge=0.0)]
 Length = Annotated[float, Field(ge=-MAX_LENGTH_M, le=MAX_LENGTH_M)]
@@ -132,8 +136,11 @@ class Joint(_Strict):
         lower, upper = value
         if not lower < upper:
             raise ValueError(f"min {lower} must be smaller than max {upper}")
-        if upper - lower > 720.0:
-            raise ValueError(f"range {upper - lower} deg exceeds the supported 720 deg")
+        # Two turns, and the round-off of a URDF's +-2 pi to 11 digits (UR3's 6.28318530718:
+        # 4.7e-11 deg over), which the IK's count of 2 pi shifts also absorbs.
+        if upper - lower > 720.0 + MAX_RANGE_ROUNDOFF_DEG:
+            raise ValueError(f"range {upper - lower} deg exceeds the supported 720 deg "
+                             "(narrow it; for a URDF, in the overlay's position_limits_deg)")
         return value
 
 
