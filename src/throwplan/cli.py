@@ -835,10 +835,15 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         except (OSError, UnicodeDecodeError) as error:
             raise tp.InputError(f"token file '{args.token_file}' cannot be read: {error}",
                                 field="--token-file", value=args.token_file) from None
-    config = ServeConfig(robot=args.robot, scene=args.scene, kb=args.kb, learn=args.learn,
-                         token=token, max_time_limit_s=args.time_limit)
     # Checked here, not in every worker: a bad robot, scene or base fails before binding.
-    robot, scene = tp.load_robot(args.robot), tp.load_scene(args.scene)
+    robot, scene = tp.load_robot(args.robot, args.overlay), tp.load_scene(args.scene)
+
+    def absolute(value: str | None) -> str | None:  # a file, wherever a worker starts
+        return str(Path(value).resolve()) if value and Path(value).is_file() else value
+
+    config = ServeConfig(robot=absolute(args.robot), overlay=absolute(args.overlay),
+                         scene=absolute(args.scene), kb=args.kb, learn=args.learn,
+                         token=token, max_time_limit_s=args.time_limit)
     if args.kb:
         tp.KnowledgeBase.open(args.kb, robot, scene).close()
     check_address(args.host, args.port)
@@ -1226,8 +1231,13 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--port", type=_ranged(int, 0, 65535), default=8765)
     serve.add_argument("--workers", type=_ranged(int, 1, 64), default=1,
                        help="worker processes (one request at a time each)")
-    serve.add_argument("--robot", default=tp.DEFAULT_ROBOT, choices=tp.builtin_robot_names())
-    serve.add_argument("--scene", default=tp.DEFAULT_SCENE)
+    serve.add_argument("--robot", default=tp.DEFAULT_ROBOT,
+                       help="the served robot: a built-in name "
+                       f"({', '.join(tp.builtin_robot_names())}), a description YAML or a "
+                       "URDF with --overlay; requests name it by its name")
+    serve.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
+    serve.add_argument("--scene", default=tp.DEFAULT_SCENE,
+                       help="the served scene: a built-in name or a scene file")
     serve.add_argument("--kb", help="knowledge base to plan from (built for --robot, --scene)")
     serve.add_argument("--learn", action="store_true",
                        help="store every plan not repaired from --kb into it")

@@ -333,9 +333,23 @@ def test_a_7r_urdfs_rounded_numbers_keep_its_closed_form_with_round_mdh(tmp_path
 
 def test_a_tree_without_a_unique_chain_needs_the_tip(tmp_path):
     # ur5_robot.urdf has three leaves (base, ee_link, tool0).
-    with pytest.raises(RobotDescriptionError, match=r"leaf links .*name the tip link") as info:
+    with pytest.raises(RobotDescriptionError, match=r"leaf links .*name the tip link \(the "
+                       r"overlay's tip_link") as info:
         import_urdf(_ur_urdf("ur5"), _overlay("ur5"))
     assert info.value.field == "tip"
+    # The overlay names the chain, so load_robot (plan --robot arm.urdf --overlay) takes it.
+    overlay = yaml.safe_load(_overlay("ur5").read_text())
+    overlay.update(base_link="base_link", tip_link="tool0")
+    path = tmp_path / "overlay.yaml"
+    path.write_text(yaml.safe_dump(overlay))
+    robot = load_robot(str(_ur_urdf("ur5")), path)
+    reference = load_robot("ur5")
+    q = np.random.default_rng(3).uniform(-3.0, 3.0, size=(100, 6))
+    np.testing.assert_array_equal(ball_pose(robot, q), ball_pose(reference, q))
+    overlay["tip_link"] = "nowhere"
+    path.write_text(yaml.safe_dump(overlay))
+    with pytest.raises(RobotDescriptionError, match="tip link 'nowhere' is not defined"):
+        load_robot(str(_ur_urdf("ur5")), path)
 
 
 def test_bad_overlays_are_refused_naming_the_field(tmp_path):

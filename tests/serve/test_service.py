@@ -249,6 +249,45 @@ def test_a_7r_arms_base_is_served_and_learns_rows_with_their_held_angle(tmp_path
     assert len(rows) == before + 1 and rows[-1].h[-1] == cold["held_joint"]["position_rad"]
 
 
+def test_the_operators_urdf_arm_and_scene_file_are_served_by_their_names(tmp_path):
+    # A cell's own arm (a URDF and its overlay, which names the chain's links) and scene
+    # file, read at start-up; requests name them, or a built-in robot, never a file.
+    import yaml
+    from importlib import metadata, resources
+
+    urdf = metadata.distribution("example-robot-data").locate_file(
+        "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+    overlay = yaml.safe_load((resources.files("throwplan.robot") / "data" / "overlays"
+                              / "ur5.yaml").read_text())
+    overlay.update(name="cell_ur5", base_link="base_link", tip_link="tool0")
+    (tmp_path / "overlay.yaml").write_text(yaml.safe_dump(overlay))
+    (tmp_path / "cell.yaml").write_text(yaml.safe_dump({
+        "schema_version": 1, "name": "cell", "obstacles": [
+            {"name": "floor", "pose": {"translation_m": [0.0, 0.0, -1.05]},
+             "half_extents_m": [5.0, 5.0, 0.05]},
+            {"name": "post", "pose": {"translation_m": [-0.8, -0.8, 0.0]},
+             "half_extents_m": [0.05, 0.05, 1.0]}]}))
+    process, url = _start(tmp_path, "--robot", str(urdf), "--overlay",
+                          str(tmp_path / "overlay.yaml"), "--scene", str(tmp_path / "cell.yaml"))
+    try:
+        client = PlanClient(url, timeout_s=300)
+        health = client.health()
+        served = client.plan([0.8, 0.3, -0.5])
+        named = client.plan([0.8, 0.3, -0.5], robot="cell_ur5", scene="cell")
+        builtin = client.plan([1.0, 1.0, -1.0], robot="powercube6", scene="floor")
+        with pytest.raises(ServiceError) as refused:
+            client.plan([0.8, 0.3, -0.5], robot=str(urdf))
+    finally:
+        _stop(process)
+    assert (health["robot"], health["scene"]) == ("cell_ur5", "cell")
+    for answer in (served, named):
+        assert answer["robot"]["name"] == "cell_ur5" and answer["status"] == "optimal"
+        assert answer["scene"]["name"] == "cell" and check_plan(answer).passed
+    assert served["h"] == named["h"]
+    assert builtin["robot"]["name"] == "powercube6" and builtin["scene"]["name"] == "floor"
+    assert refused.value.status == 422 and "cell_ur5" in str(refused.value.detail)
+
+
 def test_serve_refuses_a_port_something_listens_on(tmp_path):
     # With workers on SO_REUSEPORT sockets a second service could otherwise join the port.
     with socket.socket() as taken:

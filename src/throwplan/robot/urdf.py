@@ -117,6 +117,10 @@ class Overlay(_Strict):
         "prismatic joint) and made fixed before the chain is read: a gripper's fingers")
     round_mdh: MdhRounding | None = Field(
         default=None, description="MDH values this near the ideal made ideal (none: exact)")
+    base_link: str | None = Field(
+        default=None, description="the chain's base link (none: the URDF's root)")
+    tip_link: str | None = Field(
+        default=None, description="the chain's tip link (none: the URDF's single leaf)")
 
 
 def _fail(source: str, message: str, field: str | None = None, value: Any = None,
@@ -178,7 +182,8 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
         leaves = sorted(name for name in links if name not in parents)
         if len(leaves) != 1:
             raise _fail(source, f"the URDF has {len(leaves)} leaf links {leaves}, so no single "
-                        "chain; name the tip link (--tip)", field="tip", allowed=str(leaves))
+                        "chain; name the tip link (the overlay's tip_link, or robot import's "
+                        "--tip)", field="tip", allowed=str(leaves))
         tip = leaves[0]
     if tip not in links:
         raise _fail(source, f"tip link '{tip}' is not defined", field="tip", value=tip,
@@ -351,8 +356,8 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     Args:
         urdf_path: The URDF file.
         overlay_path: The overlay YAML (:class:`Overlay`): the values URDF lacks.
-        base: Base link; default the URDF's root.
-        tip: Tip link; default the URDF's single leaf.
+        base: Base link; default the overlay's ``base_link``, else the URDF's root.
+        tip: Tip link; default the overlay's ``tip_link``, else the URDF's single leaf.
         package_dirs: Folders holding the ROS packages ``package://`` mesh paths name
             (the URDF's ancestor folders are searched too).
 
@@ -370,6 +375,8 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
         raise _fail(source, f"the root element is <{root.tag}>, not <robot>", field="urdf",
                     value=root.tag, allowed="<robot>")
     overlay = _read_overlay(overlay_path)
+    base = base or overlay.base_link
+    tip = tip or overlay.tip_link
     _lock_joints(root, overlay.locked_joints, source)
     base, tip, movable, links = _chain(root, source, base, tip)
     names = [j.name for j in movable]

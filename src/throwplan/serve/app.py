@@ -12,8 +12,10 @@ starts them) loads its robot, scene and optional knowledge base and compiles the
 at start-up, before it accepts a request. A worker plans one request at a time, on its
 event loop's thread (the kernels hold the GIL, so a planner thread would only add a
 hand-over per request); concurrency comes from the workers, each listening on its own
-socket of the port on Linux so that the kernel spreads connections over them. Robots, scenes and balls are named from the built-in
-sets only: a request never makes the server read a file. With ``learn`` every plan made
+socket of the port on Linux so that the kernel spreads connections over them. The served
+robot and scene may be the operator's files (a description, or a URDF with its overlay; a
+scene file), read at start-up; a request names them by their names, or another robot,
+scene or ball of the built-in sets: a request never makes the server read a file. With ``learn`` every plan made
 without the knowledge base's repair is stored into it, in its own transaction before the
 answer is sent, so a graceful shutdown (uvicorn finishes the requests in flight) loses
 no write. With a token, every request but ``/health`` needs ``Authorization: Bearer``.
@@ -56,12 +58,15 @@ class ServeConfig:
     """What a worker serves.
 
     Attributes:
-        robot: Built-in robot name (requests may name another built-in one).
-        scene: Built-in scene name.
+        robot: The served robot: a built-in name, a description file or a URDF (with
+            ``overlay``). Requests name it by its name, or another built-in robot.
+        scene: The served scene: a built-in name or a scene file. Requests name it by its
+            name, or another built-in scene.
         kb: Knowledge base file for ``robot`` and ``scene`` (None: cold plans only).
         learn: Store every plan made without the base's repair into ``kb``.
         token: API token (None: no authentication).
         max_time_limit_s: Longest time limit a request may ask for, and the default.
+        overlay: The overlay YAML of a URDF ``robot`` (None otherwise).
     """
 
     robot: str = "powercube6"
@@ -70,6 +75,7 @@ class ServeConfig:
     learn: bool = False
     token: str | None = None
     max_time_limit_s: float = 5.0
+    overlay: str | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.max_time_limit_s, (int, float))
@@ -93,14 +99,14 @@ class ServeConfig:
 class _Worker:
     """The planner state of one worker process: robots, scenes, the knowledge base."""
 
-    def __init__(self, config: ServeConfig):
+    def __init__(self, config: ServeConfig, robot, scene):
         import throwplan as tp
 
         self.tp = tp
         self.config = config
         self.robots: dict[str, Any] = {}
-        self.scene = tp.load_scene(config.scene)
-        self.robot = self.robot_named(config.robot)
+        self.scene = scene
+        self.robot = robot
         self.kb = None
         self.kb_planner = None
         self.stored = 0
@@ -115,25 +121,37 @@ class _Worker:
         self.warm_s = time.perf_counter() - start
         self.started = time.time()
 
-    def robot_named(self, name: str):
+    def robot_named(self, name: str | None):
+        """The served robot (None, or its name: it shadows a built-in one of that name),
+        or a built-in one, loaded once."""
+        if name is None or name == self.robot.name:
+            return self.robot
         if name not in self.robots:
             self.robots[name] = self.tp.load_robot(name)
         return self.robots[name]
+
+    def scene_named(self, name: str | None):
+        """The served scene (None, or its name), or a built-in one."""
+        if name is None or name == self.scene.name:
+            return self.scene
+        return self.tp.load_scene(name)
 
     def close(self) -> None:
         if self.kb is not None:
             self.kb.close()
 
 
-def _plan_request_model():
+def _plan_request_model(robot_name: str, scene_name: str):
+    """The plan request's model: robots and scenes the built-in ones and the served
+    ``robot_name`` and ``scene_name``."""
     pydantic = require("pydantic", "serve", "the planning service")
     from throwplan.collision import builtin_scene_names
     from throwplan.robot import builtin_robot_names
     from throwplan.throw import BUILTIN_BALLS
 
     finite = pydantic.confloat(allow_inf_nan=False)
-    robots = Literal[tuple(builtin_robot_names())]  # type: ignore[valid-type]
-    scenes = Literal[tuple(builtin_scene_names())]  # type: ignore[valid-type]
+    robots = Literal[tuple(sorted({*builtin_robot_names(), robot_name}))]  # type: ignore[valid-type]
+    scenes = Literal[tuple(sorted({*builtin_scene_names(), scene_name}))]  # type: ignore[valid-type]
     balls = Literal[tuple(sorted(BUILTIN_BALLS))]  # type: ignore[valid-type]
 
     class PlanRequest(pydantic.BaseModel):
@@ -165,17 +183,22 @@ def create_app(config: ServeConfig | None = None):
     from fastapi.exceptions import RequestValidationError
     from fastapi.responses import JSONResponse, Response
 
+    import throwplan as tp
     from throwplan import PlannerOptions
 
     config = config or ServeConfig()
-    PlanRequest = _plan_request_model()
+    # Loaded here, before the request model: a request may name the served robot and
+    # scene, whose names their files give.
+    robot = tp.load_robot(config.robot, config.overlay)
+    scene = tp.load_scene(config.scene)
+    PlanRequest = _plan_request_model(robot.name, scene.name)
     state: dict[str, _Worker] = {}
 
     @asynccontextmanager
     async def lifespan(_app):
         # Everything runs on the loop's thread: the knowledge base's SQLite connection is
         # made here and used by the endpoints.
-        state["worker"] = _Worker(config)
+        state["worker"] = _Worker(config, robot, scene)
         try:
             yield
         finally:
@@ -223,8 +246,8 @@ def create_app(config: ServeConfig | None = None):
     async def plan(request: PlanRequest) -> Response:
         worker = state["worker"]
         tp = worker.tp
-        robot = worker.robot_named(request.robot or config.robot)
-        scene = tp.load_scene(request.scene) if request.scene else worker.scene
+        robot = worker.robot_named(request.robot)
+        scene = worker.scene_named(request.scene)
         limit = min(request.time_limit_s or config.max_time_limit_s, config.max_time_limit_s)
         options = planner_options(request.seed, request.rate_hz, request.check_collisions,
                                   limit)
