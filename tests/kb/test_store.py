@@ -26,7 +26,8 @@ from throwplan.kb import (
     warm_plan,
 )
 from throwplan.errors import InputError
-from throwplan.kb.store import GROUPS, SCHEMA_VERSION, describe, fingerprint
+from throwplan.kb.store import GROUPS, SCHEMA_VERSION, describe, fingerprint, group_names
+from throwplan.robot import load_robot
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
 
 REGION = ([0.9, -0.2, -0.7], [1.1, 0.2, -0.5])
@@ -373,3 +374,16 @@ def test_counts_equal_a_row_by_row_count(tmp_path, problem):
     assert counts["complete"] == sum(r.groups == ALL_GROUPS for r in rows)
     assert counts["by_group"] == {name: sum(bool(r.groups & (1 << k)) for r in rows)
                                   for k, name in enumerate(GROUPS)}
+
+
+def test_a_torque_limited_arms_base_names_its_effort_bit_torque(tmp_path):
+    # UR5 has no motor model: its sixth per-joint group is the joint torques, and its
+    # base says so (the bit is the same one, k = 4).
+    ur5 = problem_of(load_robot("ur5"), load_scene(), ObjectiveWeights(), ReleaseBounds())
+    assert group_names(ur5)[4] == "torque" and group_names(ur5)[:4] == GROUPS[:4]
+    with KnowledgeBase(tmp_path / "kb.sqlite", ur5) as kb:
+        kb.add([1.0, 0.0, -0.5], np.full(8, 0.5), "infeasible", 1 << 4, 30.0, {}, "test")
+        counts = kb.counts()
+    assert counts["by_group"]["torque"] == 1 and "motor_current" not in counts["by_group"]
+    assert group_names(problem_of(load_robot("powercube6"), load_scene(), ObjectiveWeights(),
+                                  ReleaseBounds())) == GROUPS

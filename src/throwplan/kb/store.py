@@ -35,6 +35,17 @@ GROUPS = ("position", "velocity", "acceleration", "jerk", "motor_current", "supp
           "collision")
 """Constraint groups of the bitmask, bit k = GROUPS[k] satisfied."""
 ALL_GROUPS = (1 << len(GROUPS)) - 1
+
+
+def group_names(problem: dict[str, Any]) -> tuple[str, ...]:
+    """``GROUPS`` as a base of ``problem`` names them: its effort bit (k = 4) is
+    ``"torque"`` on an arm without motors (joint torques within the URDF efforts)."""
+    robot = problem.get("robot") if isinstance(problem, Mapping) else None
+    joints = robot.get("joints") if isinstance(robot, Mapping) else None
+    if isinstance(joints, list) and joints and all(
+            isinstance(j, Mapping) and j.get("motor") is None for j in joints):
+        return tuple("torque" if name == "motor_current" else name for name in GROUPS)
+    return GROUPS
 STORED_STATUSES = ("optimal", "feasible", "infeasible")
 """The statuses a row may have: those of :class:`~throwplan.plan.result.PlanStatus`."""
 
@@ -146,6 +157,8 @@ class KnowledgeBase:
         self.fingerprint = fingerprint(problem)
         self.h_size = _h_size(problem)
         """Components of each row's h: 8, and a 7R arm's held angle as a ninth."""
+        self.group_names = group_names(problem)
+        """The groups' names for this base's arm (:func:`group_names`)."""
         exists = self.path.exists()
         if not exists and not create:
             raise KnowledgeBaseError(f"knowledge base '{self.path}' does not exist")
@@ -372,7 +385,7 @@ class KnowledgeBase:
         # service's /health asks for these on every call.
         masks = dict(self._db.execute("SELECT groups, COUNT(*) FROM solutions GROUP BY groups"))
         by_group = {name: sum(n for m, n in masks.items() if m & (1 << k))
-                    for k, name in enumerate(GROUPS)}
+                    for k, name in enumerate(self.group_names)}
         tasks = dict(self._db.execute("SELECT done, COUNT(*) FROM tasks GROUP BY done"))
         return {"rows": sum(masks.values()), "by_status": by_status, "by_group": by_group,
                 "complete": masks.get(ALL_GROUPS, 0),
