@@ -683,6 +683,21 @@ def _cmd_robot_import(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_robot_overlay(args: argparse.Namespace) -> int:
+    from throwplan._atomic import write_text_atomic
+    from throwplan.robot.urdf import overlay_template
+
+    text = overlay_template(args.urdf, base=args.base, tip=args.tip)
+    if args.out is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    write_text_atomic(args.out, text)
+    print(f"wrote {args.out}: a first overlay of {Path(args.urdf).name}; every value in it is "
+          "an assumption [A] to replace with the arm's own before planning for the hardware "
+          f"(then: throwplan plan --robot {args.urdf} --overlay {args.out})")
+    return EXIT_OK
+
+
 def _cmd_kb_build(args: argparse.Namespace) -> int:
     from throwplan.kb import KnowledgeBase, build, grid_targets
     from throwplan.kb.build import check_region
@@ -1285,6 +1300,14 @@ def build_parser() -> argparse.ArgumentParser:
                               help="a folder holding the packages of package:// mesh paths "
                                    "(repeatable; the URDF's ancestors are searched too)")
     robot_import.set_defaults(run=_cmd_robot_import)
+    robot_overlay = robot_sub.add_parser(
+        "overlay", help="a first overlay YAML for a URDF's chain: each value an assumption "
+        "to replace")
+    robot_overlay.add_argument("urdf", help="the URDF file")
+    robot_overlay.add_argument("--out", help="overlay YAML to write (default: standard output)")
+    robot_overlay.add_argument("--base", help="base link (default: the URDF's root)")
+    robot_overlay.add_argument("--tip", help="tip link (default: the URDF's single leaf)")
+    robot_overlay.set_defaults(run=_cmd_robot_overlay)
 
     info = sub.add_parser("info", help="print the robot summary and solve IK for a sample pose")
     info.add_argument("--robot", default=tp.DEFAULT_ROBOT,

@@ -18,7 +18,13 @@ from throwplan.kinematics import ball_jacobian, ball_pose
 from throwplan.kinematics.mdh import link_frames
 from throwplan.robot import load_robot
 from throwplan.robot.robot import DriveModel, Robot
-from throwplan.robot.urdf import import_urdf, import_urdf_report
+from throwplan.robot.urdf import (
+    TEMPLATE_ACCELERATION_PER_S,
+    TEMPLATE_JERK_PER_S,
+    import_urdf,
+    import_urdf_report,
+    overlay_template,
+)
 
 pin = pytest.importorskip("pinocchio")
 
@@ -329,6 +335,53 @@ def test_a_7r_urdfs_rounded_numbers_keep_its_closed_form_with_round_mdh(tmp_path
     robot = Robot.from_description(report.description)
     assert RedundantIK(robot).family is KinematicFamily.SPHERICAL_SHOULDER
     assert 0.0 < report.rounding_error_m < 2e-5
+
+
+def _example_urdf(relative: str) -> Path:
+    return Path(str(metadata.distribution("example-robot-data").locate_file(
+        f"cmeel.prefix/share/example-robot-data/robots/{relative}")))
+
+
+def test_a_first_overlay_imports_each_arm_as_its_assumptions_say(tmp_path, capsys):
+    # UR5 (three leaves: the tip named), the Panda (fingers off the chain, locked) and
+    # Unitree's Z1 (its gripper joint on the single leaf's chain: the template says so).
+    ur5 = _ur_urdf("ur5")
+    text = overlay_template(ur5, tip="tool0")
+    path = tmp_path / "ur5.yaml"
+    path.write_text(text)
+    robot = load_robot(str(ur5), path)
+    reference = load_robot("ur5")
+    q = np.random.default_rng(4).uniform(-3.0, 3.0, size=(100, 6))
+    np.testing.assert_allclose(ball_pose(robot, q)[:, :3, :3], ball_pose(reference, q)[:, :3, :3],
+                               atol=1e-12)  # the ball's place differs: the template's is [A]
+    np.testing.assert_allclose(robot.mdh_d_m, reference.mdh_d_m, atol=1e-12)
+    np.testing.assert_allclose(robot.velocity_limit_rad_s, reference.velocity_limit_rad_s)
+    # (to the 6 digits the template writes)
+    np.testing.assert_allclose(robot.acceleration_limit_rad_s2,
+                               TEMPLATE_ACCELERATION_PER_S * robot.velocity_limit_rad_s, rtol=1e-5)
+    np.testing.assert_allclose(robot.jerk_limit_rad_s3,
+                               TEMPLATE_JERK_PER_S * robot.acceleration_limit_rad_s2, rtol=1e-5)
+    np.testing.assert_allclose(np.degrees(robot.position_upper_rad), 180.0)  # one turn
+    assert text.count("[A]") >= 3 and "tip_link: \"tool0\"" in text
+
+    panda_urdf = _example_urdf("panda_description/urdf/panda.urdf")
+    path.write_text(overlay_template(panda_urdf, tip="panda_hand_tcp"))
+    panda = load_robot(str(panda_urdf), path)
+    assert panda.n_joints == 7
+    assert RedundantIK(panda).family is KinematicFamily.SPHERICAL_SHOULDER
+    assert "panda_finger_joint1" in path.read_text()  # locked
+
+    z1_urdf = _example_urdf("z1_description/urdf/z1.urdf")
+    assert "write this again with --tip gripperStator" in overlay_template(z1_urdf)
+    assert main(["robot", "overlay", str(z1_urdf), "--tip", "link06", "--out", str(path)]) == 0
+    assert "every value in it is an assumption" in capsys.readouterr().out
+    z1 = load_robot(str(z1_urdf), path)
+    assert kinematic_family(z1) is KinematicFamily.THREE_PARALLEL
+    assert "jointGripper" in path.read_text() and z1.joint_names[-1] == "joint6"
+    assert main(["robot", "overlay", str(z1_urdf), "--tip", "link06"]) == 0
+    assert capsys.readouterr().out == path.read_text()
+    with pytest.raises(RobotDescriptionError, match="`throwplan robot overlay .* writes a first"):
+        load_robot(str(z1_urdf))
 
 
 def test_a_tree_without_a_unique_chain_needs_the_tip(tmp_path):

@@ -93,7 +93,8 @@ def load_robot(name_or_path: str | Path = DEFAULT_ROBOT,
         if overlay is None:
             raise RobotDescriptionError(
                 f"URDF '{text_name}' needs an overlay YAML with what URDF lacks (acceleration "
-                "and jerk limits, the ball pose)", field="overlay", value=None,
+                "and jerk limits, the ball pose); `throwplan robot overlay "
+                f"{text_name} --out extra.yaml` writes a first one", field="overlay", value=None,
                 allowed="an overlay file (see robot/data/overlays/ur5.yaml)")
         from throwplan.robot.urdf import import_urdf
 

@@ -21,6 +21,7 @@ the overlay, given in the tip link's frame, into the flange frame.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -156,8 +157,19 @@ class _UrdfJoint:
         self.limit = element.find("limit")
 
 
-def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
-    """The joints from the base link to the tip link, checked."""
+class _Path(NamedTuple):
+    """The tree walk from the base link to the tip link, before the chain's checks."""
+
+    base: str
+    tip: str
+    chain: list[_UrdfJoint]
+    joints: list[_UrdfJoint]
+    links: dict[str, ET.Element]
+
+
+def _path(root: ET.Element, source: str, base: str | None, tip: str | None) -> _Path:
+    """The joints from the base link (default the root) to the tip link (default the single
+    leaf), in order, and every joint and link of the URDF."""
     links = {e.get("name"): e for e in root.findall("link")}
     joints = [_UrdfJoint(e, source) for e in root.findall("joint")]
     by_child = {}
@@ -197,6 +209,12 @@ def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
         chain.append(by_child[link])
         link = by_child[link].parent
     chain.reverse()
+    return _Path(base, tip, chain, joints, links)
+
+
+def _chain(root: ET.Element, source: str, base: str | None, tip: str | None):
+    """The joints from the base link to the tip link, checked."""
+    base, tip, chain, joints, links = _path(root, source, base, tip)
     for joint in chain:
         if joint.mimic:
             raise _fail(source, f"joint '{joint.name}' is a mimic joint; throwplan plans for 6 "
@@ -345,6 +363,123 @@ def import_urdf(urdf_path: str | Path, overlay_path: str | Path, base: str | Non
     return import_urdf_report(urdf_path, overlay_path, base, tip, package_dirs).description
 
 
+def _parse(text: str, source: str) -> ET.Element:
+    """The URDF's <robot> element."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as error:
+        raise _fail(source, f"is not well-formed XML: {error}", field="urdf") from None
+    if root.tag != "robot":
+        raise _fail(source, f"the root element is <{root.tag}>, not <robot>", field="urdf",
+                    value=root.tag, allowed="<robot>")
+    return root
+
+
+TEMPLATE_ACCELERATION_PER_S = 4.0
+"""A template's acceleration limit per unit of the URDF's velocity limit, 1/s (full speed in
+0.25 s; the PowerCube's Table II has exactly this ratio)."""
+TEMPLATE_JERK_PER_S = 20.0
+"""A template's jerk limit per unit of its acceleration limit, 1/s (the built-ins' value)."""
+
+
+def overlay_template(urdf_path: str | Path, base: str | None = None,
+                     tip: str | None = None) -> str:
+    """A first overlay for a URDF's base -> tip chain (``throwplan robot overlay``): every
+    value the URDF lacks, each an assumption marked [A] with its rule, to be replaced by the
+    arm's own (its data sheet), and the movable joints off the chain (a gripper's) locked.
+
+    Args:
+        urdf_path: The URDF file.
+        base: Base link; default the URDF's root.
+        tip: Tip link; default the URDF's single leaf.
+
+    Returns:
+        The overlay's YAML text, which :func:`import_urdf` takes as it is.
+
+    Raises:
+        RobotDescriptionError: naming what in the URDF no overlay can mend.
+    """
+    source = f"'{urdf_path}'"
+    root = _parse(read_text(urdf_path, "URDF"), source)
+    path = _path(root, source, base, tip)
+    on_chain = {j.name for j in path.chain}
+    locked = {}
+    for joint in path.joints:
+        if joint.type == "fixed" or joint.name in on_chain:
+            continue
+        lower = upper = 0.0
+        if joint.type != "continuous" and joint.limit is not None:
+            lower = float(_floats(joint.limit.get("lower", "0"), 1, f"joint {joint.name} "
+                                  "lower", source)[0])
+            upper = float(_floats(joint.limit.get("upper", "0"), 1, f"joint {joint.name} "
+                                  "upper", source)[0])
+        locked[joint.name] = min(max(0.0, lower), upper)
+    _lock_joints(root, locked, source)
+    base, tip, movable, _ = _chain(root, source, path.base, path.tip)
+    seven = len(movable) == MAX_JOINTS
+    turn_deg = 179.5 if seven else 180.0
+    lines = [
+        f"# A first overlay of {Path(urdf_path).name}, chain {base} -> {tip}, written by "
+        "`throwplan robot overlay`.",
+        "# Every value below is an assumption [A] by the rule beside it: replace it with the",
+        "# arm's own (its data sheet) before planning throws for the hardware.",
+        f"# [A] Accelerations: {TEMPLATE_ACCELERATION_PER_S:g} times the URDF's velocity "
+        "limit per second (full speed in",
+        f"# {1.0 / TEMPLATE_ACCELERATION_PER_S:g} s); jerks {TEMPLATE_JERK_PER_S:g} times the "
+        "acceleration per second; eq. (11)'s bound",
+        "# on the tracking controller's acceleration command: the acceleration (in rad/s^2).",
+    ]
+    if locked:
+        lines.append("# [A] The movable joints off the chain are locked at 0, or at the limit "
+                     "nearest it.")
+    if seven:
+        last = movable[-1]
+        lines.append(f"# The chain has {MAX_JOINTS} movable joints: a 7R arm. If {last.name} "
+                     f"is a gripper's, write this again with --tip {last.parent} (it is then "
+                     "locked).")
+    name = root.get("name") or Path(urdf_path).stem
+    lines += [f"name: {json.dumps(name)}",
+              f"summary: {json.dumps(f'{name} from {Path(urdf_path).name} (first overlay)')}",
+              "sources:",
+              '  - "[A] accelerations, jerks, command bounds, ranges, ball pose: see the '
+              'comments of this overlay"',
+              f"base_link: {json.dumps(base)}", f"tip_link: {json.dumps(tip)}", "joints:"]
+    for joint in movable:
+        limit = joint.limit
+        velocity = limit.get("velocity") if limit is not None else None
+        speed_deg_s = (math.degrees(float(_floats(velocity, 1, f"joint {joint.name} limit "
+                                                  "velocity", source)[0]))
+                       if velocity is not None else 180.0)
+        acceleration = TEMPLATE_ACCELERATION_PER_S * speed_deg_s
+        fields = [f"acceleration_limit_deg_s2: {acceleration:.6g}",
+                  f"jerk_limit_deg_s3: {TEMPLATE_JERK_PER_S * acceleration:.6g}",
+                  f"acceleration_command_limit_rad_s2: {math.radians(acceleration):.6g}"]
+        notes = []
+        if velocity is None:
+            fields.append("velocity_limit_deg_s: 180")
+            notes.append("[A] no URDF velocity limit: 180 deg/s")
+        wide = joint.type == "continuous"
+        if not wide and limit is not None and limit.get("lower") and limit.get("upper"):
+            span = float(_floats(limit.get("upper"), 1, "upper", source)[0]) - float(
+                _floats(limit.get("lower"), 1, "lower", source)[0])
+            wide = span >= (2.0 * math.pi if not seven else 2.0 * math.pi - 1e-12)
+        if wide:
+            fields.append(f"position_limits_deg: [{-turn_deg:g}, {turn_deg:g}]")
+            notes.append("[A] one turn" + (" less a degree (the 7R IK's range)" if seven else
+                                            " (8 IK candidates per pose, not 8 * 2^k)"))
+        if notes:
+            lines.append(f"  # {joint.name}: " + "; ".join(notes))
+        lines.append(f"  {json.dumps(joint.name)}: {{{', '.join(fields)}}}")
+    if locked:
+        lines.append("locked_joints:")
+        lines += [f"  {json.dumps(n)}: {v:g}" for n, v in locked.items()]
+    lines += [f"# [A] The ball centre at the tip link's origin ({tip}): set where the gripper "
+              "holds it.",
+              "transform_ball_to_tip: {translation_m: [0.0, 0.0, 0.0]}",
+              "ball_radius_m: 0.03", ""]
+    return "\n".join(lines)
+
+
 def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: str | None = None,
                        tip: str | None = None, package_dirs: tuple[str | Path, ...] = ()
                        ) -> UrdfImport:
@@ -367,13 +502,7 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     """
     source = f"'{urdf_path}'"
     text = read_text(urdf_path, "URDF")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as error:
-        raise _fail(source, f"is not well-formed XML: {error}", field="urdf") from None
-    if root.tag != "robot":
-        raise _fail(source, f"the root element is <{root.tag}>, not <robot>", field="urdf",
-                    value=root.tag, allowed="<robot>")
+    root = _parse(text, source)
     overlay = _read_overlay(overlay_path)
     base = base or overlay.base_link
     tip = tip or overlay.tip_link
