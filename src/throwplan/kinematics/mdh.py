@@ -62,9 +62,17 @@ def _fk_kernel(q, cos_alpha, sin_alpha, a, d, offset, frames):
 @nb.njit(cache=True)
 def _ball_kernel(q, cos_alpha, sin_alpha, a, d, offset, t_ball, out):
     frames = np.empty((a.shape[0], 4, 4))
+    flange = a.shape[0] - 1
     for n in range(q.shape[0]):
         _chain_frames(q[n], cos_alpha, sin_alpha, a, d, offset, frames)
-        out[n] = frames[a.shape[0] - 1] @ t_ball
+        # flange @ T_ball written out: Numba's matrix product compiles its BLAS binding,
+        # 5-6 s of a first run (docs/benchmarks.md), for a 4 x 4 product.
+        for i in range(4):
+            for j in range(4):
+                out[n, i, j] = (frames[flange, i, 0] * t_ball[0, j]
+                                + frames[flange, i, 1] * t_ball[1, j]
+                                + frames[flange, i, 2] * t_ball[2, j]
+                                + frames[flange, i, 3] * t_ball[3, j])
 
 
 def mdh_arrays(robot: Robot) -> tuple[np.ndarray, ...]:
