@@ -186,6 +186,20 @@ def test_malformed_urdf_is_refused_naming_the_element(tmp_path, case, capsys):
     assert not (tmp_path / "out.yaml").exists()
 
 
+def test_a_link_hung_by_a_fixed_joint_may_be_a_massless_frame(tmp_path):
+    # xArm7's link_eef has no <inertial>: a frame, massless as URDF and Pinocchio read it.
+    # (A link a joint turns still needs one: CASES' "missing inertial".)
+    text = re.sub(r'(<link name="tool0">).*?(</link>)', r"\1\2", _ur5_text(), count=1,
+                  flags=re.S)
+    assert '<link name="tool0"></link>' in text
+    robot = Robot.from_description(import_urdf(_write(tmp_path, text), _overlay("ur5"),
+                                               base="base_link", tip="tool0"))
+    reference = load_robot("ur5")
+    np.testing.assert_array_equal(robot.link_mass_kg, reference.link_mass_kg)
+    q = np.random.default_rng(6).uniform(-3.0, 3.0, size=(50, 6))
+    np.testing.assert_allclose(ball_pose(robot, q), ball_pose(reference, q), atol=1e-15)
+
+
 def test_a_continuous_joint_takes_the_overlay_range(tmp_path):
     text = _ur5_text().replace('name="wrist_2_joint" type="revolute"',
                                'name="wrist_2_joint" type="continuous"')
