@@ -4,6 +4,7 @@ never a traceback, and no work or allocation starts before the check."""
 
 import json
 import os
+import re
 import stat
 import subprocess
 import sys
@@ -152,6 +153,11 @@ def test_help_shows_defaults(capsys):
     out = capsys.readouterr().out
     out = " ".join(out.split())
     assert "(default: 1000.0)" in out and "(default: floor)" in out
+    # An option whose help already says its default gets no second one appended.
+    for argv in (["robot", "overlay"], ["robot", "import"], ["view"], ["simulate"], ["serve"]):
+        assert main([*argv, "--help"]) == EXIT_OK
+        out = " ".join(capsys.readouterr().out.split())
+        assert not re.search(r"\(default: [^)]*\) \(default:", out), (argv, out)
 
 
 def test_closed_pipe_ends_quietly():
