@@ -155,7 +155,7 @@ def early_compiles(problem) -> list[EarlyCompile]:
     so this process takes the later ones; a kernel both compile costs only time): the
     branch evaluation's stages of the batched core, then the QP solver and its Cholesky
     factor (typed after the batched core). Their arguments are plain-Python workspaces
-    (the SQP's own, and the chunk's from its kernel's ``py_func``), of the types the
+    (the SQP's own, and the chunk's, allocated by plain Python), of the types the
     compiled allocations make."""
     from throwplan.plan.qp import cholesky, solve_qp_in
     from throwplan.plan.sqp import _sqp_workspace
@@ -163,7 +163,7 @@ def early_compiles(problem) -> list[EarlyCompile]:
 
     n_g, n_cand, n_sup = problem.layout.width, problem.ik.n_candidates, problem.n_supplies
     sqp = _sqp_workspace(n_g)
-    w = _kernel._chunk_workspace.py_func(n_cand, n_sup,
+    w = _kernel._chunk_workspace(n_cand, n_sup,
                                          problem.options.current_samples_per_segment, 1)
     c, out = problem.kernel_constants, problem.kernel_outputs(1)
     h, q_cand = np.empty((1, 8)), np.empty((1, n_cand, 6))

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numba as nb
 import numpy as np
-from numba.extending import overload
+from numba.extending import overload, register_jitable
 
 from throwplan._arrays import as_batch, read_only
 from throwplan.errors import UnsupportedKinematicsError
@@ -347,9 +347,10 @@ class IKWorkspace(NamedTuple):
     det: np.ndarray
 
 
-@nb.njit(cache=True)
+@register_jitable
 def ik_workspace():
-    """A fresh :class:`IKWorkspace`."""
+    """A fresh :class:`IKWorkspace` (plain Python from Python; compiled into a kernel that
+    calls it, so that a workspace allocated from Python compiles nothing)."""
     return IKWorkspace(np.zeros(_L_ROWS * LANES), np.empty((3, 4)),
                        np.empty(_POSES_PER_BLOCK, dtype=np.int64), np.empty((2, 6)),
                        np.empty((6, 4, 4)), np.empty((6, 6)), np.empty((6, 7)), np.empty(6),

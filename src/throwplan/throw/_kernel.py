@@ -26,6 +26,7 @@ import math
 from typing import NamedTuple
 
 import numba as nb
+from numba.extending import register_jitable
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME, copy_into
@@ -373,7 +374,7 @@ _SCORE_SINGULAR = 3e6
 """+ min(kappa / kappa_max, 1e6): the Jacobian is too badly conditioned."""
 
 
-@nb.njit(cache=True)
+@register_jitable
 def _chunk_workspace(n_cand, n_sup, n_samples, chunk):
     """A :class:`~throwplan.throw.layout.ChunkWorkspace` for chunks of up to ``chunk`` poses.
 
@@ -771,10 +772,12 @@ def h_valid(h):
     return True
 
 
-@nb.njit(cache=True)
+@register_jitable
 def kernel_workspace(n_cand, n_sup, n_samples, chunk):
     """A :class:`~throwplan.throw.layout.KernelWorkspace` for chunks of ``chunk`` poses
-    (at most ``CHUNK``)."""
+    (at most ``CHUNK``). Plain Python from Python (the SQP's buffers: a first run's helper
+    then compiles no allocation kernels before the optimiser), compiled into the kernel
+    that calls it (``run_kernel``)."""
     return KernelWorkspace(ik_workspace(), np.empty((chunk, 4, 4)), np.empty((chunk, 3)),
                            np.empty((chunk, n_cand, 6)),
                            np.empty((chunk, n_cand), dtype=np.uint8), np.empty(chunk),
