@@ -166,6 +166,14 @@ CASES = {
                    "joint shoulder_pan_joint origin xyz = '0.0 nan 0.089159' must be 3 finite"),
     "short axis": (lambda t: t.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0"/>', 1),
                    "joint shoulder_pan_joint axis xyz = '0 0' must be 3 finite"),
+    # Joint 1 off the base's z axis: tilted, or vertical beside it (PR2's and TIAGo's arms
+    # hang from the torso so), each refused with what to do.
+    "joint 1 tilted": (lambda t: t.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 1 1"/>', 1),
+                       "joint 'shoulder_pan_joint' (joint 1) has axis [0.0, 0.707107, "
+                       "0.707107] in the frame of base link 'base_link'"),
+    "joint 1 beside the base's axis": (
+        lambda t: t.replace('xyz="0.0 0.0 0.089159"', 'xyz="0.1 -0.2 0.089159"'),
+        "its axis passes [0.1, -0.2] m (x, y) from the origin of base link 'base_link'"),
     # A 1e300 m offset overflowed the import before (a traceback of the box poses).
     "origin beyond a kilometre": (
         lambda t: t.replace('xyz="0.0 0.0 0.089159"', 'xyz="0.0 0.0 1e300"'),

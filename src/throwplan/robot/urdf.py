@@ -561,11 +561,22 @@ def import_urdf_report(urdf_path: str | Path, overlay_path: str | Path, base: st
     axes = axes @ to_base[:3, :3].T
     tip_in_base = to_base @ tip_frame
     z1, p1 = axes[0], points[0]
-    if abs(abs(z1[2]) - 1.0) > AXIS_TOL or math.hypot(p1[0], p1[1]) > 1e-9:
-        raise _fail(source, f"joint '{names[0]}' has axis {np.round(z1, 6).tolist()} through "
-                    f"{np.round(p1, 6).tolist()} in the base link's frame; throwplan needs it "
-                    "on the base's z axis (choose a base link with z along joint 1)",
-                    field="base", value=base)
+    # The base link's frame is the world frame of every plan (targets, scene, gravity along
+    # its -z), and MDH row 1 places joint 1 on its z axis: a base offset is not modelled.
+    if abs(abs(z1[2]) - 1.0) > AXIS_TOL:
+        raise _fail(source, f"joint '{names[0]}' (joint 1) has axis {np.round(z1, 6).tolist()} "
+                    f"in the frame of base link '{base}'; throwplan needs joint 1 along the "
+                    "base's z axis, the vertical (gravity is along -z of the base): choose a "
+                    "base link whose z axis is joint 1's", field="base", value=base)
+    if math.hypot(p1[0], p1[1]) > 1e-9:
+        offset = np.round(p1[:2], 6).tolist()
+        raise _fail(source, f"joint '{names[0]}' (joint 1) is vertical but its axis passes "
+                    f"{offset} m (x, y) from the origin of base link '{base}'; throwplan "
+                    "needs it through the origin (the base link's frame is the plans' world "
+                    "frame; a base offset is not modelled): choose a base link on joint 1's "
+                    "axis, or add one to the URDF (a fixed joint from "
+                    f"'{base}' with origin xyz=\"{offset[0]:g} {offset[1]:g} 0\", joint 1 "
+                    "hung from it) and give targets in its frame", field="base", value=base)
     frames = fit_mdh_frames(points, axes, tip_in_base[:3, 3])
     rows = [mdh_row(frames[k], frames[k + 1]) for k in range(n)]
     rounded: tuple[RoundedValue, ...] = ()
