@@ -26,7 +26,7 @@ def main() -> None:
     print(f"joint 3 held at mid-range (0 deg): {mid.status}"
           + (f", J = {mid.objective.total:.4f}" if mid.found else
              f", failing {', '.join(mid.failing[:3])}"))
-    check = tp.check_plan(tp.plan_to_dict(plan))
+    check = tp.check_plan(plan)
     print(f"dense re-check: {'PASSED' if check.passed else 'VIOLATED'}, landing error "
           f"{1e3 * check.landing_error_m:.4f} mm, held joint torque margin "
           f"{check.worst_margins['held_joint_torque'][0]:.3f}")

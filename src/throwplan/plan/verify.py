@@ -23,7 +23,8 @@ from throwplan.dynamics.rnea import inverse_dynamics
 from throwplan.errors import InputError
 from throwplan.kinematics import ball_pose_and_jacobian
 from throwplan.robot import Robot, robot_from_mapping
-from throwplan.plan.result import check_rate
+from throwplan.plan.io import plan_to_dict
+from throwplan.plan.result import ThrowPlan, check_rate
 from throwplan.throw import H_NAMES, TwoSegmentSpline, release_point, release_velocity
 from throwplan.throw.ball import Air, Ball, ball_from_mapping
 from throwplan.throw.flight import DRAG_FREE, MAX_STEPS, FlightDrag, closest_approach
@@ -318,18 +319,27 @@ def _check_cycle(cycle: dict[str, Any], robot, spline, acceleration_limit, gravi
     return worst, tuple(problems), report
 
 
-def check_plan(data: dict[str, Any], rate_hz: float = DEFAULT_CHECK_RATE_HZ,
+def check_plan(data: dict[str, Any] | ThrowPlan, rate_hz: float = DEFAULT_CHECK_RATE_HZ,
                source: str = "plan") -> PlanCheck:
     """Re-verify a plan given as the mapping of a plan file (see :mod:`throwplan.plan.io`).
 
     Args:
-        data: The plan file's mapping (:func:`throwplan.plan.io.read_plan_json`).
+        data: The plan file's mapping (:func:`throwplan.plan.io.read_plan_json`), or a
+            :class:`~throwplan.plan.result.ThrowPlan`, checked from the mapping its file
+            would hold (:func:`~throwplan.plan.io.plan_to_dict`).
         rate_hz: Resampling rate, in [RATE_HZ_MIN, RATE_HZ_MAX].
         source: Where the mapping came from, for messages (e.g. "plan file 'p.json'").
 
     Raises:
-        InputError: naming the source and the field that is missing or malformed.
+        InputError: naming the source and the field that is missing or malformed, or
+            for data that is neither a mapping nor a ThrowPlan.
     """
+    if isinstance(data, ThrowPlan):
+        data = plan_to_dict(data)
+    elif not isinstance(data, dict):
+        raise InputError(f"{source} is of type {type(data).__name__}; check_plan takes a plan "
+                         "file's mapping (read_plan_json) or a ThrowPlan", field="data",
+                         value=type(data).__name__, allowed="dict or ThrowPlan")
     try:
         return _check_plan(data, rate_hz)
     except InputError as error:
