@@ -2,8 +2,9 @@
 and natural input forms are accepted or refused with the field named."""
 
 import json
-from collections import OrderedDict
+import subprocess
 import sys
+from collections import OrderedDict
 
 import numpy as np
 import pytest
@@ -21,6 +22,16 @@ def plan():
 def test_every_exported_name_resolves():
     for name in tp.__all__:
         assert getattr(tp, name) is not None, name
+
+
+def test_dir_lists_every_exported_name_before_any_is_used():
+    # A fresh interpreter: the lazy names (design_tracking, KnowledgeBase, ...) are not
+    # imported yet, and dir() still lists them.
+    script = "import throwplan as tp, json; print(json.dumps(dir(tp)))"
+    listed = json.loads(subprocess.run([sys.executable, "-c", script], check=True,
+                                       capture_output=True, text=True).stdout)
+    assert set(tp.__all__) <= set(listed)
+    assert {"design_tracking", "KnowledgeBase", "simulate_in_mujoco"} <= set(listed)
 
 
 def test_package_docstring_names_every_subpackage():

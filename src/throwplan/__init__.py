@@ -143,6 +143,12 @@ def __getattr__(name: str):
     return value
 
 
+def __dir__() -> list[str]:
+    # The lazy names too, which a module's own dir() leaves out until first used: tab
+    # completion and help() list the whole public API.
+    return sorted(set(globals()) | set(_LAZY))
+
+
 __all__ = [
     "DEFAULT_CHECK_RATE_HZ",
     "DEFAULT_ROBOT",
