@@ -128,6 +128,8 @@ _LAZY = {
     "URScriptOptions": "throwplan.plan.urscript",
     "urscript_program": "throwplan.plan.urscript",
     "write_urscript": "throwplan.plan.urscript",
+    "AzimuthTable": "throwplan.plan.continuation",
+    "build_azimuth_table": "throwplan.plan.continuation",
     "HeldJoint": "throwplan.plan.redundant",
     "plan_held": "throwplan.plan.redundant",
 }

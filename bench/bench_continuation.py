@@ -1,0 +1,107 @@
+"""Benchmark: plans started from an azimuth table against default plans, on
+bench_optimality.py's targets.
+
+Builds an azimuth table (:mod:`throwplan.plan.continuation`) over the (radius, height)
+range of bench_optimality.py's region at ``--spacing``, then plans the same seeded
+targets as bench_optimality.py (the first ``--n`` with a default plan) by default and
+with the table's turned cells as warm starts, in alternating order. The best known per
+target is the least of those two, seeds 1 and 2 and an exhaustive run (60 local starts,
+40 000 samples). Reports the build time and cells, the share within 0.1 % of the best
+known, seed agreement, and the planning medians (the table look-up included).
+
+Run:  python bench/bench_continuation.py [--robot powercube6] [--n 40] [--seed 1717]
+          [--spacing 0.05]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+from bench_optimality import REGION_HIGH, REGION_LOW  # noqa: E402
+from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
+from throwplan.plan.continuation import build_azimuth_table  # noqa: E402
+from throwplan.robot import load_robot  # noqa: E402
+from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
+
+MAX_CELLS = 20_000
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="powercube6")
+    parser.add_argument("--n", type=int, default=40, help="targets with a default plan")
+    parser.add_argument("--seed", type=int, default=1717, help="seed of the targets")
+    parser.add_argument("--spacing", type=float, default=0.05, help="table grid step, m")
+    args = parser.parse_args()
+    robot = load_robot(args.robot)
+    plan_throw(robot, [1.0, 1.0, -1.0])
+    scale = np.array([arm_reach_m(robot) / PAPER_REACH_M] * 2 + [1.0])
+    low, high = REGION_LOW * scale, REGION_HIGH * scale
+    # The region's (r, z) range: r from the box's nearest x to its farthest corner.
+    r_max = math.hypot(max(abs(low[0]), abs(high[0])), max(abs(low[1]), abs(high[1])))
+    radius = np.arange(max(low[0], 0.0), r_max + args.spacing, args.spacing)
+    height = np.arange(low[2], high[2] + args.spacing / 2, args.spacing)
+    if radius.size * height.size > MAX_CELLS:
+        raise SystemExit(f"{radius.size * height.size} cells; at most {MAX_CELLS}: a larger "
+                         "--spacing")
+    start = time.perf_counter()
+    table = build_azimuth_table(robot, radius, height)
+    build_s = time.perf_counter() - start
+    print(f"{robot.name}: table of {radius.size} x {height.size} cells (r {radius[0]:.2f}.."
+          f"{radius[-1]:.2f} m, z {height[0]:.2f}..{height[-1]:.2f} m, step {args.spacing:g} "
+          f"m) built in {build_s:.0f} s, {table.cells_found} with a throw")
+    rng = np.random.default_rng(args.seed)
+    gaps = {"default": [], "table": []}
+    times = {"default": [], "table": []}
+    agree = {"default": [], "table": []}
+    tried = 0
+    while len(gaps["default"]) < args.n:
+        target = rng.uniform(low, high)
+        tried += 1
+        plans, elapsed = {}, {}
+        for kind in (("default", "table") if tried % 2 else ("table", "default")):
+            begin = time.perf_counter()
+            if kind == "table":
+                plans[kind] = plan_throw(robot, target,
+                                         warm_starts=table.starts_for(target))
+            else:
+                plans[kind] = plan_throw(robot, target)
+            elapsed[kind] = time.perf_counter() - begin
+        if not plans["default"].found:
+            continue
+        seeds = {kind: [plan_throw(robot, target, options=PlannerOptions(seed=s),
+                                   warm_starts=(table.starts_for(target)
+                                                if kind == "table" else None))
+                        for s in (1, 2)] for kind in gaps}
+        exhaustive = plan_throw(robot, target, options=PlannerOptions(
+            local_starts=60, global_samples=40_000))
+        values = [p.objective.total for p in [*plans.values(), *seeds["default"],
+                                              *seeds["table"], exhaustive] if p.found]
+        best = min(values)
+        for kind in gaps:
+            plan = plans[kind]
+            gaps[kind].append((plan.objective.total - best) / abs(best) if plan.found
+                              else np.inf)
+            times[kind].append(elapsed[kind])
+            trio = np.array([p.objective.total if p.found else np.inf
+                             for p in [plan, *seeds[kind]]])
+            agree[kind].append(bool(np.all(np.abs(trio - trio.min()) <= 1e-3 * abs(best))))
+    print(f"  {args.n} targets with a default plan of {tried} seeded targets "
+          f"(bench_optimality.py's, seed {args.seed})")
+    for kind, label in (("default", "default plans"), ("table", "table-started plans")):
+        g, t = np.array(gaps[kind]), 1000 * np.array(times[kind])
+        print(f"  {label}: within 0.1 % of the best known {np.mean(g <= 1e-3):.0%}, gap p90 "
+              f"{100 * np.quantile(g, 0.9):.2f} %, worst {100 * g.max():.2f} %; seeds 0, 1, 2 "
+              f"agree {np.mean(agree[kind]):.0%}; planning median {np.median(t):.1f} ms, "
+              f"p95 {np.quantile(t, 0.95):.1f} ms")
+
+
+if __name__ == "__main__":
+    main()

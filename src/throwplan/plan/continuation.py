@@ -1,0 +1,271 @@
+"""Continuation over the arm's symmetry about joint 1: one table of best-known throws per
+(radius, height), turned to any target's azimuth as the plan's start.
+
+When joint 1 is vertical through the release centre (gravity along -z, release point
+azimuth theta measured about that axis) a target turned about the axis by beta has the
+throws of the unturned one turned with it: the same h with theta + beta, the same joint
+angles but q1 + beta, so the same J and every margin but joint 1's position and theta's
+bound (a scene that is not round about the axis, such as a base's square boxes, breaks
+it a little; the turned h is a start, which the plan re-evaluates). The basins of a
+target are those of every target on its circle, and a search from random samples finds
+different ones at different azimuths (docs/benchmarks.md, "Session 25"): a best-known h
+per (r, z), found once on the azimuth-0 half-plane, starts each plan in the best basin.
+
+:class:`AzimuthTable` holds that grid (:func:`build_azimuth_table`, each cell planned by
+a wider search than the default, warm-started from its solved neighbours: continuation
+from neighbouring targets), written and read as JSON; :meth:`AzimuthTable.starts_for`
+turns the cells around a target to its azimuth, for ``plan_throw(...,
+warm_starts=table.starts_for(target))``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from throwplan._atomic import write_text_atomic
+from throwplan._files import read_text
+from throwplan.errors import InputError, UnsupportedKinematicsError
+from throwplan.robot import Robot
+from throwplan.throw.release import ReleaseBounds
+
+TABLE_SCHEMA = "throwplan.azimuth_table/1"
+MAX_TABLE_CELLS = 100_000
+"""Most cells a table may hold (its grid's size bound: 100 000 cells of 8 values)."""
+BUILD_OPTIONS = {"local_starts": 10, "global_samples": 8000}
+"""The planner options of a table's cells (a wider search than the default's 3 starts of
+4000 samples: on the paper's target 10 starts find J = 28.570, the best known)."""
+AXIS_TOL = 1e-9
+"""How far from vertical joint 1's axis, and from the axis the release centre, may be."""
+
+
+def symmetry_misfit(robot: Robot) -> str | None:
+    """Why turning a throw about joint 1 does not give a throw of the turned target (None
+    when it does): joint 1 must be the base's z axis (MDH row 1 without twist or offset
+    from it) and the release centre on it."""
+    if abs(math.sin(robot.mdh_alpha_rad[0])) > AXIS_TOL or abs(robot.mdh_a_m[0]) > AXIS_TOL:
+        return (f"joint 1 is not the base's z axis (alpha_0 = {robot.mdh_alpha_rad[0]} rad, "
+                f"a_0 = {robot.mdh_a_m[0]} m)")
+    centre = robot.release_centre_m
+    if math.hypot(centre[0], centre[1]) > AXIS_TOL:
+        return f"the release centre {centre.tolist()} m is off joint 1's axis"
+    return None
+
+
+@dataclass(frozen=True)
+class AzimuthTable:
+    """Best-known release vectors on a grid of (radius, height) about joint 1's axis.
+
+    Attributes:
+        robot: The arm's name.
+        fingerprint: What the cells are throws of (robot, scene, weights, bounds:
+            :func:`throwplan.kb.fingerprint`); a table is used only for that problem.
+        radius_m: The grid's horizontal distances from joint 1's axis, increasing (R,).
+        height_m: The grid's heights of the target (base frame z), increasing (Z,).
+        found: Whether the cell has a throw (R, Z).
+        h: The cell's best-known h for the target at azimuth 0, (R, Z, 8) (zeros where
+            none was found).
+        objective: Its J (R, Z) (inf where none was found).
+        theta_bounds_rad: The bounds of h's theta the cells were planned in (lower, upper):
+            a turned h outside them is no start.
+        provenance: How the table was built (options, counts).
+    """
+
+    robot: str
+    fingerprint: str
+    radius_m: np.ndarray
+    height_m: np.ndarray
+    found: np.ndarray
+    h: np.ndarray
+    objective: np.ndarray
+    theta_bounds_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        r, z = np.asarray(self.radius_m, float), np.asarray(self.height_m, float)
+        for name, grid in (("radius_m", r), ("height_m", z)):
+            if grid.ndim != 1 or grid.size < 1 or not np.all(np.isfinite(grid)) or np.any(
+                    np.diff(grid) <= 0.0):
+                raise InputError(f"azimuth table {name} must be finite and increasing, got "
+                                 f"shape {grid.shape}", field=name)
+        if np.any(r < 0.0):
+            raise InputError("azimuth table radius_m must be >= 0", field="radius_m",
+                             value=float(r.min()), allowed=">= 0")
+        if r.size * z.size > MAX_TABLE_CELLS:
+            raise InputError(f"azimuth table of {r.size} x {z.size} cells; at most "
+                             f"{MAX_TABLE_CELLS}", field="radius_m", value=r.size * z.size,
+                             allowed=f"<= {MAX_TABLE_CELLS} cells")
+        shapes = {"found": (r.size, z.size), "h": (r.size, z.size, 8),
+                  "objective": (r.size, z.size)}
+        for name, shape in shapes.items():
+            value = np.asarray(getattr(self, name))
+            if value.shape != shape:
+                raise InputError(f"azimuth table {name} has shape {value.shape}, the grid "
+                                 f"needs {shape}", field=name, value=value.shape,
+                                 allowed=str(shape))
+        found = np.asarray(self.found, dtype=bool)
+        h, objective = np.asarray(self.h, float), np.asarray(self.objective, float)
+        if not np.all(np.isfinite(h[found])) or not np.all(np.isfinite(objective[found])):
+            raise InputError("azimuth table: a found cell's h or objective is not finite",
+                             field="h")
+        lower, upper = (float(v) for v in self.theta_bounds_rad)
+        if not (math.isfinite(lower) and math.isfinite(upper) and lower < upper):
+            raise InputError(f"azimuth table theta_bounds_rad = {self.theta_bounds_rad}; it "
+                             "must be finite and increasing", field="theta_bounds_rad",
+                             value=self.theta_bounds_rad)
+        object.__setattr__(self, "theta_bounds_rad", (lower, upper))
+        for name, value in (("radius_m", r), ("height_m", z), ("found", found), ("h", h),
+                            ("objective", objective)):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    @property
+    def cells_found(self) -> int:
+        """How many cells have a throw."""
+        return int(self.found.sum())
+
+    def starts_for(self, target_m) -> np.ndarray:
+        """The found cells around a target (the up to four grid corners of its (r, z)),
+        nearest first, each turned to the target's azimuth: theta + azimuth, kept only
+        where that is within ``theta_bounds_rad`` (M, 8), M = 0 outside the grid; for
+        ``plan_throw(..., warm_starts=table.starts_for(target))``.
+
+        Args:
+            target_m: The target (3,), base frame.
+        """
+        target = np.asarray(target_m, dtype=float).reshape(3)
+        r, z = math.hypot(target[0], target[1]), float(target[2])
+        azimuth = math.atan2(target[1], target[0])
+        radius, height = self.radius_m, self.height_m
+        if not (radius[0] <= r <= radius[-1] and height[0] <= z <= height[-1]):
+            return np.zeros((0, 8))
+        i = int(np.clip(np.searchsorted(radius, r) - 1, 0, max(radius.size - 2, 0)))
+        k = int(np.clip(np.searchsorted(height, z) - 1, 0, max(height.size - 2, 0)))
+        corners = {(a, b) for a in (i, min(i + 1, radius.size - 1))
+                   for b in (k, min(k + 1, height.size - 1))}
+        ordered = sorted(corners, key=lambda c: (radius[c[0]] - r) ** 2 + (height[c[1]] - z) ** 2)
+        starts = []
+        for a, b in ordered:
+            if not self.found[a, b]:
+                continue
+            h = self.h[a, b].copy()
+            h[0] += azimuth
+            if self.theta_bounds_rad[0] <= h[0] <= self.theta_bounds_rad[1]:
+                starts.append(h)
+        return np.array(starts).reshape(-1, 8)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"schema": TABLE_SCHEMA, "robot": self.robot, "fingerprint": self.fingerprint,
+                "radius_m": self.radius_m.tolist(), "height_m": self.height_m.tolist(),
+                "found": self.found.astype(int).tolist(),
+                "h": np.where(self.found[..., None], self.h, 0.0).tolist(),
+                "objective": np.where(self.found, self.objective, -1.0).tolist(),
+                "theta_bounds_rad": list(self.theta_bounds_rad), "provenance": self.provenance}
+
+    def write(self, path: str | Path) -> None:
+        """Write the table as JSON, atomically."""
+        write_text_atomic(path, json.dumps(self.to_dict()))
+
+    @classmethod
+    def read(cls, path: str | Path) -> AzimuthTable:
+        """Read a table written by :meth:`write`.
+
+        Raises:
+            InputError: naming the file and what in it is missing or malformed.
+        """
+        source = f"azimuth table '{path}'"
+        try:
+            data = json.loads(read_text(path, "azimuth table"))
+        except json.JSONDecodeError as error:
+            raise InputError(f"{source} is not JSON: {error}", field="azimuth table") from None
+        if not isinstance(data, dict) or data.get("schema") != TABLE_SCHEMA:
+            raise InputError(f"{source} is not a {TABLE_SCHEMA} file", field="schema",
+                             allowed=TABLE_SCHEMA)
+        try:
+            found = np.asarray(data["found"], dtype=bool)
+            return cls(robot=str(data["robot"]), fingerprint=str(data["fingerprint"]),
+                       radius_m=np.asarray(data["radius_m"], dtype=float),
+                       height_m=np.asarray(data["height_m"], dtype=float), found=found,
+                       h=np.asarray(data["h"], dtype=float),
+                       objective=np.where(found, np.asarray(data["objective"], dtype=float),
+                                          np.inf),
+                       theta_bounds_rad=tuple(data["theta_bounds_rad"]),
+                       provenance=dict(data.get("provenance", {})))
+        except InputError as error:
+            raise InputError(f"{source}: {error}", field=error.field, value=error.value,
+                             allowed=error.allowed) from None
+        except (KeyError, TypeError, ValueError) as error:
+            raise InputError(f"{source} has a missing or malformed field: "
+                             f"{type(error).__name__}: {error}") from None
+
+
+def problem_fingerprint(robot: Robot, scene=None, weights=None, bounds=None) -> str:
+    """The fingerprint a table of this problem carries: that of a knowledge base of it
+    (:func:`throwplan.kb.fingerprint`), the defaults filled in as ``plan_throw`` does."""
+    from throwplan.collision import load_scene
+    from throwplan.kb.build import problem_of
+    from throwplan.kb.store import fingerprint
+    from throwplan.throw import ObjectiveWeights
+
+    if scene is None or isinstance(scene, (str, Path)):
+        scene = load_scene() if scene is None else load_scene(scene)
+    return fingerprint(problem_of(robot, scene, ObjectiveWeights.coerce(weights),
+                                  bounds or ReleaseBounds.for_robot(robot)))
+
+
+def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=None,
+                        bounds: ReleaseBounds | None = None, options=None,
+                        progress=None) -> AzimuthTable:
+    """Plan every cell's target (r, 0, z) and keep its throw: each by ``options`` (default
+    :data:`BUILD_OPTIONS`), warm-started from the already planned neighbours (the cell
+    before it in r and in z), so that a basin found once carries over the grid.
+
+    Args:
+        robot: A 6R arm whose joint 1 is the base's z axis (:func:`symmetry_misfit`).
+        radius_m, height_m: The grid, increasing.
+        scene, weights, bounds: The problem (defaults as ``plan_throw``'s).
+        options: Planner options of each cell (a mapping or PlannerOptions).
+        progress: Called with (cells done, cells) after each cell, or None.
+
+    Raises:
+        UnsupportedKinematicsError: for an arm without the symmetry, or a 7R arm.
+        InputError: for a grid that is not finite and increasing or too large.
+    """
+    from throwplan.plan.optimize import plan_throw
+
+    robot.require_six_joints("an azimuth table")
+    misfit = symmetry_misfit(robot)
+    if misfit is not None:
+        raise UnsupportedKinematicsError(f"robot '{robot.name}': {misfit}; an azimuth table "
+                                         "needs the arm's symmetry about joint 1",
+                                         field="robot", value=robot.name)
+    radius, height = np.asarray(radius_m, float), np.asarray(height_m, float)
+    shape = (radius.size, height.size)
+    # The grid is checked (finite, increasing, bounded) before any cell is planned.
+    AzimuthTable(robot.name, "", radius, height, np.zeros(shape, bool), np.zeros(shape + (8,)),
+                 np.full(shape, np.inf))
+    options = options if options is not None else BUILD_OPTIONS
+    bounds = bounds or ReleaseBounds.for_robot(robot)
+    found, h, objective = np.zeros(shape, bool), np.zeros(shape + (8,)), np.full(shape, np.inf)
+    for a, r in enumerate(radius):
+        for b, z in enumerate(height):
+            warm = [h[c] for c in ((a - 1, b), (a, b - 1)) if min(c) >= 0 and found[c]]
+            plan = plan_throw(robot, [r, 0.0, z], weights, options, bounds,
+                              np.array(warm) if warm else None, scene)
+            if plan.found:
+                found[a, b], h[a, b] = True, np.asarray(plan.h)
+                objective[a, b] = plan.objective.total
+            if progress is not None:
+                progress(a * height.size + b + 1, radius.size * height.size)
+    return AzimuthTable(robot.name, problem_fingerprint(robot, scene, weights, bounds),
+                        radius, height, found, h, objective,
+                        theta_bounds_rad=(float(bounds.lower[0]), float(bounds.upper[0])),
+                        provenance={"options": dict(options) if isinstance(options, dict)
+                                    else {"local_starts": options.local_starts,
+                                          "global_samples": options.global_samples},
+                                    "cells": int(found.size), "cells_found": int(found.sum())})

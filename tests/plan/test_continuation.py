@@ -1,0 +1,152 @@
+"""Azimuth tables: the symmetry they rest on (a throw turned about joint 1 keeps J and
+every margin but joint 1's position), the turned starts, the file, and bad input."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from throwplan.errors import InputError, UnsupportedKinematicsError
+from throwplan.plan import plan_throw
+from throwplan.plan.continuation import (
+    MAX_TABLE_CELLS,
+    AzimuthTable,
+    build_azimuth_table,
+    problem_fingerprint,
+    symmetry_misfit,
+)
+from throwplan.robot import load_robot, robot_from_mapping
+from throwplan.throw import ThrowProblem
+from throwplan.throw.layout import KernelStatus
+from throwplan.throw.release import ReleaseBounds
+
+SYMMETRY_TOL = 1e-9  # J and margins of a turned throw: round-off of the turned pose only
+
+
+def _turn(vector, angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1], vector[2]])
+
+
+@pytest.mark.parametrize("name", ["powercube6", "ur5"])
+def test_a_throw_turned_about_joint_1_keeps_j_and_every_margin_but_joint_1s(name):
+    # 300 seeded (h, target, turn) triples; the turned h aims at the turned target. The
+    # model's kinematics, IK, currents and spline see only the turn of q1.
+    robot = load_robot(name)
+    bounds = ReleaseBounds.for_robot(robot)
+    rng = np.random.default_rng(31)
+    compared = 0
+    for _ in range(300):
+        target = rng.uniform([0.4, -1.2, -0.8], [1.8, 1.2, 0.4])
+        h = rng.uniform(bounds.lower, bounds.upper)
+        turn = rng.uniform(-0.8, 0.8)
+        turned_h = h.copy()
+        turned_h[0] += turn
+        problem = ThrowProblem(robot, target)
+        first = problem.evaluate(h)
+        if first.status[0] != KernelStatus.OK:
+            continue
+        first = problem.evaluate(h, int(first.branch[0]))  # its slot's own reach margin
+        # The turned throw on the IK slot of the same arm configuration (joints 2-6): the
+        # planner's own choice may differ where joint 1's position margin decides it.
+        turned = ThrowProblem(robot, _turn(target, turn))
+        slots = turned.evaluate(np.repeat(turned_h[None], turned.ik.n_candidates, axis=0),
+                                np.arange(turned.ik.n_candidates))
+        same = [k for k in range(turned.ik.n_candidates) if slots.status[k] == KernelStatus.OK
+                and np.allclose(slots.q_release_rad[k, 1:], first.q_release_rad[0, 1:],
+                                atol=1e-9)]
+        if not same:
+            continue  # joint 1's turned angle is outside its range
+        second = turned.evaluate(turned_h, same[0])
+        compared += 1
+        assert second.objective[0] == pytest.approx(first.objective[0], rel=SYMMETRY_TOL)
+        for group, values in first.margins.items():
+            a, b = np.atleast_2d(values.T).T[0], np.atleast_2d(second.margins[group].T).T[0]
+            if group.startswith("position"):
+                a, b = a[1:], b[1:]
+            np.testing.assert_allclose(b, a, rtol=SYMMETRY_TOL, atol=SYMMETRY_TOL,
+                                       err_msg=group)
+        shift = np.mod(second.q_release_rad[0] - first.q_release_rad[0] + math.pi,
+                       2 * math.pi) - math.pi
+        np.testing.assert_allclose(shift, [turn, 0, 0, 0, 0, 0], atol=1e-9)
+    assert compared >= 100
+
+
+@pytest.fixture(scope="module")
+def table():
+    robot = load_robot("powercube6")
+    return build_azimuth_table(robot, np.array([1.0, 1.1, 1.2]), np.array([-0.6, -0.5]))
+
+
+def test_a_table_holds_each_cells_plan_and_turns_it_to_the_targets_azimuth(table):
+    robot = load_robot("powercube6")
+    bounds = ReleaseBounds.for_robot(robot)
+    assert table.theta_bounds_rad == (bounds.lower[0], bounds.upper[0])
+    assert table.cells_found == 6 and table.fingerprint == problem_fingerprint(robot)
+    cell = plan_throw(robot, [1.1, 0.0, -0.5], options={"local_starts": 10,
+                                                         "global_samples": 8000},
+                      warm_starts=table.h[0, 1][None])
+    assert table.objective[1, 1] <= cell.objective.total * (1 + 1e-9)
+    azimuth = 0.6
+    target = _turn([1.13, 0.0, -0.53], azimuth)
+    starts = table.starts_for(target)
+    # The four corners around (1.13, -0.53), nearest first: (1.1, -0.5) leads.
+    assert starts.shape == (4, 8)
+    np.testing.assert_allclose(starts[0, 1:], table.h[1, 1, 1:])
+    assert starts[0, 0] == pytest.approx(table.h[1, 1, 0] + azimuth)
+    warm = plan_throw(robot, target, warm_starts=starts)
+    assert warm.found and warm.objective.total <= table.objective[1, 1] * 1.05
+    assert table.starts_for([3.0, 0.0, -0.5]).shape == (0, 8)  # beyond the grid
+    # A turn that takes theta out of its bounds gives no start.
+    assert table.starts_for(_turn([1.1, 0.0, -0.5], 3.0)).shape == (0, 8)
+
+
+def test_a_table_survives_its_file(table, tmp_path):
+    path = tmp_path / "table.json"
+    table.write(path)
+    again = AzimuthTable.read(path)
+    for name in ("radius_m", "height_m", "found", "h", "objective"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(table, name), name)
+    assert again.fingerprint == table.fingerprint and again.robot == "powercube6"
+    assert again.theta_bounds_rad == table.theta_bounds_rad
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda d: d.update(schema="other/1"), "schema"),
+    (lambda d: d.update(radius_m=[1.0, 1.0, 1.2]), "radius_m"),
+    (lambda d: d.update(height_m=[-0.6]), "found"),
+    (lambda d: d["h"][0][0].__setitem__(0, float("nan")), "h"),
+    (lambda d: d.pop("fingerprint"), None),
+])
+def test_a_damaged_table_file_is_refused_naming_the_field(table, tmp_path, edit, field):
+    data = table.to_dict()
+    edit(data)
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(InputError, match="azimuth table") as info:
+        AzimuthTable.read(path)
+    assert info.value.field == field
+
+
+def test_bytes_that_are_no_table_are_refused(tmp_path):
+    path = tmp_path / "noise.json"
+    path.write_bytes(bytes(range(256)))
+    with pytest.raises(InputError, match="azimuth table"):
+        AzimuthTable.read(path)
+
+
+def test_a_grid_beyond_the_cell_bound_is_refused_before_any_plan():
+    side = int(math.isqrt(MAX_TABLE_CELLS)) + 1
+    with pytest.raises(InputError, match="at most"):
+        build_azimuth_table(load_robot("powercube6"), np.linspace(0.1, 2.0, side),
+                            np.linspace(-1.0, 0.5, side))
+
+
+def test_an_arm_without_the_symmetry_is_refused():
+    data = load_robot("ur5").description.model_dump()
+    data["joints"][0]["mdh"]["a_m"] = 0.05  # joint 1 beside the base's z axis
+    robot = robot_from_mapping(data)
+    assert "not the base's z axis" in symmetry_misfit(robot)
+    with pytest.raises(UnsupportedKinematicsError, match="symmetry about joint 1"):
+        build_azimuth_table(robot, np.array([1.0]), np.array([-0.5]))
