@@ -95,6 +95,10 @@ def main() -> None:
             agree[kind].append(bool(np.all(np.abs(trio - trio.min()) <= 1e-3 * abs(best))))
     print(f"  {args.n} targets with a default plan of {tried} seeded targets "
           f"(bench_optimality.py's, seed {args.seed})")
+    g_default, g_table = np.array(gaps["default"]), np.array(gaps["table"])
+    print(f"  table-started against default, target by target: {np.sum(g_table < g_default - 1e-3)}"
+          f" better by > 0.1 % of the best known, {np.sum(g_table > g_default + 1e-3)} worse, "
+          f"{np.sum(~np.isfinite(g_table))} without a throw (default: none, by selection)")
     for kind, label in (("default", "default plans"), ("table", "table-started plans")):
         g, t = np.array(gaps[kind]), 1000 * np.array(times[kind])
         print(f"  {label}: within 0.1 % of the best known {np.mean(g <= 1e-3):.0%}, gap p90 "

@@ -221,16 +221,18 @@ def problem_fingerprint(robot: Robot, scene=None, weights=None, bounds=None) -> 
 def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=None,
                         bounds: ReleaseBounds | None = None, options=None,
                         progress=None) -> AzimuthTable:
-    """Plan every cell's target (r, 0, z) and keep its throw: each by ``options`` (default
-    :data:`BUILD_OPTIONS`), warm-started from the already planned neighbours (the cell
-    before it in r and in z), so that a basin found once carries over the grid.
+    """Plan every cell's target (r, 0, z) and keep its best throw: each by ``options``
+    (default :data:`BUILD_OPTIONS`) in two sweeps over the grid, warm-started from the
+    neighbours already planned (forward: the cells before it in r and in z; backward:
+    every found neighbour and itself), so that a basin found once carries over the grid.
 
     Args:
         robot: A 6R arm whose joint 1 is the base's z axis (:func:`symmetry_misfit`).
         radius_m, height_m: The grid, increasing.
         scene, weights, bounds: The problem (defaults as ``plan_throw``'s).
         options: Planner options of each cell (a mapping or PlannerOptions).
-        progress: Called with (cells done, cells) after each cell, or None.
+        progress: Called with (plans done, plans) after each cell's plan (two per cell),
+            or None.
 
     Raises:
         UnsupportedKinematicsError: for an arm without the symmetry, or a 7R arm.
@@ -252,16 +254,23 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
     options = options if options is not None else BUILD_OPTIONS
     bounds = bounds or ReleaseBounds.for_robot(robot)
     found, h, objective = np.zeros(shape, bool), np.zeros(shape + (8,)), np.full(shape, np.inf)
-    for a, r in enumerate(radius):
-        for b, z in enumerate(height):
-            warm = [h[c] for c in ((a - 1, b), (a, b - 1)) if min(c) >= 0 and found[c]]
-            plan = plan_throw(robot, [r, 0.0, z], weights, options, bounds,
+    cells = [(a, b) for a in range(radius.size) for b in range(height.size)]
+    # Two sweeps: forward, each cell warm-started from those before it in r and in z, then
+    # backward from every found neighbour and itself, so that a basin found anywhere on
+    # the grid reaches the cells on both sides of it.
+    for sweep, order in enumerate((cells, cells[::-1])):
+        for done, (a, b) in enumerate(order):
+            near = ((a - 1, b), (a, b - 1)) if sweep == 0 else (
+                (a, b), (a + 1, b), (a, b + 1), (a - 1, b), (a, b - 1))
+            warm = [h[c] for c in near
+                    if 0 <= c[0] < shape[0] and 0 <= c[1] < shape[1] and found[c]]
+            plan = plan_throw(robot, [radius[a], 0.0, height[b]], weights, options, bounds,
                               np.array(warm) if warm else None, scene)
-            if plan.found:
+            if plan.found and plan.objective.total < objective[a, b]:
                 found[a, b], h[a, b] = True, np.asarray(plan.h)
                 objective[a, b] = plan.objective.total
             if progress is not None:
-                progress(a * height.size + b + 1, radius.size * height.size)
+                progress(sweep * len(cells) + done + 1, 2 * len(cells))
     return AzimuthTable(robot.name, problem_fingerprint(robot, scene, weights, bounds),
                         radius, height, found, h, objective,
                         theta_bounds_rad=(float(bounds.lower[0]), float(bounds.upper[0])),
