@@ -176,3 +176,19 @@ def test_plan_margins_survive_pickling(plan):
     np.testing.assert_array_equal(np.asarray(again), np.asarray(plan.margins))
     with pytest.raises(AttributeError, match="no margin group 'speed'"):
         _ = again.speed
+
+
+def test_every_data_file_of_the_package_is_declared_package_data():
+    # A wheel holds only the data files pyproject's package-data names (the built-in
+    # scenes were missing from it: a non-editable install could not load 'floor').
+    import tomllib
+    from pathlib import Path
+
+    root = Path(tp.__file__).parent
+    pyproject = root.parent.parent / "pyproject.toml"
+    patterns = tomllib.loads(pyproject.read_text())["tool"]["setuptools"]["package-data"][
+        "throwplan"]
+    declared = {path for pattern in patterns for path in root.glob(pattern)}
+    data = {path for path in root.rglob("*") if path.is_file() and path.suffix not in (
+        ".py", ".pyc") and "__pycache__" not in path.parts}
+    assert data and data <= declared, sorted(str(p.relative_to(root)) for p in data - declared)
