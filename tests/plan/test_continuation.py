@@ -9,15 +9,18 @@ import pytest
 
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.plan import plan_throw
+from throwplan.collision import load_scene
 from throwplan.plan.continuation import (
+    BUILTIN_TABLES,
     MAX_TABLE_CELLS,
     AzimuthTable,
     build_azimuth_table,
+    builtin_table,
     problem_fingerprint,
     symmetry_misfit,
 )
 from throwplan.robot import load_robot, robot_from_mapping
-from throwplan.throw import ThrowProblem
+from throwplan.throw import ObjectiveWeights, ThrowProblem
 from throwplan.throw.layout import KernelStatus
 from throwplan.throw.release import ReleaseBounds
 
@@ -150,3 +153,39 @@ def test_an_arm_without_the_symmetry_is_refused():
     assert "not the base's z axis" in symmetry_misfit(robot)
     with pytest.raises(UnsupportedKinematicsError, match="symmetry about joint 1"):
         build_azimuth_table(robot, np.array([1.0]), np.array([-0.5]))
+
+
+def test_the_builtin_tables_are_the_builtin_arms_as_they_are():
+    # A table is of its problem: the built-in arm's description, the built-in scene, the
+    # default weights and bounds. Editing an arm's file without rebuilding its table fails
+    # here (the planner would silently stop using it).
+    names = sorted(path.stem for path in BUILTIN_TABLES.glob("*.json"))
+    assert names, "no built-in tables"
+    for name in names:
+        robot = load_robot(name)
+        table = AzimuthTable.read(BUILTIN_TABLES / f"{name}.json")
+        assert table.robot == name and table.fingerprint == problem_fingerprint(robot), name
+        assert builtin_table(robot, None, ObjectiveWeights(),
+                             ReleaseBounds.for_robot(robot)) is not None
+
+
+def test_a_builtin_table_serves_only_its_own_problem():
+    robot = load_robot("powercube6")
+    bounds = ReleaseBounds.for_robot(robot)
+    assert builtin_table(robot, load_scene(), ObjectiveWeights(), bounds) is not None
+    assert builtin_table(robot, load_scene("table_bin"), ObjectiveWeights(), bounds) is None
+    assert builtin_table(robot, None, ObjectiveWeights(k_time=20.0), bounds) is None
+    narrow = ReleaseBounds(bounds.lower, np.where(np.arange(8) == 2, 0.9, bounds.upper))
+    assert builtin_table(robot, None, ObjectiveWeights(), narrow) is None
+
+
+def test_a_default_plan_starts_from_the_table_and_can_be_told_not_to():
+    robot = load_robot("powercube6")
+    target = _turn([1.3, 0.0, -0.4], 0.7)
+    with_table = plan_throw(robot, target)
+    without = plan_throw(robot, target, options={"azimuth_table": False})
+    assert with_table.found and without.found
+    assert with_table.solver.warm_starts > 0 and without.solver.warm_starts == 0
+    # The caller's own warm starts take the table's place.
+    given = plan_throw(robot, target, warm_starts=np.asarray(without.h)[None])
+    assert given.solver.warm_starts == 1

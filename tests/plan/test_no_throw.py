@@ -63,10 +63,12 @@ def test_the_time_limit_stops_the_search_between_starts():
 
 def test_the_papers_best_known_throw_is_found_by_screening_or_mirroring_the_branches():
     # Issue 17: on the paper's target a search of its starts alone gives J = 28.704 while
-    # 28.570 exists, on another IK branch.
-    alone = tp.plan_throw("powercube6", options={"screened_branches": 0})
-    default = tp.plan_throw("powercube6")
-    mirrored = tp.plan_throw("powercube6", options={"mirror_branches": True})
+    # 28.570 exists, on another IK branch. (Without the azimuth table, which starts the
+    # plan at 28.570: the branches' screening and mirroring are what is tested.)
+    bare = {"azimuth_table": False}
+    alone = tp.plan_throw("powercube6", options={**bare, "screened_branches": 0})
+    default = tp.plan_throw("powercube6", options=bare)
+    mirrored = tp.plan_throw("powercube6", options={**bare, "mirror_branches": True})
     assert default.objective.total < 28.571 < alone.objective.total
     assert mirrored.objective.total < 28.571
     assert default.release.ik_candidate != alone.release.ik_candidate

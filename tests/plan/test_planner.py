@@ -223,13 +223,16 @@ def test_a_local_solve_keeps_a_feasible_compiled_end_over_a_worse_slsqp_end(robo
 # Targets of bench_optimality.py's seeded sequence (rng 1717, its 13th and 40th with a
 # plan) whose best throw, without the screening, ends with the elbow straight.
 REACH_BOUNDARY_TARGETS_M = ([1.4641, -0.3084, -0.8063], [1.7433, -0.3129, -0.9638])
+BARE = {"azimuth_table": False}
+"""The search without the built-in azimuth table's starts: what the screening tests test."""
 
 
 @pytest.mark.parametrize("target", REACH_BOUNDARY_TARGETS_M)
 def test_a_throw_stopped_on_the_reach_boundary_goes_on_on_another_branch(robot, target):
     from throwplan.throw import ThrowProblem
 
-    stopped = plan_throw(robot, target, options={"screened_branches": 0})
+    # The search itself, without the azimuth table's starts (which begin elsewhere).
+    stopped = plan_throw(robot, target, options={"screened_branches": 0, **BARE})
     assert stopped.found and "reach" in stopped.active
     # There two branches meet: another slot's joint angles at the same h nearly agree.
     problem = ThrowProblem(robot, target)
@@ -240,7 +243,7 @@ def test_a_throw_stopped_on_the_reach_boundary_goes_on_on_another_branch(robot, 
     distance[stopped.release.ik_candidate] = np.inf
     distance[at_stop.status != 0] = np.inf
     assert distance.min() < 0.2
-    screened = plan_throw(robot, target)
+    screened = plan_throw(robot, target, options=BARE)
     assert screened.found and screened.release.ik_candidate != stopped.release.ik_candidate
     assert screened.objective.total < (1.0 - 5e-3) * stopped.objective.total
     # Oracle: an exhaustive search (60 starts, 40 000 samples) finds nothing better.
@@ -255,8 +258,8 @@ SCREENED_TARGETS_M = ([1.1842, -0.0364, 0.088], [1.2653, 0.5747, -0.6026])
 
 @pytest.mark.parametrize("target", SCREENED_TARGETS_M)
 def test_screening_the_other_branches_finds_the_cheaper_optimum_nearby(target):
-    unscreened = plan_throw("ur5", target, options={"screened_branches": 0})
-    screened = plan_throw("ur5", target)
+    unscreened = plan_throw("ur5", target, options={"screened_branches": 0, **BARE})
+    screened = plan_throw("ur5", target, options=BARE)
     assert unscreened.found and screened.found
     assert screened.objective.total < 0.99 * unscreened.objective.total
     assert screened.release.ik_candidate != unscreened.release.ik_candidate
@@ -272,11 +275,11 @@ def test_screening_never_makes_a_plan_worse(arm):
     compared = changed = 0
     while compared < 12:
         target = rng.uniform([0.3, -1.6, -1.0], [1.8, 1.6, 0.5])
-        without = plan_throw(arm, target, options={"screened_branches": 0})
+        without = plan_throw(arm, target, options={"screened_branches": 0, **BARE})
         if not without.found:
             continue
         compared += 1
-        with_it = plan_throw(arm, target)
+        with_it = plan_throw(arm, target, options=BARE)
         assert with_it.found
         assert with_it.objective.total <= without.objective.total * (1.0 + 1e-12)
         changed += with_it.objective.total < without.objective.total

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import json
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,9 +39,10 @@ from throwplan.throw.release import ReleaseBounds
 TABLE_SCHEMA = "throwplan.azimuth_table/1"
 MAX_TABLE_CELLS = 100_000
 """Most cells a table may hold (its grid's size bound: 100 000 cells of 8 values)."""
-BUILD_OPTIONS = {"local_starts": 10, "global_samples": 8000}
-"""The planner options of a table's cells (a wider search than the default's 3 starts of
-4000 samples: on the paper's target 10 starts find J = 28.570, the best known)."""
+BUILD_OPTIONS = {"local_starts": 10, "global_samples": 8000, "azimuth_table": False}
+"""The planner options of a table's cells: a wider search than the default's 3 starts of
+4000 samples (on the paper's target 10 starts find J = 28.570, the best known), and not
+from a built-in table (a table is built from its grid alone)."""
 AXIS_TOL = 1e-9
 """How far from vertical joint 1's axis, and from the axis the release centre, may be."""
 
@@ -278,3 +281,44 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
                                     else {"local_starts": options.local_starts,
                                           "global_samples": options.global_samples},
                                     "cells": int(found.size), "cells_found": int(found.sum())})
+
+
+BUILTIN_TABLES = Path(__file__).parent / "data" / "azimuth"
+"""The built-in arms' tables, ``<robot name>.json``, each built for the arm in the built-in
+scene with the default weights and bounds (their provenance names the command)."""
+_FINGERPRINTS_KEPT = 64
+_fingerprints: OrderedDict = OrderedDict()
+_tables: dict[str, AzimuthTable | None] = {}
+_lock = threading.Lock()
+
+
+def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> AzimuthTable | None:
+    """The built-in table of this problem: the one named after the arm, when its
+    fingerprint is the problem's (the same arm, scene, weights and bounds); None otherwise
+    (another arm, scene, weights or bounds, or no table for the arm).
+
+    The fingerprints of the last problems asked are kept (a plan asks once), each with the
+    objects it was computed from, so that a new object never takes an old one's."""
+    path = BUILTIN_TABLES / f"{robot.name}.json"
+    with _lock:
+        if robot.name not in _tables:
+            _tables[robot.name] = AzimuthTable.read(path) if path.is_file() else None
+        table = _tables[robot.name]
+    if table is None:
+        return None
+    key = (id(robot), id(scene), tuple(np.asarray(weights, dtype=float).tolist()),
+           bounds.lower.tobytes(), bounds.upper.tobytes())
+    with _lock:
+        kept = _fingerprints.get(key)
+        if kept is not None and kept[0] is robot and kept[1] is scene:
+            _fingerprints.move_to_end(key)
+            fingerprint = kept[2]
+        else:
+            fingerprint = None
+    if fingerprint is None:
+        fingerprint = problem_fingerprint(robot, scene, weights, bounds)
+        with _lock:
+            _fingerprints[key] = (robot, scene, fingerprint)
+            while len(_fingerprints) > _FINGERPRINTS_KEPT:
+                _fingerprints.popitem(last=False)
+    return table if table.fingerprint == fingerprint else None

@@ -3,7 +3,9 @@
 The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <= h_max.
 
 1. **Global stage** (the paper's random multi-start, done on a batch): evaluate
-   ``global_samples`` seeded uniform samples of the box at once, plus any warm starts;
+   ``global_samples`` seeded uniform samples of the box at once, plus any warm starts
+   (the caller's, or else the arm's built-in azimuth table's best-known throws of the
+   target's radius and height turned to its azimuth: :mod:`throwplan.plan.continuation`);
    rank them (feasible by objective, the rest by summed violation).
 2. **Local stage**: SQP (:mod:`throwplan.plan.sqp`, compiled; SciPy's SLSQP takes over
    where it stops unconverged) from the ``local_starts`` best-ranked samples, on h scaled to the
@@ -45,6 +47,7 @@ from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model, load_scene
 from throwplan.collision.sat import sphere_box_separation
 from throwplan.errors import InputError, UnsupportedKinematicsError
+from throwplan.plan.continuation import builtin_table
 from throwplan.plan.result import (
     ACTIVE_MARGIN,
     ObjectiveTerms,
@@ -121,6 +124,12 @@ class PlannerOptions:
             ``BRANCH_SCREEN_ITERATIONS``; this many of those ends, the best first, go on
             with full local runs (0: none). The same release pose on another branch has
             other joint rates and often a better optimum nearby (docs/benchmarks.md).
+        azimuth_table: Start from the arm's built-in azimuth table where one is built for
+            the problem (the built-in arm in its built-in scene, default weights and
+            bounds; a drag-free throw to a still target, without caller's warm starts):
+            its best-known throws of the target's (radius, height), turned to the target's
+            azimuth, are ranked with the global samples
+            (:func:`~throwplan.plan.continuation.builtin_table`).
         mirror_branches: Also optimise the best throw's pose on its other IK branches
             (slots whose J there is within ``BRANCH_SWEEP_RATIO`` of the best): more often
             the best-known throw, at a longer planning time (docs/benchmarks.md).
@@ -178,6 +187,7 @@ class PlannerOptions:
     model: ThrowModelOptions = field(default_factory=ThrowModelOptions)
     screened_branches: int = 2
     mirror_branches: bool = False
+    azimuth_table: bool = True
     time_limit_s: float | None = None
     release_window: ReleaseWindow | None = None
     slsqp_fallback_violation: float = 1.0
@@ -220,9 +230,10 @@ class PlannerOptions:
                     and value >= 0.0):
                 raise InputError(f"{name} = {value!r}; it must be a number >= 0 ({meaning})",
                                  field=name, value=value, allowed=">= 0 or inf")
-        if not isinstance(self.mirror_branches, bool):
-            raise InputError(f"mirror_branches = {self.mirror_branches!r}; it must be True or "
-                             "False", field="mirror_branches", value=self.mirror_branches)
+        for name in ("mirror_branches", "azimuth_table"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name} = {getattr(self, name)!r}; it must be True or False",
+                                 field=name, value=getattr(self, name))
         limit = self.time_limit_s
         if limit is not None and not (isinstance(limit, (int, float))
                                       and not isinstance(limit, bool)
@@ -821,6 +832,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                             target_motion=motion)
 
     problem = problem_of(options.model, ball, window)
+    callers_starts = warm_starts is not None
     collisions = collision_model(robot, scene) if options.check_collisions else None
     proof = no_throw_proof(problem, collisions)
     if proof is not None:
@@ -858,9 +870,18 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         return report.collision_free
 
     # A drop (throwplan.throw.drop) at the floor: no throw is cheaper by more than
-    # FLOOR_GAP, so without warm starts to compete nothing more is searched.
+    # FLOOR_GAP, so without the caller's warm starts to compete (a plan is never worse
+    # than its seed; the table's are only starts) nothing more is searched.
     drop = _drop(problem, floor, collision_free if collisions is not None else None)
-    done = drop.local is not None and drop.local.converged and warm_starts is None
+    done = drop.local is not None and drop.local.converged and not callers_starts
+    if (not done and not callers_starts and warm_branch is None and options.azimuth_table
+            and window is None and not motion.moving and problem.drag.steps == 0):
+        # The arm's best-known throws of this (radius, height), turned to the target's
+        # azimuth, start the search (plan/continuation.py; docs/benchmarks.md, "Session 25").
+        table = builtin_table(robot, scene, problem.weights, problem.bounds)
+        if table is not None:
+            turned = table.starts_for(problem.target_m)
+            warm_starts = turned if len(turned) else None
     samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
     n_warm = 0
     if warm_starts is not None:
