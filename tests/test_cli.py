@@ -152,6 +152,30 @@ def test_kb_commands(tmp_path, capsys):
     assert "needs executor 'ray'" in capsys.readouterr().err
 
 
+def test_table_commands(tmp_path, capsys):
+    table = tmp_path / "table.json"
+    assert main(["table", "build", str(table), "--spacing", "1.0"]) == EXIT_OK
+    captured = capsys.readouterr()
+    assert "planning 9 cells twice" in captured.err and "18 of 18 plans" in captured.err
+    assert f"wrote {table}" in captured.out and json.loads(table.read_text())["found"]
+    assert main(["plan", "--table", str(table), "--target", "1.0", "0.5", "-0.2"]) == EXIT_OK
+    capsys.readouterr()
+    # Another problem's table, a file that is none, and a table beside --kb: refused.
+    assert main(["plan", "--table", str(table), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
+    assert "built for another problem" in capsys.readouterr().err
+    noise = tmp_path / "noise.json"
+    noise.write_bytes(bytes(range(256)))
+    assert main(["plan", "--table", str(noise)]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "azimuth table" in err and "Traceback" not in err
+    assert main(["plan", "--table", str(table), "--kb", str(tmp_path / "kb.sqlite")]) == (
+        EXIT_BAD_INPUT)
+    assert "drop --table" in capsys.readouterr().err
+    assert main(["table", "build", str(tmp_path / "t.json"), "--spacing", "0"]) == (
+        EXIT_BAD_INPUT)
+    assert not (tmp_path / "t.json").exists()
+
+
 def test_track_command(tmp_path, capsys):
     out = tmp_path / "plan.json"
     assert main(["plan", "--out", str(out)]) == EXIT_OK

@@ -307,6 +307,11 @@ def _say(text: str) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    if args.table and (args.kb or args.start_q is not None
+                       or args.release_jitter_ms is not None):
+        raise tp.InputError("--table starts a single throw's search; a plan from --kb, a "
+                            "cycle (--start-q) or a release window has its own starts: drop "
+                            "--table", field="--table", value=args.table)
     robot = tp.load_robot(args.robot, args.overlay)
     weights = tp.ObjectiveWeights(*args.weights)
     if (args.release_jitter_ms is None) != (args.landing_tolerance_mm is None):
@@ -356,8 +361,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             planner = tp.KnowledgePlanner(kb, robot, scene, weights)
         plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
     else:
+        starts = _table_starts(args, robot, scene, weights) if args.table else None
         plan = tp.plan_throw(robot, args.target, weights=weights, options=options, scene=scene,
-                             ball=ball, target_velocity_m_s=args.target_velocity)
+                             ball=ball, target_velocity_m_s=args.target_velocity,
+                             warm_starts=starts)
     if args.gripper_delay_ms and plan.found:
         # The release command comes that much earlier: the ball leaves at h_a.
         plan = plan.with_gripper_delay(args.gripper_delay_ms / 1000.0)
@@ -725,6 +732,45 @@ def _cmd_kb_build(args: argparse.Namespace) -> int:
     print(f"planned {stats['planned']} targets in {stats['wall_time_s']:.1f} s "
           f"({stats['targets_per_s']:.2f} targets/s, {args.executor} executor); "
           f"{counts['rows']} rows, {counts['complete']} complete")
+    return EXIT_OK
+
+
+def _table_starts(args, robot, scene, weights):
+    """The --table file's starts for the target, the table checked to be of this problem."""
+    from throwplan.plan.continuation import problem_fingerprint
+
+    table = tp.AzimuthTable.read(args.table)
+    if table.fingerprint != problem_fingerprint(robot, scene, weights):
+        raise tp.InputError(f"azimuth table '{args.table}' was built for another problem "
+                            f"(robot '{table.robot}'; this plan's robot, scene or weights "
+                            "differ): build one with throwplan table build", field="--table",
+                            value=args.table)
+    starts = table.starts_for(args.target)
+    return starts if len(starts) else None
+
+
+def _cmd_table_build(args: argparse.Namespace) -> int:
+    from throwplan.plan.continuation import build_azimuth_table, default_grid
+
+    robot = tp.load_robot(args.robot, args.overlay)
+    scene = tp.load_scene(args.scene)
+    weights = tp.ObjectiveWeights(*args.weights)
+    radius, height = default_grid(robot, args.spacing)
+    cells = radius.size * height.size
+    _say(f"throwplan: planning {cells} cells twice (r 0..{radius[-1]:g} m, z "
+         f"{height[0]:g}..{height[-1]:g} m, step {args.spacing:g} m)")
+    started = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        if done % 500 == 0 or done == total:
+            _say(f"throwplan:   {done} of {total} plans, {time.perf_counter() - started:.0f} s")
+
+    table = build_azimuth_table(robot, radius, height, scene=scene, weights=weights,
+                                progress=progress)
+    table.write(args.file)
+    print(f"wrote {args.file}: {table.cells_found} of {cells} cells with a throw, "
+          f"{time.perf_counter() - started:.0f} s (plan with it: throwplan plan --robot "
+          f"{args.robot} --table {args.file})")
     return EXIT_OK
 
 
@@ -1125,6 +1171,9 @@ def build_parser() -> argparse.ArgumentParser:
                       "robot, scene and weights)")
     plan.add_argument("--refine", action="store_true",
                       help="with --kb: refine the repaired plan by SQP")
+    plan.add_argument("--table", help="start the search from this azimuth table (throwplan "
+                      "table build; built for the same robot, scene and weights); a "
+                      "built-in arm's own table is used without it")
 
     kb = sub.add_parser("kb", help="knowledge bases of precomputed throws")
     kb_sub = kb.add_subparsers(dest="kb_command", required=True, parser_class=_Parser)
@@ -1154,6 +1203,21 @@ def build_parser() -> argparse.ArgumentParser:
                                 "target's cycle-optimal throw is stored; the fingerprint "
                                 "includes it")
     kb_build.set_defaults(run=_cmd_kb_build)
+    table = sub.add_parser("table", help="azimuth tables: best-known throws per (radius, "
+                           "height), turned to each target's azimuth as a plan's start")
+    table_sub = table.add_subparsers(dest="table_command", required=True, parser_class=_Parser)
+    table_build = table_sub.add_parser("build", help="plan the arm's default grid of (radius, "
+                                       "height) cells and write the table")
+    table_build.add_argument("file", help="the table's JSON file (written atomically)")
+    table_build.add_argument("--robot", default=tp.DEFAULT_ROBOT)
+    table_build.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
+    table_build.add_argument("--scene", default=tp.DEFAULT_SCENE)
+    table_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
+                             default=np.asarray(tp.ObjectiveWeights()).tolist(),
+                             metavar=("KT", "KB", "KJ"))
+    table_build.add_argument("--spacing", type=_ranged(float, 0.01, 1.0, " m"), default=0.05,
+                             help="grid step, m, in [0.01, 1]")
+    table_build.set_defaults(run=_cmd_table_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
     kb_info.add_argument("file")
     kb_info.add_argument("--json", action="store_true")

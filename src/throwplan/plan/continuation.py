@@ -11,11 +11,13 @@ target are those of every target on its circle, and a search from random samples
 different ones at different azimuths (docs/benchmarks.md, "Session 25"): a best-known h
 per (r, z), found once on the azimuth-0 half-plane, starts each plan in the best basin.
 
-:class:`AzimuthTable` holds that grid (:func:`build_azimuth_table`, each cell planned by
-a wider search than the default, warm-started from its solved neighbours: continuation
-from neighbouring targets), written and read as JSON; :meth:`AzimuthTable.starts_for`
-turns the cells around a target to its azimuth, for ``plan_throw(...,
-warm_starts=table.starts_for(target))``.
+:class:`AzimuthTable` holds that grid (:func:`build_azimuth_table`, ``throwplan table
+build``: each cell planned by a wider search than the default, warm-started from its
+solved neighbours, continuation from neighbouring targets), written and read as JSON;
+:meth:`AzimuthTable.starts_for` turns the cells around a target to its azimuth, for
+``plan_throw(..., warm_starts=table.starts_for(target))`` (``throwplan plan --table``).
+The built-in 6R arms ship theirs (:data:`BUILTIN_TABLES`), which a plan of their problem
+uses unasked (:func:`builtin_table`, ``PlannerOptions.azimuth_table``).
 """
 
 from __future__ import annotations
@@ -285,7 +287,30 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
 
 BUILTIN_TABLES = Path(__file__).parent / "data" / "azimuth"
 """The built-in arms' tables, ``<robot name>.json``, each built for the arm in the built-in
-scene with the default weights and bounds (their provenance names the command)."""
+scene with the default weights and bounds over :func:`default_grid`, by ``throwplan table
+build src/throwplan/plan/data/azimuth/<name>.json --robot <name>``."""
+GRID_RADIUS_PER_REACH = 2.6
+"""The default grid's radii: 0 to this many times the arm's reach over the paper arm's
+(2.75 m for powercube6)."""
+GRID_HEIGHT_M = (-1.2, 1.5)
+"""The default grid's target heights, base frame, m."""
+GRID_SPACING_M = 0.05
+"""The default grid's step, m."""
+
+
+def default_grid(robot: Robot, spacing_m: float = GRID_SPACING_M) -> tuple[np.ndarray, np.ndarray]:
+    """The radii and heights of an arm's default table (:data:`GRID_RADIUS_PER_REACH`,
+    :data:`GRID_HEIGHT_M`), at ``spacing_m``."""
+    from throwplan.throw.release import PAPER_REACH_M, arm_reach_m
+
+    if not (isinstance(spacing_m, (int, float)) and math.isfinite(spacing_m)
+            and 1e-3 <= spacing_m <= 1.0):
+        raise InputError(f"spacing_m = {spacing_m!r}; it must be in [0.001, 1] m",
+                         field="spacing_m", value=spacing_m, allowed="[0.001, 1] m")
+    reach = GRID_RADIUS_PER_REACH * arm_reach_m(robot) / PAPER_REACH_M
+    radius = np.round(np.arange(0.0, reach + 1e-9, spacing_m), 6)
+    height = np.round(np.arange(GRID_HEIGHT_M[0], GRID_HEIGHT_M[1] + 1e-9, spacing_m), 6)
+    return radius, height
 _FINGERPRINTS_KEPT = 64
 _fingerprints: OrderedDict = OrderedDict()
 _tables: dict[str, AzimuthTable | None] = {}
