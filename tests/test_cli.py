@@ -160,6 +160,9 @@ def test_table_commands(tmp_path, capsys):
     assert f"wrote {table}" in captured.out and json.loads(table.read_text())["found"]
     assert main(["plan", "--table", str(table), "--target", "1.0", "0.5", "-0.2"]) == EXIT_OK
     capsys.readouterr()
+    # The built-in arm's own table, unasked: the summary says its starts were ranked.
+    assert main(["plan"]) == EXIT_OK
+    assert "warm starts ranked" in capsys.readouterr().out
     # Another problem's table, a file that is none, and a table beside --kb: refused.
     assert main(["plan", "--table", str(table), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
     assert "built for another problem" in capsys.readouterr().err

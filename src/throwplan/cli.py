@@ -282,7 +282,8 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
     if plan.collision is not None:
         _print_collision(plan.collision, plan.scene.name)
     st = plan.solver
-    print(f"  solver: {st.method}, {st.starts} starts, {st.iterations} iterations, "
+    warm = f" ({st.warm_starts} warm starts ranked)" if st.warm_starts else ""
+    print(f"  solver: {st.method}, {st.starts} starts{warm}, {st.iterations} iterations, "
           f"{st.evaluations} evaluations, {st.wall_time_s:.3f} s")
 
 
