@@ -313,8 +313,18 @@ def default_grid(robot: Robot, spacing_m: float = GRID_SPACING_M) -> tuple[np.nd
     return radius, height
 _FINGERPRINTS_KEPT = 64
 _fingerprints: OrderedDict = OrderedDict()
-_tables: dict[str, AzimuthTable | None] = {}
+_tables: dict[str, AzimuthTable] = {}
 _lock = threading.Lock()
+
+
+_names: list[frozenset[str]] = []
+
+
+def _builtin_names() -> frozenset[str]:
+    """The names of the shipped tables (the folder is read once)."""
+    if not _names:
+        _names.append(frozenset(path.stem for path in BUILTIN_TABLES.glob("*.json")))
+    return _names[0]
 
 
 def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> AzimuthTable | None:
@@ -324,13 +334,12 @@ def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> Azimut
 
     The fingerprints of the last problems asked are kept (a plan asks once), each with the
     objects it was computed from, so that a new object never takes an old one's."""
-    path = BUILTIN_TABLES / f"{robot.name}.json"
+    if robot.name not in _builtin_names():
+        return None  # no table of that name: nothing is kept for it
     with _lock:
         if robot.name not in _tables:
-            _tables[robot.name] = AzimuthTable.read(path) if path.is_file() else None
+            _tables[robot.name] = AzimuthTable.read(BUILTIN_TABLES / f"{robot.name}.json")
         table = _tables[robot.name]
-    if table is None:
-        return None
     key = (id(robot), id(scene), tuple(np.asarray(weights, dtype=float).tolist()),
            bounds.lower.tobytes(), bounds.upper.tobytes())
     with _lock:
