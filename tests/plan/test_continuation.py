@@ -103,6 +103,9 @@ def test_a_table_holds_each_cells_plan_and_turns_it_to_the_targets_azimuth(table
     assert table.starts_for([3.0, 0.0, -0.5]).shape == (0, 8)  # beyond the grid
     # A turn that takes theta out of its bounds gives no start.
     assert table.starts_for(_turn([1.1, 0.0, -0.5], 3.0)).shape == (0, 8)
+    for bad in ([1.0, 0.0], [1.0, float("nan"), 0.0], "here"):
+        with pytest.raises(InputError):
+            table.starts_for(bad)
 
 
 def test_a_table_survives_its_file(table, tmp_path):

@@ -37,6 +37,7 @@ from throwplan._files import read_text
 from throwplan.errors import InputError, UnsupportedKinematicsError
 from throwplan.robot import Robot
 from throwplan.throw.release import ReleaseBounds
+from throwplan.throw.target import target_point
 
 TABLE_SCHEMA = "throwplan.azimuth_table/1"
 MAX_TABLE_CELLS = 100_000
@@ -142,8 +143,11 @@ class AzimuthTable:
 
         Args:
             target_m: The target (3,), base frame.
+
+        Raises:
+            InputError: for a target that is not three finite numbers.
         """
-        target = np.asarray(target_m, dtype=float).reshape(3)
+        target = target_point(target_m)
         r, z = math.hypot(target[0], target[1]), float(target[2])
         azimuth = math.atan2(target[1], target[0])
         radius, height = self.radius_m, self.height_m
@@ -165,6 +169,7 @@ class AzimuthTable:
         return np.array(starts).reshape(-1, 8)
 
     def to_dict(self) -> dict[str, Any]:
+        """The table as the JSON-ready mapping :meth:`write` writes."""
         return {"schema": TABLE_SCHEMA, "robot": self.robot, "fingerprint": self.fingerprint,
                 "radius_m": self.radius_m.tolist(), "height_m": self.height_m.tolist(),
                 "found": self.found.astype(int).tolist(),
