@@ -736,6 +736,16 @@ def _cmd_kb_build(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_problem_options(parser) -> None:
+    """--robot, --overlay, --scene and --weights: the problem a stored grid is of."""
+    parser.add_argument("--robot", default=tp.DEFAULT_ROBOT)
+    parser.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
+    parser.add_argument("--scene", default=tp.DEFAULT_SCENE)
+    parser.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
+                        default=np.asarray(tp.ObjectiveWeights()).tolist(),
+                        metavar=("KT", "KB", "KJ"))
+
+
 def _table_starts(args, robot, scene, weights):
     """The --table file's starts for the target, the table checked to be of this problem."""
     from throwplan.plan.continuation import problem_fingerprint
@@ -1194,31 +1204,11 @@ def build_parser() -> argparse.ArgumentParser:
                           help="with --executor ray: an existing cluster ('auto', "
                                "'ray://host:10001'); omitted: start a local instance")
     kb_build.add_argument("--seed", type=_seed, default=0)
-    kb_build.add_argument("--robot", default=tp.DEFAULT_ROBOT)
-    kb_build.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
-    kb_build.add_argument("--scene", default=tp.DEFAULT_SCENE)
-    kb_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
-                          default=np.asarray(tp.ObjectiveWeights()).tolist(),
-                          metavar=("KT", "KB", "KJ"))
+    _add_problem_options(kb_build)
     _add_cycle_states(kb_build, "a base of pick-and-throw cycles from this joint state: each "
                                 "target's cycle-optimal throw is stored; the fingerprint "
                                 "includes it")
     kb_build.set_defaults(run=_cmd_kb_build)
-    table = sub.add_parser("table", help="azimuth tables: best-known throws per (radius, "
-                           "height), turned to each target's azimuth as a plan's start")
-    table_sub = table.add_subparsers(dest="table_command", required=True, parser_class=_Parser)
-    table_build = table_sub.add_parser("build", help="plan the arm's default grid of (radius, "
-                                       "height) cells and write the table")
-    table_build.add_argument("file", help="the table's JSON file (written atomically)")
-    table_build.add_argument("--robot", default=tp.DEFAULT_ROBOT)
-    table_build.add_argument("--overlay", help="with a URDF --robot: the overlay YAML")
-    table_build.add_argument("--scene", default=tp.DEFAULT_SCENE)
-    table_build.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
-                             default=np.asarray(tp.ObjectiveWeights()).tolist(),
-                             metavar=("KT", "KB", "KJ"))
-    table_build.add_argument("--spacing", type=_ranged(float, 0.01, 1.0, " m"), default=0.05,
-                             help="grid step, m, in [0.01, 1]")
-    table_build.set_defaults(run=_cmd_table_build)
     kb_info = kb_sub.add_parser("info", help="counts, region and build parameters")
     kb_info.add_argument("file")
     kb_info.add_argument("--json", action="store_true")
@@ -1227,6 +1217,17 @@ def build_parser() -> argparse.ArgumentParser:
     kb_plot.add_argument("file")
     kb_plot.add_argument("--out", default="kb.png", help="PNG to write (default kb.png)")
     kb_plot.set_defaults(run=_cmd_kb_plot)
+
+    table = sub.add_parser("table", help="azimuth tables: best-known throws per (radius, "
+                           "height), turned to each target's azimuth as a plan's start")
+    table_sub = table.add_subparsers(dest="table_command", required=True, parser_class=_Parser)
+    table_build = table_sub.add_parser("build", help="plan the arm's default grid of (radius, "
+                                       "height) cells and write the table")
+    table_build.add_argument("file", help="the table's JSON file (written atomically)")
+    _add_problem_options(table_build)
+    table_build.add_argument("--spacing", type=_ranged(float, 0.01, 1.0, " m"), default=0.05,
+                             help="grid step, m, in [0.01, 1]")
+    table_build.set_defaults(run=_cmd_table_build)
 
     check = sub.add_parser("check", help="re-verify a plan file densely")
     check.add_argument("plan", help="plan JSON written by 'throwplan plan --out'")

@@ -22,6 +22,7 @@ uses unasked (:func:`builtin_table`, ``PlannerOptions.azimuth_table``).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import threading
@@ -217,15 +218,9 @@ class AzimuthTable:
 def problem_fingerprint(robot: Robot, scene=None, weights=None, bounds=None) -> str:
     """The fingerprint a table of this problem carries: that of a knowledge base of it
     (:func:`throwplan.kb.fingerprint`), the defaults filled in as ``plan_throw`` does."""
-    from throwplan.collision import load_scene
-    from throwplan.kb.build import problem_of
-    from throwplan.kb.store import fingerprint
-    from throwplan.throw import ObjectiveWeights
+    from throwplan.kb.store import _problem, fingerprint
 
-    if scene is None or isinstance(scene, (str, Path)):
-        scene = load_scene() if scene is None else load_scene(scene)
-    return fingerprint(problem_of(robot, scene, ObjectiveWeights.coerce(weights),
-                                  bounds or ReleaseBounds.for_robot(robot)))
+    return fingerprint(_problem(robot, scene, weights, bounds))
 
 
 def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=None,
@@ -322,14 +317,10 @@ _tables: dict[str, AzimuthTable] = {}
 _lock = threading.Lock()
 
 
-_names: list[frozenset[str]] = []
-
-
+@functools.cache
 def _builtin_names() -> frozenset[str]:
     """The names of the shipped tables (the folder is read once)."""
-    if not _names:
-        _names.append(frozenset(path.stem for path in BUILTIN_TABLES.glob("*.json")))
-    return _names[0]
+    return frozenset(path.stem for path in BUILTIN_TABLES.glob("*.json"))
 
 
 def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> AzimuthTable | None:
