@@ -10,7 +10,7 @@ target is the least of those two, seeds 1 and 2 and an exhaustive run (60 local 
 known, seed agreement, and the planning medians (the table look-up included).
 
 Run:  python bench/bench_continuation.py [--robot powercube6] [--n 40] [--seed 1717]
-          [--spacing 0.05]
+          [--spacing 0.05] [--azimuth -60 0 60]
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import numpy as np  # noqa: E402
 
 from bench_optimality import REGION_HIGH, REGION_LOW  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
-from throwplan.plan.continuation import build_azimuth_table  # noqa: E402
+from throwplan.plan.continuation import DEFAULT_AZIMUTHS_RAD, build_azimuth_table  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
 
@@ -39,6 +39,9 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=40, help="targets with a default plan")
     parser.add_argument("--seed", type=int, default=1717, help="seed of the targets")
     parser.add_argument("--spacing", type=float, default=0.05, help="table grid step, m")
+    parser.add_argument("--azimuth", type=float, nargs="+",
+                        default=[math.degrees(a) for a in DEFAULT_AZIMUTHS_RAD],
+                        help="the table's layers, deg")
     args = parser.parse_args()
     robot = load_robot(args.robot)
     plan_throw(robot, [1.0, 1.0, -1.0])
@@ -48,13 +51,14 @@ def main() -> None:
     r_max = math.hypot(max(abs(low[0]), abs(high[0])), max(abs(low[1]), abs(high[1])))
     radius = np.arange(max(low[0], 0.0), r_max + args.spacing, args.spacing)
     height = np.arange(low[2], high[2] + args.spacing / 2, args.spacing)
-    if radius.size * height.size > MAX_CELLS:
-        raise SystemExit(f"{radius.size * height.size} cells; at most {MAX_CELLS}: a larger "
-                         "--spacing")
+    if radius.size * height.size * len(args.azimuth) > MAX_CELLS:
+        raise SystemExit(f"{radius.size * height.size * len(args.azimuth)} cells; at most "
+                         f"{MAX_CELLS}: a larger --spacing or fewer --azimuth")
     start = time.perf_counter()
-    table = build_azimuth_table(robot, radius, height)
+    table = build_azimuth_table(robot, radius, height,
+                                azimuth_rad=np.radians(sorted(args.azimuth)))
     build_s = time.perf_counter() - start
-    print(f"{robot.name}: table of {radius.size} x {height.size} cells (r {radius[0]:.2f}.."
+    print(f"{robot.name}: table of {len(args.azimuth)} x {radius.size} x {height.size} cells (r {radius[0]:.2f}.."
           f"{radius[-1]:.2f} m, z {height[0]:.2f}..{height[-1]:.2f} m, step {args.spacing:g} "
           f"m) built in {build_s:.0f} s, {table.cells_found} with a throw")
     rng = np.random.default_rng(args.seed)

@@ -154,15 +154,16 @@ def test_kb_commands(tmp_path, capsys):
 
 def test_table_commands(tmp_path, capsys):
     table = tmp_path / "table.json"
-    assert main(["table", "build", str(table), "--spacing", "1.0"]) == EXIT_OK
+    assert main(["table", "build", str(table), "--spacing", "1.0", "--azimuth", "0"]) == EXIT_OK
     captured = capsys.readouterr()
     assert "planning 9 cells twice" in captured.err and "18 of 18 plans" in captured.err
+    assert "layers at 0 deg" in captured.err
     assert f"wrote {table}" in captured.out and json.loads(table.read_text())["found"]
     assert main(["plan", "--table", str(table), "--target", "1.0", "0.5", "-0.2"]) == EXIT_OK
     capsys.readouterr()
-    # The built-in arm's own table, unasked: the summary says its starts were ranked.
+    # The built-in arm's own table, unasked: the summary counts its starts.
     assert main(["plan"]) == EXIT_OK
-    assert "warm starts ranked" in capsys.readouterr().out
+    assert "warm starts)" in capsys.readouterr().out
     # Another problem's table, a file that is none, and a table beside --kb: refused.
     assert main(["plan", "--table", str(table), "--weights", "1", "2", "3"]) == EXIT_BAD_INPUT
     assert "built for another problem" in capsys.readouterr().err
@@ -174,8 +175,9 @@ def test_table_commands(tmp_path, capsys):
     assert main(["plan", "--table", str(table), "--kb", str(tmp_path / "kb.sqlite")]) == (
         EXIT_BAD_INPUT)
     assert "drop --table" in capsys.readouterr().err
-    assert main(["table", "build", str(tmp_path / "t.json"), "--spacing", "0"]) == (
-        EXIT_BAD_INPUT)
+    for bad in (["--spacing", "0"], ["--azimuth", "200"], ["--azimuth", "nan"]):
+        assert main(["table", "build", str(tmp_path / "t.json"), *bad]) == EXIT_BAD_INPUT
+        assert "Traceback" not in capsys.readouterr().err
     assert not (tmp_path / "t.json").exists()
 
 

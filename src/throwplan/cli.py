@@ -19,6 +19,7 @@ import numpy as np
 
 import throwplan as tp
 from throwplan._jit import report_compilation
+from throwplan.plan.continuation import DEFAULT_AZIMUTHS_RAD
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -282,7 +283,7 @@ def _print_summary(plan: tp.ThrowPlan) -> None:
     if plan.collision is not None:
         _print_collision(plan.collision, plan.scene.name)
     st = plan.solver
-    warm = f" ({st.warm_starts} warm starts ranked)" if st.warm_starts else ""
+    warm = f" ({st.warm_starts} warm starts)" if st.warm_starts else ""
     print(f"  solver: {st.method}, {st.starts} starts{warm}, {st.iterations} iterations, "
           f"{st.evaluations} evaluations, {st.wall_time_s:.3f} s")
 
@@ -767,9 +768,11 @@ def _cmd_table_build(args: argparse.Namespace) -> int:
     scene = tp.load_scene(args.scene)
     weights = tp.ObjectiveWeights(*args.weights)
     radius, height = default_grid(robot, args.spacing)
-    cells = radius.size * height.size
+    azimuths = sorted(set(args.azimuth))
+    cells = radius.size * height.size * len(azimuths)
     _say(f"throwplan: planning {cells} cells twice (r 0..{radius[-1]:g} m, z "
-         f"{height[0]:g}..{height[-1]:g} m, step {args.spacing:g} m)")
+         f"{height[0]:g}..{height[-1]:g} m, step {args.spacing:g} m, layers at "
+         f"{', '.join(f'{a:g}' for a in azimuths)} deg)")
     started = time.perf_counter()
 
     def progress(done: int, total: int) -> None:
@@ -777,7 +780,7 @@ def _cmd_table_build(args: argparse.Namespace) -> int:
             _say(f"throwplan:   {done} of {total} plans, {time.perf_counter() - started:.0f} s")
 
     table = build_azimuth_table(robot, radius, height, scene=scene, weights=weights,
-                                progress=progress)
+                                progress=progress, azimuth_rad=np.radians(azimuths))
     table.write(args.file)
     print(f"wrote {args.file}: {table.cells_found} of {cells} cells with a throw, "
           f"{time.perf_counter() - started:.0f} s (plan with it: throwplan plan --robot "
@@ -1227,6 +1230,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_problem_options(table_build)
     table_build.add_argument("--spacing", type=_ranged(float, 0.01, 1.0, " m"), default=0.05,
                              help="grid step, m, in [0.01, 1]")
+    table_build.add_argument("--azimuth", nargs="+", type=_ranged(float, -180.0, 180.0, " deg"),
+                             default=[round(math.degrees(a), 9) for a in DEFAULT_AZIMUTHS_RAD],
+                             metavar="DEG",
+                             help="the layers' azimuths, deg, each in [-180, 180]")
     table_build.set_defaults(run=_cmd_table_build)
 
     check = sub.add_parser("check", help="re-verify a plan file densely")

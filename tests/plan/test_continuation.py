@@ -13,6 +13,8 @@ from throwplan.collision import load_scene
 from throwplan.plan.continuation import (
     BUILTIN_TABLES,
     MAX_TABLE_CELLS,
+    RADIUS_PULL,
+    THETA_SLACK_RAD,
     AzimuthTable,
     build_azimuth_table,
     builtin_table,
@@ -76,43 +78,81 @@ def test_a_throw_turned_about_joint_1_keeps_j_and_every_margin_but_joint_1s(name
     assert compared >= 100
 
 
+LAYERS_RAD = (0.0, 1.0)
+
+
 @pytest.fixture(scope="module")
 def table():
     robot = load_robot("powercube6")
-    return build_azimuth_table(robot, np.array([1.0, 1.1, 1.2]), np.array([-0.6, -0.5]))
+    return build_azimuth_table(robot, np.array([1.0, 1.1, 1.2]), np.array([-0.6, -0.5]),
+                               azimuth_rad=LAYERS_RAD)
 
 
 def test_a_table_holds_each_cells_plan_and_turns_it_to_the_targets_azimuth(table):
     robot = load_robot("powercube6")
     bounds = ReleaseBounds.for_robot(robot)
     assert table.theta_bounds_rad == (bounds.lower[0], bounds.upper[0])
-    assert table.cells_found == 6 and table.fingerprint == problem_fingerprint(robot)
-    cell = plan_throw(robot, [1.1, 0.0, -0.5], options={"local_starts": 10,
-                                                         "global_samples": 8000},
-                      warm_starts=table.h[0, 1][None])
-    assert table.objective[1, 1] <= cell.objective.total * (1 + 1e-9)
+    assert table.cells_found == 12 and table.fingerprint == problem_fingerprint(robot)
+    np.testing.assert_array_equal(table.azimuth_rad, LAYERS_RAD)
+    for layer, azimuth in enumerate(LAYERS_RAD):
+        # Each layer's cell is its own azimuth's plan: no better one from the cell's h.
+        cell = plan_throw(robot, _turn([1.1, 0.0, -0.5], azimuth),
+                          options={"local_starts": 10, "global_samples": 8000},
+                          warm_starts=table.h[layer, 1, 1][None])
+        assert table.objective[layer, 1, 1] <= cell.objective.total * (1 + 1e-9)
     azimuth = 0.6
     target = _turn([1.13, 0.0, -0.53], azimuth)
     starts = table.starts_for(target)
-    # The four corners around (1.13, -0.53), nearest first: (1.1, -0.5) leads.
-    assert starts.shape == (4, 8)
-    np.testing.assert_allclose(starts[0, 1:], table.h[1, 1, 1:])
-    assert starts[0, 0] == pytest.approx(table.h[1, 1, 0] + azimuth)
+    # The four corners around (1.13, -0.53) of each layer, the nearer layer (1.0 rad)
+    # first, in it the nearest corner: (1.1, -0.5) leads.
+    assert starts.shape == (8, 8)
+    for row, layer in ((0, 1), (4, 0)):
+        # The cell's h turned from its layer to the target, its release radius pulled in.
+        expected = table.h[layer, 1, 1].copy()
+        expected[0] += azimuth - LAYERS_RAD[layer]
+        expected[2] *= RADIUS_PULL
+        np.testing.assert_allclose(starts[row], expected)
     warm = plan_throw(robot, target, warm_starts=starts)
-    assert warm.found and warm.objective.total <= table.objective[1, 1] * 1.05
+    assert warm.found and warm.objective.total <= table.objective[:, 1, 1].min() * 1.05
     assert table.starts_for([3.0, 0.0, -0.5]).shape == (0, 8)  # beyond the grid
-    # A turn that takes theta out of its bounds gives no start.
-    assert table.starts_for(_turn([1.1, 0.0, -0.5], 3.0)).shape == (0, 8)
+    # A cell's start is kept exactly when its theta turned from its layer's azimuth to
+    # the target's is within the bounds, or within THETA_SLACK_RAD beyond them (then on
+    # the bound).
+    kept_counts, clipped = set(), 0
+    for azimuth in np.linspace(-math.pi, math.pi, 73):
+        starts = table.starts_for(_turn([1.13, 0.0, -0.53], azimuth))
+        turned = [table.h[k, a, b, 0] + math.remainder(azimuth - LAYERS_RAD[k], math.tau)
+                  for k in range(2) for a in (1, 2) for b in (0, 1)]
+        expected = sorted(min(max(theta, -math.pi / 2), math.pi / 2) for theta in turned
+                          if abs(theta) <= math.pi / 2 + THETA_SLACK_RAD)
+        np.testing.assert_allclose(sorted(starts[:, 0]), expected)
+        kept_counts.add(len(expected))
+        clipped += sum(math.pi / 2 < abs(theta) <= math.pi / 2 + THETA_SLACK_RAD
+                       for theta in turned)
+    assert {0, 8} <= kept_counts and clipped > 0  # none, all, and some put on the bound
     for bad in ([1.0, 0.0], [1.0, float("nan"), 0.0], "here"):
         with pytest.raises(InputError):
             table.starts_for(bad)
+
+
+def test_a_table_file_of_one_layer_reads_as_the_azimuth_0_layer(table, tmp_path):
+    data = table.to_dict()
+    data.update(schema="throwplan.azimuth_table/1", found=data["found"][0], h=data["h"][0],
+                objective=data["objective"][0])
+    del data["azimuth_rad"]
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(data))
+    old = AzimuthTable.read(path)
+    np.testing.assert_array_equal(old.azimuth_rad, [0.0])
+    np.testing.assert_array_equal(old.h[0], table.h[0])
+    np.testing.assert_array_equal(old.objective[0], table.objective[0])
 
 
 def test_a_table_survives_its_file(table, tmp_path):
     path = tmp_path / "table.json"
     table.write(path)
     again = AzimuthTable.read(path)
-    for name in ("radius_m", "height_m", "found", "h", "objective"):
+    for name in ("radius_m", "height_m", "azimuth_rad", "found", "h", "objective"):
         np.testing.assert_array_equal(getattr(again, name), getattr(table, name), name)
     assert again.fingerprint == table.fingerprint and again.robot == "powercube6"
     assert again.theta_bounds_rad == table.theta_bounds_rad
@@ -122,7 +162,9 @@ def test_a_table_survives_its_file(table, tmp_path):
     (lambda d: d.update(schema="other/1"), "schema"),
     (lambda d: d.update(radius_m=[1.0, 1.0, 1.2]), "radius_m"),
     (lambda d: d.update(height_m=[-0.6]), "found"),
-    (lambda d: d["h"][0][0].__setitem__(0, float("nan")), "h"),
+    (lambda d: d["h"][0][0][0].__setitem__(0, float("nan")), "h"),
+    (lambda d: d.update(azimuth_rad=[0.0, 4.0]), "azimuth_rad"),
+    (lambda d: d.update(azimuth_rad=[0.0]), "found"),
     (lambda d: d.pop("fingerprint"), None),
 ])
 def test_a_damaged_table_file_is_refused_naming_the_field(table, tmp_path, edit, field):

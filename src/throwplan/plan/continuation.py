@@ -9,7 +9,15 @@ bound (a scene that is not round about the axis, such as a base's square boxes, 
 it a little; the turned h is a start, which the plan re-evaluates). The basins of a
 target are those of every target on its circle, and a search from random samples finds
 different ones at different azimuths (docs/benchmarks.md, "Session 25"): a best-known h
-per (r, z), found once on the azimuth-0 half-plane, starts each plan in the best basin.
+per (r, z), found once on a few half-planes, starts each plan in the best basin.
+
+A throw turned by beta has theta + beta, and theta's bounds stay where they are: the
+throws of one half-plane that a target at azimuth beta can use are those whose theta
+relative to the half-plane lies within the bounds less beta. A table therefore holds
+layers, each the grid planned on the half-plane at one azimuth (by default -60, 0 and
++60 deg): a target takes the cells of every layer whose turned theta is within the
+bounds (a throw reaching across the base, theta 100 deg from the target, is a cell of
+the +-60 deg layers).
 
 :class:`AzimuthTable` holds that grid (:func:`build_azimuth_table`, ``throwplan table
 build``: each cell planned by a wider search than the default, warm-started from its
@@ -40,13 +48,32 @@ from throwplan.robot import Robot
 from throwplan.throw.release import ReleaseBounds
 from throwplan.throw.target import target_point
 
-TABLE_SCHEMA = "throwplan.azimuth_table/1"
+TABLE_SCHEMA = "throwplan.azimuth_table/2"
+OLD_SCHEMAS = ("throwplan.azimuth_table/1",)
+"""Schemas read as well: /1 is a table of one layer, at azimuth 0."""
 MAX_TABLE_CELLS = 100_000
-"""Most cells a table may hold (its grid's size bound: 100 000 cells of 8 values)."""
+"""Most cells a table may hold (its grid's size bound, over every layer: 100 000 cells of
+8 values)."""
+DEFAULT_AZIMUTHS_RAD = (-math.pi / 3, 0.0, math.pi / 3)
+"""The layers a table is built on by default: with theta's bounds of +-90 deg they give
+every target in front of the arm (azimuth within +-90 deg) cells whose turned theta
+ranges over +-150 deg about the target's azimuth."""
 BUILD_OPTIONS = {"local_starts": 10, "global_samples": 8000, "azimuth_table": False}
 """The planner options of a table's cells: a wider search than the default's 3 starts of
 4000 samples (on the paper's target 10 starts find J = 28.570, the best known), and not
 from a built-in table (a table is built from its grid alone)."""
+THETA_SLACK_RAD = 0.25
+"""How far beyond theta's bounds a turned cell's theta may fall and still be a start (put
+on the bound): a target whose best throw has theta on its bound gets from the cells
+around it thetas a few degrees past it (powercube6, a target at 10 deg: its best throw's
+theta on the bound, the +60 deg layer's four cells 0.6-7.6 deg beyond)."""
+RADIUS_PULL = 0.99
+"""A turned cell's release radius is scaled by this: a cell's best throw often has the arm
+stretched to its reach at release, and the target's own ball velocity, a few cm away,
+turns the wrist out of it (the pose unreachable or singular, from where a local run
+finds nothing); 1 % inside, the run starts within reach (ur5, a target 3 cm from its
+cells: none of the four cells' throws reachable as they were, each one 1 % inside
+reached the best-known throw)."""
 AXIS_TOL = 1e-9
 """How far from vertical joint 1's axis, and from the axis the release centre, may be."""
 
@@ -66,7 +93,8 @@ def symmetry_misfit(robot: Robot) -> str | None:
 
 @dataclass(frozen=True)
 class AzimuthTable:
-    """Best-known release vectors on a grid of (radius, height) about joint 1's axis.
+    """Best-known release vectors on grids of (radius, height) about joint 1's axis, one
+    grid (layer) per azimuth.
 
     Attributes:
         robot: The arm's name.
@@ -74,10 +102,10 @@ class AzimuthTable:
             :func:`throwplan.kb.fingerprint`); a table is used only for that problem.
         radius_m: The grid's horizontal distances from joint 1's axis, increasing (R,).
         height_m: The grid's heights of the target (base frame z), increasing (Z,).
-        found: Whether the cell has a throw (R, Z).
-        h: The cell's best-known h for the target at azimuth 0, (R, Z, 8) (zeros where
-            none was found).
-        objective: Its J (R, Z) (inf where none was found).
+        found: Whether the cell has a throw (L, R, Z).
+        h: The cell's best-known h for the target at its layer's azimuth, (L, R, Z, 8)
+            (zeros where none was found).
+        objective: Its J (L, R, Z) (inf where none was found).
         theta_bounds_rad: The bounds of h's theta the cells were planned in (lower, upper):
             a turned h outside them is no start.
         provenance: How the table was built (options, counts).
@@ -91,11 +119,14 @@ class AzimuthTable:
     h: np.ndarray
     objective: np.ndarray
     theta_bounds_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)
+    azimuth_rad: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    """The layers' azimuths (L,), increasing, within [-pi, pi]."""
     provenance: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         r, z = np.asarray(self.radius_m, float), np.asarray(self.height_m, float)
-        for name, grid in (("radius_m", r), ("height_m", z)):
+        layers = np.asarray(self.azimuth_rad, float)
+        for name, grid in (("radius_m", r), ("height_m", z), ("azimuth_rad", layers)):
             if grid.ndim != 1 or grid.size < 1 or not np.all(np.isfinite(grid)) or np.any(
                     np.diff(grid) <= 0.0):
                 raise InputError(f"azimuth table {name} must be finite and increasing, got "
@@ -103,12 +134,17 @@ class AzimuthTable:
         if np.any(r < 0.0):
             raise InputError("azimuth table radius_m must be >= 0", field="radius_m",
                              value=float(r.min()), allowed=">= 0")
-        if r.size * z.size > MAX_TABLE_CELLS:
-            raise InputError(f"azimuth table of {r.size} x {z.size} cells; at most "
-                             f"{MAX_TABLE_CELLS}", field="radius_m", value=r.size * z.size,
+        if np.any(np.abs(layers) > math.pi):
+            raise InputError("azimuth table azimuth_rad must be within [-pi, pi]",
+                             field="azimuth_rad", value=float(np.abs(layers).max()),
+                             allowed="[-pi, pi]")
+        cells = layers.size * r.size * z.size
+        if cells > MAX_TABLE_CELLS:
+            raise InputError(f"azimuth table of {layers.size} x {r.size} x {z.size} cells; at "
+                             f"most {MAX_TABLE_CELLS}", field="radius_m", value=cells,
                              allowed=f"<= {MAX_TABLE_CELLS} cells")
-        shapes = {"found": (r.size, z.size), "h": (r.size, z.size, 8),
-                  "objective": (r.size, z.size)}
+        grid = (layers.size, r.size, z.size)
+        shapes = {"found": grid, "h": grid + (8,), "objective": grid}
         for name, shape in shapes.items():
             value = np.asarray(getattr(self, name))
             if value.shape != shape:
@@ -126,8 +162,8 @@ class AzimuthTable:
                              "must be finite and increasing", field="theta_bounds_rad",
                              value=self.theta_bounds_rad)
         object.__setattr__(self, "theta_bounds_rad", (lower, upper))
-        for name, value in (("radius_m", r), ("height_m", z), ("found", found), ("h", h),
-                            ("objective", objective)):
+        for name, value in (("radius_m", r), ("height_m", z), ("azimuth_rad", layers),
+                            ("found", found), ("h", h), ("objective", objective)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
@@ -137,9 +173,12 @@ class AzimuthTable:
         return int(self.found.sum())
 
     def starts_for(self, target_m) -> np.ndarray:
-        """The found cells around a target (the up to four grid corners of its (r, z)),
-        nearest first, each turned to the target's azimuth: theta + azimuth, kept only
-        where that is within ``theta_bounds_rad`` (M, 8), M = 0 outside the grid; for
+        """The found cells around a target (the up to four grid corners of its (r, z) in
+        every layer), the nearest layer first and in it the nearest corner, each turned
+        from its layer's azimuth to the target's (theta + the difference), kept where
+        that is within ``theta_bounds_rad`` or up to :data:`THETA_SLACK_RAD` beyond them
+        (then put on the bound), its release radius scaled by :data:`RADIUS_PULL`
+        (M, 8), M = 0 outside the grid; for
         ``plan_throw(..., warm_starts=table.starts_for(target))``.
 
         Args:
@@ -159,20 +198,26 @@ class AzimuthTable:
         corners = {(a, b) for a in (i, min(i + 1, radius.size - 1))
                    for b in (k, min(k + 1, height.size - 1))}
         ordered = sorted(corners, key=lambda c: (radius[c[0]] - r) ** 2 + (height[c[1]] - z) ** 2)
+        turns = [math.remainder(azimuth - layer, math.tau) for layer in self.azimuth_rad]
+        lower, upper = self.theta_bounds_rad
         starts = []
-        for a, b in ordered:
-            if not self.found[a, b]:
-                continue
-            h = self.h[a, b].copy()
-            h[0] += azimuth
-            if self.theta_bounds_rad[0] <= h[0] <= self.theta_bounds_rad[1]:
-                starts.append(h)
+        for layer in sorted(range(len(turns)), key=lambda k: abs(turns[k])):
+            for a, b in ordered:
+                if not self.found[layer, a, b]:
+                    continue
+                h = self.h[layer, a, b].copy()
+                h[0] += turns[layer]
+                if lower - THETA_SLACK_RAD <= h[0] <= upper + THETA_SLACK_RAD:
+                    h[0] = min(max(h[0], lower), upper)
+                    h[2] *= RADIUS_PULL
+                    starts.append(h)
         return np.array(starts).reshape(-1, 8)
 
     def to_dict(self) -> dict[str, Any]:
         """The table as the JSON-ready mapping :meth:`write` writes."""
         return {"schema": TABLE_SCHEMA, "robot": self.robot, "fingerprint": self.fingerprint,
                 "radius_m": self.radius_m.tolist(), "height_m": self.height_m.tolist(),
+                "azimuth_rad": self.azimuth_rad.tolist(),
                 "found": self.found.astype(int).tolist(),
                 "h": np.where(self.found[..., None], self.h, 0.0).tolist(),
                 "objective": np.where(self.found, self.objective, -1.0).tolist(),
@@ -194,18 +239,23 @@ class AzimuthTable:
             data = json.loads(read_text(path, "azimuth table"))
         except json.JSONDecodeError as error:
             raise InputError(f"{source} is not JSON: {error}", field="azimuth table") from None
-        if not isinstance(data, dict) or data.get("schema") != TABLE_SCHEMA:
+        schema = data.get("schema") if isinstance(data, dict) else None
+        if schema != TABLE_SCHEMA and schema not in OLD_SCHEMAS:
             raise InputError(f"{source} is not a {TABLE_SCHEMA} file", field="schema",
                              allowed=TABLE_SCHEMA)
         try:
             found = np.asarray(data["found"], dtype=bool)
+            h, objective = (np.asarray(data[name], dtype=float) for name in ("h", "objective"))
+            if schema in OLD_SCHEMAS:  # one layer, at azimuth 0
+                found, h, objective = found[None], h[None], objective[None]
+                layers = np.zeros(1)
+            else:
+                layers = np.asarray(data["azimuth_rad"], dtype=float)
             return cls(robot=str(data["robot"]), fingerprint=str(data["fingerprint"]),
                        radius_m=np.asarray(data["radius_m"], dtype=float),
                        height_m=np.asarray(data["height_m"], dtype=float), found=found,
-                       h=np.asarray(data["h"], dtype=float),
-                       objective=np.where(found, np.asarray(data["objective"], dtype=float),
-                                          np.inf),
-                       theta_bounds_rad=tuple(data["theta_bounds_rad"]),
+                       h=h, objective=np.where(found, objective, np.inf),
+                       theta_bounds_rad=tuple(data["theta_bounds_rad"]), azimuth_rad=layers,
                        provenance=dict(data.get("provenance", {})))
         except InputError as error:
             raise InputError(f"{source}: {error}", field=error.field, value=error.value,
@@ -225,19 +275,21 @@ def problem_fingerprint(robot: Robot, scene=None, weights=None, bounds=None) -> 
 
 def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=None,
                         bounds: ReleaseBounds | None = None, options=None,
-                        progress=None) -> AzimuthTable:
-    """Plan every cell's target (r, 0, z) and keep its best throw: each by ``options``
-    (default :data:`BUILD_OPTIONS`) in two sweeps over the grid, warm-started from the
-    neighbours already planned (forward: the cells before it in r and in z; backward:
-    every found neighbour and itself), so that a basin found once carries over the grid.
+                        progress=None, azimuth_rad=DEFAULT_AZIMUTHS_RAD) -> AzimuthTable:
+    """Plan every cell's target (r cos a, r sin a, z) of every layer's azimuth a and keep
+    its best throw: each by ``options`` (default :data:`BUILD_OPTIONS`) in two sweeps over
+    the layer's grid, warm-started from the neighbours already planned (forward: the cells
+    before it in r and in z; backward: every found neighbour and itself), so that a basin
+    found once carries over the grid.
 
     Args:
         robot: A 6R arm whose joint 1 is the base's z axis (:func:`symmetry_misfit`).
         radius_m, height_m: The grid, increasing.
         scene, weights, bounds: The problem (defaults as ``plan_throw``'s).
         options: Planner options of each cell (a mapping or PlannerOptions).
-        progress: Called with (plans done, plans) after each cell's plan (two per cell),
-            or None.
+        progress: Called with (plans done, plans) after each cell's plan (two per cell
+            and layer), or None.
+        azimuth_rad: The layers' azimuths, increasing, within [-pi, pi].
 
     Raises:
         UnsupportedKinematicsError: for an arm without the symmetry, or a 7R arm.
@@ -252,33 +304,39 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
                                          "needs the arm's symmetry about joint 1",
                                          field="robot", value=robot.name)
     radius, height = np.asarray(radius_m, float), np.asarray(height_m, float)
-    shape = (radius.size, height.size)
+    layers = np.atleast_1d(np.asarray(azimuth_rad, float))
+    shape = (layers.size, radius.size, height.size)
     # The grid is checked (finite, increasing, bounded) before any cell is planned.
     AzimuthTable(robot.name, "", radius, height, np.zeros(shape, bool), np.zeros(shape + (8,)),
-                 np.full(shape, np.inf))
+                 np.full(shape, np.inf), azimuth_rad=layers)
     options = options if options is not None else BUILD_OPTIONS
     bounds = bounds or ReleaseBounds.for_robot(robot)
     found, h, objective = np.zeros(shape, bool), np.zeros(shape + (8,)), np.full(shape, np.inf)
     cells = [(a, b) for a in range(radius.size) for b in range(height.size)]
-    # Two sweeps: forward, each cell warm-started from those before it in r and in z, then
-    # backward from every found neighbour and itself, so that a basin found anywhere on
-    # the grid reaches the cells on both sides of it.
-    for sweep, order in enumerate((cells, cells[::-1])):
-        for done, (a, b) in enumerate(order):
-            near = ((a - 1, b), (a, b - 1)) if sweep == 0 else (
-                (a, b), (a + 1, b), (a, b + 1), (a - 1, b), (a, b - 1))
-            warm = [h[c] for c in near
-                    if 0 <= c[0] < shape[0] and 0 <= c[1] < shape[1] and found[c]]
-            plan = plan_throw(robot, [radius[a], 0.0, height[b]], weights, options, bounds,
-                              np.array(warm) if warm else None, scene)
-            if plan.found and plan.objective.total < objective[a, b]:
-                found[a, b], h[a, b] = True, np.asarray(plan.h)
-                objective[a, b] = plan.objective.total
-            if progress is not None:
-                progress(sweep * len(cells) + done + 1, 2 * len(cells))
+    plans = 2 * len(cells) * layers.size
+    for layer, azimuth in enumerate(layers):
+        turn = np.array([math.cos(azimuth), math.sin(azimuth)])
+        # Two sweeps: forward, each cell warm-started from those before it in r and in z,
+        # then backward from every found neighbour and itself, so that a basin found
+        # anywhere on the grid reaches the cells on both sides of it.
+        for sweep, order in enumerate((cells, cells[::-1])):
+            for done, (a, b) in enumerate(order):
+                near = ((a - 1, b), (a, b - 1)) if sweep == 0 else (
+                    (a, b), (a + 1, b), (a, b + 1), (a - 1, b), (a, b - 1))
+                warm = [h[layer][c] for c in near
+                        if 0 <= c[0] < shape[1] and 0 <= c[1] < shape[2] and found[layer][c]]
+                target = [*(radius[a] * turn), height[b]]
+                plan = plan_throw(robot, target, weights, options, bounds,
+                                  np.array(warm) if warm else None, scene)
+                if plan.found and plan.objective.total < objective[layer, a, b]:
+                    found[layer, a, b], h[layer, a, b] = True, np.asarray(plan.h)
+                    objective[layer, a, b] = plan.objective.total
+                if progress is not None:
+                    progress((2 * layer + sweep) * len(cells) + done + 1, plans)
     return AzimuthTable(robot.name, problem_fingerprint(robot, scene, weights, bounds),
                         radius, height, found, h, objective,
                         theta_bounds_rad=(float(bounds.lower[0]), float(bounds.upper[0])),
+                        azimuth_rad=layers,
                         provenance={"options": dict(options) if isinstance(options, dict)
                                     else {"local_starts": options.local_starts,
                                           "global_samples": options.global_samples},

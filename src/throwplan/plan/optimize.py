@@ -6,7 +6,8 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    ``global_samples`` seeded uniform samples of the box at once, plus any warm starts
    (the caller's, or else the arm's built-in azimuth table's best-known throws of the
    target's radius and height turned to its azimuth: :mod:`throwplan.plan.continuation`);
-   rank them (feasible by objective, the rest by summed violation).
+   rank them (feasible by objective, the rest by summed violation; the table's starts
+   ahead of the samples).
 2. **Local stage**: SQP (:mod:`throwplan.plan.sqp`, compiled; SciPy's SLSQP takes over
    where it stops unconverged) from the ``local_starts`` best-ranked samples, on h scaled to the
    unit box, with gradients of J and U by forward differences computed as one batch of
@@ -128,7 +129,7 @@ class PlannerOptions:
             the problem (the built-in arm in its built-in scene, default weights and
             bounds; a drag-free throw to a still target, without caller's warm starts):
             its best-known throws of the target's (radius, height), turned to the target's
-            azimuth, are ranked with the global samples
+            azimuth, are the first local starts, ahead of the global samples
             (:func:`~throwplan.plan.continuation.builtin_table`).
         mirror_branches: Also optimise the best throw's pose on its other IK branches
             (slots whose J there is within ``BRANCH_SWEEP_RATIO`` of the best): more often
@@ -874,6 +875,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     # than its seed; the table's are only starts) nothing more is searched.
     drop = _drop(problem, floor, collision_free if collisions is not None else None)
     done = drop.local is not None and drop.local.converged and not callers_starts
+    n_table = 0
     if (not done and not callers_starts and warm_branch is None and options.azimuth_table
             and window is None and not motion.moving and problem.drag.steps == 0):
         # The arm's best-known throws of this (radius, height), turned to the target's
@@ -882,6 +884,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         if table is not None:
             turned = table.starts_for(problem.target_m)
             warm_starts = turned if len(turned) else None
+            n_table = len(turned)
     samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
     n_warm = 0
     if warm_starts is not None:
@@ -895,6 +898,12 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     if warm_branch is not None:
         warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
     order = rank_candidates(ranking, samples)[0] if len(samples) else np.zeros(0, np.int64)
+    if n_table:
+        # The table's starts go first (ranked among themselves, still kept apart by
+        # start_separation): a neighbouring cell's throw is seldom feasible as it is at
+        # this target, and ranked with the samples it came after every feasible one and
+        # went untried (docs/benchmarks.md, "Session 26").
+        order = np.concatenate([order[order < n_table], order[order >= n_table]])
     stats = {"evaluations": samples.shape[0] + drop.evaluations, "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
