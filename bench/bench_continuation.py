@@ -28,7 +28,8 @@ from bench_optimality import REGION_HIGH, REGION_LOW  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.plan.continuation import DEFAULT_AZIMUTHS_RAD, build_azimuth_table  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
-from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
+from throwplan.throw import ObjectiveWeights  # noqa: E402
+from throwplan.throw.release import PAPER_REACH_M, ReleaseBounds, arm_reach_m  # noqa: E402
 
 MAX_CELLS = 20_000
 
@@ -54,6 +55,7 @@ def main() -> None:
     if radius.size * height.size * len(args.azimuth) > MAX_CELLS:
         raise SystemExit(f"{radius.size * height.size * len(args.azimuth)} cells; at most "
                          f"{MAX_CELLS}: a larger --spacing or fewer --azimuth")
+    floor = ObjectiveWeights().floor(ReleaseBounds.for_robot(robot))  # drops left out
     start = time.perf_counter()
     table = build_azimuth_table(robot, radius, height,
                                 azimuth_rad=np.radians(sorted(args.azimuth)))
@@ -74,14 +76,14 @@ def main() -> None:
             begin = time.perf_counter()
             if kind == "table":
                 plans[kind] = plan_throw(robot, target,
-                                         warm_starts=table.starts_for(target))
+                                         warm_starts=table.starts_for(target, floor_objective=floor))
             else:
                 plans[kind] = plan_throw(robot, target)
             elapsed[kind] = time.perf_counter() - begin
         if not plans["default"].found:
             continue
         seeds = {kind: [plan_throw(robot, target, options=PlannerOptions(seed=s),
-                                   warm_starts=(table.starts_for(target)
+                                   warm_starts=(table.starts_for(target, floor_objective=floor)
                                                 if kind == "table" else None))
                         for s in (1, 2)] for kind in gaps}
         exhaustive = plan_throw(robot, target, options=PlannerOptions(

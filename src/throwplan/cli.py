@@ -757,7 +757,8 @@ def _table_starts(args, robot, scene, weights):
                             f"(robot '{table.robot}'; this plan's robot, scene or weights "
                             "differ): build one with throwplan table build", field="--table",
                             value=args.table)
-    starts = table.starts_for(args.target)
+    floor = tp.ObjectiveWeights.coerce(weights).floor(tp.ReleaseBounds.for_robot(robot))
+    starts = table.starts_for(args.target, floor_objective=floor)
     return starts if len(starts) else None
 
 

@@ -12,6 +12,7 @@ from throwplan.plan import plan_throw
 from throwplan.collision import load_scene
 from throwplan.plan.continuation import (
     BUILTIN_TABLES,
+    DROP_GAP,
     MAX_TABLE_CELLS,
     RADIUS_PULL,
     THETA_SLACK_RAD,
@@ -234,3 +235,51 @@ def test_a_default_plan_starts_from_the_table_and_can_be_told_not_to():
     # The caller's own warm starts take the table's place.
     given = plan_throw(robot, target, warm_starts=np.asarray(without.h)[None])
     assert given.solver.warm_starts == 1
+
+
+def test_a_cell_stretched_to_its_reach_starts_inside_it():
+    # ur5, a target 3 cm from its cells (bench_optimality.py's region, seed 1717): each
+    # cell's best throw has the arm at its reach, and turned to this target the release
+    # pose is out of it; pulled in by RADIUS_PULL every start is within reach, and a run
+    # from any one reaches the best-known throw (24.0271, an exhaustive run's).
+    robot = load_robot("ur5")
+    target = np.array([0.83425204, 0.59310301, -0.52271707])
+    table = AzimuthTable.read(BUILTIN_TABLES / "ur5.json")
+    problem = ThrowProblem(robot, target)
+    starts = table.starts_for(target)
+    assert len(starts) >= 4
+    as_cells = starts.copy()
+    as_cells[:, 2] /= RADIUS_PULL
+    assert np.all(problem.evaluate(as_cells).status != KernelStatus.OK)
+    assert np.all(problem.evaluate(starts).status == KernelStatus.OK)
+    one = {"azimuth_table": False, "local_starts": 1, "global_samples": 1,
+           "restart_samples": 0, "collision_fallback_starts": 0}
+    plan = plan_throw(robot, target, warm_starts=starts[:1], options=one)
+    assert plan.found and plan.objective.total <= 24.0271 * (1 + 1e-3)
+    unpulled = plan_throw(robot, target, warm_starts=as_cells[:1], options=one)
+    assert not unpulled.found
+
+
+def test_a_cell_holding_a_drop_is_no_start_given_the_floor():
+    # powercube6's table: the cells below the release centre hold drops (J on the floor,
+    # the ball let go at rest above the cell's target), which are no throw of a target
+    # beside them; given the problem's floor they are left out, the throws kept.
+    robot = load_robot("powercube6")
+    table = AzimuthTable.read(BUILTIN_TABLES / "powercube6.json")
+    floor = ObjectiveWeights().floor(ReleaseBounds.for_robot(robot))
+    drops = table.found & (table.objective - floor <= DROP_GAP * floor)
+    throws = table.found & ~drops
+    assert drops.sum() > 100 and throws.sum() > 100
+    mixed = 0
+    for layer, a, b in zip(*np.nonzero(drops[:, :-1, :-1] & throws[:, 1:, :-1])):
+        target = _turn([table.radius_m[a] + 0.025, 0.0, table.height_m[b] + 0.025],
+                       float(table.azimuth_rad[layer]))
+        every = table.starts_for(target)
+        kept = table.starts_for(target, floor_objective=floor)
+        assert 0 < len(kept) < len(every)
+        mixed += 1
+        if mixed == 20:
+            break
+    assert mixed == 20
+    with pytest.raises(InputError, match="floor_objective"):
+        table.starts_for([1.0, 0.0, -0.5], floor_objective=float("nan"))

@@ -74,6 +74,14 @@ turns the wrist out of it (the pose unreachable or singular, from where a local 
 finds nothing); 1 % inside, the run starts within reach (ur5, a target 3 cm from its
 cells: none of the four cells' throws reachable as they were, each one 1 % inside
 reached the best-known throw)."""
+DROP_GAP = 1e-3
+"""A cell whose J is within this fraction of the floor (``ObjectiveWeights.floor``) holds a
+drop (:mod:`throwplan.throw.drop`): the ball let go at rest above that cell's target,
+which is no throw of another target (and the plan checks the target's own drop first):
+turned to a target beside it, it is a slow toss the drop region's edge stops (powercube6,
+a target at a drop cell's edge: those starts ended nowhere or 25 % above the throw its
+other cells reached). In powercube6's table 1584 of the 3415 cells with a throw are
+within it, two more within 1 %."""
 AXIS_TOL = 1e-9
 """How far from vertical joint 1's axis, and from the axis the release centre, may be."""
 
@@ -172,7 +180,7 @@ class AzimuthTable:
         """How many cells have a throw."""
         return int(self.found.sum())
 
-    def starts_for(self, target_m) -> np.ndarray:
+    def starts_for(self, target_m, floor_objective: float | None = None) -> np.ndarray:
         """The found cells around a target (the up to four grid corners of its (r, z) in
         every layer), the nearest layer first and in it the nearest corner, each turned
         from its layer's azimuth to the target's (theta + the difference), kept where
@@ -183,10 +191,19 @@ class AzimuthTable:
 
         Args:
             target_m: The target (3,), base frame.
+            floor_objective: The least J of the problem (``ObjectiveWeights.floor``):
+                cells within :data:`DROP_GAP` of it (drops) are left out; None keeps
+                them.
 
         Raises:
-            InputError: for a target that is not three finite numbers.
+            InputError: for a target that is not three finite numbers, or a floor
+                that is not a finite number.
         """
+        if floor_objective is not None and not (
+                isinstance(floor_objective, (int, float, np.floating))
+                and math.isfinite(floor_objective)):
+            raise InputError(f"floor_objective = {floor_objective!r}; it must be a finite "
+                             "number or None", field="floor_objective", value=floor_objective)
         target = target_point(target_m)
         r, z = math.hypot(target[0], target[1]), float(target[2])
         azimuth = math.atan2(target[1], target[0])
@@ -203,7 +220,9 @@ class AzimuthTable:
         starts = []
         for layer in sorted(range(len(turns)), key=lambda k: abs(turns[k])):
             for a, b in ordered:
-                if not self.found[layer, a, b]:
+                if not self.found[layer, a, b] or (
+                        floor_objective is not None and self.objective[layer, a, b]
+                        - floor_objective <= DROP_GAP * abs(floor_objective)):
                     continue
                 h = self.h[layer, a, b].copy()
                 h[0] += turns[layer]

@@ -882,7 +882,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # azimuth, start the search (plan/continuation.py; docs/benchmarks.md, "Session 25").
         table = builtin_table(robot, scene, problem.weights, problem.bounds)
         if table is not None:
-            turned = table.starts_for(problem.target_m)
+            # (Not the cells' drops: the target's own was checked above.)
+            turned = table.starts_for(problem.target_m, floor_objective=floor)
             warm_starts = turned if len(turned) else None
             n_table = len(turned)
     samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
