@@ -19,7 +19,6 @@ import numpy as np
 
 import throwplan as tp
 from throwplan._jit import report_compilation
-from throwplan.plan.continuation import DEFAULT_AZIMUTHS_RAD
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -1231,6 +1230,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_problem_options(table_build)
     table_build.add_argument("--spacing", type=_ranged(float, 0.01, 1.0, " m"), default=0.05,
                              help="grid step, m, in [0.01, 1]")
+    from throwplan.plan.continuation import DEFAULT_AZIMUTHS_RAD
+
     table_build.add_argument("--azimuth", nargs="+", type=_ranged(float, -180.0, 180.0, " deg"),
                              default=[round(math.degrees(a), 9) for a in DEFAULT_AZIMUTHS_RAD],
                              metavar="DEG",
