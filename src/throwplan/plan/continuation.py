@@ -115,7 +115,8 @@ class AzimuthTable:
             (zeros where none was found).
         objective: Its J (L, R, Z) (inf where none was found).
         theta_bounds_rad: The bounds of h's theta the cells were planned in (lower, upper):
-            a turned h outside them is no start.
+            a turned h beyond them by more than :data:`THETA_SLACK_RAD` is no start.
+        azimuth_rad: The layers' azimuths (L,), increasing, within [-pi, pi].
         provenance: How the table was built (options, counts).
     """
 
@@ -128,7 +129,6 @@ class AzimuthTable:
     objective: np.ndarray
     theta_bounds_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)
     azimuth_rad: np.ndarray = field(default_factory=lambda: np.zeros(1))
-    """The layers' azimuths (L,), increasing, within [-pi, pi]."""
     provenance: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
