@@ -10,6 +10,7 @@ import pytest
 import throwplan as tp
 from throwplan.collision import collision_model
 from throwplan.plan import optimize
+from throwplan.throw.reach import provably_unreachable
 
 
 def test_no_proof_for_any_of_a_thousand_planned_targets(monkeypatch):
@@ -136,3 +137,19 @@ def test_stall_and_plateau_violations_must_be_numbers_at_least_zero():
         for bad in (-1.0, "2", None, True):
             with pytest.raises(tp.InputError, match=name):
                 tp.PlannerOptions(**{name: bad})
+
+
+def test_a_target_the_splines_acceleration_puts_out_of_reach_is_answered_by_proof():
+    # H_s <= 0.5 s: the acceleration limits cap every joint's release rate below its
+    # velocity limit, so a target the velocity limits leave in reach is proven out of it.
+    robot = tp.load_robot("powercube6")
+    wide = tp.ReleaseBounds.for_robot(robot)
+    quick = tp.ReleaseBounds(wide.lower, np.where(np.arange(8) == 6, 0.5, wide.upper))
+    distance = np.linspace(2.0, 12.0, 201)
+    targets = robot.release_centre_m + distance[:, None] * np.array([0.6, 0.8, 0.0])
+    tight, loose = (provably_unreachable(robot, targets, b) for b in (quick, wide))
+    target = targets[np.argmax(tight & ~loose)]
+    plan = tp.plan_throw(robot, target, bounds=quick)
+    assert not plan.found and plan.solver.method == "proof"
+    assert "acceleration and jerk limits allow" in plan.infeasibility_proof
+    assert tp.plan_throw(robot, target).solver.method != "proof"  # the wide bounds: a search

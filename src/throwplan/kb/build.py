@@ -112,7 +112,8 @@ def check_region(problem: dict[str, Any], targets: np.ndarray) -> None:
             f"region {np.round(low, 3).tolist()}..{np.round(high, 3).tolist()} m is outside "
             f"the reach of '{robot.name}': no throw within the h bounds (release radius <= "
             f"{bounds.upper[2]} m, flight time <= {bounds.upper[5]} s, ball speed <= "
-            f"{ball_speed_bound_m_s(robot):.2f} m/s at the joint velocity limits) gets there",
+            f"{ball_speed_bound_m_s(robot, bounds):.2f} m/s at the release rates the joint "
+            "velocity, acceleration and jerk limits allow) gets there",
             field="region")
 
 

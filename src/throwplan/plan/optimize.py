@@ -604,8 +604,9 @@ def no_throw_proof(problem: ThrowProblem, collisions: CollisionModel | None) -> 
                                                         problem.gravity_m_s2)[0]:
         return (f"out of reach: no throw within the h bounds (release radius <= "
                 f"{problem.bounds.upper[2]:g} m, flight time <= {problem.bounds.upper[5]:g} s, "
-                f"ball speed <= {ball_speed_bound_m_s(robot):.2f} m/s at the joint velocity "
-                f"limits) gets to {np.round(target, 4).tolist()} m")
+                f"ball speed <= {ball_speed_bound_m_s(robot, problem.bounds):.2f} m/s at the "
+                "release rates the joint velocity, acceleration and jerk limits allow) gets "
+                f"to {np.round(target, 4).tolist()} m")
     if collisions is not None and collisions.obstacle_names:
         n = len(collisions.obstacle_names)
         depth = sphere_box_separation(np.repeat(target[None], n, axis=0), np.zeros(n),

@@ -2,7 +2,12 @@
 
 Every point of the hand moves at most V = sum_k |qd_k|max R_k, R_k bounding the distance
 from joint k's axis to the ball centre (the chain of |(a, d)| offsets beyond joint k plus
-|T_ball|'s offset, whatever the configuration). A throw released from p0, within r_max of
+|T_ball|'s offset, whatever the configuration). |qd_k|max is the least of what the
+constraints allow the release rate: the velocity limit (4); the acceleration step
+2 |qd_r| / min(h_a, h_b) of the spline (:mod:`throwplan.throw.spline`) within the
+acceleration limit (5), so |qd_r| <= a_max m / 2; and the jerk 2 |qd_r| / min(h_a, h_b)^2
+within the jerk limit (6), so |qd_r| <= j_max m^2 / 2, with m the largest min(h_a, h_b)
+the bounds on H_s and the deceleration ratio allow. A throw released from p0, within r_max of
 the release centre c (the radius bound of h), reaches the target t at flight time F only
 with v0 = (t - p0) / F - g F / 2, so |v0| <= V needs
 
@@ -26,12 +31,28 @@ from throwplan.throw.release import ReleaseBounds
 _GRID = 2001
 
 
-def ball_speed_bound_m_s(robot: Robot) -> float:
-    """V = sum_k |qd_k|max R_k: no configuration moves the ball centre faster."""
+def release_rate_bound_rad_s(robot: Robot, bounds: ReleaseBounds) -> np.ndarray:
+    """The largest |qd_r| per joint (n,) any spline within the bounds can release with
+    under constraints (4)-(6): min(velocity limit, a_max m / 2, j_max m^2 / 2), m the
+    largest min(h_a, h_b) = H_s min(r, 1 - r) over H_s and the deceleration ratio r in
+    their bounds."""
+    ratio = min(max(0.5, float(bounds.lower[7])), float(bounds.upper[7]))
+    shortest = float(bounds.upper[6]) * min(ratio, 1.0 - ratio)
+    return np.minimum.reduce([robot.velocity_limit_rad_s,
+                              robot.acceleration_limit_rad_s2 * shortest / 2.0,
+                              robot.jerk_limit_rad_s3 * shortest ** 2 / 2.0])
+
+
+def ball_speed_bound_m_s(robot: Robot, bounds: ReleaseBounds | None = None) -> float:
+    """V = sum_k |qd_k|max R_k: no configuration moves the ball centre faster, |qd_k|max
+    the velocity limits, or with ``bounds`` the release rates those bounds' splines allow
+    (:func:`release_rate_bound_rad_s`)."""
     step = np.hypot(robot.mdh_a_m, robot.mdh_d_m)  # |o_m - o_(m-1)|, m = 1..n
     offset = float(np.linalg.norm(robot.transform_ball_to_flange[:3, 3]))
     radius = np.array([step[k:].sum() for k in range(1, robot.n_joints + 1)]) + offset
-    return float(np.sum(robot.velocity_limit_rad_s * radius))
+    rates = (robot.velocity_limit_rad_s if bounds is None
+             else release_rate_bound_rad_s(robot, bounds))
+    return float(np.sum(rates * radius))
 
 
 def provably_unreachable(robot: Robot, targets_m, bounds: ReleaseBounds | None = None,
@@ -40,7 +61,7 @@ def provably_unreachable(robot: Robot, targets_m, bounds: ReleaseBounds | None =
     targets, _ = as_batch(targets_m, (3,), "targets_m")
     bounds = bounds or ReleaseBounds.for_robot(robot)
     gravity = np.asarray(gravity_m_s2, dtype=float)
-    speed = ball_speed_bound_m_s(robot)
+    speed = ball_speed_bound_m_s(robot, bounds)
     r_max = float(bounds.upper[2])
     f_lo, f_hi = float(bounds.lower[5]), float(bounds.upper[5])
     flight = np.linspace(f_lo, f_hi, _GRID)
