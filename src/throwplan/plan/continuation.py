@@ -19,10 +19,11 @@ layers, each the grid planned on the half-plane at one azimuth (by default -60, 
 bounds (a throw reaching across the base, theta 100 deg from the target, is a cell of
 the +-60 deg layers).
 
-:class:`AzimuthTable` holds that grid (:func:`build_azimuth_table`, ``throwplan table
+:class:`AzimuthTable` holds those grids (:func:`build_azimuth_table`, ``throwplan table
 build``: each cell planned by a wider search than the default, warm-started from its
 solved neighbours, continuation from neighbouring targets), written and read as JSON;
-:meth:`AzimuthTable.starts_for` turns the cells around a target to its azimuth, for
+:meth:`AzimuthTable.starts_for` turns the cells around a target to its azimuth (its
+drops left out given the problem's floor), for
 ``plan_throw(..., warm_starts=table.starts_for(target))`` (``throwplan plan --table``).
 The built-in 6R arms ship theirs (:data:`BUILTIN_TABLES`), which a plan of their problem
 uses unasked (:func:`builtin_table`, ``PlannerOptions.azimuth_table``).
