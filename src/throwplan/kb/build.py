@@ -27,7 +27,7 @@ from throwplan.plan import PlannerOptions, ThrowPlan, plan_throw
 from throwplan.robot import Robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ReleaseBounds
 from throwplan.throw.release import H_NAMES
-from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
+from throwplan.throw.reach import provably_unreachable, unreachable_reason
 from throwplan.throw.target import target_point
 
 
@@ -110,10 +110,7 @@ def check_region(problem: dict[str, Any], targets: np.ndarray) -> None:
         low, high = np.min(targets, axis=0), np.max(targets, axis=0)
         raise InputError(
             f"region {np.round(low, 3).tolist()}..{np.round(high, 3).tolist()} m is outside "
-            f"the reach of '{robot.name}': no throw within the h bounds (release radius <= "
-            f"{bounds.upper[2]} m, flight time <= {bounds.upper[5]} s, ball speed <= "
-            f"{ball_speed_bound_m_s(robot, bounds):.2f} m/s at the release rates the joint "
-            "velocity, acceleration and jerk limits allow) gets there",
+            f"the reach of '{robot.name}': {unreachable_reason(robot, bounds)} gets there",
             field="region")
 
 

@@ -75,7 +75,7 @@ from throwplan.throw.ball import Air, Ball
 from throwplan.throw.layout import KernelStatus
 from throwplan.throw.drop import drop_release_vectors
 from throwplan.throw.model import problem_for
-from throwplan.throw.reach import ball_speed_bound_m_s, provably_unreachable
+from throwplan.throw.reach import provably_unreachable, unreachable_reason
 from throwplan.throw.release_window import ReleaseWindow, check_window
 from throwplan.throw.target import STILL, TargetMotion
 
@@ -602,11 +602,8 @@ def no_throw_proof(problem: ThrowProblem, collisions: CollisionModel | None) -> 
     # The speed bound's proof is of the drag-free flight; with drag it is not made.
     if problem.drag.steps == 0 and provably_unreachable(robot, target, problem.bounds,
                                                         problem.gravity_m_s2)[0]:
-        return (f"out of reach: no throw within the h bounds (release radius <= "
-                f"{problem.bounds.upper[2]:g} m, flight time <= {problem.bounds.upper[5]:g} s, "
-                f"ball speed <= {ball_speed_bound_m_s(robot, problem.bounds):.2f} m/s at the "
-                "release rates the joint velocity, acceleration and jerk limits allow) gets "
-                f"to {np.round(target, 4).tolist()} m")
+        return (f"out of reach: {unreachable_reason(robot, problem.bounds)} gets to "
+                f"{np.round(target, 4).tolist()} m")
     if collisions is not None and collisions.obstacle_names:
         n = len(collisions.obstacle_names)
         depth = sphere_box_separation(np.repeat(target[None], n, axis=0), np.zeros(n),

@@ -55,6 +55,15 @@ def ball_speed_bound_m_s(robot: Robot, bounds: ReleaseBounds | None = None) -> f
     return float(np.sum(rates * radius))
 
 
+def unreachable_reason(robot: Robot, bounds: ReleaseBounds) -> str:
+    """What :func:`provably_unreachable`'s proof rests on, for a message: "no throw within
+    the h bounds (release radius, flight time and ball speed bounds)"."""
+    return (f"no throw within the h bounds (release radius <= {bounds.upper[2]:g} m, flight "
+            f"time <= {bounds.upper[5]:g} s, ball speed <= "
+            f"{ball_speed_bound_m_s(robot, bounds):.2f} m/s at the release rates the joint "
+            "velocity, acceleration and jerk limits allow)")
+
+
 def provably_unreachable(robot: Robot, targets_m, bounds: ReleaseBounds | None = None,
                          gravity_m_s2=GRAVITY_M_S2) -> np.ndarray:
     """True for every target (N, 3) that no throw within the bounds can reach, (N,)."""
