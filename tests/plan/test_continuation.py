@@ -1,6 +1,7 @@
 """Azimuth tables: the symmetry they rest on (a throw turned about joint 1 keeps J and
 every margin but joint 1's position), the turned starts, the file, and bad input."""
 
+import dataclasses
 import json
 import math
 
@@ -21,6 +22,7 @@ from throwplan.plan.continuation import (
     builtin_table,
     problem_fingerprint,
     symmetry_misfit,
+    with_ik_candidates,
 )
 from throwplan.robot import load_robot, robot_from_mapping
 from throwplan.throw import ObjectiveWeights, ThrowProblem
@@ -136,6 +138,56 @@ def test_a_table_holds_each_cells_plan_and_turns_it_to_the_targets_azimuth(table
             table.starts_for(bad)
 
 
+def _cell_evaluation(robot, table, layer, a, b, slot):
+    target = _turn([table.radius_m[a], 0.0, table.height_m[b]], table.azimuth_rad[layer])
+    return ThrowProblem(robot, target).evaluate(table.h[layer, a, b], slot)
+
+
+def test_each_cell_holds_the_ik_slot_of_its_throw_and_its_starts_carry_it(table):
+    robot = load_robot("powercube6")
+    for layer, a, b in zip(*np.nonzero(table.found)):
+        slot = int(table.ik_candidate[layer, a, b])
+        evaluation = _cell_evaluation(robot, table, layer, a, b, slot)
+        assert slot >= 0 and evaluation.feasible[0]
+        assert abs(evaluation.objective[0] - table.objective[layer, a, b]) <= 1e-9 * abs(
+            table.objective[layer, a, b])
+    assert np.all(table.ik_candidate[~table.found] == -1)
+    target = _turn([1.13, 0.0, -0.53], 0.6)
+    starts = table.candidates_for(target)
+    np.testing.assert_array_equal(starts.h, table.starts_for(target))
+    # The nearer layer's (1.1, -0.5) cell leads, then its other corners; then layer 0's.
+    assert starts.ik_candidate[0] == table.ik_candidate[1, 1, 1]
+    assert starts.ik_candidate[4] == table.ik_candidate[0, 1, 1]
+    # Slots found again from the cells alone reproduce every stored J.
+    erased = dataclasses.replace(table, ik_candidate=None)
+    assert np.all(erased.ik_candidate == -1)
+    again = with_ik_candidates(robot, erased)
+    assert again.provenance["ik_candidate"]["unmatched"] == 0
+    for layer, a, b in zip(*np.nonzero(table.found)):
+        evaluation = _cell_evaluation(robot, again, layer, a, b,
+                                      int(again.ik_candidate[layer, a, b]))
+        assert evaluation.feasible[0] and abs(
+            evaluation.objective[0] - table.objective[layer, a, b]) <= 1e-9 * abs(
+            table.objective[layer, a, b])
+    with pytest.raises(InputError, match="another problem"):
+        with_ik_candidates(robot, table, weights=(1.0, 2.0, 3.0))
+
+
+def test_a_builtin_tables_cells_are_throws_of_their_targets_on_their_slots():
+    # 60 seeded cells of each shipped table, re-evaluated at their own targets.
+    rng = np.random.default_rng(27)
+    for name in sorted(path.stem for path in BUILTIN_TABLES.glob("*.json")):
+        robot = load_robot(name)
+        table = AzimuthTable.read(BUILTIN_TABLES / f"{name}.json")
+        cells = np.argwhere(table.found)
+        for layer, a, b in cells[rng.choice(len(cells), 60, replace=False)]:
+            evaluation = _cell_evaluation(robot, table, layer, a, b,
+                                          int(table.ik_candidate[layer, a, b]))
+            assert evaluation.feasible[0], (name, layer, a, b)
+            assert abs(evaluation.objective[0] - table.objective[layer, a, b]) <= 1e-9 * abs(
+                table.objective[layer, a, b]), (name, layer, a, b)
+
+
 def test_a_table_file_of_one_layer_reads_as_the_azimuth_0_layer(table, tmp_path):
     data = table.to_dict()
     data.update(schema="throwplan.azimuth_table/1", found=data["found"][0], h=data["h"][0],
@@ -147,13 +199,21 @@ def test_a_table_file_of_one_layer_reads_as_the_azimuth_0_layer(table, tmp_path)
     np.testing.assert_array_equal(old.azimuth_rad, [0.0])
     np.testing.assert_array_equal(old.h[0], table.h[0])
     np.testing.assert_array_equal(old.objective[0], table.objective[0])
+    assert np.all(old.ik_candidate == -1)  # not stored before /3: unknown
+    data = table.to_dict()
+    data.update(schema="throwplan.azimuth_table/2")
+    del data["ik_candidate"]
+    path.write_text(json.dumps(data))
+    np.testing.assert_array_equal(AzimuthTable.read(path).h, table.h)
+    assert np.all(AzimuthTable.read(path).ik_candidate == -1)
 
 
 def test_a_table_survives_its_file(table, tmp_path):
     path = tmp_path / "table.json"
     table.write(path)
     again = AzimuthTable.read(path)
-    for name in ("radius_m", "height_m", "azimuth_rad", "found", "h", "objective"):
+    for name in ("radius_m", "height_m", "azimuth_rad", "found", "h", "objective",
+                 "ik_candidate"):
         np.testing.assert_array_equal(getattr(again, name), getattr(table, name), name)
     assert again.fingerprint == table.fingerprint and again.robot == "powercube6"
     assert again.theta_bounds_rad == table.theta_bounds_rad
@@ -167,6 +227,10 @@ def test_a_table_survives_its_file(table, tmp_path):
     (lambda d: d.update(azimuth_rad=[0.0, 4.0]), "azimuth_rad"),
     (lambda d: d.update(azimuth_rad=[0.0]), "found"),
     (lambda d: d.pop("fingerprint"), None),
+    (lambda d: d["ik_candidate"][0][0].__setitem__(0, 1.5), "ik_candidate"),
+    (lambda d: d["ik_candidate"][0][1].__setitem__(0, -2), "ik_candidate"),
+    (lambda d: d.update(ik_candidate=[[1, 2]]), "ik_candidate"),
+    (lambda d: d.pop("ik_candidate"), None),
 ])
 def test_a_damaged_table_file_is_refused_naming_the_field(table, tmp_path, edit, field):
     data = table.to_dict()

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
+from throwplan.errors import InputError
 from throwplan.plan import PlannerOptions
 from throwplan.plan.optimize import _ScaledProblem, rank_candidates
 from throwplan.plan.sqp import (
@@ -34,10 +35,10 @@ def _best_start(robot, target, rng):
 
 
 def _run(scaled, x0, iterations=OPTIONS.max_iterations, stall_violation=np.inf,
-         plateau_violation=np.inf):
+         plateau_violation=np.inf, first_step=np.inf):
     return solve_sqp(scaled.problem, x0, scaled.required, scaled.branch,
                      OPTIONS.finite_difference_step, iterations, OPTIONS.tolerance,
-                     stall_violation, plateau_violation)
+                     stall_violation, plateau_violation, first_step)
 
 
 def _summed_violation(scaled, x):
@@ -60,6 +61,33 @@ def runs(robot):
                           options={"maxiter": OPTIONS.max_iterations, "ftol": OPTIONS.tolerance})
         out.append((scaled, x0, ours, theirs))
     return out
+
+
+def test_a_bounded_first_step_keeps_the_first_iterate_near_a_feasible_start(robot):
+    # From a feasible start d = 0 is feasible for the first QP, so its step d has
+    # g.d + f |d|^2 / 2 <= 0 with the model f I, f = max(1, |g|_inf / s): |d|_2 <= 2 |g|_2
+    # / f <= 2 sqrt(8) s, and the line search and the box only shorten it.
+    step = 0.05
+    bound = 2.0 * np.sqrt(8.0) * step * (1.0 + 1e-9)
+    rng = np.random.default_rng(61)
+    starts = [_best_start(robot, target, rng)
+              for target in rng.uniform([0.6, -1.2, -1.0], [1.4, 1.2, 0.0], size=(60, 3))]
+    feasible = [(scaled, x0) for scaled, x0 in starts if _summed_violation(scaled, x0) == 0.0]
+    assert len(feasible) >= 8
+    bounded = [np.linalg.norm(_run(scaled, x0, 1, first_step=step).x - x0)
+               for scaled, x0 in feasible]
+    free = [np.linalg.norm(_run(scaled, x0, 1).x - x0) for scaled, x0 in feasible]
+    assert max(bounded) <= bound
+    # SLSQP's identity model goes further: the bound binds.
+    assert np.median(free) > 3.0 * np.median(bounded)
+    # Unbounded is the default, bitwise; a bound that is not positive is refused.
+    scaled, x0 = feasible[0]
+    np.testing.assert_array_equal(_run(scaled, x0).x, solve_sqp(
+        scaled.problem, x0, scaled.required, scaled.branch, OPTIONS.finite_difference_step,
+        OPTIONS.max_iterations, OPTIONS.tolerance).x)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(InputError, match="first_step"):
+            _run(scaled, x0, first_step=bad)
 
 
 def test_converged_results_satisfy_every_constraint(runs):

@@ -36,9 +36,9 @@ import json
 import math
 import threading
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -49,9 +49,10 @@ from throwplan.robot import Robot
 from throwplan.throw.release import ReleaseBounds
 from throwplan.throw.target import target_point
 
-TABLE_SCHEMA = "throwplan.azimuth_table/2"
-OLD_SCHEMAS = ("throwplan.azimuth_table/1",)
-"""Schemas read as well: /1 is a table of one layer, at azimuth 0."""
+TABLE_SCHEMA = "throwplan.azimuth_table/3"
+OLD_SCHEMAS = ("throwplan.azimuth_table/1", "throwplan.azimuth_table/2")
+"""Schemas read as well: /1 is a table of one layer, at azimuth 0; neither it nor /2
+holds the cells' IK candidate slots (read as -1, unknown)."""
 MAX_TABLE_CELLS = 100_000
 """Most cells a table may hold (its grid's size bound, over every layer: 100 000 cells of
 8 values)."""
@@ -83,6 +84,9 @@ turned to a target beside it, it is a slow toss the drop region's edge stops (po
 a target at a drop cell's edge: those starts ended nowhere or 25 % above the throw its
 other cells reached). In powercube6's table 1584 of the 3415 cells with a throw are
 within it, two more within 1 %."""
+SLOT_MATCH_TOL = 1e-9
+"""Relative difference of J within which a slot's evaluation of a cell's h is its stored
+throw (:func:`with_ik_candidates`): round-off of the stored h only."""
 AXIS_TOL = 1e-9
 """How far from vertical joint 1's axis, and from the axis the release centre, may be."""
 
@@ -98,6 +102,18 @@ def symmetry_misfit(robot: Robot) -> str | None:
     if math.hypot(centre[0], centre[1]) > AXIS_TOL:
         return f"the release centre {centre.tolist()} m is off joint 1's axis"
     return None
+
+
+class TableStarts(NamedTuple):
+    """A table's starts for one target (:meth:`AzimuthTable.candidates_for`).
+
+    Attributes:
+        h: The turned cells' release vectors, (M, 8).
+        ik_candidate: Each cell's IK candidate slot (-1: unknown), (M,).
+    """
+
+    h: np.ndarray
+    ik_candidate: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -119,6 +135,10 @@ class AzimuthTable:
             a turned h beyond them by more than :data:`THETA_SLACK_RAD` is no start.
         azimuth_rad: The layers' azimuths (L,), increasing, within [-pi, pi].
         provenance: How the table was built (options, counts).
+        ik_candidate: The IK candidate slot of each cell's throw
+            (``ReleaseState.ik_candidate``; -1 where none was found or it is unknown),
+            (L, R, Z) int; None: all unknown. Turning a throw about joint 1 changes q1
+            only, so the slot is the turned throw's too.
     """
 
     robot: str
@@ -131,6 +151,7 @@ class AzimuthTable:
     theta_bounds_rad: tuple[float, float] = (-math.pi / 2, math.pi / 2)
     azimuth_rad: np.ndarray = field(default_factory=lambda: np.zeros(1))
     provenance: dict[str, Any] = field(default_factory=dict)
+    ik_candidate: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         r, z = np.asarray(self.radius_m, float), np.asarray(self.height_m, float)
@@ -171,8 +192,20 @@ class AzimuthTable:
                              "must be finite and increasing", field="theta_bounds_rad",
                              value=self.theta_bounds_rad)
         object.__setattr__(self, "theta_bounds_rad", (lower, upper))
+        slots = (np.full(grid, -1, dtype=np.int64) if self.ik_candidate is None
+                 else np.asarray(self.ik_candidate))
+        if slots.shape != grid or not (np.issubdtype(slots.dtype, np.integer)
+                                       or np.all(np.mod(slots, 1) == 0)):
+            raise InputError(f"azimuth table ik_candidate must be integers of the grid's "
+                             f"shape {grid}, got shape {slots.shape}", field="ik_candidate",
+                             value=slots.shape, allowed=str(grid))
+        slots = np.where(found, slots, -1).astype(np.int64)
+        if np.any(slots < -1):
+            raise InputError("azimuth table ik_candidate must be >= -1", field="ik_candidate",
+                             value=int(slots.min()), allowed=">= -1")
         for name, value in (("radius_m", r), ("height_m", z), ("azimuth_rad", layers),
-                            ("found", found), ("h", h), ("objective", objective)):
+                            ("found", found), ("h", h), ("objective", objective),
+                            ("ik_candidate", slots)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
@@ -182,13 +215,17 @@ class AzimuthTable:
         return int(self.found.sum())
 
     def starts_for(self, target_m, floor_objective: float | None = None) -> np.ndarray:
+        """The release vectors of :meth:`candidates_for` (M, 8), for
+        ``plan_throw(..., warm_starts=table.starts_for(target))``."""
+        return self.candidates_for(target_m, floor_objective).h
+
+    def candidates_for(self, target_m, floor_objective: float | None = None) -> TableStarts:
         """The found cells around a target (the up to four grid corners of its (r, z) in
         every layer), the nearest layer first and in it the nearest corner, each turned
         from its layer's azimuth to the target's (theta + the difference), kept where
         that is within ``theta_bounds_rad`` or up to :data:`THETA_SLACK_RAD` beyond them
-        (then put on the bound), its release radius scaled by :data:`RADIUS_PULL`
-        (M, 8), M = 0 outside the grid; for
-        ``plan_throw(..., warm_starts=table.starts_for(target))``.
+        (then put on the bound), its release radius scaled by :data:`RADIUS_PULL`, with
+        the cell's IK candidate slot; M = 0 outside the grid.
 
         Args:
             target_m: The target (3,), base frame.
@@ -210,7 +247,7 @@ class AzimuthTable:
         azimuth = math.atan2(target[1], target[0])
         radius, height = self.radius_m, self.height_m
         if not (radius[0] <= r <= radius[-1] and height[0] <= z <= height[-1]):
-            return np.zeros((0, 8))
+            return TableStarts(np.zeros((0, 8)), np.zeros(0, dtype=np.int64))
         i = int(np.clip(np.searchsorted(radius, r) - 1, 0, max(radius.size - 2, 0)))
         k = int(np.clip(np.searchsorted(height, z) - 1, 0, max(height.size - 2, 0)))
         corners = {(a, b) for a in (i, min(i + 1, radius.size - 1))
@@ -218,7 +255,7 @@ class AzimuthTable:
         ordered = sorted(corners, key=lambda c: (radius[c[0]] - r) ** 2 + (height[c[1]] - z) ** 2)
         turns = [math.remainder(azimuth - layer, math.tau) for layer in self.azimuth_rad]
         lower, upper = self.theta_bounds_rad
-        starts = []
+        starts, slots = [], []
         for layer in sorted(range(len(turns)), key=lambda k: abs(turns[k])):
             for a, b in ordered:
                 if not self.found[layer, a, b] or (
@@ -231,7 +268,8 @@ class AzimuthTable:
                     h[0] = min(max(h[0], lower), upper)
                     h[2] *= RADIUS_PULL
                     starts.append(h)
-        return np.array(starts).reshape(-1, 8)
+                    slots.append(self.ik_candidate[layer, a, b])
+        return TableStarts(np.array(starts).reshape(-1, 8), np.array(slots, dtype=np.int64))
 
     def to_dict(self) -> dict[str, Any]:
         """The table as the JSON-ready mapping :meth:`write` writes."""
@@ -241,6 +279,7 @@ class AzimuthTable:
                 "found": self.found.astype(int).tolist(),
                 "h": np.where(self.found[..., None], self.h, 0.0).tolist(),
                 "objective": np.where(self.found, self.objective, -1.0).tolist(),
+                "ik_candidate": self.ik_candidate.tolist(),
                 "theta_bounds_rad": list(self.theta_bounds_rad), "provenance": self.provenance}
 
     def write(self, path: str | Path) -> None:
@@ -266,17 +305,20 @@ class AzimuthTable:
         try:
             found = np.asarray(data["found"], dtype=bool)
             h, objective = (np.asarray(data[name], dtype=float) for name in ("h", "objective"))
-            if schema in OLD_SCHEMAS:  # one layer, at azimuth 0
+            slots = None  # /1 and /2: unknown
+            if schema == OLD_SCHEMAS[0]:  # one layer, at azimuth 0
                 found, h, objective = found[None], h[None], objective[None]
                 layers = np.zeros(1)
             else:
                 layers = np.asarray(data["azimuth_rad"], dtype=float)
+            if schema == TABLE_SCHEMA:
+                slots = np.asarray(data["ik_candidate"], dtype=float)
             return cls(robot=str(data["robot"]), fingerprint=str(data["fingerprint"]),
                        radius_m=np.asarray(data["radius_m"], dtype=float),
                        height_m=np.asarray(data["height_m"], dtype=float), found=found,
                        h=h, objective=np.where(found, objective, np.inf),
                        theta_bounds_rad=tuple(data["theta_bounds_rad"]), azimuth_rad=layers,
-                       provenance=dict(data.get("provenance", {})))
+                       provenance=dict(data.get("provenance", {})), ik_candidate=slots)
         except InputError as error:
             raise InputError(f"{source}: {error}", field=error.field, value=error.value,
                              allowed=error.allowed) from None
@@ -332,6 +374,7 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
     options = options if options is not None else BUILD_OPTIONS
     bounds = bounds or ReleaseBounds.for_robot(robot)
     found, h, objective = np.zeros(shape, bool), np.zeros(shape + (8,)), np.full(shape, np.inf)
+    slots = np.full(shape, -1, dtype=np.int64)
     cells = [(a, b) for a in range(radius.size) for b in range(height.size)]
     plans = 2 * len(cells) * layers.size
     for layer, azimuth in enumerate(layers):
@@ -351,6 +394,7 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
                 if plan.found and plan.objective.total < objective[layer, a, b]:
                     found[layer, a, b], h[layer, a, b] = True, np.asarray(plan.h)
                     objective[layer, a, b] = plan.objective.total
+                    slots[layer, a, b] = plan.release.ik_candidate
                 if progress is not None:
                     progress((2 * layer + sweep) * len(cells) + done + 1, plans)
     return AzimuthTable(robot.name, problem_fingerprint(robot, scene, weights, bounds),
@@ -360,7 +404,47 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
                         provenance={"options": dict(options) if isinstance(options, dict)
                                     else {"local_starts": options.local_starts,
                                           "global_samples": options.global_samples},
-                                    "cells": int(found.size), "cells_found": int(found.sum())})
+                                    "cells": int(found.size), "cells_found": int(found.sum())},
+                        ik_candidate=slots)
+
+
+def with_ik_candidates(robot: Robot, table: AzimuthTable, scene=None, weights=None,
+                       bounds: ReleaseBounds | None = None) -> AzimuthTable:
+    """The table with each found cell's IK candidate slot: the slot on which the cell's h,
+    evaluated at its own target, is feasible with the stored J (the evaluation's own
+    choice first, else the lowest such slot; -1 where none is, counted in the
+    provenance). For tables written before slots were stored (schemas /1 and /2); a
+    build records them itself.
+
+    Raises:
+        InputError: for a table of another problem.
+    """
+    from throwplan.throw.model import ThrowProblem
+
+    bounds = bounds or ReleaseBounds.for_robot(robot)
+    if table.fingerprint != problem_fingerprint(robot, scene, weights, bounds):
+        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
+                         "problem (robot, scene, weights or bounds differ)",
+                         field="table", value=table.robot)
+    slots = np.full(table.found.shape, -1, dtype=np.int64)
+    for layer, a, b in zip(*np.nonzero(table.found)):
+        azimuth = table.azimuth_rad[layer]
+        target = [table.radius_m[a] * math.cos(azimuth), table.radius_m[a] * math.sin(azimuth),
+                  table.height_m[b]]
+        problem = ThrowProblem(robot, target, weights=weights, bounds=bounds)
+        chosen = int(problem.evaluate(table.h[layer, a, b]).branch[0])
+        every = np.arange(problem.ik.n_candidates)
+        evaluation = problem.evaluate(np.repeat(table.h[layer, a, b][None], every.size, 0),
+                                      every)
+        stored = table.objective[layer, a, b]
+        same = evaluation.feasible & (np.abs(evaluation.objective - stored)
+                                      <= SLOT_MATCH_TOL * abs(stored))
+        if same.any():
+            slots[layer, a, b] = chosen if chosen >= 0 and same[chosen] else int(np.argmax(same))
+    provenance = {**table.provenance, "ik_candidate": {
+        "assigned_by": "with_ik_candidates", "cells": int((slots >= 0).sum()),
+        "unmatched": int((table.found & (slots < 0)).sum())}}
+    return replace(table, ik_candidate=slots, provenance=provenance)
 
 
 BUILTIN_TABLES = Path(__file__).parent / "data" / "azimuth"

@@ -304,14 +304,15 @@ class _ScaledProblem:
         return np.clip((h - self.lower) / self.scale, 0.0, 1.0)
 
     def compiled_run(self, x0: np.ndarray, options: PlannerOptions,
-                     max_iterations: int) -> SqpResult:
+                     max_iterations: int, first_step: float = math.inf) -> SqpResult:
         """The compiled SQP (no collision model) from x0 on this slot, with ``options``'
-        step, tolerance, stall and plateau rules."""
+        step, tolerance, stall and plateau rules and the run's first step bounded by
+        ``first_step`` (:func:`~throwplan.plan.sqp.solve_sqp`)."""
         with single_threaded_blas():
             return solve_sqp(self.problem, x0, self.required, self.branch,
                              options.finite_difference_step, max_iterations,
                              options.tolerance, options.stall_violation,
-                             options.plateau_violation)
+                             options.plateau_violation, first_step)
 
     def _values(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J (M,) and U - required (M, G) at unit-box points (M, 8)."""
@@ -372,8 +373,10 @@ class _ScaledProblem:
 
 
 def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
-                 collisions: CollisionModel | None = None, branch: int | None = None) -> _LocalResult:
-    """SQP from h0 on one IK candidate slot: ``branch``, or the one chosen at h0.
+                 collisions: CollisionModel | None = None, branch: int | None = None,
+                 first_step: float = math.inf) -> _LocalResult:
+    """SQP from h0 on one IK candidate slot: ``branch``, or the one chosen at h0; the
+    compiled run's first step bounded by ``first_step`` (unit box, max-norm).
 
     The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
     converging, and for the clearance-constrained problem (the collision model is Python),
@@ -389,7 +392,7 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
     x0 = scaled.x_of(h0)
     iterations = evaluations = 0
     if collisions is None:
-        compiled = scaled.compiled_run(x0, options, options.max_iterations)
+        compiled = scaled.compiled_run(x0, options, options.max_iterations, first_step)
         if compiled.converged:
             return _LocalResult(scaled.h_of(compiled.x), True, compiled.iterations,
                                 compiled.evaluations, branch)
@@ -501,6 +504,16 @@ with ``mirror_branches`` optimised, when its J there is within this factor of th
 BRANCH_SCREEN_ITERATIONS = 10
 """Iterations of a screened slot's short SQP run: enough to tell the slots whose optimum
 nearby is better from those whose is not."""
+TABLE_FIRST_STEP = 0.05
+"""Bound on the first step (unit box, max-norm) of a local run from an azimuth table's
+start: a neighbouring cell's throw turned to the target is a start inside the basin the
+table found, often just outside the target's feasible set, and the first step of an
+identity-Hessian SQP (SLSQP's) can leave the basin for another optimum (powercube6, a
+target 4 mm beyond its cell's radius: the cell's start ended at 25.85 unbounded, at
+24.72 with the bound, the best known 24.73). With each run pinned on its cell's IK slot,
+on 900 seeded targets of bench_optimality.py's region the default plan was within 0.1 %
+of the best known on 97.2 % against 96.0 % (18 targets gained, 7 lost); bounds of 0.01,
+0.02, 0.1 and 0.2 gave 96.8, 96.9, 96.9 and 95.6 % (docs/benchmarks.md, "Session 27")."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
@@ -512,13 +525,16 @@ def _violation(problem: ThrowProblem, local: _LocalResult) -> float:
     return float(np.sum(np.maximum(-constraints[0], 0.0)))
 
 
-def rank_candidates(problem: ThrowProblem, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Evaluate h (N, 8) and order it: feasible by objective first, then by violation.
+def rank_candidates(problem: ThrowProblem, h: np.ndarray,
+                    branch: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Evaluate h (N, 8) (on the IK slots ``branch``, (N,), -1 or None: each chosen as
+    ``ThrowProblem.evaluate`` does) and order it: feasible by objective first, then by
+    violation.
 
     Returns:
         (order, summed violation) with order indexing h.
     """
-    objective, constraints = problem.objective_and_constraints(h)
+    objective, constraints = problem.objective_and_constraints(h, branch)
     violation = np.sum(np.maximum(-constraints, 0.0), axis=1)
     merit = np.where(violation == 0.0, objective, 1e6 + violation)
     return np.argsort(merit, kind="stable"), violation
@@ -873,7 +889,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     # than its seed; the table's are only starts) nothing more is searched.
     drop = _drop(problem, floor, collision_free if collisions is not None else None)
     done = drop.local is not None and drop.local.converged and not callers_starts
-    n_table = 0
+    n_table, table_slots = 0, np.zeros(0, dtype=np.int64)
     if (not done and not callers_starts and warm_branch is None and options.azimuth_table
             and window is None and not motion.moving and problem.drag.steps == 0):
         # The arm's best-known throws of this (radius, height), turned to the target's
@@ -881,9 +897,10 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         table = builtin_table(robot, scene, problem.weights, problem.bounds)
         if table is not None:
             # (Not the cells' drops: the target's own was checked above.)
-            turned = table.starts_for(problem.target_m, floor_objective=floor)
-            warm_starts = turned if len(turned) else None
-            n_table = len(turned)
+            turned = table.candidates_for(problem.target_m, floor_objective=floor)
+            warm_starts = turned.h if len(turned.h) else None
+            n_table = len(turned.h)
+            table_slots = turned.ik_candidate
     samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
     n_warm = 0
     if warm_starts is not None:
@@ -901,8 +918,10 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # The table's starts go first (ranked among themselves, still kept apart by
         # start_separation): a neighbouring cell's throw is seldom feasible as it is at
         # this target, and ranked with the samples it came after every feasible one and
-        # went untried (docs/benchmarks.md, "Session 26").
-        order = np.concatenate([order[order < n_table], order[order >= n_table]])
+        # went untried (docs/benchmarks.md, "Session 26"). They are ranked on their cells'
+        # IK slots, on which their runs go (docs/benchmarks.md, "Session 27").
+        table_order = rank_candidates(ranking, samples[:n_table], table_slots)[0]
+        order = np.concatenate([table_order, order[order >= n_table]])
     stats = {"evaluations": samples.shape[0] + drop.evaluations, "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
@@ -952,10 +971,11 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         stats["plateau_runs"] += local.ended_by is SqpStatus.PLATEAU
         return local
 
-    def start_from(h0: np.ndarray, branch: int | None = None) -> None:
+    def start_from(h0: np.ndarray, branch: int | None = None,
+                   first_step: float = math.inf) -> None:
         nonlocal closest
         starts.append(h0)
-        local = local_solve(quick, h0, options, branch=branch)
+        local = local_solve(quick, h0, options, branch=branch, first_step=first_step)
         evaluation = problem.evaluate(local.h, local.branch)
         if not evaluation.feasible[0]:
             violation = _violation(quick, local)
@@ -987,7 +1007,14 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             break
         if best is not None and at_floor(best_objective, floor):
             break  # no start can better this throw by more than the gap
-        start_from(samples[index])
+        if index < n_table:
+            # A table's start runs on its cell's IK slot (unknown: the one chosen at the
+            # start), its first step bounded (TABLE_FIRST_STEP).
+            slot = int(table_slots[index])
+            start_from(samples[index], branch=slot if slot >= 0 else None,
+                       first_step=TABLE_FIRST_STEP)
+        else:
+            start_from(samples[index])
     # The fallback starts ran out while the search still wanted more (a near miss): a plan
     # with more of them could differ (the 7R search re-plans its middle value then).
     starts_exhausted = (len(starts) >= limit and best is None

@@ -38,6 +38,7 @@ import numba as nb
 import numpy as np
 
 from throwplan._jit import NO_RUNTIME, copy_into
+from throwplan.errors import InputError
 from throwplan.kinematics.ik import IKWorkspace
 from throwplan.plan.qp import QP_OPTIMAL, cholesky, qp_workspace, solve_qp_in
 from throwplan.throw import _kernel
@@ -296,7 +297,7 @@ def _sqp_workspace(n_g: int) -> SqpWorkspace:
 @nb.njit(cache=True, **NO_RUNTIME)
 def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, tol,
              stall_violation, plateau_violation, plain_inputs, plain_out, x_out,
-             plain_workspace, pinned):
+             plain_workspace, pinned, first_step):
     """The SQP run. Its structures come from Python as plain tuples of their fields
     (:class:`~throwplan.throw.layout.KernelInputs`, :class:`SqpEvaluation`,
     :class:`SqpWorkspace`; Numba unboxes those at half the cost of named tuples) and are
@@ -334,6 +335,14 @@ def _sqp_run(x0, lower, scale, required, reach_column, fd_step, max_iterations, 
         return SQP_ZERO_RELEASE_VELOCITY, 0, 9
     evaluations = 1 + count
     _set_identity(hessian)
+    # The first model is the identity scaled so that its unconstrained step, -grad /
+    # factor, is at most first_step in every component (inf: SLSQP's identity).
+    largest = 0.0
+    for j in range(n):
+        largest = max(largest, abs(grad[j]))
+    factor = max(1.0, largest / first_step)
+    for j in range(n):
+        hessian[j, j] = factor
     # QP data: n_g linearised constraints, then x + d >= 0 and x + d <= 1.
     m = n_g + 2 * n
     for i in range(m):
@@ -526,7 +535,7 @@ def _buffers(problem, n_g: int) -> tuple[tuple, tuple]:
 def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
               finite_difference_step: float, max_iterations: int,
               tolerance: float, stall_violation: float = np.inf,
-              plateau_violation: float = np.inf) -> SqpResult:
+              plateau_violation: float = np.inf, first_step: float = np.inf) -> SqpResult:
     """Minimise J subject to U >= required on ``problem``'s box, from x0 on the unit box.
 
     Args:
@@ -544,7 +553,14 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         plateau_violation: Summed violation above which a run on a plateau ends as
             :attr:`SqpStatus.PLATEAU` (inf, the default: never; the planner's default is
             :data:`PLATEAU_VIOLATION`).
+        first_step: Bound on the first QP step where no constraint is active (max-norm
+            on the unit box): the first Hessian model is max(1, |grad|_inf /
+            first_step) I instead of I (inf, the default: I, as SLSQP). Later models are
+            the BFGS updates of it; a reset starts from I.
     """
+    if not first_step > 0.0:
+        raise InputError(f"first_step = {first_step!r}; it must be > 0 (inf: unbounded)",
+                         field="first_step", value=first_step, allowed="> 0")
     lower = problem.bounds.lower
     scale = problem.bounds.upper - lower
     x = np.empty(8)
@@ -555,6 +571,6 @@ def solve_sqp(problem, x0: np.ndarray, required: np.ndarray, branch: int,
         float(finite_difference_step), int(max_iterations), float(tolerance),
         float(stall_violation), float(plateau_violation), problem.kernel_inputs(), evaluation,
         x, workspace,
-        np.full(8, int(branch), dtype=np.int64))
+        np.full(8, int(branch), dtype=np.int64), float(first_step))
     return SqpResult(x=x, status=SqpStatus(status), iterations=int(iterations),
                      evaluations=int(evaluations))
