@@ -1,11 +1,13 @@
 """Benchmark: how close default plans come to the best-known throw, and how much the
 seed matters.
 
-Seeded random targets in a region wider than bench_planner.py's; for each target with a
-plan: the default plan (seed 0), plans of seeds 1 and 2, a plan with
+Seeded random targets in a region wider than bench_planner.py's; for each reachable
+target (one that any of the runs below plans: the default's "no" on a target another run
+plans counts as a miss): the default plan (seed 0), plans of seeds 1 and 2, a plan with
 ``mirror_branches`` and an exhaustive run (60 local starts, 40 000 global samples) in the
-same command. The best-known objective of a target is the least of all five; the report gives the share of targets whose default plan is
-within 0.1 % of it, the gap's p90 and worst, the share whose three seeds agree to 0.1 %,
+same command. The best-known objective of a target is the least of all five; the report
+gives the share of targets whose default plan is within 0.1 % of it (and how many the
+default answered "no"), the gap's p90 and worst, the share whose three seeds agree to 0.1 %,
 and the planning times of the default and of ``mirror_branches``. With ``--compare
 name=value`` (repeatable) each target is also planned with those options changed (the
 two in alternating order), the best known is the least of all six, and the changed
@@ -37,7 +39,7 @@ REGION_HIGH = np.array([1.8, 1.6, 0.5])
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="powercube6")
-    parser.add_argument("--n", type=int, default=40, help="targets with a default plan")
+    parser.add_argument("--n", type=int, default=40, help="reachable targets")
     parser.add_argument("--seed", type=int, default=1717, help="seed of the targets")
     parser.add_argument("--compare", dest="changes", type=_setting, action="append",
                         default=[], metavar="NAME=VALUE",
@@ -50,7 +52,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     gaps, agree, times, mirror_gaps, mirror_times = [], [], [], [], []
     changed_gaps, changed_times = [], []
-    tried = 0
+    tried = missed = 0
     while len(gaps) < args.n:
         target = rng.uniform(REGION_LOW * scale, REGION_HIGH * scale)
         tried += 1
@@ -62,17 +64,18 @@ def main() -> None:
         start = time.perf_counter()
         default = plan_throw(robot, target)
         elapsed = time.perf_counter() - start
-        if not default.found:
-            continue
+        exhaustive = plan_throw(robot, target, options=PlannerOptions(
+            local_starts=60, global_samples=40_000))
+        seeds = [default] + [plan_throw(robot, target, options=PlannerOptions(seed=s))
+                             for s in (1, 2)]
+        if not any(p.found for p in seeds + [exhaustive]):
+            continue  # unreachable as far as any run knows
+        missed += not default.found
         if changes and changed is None:
             start = time.perf_counter()
             changed = plan_throw(robot, target, options=PlannerOptions(**changes))
             changed_elapsed = time.perf_counter() - start
         times.append(elapsed)
-        seeds = [default] + [plan_throw(robot, target, options=PlannerOptions(seed=s))
-                             for s in (1, 2)]
-        exhaustive = plan_throw(robot, target, options=PlannerOptions(
-            local_starts=60, global_samples=40_000))
         start = time.perf_counter()
         mirrored = plan_throw(robot, target, options=PlannerOptions(mirror_branches=True))
         mirror_times.append(time.perf_counter() - start)
@@ -81,7 +84,8 @@ def main() -> None:
         if exhaustive.found:
             values.append(exhaustive.objective.total)
         best = min(values)
-        gaps.append((default.objective.total - best) / abs(best))
+        gaps.append((default.objective.total - best) / abs(best) if default.found
+                    else np.inf)
         mirror_gaps.append((mirrored.objective.total - best) / abs(best) if mirrored.found
                            else np.inf)
         if changes:
@@ -92,10 +96,12 @@ def main() -> None:
         agree.append(np.all(np.abs(seed_values - seed_values.min()) <= 1e-3 * abs(best)))
     gaps, times = np.array(gaps), 1000 * np.array(times)
     mirror_gaps, mirror_times = np.array(mirror_gaps), 1000 * np.array(mirror_times)
-    print(f"{robot.name}: {args.n} targets with a default plan of {tried} seeded targets in "
+    print(f"{robot.name}: {args.n} reachable targets of {tried} seeded targets in "
           f"{np.round(REGION_LOW * scale, 2).tolist()} .. {np.round(REGION_HIGH * scale, 2).tolist()} m")
-    print(f"  default within 0.1 % of the best known: {np.mean(gaps <= 1e-3):.0%}; gap p90 "
-          f"{100 * np.quantile(gaps, 0.9):.2f} %, worst {100 * gaps.max():.2f} %")
+    found = np.isfinite(gaps)
+    print(f"  default within 0.1 % of the best known: {np.mean(gaps <= 1e-3):.1%} "
+          f"({missed} answered no); of its plans, gap p90 "
+          f"{100 * np.quantile(gaps[found], 0.9):.2f} %, worst {100 * gaps[found].max():.2f} %")
     print(f"  seeds 0, 1, 2 within 0.1 % of each other: {np.mean(agree):.0%}")
     print(f"  default planning time median {np.median(times):.1f} ms, p95 "
           f"{np.quantile(times, 0.95):.1f} ms")
