@@ -93,7 +93,7 @@ def main() -> None:
                                 else np.inf)
             changed_times.append(changed_elapsed)
         seed_values = np.array([p.objective.total if p.found else np.inf for p in seeds])
-        agree.append(np.all(np.abs(seed_values - seed_values.min()) <= 1e-3 * abs(best)))
+        agree.append(np.all(seed_values <= seed_values.min() + 1e-3 * abs(best)))
     gaps, times = np.array(gaps), 1000 * np.array(times)
     mirror_gaps, mirror_times = np.array(mirror_gaps), 1000 * np.array(mirror_times)
     print(f"{robot.name}: {args.n} reachable targets of {tried} seeded targets in "
