@@ -295,27 +295,6 @@ def test_screening_never_makes_a_plan_worse(arm):
 DROP_TARGETS_M = ([0.726, 0.494, 0.275], [0.8, -0.4, -0.3], [0.3, 0.6, -0.5])
 
 
-# A target of bench_optimality.py's sequence (seed 4242, its 56th with a plan; session 26's
-# plans had a throw there, session 27's table starts none until two optima were steered)
-# whose cheap basin collides: every start of the default plan ends at a colliding optimum.
-COLLIDING_BASIN_TARGET = [1.0508689353304197, 0.7969731850162698, 0.42985420006774233]
-
-
-def test_a_plan_whose_optima_collide_steers_them_out_of_collision(robot, pin_robot,
-                                                                 monkeypatch):
-    from throwplan.plan import optimize
-
-    steered = plan_throw(robot, COLLIDING_BASIN_TARGET)
-    assert steered.found and steered.collision.collision_free
-    # Oracle: Pinocchio's re-check of the plan file (limits, currents, the landing).
-    model, pin_data = pin_robot
-    data = json.loads(json.dumps(plan_to_dict(steered)))
-    assert _independent_check(data, model, pin_data) < LANDING_TOLERANCE_M
-    # Steering only the cheapest one, as before, finds nothing: the throw is the second's.
-    monkeypatch.setattr(optimize, "STEERED_OPTIMA", 1)
-    assert not plan_throw(robot, COLLIDING_BASIN_TARGET).found
-
-
 @pytest.mark.parametrize("target", DROP_TARGETS_M)
 def test_a_target_below_the_release_region_gets_a_drop_at_the_floor(robot, pin_robot, target):
     plan = plan_throw(robot, target)

@@ -514,20 +514,6 @@ target 4 mm beyond its cell's radius: the cell's start ended at 25.85 unbounded,
 on 900 seeded targets of bench_optimality.py's region the default plan was within 0.1 %
 of the best known on 97.2 % against 96.0 % (18 targets gained, 7 lost); bounds of 0.01,
 0.02, 0.1 and 0.2 gave 96.8, 96.9, 96.9 and 95.6 % (docs/benchmarks.md, "Session 27")."""
-STEERED_OPTIMA = 2
-"""Most colliding optima a plan with no collision-free throw steers out of collision (the
-cheapest distinct ones). On 8 seeded targets (powercube6 4, ur5 4) that the default
-answered "no" while another seed planned them, one optimum steered by the coarse boxes
-for 40 iterations (the rule before) planned none; by the check's own boxes for
-:data:`STEER_ITERATIONS`, one optimum planned 1, two 4, three 4. The cost is in the "no"s
-that have colliding optima: on bench_no_throw.py's box the slowest "no" took 2.7 s (0.44
-s before; 5.4 s with three), the median unchanged (docs/benchmarks.md, "Session 27")."""
-STEER_ITERATIONS = 100
-"""SLSQP iterations of a steering run (with 40, three optima by the check's boxes planned 2
-of those 8 targets)."""
-STEER_SEPARATION = 0.02
-"""Colliding optima on one IK slot within this (max-norm, unit box) are one optimum: the
-fallback's starts often end at the same one."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
@@ -1038,22 +1024,12 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     for index in range(n_warm):
         consider(_LocalResult(samples[index], converged=False, iterations=0, evaluations=0,
                               branch=int(warm_branches[index])))
-    if best is None and colliding and collisions is not None:
-        # Beyond the paper: the clearance of the check's own boxes joins U as a smooth
-        # constraint, so SQP steers colliding optima out: the cheapest distinct ones
-        # (STEERED_OPTIMA), until one ends collision-free.
-        steered: list[_LocalResult] = []
-        for _, end in sorted(colliding, key=lambda item: item[0]):
-            if best is not None or len(steered) >= STEERED_OPTIMA or out_of_time():
-                break
-            if any(other.branch == end.branch
-                   and np.max(np.abs(other.h - end.h) / (upper - lower)) < STEER_SEPARATION
-                   for other in steered):
-                continue
-            steered.append(end)
-            consider(local_solve(problem, end.h, replace(options,
-                                                         max_iterations=STEER_ITERATIONS),
-                                 collisions, branch=end.branch))
+    if best is None and colliding and collisions is not None and not out_of_time():
+        # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
+        # joins U as a smooth constraint, so SQP steers the best colliding optimum out.
+        worst = min(colliding, key=lambda item: item[0])[1]
+        consider(local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
+                             branch=worst.branch))
     if (best is None and options.restart_samples > 0 and not out_of_time()
             and (colliding or closest <= RESTART_VIOLATION)):
         # Beyond the paper: every start failed, so a fresh batch of global samples (the
