@@ -510,10 +510,8 @@ start: a neighbouring cell's throw turned to the target is a start inside the ba
 table found, often just outside the target's feasible set, and the first step of an
 identity-Hessian SQP (SLSQP's) can leave the basin for another optimum (powercube6, a
 target 4 mm beyond its cell's radius: the cell's start ended at 25.85 unbounded, at
-24.72 with the bound, the best known 24.73). With each run pinned on its cell's IK slot,
-on 900 seeded targets of bench_optimality.py's region the default plan was within 0.1 %
-of the best known on 97.2 % against 96.0 % (18 targets gained, 7 lost); bounds of 0.01,
-0.02, 0.1 and 0.2 gave 96.8, 96.9, 96.9 and 95.6 % (docs/benchmarks.md, "Session 27")."""
+24.72 with the bound, the best known 24.73). The value is the best of five measured on
+bench_optimality.py's targets (docs/benchmarks.md, "Session 27")."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
