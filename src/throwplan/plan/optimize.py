@@ -911,15 +911,18 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     warm_branches = np.full(n_warm, -1, dtype=np.int64)
     if warm_branch is not None:
         warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
-    order = rank_candidates(ranking, samples)[0] if len(samples) else np.zeros(0, np.int64)
+    # The table's starts are ranked on their cells' IK slots, on which their runs go
+    # (docs/benchmarks.md, "Session 27"); the samples on the slots chosen at them.
+    slots = (np.concatenate([table_slots, np.full(len(samples) - n_table, -1, np.int64)])
+             if n_table else None)
+    order = (rank_candidates(ranking, samples, slots)[0] if len(samples)
+             else np.zeros(0, np.int64))
     if n_table:
         # The table's starts go first (ranked among themselves, still kept apart by
         # start_separation): a neighbouring cell's throw is seldom feasible as it is at
         # this target, and ranked with the samples it came after every feasible one and
-        # went untried (docs/benchmarks.md, "Session 26"). They are ranked on their cells'
-        # IK slots, on which their runs go (docs/benchmarks.md, "Session 27").
-        table_order = rank_candidates(ranking, samples[:n_table], table_slots)[0]
-        order = np.concatenate([table_order, order[order >= n_table]])
+        # went untried (docs/benchmarks.md, "Session 26").
+        order = np.concatenate([order[order < n_table], order[order >= n_table]])
     stats = {"evaluations": samples.shape[0] + drop.evaluations, "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
