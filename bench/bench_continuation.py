@@ -1,10 +1,11 @@
-"""Benchmark: plans started from an azimuth table against default plans, on
+"""Benchmark: plans started from an azimuth table against plans without one, on
 bench_optimality.py's targets.
 
 Builds an azimuth table (:mod:`throwplan.plan.continuation`) over the (radius, height)
 range of bench_optimality.py's region at ``--spacing``, then plans the same seeded
-targets as bench_optimality.py (the first ``--n`` with a default plan) by default and
-with the table's turned cells as warm starts, in alternating order. The best known per
+targets as bench_optimality.py (the first ``--n`` with a plan without a table) without one
+(``azimuth_table=False``: a built-in arm's own table left out) and from the built one
+(``plan_throw(..., table=table)``), in alternating order. The best known per
 target is the least of those two, seeds 1 and 2 and an exhaustive run (60 local starts,
 40 000 samples). Reports the build time and cells, the share within 0.1 % of the best
 known, seed agreement, and the planning medians (the table look-up included).
@@ -28,8 +29,7 @@ from bench_optimality import REGION_HIGH, REGION_LOW  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
 from throwplan.plan.continuation import DEFAULT_AZIMUTHS_RAD, build_azimuth_table  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
-from throwplan.throw import ObjectiveWeights  # noqa: E402
-from throwplan.throw.release import PAPER_REACH_M, ReleaseBounds, arm_reach_m  # noqa: E402
+from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
 
 MAX_CELLS = 20_000
 
@@ -37,7 +37,7 @@ MAX_CELLS = 20_000
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="powercube6")
-    parser.add_argument("--n", type=int, default=40, help="targets with a default plan")
+    parser.add_argument("--n", type=int, default=40, help="targets with a plan without a table")
     parser.add_argument("--seed", type=int, default=1717, help="seed of the targets")
     parser.add_argument("--spacing", type=float, default=0.05, help="table grid step, m")
     parser.add_argument("--azimuth", type=float, nargs="+",
@@ -55,7 +55,6 @@ def main() -> None:
     if radius.size * height.size * len(args.azimuth) > MAX_CELLS:
         raise SystemExit(f"{radius.size * height.size * len(args.azimuth)} cells; at most "
                          f"{MAX_CELLS}: a larger --spacing or fewer --azimuth")
-    floor = ObjectiveWeights().floor(ReleaseBounds.for_robot(robot))  # drops left out
     start = time.perf_counter()
     table = build_azimuth_table(robot, radius, height,
                                 azimuth_rad=np.radians(sorted(args.azimuth)))
@@ -63,32 +62,29 @@ def main() -> None:
     print(f"{robot.name}: table of {len(args.azimuth)} x {radius.size} x {height.size} cells (r {radius[0]:.2f}.."
           f"{radius[-1]:.2f} m, z {height[0]:.2f}..{height[-1]:.2f} m, step {args.spacing:g} "
           f"m) built in {build_s:.0f} s, {table.cells_found} with a throw")
+    start_of = {"no table": lambda seed: {"options": PlannerOptions(seed=seed,
+                                                                   azimuth_table=False)},
+                "table": lambda seed: {"options": PlannerOptions(seed=seed), "table": table}}
     rng = np.random.default_rng(args.seed)
-    gaps = {"default": [], "table": []}
-    times = {"default": [], "table": []}
-    agree = {"default": [], "table": []}
+    gaps = {"no table": [], "table": []}
+    times = {"no table": [], "table": []}
+    agree = {"no table": [], "table": []}
     tried = 0
-    while len(gaps["default"]) < args.n:
+    while len(gaps["no table"]) < args.n:
         target = rng.uniform(low, high)
         tried += 1
         plans, elapsed = {}, {}
-        for kind in (("default", "table") if tried % 2 else ("table", "default")):
+        for kind in (("no table", "table") if tried % 2 else ("table", "no table")):
             begin = time.perf_counter()
-            if kind == "table":
-                plans[kind] = plan_throw(robot, target,
-                                         warm_starts=table.starts_for(target, floor_objective=floor))
-            else:
-                plans[kind] = plan_throw(robot, target)
+            plans[kind] = plan_throw(robot, target, **start_of[kind](0))
             elapsed[kind] = time.perf_counter() - begin
-        if not plans["default"].found:
+        if not plans["no table"].found:
             continue
-        seeds = {kind: [plan_throw(robot, target, options=PlannerOptions(seed=s),
-                                   warm_starts=(table.starts_for(target, floor_objective=floor)
-                                                if kind == "table" else None))
-                        for s in (1, 2)] for kind in gaps}
+        seeds = {kind: [plan_throw(robot, target, **start_of[kind](s)) for s in (1, 2)]
+                 for kind in gaps}
         exhaustive = plan_throw(robot, target, options=PlannerOptions(
             local_starts=60, global_samples=40_000))
-        values = [p.objective.total for p in [*plans.values(), *seeds["default"],
+        values = [p.objective.total for p in [*plans.values(), *seeds["no table"],
                                               *seeds["table"], exhaustive] if p.found]
         best = min(values)
         for kind in gaps:
@@ -99,13 +95,13 @@ def main() -> None:
             trio = np.array([p.objective.total if p.found else np.inf
                              for p in [plan, *seeds[kind]]])
             agree[kind].append(bool(np.all(np.abs(trio - trio.min()) <= 1e-3 * abs(best))))
-    print(f"  {args.n} targets with a default plan of {tried} seeded targets "
+    print(f"  {args.n} targets with a plan without a table of {tried} seeded targets "
           f"(bench_optimality.py's, seed {args.seed})")
-    g_default, g_table = np.array(gaps["default"]), np.array(gaps["table"])
-    print(f"  table-started against default, target by target: {np.sum(g_table < g_default - 1e-3)}"
-          f" better by > 0.1 % of the best known, {np.sum(g_table > g_default + 1e-3)} worse, "
-          f"{np.sum(~np.isfinite(g_table))} without a throw (default: none, by selection)")
-    for kind, label in (("default", "default plans"), ("table", "table-started plans")):
+    g_none, g_table = np.array(gaps["no table"]), np.array(gaps["table"])
+    print(f"  table-started against no table, target by target: {np.sum(g_table < g_none - 1e-3)}"
+          f" better by > 0.1 % of the best known, {np.sum(g_table > g_none + 1e-3)} worse, "
+          f"{np.sum(~np.isfinite(g_table))} without a throw (no table: none, by selection)")
+    for kind, label in (("no table", "plans without a table"), ("table", "table-started plans")):
         g, t = np.array(gaps[kind]), 1000 * np.array(times[kind])
         print(f"  {label}: within 0.1 % of the best known {np.mean(g <= 1e-3):.0%}, gap p90 "
               f"{100 * np.quantile(g, 0.9):.2f} %, worst {100 * g.max():.2f} %; seeds 0, 1, 2 "

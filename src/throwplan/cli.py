@@ -362,10 +362,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             planner = tp.KnowledgePlanner(kb, robot, scene, weights)
         plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
     else:
-        starts = _table_starts(args, robot, scene, weights) if args.table else None
+        table = _table(args, robot, scene, weights) if args.table else None
         plan = tp.plan_throw(robot, args.target, weights=weights, options=options, scene=scene,
-                             ball=ball, target_velocity_m_s=args.target_velocity,
-                             warm_starts=starts)
+                             ball=ball, target_velocity_m_s=args.target_velocity, table=table)
     if args.gripper_delay_ms and plan.found:
         # The release command comes that much earlier: the ball leaves at h_a.
         plan = plan.with_gripper_delay(args.gripper_delay_ms / 1000.0)
@@ -746,8 +745,8 @@ def _add_problem_options(parser) -> None:
                         metavar=("KT", "KB", "KJ"))
 
 
-def _table_starts(args, robot, scene, weights):
-    """The --table file's starts for the target, the table checked to be of this problem."""
+def _table(args, robot, scene, weights):
+    """The --table file's table, checked to be of this problem."""
     from throwplan.plan.continuation import problem_fingerprint
 
     table = tp.AzimuthTable.read(args.table)
@@ -756,9 +755,7 @@ def _table_starts(args, robot, scene, weights):
                             f"(robot '{table.robot}'; this plan's robot, scene or weights "
                             "differ): build one with throwplan table build", field="--table",
                             value=args.table)
-    floor = tp.ObjectiveWeights.coerce(weights).floor(tp.ReleaseBounds.for_robot(robot))
-    starts = table.starts_for(args.target, floor_objective=floor)
-    return starts if len(starts) else None
+    return table
 
 
 def _cmd_table_build(args: argparse.Namespace) -> int:

@@ -301,6 +301,41 @@ def test_a_default_plan_starts_from_the_table_and_can_be_told_not_to():
     assert given.solver.warm_starts == 1
 
 
+def test_a_callers_table_starts_the_search_as_the_builtin_one_does():
+    # The built-in table read from its file and given: its starts on their slots, first,
+    # as the built-in path runs them; the same plans, bitwise, whatever azimuth_table says.
+    robot = load_robot("powercube6")
+    given = AzimuthTable.read(BUILTIN_TABLES / "powercube6.json")
+    rng = np.random.default_rng(28)
+    for target in rng.uniform([0.7, -1.0, -0.8], [1.3, 1.0, -0.1], size=(4, 3)):
+        builtin = plan_throw(robot, target)
+        for options in (None, {"azimuth_table": False}):
+            plan = plan_throw(robot, target, options=options, table=given)
+            assert plan.solver.warm_starts == builtin.solver.warm_starts
+            assert plan.found == builtin.found
+            np.testing.assert_array_equal(np.asarray(plan.h), np.asarray(builtin.h))
+            assert plan.release.ik_candidate == builtin.release.ik_candidate
+
+
+def test_a_callers_table_of_another_problem_or_use_is_refused(table):
+    robot = load_robot("powercube6")
+    target = np.array([1.1, 0.2, -0.5])
+    cases = [({"weights": ObjectiveWeights(k_time=20.0)}, "another problem"),
+             ({"scene": "table_bin"}, "another problem"),
+             ({"warm_starts": np.zeros((1, 8))}, "warm_starts"),
+             ({"ball": "tennis"}, "drag"),
+             ({"target_velocity_m_s": [0.1, 0.0, 0.0]}, "target_velocity_m_s")]
+    for kwargs, named in cases:
+        with pytest.raises(InputError, match=named) as caught:
+            plan_throw(robot, target, table=table, **kwargs)
+        assert caught.value.field == "table"
+    with pytest.raises(InputError, match="AzimuthTable") as caught:
+        plan_throw(robot, target, table="powercube6.json")
+    assert caught.value.field == "table"
+    with pytest.raises(UnsupportedKinematicsError, match="6R"):
+        plan_throw(load_robot("panda"), target, table=table)
+
+
 def test_a_cell_stretched_to_its_reach_starts_inside_it():
     # ur5, a target 3 cm from its cells (bench_optimality.py's region, seed 1717): each
     # cell's best throw has the arm at its reach, and turned to this target the release

@@ -22,9 +22,9 @@ the +-60 deg layers).
 :class:`AzimuthTable` holds those grids (:func:`build_azimuth_table`, ``throwplan table
 build``: each cell planned by a wider search than the default, warm-started from its
 solved neighbours, continuation from neighbouring targets), written and read as JSON;
-:meth:`AzimuthTable.starts_for` turns the cells around a target to its azimuth (its
-drops left out given the problem's floor), for
-``plan_throw(..., warm_starts=table.starts_for(target))`` (``throwplan plan --table``).
+:meth:`AzimuthTable.candidates_for` turns the cells around a target to its azimuth (its
+drops left out given the problem's floor), each with its IK slot, the starts of
+``plan_throw(..., table=table)`` (``throwplan plan --table``).
 The built-in 6R arms ship theirs (:data:`BUILTIN_TABLES`), which a plan of their problem
 uses unasked (:func:`builtin_table`, ``PlannerOptions.azimuth_table``).
 """
@@ -215,8 +215,8 @@ class AzimuthTable:
         return int(self.found.sum())
 
     def starts_for(self, target_m, floor_objective: float | None = None) -> np.ndarray:
-        """The release vectors of :meth:`candidates_for` (M, 8), for
-        ``plan_throw(..., warm_starts=table.starts_for(target))``."""
+        """The release vectors of :meth:`candidates_for` (M, 8), without their slots (as
+        ``plan_throw``'s ``warm_starts``; ``table=`` runs them on their slots)."""
         return self.candidates_for(target_m, floor_objective).h
 
     def candidates_for(self, target_m, floor_objective: float | None = None) -> TableStarts:
@@ -485,19 +485,10 @@ def _builtin_names() -> frozenset[str]:
     return frozenset(path.stem for path in BUILTIN_TABLES.glob("*.json"))
 
 
-def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> AzimuthTable | None:
-    """The built-in table of this problem: the one named after the arm, when its
-    fingerprint is the problem's (the same arm, scene, weights and bounds); None otherwise
-    (another arm, scene, weights or bounds, or no table for the arm).
-
-    The fingerprints of the last problems asked are kept (a plan asks once), each with the
-    objects it was computed from, so that a new object never takes an old one's."""
-    if robot.name not in _builtin_names():
-        return None  # no table of that name: nothing is kept for it
-    with _lock:
-        if robot.name not in _tables:
-            _tables[robot.name] = AzimuthTable.read(BUILTIN_TABLES / f"{robot.name}.json")
-        table = _tables[robot.name]
+def cached_fingerprint(robot: Robot, scene, weights, bounds: ReleaseBounds) -> str:
+    """:func:`problem_fingerprint` of a plan's problem (a plan asks once; a fingerprint
+    hashes the whole problem): the fingerprints of the last problems asked are kept, each
+    with the objects it was computed from, so that a new object never takes an old one's."""
     key = (id(robot), id(scene), tuple(np.asarray(weights, dtype=float).tolist()),
            bounds.lower.tobytes(), bounds.upper.tobytes())
     with _lock:
@@ -513,4 +504,18 @@ def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> Azimut
             _fingerprints[key] = (robot, scene, fingerprint)
             while len(_fingerprints) > _FINGERPRINTS_KEPT:
                 _fingerprints.popitem(last=False)
+    return fingerprint
+
+
+def builtin_table(robot: Robot, scene, weights, bounds: ReleaseBounds) -> AzimuthTable | None:
+    """The built-in table of this problem: the one named after the arm, when its
+    fingerprint is the problem's (the same arm, scene, weights and bounds); None otherwise
+    (another arm, scene, weights or bounds, or no table for the arm)."""
+    if robot.name not in _builtin_names():
+        return None  # no table of that name: nothing is kept for it
+    with _lock:
+        if robot.name not in _tables:
+            _tables[robot.name] = AzimuthTable.read(BUILTIN_TABLES / f"{robot.name}.json")
+        table = _tables[robot.name]
+    fingerprint = cached_fingerprint(robot, scene, weights, bounds)
     return table if table.fingerprint == fingerprint else None

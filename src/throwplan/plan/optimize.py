@@ -48,7 +48,7 @@ from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model, load_scene
 from throwplan.collision.sat import sphere_box_separation
 from throwplan.errors import InputError, UnsupportedKinematicsError
-from throwplan.plan.continuation import builtin_table
+from throwplan.plan.continuation import AzimuthTable, builtin_table, cached_fingerprint
 from throwplan.plan.result import (
     ACTIVE_MARGIN,
     ObjectiveTerms,
@@ -699,7 +699,7 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
                warm_starts: np.ndarray | None = None, scene: Scene | None = None,
                warm_branch: np.ndarray | None = None, ball: Ball | str | None = None,
                air: Air | None = None, target_velocity_m_s=None, start=None,
-               end=None):
+               end=None, table: AzimuthTable | None = None):
     """Plan an optimal, collision-free throw of the ball to target_m.
 
     Args:
@@ -730,6 +730,12 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
             pick-and-throw cycle, approach, throw and return, on the cycle objective
             (:func:`~throwplan.plan.cycle.plan_cycle`, which takes its further options;
             drag-free, without bounds, warm starts or a release window).
+        table: An azimuth table of this problem (``throwplan table build``; the same arm,
+            scene, weights and bounds): its starts for the target, each on its cell's IK
+            slot, begin the search as a built-in arm's own table's do (whatever
+            ``options.azimuth_table``, which governs the built-in table only). A 6R arm's
+            drag-free throw to a still target, without warm starts, a release window or a
+            cycle.
 
     Returns:
         A ThrowPlan; check ``plan.found`` (status "optimal" or "feasible"). With
@@ -741,6 +747,11 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
     if isinstance(robot, (str, Path)):
         robot = load_robot(robot)
     if isinstance(robot, Robot) and robot.redundant:
+        if table is not None:
+            raise UnsupportedKinematicsError(
+                f"robot '{robot.name}' has 7 joints; an azimuth table is of a 6R arm's "
+                "problem: drop table=", field="table", value=robot.n_joints,
+                allowed="6R arms")
         if start is not None or end is not None or warm_branch is not None:
             raise UnsupportedKinematicsError(
                 f"robot '{robot.name}' has 7 joints; its throws are planned from rest, "
@@ -768,7 +779,8 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
         from throwplan.plan.cycle import plan_cycle
 
         given = [name for name, value in (("bounds", bounds), ("warm_starts", warm_starts),
-                                          ("ball", ball), ("air", air)) if value is not None]
+                                          ("ball", ball), ("air", air), ("table", table))
+                 if value is not None]
         if given or start is None:
             raise InputError(f"a cycle (start= given) is planned drag-free with the default "
                              f"bounds and without warm starts; drop {', '.join(given)}"
@@ -780,7 +792,10 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
     motion = TargetMotion.coerce(target_velocity_m_s)
     if options.release_window is None:
         return _search(robot, target_m, weights, options, bounds, warm_starts, scene,
-                       warm_branch, ball, air, motion)
+                       warm_branch, ball, air, motion, table)
+    if table is not None:
+        raise InputError("a table's starts begin a search without a release window; drop "
+                         "table= or the window", field="table", value=table.robot)
     if motion.moving:
         raise InputError("a release window is checked for a still target; plan the moving "
                          "target without one", field="release_window",
@@ -826,10 +841,33 @@ def _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, sc
     return replace(nominal, reason=reason, solver=solver, release_window=check)
 
 
+def _check_table(table: AzimuthTable, problem: ThrowProblem, scene, callers_starts: bool,
+                 motion: TargetMotion) -> None:
+    """Refuse a caller's azimuth table that is not of this problem, or given where a table's
+    starts are not used (warm starts, a moving target, a ball with drag)."""
+    if not isinstance(table, AzimuthTable):
+        raise InputError(f"table must be an AzimuthTable (throwplan table build; "
+                         f"AzimuthTable.read), got {type(table).__name__}", field="table",
+                         value=type(table).__name__, allowed="AzimuthTable")
+    for name, given in (("warm_starts", callers_starts), ("target_velocity_m_s", motion.moving),
+                        ("ball (with drag)", problem.drag.steps != 0)):
+        if given:
+            raise InputError(f"a table's starts begin a drag-free throw's search to a still "
+                             f"target without the caller's warm starts; drop the table or {name}",
+                             field="table", value=table.robot, allowed=f"no {name}")
+    if table.fingerprint != cached_fingerprint(problem.robot, scene, problem.weights,
+                                               problem.bounds):
+        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
+                         f"problem than this plan's (robot '{problem.robot.name}': its robot, "
+                         "scene, weights or bounds differ); build one with throwplan table "
+                         "build", field="table", value=table.robot)
+
+
 def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_branch, ball,
-            air, motion: TargetMotion = STILL) -> ThrowPlan:
+            air, motion: TargetMotion = STILL, table: AzimuthTable | None = None) -> ThrowPlan:
     """The planner of :func:`plan_throw` on coerced inputs, with ``options.release_window``
-    (if any) as constraints of U."""
+    (if any) as constraints of U, and the caller's azimuth table (if any) instead of the
+    built-in one."""
     start_time = time.perf_counter()
     air = air if air is not None else Air()
     window = options.release_window
@@ -846,6 +884,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
 
     problem = problem_of(options.model, ball, window)
     callers_starts = warm_starts is not None
+    if table is not None:
+        _check_table(table, problem, scene, callers_starts or warm_branch is not None, motion)
     collisions = collision_model(robot, scene) if options.check_collisions else None
     proof = no_throw_proof(problem, collisions)
     if proof is not None:
@@ -888,17 +928,18 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     drop = _drop(problem, floor, collision_free if collisions is not None else None)
     done = drop.local is not None and drop.local.converged and not callers_starts
     n_table, table_slots = 0, np.zeros(0, dtype=np.int64)
-    if (not done and not callers_starts and warm_branch is None and options.azimuth_table
-            and window is None and not motion.moving and problem.drag.steps == 0):
+    if (not done and table is None and not callers_starts and warm_branch is None
+            and options.azimuth_table and window is None and not motion.moving
+            and problem.drag.steps == 0):
+        table = builtin_table(robot, scene, problem.weights, problem.bounds)
+    if not done and table is not None:
         # The arm's best-known throws of this (radius, height), turned to the target's
         # azimuth, start the search (plan/continuation.py; docs/benchmarks.md, "Session 25").
-        table = builtin_table(robot, scene, problem.weights, problem.bounds)
-        if table is not None:
-            # (Not the cells' drops: the target's own was checked above.)
-            turned = table.candidates_for(problem.target_m, floor_objective=floor)
-            warm_starts = turned.h if len(turned.h) else None
-            n_table = len(turned.h)
-            table_slots = turned.ik_candidate
+        # (Not the cells' drops: the target's own was checked above.)
+        turned = table.candidates_for(problem.target_m, floor_objective=floor)
+        warm_starts = turned.h if len(turned.h) else None
+        n_table = len(turned.h)
+        table_slots = turned.ik_candidate
     samples = rng.uniform(lower, upper, size=(0 if done else options.global_samples, 8))
     n_warm = 0
     if warm_starts is not None:
