@@ -175,6 +175,9 @@ def test_table_commands(tmp_path, capsys):
     assert main(["plan", "--table", str(table), "--kb", str(tmp_path / "kb.sqlite")]) == (
         EXIT_BAD_INPUT)
     assert "drop --table" in capsys.readouterr().err
+    assert main(["plan", "--table", str(table), "--ball", "tennis"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "the ball's drag" in err and "Traceback" not in err
     for bad in (["--spacing", "0"], ["--azimuth", "200"], ["--azimuth", "nan"]):
         assert main(["table", "build", str(tmp_path / "t.json"), *bad]) == EXIT_BAD_INPUT
         assert "Traceback" not in capsys.readouterr().err

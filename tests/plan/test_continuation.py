@@ -322,9 +322,9 @@ def test_a_callers_table_of_another_problem_or_use_is_refused(table):
     target = np.array([1.1, 0.2, -0.5])
     cases = [({"weights": ObjectiveWeights(k_time=20.0)}, "another problem"),
              ({"scene": "table_bin"}, "another problem"),
-             ({"warm_starts": np.zeros((1, 8))}, "warm_starts"),
+             ({"warm_starts": np.zeros((1, 8))}, "warm starts"),
              ({"ball": "tennis"}, "drag"),
-             ({"target_velocity_m_s": [0.1, 0.0, 0.0]}, "target_velocity_m_s")]
+             ({"target_velocity_m_s": [0.1, 0.0, 0.0]}, "target's velocity")]
     for kwargs, named in cases:
         with pytest.raises(InputError, match=named) as caught:
             plan_throw(robot, target, table=table, **kwargs)

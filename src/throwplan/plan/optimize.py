@@ -849,12 +849,13 @@ def _check_table(table: AzimuthTable, problem: ThrowProblem, scene, callers_star
         raise InputError(f"table must be an AzimuthTable (throwplan table build; "
                          f"AzimuthTable.read), got {type(table).__name__}", field="table",
                          value=type(table).__name__, allowed="AzimuthTable")
-    for name, given in (("warm_starts", callers_starts), ("target_velocity_m_s", motion.moving),
-                        ("ball (with drag)", problem.drag.steps != 0)):
+    for what, given in (("the warm starts", callers_starts),
+                        ("the target's velocity", motion.moving),
+                        ("the ball's drag", problem.drag.steps != 0)):
         if given:
             raise InputError(f"a table's starts begin a drag-free throw's search to a still "
-                             f"target without the caller's warm starts; drop the table or {name}",
-                             field="table", value=table.robot, allowed=f"no {name}")
+                             f"target without the caller's warm starts; drop the table or "
+                             f"{what}", field="table", value=table.robot, allowed=f"not {what}")
     if table.fingerprint != cached_fingerprint(problem.robot, scene, problem.weights,
                                                problem.bounds):
         raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
