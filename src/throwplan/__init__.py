@@ -130,6 +130,7 @@ _LAZY = {
     "write_urscript": "throwplan.plan.urscript",
     "AzimuthTable": "throwplan.plan.continuation",
     "build_azimuth_table": "throwplan.plan.continuation",
+    "polish_azimuth_table": "throwplan.plan.continuation",
     "HeldJoint": "throwplan.plan.redundant",
     "plan_held": "throwplan.plan.redundant",
 }

@@ -15,11 +15,14 @@ from throwplan.plan.continuation import (
     BUILTIN_TABLES,
     DROP_GAP,
     MAX_TABLE_CELLS,
+    POLISH_GAP,
+    POLISH_THETA_SHIFT_RAD,
     RADIUS_PULL,
     THETA_SLACK_RAD,
     AzimuthTable,
     build_azimuth_table,
     builtin_table,
+    polish_azimuth_table,
     problem_fingerprint,
     symmetry_misfit,
     with_ik_candidates,
@@ -171,6 +174,39 @@ def test_each_cell_holds_the_ik_slot_of_its_throw_and_its_starts_carry_it(table)
             table.objective[layer, a, b])
     with pytest.raises(InputError, match="another problem"):
         with_ik_candidates(robot, table, weights=(1.0, 2.0, 3.0))
+
+
+def test_a_polish_keeps_a_cheaper_replan_of_a_cell_only_near_its_theta(table):
+    # Two cells' stored J raised by 5 %: each re-plan is then cheaper than the stored J;
+    # the first cell's throw is taken (h, J and slot of the re-plan, which reproduce at
+    # the cell's target), the second's is not, its stored theta moved beyond the shift.
+    robot = load_robot("powercube6")
+    cells = [tuple(c) for c in np.argwhere(table.found)]
+    first, second = cells[0], cells[-1]
+    objective, h = table.objective.copy(), table.h.copy()
+    objective[first] *= 1.05
+    objective[second] *= 1.05
+    h[second][0] += 2 * POLISH_THETA_SHIFT_RAD
+    worse = dataclasses.replace(table, objective=objective, h=h)
+    done = []
+    polished = polish_azimuth_table(robot, worse, options={"local_starts": 3,
+                                                           "global_samples": 2000},
+                                    progress=lambda k, n: done.append((k, n)))
+    assert done[-1] == (len(cells), len(cells))
+    assert polished.objective[first] < objective[first] * (1 - POLISH_GAP)
+    assert polished.objective[first] == pytest.approx(table.objective[first], rel=0.01)
+    evaluation = _cell_evaluation(robot, polished, *first, int(polished.ik_candidate[first]))
+    assert evaluation.feasible[0] and evaluation.objective[0] == pytest.approx(
+        polished.objective[first], rel=1e-9)
+    np.testing.assert_array_equal(polished.h[second], h[second])
+    assert polished.objective[second] == objective[second]
+    # No cell got costlier, and a cell left alone is bitwise as it was.
+    assert np.all(polished.objective[table.found] <= objective[table.found])
+    unchanged = polished.objective == objective
+    np.testing.assert_array_equal(polished.h[unchanged], h[unchanged])
+    assert polished.provenance["polish"]["improved"] == int((~unchanged & table.found).sum())
+    with pytest.raises(InputError, match="another problem"):
+        polish_azimuth_table(robot, table, weights=(1.0, 2.0, 3.0))
 
 
 def test_a_builtin_tables_cells_are_throws_of_their_targets_on_their_slots():

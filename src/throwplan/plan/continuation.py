@@ -84,6 +84,18 @@ turned to a target beside it, it is a slow toss the drop region's edge stops (po
 a target at a drop cell's edge: those starts ended nowhere or 25 % above the throw its
 other cells reached). In powercube6's table 1584 of the 3415 cells with a throw are
 within it, two more within 1 %."""
+POLISH_OPTIONS = {"local_starts": 60, "global_samples": 40_000}
+"""The planner options of :func:`polish_azimuth_table`'s re-plans: bench_optimality.py's
+exhaustive run (its starts after the polished table's own)."""
+POLISH_GAP = 1e-3
+"""How much cheaper (a fraction of the cell's J) a re-plan's throw must be to replace the
+cell's: the 0.1 % within which bench_optimality.py counts a plan as the best known."""
+POLISH_THETA_SHIFT_RAD = 0.2
+"""How far a polished cell's theta may move from its throw's: a cell is a start for the
+targets at the azimuths its throw turns to with theta within the bounds (and
+THETA_SLACK_RAD), so a cheaper throw with another theta serves other azimuths (powercube6:
+of 203 cells cheaper by the exhaustive run, taken all, one target's only table start was
+lost and its plan became a "no"; docs/benchmarks.md, "Session 28")."""
 SLOT_MATCH_TOL = 1e-9
 """Relative difference of J within which a slot's evaluation of a cell's h is its stored
 throw (:func:`with_ik_candidates`): round-off of the stored h only."""
@@ -445,6 +457,61 @@ def with_ik_candidates(robot: Robot, table: AzimuthTable, scene=None, weights=No
         "assigned_by": "with_ik_candidates", "cells": int((slots >= 0).sum()),
         "unmatched": int((table.found & (slots < 0)).sum())}}
     return replace(table, ik_candidate=slots, provenance=provenance)
+
+
+def polish_azimuth_table(robot: Robot, table: AzimuthTable, scene=None, weights=None,
+                         bounds: ReleaseBounds | None = None, options=None,
+                         progress=None) -> AzimuthTable:
+    """The table with each found cell re-planned at its own target from the table's starts
+    (``plan_throw(..., table=table)``) and then by ``options`` (default
+    :data:`POLISH_OPTIONS`, the exhaustive run of ``bench/bench_optimality.py``), the
+    re-plan's throw (h, J, IK slot) kept where it is cheaper than the cell's
+    by more than :data:`POLISH_GAP` and its theta within :data:`POLISH_THETA_SHIFT_RAD` of
+    the cell's. A build's continuation carries a basin along the grid
+    but not into one a neighbour's throw does not lead to (powercube6, r 1.05 m, z 0.15-0.2
+    m: the cells' throws with omega on its bound, 1.6-2.8 % above the exhaustive run's with
+    omega near 0); cells without a throw are left as they are.
+
+    Args:
+        robot, table: The arm and its table (of this problem).
+        scene, weights, bounds: The problem (defaults as ``plan_throw``'s).
+        options: Planner options of each re-plan (a mapping or PlannerOptions).
+        progress: Called with (cells done, cells) after each re-plan, or None.
+
+    Raises:
+        InputError: for a table of another problem.
+    """
+    from throwplan.plan.optimize import PlannerOptions, plan_throw
+
+    bounds = bounds or ReleaseBounds.for_robot(robot)
+    if table.fingerprint != problem_fingerprint(robot, scene, weights, bounds):
+        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
+                         "problem (robot, scene, weights or bounds differ)",
+                         field="table", value=table.robot)
+    options = PlannerOptions(**POLISH_OPTIONS) if options is None else options
+    h, objective = table.h.copy(), table.objective.copy()
+    slots = table.ik_candidate.copy()
+    cells = np.argwhere(table.found)
+    improved = 0
+    for done, (layer, a, b) in enumerate(cells):
+        azimuth = table.azimuth_rad[layer]
+        target = [table.radius_m[a] * math.cos(azimuth), table.radius_m[a] * math.sin(azimuth),
+                  table.height_m[b]]
+        plan = plan_throw(robot, target, weights, options, bounds, scene=scene, table=table)
+        if (plan.found and plan.objective.total < objective[layer, a, b] - POLISH_GAP * abs(
+                objective[layer, a, b])
+                and abs(plan.h.theta_rad - h[layer, a, b, 0]) <= POLISH_THETA_SHIFT_RAD):
+            h[layer, a, b], objective[layer, a, b] = np.asarray(plan.h), plan.objective.total
+            slots[layer, a, b] = plan.release.ik_candidate
+            improved += 1
+        if progress is not None:
+            progress(done + 1, len(cells))
+    given = options if isinstance(options, dict) else {
+        "local_starts": options.local_starts, "global_samples": options.global_samples}
+    provenance = {**table.provenance, "polish": {
+        "options": dict(given), "cells": int(len(cells)), "improved": improved,
+        "gap": POLISH_GAP, "theta_shift_rad": POLISH_THETA_SHIFT_RAD}}
+    return replace(table, h=h, objective=objective, ik_candidate=slots, provenance=provenance)
 
 
 BUILTIN_TABLES = Path(__file__).parent / "data" / "azimuth"
