@@ -159,6 +159,12 @@ def test_table_commands(tmp_path, capsys):
     assert "planning 9 cells twice" in captured.err and "18 of 18 plans" in captured.err
     assert "layers at 0 deg" in captured.err
     assert f"wrote {table}" in captured.out and json.loads(table.read_text())["found"]
+    polished = tmp_path / "polished.json"
+    assert main(["table", "build", str(polished), "--spacing", "1.0", "--azimuth", "0",
+                 "--polish"]) == EXIT_OK
+    captured = capsys.readouterr()
+    assert "polishing the" in captured.err and " polished, " in captured.out
+    assert json.loads(polished.read_text())["provenance"]["polish"]["cells"] >= 1
     assert main(["plan", "--table", str(table), "--target", "1.0", "0.5", "-0.2"]) == EXIT_OK
     capsys.readouterr()
     # The built-in arm's own table, unasked: the summary counts its starts.

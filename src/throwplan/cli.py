@@ -759,7 +759,11 @@ def _table(args, robot, scene, weights):
 
 
 def _cmd_table_build(args: argparse.Namespace) -> int:
-    from throwplan.plan.continuation import build_azimuth_table, default_grid
+    from throwplan.plan.continuation import (
+        build_azimuth_table,
+        default_grid,
+        polish_azimuth_table,
+    )
 
     robot = tp.load_robot(args.robot, args.overlay)
     scene = tp.load_scene(args.scene)
@@ -778,8 +782,15 @@ def _cmd_table_build(args: argparse.Namespace) -> int:
 
     table = build_azimuth_table(robot, radius, height, scene=scene, weights=weights,
                                 progress=progress, azimuth_rad=np.radians(azimuths))
+    polished = ""
+    if args.polish:
+        _say(f"throwplan: polishing the {table.cells_found} cells with a throw (each "
+             "re-planned by the exhaustive run)")
+        table = polish_azimuth_table(robot, table, scene=scene, weights=weights,
+                                     progress=progress)
+        polished = f", {table.provenance['polish']['improved']} polished"
     table.write(args.file)
-    print(f"wrote {args.file}: {table.cells_found} of {cells} cells with a throw, "
+    print(f"wrote {args.file}: {table.cells_found} of {cells} cells with a throw{polished}, "
           f"{time.perf_counter() - started:.0f} s (plan with it: throwplan plan --robot "
           f"{args.robot} --table {args.file})")
     return EXIT_OK
@@ -1233,6 +1244,10 @@ def build_parser() -> argparse.ArgumentParser:
                              default=[round(math.degrees(a), 9) for a in DEFAULT_AZIMUTHS_RAD],
                              metavar="DEG",
                              help="the layers' azimuths, deg, each in [-180, 180]")
+    table_build.add_argument("--polish", action="store_true",
+                             help="then re-plan each cell with a throw by the exhaustive run "
+                             "(60 starts of 40 000 samples) and keep a cheaper throw near its "
+                             "theta (polish_azimuth_table; the built-in tables are polished)")
     table_build.set_defaults(run=_cmd_table_build)
 
     check = sub.add_parser("check", help="re-verify a plan file densely")
