@@ -143,6 +143,7 @@ def test_a_table_holds_each_cells_plan_and_turns_it_to_the_targets_azimuth(table
 
 def _cell_evaluation(robot, table, layer, a, b, slot):
     target = _turn([table.radius_m[a], 0.0, table.height_m[b]], table.azimuth_rad[layer])
+    np.testing.assert_allclose(table.cell_target_m(layer, a, b), target, rtol=0, atol=1e-12)
     return ThrowProblem(robot, target).evaluate(table.h[layer, a, b], slot)
 
 

@@ -226,6 +226,13 @@ class AzimuthTable:
         """How many cells have a throw."""
         return int(self.found.sum())
 
+    def cell_target_m(self, layer: int, radius_index: int, height_index: int) -> np.ndarray:
+        """The target a cell was planned for: (r cos a, r sin a, z) of its layer's azimuth
+        a, (3,)."""
+        azimuth, radius = self.azimuth_rad[layer], self.radius_m[radius_index]
+        return np.array([radius * math.cos(azimuth), radius * math.sin(azimuth),
+                         self.height_m[height_index]])
+
     def starts_for(self, target_m, floor_objective: float | None = None) -> np.ndarray:
         """The release vectors of :meth:`candidates_for` (M, 8), without their slots (as
         ``plan_throw``'s ``warm_starts``; ``table=`` runs them on their slots)."""
@@ -420,6 +427,15 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
                         ik_candidate=slots)
 
 
+def _require_problem(table: AzimuthTable, robot: Robot, scene, weights,
+                     bounds: ReleaseBounds) -> None:
+    """Refuse a table that is not of this problem (its fingerprint)."""
+    if table.fingerprint != problem_fingerprint(robot, scene, weights, bounds):
+        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
+                         "problem (robot, scene, weights or bounds differ)",
+                         field="table", value=table.robot)
+
+
 def with_ik_candidates(robot: Robot, table: AzimuthTable, scene=None, weights=None,
                        bounds: ReleaseBounds | None = None) -> AzimuthTable:
     """The table with each found cell's IK candidate slot: the slot on which the cell's h,
@@ -434,15 +450,10 @@ def with_ik_candidates(robot: Robot, table: AzimuthTable, scene=None, weights=No
     from throwplan.throw.model import ThrowProblem
 
     bounds = bounds or ReleaseBounds.for_robot(robot)
-    if table.fingerprint != problem_fingerprint(robot, scene, weights, bounds):
-        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
-                         "problem (robot, scene, weights or bounds differ)",
-                         field="table", value=table.robot)
+    _require_problem(table, robot, scene, weights, bounds)
     slots = np.full(table.found.shape, -1, dtype=np.int64)
     for layer, a, b in zip(*np.nonzero(table.found)):
-        azimuth = table.azimuth_rad[layer]
-        target = [table.radius_m[a] * math.cos(azimuth), table.radius_m[a] * math.sin(azimuth),
-                  table.height_m[b]]
+        target = table.cell_target_m(layer, a, b)
         problem = ThrowProblem(robot, target, weights=weights, bounds=bounds)
         chosen = int(problem.evaluate(table.h[layer, a, b]).branch[0])
         every = np.arange(problem.ik.n_candidates)
@@ -484,19 +495,14 @@ def polish_azimuth_table(robot: Robot, table: AzimuthTable, scene=None, weights=
     from throwplan.plan.optimize import PlannerOptions, plan_throw
 
     bounds = bounds or ReleaseBounds.for_robot(robot)
-    if table.fingerprint != problem_fingerprint(robot, scene, weights, bounds):
-        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
-                         "problem (robot, scene, weights or bounds differ)",
-                         field="table", value=table.robot)
+    _require_problem(table, robot, scene, weights, bounds)
     options = PlannerOptions(**POLISH_OPTIONS) if options is None else options
     h, objective = table.h.copy(), table.objective.copy()
     slots = table.ik_candidate.copy()
     cells = np.argwhere(table.found)
     improved = 0
     for done, (layer, a, b) in enumerate(cells):
-        azimuth = table.azimuth_rad[layer]
-        target = [table.radius_m[a] * math.cos(azimuth), table.radius_m[a] * math.sin(azimuth),
-                  table.height_m[b]]
+        target = table.cell_target_m(layer, a, b)
         plan = plan_throw(robot, target, weights, options, bounds, scene=scene, table=table)
         if (plan.found and plan.objective.total < objective[layer, a, b] - POLISH_GAP * abs(
                 objective[layer, a, b])
