@@ -362,7 +362,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             planner = tp.KnowledgePlanner(kb, robot, scene, weights)
         plan = planner.plan(np.array(args.target), refine=args.refine, rate_hz=args.rate)
     else:
-        table = _table(args, robot, scene, weights) if args.table else None
+        # (plan_throw refuses a table of another problem, naming what differs.)
+        table = tp.AzimuthTable.read(args.table) if args.table else None
         plan = tp.plan_throw(robot, args.target, weights=weights, options=options, scene=scene,
                              ball=ball, target_velocity_m_s=args.target_velocity, table=table)
     if args.gripper_delay_ms and plan.found:
@@ -743,19 +744,6 @@ def _add_problem_options(parser) -> None:
     parser.add_argument("--weights", nargs=3, type=_ranged(float, 0.0, 1e6),
                         default=np.asarray(tp.ObjectiveWeights()).tolist(),
                         metavar=("KT", "KB", "KJ"))
-
-
-def _table(args, robot, scene, weights):
-    """The --table file's table, checked to be of this problem."""
-    from throwplan.plan.continuation import problem_fingerprint
-
-    table = tp.AzimuthTable.read(args.table)
-    if table.fingerprint != problem_fingerprint(robot, scene, weights):
-        raise tp.InputError(f"azimuth table '{args.table}' was built for another problem "
-                            f"(robot '{table.robot}'; this plan's robot, scene or weights "
-                            "differ): build one with throwplan table build", field="--table",
-                            value=args.table)
-    return table
 
 
 def _cmd_table_build(args: argparse.Namespace) -> int:

@@ -420,19 +420,31 @@ def build_azimuth_table(robot: Robot, radius_m, height_m, scene=None, weights=No
                         radius, height, found, h, objective,
                         theta_bounds_rad=(float(bounds.lower[0]), float(bounds.upper[0])),
                         azimuth_rad=layers,
-                        provenance={"options": dict(options) if isinstance(options, dict)
-                                    else {"local_starts": options.local_starts,
-                                          "global_samples": options.global_samples},
+                        provenance={"options": _options_record(options),
                                     "cells": int(found.size), "cells_found": int(found.sum())},
                         ik_candidate=slots)
 
 
-def _require_problem(table: AzimuthTable, robot: Robot, scene, weights,
+def _options_record(options) -> dict:
+    """A table's provenance record of the planner options its cells were planned by."""
+    return (dict(options) if isinstance(options, dict)
+            else {"local_starts": options.local_starts, "global_samples": options.global_samples})
+
+
+def require_table_of(table: AzimuthTable, robot: Robot, scene, weights,
                      bounds: ReleaseBounds) -> None:
-    """Refuse a table that is not of this problem (its fingerprint)."""
-    if table.fingerprint != problem_fingerprint(robot, scene, weights, bounds):
+    """Refuse a table that is not of this problem (its fingerprint is not the problem's).
+
+    Raises:
+        InputError: naming ``table``, for a table of another problem.
+    """
+    from throwplan.throw.model import ObjectiveWeights
+
+    if table.fingerprint != cached_fingerprint(robot, scene, ObjectiveWeights.coerce(weights),
+                                               bounds):
         raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
-                         "problem (robot, scene, weights or bounds differ)",
+                         f"problem than this one (robot '{robot.name}': its robot, scene, "
+                         "weights or bounds differ); build one with throwplan table build",
                          field="table", value=table.robot)
 
 
@@ -450,7 +462,7 @@ def with_ik_candidates(robot: Robot, table: AzimuthTable, scene=None, weights=No
     from throwplan.throw.model import ThrowProblem
 
     bounds = bounds or ReleaseBounds.for_robot(robot)
-    _require_problem(table, robot, scene, weights, bounds)
+    require_table_of(table, robot, scene, weights, bounds)
     slots = np.full(table.found.shape, -1, dtype=np.int64)
     for layer, a, b in zip(*np.nonzero(table.found)):
         target = table.cell_target_m(layer, a, b)
@@ -495,7 +507,7 @@ def polish_azimuth_table(robot: Robot, table: AzimuthTable, scene=None, weights=
     from throwplan.plan.optimize import PlannerOptions, plan_throw
 
     bounds = bounds or ReleaseBounds.for_robot(robot)
-    _require_problem(table, robot, scene, weights, bounds)
+    require_table_of(table, robot, scene, weights, bounds)
     options = PlannerOptions(**POLISH_OPTIONS) if options is None else options
     h, objective = table.h.copy(), table.objective.copy()
     slots = table.ik_candidate.copy()
@@ -512,10 +524,8 @@ def polish_azimuth_table(robot: Robot, table: AzimuthTable, scene=None, weights=
             improved += 1
         if progress is not None:
             progress(done + 1, len(cells))
-    given = options if isinstance(options, dict) else {
-        "local_starts": options.local_starts, "global_samples": options.global_samples}
     provenance = {**table.provenance, "polish": {
-        "options": dict(given), "cells": int(len(cells)), "improved": improved,
+        "options": _options_record(options), "cells": int(len(cells)), "improved": improved,
         "gap": POLISH_GAP, "theta_shift_rad": POLISH_THETA_SHIFT_RAD}}
     return replace(table, h=h, objective=objective, ik_candidate=slots, provenance=provenance)
 

@@ -48,7 +48,7 @@ from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model, load_scene
 from throwplan.collision.sat import sphere_box_separation
 from throwplan.errors import InputError, UnsupportedKinematicsError
-from throwplan.plan.continuation import AzimuthTable, builtin_table, cached_fingerprint
+from throwplan.plan.continuation import AzimuthTable, builtin_table, require_table_of
 from throwplan.plan.result import (
     ACTIVE_MARGIN,
     ObjectiveTerms,
@@ -856,12 +856,7 @@ def _check_table(table: AzimuthTable, problem: ThrowProblem, scene, callers_star
             raise InputError(f"a table's starts begin a drag-free throw's search to a still "
                              f"target without the caller's warm starts; drop the table or "
                              f"{what}", field="table", value=table.robot, allowed=f"not {what}")
-    if table.fingerprint != cached_fingerprint(problem.robot, scene, problem.weights,
-                                               problem.bounds):
-        raise InputError(f"azimuth table of robot '{table.robot}' was built for another "
-                         f"problem than this plan's (robot '{problem.robot.name}': its robot, "
-                         "scene, weights or bounds differ); build one with throwplan table "
-                         "build", field="table", value=table.robot)
+    require_table_of(table, problem.robot, scene, problem.weights, problem.bounds)
 
 
 def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_branch, ball,
