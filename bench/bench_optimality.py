@@ -11,10 +11,13 @@ default answered "no"), the gap's p90 and worst, the share whose three seeds agr
 and the planning times of the default and of ``mirror_branches``. With ``--compare
 name=value`` (repeatable) each target is also planned with those options changed (the
 two in alternating order), the best known is the least of all six, and the changed
-options' share within 0.1 % and planning times are reported beside the default's.
+options' share within 0.1 % and planning times are reported beside the default's. With
+``--table FILE`` that second plan starts from the azimuth table in FILE instead of the
+built-in one (``plan_throw(..., table=...)``; e.g. a shipped table before its polish:
+``git show 9b4f0b3:src/throwplan/plan/data/azimuth/ur5.json > ur5_unpolished.json``).
 
 Run:  python bench/bench_optimality.py [--robot powercube6] [--n 40] [--seed 1717]
-          [--compare screened_branches=0]
+          [--compare screened_branches=0] [--table FILE]
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np  # noqa: E402
 
 from bench_options import _setting  # noqa: E402
 from throwplan.plan import PlannerOptions, plan_throw  # noqa: E402
+from throwplan.plan.continuation import AzimuthTable  # noqa: E402
 from throwplan.robot import load_robot  # noqa: E402
 from throwplan.throw.release import PAPER_REACH_M, arm_reach_m  # noqa: E402
 
@@ -44,8 +48,16 @@ def main() -> None:
     parser.add_argument("--compare", dest="changes", type=_setting, action="append",
                         default=[], metavar="NAME=VALUE",
                         help="a PlannerOptions field to change on a second plan per target")
+    parser.add_argument("--table", help="an azimuth table file the second plan starts from")
     args = parser.parse_args()
     changes = dict(args.changes)
+    table = AzimuthTable.read(args.table) if args.table else None
+    compared = bool(changes) or table is not None
+    label = ", ".join([*(f"{k}={v}" for k, v in changes.items()),
+                       *([f"table {args.table}"] if table is not None else [])])
+
+    def plan_changed(target):
+        return plan_throw(robot, target, options=PlannerOptions(**changes), table=table)
     robot = load_robot(args.robot)
     plan_throw(robot, [1.0, 1.0, -1.0])
     scale = np.array([arm_reach_m(robot) / PAPER_REACH_M] * 2 + [1.0])
@@ -57,9 +69,9 @@ def main() -> None:
         target = rng.uniform(REGION_LOW * scale, REGION_HIGH * scale)
         tried += 1
         changed = changed_elapsed = None
-        if changes and tried % 2 == 0:  # the changed plan first on every other target
+        if compared and tried % 2 == 0:  # the changed plan first on every other target
             start = time.perf_counter()
-            changed = plan_throw(robot, target, options=PlannerOptions(**changes))
+            changed = plan_changed(target)
             changed_elapsed = time.perf_counter() - start
         start = time.perf_counter()
         default = plan_throw(robot, target)
@@ -71,15 +83,15 @@ def main() -> None:
         if not any(p.found for p in seeds + [exhaustive]):
             continue  # unreachable as far as any run knows
         missed += not default.found
-        if changes and changed is None:
+        if compared and changed is None:
             start = time.perf_counter()
-            changed = plan_throw(robot, target, options=PlannerOptions(**changes))
+            changed = plan_changed(target)
             changed_elapsed = time.perf_counter() - start
         times.append(elapsed)
         start = time.perf_counter()
         mirrored = plan_throw(robot, target, options=PlannerOptions(mirror_branches=True))
         mirror_times.append(time.perf_counter() - start)
-        values = [p.objective.total for p in seeds + [mirrored] + ([changed] if changes else [])
+        values = [p.objective.total for p in seeds + [mirrored] + ([changed] if compared else [])
                   if p.found]
         if exhaustive.found:
             values.append(exhaustive.objective.total)
@@ -88,7 +100,7 @@ def main() -> None:
                     else np.inf)
         mirror_gaps.append((mirrored.objective.total - best) / abs(best) if mirrored.found
                            else np.inf)
-        if changes:
+        if compared:
             changed_gaps.append((changed.objective.total - best) / abs(best) if changed.found
                                 else np.inf)
             changed_times.append(changed_elapsed)
@@ -108,9 +120,9 @@ def main() -> None:
     print(f"  mirror_branches: within 0.1 % {np.mean(mirror_gaps <= 1e-3):.0%}; gap p90 "
           f"{100 * np.quantile(mirror_gaps, 0.9):.2f} %; planning median "
           f"{np.median(mirror_times):.1f} ms, p95 {np.quantile(mirror_times, 0.95):.1f} ms")
-    if changes:
+    if compared:
         changed_gaps, changed_times = np.array(changed_gaps), 1000 * np.array(changed_times)
-        print(f"  {changes}: within 0.1 % {np.mean(changed_gaps <= 1e-3):.0%}; planning median "
+        print(f"  {label}: within 0.1 % {np.mean(changed_gaps <= 1e-3):.0%}; planning median "
               f"{np.median(changed_times):.1f} ms, p95 {np.quantile(changed_times, 0.95):.1f} ms "
               f"(default in the same run: {np.median(times):.1f} ms)")
 
