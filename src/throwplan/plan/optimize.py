@@ -36,6 +36,7 @@ and two faster than trust-constr (the figures: docs/benchmarks.md).
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from dataclasses import dataclass, field, fields, replace
@@ -948,19 +949,18 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     warm_branches = np.full(n_warm, -1, dtype=np.int64)
     if warm_branch is not None:
         warm_branches = np.broadcast_to(np.asarray(warm_branch, dtype=np.int64), (n_warm,))
-    # The table's starts are ranked on their cells' IK slots, on which their runs go
-    # (docs/benchmarks.md, "Session 27"); the samples on the slots chosen at them.
-    slots = (np.concatenate([table_slots, np.full(len(samples) - n_table, -1, np.int64)])
-             if n_table else None)
-    order = (rank_candidates(ranking, samples, slots)[0] if len(samples)
-             else np.zeros(0, np.int64))
     if n_table:
-        # The table's starts go first (ranked among themselves, still kept apart by
-        # start_separation): a neighbouring cell's throw is seldom feasible as it is at
-        # this target, and ranked with the samples it came after every feasible one and
-        # went untried (docs/benchmarks.md, "Session 26").
-        order = np.concatenate([order[order < n_table], order[order >= n_table]])
-    stats = {"evaluations": samples.shape[0] + drop.evaluations, "iterations": 0,
+        # The table's starts go first, every one of them, ranked among themselves on their
+        # cells' IK slots, on which their runs go (docs/benchmarks.md, "Session 27"): a
+        # neighbouring cell's throw is seldom feasible as it is at this target, and ranked
+        # with the samples it came after every feasible one and went untried ("Session
+        # 26"). The samples are ranked only if the search gets to them ("Session 29").
+        order = rank_candidates(ranking, samples[:n_table], table_slots)[0]
+    else:
+        order = (rank_candidates(ranking, samples)[0] if len(samples)
+                 else np.zeros(0, np.int64))
+    stats = {"evaluations": min(samples.shape[0], n_table or samples.shape[0])
+             + drop.evaluations, "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
     best_objective = drop.objective
@@ -991,6 +991,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     # collision_fallback_starts extra starts.
     limit = options.local_starts + (options.collision_fallback_starts if collisions else 0)
     starts = []
+    table_runs = 0  # of the starts, the table's
 
     deadline = (start_time + options.time_limit_s if options.time_limit_s is not None
                 else math.inf)
@@ -1032,13 +1033,29 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             evaluation = None
         consider(local, evaluation)
 
-    for index in _diverse(order, samples, lower, upper, limit, options.start_separation):
+    def counted_starts() -> int:
+        # The table's runs count among local_starts once they found a throw; until then
+        # the samples get local_starts starts of their own.
+        return len(starts) - (table_runs if best is None else 0)
+
+    def sample_starts():
+        if n_table:
+            if best is not None and counted_starts() >= options.local_starts:
+                return  # the search ends at the first sample: no need to rank them
+            stats["evaluations"] += samples.shape[0] - n_table
+            rest = (n_table + rank_candidates(ranking, samples[n_table:])[0]
+                    if samples.shape[0] > n_table else np.zeros(0, np.int64))
+        else:
+            rest = order
+        yield from _diverse(rest, samples, lower, upper, limit, options.start_separation)
+
+    for index in itertools.chain(order if n_table else (), sample_starts()):
         # Past local_starts, the fallback starts go on while the optima only collide (the
         # paper's fallback) or a start ended near feasible (a near miss earns the search);
         # a target whose every start ended far from feasible goes to the restart round.
         # On 600 seeded targets of powercube6 and ur5 this lost no plan and cut the time
         # of a "no" by nine tenths (docs/benchmarks.md).
-        if len(starts) >= options.local_starts and (
+        if index >= n_table and counted_starts() >= options.local_starts and (
                 best is not None or not (colliding or closest <= RESOLVE_VIOLATION)):
             break
         if starts and out_of_time():
@@ -1049,13 +1066,14 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             # A table's start runs on its cell's IK slot (unknown: the one chosen at the
             # start), its first step bounded (TABLE_FIRST_STEP).
             slot = int(table_slots[index])
+            table_runs += 1
             start_from(samples[index], branch=slot if slot >= 0 else None,
                        first_step=TABLE_FIRST_STEP)
         else:
             start_from(samples[index])
     # The fallback starts ran out while the search still wanted more (a near miss): a plan
     # with more of them could differ (the 7R search re-plans its middle value then).
-    starts_exhausted = (len(starts) >= limit and best is None
+    starts_exhausted = (len(starts) - table_runs >= limit and best is None
                         and bool(colliding or closest <= RESOLVE_VIOLATION))
     # A warm start that is itself feasible competes too (on the slot it was stored with,
     # when known): a plan is never worse than its seed.
