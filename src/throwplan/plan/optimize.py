@@ -575,10 +575,12 @@ def _drop(problem: ThrowProblem, floor: float, collision_free) -> _Drop:
 
 
 def _diverse(order: np.ndarray, samples: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-             count: int, separation: float):
+             count: int, separation: float, avoid=()):
     """Yield up to count indices from order, each at least ``separation`` (max-norm on the
-    unit-scaled box) away from those yielded before: starts in different basins."""
-    chosen: list[np.ndarray] = []
+    unit-scaled box) away from those yielded before and from the points ``avoid`` (h's,
+    e.g. the starts already run): starts in different basins."""
+    chosen: list[np.ndarray] = [(np.asarray(h) - lower) / (upper - lower) for h in avoid]
+    count += len(chosen)
     scaled = (samples - lower) / (upper - lower)
     for index in order:
         if len(chosen) >= count:
@@ -1047,7 +1049,10 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                     if samples.shape[0] > n_table else np.zeros(0, np.int64))
         else:
             rest = order
-        yield from _diverse(rest, samples, lower, upper, limit, options.start_separation)
+        # (kept apart from the table's starts too: ur5 and powercube6, 52 targets whose
+        # default plan was a colliding "no": 2 of their 7 throws planned, 1 without)
+        yield from _diverse(rest, samples, lower, upper, limit, options.start_separation,
+                            avoid=starts)
 
     for index in itertools.chain(order if n_table else (), sample_starts()):
         # Past local_starts, the fallback starts go on while the optima only collide (the
