@@ -1029,6 +1029,14 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             if best is None and not colliding and violation > RESOLVE_VIOLATION:
                 consider(local, evaluation)
                 return
+            # Nor once a throw is found, when the quick run's J already costs at least as
+            # much: the run on the whole-motion model, whose J is the same and whose
+            # currents are checked at more instants, ends costlier still (powercube6, ur5
+            # and ur10, 960 stored targets: no plan changed by more than 0.1 %, the
+            # median planning time 0.78-0.87 times; docs/benchmarks.md, "Session 29").
+            if best is not None and float(evaluation.objective[0]) >= best_objective:
+                consider(local, evaluation)
+                return
             stats["evaluations"] += local.evaluations + 1
             stats["iterations"] += local.iterations
             local = local_solve(problem, local.h, options, branch=local.branch)
