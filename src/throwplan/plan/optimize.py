@@ -1030,8 +1030,9 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                 consider(local, evaluation)
                 return
             # Nor once a throw is found, when the quick run's J already costs at least as
-            # much: the run on the whole-motion model, whose J is the same and whose
-            # currents are checked at more instants, ends costlier still (powercube6, ur5
+            # much: the run on the whole-motion model (the same J; the currents' maximum
+            # over the motion instead of their value at h_a) is there to make that throw
+            # feasible, which has never made it cheaper (powercube6, ur5
             # and ur10, 960 stored targets: no plan changed by more than 0.1 %, the
             # median planning time 0.78-0.87 times; docs/benchmarks.md, "Session 29").
             if best is not None and float(evaluation.objective[0]) >= best_objective:
