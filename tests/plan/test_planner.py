@@ -10,6 +10,7 @@ import pytest
 from tests import fixtures
 from throwplan.errors import InputError
 from throwplan.plan import PlannerOptions, plan_throw
+from throwplan.plan.optimize import only_collides
 from throwplan.plan.io import plan_to_dict
 from throwplan.robot.pinocchio_model import BALL_FRAME
 from throwplan.throw import ReleaseBounds
@@ -126,7 +127,36 @@ def test_unreachable_target_is_infeasible_with_partial_solution(robot):
     assert np.all(np.isfinite(plan.h.as_array()))
 
 
+# A powercube6 target (bench_optimality.py's region, seed 6060, its 53rd reachable one) whose
+# first round ends at colliding optima only, while seeds 1 and 2 plan it (J 34.236).
+COLLIDING_FIRST_ROUND_M = [0.3867327423653405, -1.4365120594806235, -0.715244130604896]
+
+
+def test_a_second_round_plans_a_target_whose_first_round_only_collides(robot, pin_robot):
+    first = plan_throw(robot, COLLIDING_FIRST_ROUND_M, options=PlannerOptions(second_rounds=0))
+    assert not first.found and only_collides(first) and first.solver.rounds == 1
+    plan = plan_throw(robot, COLLIDING_FIRST_ROUND_M)
+    assert plan.found and plan.solver.rounds == 2 and plan.solver.seed == 0
+    assert plan.solver.starts > first.solver.starts  # the statistics add both rounds
+    assert plan.collision.collision_free and not plan.failing
+    data = json.loads(json.dumps(plan_to_dict(plan)))
+    assert data["solver"]["rounds"] == 2
+    assert _independent_check(data, *pin_robot) < LANDING_TOLERANCE_M
+    again = plan_throw(robot, COLLIDING_FIRST_ROUND_M)  # deterministic for a seed
+    np.testing.assert_array_equal(again.h.as_array(), plan.h.as_array())
+
+
+def test_no_second_round_for_a_throw_or_a_far_no(robot):
+    assert plan_throw(robot, [1.0, 0.5, -0.5]).solver.rounds == 1
+    far = plan_throw(robot, [4.0, 0.0, 0.0])
+    assert not far.found and not only_collides(far) and far.solver.rounds == 1
+
+
 def test_bad_options_and_targets(robot):
+    for value in (-1, 101, 1.5, True):
+        with pytest.raises(InputError, match="second_rounds") as error:
+            PlannerOptions(second_rounds=value)
+        assert error.value.field == "second_rounds"
     with pytest.raises(InputError, match="global_samples"):
         PlannerOptions(global_samples=0)
     with pytest.raises(InputError, match="target_m must be finite"):

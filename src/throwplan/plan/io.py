@@ -138,6 +138,7 @@ def plan_to_dict(plan: ThrowPlan, arrays: bool = False) -> dict[str, Any]:
             "wall_time_s": plan.solver.wall_time_s,
             "converged": plan.solver.converged,
             "time_limit_reached": plan.solver.time_limit_reached,
+            "rounds": plan.solver.rounds,
         },
     }
 

@@ -169,6 +169,13 @@ class PlannerOptions:
             changes a few plans, through the later decisions of a plan that look at the
             violation its runs end at (a 7R arm's light plans above all;
             docs/benchmarks.md).
+        second_rounds: When the search found no throw but its optima only collide (the
+            closest partial solution fails collision constraints only, no proof), it is
+            run again up to this many times on another seed's samples (derived from
+            ``seed``), without the azimuth table, whose starts it has run (0: never). A
+            cheap basin whose optimum collides draws the starts of one sample set; another
+            set's often reach the throw beside it (docs/benchmarks.md, "Session 29"). The
+            plan's ``solver.rounds`` counts the searches.
     """
 
     seed: int = 0
@@ -196,6 +203,7 @@ class PlannerOptions:
     slsqp_iterations: int = SLSQP_ITERATIONS
     stall_violation: float = math.inf
     plateau_violation: float = PLATEAU_VIOLATION
+    second_rounds: int = 1
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -209,7 +217,8 @@ class PlannerOptions:
                                        ("collision_fallback_starts", 0, 10_000),
                                        ("restart_samples", 0, 10_000_000),
                                        ("restart_starts", 0, 10_000),
-                                       ("screened_branches", 0, 10_000)):
+                                       ("screened_branches", 0, 10_000),
+                                       ("second_rounds", 0, 100)):
             # The maxima bound the memory a plan can take: 10^7 samples of h are 640 MB.
             value = getattr(self, name)
             if not (isinstance(value, int) and not isinstance(value, bool)
@@ -794,8 +803,8 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
     robot, options, scene = _coerce_inputs(robot, options, scene)
     motion = TargetMotion.coerce(target_velocity_m_s)
     if options.release_window is None:
-        return _search(robot, target_m, weights, options, bounds, warm_starts, scene,
-                       warm_branch, ball, air, motion, table)
+        return _search_rounds(robot, target_m, weights, options, bounds, warm_starts, scene,
+                              warm_branch, ball, air, motion, table)
     if table is not None:
         raise InputError("a table's starts begin a search without a release window; drop "
                          "table= or the window", field="table", value=table.robot)
@@ -807,6 +816,48 @@ def plan_throw(robot: Robot | str, target_m=PAPER_TARGET_M, weights: ObjectiveWe
                              warm_branch, ball, air)
 
 
+def only_collides(plan: ThrowPlan) -> bool:
+    """Whether a plan without a throw has no proof and its closest partial solution fails
+    collision constraints only (optima that collide: a near miss)."""
+    return (not plan.found and plan.infeasibility_proof is None and bool(plan.failing)
+            and all(name.startswith("collision:") for name in plan.failing))
+
+
+def _search_rounds(robot, target_m, weights, options, bounds, warm_starts, scene, warm_branch,
+                   ball, air, motion, table) -> ThrowPlan:
+    """:func:`_search`, then, while its answer only collides, up to
+    ``options.second_rounds`` searches more on other seeds' samples without the azimuth
+    table (the first round has run its starts), within what is left of the time limit;
+    the first throw found, or else the first round's closest partial solution, with the
+    solver statistics of every round."""
+    plan = _search(robot, target_m, weights, options, bounds, warm_starts, scene,
+                   warm_branch, ball, air, motion, table)
+    first, rounds, limit = plan, 1, options.time_limit_s
+    totals = {name: getattr(plan.solver, name)
+              for name in ("starts", "iterations", "evaluations", "wall_time_s")}
+    while only_collides(plan) and rounds <= options.second_rounds:
+        elapsed = totals["wall_time_s"]
+        if plan.solver.time_limit_reached or (limit is not None and elapsed >= limit):
+            break
+        # Another seed of the same stream family, one per round: a plan stays the same for
+        # a seed.
+        seed = int(np.random.SeedSequence(options.seed, spawn_key=(rounds,))
+                   .generate_state(1)[0])
+        again = replace(options, seed=seed, azimuth_table=False,
+                        time_limit_s=None if limit is None else limit - elapsed)
+        plan = _search(robot, target_m, weights, again, bounds, warm_starts, scene,
+                       warm_branch, ball, air, motion, None)
+        rounds += 1
+        for name in totals:
+            totals[name] += getattr(plan.solver, name)
+    if rounds == 1:
+        return plan
+    chosen = plan if plan.found else first
+    return replace(chosen, solver=replace(
+        chosen.solver, seed=options.seed, rounds=rounds, **totals,
+        time_limit_reached=plan.solver.time_limit_reached or first.solver.time_limit_reached))
+
+
 def _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, scene,
                       warm_branch, ball, air) -> ThrowPlan:
     """A throw meeting ``options.release_window``: the nominal plan first, then the search
@@ -816,8 +867,8 @@ def _plan_with_window(robot, target_m, weights, options, bounds, warm_starts, sc
     optimum meets). Without a throw meeting the window: the nominal plan, its window
     checked, its reason saying so. The solver statistics count both searches."""
     window = options.release_window
-    nominal = _search(robot, target_m, weights, replace(options, release_window=None), bounds,
-                      warm_starts, scene, warm_branch, ball, air)
+    nominal = _search_rounds(robot, target_m, weights, replace(options, release_window=None),
+                             bounds, warm_starts, scene, warm_branch, ball, air, STILL, None)
     if not nominal.found:
         return nominal
     warm = np.asarray(nominal.h)[None]

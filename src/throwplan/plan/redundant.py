@@ -61,11 +61,12 @@ HOLD_GRID = 5
 """Values of the held joint planned first, evenly spread over its range."""
 HOLD_REFINE = 4
 """Golden-section plans between the best grid value's neighbours."""
-SEARCH_OPTIONS = {"collision_fallback_starts": 5}
+SEARCH_OPTIONS = {"collision_fallback_starts": 5, "second_rounds": 0}
 """Option caps of the middle value's 6R plan, the search's first: at most 5 fallback starts
-after a near miss (of 20), the search's other values standing in for the rest (a value's
-uncapped "no" is slow: docs/benchmarks.md). Caps count work, not time, so that a plan is
-the same on any machine for a seed."""
+after a near miss (of 20) and no second round (``PlannerOptions.second_rounds``), the
+search's other values standing in for the rest (a value's uncapped "no" is slow:
+docs/benchmarks.md). Caps count work, not time, so that a plan is the same on any machine
+for a seed."""
 SIDE_SEARCH_OPTIONS = {**SEARCH_OPTIONS, "stall_violation": STALL_VIOLATION}
 """Option caps of the other grid values' plans while no value has a throw: also the SQP's
 stall rule (:data:`~throwplan.plan.sqp.STALL_VIOLATION`: a local run that stays far from
@@ -73,7 +74,7 @@ feasible without getting nearer ends there), which makes a "no" faster. Not the 
 value's: its plan is the mid-range practice's own, which the rule could make costlier
 (it did for a Panda throw: docs/benchmarks.md)."""
 WARM_OPTIONS = {"global_samples": 256, "local_starts": 1, "collision_fallback_starts": 2,
-                "restart_samples": 0}
+                "restart_samples": 0, "second_rounds": 0}
 """Option caps once a throw is found: each further value's plan is a local solve from the
 best h so far (ranked with a few samples), which is where a neighbouring value's optimum
 lies."""

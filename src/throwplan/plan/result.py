@@ -158,7 +158,8 @@ class SolverStats:
     ``stalled_runs``: local runs ended by the stall rule, ``PlannerOptions.stall_violation``;
     ``plateau_runs``: by the plateau rule, ``PlannerOptions.plateau_violation``;
     ``screened_slots``: the best throw's other IK slots given a short run,
-    ``PlannerOptions.screened_branches``)."""
+    ``PlannerOptions.screened_branches``; ``rounds``: the searches run, 1 or more with
+    ``PlannerOptions.second_rounds``, whose figures these add up)."""
 
     method: str
     seed: int
@@ -173,6 +174,7 @@ class SolverStats:
     stalled_runs: int = 0
     plateau_runs: int = 0
     screened_slots: int = 0
+    rounds: int = 1
 
 
 class ReleaseRedundancy(NamedTuple):
