@@ -253,8 +253,9 @@ def test_a_local_solve_keeps_a_feasible_compiled_end_over_a_worse_slsqp_end(robo
 # Targets of bench_optimality.py's seeded sequence (rng 1717, its 13th and 40th with a
 # plan) whose best throw, without the screening, ends with the elbow straight.
 REACH_BOUNDARY_TARGETS_M = ([1.4641, -0.3084, -0.8063], [1.7433, -0.3129, -0.9638])
-BARE = {"azimuth_table": False}
-"""The search without the built-in azimuth table's starts: what the screening tests test."""
+BARE = {"azimuth_table": False, "second_rounds": 0}
+"""The search without the built-in azimuth table's starts or a second round: what the
+screening tests test."""
 
 
 @pytest.mark.parametrize("target", REACH_BOUNDARY_TARGETS_M)
