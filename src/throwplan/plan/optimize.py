@@ -26,7 +26,9 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    every optimum collides, SciPy's SLSQP restarts from the best one with the throw's clearance as
    an extra constraint. The best feasible, collision-free result wins; if its run stopped
    early, one more run from it (quick model, then the whole-motion check) either
-   certifies it (status "optimal", a KKT point) or leaves it "feasible".
+   certifies it (status "optimal", a KKT point) or leaves it "feasible". A search whose
+   every optimum collides is run once more on another seed's samples
+   (``PlannerOptions.second_rounds``).
 
 The method is SLSQP's. ``bench/bench_planner.py --compare-solvers`` runs the local stage
 from the same starts with the compiled SQP, SciPy's SLSQP and trust-constr: the compiled
@@ -1012,8 +1014,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
     else:
         order = (rank_candidates(ranking, samples)[0] if len(samples)
                  else np.zeros(0, np.int64))
-    stats = {"evaluations": min(samples.shape[0], n_table or samples.shape[0])
-             + drop.evaluations, "iterations": 0,
+    stats = {"evaluations": (n_table if n_table else samples.shape[0]) + drop.evaluations,
+             "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
     best_objective = drop.objective
