@@ -146,6 +146,47 @@ def test_a_second_round_plans_a_target_whose_first_round_only_collides(robot, pi
     np.testing.assert_array_equal(again.h.as_array(), plan.h.as_array())
 
 
+# A powercube6 target (bench_optimality.py's region, seed 1357, its 2nd reachable one)
+# whose every optimum collides (the forearm with the support plate): the clearance run from
+# the cheapest stalled at its start after a first step out of the evaluable set, and the
+# second round's ended 1e-6 beyond a velocity limit; seed 2 plans it (J 39.457).
+STALLED_CLEARANCE_RUN_M = [0.8163883337160859, 1.2227692781529504, 0.25158310675067996]
+
+
+def test_a_second_clearance_run_plans_a_target_whose_first_one_stalls(robot, pin_robot):
+    plan = plan_throw(robot, STALLED_CLEARANCE_RUN_M)
+    assert plan.found and plan.solver.rounds == 1  # the first round has the throw now
+    assert plan.objective.total == pytest.approx(39.457, rel=2e-3)
+    assert plan.collision.collision_free and not plan.failing
+    data = json.loads(json.dumps(plan_to_dict(plan)))
+    assert _independent_check(data, *pin_robot) < LANDING_TOLERANCE_M
+
+
+def test_a_scaled_objective_reaches_the_same_optimum(robot):
+    """SLSQP's J scaled (the second clearance run's) changes its first steps, not its
+    optimum: from a perturbed start both runs end at the plan's J."""
+    from dataclasses import replace
+
+    from throwplan.collision import collision_model
+    from throwplan.plan.optimize import _local_solve
+    from throwplan.throw import ThrowProblem
+
+    target = [1.0, 0.5, -0.5]
+    plan = plan_throw(robot, target)
+    problem = ThrowProblem(robot, target)
+    coarse = collision_model(robot, plan.scene, pad_m=0.02)
+    span = problem.bounds.upper - problem.bounds.lower
+    start = np.clip(plan.h.as_array() + 0.03 * span * np.random.default_rng(0).uniform(-1, 1, 8),
+                    problem.bounds.lower, problem.bounds.upper)
+    options = replace(PlannerOptions(), max_iterations=40)
+    for scale in (1.0, 1e-3):
+        end = _local_solve(problem, start, options, coarse, branch=plan.release.ik_candidate,
+                           objective_scale=scale)
+        evaluation = problem.evaluate(end.h, end.branch)
+        assert end.converged and evaluation.feasible[0]
+        assert evaluation.objective[0] == pytest.approx(plan.objective.total, rel=1e-6)
+
+
 def test_no_second_round_for_a_throw_or_a_far_no(robot):
     assert plan_throw(robot, [1.0, 0.5, -0.5]).solver.rounds == 1
     far = plan_throw(robot, [4.0, 0.0, 0.0])

@@ -24,7 +24,8 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
 4. **Collisions** (:mod:`throwplan.collision`): a feasible local result whose arm, scene or
    ball collides is discarded and the next-ranked start tried, as the paper does; when
    every optimum collides, SciPy's SLSQP restarts from the best one with the throw's clearance as
-   an extra constraint. The best feasible, collision-free result wins; if its run stopped
+   an extra constraint (and once more from its end, J scaled down and the margins
+   widened, where that run's end is not a throw). The best feasible, collision-free result wins; if its run stopped
    early, one more run from it (quick model, then the whole-motion check) either
    certifies it (status "optimal", a KKT point) or leaves it "feasible". A search whose
    every optimum collides is run once more on another seed's samples
@@ -386,9 +387,10 @@ class _ScaledProblem:
 
 def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
                  collisions: CollisionModel | None = None, branch: int | None = None,
-                 first_step: float = math.inf) -> _LocalResult:
+                 first_step: float = math.inf, objective_scale: float = 1.0) -> _LocalResult:
     """SQP from h0 on one IK candidate slot: ``branch``, or the one chosen at h0; the
-    compiled run's first step bounded by ``first_step`` (unit box, max-norm).
+    compiled run's first step bounded by ``first_step`` (unit box, max-norm); SLSQP's
+    objective J times ``objective_scale`` (its convergence test on J unchanged).
 
     The compiled SQP (:mod:`throwplan.plan.sqp`) runs first; where it stops without
     converging, and for the clearance-constrained problem (the collision model is Python),
@@ -435,14 +437,16 @@ def _local_solve(problem: ThrowProblem, h0: np.ndarray, options: PlannerOptions,
     # plans never get here.
     from scipy.optimize import minimize
 
+    k = objective_scale
     with single_threaded_blas():
         result = minimize(
-            scaled.objective, x0, jac=scaled.gradient, method="SLSQP", bounds=[(0.0, 1.0)] * 8,
+            lambda x: k * scaled.objective(x), x0, jac=lambda x: k * scaled.gradient(x),
+            method="SLSQP", bounds=[(0.0, 1.0)] * 8,
             constraints=[{"type": "ineq", "fun": scaled.constraints,
                           "jac": scaled.constraint_jacobian}],
             options={"maxiter": (options.slsqp_iterations if collisions is None
                                  else options.max_iterations),
-                     "ftol": options.tolerance},
+                     "ftol": options.tolerance * k},
         )
     if collisions is None:
         # SLSQP can leave a feasible iterate for an infeasible or costlier end (10 of 185
@@ -527,6 +531,17 @@ bench_optimality.py's targets (docs/benchmarks.md, "Session 27")."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
+RESCUE_OBJECTIVE_SCALE = 1e-3
+"""Factor on J in the second clearance-constrained run of a colliding optimum (see
+``plan_throw``): SLSQP's first step, with an identity Hessian, is -grad J subject to the
+linearised constraints, and from a colliding optimum it jumped to a corner of the h box
+where the throw cannot be evaluated (J ~ 1000), then stalled back at its start (a
+powercube6 target whose every optimum collided). Scaled down, the first steps restore the
+clearance and BFGS learns J's curvature after (the convergence test scaled alike)."""
+RESCUE_SAFETY_MARGIN = 1e-5
+"""Margin every constraint must keep in that second run: SLSQP meets its constraints only
+to its own accuracy, and the first run's end on an active velocity limit was 1e-6 beyond
+it, so not feasible; with 1e-5 asked, an end that accurate is inside."""
 
 
 def _violation(problem: ThrowProblem, local: _LocalResult) -> float:
@@ -1151,8 +1166,22 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SQP steers the best colliding optimum out.
         worst = min(colliding, key=lambda item: item[0])[1]
-        consider(local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
-                             branch=worst.branch))
+        rescue = local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
+                             branch=worst.branch)
+        consider(rescue)
+        if best is None and not out_of_time():
+            # Once more from that run's end, J scaled down and the margins widened: its two
+            # ways of failing were a first step out of the evaluable set (then it stalls at
+            # its start) and an end a hair outside an active limit (RESCUE_OBJECTIVE_SCALE,
+            # RESCUE_SAFETY_MARGIN). On 57 colliding "no"s of powercube6 and ur5 this
+            # planned 6 more (2 of them targets other runs had planned), the first run's
+            # plans all kept;
+            # bench_no_throw.py: powercube6 62 -> 63 planned, ur5 45 -> 48, the "no"s'
+            # median unchanged (docs/benchmarks.md, "Session 30").
+            careful = replace(options, max_iterations=40, safety_margin=max(
+                options.safety_margin, RESCUE_SAFETY_MARGIN))
+            consider(local_solve(problem, rescue.h, careful, coarse, branch=worst.branch,
+                                 objective_scale=RESCUE_OBJECTIVE_SCALE))
     if (best is None and options.restart_samples > 0 and not out_of_time()
             and (colliding or closest <= RESTART_VIOLATION)):
         # Beyond the paper: every start failed, so a fresh batch of global samples (the
