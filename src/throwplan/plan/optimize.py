@@ -1170,18 +1170,20 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
                              branch=worst.branch)
         consider(rescue)
         if best is None and not out_of_time():
-            # Once more from that run's end, J scaled down and the margins widened: its two
-            # ways of failing were a first step out of the evaluable set (then it stalls at
-            # its start) and an end a hair outside an active limit (RESCUE_OBJECTIVE_SCALE,
-            # RESCUE_SAFETY_MARGIN). On 57 colliding "no"s of powercube6 and ur5 this
-            # planned 6 more (2 of them targets other runs had planned), the first run's
-            # plans all kept;
-            # bench_no_throw.py: powercube6 62 -> 63 planned, ur5 45 -> 48, the "no"s'
-            # median unchanged (docs/benchmarks.md, "Session 30").
+            # Once more from that run's end (from the colliding optimum again where it ended
+            # where the throw cannot be evaluated), J scaled down and the margins widened:
+            # the first run's two ways of failing were a first step out of the evaluable set
+            # (then it wanders or stalls at its start) and an end a hair outside an active
+            # limit (RESCUE_OBJECTIVE_SCALE, RESCUE_SAFETY_MARGIN). On 57 colliding "no"s
+            # of powercube6 and ur5 this planned 7 more (2 of them targets other runs had
+            # planned), the first run's plans all kept; bench_no_throw.py: powercube6
+            # 62 -> 63 planned, ur5 45 -> 48, the "no"s' median unchanged
+            # (docs/benchmarks.md, "Session 30").
             careful = replace(options, max_iterations=40, safety_margin=max(
                 options.safety_margin, RESCUE_SAFETY_MARGIN))
-            consider(local_solve(problem, rescue.h, careful, coarse, branch=worst.branch,
-                                 objective_scale=RESCUE_OBJECTIVE_SCALE))
+            evaluable = problem.evaluate(rescue.h, worst.branch).status[0] == KernelStatus.OK
+            consider(local_solve(problem, rescue.h if evaluable else worst.h, careful, coarse,
+                                 branch=worst.branch, objective_scale=RESCUE_OBJECTIVE_SCALE))
     if (best is None and options.restart_samples > 0 and not out_of_time()
             and (colliding or closest <= RESTART_VIOLATION)):
         # Beyond the paper: every start failed, so a fresh batch of global samples (the
