@@ -1182,6 +1182,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             careful = replace(options, max_iterations=40, safety_margin=max(
                 options.safety_margin, RESCUE_SAFETY_MARGIN))
             evaluable = problem.evaluate(rescue.h, worst.branch).status[0] == KernelStatus.OK
+            stats["evaluations"] += 1
             consider(local_solve(problem, rescue.h if evaluable else worst.h, careful, coarse,
                                  branch=worst.branch, objective_scale=RESCUE_OBJECTIVE_SCALE))
     if (best is None and options.restart_samples > 0 and not out_of_time()
