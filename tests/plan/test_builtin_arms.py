@@ -72,3 +72,45 @@ def test_200_random_targets_every_found_plan_passes_the_dense_recheck(name):
     # The arm throws to most of this region (the rest is out of its reach or blocked by
     # its column): a planner that silently stopped finding plans fails here.
     assert found >= 0.6 * TARGETS
+
+
+# A ur5 target (bench_optimality.py's region, seed 8642, its 63rd seeded one) whose one
+# table start, in the basin of the exhaustive run's throw (J 35.265), lies where its
+# cell's IK slot does not reach the pose: run there it stayed "not evaluated" and the plan
+# was a colliding "no".
+UNREACHED_TABLE_START_M = [0.6372419183631219, -1.2616129551371582, -0.4897347223878309]
+
+
+def test_a_table_start_its_slot_does_not_reach_moves_to_a_point_it_reaches():
+    from throwplan.plan.continuation import builtin_table
+    from throwplan.plan.optimize import TABLE_NEARBY_RADIUS, _reach_table_starts
+    from throwplan.throw import ThrowModelOptions, ThrowProblem
+
+    robot = load_robot("ur5")
+    problem = ThrowProblem(robot, UNREACHED_TABLE_START_M,
+                           options=ThrowModelOptions(current_check="quick"))
+    plan = plan_throw(robot, UNREACHED_TABLE_START_M)
+    table = builtin_table(robot, plan.scene, problem.weights, problem.bounds)
+    turned = table.candidates_for(problem.target_m,
+                                  floor_objective=problem.weights.floor(problem.bounds))
+    starts, slots = turned.h.copy(), turned.ik_candidate.copy()
+    before = problem.evaluate(starts, slots).status
+    assert np.any(before != 0)  # the case this is about
+    _reach_table_starts(problem, starts, slots)
+    after = problem.evaluate(starts, slots).status
+    span = problem.bounds.upper - problem.bounds.lower
+    for k in range(len(starts)):
+        if before[k] == 0:
+            np.testing.assert_array_equal(starts[k], turned.h[k])  # reached starts stay
+        else:  # moved onto the slot's reach, within the neighbourhood
+            assert after[k] == 0
+            assert np.all(np.abs(starts[k] - turned.h[k]) <= TABLE_NEARBY_RADIUS * span + 1e-12)
+    assert plan.found and plan.objective.total == pytest.approx(35.265, rel=2e-3)
+    data_file = plan_to_dict(plan)
+    check = check_plan(data_file, rate_hz=1000.0)
+    assert check.passed and check.landing_error_m < LANDING_TOL_M
+    assert check.collision is not None and check.collision.collision_free
+    model, data = _urdf_model("ur5")  # the torques by Pinocchio's model of the URDF
+    q, qd, qdd = (np.array(data_file["trajectory"][k]) for k in ("q", "qd", "qdd"))
+    tau = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(len(q))])
+    assert np.all(np.abs(tau) <= model.effortLimit * (1.0 + 1e-9))

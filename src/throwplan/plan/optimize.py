@@ -7,7 +7,8 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    (the caller's, or else the arm's built-in azimuth table's best-known throws of the
    target's radius and height turned to its azimuth: :mod:`throwplan.plan.continuation`);
    rank them (feasible by objective, the rest by summed violation; the table's starts
-   ahead of the samples).
+   ahead of the samples, each moved first onto its IK slot's reach where that slot does
+   not reach it at the target).
 2. **Local stage**: SQP (:mod:`throwplan.plan.sqp`, compiled; SciPy's SLSQP takes over
    where it stops unconverged) from the ``local_starts`` best-ranked samples, on h scaled to the
    unit box, with gradients of J and U by forward differences computed as one batch of
@@ -48,6 +49,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from throwplan._arrays import read_only
 from throwplan._threads import single_threaded_blas
 from throwplan.collision import CollisionModel, CollisionReport, Scene, collision_model, load_scene
 from throwplan.collision.sat import sphere_box_separation
@@ -544,6 +546,43 @@ to its own accuracy, and the first run's end on an active velocity limit was 1e-
 it, so not feasible; with 1e-5 asked, an end that accurate is inside."""
 
 
+TABLE_NEARBY_RADIUS = 0.02
+"""Half-width (unit box, max-norm) of the neighbourhood in which a table start its cell's
+IK slot does not reach at the target is moved to a point the slot reaches
+(:func:`_reach_table_starts`)."""
+TABLE_NEARBY_POINTS = 128
+"""Points of that neighbourhood evaluated, a fixed design (the same for every seed)."""
+_TABLE_NEARBY_DESIGN = read_only(
+    np.random.default_rng(0).uniform(-1.0, 1.0, size=(TABLE_NEARBY_POINTS, 8)))
+
+
+def _reach_table_starts(problem: ThrowProblem, starts: np.ndarray, slots: np.ndarray) -> int:
+    """Move each table start (rows of ``starts``, in place) that its cell's IK slot does not
+    reach at the target (status not OK there) to the best-ranked of the fixed nearby points
+    that slot reaches, where any does; returns the evaluations made.
+
+    A cell's throw turned to the target is a start in the basin of its slot, and it can
+    land just outside where that slot reaches the pose (its wrist or elbow branch does not
+    exist there): a run on the slot from it stays on the "not evaluated" values until its
+    plateau rule ends it (ur5, a target whose one table start held the exhaustive run's
+    throw: "no" after 0.8 s; moved, planned at that throw in 20 ms).
+    """
+    status = problem.evaluate(starts, slots).status
+    evaluations = len(starts)
+    lower, upper = problem.bounds.lower, problem.bounds.upper
+    offsets = TABLE_NEARBY_RADIUS * (upper - lower) * _TABLE_NEARBY_DESIGN
+    for i in np.flatnonzero((status != KernelStatus.OK) & (slots >= 0)):
+        nearby = np.clip(starts[i] + offsets, lower, upper)
+        branch = np.full(len(nearby), slots[i])
+        reached = np.flatnonzero(problem.evaluate(nearby, branch).status == KernelStatus.OK)
+        evaluations += len(nearby)
+        if reached.size:
+            order, _ = rank_candidates(problem, nearby[reached], branch[reached])
+            evaluations += reached.size
+            starts[i] = nearby[reached[order[0]]]
+    return evaluations
+
+
 def _violation(problem: ThrowProblem, local: _LocalResult) -> float:
     """Summed normalised violation of U at a local run's end, on its IK slot."""
     _, constraints = problem.objective_and_constraints(local.h[None], local.branch)
@@ -1025,11 +1064,17 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # neighbouring cell's throw is seldom feasible as it is at this target, and ranked
         # with the samples it came after every feasible one and went untried ("Session
         # 26"). The samples are ranked only if the search gets to them ("Session 29").
+        # A start its cell's slot does not reach here is moved to a nearby point it does
+        # (powercube6 700 and ur5/ur10 260 stored targets: 2 and 1 more within 0.1 % of
+        # the best known, none lost; bench_optimality.py --robot ur5 --seed 8642: 88 ->
+        # 90 %, one "no" fewer; the median unchanged: docs/benchmarks.md, "Session 30").
+        moved_evaluations = _reach_table_starts(ranking, samples[:n_table], table_slots)
         order = rank_candidates(ranking, samples[:n_table], table_slots)[0]
     else:
         order = (rank_candidates(ranking, samples)[0] if len(samples)
                  else np.zeros(0, np.int64))
-    stats = {"evaluations": (n_table if n_table else samples.shape[0]) + drop.evaluations,
+    stats = {"evaluations": (n_table if n_table else samples.shape[0]) + drop.evaluations
+             + (moved_evaluations if n_table else 0),
              "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
