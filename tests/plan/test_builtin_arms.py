@@ -114,3 +114,24 @@ def test_a_table_start_its_slot_does_not_reach_moves_to_a_point_it_reaches():
     q, qd, qdd = (np.array(data_file["trajectory"][k]) for k in ("q", "qd", "qdd"))
     tau = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(len(q))])
     assert np.all(np.abs(tau) <= model.effortLimit * (1.0 + 1e-9))
+
+
+# A ur10 target (bench_optimality.py's region, seed 4321) whose cheapest optimum without
+# collisions puts the arm into the floor: the best throw lies on the clearance's boundary
+# (J 35.4337 by the exhaustive run), the runs without the clearance ended 0.15 % above it.
+BOUNDARY_THROW_M = [0.8463449307459578, 1.3796484105107125, 0.4732479834374934]
+
+
+def test_a_throw_whose_cheaper_optimum_collides_is_refined_along_the_clearance_boundary():
+    robot = load_robot("ur10")
+    plan = plan_throw(robot, BOUNDARY_THROW_M)
+    assert plan.found and plan.objective.total <= 35.4337 * (1 + 1e-3)
+    assert plan.collision.collision_free and plan.collision.min_clearance_m < 0.02
+    data_file = plan_to_dict(plan)
+    check = check_plan(data_file, rate_hz=1000.0)
+    assert check.passed and check.landing_error_m < LANDING_TOL_M
+    assert check.collision is not None and check.collision.collision_free
+    model, data = _urdf_model("ur10")  # the torques by Pinocchio's model of the URDF
+    q, qd, qdd = (np.array(data_file["trajectory"][k]) for k in ("q", "qd", "qdd"))
+    tau = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(len(q))])
+    assert np.all(np.abs(tau) <= model.effortLimit * (1.0 + 1e-9))

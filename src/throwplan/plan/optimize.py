@@ -26,7 +26,10 @@ The problem is the paper's: minimise J(h) subject to U(h) >= 0 and h_min <= h <=
    ball collides is discarded and the next-ranked start tried, as the paper does; when
    every optimum collides, SciPy's SLSQP restarts from the best one with the throw's clearance as
    an extra constraint (and once more from its end, J scaled down and the margins
-   widened, where that run's end is not a throw). The best feasible, collision-free result wins; if its run stopped
+   widened, where that run's end is not a throw); when an optimum cheaper than the best
+   throw collides, one clearance-constrained run from the best throw looks for the
+   cheapest throw on the clearance's boundary. The best feasible, collision-free result
+   wins; if its run stopped
    early, one more run from it (quick model, then the whole-motion check) either
    certifies it (status "optimal", a KKT point) or leaves it "feasible". A search whose
    every optimum collides is run once more on another seed's samples
@@ -533,6 +536,9 @@ bench_optimality.py's targets (docs/benchmarks.md, "Session 27")."""
 RESTART_VIOLATION = 1.0
 """Largest summed normalised violation of the best local run's end (quick model) from
 which the restart round still searches other basins (see ``plan_throw``)."""
+CLEARANCE_RUN_ITERATIONS = 40
+"""Iteration limit of a clearance-constrained run (SciPy's SLSQP with the throw's clearance
+in U, its collision model in Python: each iteration costs a batch of collision sweeps)."""
 RESCUE_OBJECTIVE_SCALE = 1e-3
 """Factor on J in the second clearance-constrained run of a colliding optimum (see
 ``plan_throw``): SLSQP's first step, with an identity Hessian, is -grad J subject to the
@@ -1211,7 +1217,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SQP steers the best colliding optimum out.
         worst = min(colliding, key=lambda item: item[0])[1]
-        rescue = local_solve(problem, worst.h, replace(options, max_iterations=40), coarse,
+        rescue = local_solve(problem, worst.h,
+                             replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS), coarse,
                              branch=worst.branch)
         consider(rescue)
         if best is None and not out_of_time():
@@ -1224,8 +1231,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             # planned), the first run's plans all kept; bench_no_throw.py: powercube6
             # 62 -> 63 planned, ur5 45 -> 48, the "no"s' median unchanged
             # (docs/benchmarks.md, "Session 30").
-            careful = replace(options, max_iterations=40, safety_margin=max(
-                options.safety_margin, RESCUE_SAFETY_MARGIN))
+            careful = replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS,
+                              safety_margin=max(options.safety_margin, RESCUE_SAFETY_MARGIN))
             evaluable = problem.evaluate(rescue.h, worst.branch).status[0] == KernelStatus.OK
             stats["evaluations"] += 1
             consider(local_solve(problem, rescue.h if evaluable else worst.h, careful, coarse,
@@ -1290,6 +1297,19 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             if (slot != best.branch and not out_of_time()
                     and objective <= BRANCH_SWEEP_RATIO * best_objective):
                 consider(local_solve(quick, best.h, options, branch=slot))
+    if (best is not None and collisions is not None and not out_of_time()
+            and any(objective < best_objective - FLOOR_GAP * abs(best_objective)
+                    for objective, _ in colliding)):
+        # An optimum cheaper than the best throw collides: the cheapest throw often lies
+        # between them, on the clearance's boundary (the gripper or wrist just above the
+        # floor), where no run without the clearance ends. One clearance-constrained run
+        # from the best throw (feasible, so SLSQP descends along the boundary) finds it:
+        # ur10, 60 stored targets: 93.3 -> 100 % within 0.1 % of the best known (4 gained,
+        # none lost), ur5 200: 97.0 -> 97.5 %, powercube6 700 unchanged; the medians
+        # unchanged, ur10's p95 309 -> 507 ms (docs/benchmarks.md, "Session 30").
+        consider(local_solve(problem, best.h,
+                             replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS), coarse,
+                             branch=best.branch))
     if best is not None and not best.converged and not out_of_time():
         # The best throw came from a run that stopped early (iteration limit, or a line
         # search at a kink of the reach or conditioning boundary): one more run from it
