@@ -74,6 +74,19 @@ def test_200_random_targets_every_found_plan_passes_the_dense_recheck(name):
     assert found >= 0.6 * TARGETS
 
 
+def _assert_rechecked(plan, name):
+    """One plan through the dense re-check (limits, landing, collisions) and its torques
+    through Pinocchio's model of the arm's URDF."""
+    data_file = plan_to_dict(plan)
+    check = check_plan(data_file, rate_hz=1000.0)
+    assert check.passed and check.landing_error_m < LANDING_TOL_M
+    assert check.collision is not None and check.collision.collision_free
+    model, data = _urdf_model(name)
+    q, qd, qdd = (np.array(data_file["trajectory"][k]) for k in ("q", "qd", "qdd"))
+    tau = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(len(q))])
+    assert np.all(np.abs(tau) <= model.effortLimit * (1.0 + 1e-9))
+
+
 # A ur5 target (bench_optimality.py's region, seed 8642, its 63rd seeded one) whose one
 # table start, in the basin of the exhaustive run's throw (J 35.265), lies where its
 # cell's IK slot does not reach the pose: run there it stayed "not evaluated" and the plan
@@ -106,14 +119,7 @@ def test_a_table_start_its_slot_does_not_reach_moves_to_a_point_it_reaches():
             assert after[k] == 0
             assert np.all(np.abs(starts[k] - turned.h[k]) <= TABLE_NEARBY_RADIUS * span + 1e-12)
     assert plan.found and plan.objective.total == pytest.approx(35.265, rel=2e-3)
-    data_file = plan_to_dict(plan)
-    check = check_plan(data_file, rate_hz=1000.0)
-    assert check.passed and check.landing_error_m < LANDING_TOL_M
-    assert check.collision is not None and check.collision.collision_free
-    model, data = _urdf_model("ur5")  # the torques by Pinocchio's model of the URDF
-    q, qd, qdd = (np.array(data_file["trajectory"][k]) for k in ("q", "qd", "qdd"))
-    tau = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(len(q))])
-    assert np.all(np.abs(tau) <= model.effortLimit * (1.0 + 1e-9))
+    _assert_rechecked(plan, "ur5")
 
 
 # A ur10 target (bench_optimality.py's region, seed 4321) whose cheapest optimum without
@@ -127,11 +133,4 @@ def test_a_throw_whose_cheaper_optimum_collides_is_refined_along_the_clearance_b
     plan = plan_throw(robot, BOUNDARY_THROW_M)
     assert plan.found and plan.objective.total <= 35.4337 * (1 + 1e-3)
     assert plan.collision.collision_free and plan.collision.min_clearance_m < 0.02
-    data_file = plan_to_dict(plan)
-    check = check_plan(data_file, rate_hz=1000.0)
-    assert check.passed and check.landing_error_m < LANDING_TOL_M
-    assert check.collision is not None and check.collision.collision_free
-    model, data = _urdf_model("ur10")  # the torques by Pinocchio's model of the URDF
-    q, qd, qdd = (np.array(data_file["trajectory"][k]) for k in ("q", "qd", "qdd"))
-    tau = np.array([pin.rnea(model, data, q[k], qd[k], qdd[k]) for k in range(len(q))])
-    assert np.all(np.abs(tau) <= model.effortLimit * (1.0 + 1e-9))
+    _assert_rechecked(plan, "ur10")

@@ -579,12 +579,12 @@ def _reach_table_starts(problem: ThrowProblem, starts: np.ndarray, slots: np.nda
     offsets = TABLE_NEARBY_RADIUS * (upper - lower) * _TABLE_NEARBY_DESIGN
     for i in np.flatnonzero((status != KernelStatus.OK) & (slots >= 0)):
         nearby = np.clip(starts[i] + offsets, lower, upper)
-        branch = np.full(len(nearby), slots[i])
-        reached = np.flatnonzero(problem.evaluate(nearby, branch).status == KernelStatus.OK)
+        evaluation = problem.evaluate(nearby, np.full(len(nearby), slots[i]))
         evaluations += len(nearby)
+        reached = np.flatnonzero(evaluation.status == KernelStatus.OK)
         if reached.size:
-            order, _ = rank_candidates(problem, nearby[reached], branch[reached])
-            evaluations += reached.size
+            order, _ = _merit_order(evaluation.objective[reached],
+                                    evaluation.constraints[reached])
             starts[i] = nearby[reached[order[0]]]
     return evaluations
 
@@ -604,7 +604,12 @@ def rank_candidates(problem: ThrowProblem, h: np.ndarray,
     Returns:
         (order, summed violation) with order indexing h.
     """
-    objective, constraints = problem.objective_and_constraints(h, branch)
+    return _merit_order(*problem.objective_and_constraints(h, branch))
+
+
+def _merit_order(objective: np.ndarray, constraints: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`rank_candidates`' order and summed violations of evaluated J (N,) and U."""
     violation = np.sum(np.maximum(-constraints, 0.0), axis=1)
     merit = np.where(violation == 0.0, objective, 1e6 + violation)
     return np.argsort(merit, kind="stable"), violation
@@ -1021,6 +1026,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
 
     coarse = (collision_model(robot, collisions.scene, pad_m=options.clearance_pad_m)
               if collisions is not None else None)
+    # The clearance-constrained runs' options (the colliding optima's rescue, the boundary).
+    clearance_options = replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS)
 
     fine_reports: dict[tuple[bytes, int], CollisionReport] = {}
 
@@ -1074,14 +1081,13 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # (powercube6 700 and ur5/ur10 260 stored targets: 2 and 1 more within 0.1 % of
         # the best known, none lost; bench_optimality.py --robot ur5 --seed 8642: 88 ->
         # 90 %, one "no" fewer; the median unchanged: docs/benchmarks.md, "Session 30").
-        moved_evaluations = _reach_table_starts(ranking, samples[:n_table], table_slots)
+        ranked = n_table + _reach_table_starts(ranking, samples[:n_table], table_slots)
         order = rank_candidates(ranking, samples[:n_table], table_slots)[0]
     else:
+        ranked = samples.shape[0]
         order = (rank_candidates(ranking, samples)[0] if len(samples)
                  else np.zeros(0, np.int64))
-    stats = {"evaluations": (n_table if n_table else samples.shape[0]) + drop.evaluations
-             + (moved_evaluations if n_table else 0),
-             "iterations": 0,
+    stats = {"evaluations": ranked + drop.evaluations, "iterations": 0,
              "stalled_runs": 0, "plateau_runs": 0, "screened_slots": 0}
     best: _LocalResult | None = drop.local
     best_objective = drop.objective
@@ -1217,9 +1223,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # Beyond the paper: the clearance (boxes padded coarsely, which is still a proof)
         # joins U as a smooth constraint, so SQP steers the best colliding optimum out.
         worst = min(colliding, key=lambda item: item[0])[1]
-        rescue = local_solve(problem, worst.h,
-                             replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS), coarse,
-                             branch=worst.branch)
+        rescue = local_solve(problem, worst.h, clearance_options, coarse, branch=worst.branch)
         consider(rescue)
         if best is None and not out_of_time():
             # Once more from that run's end (from the colliding optimum again where it ended
@@ -1231,8 +1235,8 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
             # planned), the first run's plans all kept; bench_no_throw.py: powercube6
             # 62 -> 63 planned, ur5 45 -> 48, the "no"s' median unchanged
             # (docs/benchmarks.md, "Session 30").
-            careful = replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS,
-                              safety_margin=max(options.safety_margin, RESCUE_SAFETY_MARGIN))
+            careful = replace(clearance_options, safety_margin=max(options.safety_margin,
+                                                                   RESCUE_SAFETY_MARGIN))
             evaluable = problem.evaluate(rescue.h, worst.branch).status[0] == KernelStatus.OK
             stats["evaluations"] += 1
             consider(local_solve(problem, rescue.h if evaluable else worst.h, careful, coarse,
@@ -1307,9 +1311,7 @@ def _search(robot, target_m, weights, options, bounds, warm_starts, scene, warm_
         # ur10, 60 stored targets: 93.3 -> 100 % within 0.1 % of the best known (4 gained,
         # none lost), ur5 200: 97.0 -> 97.5 %, powercube6 700 unchanged; the medians
         # unchanged, ur10's p95 309 -> 507 ms (docs/benchmarks.md, "Session 30").
-        consider(local_solve(problem, best.h,
-                             replace(options, max_iterations=CLEARANCE_RUN_ITERATIONS), coarse,
-                             branch=best.branch))
+        consider(local_solve(problem, best.h, clearance_options, coarse, branch=best.branch))
     if best is not None and not best.converged and not out_of_time():
         # The best throw came from a run that stopped early (iteration limit, or a line
         # search at a kink of the reach or conditioning boundary): one more run from it
